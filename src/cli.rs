@@ -1,0 +1,23 @@
+//! The command line: one subcommand per module.
+
+use clap::{Parser, Subcommand};
+
+/// Real-time SMC-DOB control for delayed bilateral surgical teleoperation.
+#[derive(Debug, Parser)]
+#[command(name = "teleop", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Simulate a scenario in-process, lockstep and deterministic, as fast as possible.
+    Sim(crate::sim::SimArgs),
+    /// Measure the real-time executor's wake-up latency, cyclictest-style.
+    Latency(crate::latency::LatencyArgs),
+    /// Plot an existing trace CSV (the paper's Section IV figures).
+    Plot(crate::plot::PlotArgs),
+    /// Overlay the same quantity from several traces on one figure.
+    Compare(crate::plot::CompareArgs),
+}

@@ -1,0 +1,9 @@
+//! `teleop`: the imperative shell around `rt-core`.
+//!
+//! Each subcommand of the `teleop` binary lives in the module of the same name; the
+//! modules hold the time, threads, files and processes that the pure core must not.
+
+pub mod cli;
+pub mod latency;
+pub mod plot;
+pub mod sim;

@@ -1,0 +1,15 @@
+use std::process::ExitCode;
+
+use clap::Parser;
+use teleop::cli::{Cli, Command};
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Some(Command::Sim(args)) => teleop::sim::main(&args),
+        Some(Command::Latency(args)) => teleop::latency::main(&args),
+        Some(Command::Plot(args)) => teleop::plot::main(&args),
+        Some(Command::Compare(args)) => teleop::plot::compare_main(&args),
+        None => teleop::sim::main(&teleop::sim::SimArgs::default_run()),
+    }
+}
