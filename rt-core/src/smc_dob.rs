@@ -1,0 +1,166 @@
+//! The composite controller of eq. 14: the sliding mode law with the disturbance
+//! observer's estimate subtracted.
+//!
+//! Per tick: `e`, `e'`, `S` from the state and the delayed reference (eqs. 7-9);
+//! `d_hat = z + X^-1 q'_s` (eqs. 11, 13);
+//! `tau = M q''_sr + C q'_sr + G - delta sw(S) - d_hat` (eq. 14); the torque limit; then
+//! the observer's forward-Euler update with the torque actually applied (eqs. 11-12).
+//! `M`, `C`, `G` are evaluated once per tick for both.
+//!
+//! ```
+//! use rt_core::{Controller, JointState, MasterSample, Matrix, SmcDob, SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector};
+//! let gains = SmcGains { lambda: Vector::<2>::new(150.0, 150.0), switching_gain: 0.2, switching: Switching::Sign };
+//! let x = Matrix::<2>::new(0.02, 0.0, -0.02, 0.02); // Exp. 3, row-major reading
+//! let mut ctl = SmcDob::new(TwoLinkArm::PAPER, gains, x, 1e-3, TorqueLimit::off()).expect("valid");
+//! let state = JointState::at_rest(Vector::<2>::zeros());
+//! ctl.reset(&state);
+//! let out = ctl.step(&state, &MasterSample::at_rest(Vector::<2>::zeros()));
+//! assert_eq!(out.d_hat, Some(Vector::<2>::zeros())); // d_hat(0) = 0
+//! ```
+
+use crate::joint_state::all_finite;
+use crate::sliding_surface::SlidingSurface;
+use crate::{
+    ControlOutput, Controller, CoreError, Dob, Dynamics, JointState, MasterSample, Matrix,
+    SmcGains, StepFault, TorqueLimit, Vector,
+};
+
+/// SMC-DOB (eq. 14) on the nominal model `D`.
+#[derive(Clone, Debug)]
+pub struct SmcDob<D, const N: usize> {
+    dob: Dob<D, N>,
+    gains: SmcGains<N>,
+    limit: TorqueLimit<N>,
+    limit_hits: u64,
+    faults: u64,
+}
+
+impl<D: Dynamics<N>, const N: usize> SmcDob<D, N> {
+    /// The composite controller: `gains.switching_gain` is `delta` of eq. 14, `x` the
+    /// observer matrix `X` (eqs. 12-13), `dt_s` the tick the observer is advanced by.
+    ///
+    /// ```
+    /// use rt_core::{Matrix, SmcDob, SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector};
+    /// let gains = SmcGains { lambda: Vector::<2>::new(5.0, 5.0), switching_gain: 1.3, switching: Switching::Saturation { boundary: 0.2 } };
+    /// // Section V settings (tuned for the real Denso arm, slow on this model).
+    /// assert!(SmcDob::new(TwoLinkArm::PAPER, gains, Matrix::<2>::identity() * 3.2, 1e-3, TorqueLimit::off()).is_ok());
+    /// assert!(SmcDob::new(TwoLinkArm::PAPER, gains, Matrix::<2>::zeros(), 1e-3, TorqueLimit::off()).is_err());
+    /// ```
+    pub fn new(
+        model: D,
+        gains: SmcGains<N>,
+        x: Matrix<N>,
+        dt_s: f64,
+        limit: TorqueLimit<N>,
+    ) -> Result<Self, CoreError> {
+        gains.validate()?;
+        limit.validate()?;
+        Ok(Self {
+            dob: Dob::new(model, x, dt_s)?,
+            gains,
+            limit,
+            limit_hits: 0,
+            faults: 0,
+        })
+    }
+
+    /// The observer inside.
+    ///
+    /// ```
+    /// use rt_core::{Matrix, SmcDob, SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector};
+    /// let gains = SmcGains { lambda: Vector::<2>::new(5.0, 5.0), switching_gain: 1.3, switching: Switching::Sign };
+    /// let ctl = SmcDob::new(TwoLinkArm::PAPER, gains, Matrix::<2>::identity(), 1e-3, TorqueLimit::off()).expect("valid");
+    /// assert_eq!(ctl.observer().dt_s(), 1e-3);
+    /// ```
+    pub fn observer(&self) -> &Dob<D, N> {
+        &self.dob
+    }
+
+    /// The gains the law uses.
+    ///
+    /// ```
+    /// use rt_core::{Matrix, SmcDob, SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector};
+    /// let gains = SmcGains { lambda: Vector::<2>::new(5.0, 5.0), switching_gain: 1.3, switching: Switching::Sign };
+    /// let ctl = SmcDob::new(TwoLinkArm::PAPER, gains, Matrix::<2>::identity(), 1e-3, TorqueLimit::off()).expect("valid");
+    /// assert_eq!(ctl.gains().switching_gain, 1.3);
+    /// ```
+    pub fn gains(&self) -> &SmcGains<N> {
+        &self.gains
+    }
+
+    fn faulted(
+        &mut self,
+        surface: &SlidingSurface<N>,
+        d_hat: Vector<N>,
+        fault: StepFault,
+    ) -> ControlOutput<N> {
+        self.faults = self.faults.saturating_add(1);
+        ControlOutput {
+            tau: Vector::zeros(),
+            e: surface.e,
+            s: surface.s,
+            d_hat: Some(d_hat),
+            limited: false,
+            fault: Some(fault),
+        }
+    }
+}
+
+impl<D: Dynamics<N>, const N: usize> Controller<N> for SmcDob<D, N> {
+    /// Eq. 14, then the observer update (eqs. 11-13). On a fault: zero torque, observer
+    /// not advanced (except [`StepFault::NonFiniteObserverState`], see there).
+    fn step(&mut self, state: &JointState<N>, reference: &MasterSample<N>) -> ControlOutput<N> {
+        let surface = SlidingSurface::new(&self.gains.lambda, state, reference);
+        let d_hat = self.dob.estimate(&state.qd);
+        if !state.is_finite() || !reference.is_finite() {
+            return self.faulted(&surface, d_hat, StepFault::NonFiniteInput);
+        }
+        let model = self.dob.model();
+        let m = model.inertia(&state.q);
+        let c = model.coriolis(&state.q, &state.qd);
+        let g = model.gravity(&state.q);
+        let Some(inertia) = m.cholesky() else {
+            return self.faulted(&surface, d_hat, StepFault::InertiaNotPositiveDefinite);
+        };
+        // Eq. 14: tau = M q''_sr + C q'_sr + G - delta sgn(S) - d_hat.
+        let tau = m * surface.qsr_dd + c * surface.qsr_d + g
+            - self.gains.switching_term(&surface.s)
+            - d_hat;
+        if !all_finite(&tau) {
+            return self.faulted(&surface, d_hat, StepFault::NonFiniteTorque);
+        }
+        let (tau, limited) = self.limit.apply(&tau);
+        if limited {
+            self.limit_hits = self.limit_hits.saturating_add(1);
+        }
+        // Eqs. 11-13, forward Euler, with the torque as applied (after the limit).
+        let fault = self
+            .dob
+            .advance_with(&inertia, &c, &g, &state.qd, &tau)
+            .err();
+        if fault.is_some() {
+            self.faults = self.faults.saturating_add(1);
+        }
+        ControlOutput {
+            tau,
+            e: surface.e,
+            s: surface.s,
+            d_hat: Some(d_hat),
+            limited,
+            fault,
+        }
+    }
+
+    /// `z(0) = -X^-1 q'_s(0)`, so `d_hat(0) = 0`.
+    fn reset(&mut self, state: &JointState<N>) {
+        self.dob.reset(&state.qd);
+    }
+
+    fn torque_limit_hits(&self) -> u64 {
+        self.limit_hits
+    }
+
+    fn fault_count(&self) -> u64 {
+        self.faults
+    }
+}
