@@ -143,7 +143,11 @@ impl<const M: usize> Surface<M> {
         if !point_m.iter().all(|x| x.is_finite()) {
             return Err(WorldError::InvalidParameter {
                 parameter: "Surface.point_m",
-                value: point_m.iter().copied().find(|x| !x.is_finite()).unwrap_or(0.0),
+                value: point_m
+                    .iter()
+                    .copied()
+                    .find(|x| !x.is_finite())
+                    .unwrap_or(0.0),
                 allowed: "finite coordinates",
             });
         }
@@ -585,7 +589,12 @@ impl<const M: usize> NeedleInsertion<M> {
     }
 
     /// The force on the tip in phase `phase`, before that phase's `max_depth_m` moves on.
-    fn force_in(&self, phase: &NeedlePhase<M>, old_max_depth_m: f64, tip: &TipState<M>) -> Vector<M> {
+    fn force_in(
+        &self,
+        phase: &NeedlePhase<M>,
+        old_max_depth_m: f64,
+        tip: &TipState<M>,
+    ) -> Vector<M> {
         let n = self.surface.normal;
         let x = self.surface.penetration_m(&tip.p_m);
         match *phase {

@@ -86,11 +86,6 @@ impl Kinematics<2, 2> for TwoLinkArm {
         let (s1, c1) = q[0].sin_cos();
         let (s12, c12) = (q[0] + q[1]).sin_cos();
         let (l1, l2) = (self.l1_m, self.l2_m);
-        Jacobian::<2, 2>::new(
-            -l1 * s1 - l2 * s12,
-            -l2 * s12,
-            l1 * c1 + l2 * c12,
-            l2 * c12,
-        )
+        Jacobian::<2, 2>::new(-l1 * s1 - l2 * s12, -l2 * s12, l1 * c1 + l2 * c12, l2 * c12)
     }
 }

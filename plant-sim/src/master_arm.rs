@@ -202,11 +202,13 @@ where
             qd += (a1 + a2 * 2.0 + a3 * 2.0 + a4) * (h / 6.0);
         }
         let t_end = t_s + dt_s;
-        let (qdd, surgeon) = self.acceleration(t_end, &q, &qd, f).ok_or(if q_is_finite(&q, &qd) {
-            WorldError::InertiaNotPositiveDefinite { t_s: t_end }
-        } else {
-            WorldError::NonFiniteState { t_s: t_end }
-        })?;
+        let (qdd, surgeon) =
+            self.acceleration(t_end, &q, &qd, f)
+                .ok_or(if q_is_finite(&q, &qd) {
+                    WorldError::InertiaNotPositiveDefinite { t_s: t_end }
+                } else {
+                    WorldError::NonFiniteState { t_s: t_end }
+                })?;
         if !(q_is_finite(&q, &qd) && qdd.iter().all(|x| x.is_finite())) {
             return Err(WorldError::NonFiniteState { t_s: t_end });
         }
