@@ -54,7 +54,7 @@ use rt_core::{Dynamics, JointState, MasterSample, Vector};
 pub const MAX_MASTER_SUBSTEPS: u32 = 1000;
 
 /// A master arm (`N` joints, `M`-dimensional task frame) held by a simulated surgeon.
-#[derive(Clone, Debug)]
+#[derive(Clone)]
 pub struct MasterArm<A, T, const N: usize, const M: usize> {
     arm: A,
     surgeon: Surgeon<T, N>,
@@ -62,6 +62,21 @@ pub struct MasterArm<A, T, const N: usize, const M: usize> {
     substeps: u32,
     feedback_scale: f64,
     last: SurgeonTorque<N>,
+}
+
+// By hand: the surgeon's desired motion is usually a closure, which has no `Debug`.
+impl<A: core::fmt::Debug, T, const N: usize, const M: usize> core::fmt::Debug
+    for MasterArm<A, T, N, M>
+{
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("MasterArm")
+            .field("arm", &self.arm)
+            .field("surgeon", &self.surgeon)
+            .field("state", &self.state)
+            .field("substeps", &self.substeps)
+            .field("feedback_scale", &self.feedback_scale)
+            .finish_non_exhaustive()
+    }
 }
 
 impl<A, T, const N: usize, const M: usize> MasterArm<A, T, N, M>

@@ -97,10 +97,19 @@ pub struct SurgeonTorque<const N: usize> {
 /// `q''_md`) with the sliding mode law of eq. 17 (derived). The surgeon knows the
 /// master's dynamics exactly (`H_m = 0` in eq. 5): the model passed to
 /// [`Surgeon::torque`] is the master's own.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy)]
 pub struct Surgeon<T, const N: usize> {
     gains: SurgeonGains<N>,
     desired: T,
+}
+
+// By hand: the desired motion is usually a closure, which has no `Debug`.
+impl<T, const N: usize> core::fmt::Debug for Surgeon<T, N> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Surgeon")
+            .field("gains", &self.gains)
+            .finish_non_exhaustive()
+    }
 }
 
 impl<T: Fn(f64) -> MasterSample<N>, const N: usize> Surgeon<T, N> {

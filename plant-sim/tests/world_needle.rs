@@ -154,7 +154,7 @@ fn reinsertion_follows_the_cut_track_without_cutting_until_the_old_depth() {
     let mut samples = Vec::new();
     for (leg, (from, to)) in legs.into_iter().enumerate() {
         let dir: f64 = if to > from { 1.0 } else { -1.0 };
-        let steps = ((to - from) as f64 / (dir * speed * 1e-3)).round() as usize;
+        let steps = ((to - from) / (dir * speed * 1e-3)).round() as usize;
         for k in 1..=steps {
             let d = from + dir * speed * 1e-3 * k as f64;
             let tip = TipState {
