@@ -135,15 +135,24 @@ impl<const M: usize> ForceSensor<M> {
 
     /// One sample: the reading for the true force `true_force_n` (N) at this sample
     /// instant.
+    ///
+    /// ```
+    /// use plant_sim::force_sensor::{ForceSensor, ForceSensorParams};
+    /// use rt_core::Vector;
+    /// let mut a = ForceSensor::new(ForceSensorParams::<3>::NANO17_LIKE, 1e-3, 1).unwrap();
+    /// let mut b = ForceSensor::new(ForceSensorParams::<3>::NANO17_LIKE, 1e-3, 1).unwrap();
+    /// let f = Vector::<3>::new(0.0, 0.0, -1.5);
+    /// let m = a.measure(&f);
+    /// assert_eq!(m, b.measure(&f));              // same seed, same reading
+    /// assert!((m[2] + 1.5).abs() < 0.1);          // 0.01 N noise
+    /// ```
     pub fn measure(&mut self, true_force_n: &Vector<M>) -> Vector<M> {
         let p = &self.params;
         let mut clipped = Vector::<M>::zeros();
         for i in 0..M {
-            let noise = if p.noise_std_n[i] > 0.0 {
-                p.noise_std_n[i] * self.rng.standard_normal()
-            } else {
-                0.0
-            };
+            // Drawn for every axis, so that one axis's setting does not shift the
+            // others' noise sequence.
+            let noise = p.noise_std_n[i] * self.rng.standard_normal();
             let raw = true_force_n[i] + p.bias_n[i] + noise;
             clipped[i] = raw.clamp(-p.range_n[i], p.range_n[i]);
         }

@@ -264,3 +264,56 @@ fn invalid_parameters_are_named() {
     };
     assert!(NeedleInsertion::new(surface, bad).is_err());
 }
+
+#[test]
+fn the_papers_master_trajectory_punctures_once_at_the_documented_site() {
+    use plant_sim::Kinematics;
+    use rt_core::TwoLinkArm;
+    // docs/world-models.md: at the bottom of q = [0.5 sin t, 0.5 sin t] (t = 3 pi / 2)
+    // the tip moves along n = J(q_b) [1, 1] / |.|; the surface 1.5 cm back along n.
+    let arm = TwoLinkArm::PAPER;
+    let q_b = Vector::<2>::repeat(-0.5);
+    let n = (arm.jacobian(&q_b) * Vector::<2>::repeat(1.0)).normalize();
+    let point = arm.tip_position(&q_b) + n * 0.015;
+    assert!((n - Vector::<2>::new(0.714, 0.700)).amax() < 1e-3, "{n}");
+    assert!(
+        (point - Vector::<2>::new(0.895, -0.746)).amax() < 1e-3,
+        "{point}"
+    );
+    let surface = Surface::new(point, n).expect("valid");
+    let mut needle = NeedleInsertion::new(surface, P).expect("valid");
+    let (mut peak, mut punctures, mut deepest, mut max_lateral) = (0.0f64, 0, 0.0f64, 0.0f64);
+    let mut cut_in_second_cycle = false;
+    let mut was_intact = true;
+    for k in 0..=(4.0 * std::f64::consts::PI / 1e-3) as usize {
+        let t = k as f64 * 1e-3;
+        let q = Vector::<2>::repeat(0.5 * t.sin());
+        let qd = Vector::<2>::repeat(0.5 * t.cos());
+        let tip = TipState::of_arm(&arm, &q, &qd);
+        let f = needle.force(&tip);
+        needle.commit(&tip);
+        peak = peak.max(f.dot(&n));
+        max_lateral = max_lateral.max((f - n * f.dot(&n)).norm());
+        deepest = deepest.max(surface.penetration_m(&tip.p_m));
+        let intact = matches!(needle.phase(), NeedlePhase::Intact);
+        if was_intact && !intact {
+            punctures += 1;
+        }
+        was_intact = intact;
+        // Second cycle: along the cut track, so no more than friction (< 0.3 N here).
+        if t > 2.0 * std::f64::consts::PI && f.dot(&n) > 0.3 {
+            cut_in_second_cycle = true;
+        }
+    }
+    assert_eq!(punctures, 1);
+    assert!((deepest - 0.015).abs() < 1e-6, "deepest {deepest}");
+    assert!(
+        peak <= P.puncture_force_n && peak > 0.98 * P.puncture_force_n,
+        "peak {peak}"
+    );
+    assert!(
+        max_lateral < 0.1,
+        "lateral force {max_lateral} N: the path is along n"
+    );
+    assert!(!cut_in_second_cycle);
+}
