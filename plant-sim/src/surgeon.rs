@@ -48,7 +48,8 @@ impl<const N: usize> SurgeonGains<N> {
     /// `K = 10 1/s`, `xi = 10 N m`, saturation with boundary `0.5 rad/s`. Inside the
     /// boundary layer the surgeon acts on the master like a joint spring of
     /// `xi K / boundary = 200 N m/rad` and a damper of `xi / boundary = 20 N m s/rad`
-    /// around `q_md` (about 150 N/m at the tip of the paper's arm: a relaxed grip).
+    /// around `q_md` (130-170 N/m at the tip of the paper's arm in its softest direction,
+    /// for the poses of the paper's trajectory: a relaxed grip).
     /// Modelling choices, not numbers from the paper (it gives none).
     pub const DEFAULT: Self = Self {
         k_per_s: Vector::<N>::from_array_storage(nalgebra::ArrayStorage([[10.0; N]; 1])),

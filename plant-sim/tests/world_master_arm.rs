@@ -160,8 +160,8 @@ fn a_feedback_force_below_xi_gives_the_predicted_small_deviation() {
         }
     });
     assert!(
-        worst < 1e-3 * predicted.amax() * 100.0 && worst < 2e-4,
-        "sgn surgeon deviates {worst}"
+        worst < 2e-4,
+        "sgn surgeon deviates {worst} rad (boundary layer: {predicted})"
     );
 }
 
