@@ -1,0 +1,181 @@
+//! Per-step time of the control laws: SMC (eq. 10) and SMC-DOB (eq. 14) for N = 2 on the
+//! paper's arm, SMC-DOB for N = 6 on a synthetic dense model, and the delay line's
+//! push + sample_at.
+//!
+//! `cargo bench --bench control_step`. Each clock read times a batch of 64 steps; the
+//! histogram holds batch time / 64, so the percentiles are of 64-step means, not of single
+//! steps (a single step is shorter than the clock's own cost).
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use hdrhistogram::Histogram;
+use rt_core::{
+    Controller, DelayLine, Dynamics, JointState, MasterSample, Matrix, Smc, SmcDob, SmcGains,
+    Switching, TorqueLimit, TwoLinkArm, Vector,
+};
+
+const BATCH: usize = 64;
+const BATCHES: usize = 20_000;
+const WARMUP_BATCHES: usize = 2_000;
+/// Distinct inputs, cycled, so nothing can be hoisted out of the loop.
+const INPUTS: usize = 1024;
+
+/// SplitMix64, for reproducible inputs.
+struct Rng(u64);
+
+impl Rng {
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        lo + (hi - lo) * ((z >> 11) as f64 / (1u64 << 53) as f64)
+    }
+
+    fn vector<const N: usize>(&mut self, lo: f64, hi: f64) -> Vector<N> {
+        Vector::<N>::from_fn(|_, _| self.uniform(lo, hi))
+    }
+}
+
+fn inputs<const N: usize>(seed: u64) -> Vec<(JointState<N>, MasterSample<N>)> {
+    let mut rng = Rng(seed);
+    (0..INPUTS)
+        .map(|_| {
+            let q = rng.vector(-1.0, 1.0);
+            let state = JointState {
+                q,
+                qd: rng.vector(-1.0, 1.0),
+            };
+            let reference = MasterSample {
+                q: q + rng.vector(-0.01, 0.01),
+                qd: rng.vector(-1.0, 1.0),
+                qdd: rng.vector(-1.0, 1.0),
+            };
+            (state, reference)
+        })
+        .collect()
+}
+
+/// Times `step(i)` in batches and prints median / p99 / p99.9 / max of the per-step mean.
+fn bench(name: &str, mut step: impl FnMut(usize)) {
+    // Histogram of per-step time in units of 1/64 ns (= batch ns), 3 significant digits.
+    let mut hist = Histogram::<u64>::new_with_bounds(1, 60_000_000_000, 3).expect("valid bounds");
+    let mut i = 0usize;
+    for b in 0..WARMUP_BATCHES + BATCHES {
+        let start = Instant::now();
+        for _ in 0..BATCH {
+            step(i);
+            i = (i + 1) % INPUTS;
+        }
+        let batch_ns = start.elapsed().as_nanos() as u64;
+        if b >= WARMUP_BATCHES {
+            hist.saturating_record(batch_ns.max(1));
+        }
+    }
+    let per_step = |v: u64| v as f64 / BATCH as f64;
+    println!(
+        "{name:<28} per step (mean of {BATCH}): median {:7.1} ns  p99 {:7.1} ns  p99.9 {:7.1} ns  max {:8.1} ns  ({BATCHES} batches)",
+        per_step(hist.value_at_quantile(0.5)),
+        per_step(hist.value_at_quantile(0.99)),
+        per_step(hist.value_at_quantile(0.999)),
+        per_step(hist.max()),
+    );
+}
+
+fn exp3_gains<const N: usize>() -> SmcGains<N> {
+    SmcGains {
+        lambda: Vector::<N>::repeat(150.0),
+        switching_gain: 0.2,
+        switching: Switching::Sign,
+    }
+}
+
+fn main() {
+    let arm = TwoLinkArm::PAPER;
+    let in2 = inputs::<2>(1);
+    let in6 = inputs::<6>(2);
+
+    let mut smc = Smc::new(arm, exp3_gains(), TorqueLimit::off()).expect("valid");
+    bench("Smc N=2 (TwoLinkArm)", |i| {
+        let (s, r) = &in2[i];
+        black_box(smc.step(black_box(s), black_box(r)));
+    });
+
+    let x2 = Matrix::<2>::new(0.02, 0.0, -0.02, 0.02);
+    let mut smc_dob = SmcDob::new(arm, exp3_gains(), x2, 1e-3, TorqueLimit::off()).expect("valid");
+    smc_dob.reset(&in2[0].0);
+    bench("SmcDob N=2 (TwoLinkArm)", |i| {
+        let (s, r) = &in2[i];
+        black_box(smc_dob.step(black_box(s), black_box(r)));
+    });
+    assert_eq!(smc_dob.fault_count(), 0, "the benchmark ran the fault path");
+
+    let dense6 = Dense6::new();
+    bench("Dense6 model M,C,G only", |i| {
+        let (s, _) = &in6[i];
+        let s = black_box(s);
+        black_box((
+            dense6.inertia(&s.q),
+            dense6.coriolis(&s.q, &s.qd),
+            dense6.gravity(&s.q),
+        ));
+    });
+
+    let x6 = Matrix::<6>::identity() * 0.05;
+    let mut smc_dob6 =
+        SmcDob::new(Dense6::new(), exp3_gains(), x6, 1e-3, TorqueLimit::off()).expect("valid");
+    smc_dob6.reset(&in6[0].0);
+    bench("SmcDob N=6 (synthetic dense)", |i| {
+        let (s, r) = &in6[i];
+        black_box(smc_dob6.step(black_box(s), black_box(r)));
+    });
+    assert_eq!(
+        smc_dob6.fault_count(),
+        0,
+        "the benchmark ran the fault path"
+    );
+
+    let mut line = DelayLine::<MasterSample<2>, 1300>::new(
+        MasterSample::at_rest(Vector::<2>::zeros()),
+        1_200_000_000,
+        1_000_000,
+    )
+    .expect("sized for 1.2 s at 1 kHz");
+    let mut t_ns = 0i64;
+    bench("DelayLine push+sample_at", |i| {
+        t_ns += 1_000_000;
+        let _ = line.push(t_ns, in2[i].1);
+        black_box(line.sample_at(black_box(t_ns - 1_000_000_000)));
+    });
+}
+
+/// A 6-joint model with a dense, configuration-dependent inertia (`M0 + diag(0.1 cos q)`,
+/// `M0` dense SPD), a dense `C` and trigonometric `G`: the cost shape of a real arm's
+/// matrices, not its physics (a real model's `M`, `C`, `G` evaluation costs more).
+struct Dense6 {
+    m0: Matrix<6>,
+}
+
+impl Dense6 {
+    fn new() -> Self {
+        let a = Matrix::<6>::from_fn(|i, j| 0.1 * ((i * 6 + j) as f64).sin());
+        Self {
+            m0: a * a.transpose() + Matrix::<6>::identity() * 2.0,
+        }
+    }
+}
+
+impl Dynamics<6> for Dense6 {
+    fn inertia(&self, q: &Vector<6>) -> Matrix<6> {
+        self.m0 + Matrix::<6>::from_diagonal(&q.map(|qi| 0.1 * qi.cos()))
+    }
+    fn coriolis(&self, q: &Vector<6>, qd: &Vector<6>) -> Matrix<6> {
+        let s = q.map(f64::sin);
+        Matrix::<6>::from_fn(|i, j| 0.01 * (qd[i] * s[j] - qd[j] * s[i]))
+    }
+    fn gravity(&self, q: &Vector<6>) -> Vector<6> {
+        q.map(|qi| 9.8 * qi.cos())
+    }
+}

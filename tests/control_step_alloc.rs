@@ -1,0 +1,130 @@
+//! The control step path allocates nothing: 100k ticks of SMC and SMC-DOB (N = 2) plus the
+//! delay line's push / sample_at, counted by a global allocator.
+//!
+//! The counter is per thread, so allocations by the test harness's other threads cannot
+//! mask or fake a result.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::hint::black_box;
+
+use rt_core::{
+    Controller, DelayLine, DelayProfile, Dynamics, JointState, MasterSample, Matrix, Smc, SmcDob,
+    SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector,
+};
+
+struct CountingAllocator;
+
+thread_local! {
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+fn count() {
+    // `try_with`: the slot may be gone while the thread shuts down.
+    let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+}
+
+fn allocations() -> u64 {
+    ALLOCATIONS.with(Cell::get)
+}
+
+// SAFETY: forwards every call unchanged to the system allocator; the counting touches only
+// a const-initialised thread-local `Cell`, which does not allocate.
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        count();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc_zeroed(layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: CountingAllocator = CountingAllocator;
+
+#[test]
+fn the_counter_counts() {
+    let before = allocations();
+    let boxed = black_box(Box::new(black_box(42u64)));
+    assert_eq!(*boxed, 42);
+    assert!(allocations() > before, "a Box allocation was not counted");
+}
+
+#[test]
+fn control_step_and_delay_line_allocate_nothing() {
+    const PERIOD_NS: i64 = 1_000_000;
+    const DT_S: f64 = 1e-3;
+    const TICKS: i64 = 100_000;
+
+    // Everything is built before the counted section.
+    let arm = TwoLinkArm::PAPER;
+    let gains = SmcGains {
+        lambda: Vector::<2>::new(150.0, 150.0),
+        switching_gain: 0.2,
+        switching: Switching::Sign,
+    };
+    let limit = TorqueLimit::symmetric(Vector::<2>::new(400.0, 100.0));
+    let mut smc = Smc::new(arm, gains, limit).expect("valid SMC parameters");
+    let x = Matrix::<2>::new(0.02, 0.0, -0.02, 0.02);
+    let mut smc_dob = SmcDob::new(arm, gains, x, DT_S, limit).expect("valid SMC-DOB parameters");
+    let profile = DelayProfile::PaperPiecewise;
+    let mut line = DelayLine::<MasterSample<2>, 1300>::new(
+        MasterSample::at_rest(Vector::<2>::zeros()),
+        profile.max_delay_ns(),
+        PERIOD_NS,
+    )
+    .expect("sized for 1.2 s at 1 kHz");
+    let mut state = JointState::at_rest(Vector::<2>::zeros());
+    smc.reset(&state);
+    smc_dob.reset(&state);
+    let nan_state = JointState::at_rest(Vector::<2>::new(f64::NAN, 0.0));
+
+    let before = allocations();
+    let mut faults = 0u64;
+    for k in 0..TICKS {
+        let t_ns = k * PERIOD_NS;
+        let t = k as f64 * DT_S;
+        let master = MasterSample {
+            q: Vector::<2>::repeat(0.5 * t.sin()),
+            qd: Vector::<2>::repeat(0.5 * t.cos()),
+            qdd: Vector::<2>::repeat(-0.5 * t.sin()),
+        };
+        if line.push(t_ns, master).is_err() {
+            faults += 1;
+        }
+        let reference = line.sample_at(t_ns - profile.delay_ns(t_ns));
+        // Every 1000th tick goes down the fault path too.
+        let input = if k % 1000 == 999 { &nan_state } else { &state };
+        let out_smc = smc.step(black_box(input), black_box(&reference));
+        let out = smc_dob.step(black_box(input), black_box(&reference));
+        black_box(out_smc);
+        // A crude Euler plant keeps the state moving (the dynamics' Cholesky included).
+        let qdd = arm
+            .acceleration(&state.q, &state.qd, &out.tau)
+            .unwrap_or_else(Vector::<2>::zeros);
+        state.qd += qdd * DT_S;
+        state.q += state.qd * DT_S;
+    }
+    let delta = allocations() - before;
+
+    assert_eq!(delta, 0, "{delta} allocations in {TICKS} control ticks");
+    assert_eq!(faults, 0, "delay line rejected a sample");
+    assert_eq!(smc_dob.fault_count(), (TICKS / 1000) as u64);
+    assert!(state.q.iter().all(|q| q.is_finite()));
+}
