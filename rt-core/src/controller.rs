@@ -55,7 +55,8 @@ pub struct ControlOutput<const N: usize> {
     pub d_hat: Option<Vector<N>>,
     /// Whether the torque limit clamped at least one joint in this step.
     pub limited: bool,
-    /// `Some` when the step could not evaluate the control law; `tau` is then zero.
+    /// `Some` when the step could not evaluate the control law: `tau` is then zero (the one
+    /// exception, [`StepFault::NonFiniteObserverState`], comes with the computed torque).
     pub fault: Option<StepFault>,
 }
 

@@ -51,7 +51,7 @@ impl<T: Copy, const CAP: usize> DelayLine<T, CAP> {
     /// The capacity needed for delays up to `max_delay_ns` with samples every `period_ns`:
     /// `ceil(max_delay_ns / period_ns)` samples inside the window, one held from before it,
     /// plus a margin of 4 for jitter. `usize::MAX` when the arguments are out of range
-    /// (`max_delay_ns < 0`, `period_ns <= 0`).
+    /// (`max_delay_ns < 0`, `period_ns <= 0`) or the count does not fit a `usize`.
     ///
     /// ```
     /// use rt_core::DelayLine;
@@ -63,6 +63,11 @@ impl<T: Copy, const CAP: usize> DelayLine<T, CAP> {
             return usize::MAX;
         }
         let window = max_delay_ns / period_ns + (max_delay_ns % period_ns != 0) as i64;
+        // `window >= 0`; on a 32-bit target it may not fit a usize: saturate, don't wrap.
+        let spare = (usize::MAX - 1 - CAPACITY_MARGIN) as u64;
+        if window as u64 > spare {
+            return usize::MAX;
+        }
         window as usize + 1 + CAPACITY_MARGIN
     }
 

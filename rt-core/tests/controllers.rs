@@ -276,6 +276,37 @@ fn smc_dob_reports_a_non_positive_definite_model() {
 }
 
 #[test]
+fn an_overflowing_observer_update_is_rejected_and_reported_with_the_torque() {
+    // X^-1 = 1e300 and dt = 1e10 s: valid parameters whose Euler step overflows.
+    let gains = SmcGains {
+        lambda: Vector::<1>::new(1.0),
+        switching_gain: 0.0,
+        switching: Switching::Sign,
+    };
+    let x = Matrix::<1>::new(1e-300);
+    let mut ctl = SmcDob::new(UnitMass, gains, x, 1e10, TorqueLimit::off()).expect("valid");
+    let state = JointState::at_rest(Vector::<1>::zeros());
+    ctl.reset(&state);
+    let reference = MasterSample {
+        qdd: Vector::<1>::new(1.0),
+        ..MasterSample::at_rest(Vector::<1>::zeros())
+    };
+    let out = ctl.step(&state, &reference);
+    assert_eq!(out.fault, Some(StepFault::NonFiniteObserverState));
+    assert_eq!(
+        out.tau,
+        Vector::<1>::new(1.0),
+        "tau = M q''_sr, computed and applied"
+    );
+    assert_eq!(
+        ctl.observer().estimate(&state.qd),
+        Vector::<1>::zeros(),
+        "z kept"
+    );
+    assert_eq!(ctl.fault_count(), 1);
+}
+
+#[test]
 fn smc_dob_tracks_the_paper_sine_on_the_two_link_arm() {
     // Exp. 3 gains, no delay, disturbance (46) (t < 10 s), exact model, 1 kHz, RK4 plant.
     let arm = TwoLinkArm::PAPER;
@@ -373,6 +404,21 @@ impl Dynamics<6> for SixJoint {
     }
     fn gravity(&self, q: &Vector<6>) -> Vector<6> {
         Vector::<6>::from_fn(|i, _| GRAV[i] * q[i].cos())
+    }
+}
+
+/// One joint, unit inertia, no Coriolis or gravity.
+struct UnitMass;
+
+impl Dynamics<1> for UnitMass {
+    fn inertia(&self, _q: &Vector<1>) -> Matrix<1> {
+        Matrix::<1>::identity()
+    }
+    fn coriolis(&self, _q: &Vector<1>, _qd: &Vector<1>) -> Matrix<1> {
+        Matrix::<1>::zeros()
+    }
+    fn gravity(&self, _q: &Vector<1>) -> Vector<1> {
+        Vector::<1>::zeros()
     }
 }
 
