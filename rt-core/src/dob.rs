@@ -21,8 +21,7 @@
 //! assert!(dob.estimate(&qd0).norm() < 1e-12); // d_hat(0) = 0
 //! ```
 
-use nalgebra::{Cholesky, Const};
-
+use crate::cholesky::Cholesky;
 use crate::joint_state::all_finite;
 use crate::{CoreError, Dynamics, Matrix, StepFault, Vector};
 
@@ -126,11 +125,8 @@ impl<D: Dynamics<N>, const N: usize> Dob<D, N> {
         if !all_finite(q) || !all_finite(qd) || !all_finite(tau_applied) {
             return Err(StepFault::NonFiniteInput);
         }
-        let inertia = self
-            .model
-            .inertia(q)
-            .cholesky()
-            .ok_or(StepFault::InertiaNotPositiveDefinite)?;
+        let inertia =
+            Cholesky::new(&self.model.inertia(q)).ok_or(StepFault::InertiaNotPositiveDefinite)?;
         let c = self.model.coriolis(q, qd);
         let g = self.model.gravity(q);
         self.advance_with(&inertia, &c, &g, qd, tau_applied)
@@ -140,7 +136,7 @@ impl<D: Dynamics<N>, const N: usize> Dob<D, N> {
     /// (the SMC-DOB evaluates them once for the law and the observer).
     pub(crate) fn advance_with(
         &mut self,
-        inertia: &Cholesky<f64, Const<N>>,
+        inertia: &Cholesky<N>,
         c: &Matrix<N>,
         g: &Vector<N>,
         qd: &Vector<N>,

@@ -34,6 +34,7 @@
 #[cfg(test)]
 extern crate std;
 
+mod cholesky;
 pub mod controller;
 pub mod delay_line;
 pub mod delay_profile;

@@ -18,6 +18,7 @@
 //! assert_eq!(out.d_hat, Some(Vector::<2>::zeros())); // d_hat(0) = 0
 //! ```
 
+use crate::cholesky::Cholesky;
 use crate::joint_state::all_finite;
 use crate::sliding_surface::SlidingSurface;
 use crate::{
@@ -119,7 +120,7 @@ impl<D: Dynamics<N>, const N: usize> Controller<N> for SmcDob<D, N> {
         let m = model.inertia(&state.q);
         let c = model.coriolis(&state.q, &state.qd);
         let g = model.gravity(&state.q);
-        let Some(inertia) = m.cholesky() else {
+        let Some(inertia) = Cholesky::new(&m) else {
             return self.faulted(&surface, d_hat, StepFault::InertiaNotPositiveDefinite);
         };
         // Eq. 14: tau = M q''_sr + C q'_sr + G - delta sgn(S) - d_hat.
