@@ -1,9 +1,9 @@
 //! A small Cholesky factorisation `M = L L^T` for the per-tick `M^-1 v` of the observer
 //! (eq. 12).
 //!
-//! Plain loops over a fixed-size matrix: about twice as fast as nalgebra's generic
-//! `Cholesky` for N = 6 on the control step (see `benches/control_step.rs`), with the same
-//! contract: `None` unless every pivot is a finite number > 0.
+//! Plain loops over a fixed-size matrix with stored reciprocal pivots, so the per-tick
+//! substitutions multiply instead of divide; same contract as nalgebra's `Cholesky`:
+//! `None` unless every pivot is a finite number > 0.
 
 use crate::{Matrix, Vector};
 
