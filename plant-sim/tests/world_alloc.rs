@@ -1,5 +1,6 @@
 //! The world models' per-step calls allocate nothing (a counting global allocator; this
-//! file is its own test binary so no other test's allocations are counted).
+//! file is its own test binary so no other test's allocations are counted, and the count
+//! is per thread so the test harness's own threads do not show up either).
 
 use plant_sim::{
     Contact, ForceSensor, ForceSensorParams, MasterArm, NeedleInsertion, NeedleParams, Surface,
@@ -7,16 +8,28 @@ use plant_sim::{
 };
 use rt_core::{MasterSample, TwoLinkArm, Vector};
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    // Const-initialised: touching it never allocates.
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    // `try_with`: during thread teardown the slot may be gone; those calls are not ours.
+    let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
 
 // SAFETY: forwards to the system allocator unchanged; only counts the calls.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         // SAFETY: same contract as the caller's.
         unsafe { System.alloc(layout) }
     }
@@ -25,7 +38,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         // SAFETY: same contract as the caller's.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -36,6 +49,14 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn world_steps_allocate_nothing() {
+    // The counter sees this thread's allocations (so a zero below means something).
+    let probe = allocations();
+    let v = std::hint::black_box(vec![1u8; 64]);
+    assert!(
+        allocations() > probe && v.len() == 64,
+        "the counting allocator is not in use"
+    );
+
     let arm = TwoLinkArm::PAPER;
     let surface =
         Surface::new(Vector::<2>::new(0.0, -0.27), Vector::<2>::new(0.0, 1.0)).expect("valid");
@@ -58,7 +79,7 @@ fn world_steps_allocate_nothing() {
     let mut checksum = 0.0;
     let mut peak_force = 0.0f64;
 
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     let mut feedback = Vector::<2>::zeros();
     for k in 0..2000 {
         let t = k as f64 * 1e-3;
@@ -73,7 +94,7 @@ fn world_steps_allocate_nothing() {
             sensor.measure(&contact_on_arm(&arm, &contacts[2], &sample.q, &sample.qd).force_n);
         checksum += rng.standard_normal() * 1e-9;
     }
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = allocations();
     assert!(checksum.is_finite());
     assert!(
         peak_force > 1.0,
