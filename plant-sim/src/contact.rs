@@ -334,6 +334,15 @@ pub struct Wall<const M: usize> {
 
 impl<const M: usize> Wall<M> {
     /// A wall on `surface` with force law `law` (checked with [`WallLaw::validate`]).
+    ///
+    /// ```
+    /// use plant_sim::contact::{Surface, Wall, WallLaw};
+    /// use rt_core::Vector;
+    /// let s = Surface::new(Vector::<2>::zeros(), Vector::<2>::new(0.0, 1.0)).unwrap();
+    /// assert!(Wall::new(s, WallLaw::SOFT_TISSUE_HUNT_CROSSLEY).is_ok());
+    /// let bad = WallLaw::KelvinVoigt { stiffness_n_per_m: -5.0, damping_ns_per_m: 0.0 };
+    /// assert!(Wall::new(s, bad).is_err());
+    /// ```
     pub fn new(surface: Surface<M>, law: WallLaw) -> Result<Self, WorldError> {
         law.validate()?;
         Ok(Self { surface, law })
@@ -564,6 +573,17 @@ impl<const M: usize> NeedleInsertion<M> {
     }
 
     /// Back to intact tissue (a fresh insertion site).
+    ///
+    /// ```
+    /// use plant_sim::contact::{Contact, NeedleInsertion, NeedleParams, NeedlePhase, Surface, TipState};
+    /// use rt_core::Vector;
+    /// let s = Surface::new(Vector::<2>::zeros(), Vector::<2>::new(0.0, 1.0)).unwrap();
+    /// let mut needle = NeedleInsertion::new(s, NeedleParams::SOFT_TISSUE).unwrap();
+    /// needle.commit(&TipState { p_m: Vector::<2>::new(0.0, -0.02), v_mps: Vector::<2>::zeros() });
+    /// assert_ne!(needle.phase(), NeedlePhase::Intact);
+    /// needle.reset();
+    /// assert_eq!(needle.phase(), NeedlePhase::Intact);
+    /// ```
     pub fn reset(&mut self) {
         self.phase = NeedlePhase::Intact;
     }
@@ -634,6 +654,17 @@ impl<const M: usize> Contact<M> for NeedleInsertion<M> {
 }
 
 /// One of the tissue models, chosen at run time (a scenario file), without a `Box`.
+///
+/// ```
+/// use plant_sim::contact::{Contact, Surface, TipState, TissueContact, Wall, WallLaw};
+/// use rt_core::Vector;
+/// let s = Surface::new(Vector::<2>::zeros(), Vector::<2>::new(0.0, 1.0)).unwrap();
+/// let tip = TipState { p_m: Vector::<2>::new(0.0, -0.01), v_mps: Vector::<2>::zeros() };
+/// let free: TissueContact<2> = TissueContact::Free;
+/// let wall = TissueContact::Wall(Wall::new(s, WallLaw::SOFT_TISSUE_KELVIN_VOIGT).unwrap());
+/// assert_eq!(free.force(&tip), Vector::<2>::zeros());
+/// assert!((wall.force(&tip)[1] - 5.0).abs() < 1e-9);
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum TissueContact<const M: usize> {
     /// No tissue: `F_e = 0`.

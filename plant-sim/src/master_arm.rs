@@ -122,6 +122,17 @@ where
 
     /// The same master with force-feedback scale `k_f` (finite; 1 = faithful, 0 = no
     /// feedback, -1 = the printed sign of eq. 1 read literally, see the module doc).
+    ///
+    /// ```
+    /// use plant_sim::master_arm::MasterArm;
+    /// use plant_sim::surgeon::{Surgeon, SurgeonGains};
+    /// use rt_core::{MasterSample, TwoLinkArm, Vector};
+    /// let q0 = Vector::<2>::new(0.3, 0.6);
+    /// let surgeon = Surgeon::new(SurgeonGains::DEFAULT, move |_t: f64| MasterSample::at_rest(q0)).unwrap();
+    /// let master = MasterArm::new(TwoLinkArm::PAPER, surgeon, q0).unwrap();
+    /// assert!(master.clone().with_feedback_scale(0.5).is_ok());
+    /// assert!(master.with_feedback_scale(f64::NAN).is_err());
+    /// ```
     pub fn with_feedback_scale(mut self, k_f: f64) -> Result<Self, WorldError> {
         if !k_f.is_finite() {
             return Err(WorldError::InvalidParameter {
@@ -158,9 +169,17 @@ where
         qd: &Vector<N>,
         f_n: &Vector<M>,
     ) -> Option<(Vector<N>, SurgeonTorque<N>)> {
-        let surgeon = self.surgeon.torque(&self.arm, t_s, q, qd);
+        // M, C, G evaluated once and shared by the surgeon's law (its model is the
+        // master's own) and the forward dynamics `M q'' = tau_h + w - C q' - G`.
+        let (m, c, g) = (
+            self.arm.inertia(q),
+            self.arm.coriolis(q, qd),
+            self.arm.gravity(q),
+        );
+        let surgeon = self.surgeon.torque_with_terms(&m, &c, &g, t_s, q, qd);
         let feedback = self.arm.joint_torque(q, f_n) * self.feedback_scale;
-        let qdd = self.arm.acceleration(q, qd, &(surgeon.tau_h + feedback))?;
+        let rhs = surgeon.tau_h + feedback - c * qd - g;
+        let qdd = m.cholesky()?.solve(&rhs);
         Some((qdd, surgeon))
     }
 
@@ -188,6 +207,23 @@ where
     /// Errors: `dt_s` not finite and > 0; a state that became non-finite or an inertia
     /// matrix that is not positive definite (the state is then left at the last good
     /// one).
+    ///
+    /// ```
+    /// use plant_sim::master_arm::MasterArm;
+    /// use plant_sim::surgeon::{Surgeon, SurgeonGains};
+    /// use rt_core::{MasterSample, TwoLinkArm, Vector};
+    /// let q0 = Vector::<2>::new(0.3, 0.6);
+    /// let surgeon = Surgeon::new(SurgeonGains::DEFAULT, move |_t: f64| MasterSample::at_rest(q0)).unwrap();
+    /// let mut master = MasterArm::new(TwoLinkArm::PAPER, surgeon, q0).unwrap();
+    /// // The tissue pushes the slave's tip down with 5 N; the surgeon's hand yields a bit.
+    /// let mut t = 0.0;
+    /// for _ in 0..2000 {
+    ///     master.step(t, 1e-3, &Vector::<2>::new(0.0, -5.0)).expect("finite");
+    ///     t += 1e-3;
+    /// }
+    /// let e = master.surgeon_output().e;
+    /// assert!(e[0] < -0.01 && e[0] > -0.05);
+    /// ```
     pub fn step(
         &mut self,
         t_s: f64,

@@ -30,7 +30,7 @@
 //! ```
 
 use crate::world_error::{WorldError, positive};
-use rt_core::{Dynamics, MasterSample, Switching, Vector};
+use rt_core::{Dynamics, MasterSample, Matrix, Switching, Vector};
 
 /// The surgeon's gains.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -139,6 +139,21 @@ impl<T: Fn(f64) -> MasterSample<N>, const N: usize> Surgeon<T, N> {
         q: &Vector<N>,
         qd: &Vector<N>,
     ) -> SurgeonTorque<N> {
+        let (m, c, g) = (model.inertia(q), model.coriolis(q, qd), model.gravity(q));
+        self.torque_with_terms(&m, &c, &g, t_s, q, qd)
+    }
+
+    /// [`Surgeon::torque`] with `M(q)`, `C(q, q')` and `G(q)` already evaluated (the
+    /// master arm shares them with its forward dynamics).
+    pub(crate) fn torque_with_terms(
+        &self,
+        m: &Matrix<N>,
+        c: &Matrix<N>,
+        g: &Vector<N>,
+        t_s: f64,
+        q: &Vector<N>,
+        qd: &Vector<N>,
+    ) -> SurgeonTorque<N> {
         let d = (self.desired)(t_s);
         let k = &self.gains.k_per_s;
         let e = q - d.q;
@@ -146,8 +161,8 @@ impl<T: Fn(f64) -> MasterSample<N>, const N: usize> Surgeon<T, N> {
         let s = ed + k.component_mul(&e);
         let qd_r = d.qd - k.component_mul(&e);
         let qdd_r = d.qdd - k.component_mul(&ed);
-        let tau_h = model.inertia(q) * qdd_r + model.coriolis(q, qd) * qd_r + model.gravity(q)
-            - self.gains.switching.apply_vector(&s) * self.gains.xi_nm;
+        let tau_h =
+            m * qdd_r + c * qd_r + g - self.gains.switching.apply_vector(&s) * self.gains.xi_nm;
         SurgeonTorque { tau_h, e, s }
     }
 }
