@@ -38,6 +38,18 @@ fn hold(_t: f64) -> MasterSample<2> {
     MasterSample::at_rest(Q_HOLD)
 }
 
+/// The master under test: 2 RK4 sub-steps of 1 ms per 2 ms tick (the dynamics here are
+/// below 5 Hz, so this is well resolved; it halves the debug-build test time).
+fn new_master<T: Fn(f64) -> MasterSample<2>>(
+    surgeon: Surgeon<T, 2>,
+    q0: Vector<2>,
+) -> MasterArm<TwoLinkArm, T, 2, 2> {
+    MasterArm::new(ARM, surgeon, q0)
+        .expect("valid")
+        .with_substeps(2)
+        .expect("in range")
+}
+
 /// Runs the master for `t_end_s` with a constant feedback force and calls `each` with
 /// (t at the end of the step, sample, e, S).
 fn run<T: Fn(f64) -> MasterSample<2>>(
@@ -62,7 +74,7 @@ fn tracks_the_desired_sine_without_feedback() {
         (Switching::Sign, 5e-4),
     ] {
         let surgeon = Surgeon::new(gains(switching), sine).expect("valid");
-        let mut master = MasterArm::new(ARM, surgeon, Vector::<2>::zeros()).expect("valid");
+        let mut master = new_master(surgeon, Vector::<2>::zeros());
         let mut worst_late = 0.0f64;
         let mut worst_early = 0.0f64;
         run(&mut master, Vector::<2>::zeros(), 8.0, |t, sample, e, _| {
@@ -91,7 +103,7 @@ fn tracks_the_desired_sine_without_feedback() {
 fn the_returned_acceleration_is_the_derivative_of_the_returned_velocity() {
     let surgeon =
         Surgeon::new(gains(Switching::Saturation { boundary: BOUNDARY }), sine).expect("valid");
-    let mut master = MasterArm::new(ARM, surgeon, Vector::<2>::zeros()).expect("valid");
+    let mut master = new_master(surgeon, Vector::<2>::zeros());
     let mut samples = Vec::new();
     run(
         &mut master,
@@ -129,7 +141,7 @@ fn a_feedback_force_below_xi_gives_the_predicted_small_deviation() {
     // Boundary layer: e -> D w / (xi K), to well under 1 %.
     let g = gains(Switching::Saturation { boundary: BOUNDARY });
     let surgeon = Surgeon::new(g, hold).expect("valid");
-    let mut master = MasterArm::new(ARM, surgeon, Q_HOLD).expect("valid");
+    let mut master = new_master(surgeon, Q_HOLD);
     let (mut e_end, mut s_end) = (Vector::<2>::zeros(), Vector::<2>::zeros());
     run(&mut master, force, 8.0, |_, _, e, s| {
         e_end = e;
@@ -152,15 +164,16 @@ fn a_feedback_force_below_xi_gives_the_predicted_small_deviation() {
 
     // Sign switching (the paper's analysis): the same force is rejected completely.
     let surgeon = Surgeon::new(gains(Switching::Sign), hold).expect("valid");
-    let mut master = MasterArm::new(ARM, surgeon, Q_HOLD).expect("valid");
+    let mut master = new_master(surgeon, Q_HOLD);
     let mut worst = 0.0f64;
     run(&mut master, force, 3.0, |t, _, e, _| {
         if t > 1.0 {
             worst = worst.max(e.amax());
         }
     });
+    // Chattering (it scales with the sub-step), 50 times below the boundary-layer value.
     assert!(
-        worst < 2e-4,
+        worst < 5e-4,
         "sgn surgeon deviates {worst} rad (boundary layer: {predicted})"
     );
 }
@@ -177,7 +190,7 @@ fn a_feedback_torque_above_xi_pushes_the_master_away() {
         Switching::Sign,
     ] {
         let surgeon = Surgeon::new(gains(switching), hold).expect("valid");
-        let mut master = MasterArm::new(ARM, surgeon, Q_HOLD).expect("valid");
+        let mut master = new_master(surgeon, Q_HOLD);
         let mut e_at = Vec::new();
         let mut s2_max = 0.0f64;
         run(&mut master, force, 3.0, |t, _, e, s| {
