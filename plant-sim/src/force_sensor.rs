@@ -16,6 +16,8 @@
 //! sample (no power-up transient). Because each output is a convex combination of clipped
 //! samples, the output never leaves the range either. The same seed gives the same
 //! sequence on every run.
+//! A non-finite true force (a diverged plant) gives NaN readings, and the filter stays NaN
+//! until [`ForceSensor::reset_filter`]: it is not hidden.
 //!
 //! ```
 //! use plant_sim::force_sensor::{ForceSensor, ForceSensorParams};
