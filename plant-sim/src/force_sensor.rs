@@ -16,7 +16,7 @@
 //! sample (no power-up transient). Because each output is a convex combination of clipped
 //! samples, the output never leaves the range either. The same seed gives the same
 //! sequence on every run.
-//! A non-finite true force (a diverged plant) gives NaN readings, and the filter stays NaN
+//! A non-finite true force (a diverged plant) gives NaN readings, and a filter stays NaN
 //! until [`ForceSensor::reset_filter`]: it is not hidden.
 //!
 //! ```
@@ -157,6 +157,9 @@ impl<const M: usize> ForceSensor<M> {
             let noise = p.noise_std_n[i] * self.rng.standard_normal();
             let raw = true_force_n[i] + p.bias_n[i] + noise;
             clipped[i] = raw.clamp(-p.range_n[i], p.range_n[i]);
+        }
+        if p.cutoff_hz.is_none() {
+            return clipped;
         }
         let y = match self.filtered {
             None => clipped,

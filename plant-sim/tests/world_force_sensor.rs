@@ -134,6 +134,23 @@ fn readings_saturate_at_the_range_with_and_without_the_filter() {
 }
 
 #[test]
+fn without_a_filter_readings_are_exact_and_nan_does_not_stick() {
+    let mut s = ForceSensor::new(params([0.25, 0.0], 0.0, None), T_S, 0).expect("valid");
+    assert_eq!(
+        s.measure(&Vector::<2>::new(1e-9, 3.0)),
+        Vector::<2>::new(1e-9 + 0.25, 3.0)
+    );
+    assert!(s.measure(&Vector::<2>::new(f64::NAN, 0.0))[0].is_nan());
+    assert_eq!(s.measure(&Vector::<2>::new(-7.0, 0.0))[0], -6.75);
+    // With a filter the NaN stays until the filter is reset.
+    let mut f = ForceSensor::new(params([0.0, 0.0], 0.0, Some(10.0)), T_S, 0).expect("valid");
+    f.measure(&Vector::<2>::new(f64::NAN, 0.0));
+    assert!(f.measure(&Vector::<2>::new(1.0, 0.0))[0].is_nan());
+    f.reset_filter();
+    assert_eq!(f.measure(&Vector::<2>::new(1.0, 0.0))[0], 1.0);
+}
+
+#[test]
 fn same_seed_same_readings_other_seed_other_readings() {
     let run = |seed| {
         let mut s =
