@@ -4,6 +4,7 @@
 //! modules hold the time, threads, files and processes that the pure core must not.
 
 pub mod cli;
+pub mod executor;
 pub mod latency;
 pub mod plot;
 pub mod sim;

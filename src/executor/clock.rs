@@ -1,0 +1,53 @@
+//! The one clock of the executor: `CLOCK_MONOTONIC` in i64 nanoseconds, and the
+//! absolute-deadline sleep that cyclictest uses.
+//!
+//! Sleeping until an *absolute* deadline (`TIMER_ABSTIME`) instead of for a relative
+//! interval is what keeps a periodic loop on its grid: the time spent computing, and the
+//! wake-up latency of the previous cycle, do not shift the next deadline.
+//!
+//! ```
+//! use teleop::executor::clock;
+//!
+//! let t0 = clock::now_ns();
+//! clock::sleep_until_ns(t0 + 200_000); // 200 µs from t0
+//! assert!(clock::now_ns() >= t0 + 200_000);
+//! ```
+
+/// `CLOCK_MONOTONIC` now, in nanoseconds. Through the vDSO on Linux: no system call, no
+/// allocation, safe on the real-time thread.
+pub fn now_ns() -> i64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec; CLOCK_MONOTONIC always exists on Linux.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    debug_assert_eq!(rc, 0, "clock_gettime(CLOCK_MONOTONIC) cannot fail on Linux");
+    ts.tv_sec * 1_000_000_000 + ts.tv_nsec
+}
+
+/// Sleeps until `CLOCK_MONOTONIC` reaches `deadline_ns` (`clock_nanosleep` with
+/// `TIMER_ABSTIME`). Returns at once if the deadline has passed. An interrupting signal
+/// (`EINTR`) just sleeps again to the same absolute deadline, so a Ctrl-C never shortens a
+/// period; the caller checks its stop flag once per cycle.
+pub fn sleep_until_ns(deadline_ns: i64) {
+    let ts = libc::timespec {
+        tv_sec: deadline_ns.div_euclid(1_000_000_000),
+        tv_nsec: deadline_ns.rem_euclid(1_000_000_000),
+    };
+    loop {
+        // SAFETY: `ts` is a valid normalised timespec; the remainder pointer may be null
+        // with TIMER_ABSTIME.
+        let rc = unsafe {
+            libc::clock_nanosleep(
+                libc::CLOCK_MONOTONIC,
+                libc::TIMER_ABSTIME,
+                &ts,
+                std::ptr::null_mut(),
+            )
+        };
+        if rc != libc::EINTR {
+            return;
+        }
+    }
+}

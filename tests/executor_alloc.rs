@@ -1,0 +1,157 @@
+//! The steady-state cycle allocates nothing: the loop's own bookkeeping (three histogram
+//! records, the overrun event push), a telemetry push, out-of-range histogram records
+//! and an overrun with skipped periods, all counted by a per-thread counting allocator.
+//!
+//! Its own test binary: the global allocator below counts for this file only.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use teleop::executor::{
+    CycleControl, CycleHistogram, Executor, ExecutorConfig, TelemetryQueue, clock,
+};
+
+struct CountingAllocator;
+
+thread_local! {
+    // const-initialised, no destructor: touching it from inside the allocator is safe.
+    static ALLOCATIONS_ON_THIS_THREAD: Cell<u64> = const { Cell::new(0) };
+}
+
+fn count_one() {
+    let _ = ALLOCATIONS_ON_THIS_THREAD.try_with(|c| c.set(c.get() + 1));
+}
+
+// SAFETY: forwards to the system allocator; counting has no effect on the memory.
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count_one();
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        count_one();
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count_one();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        count_one();
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: CountingAllocator = CountingAllocator;
+
+fn allocations_on_this_thread() -> u64 {
+    ALLOCATIONS_ON_THIS_THREAD.with(Cell::get)
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Sample {
+    cycle: u64,
+    lateness_ns: i64,
+    torque: [f64; 2],
+}
+
+#[test]
+fn steady_state_cycles_allocate_nothing_on_the_rt_thread() {
+    const CYCLES: u64 = 1_000;
+    const FIRST_COUNTED: u64 = 100;
+    const SLOW_CYCLE: u64 = 300;
+
+    let mut queue: Box<TelemetryQueue<Sample, 64>> = Box::new(TelemetryQueue::new());
+    let mut extra = CycleHistogram::new(1_000_000).expect("valid bound");
+    let mut before = None;
+    let mut after = None;
+    let mut step_ran_on_rt_thread = true;
+    let rt_thread_name = std::sync::Mutex::new(String::new());
+    let received = AtomicU64::new(0);
+
+    let cfg = ExecutorConfig {
+        cycles: Some(CYCLES),
+        print_warnings: false,
+        ..ExecutorConfig::new(2_000)
+    };
+    let report = Executor::new(cfg)
+        .expect("valid config")
+        .run_with_telemetry(
+            &mut queue,
+            |s: Sample| {
+                let intact = s.cycle < CYCLES && s.lateness_ns >= 0 && s.torque == [0.1, -0.2];
+                received.fetch_add(u64::from(intact), Ordering::Relaxed);
+            },
+            |cycle, tx| {
+                if cycle.cycle == 0 {
+                    // Before counting starts: allowed to allocate.
+                    *rt_thread_name.lock().expect("not poisoned") =
+                        std::thread::current().name().unwrap_or("").to_string();
+                }
+                if cycle.cycle == FIRST_COUNTED {
+                    before = Some(allocations_on_this_thread());
+                }
+                if cycle.cycle == CYCLES - 1 {
+                    after = Some(allocations_on_this_thread());
+                }
+                if cycle.cycle >= FIRST_COUNTED
+                    && std::thread::current().name() != Some("teleop-rt")
+                {
+                    step_ran_on_rt_thread = false;
+                }
+                // Out-of-range values exercise the clamping path.
+                extra.record(500_000);
+                extra.record(-1);
+                extra.record(i64::MAX);
+                let _ = tx.push(Sample {
+                    cycle: cycle.cycle,
+                    lateness_ns: cycle.lateness_ns(),
+                    torque: [0.1, -0.2],
+                });
+                if cycle.cycle == SLOW_CYCLE {
+                    // An overrun: the loop skips periods and enqueues an overrun event.
+                    clock::sleep_until_ns(cycle.deadline_ns + 5 * cycle.period_ns / 2);
+                }
+                CycleControl::Continue
+            },
+        )
+        .expect("the run completes");
+
+    assert_eq!(
+        rt_thread_name.lock().expect("not poisoned").as_str(),
+        "teleop-rt"
+    );
+    assert!(step_ran_on_rt_thread);
+    let (before, after) = (
+        before.expect("cycle 100 ran"),
+        after.expect("last cycle ran"),
+    );
+    assert_eq!(
+        after - before,
+        0,
+        "the RT thread allocated {} times between cycle {FIRST_COUNTED} and {}",
+        after - before,
+        CYCLES - 1
+    );
+    assert_eq!(report.cycles, CYCLES);
+    assert!(report.overruns >= 1, "the slow cycle overran");
+    assert_eq!(extra.clamped_low(), CYCLES);
+    assert_eq!(extra.clamped_high(), CYCLES);
+    assert_eq!(
+        received.load(Ordering::Relaxed) + report.telemetry_lost,
+        CYCLES,
+        "received {} lost {}",
+        received.load(Ordering::Relaxed),
+        report.telemetry_lost
+    );
+}
+
+#[test]
+fn the_counter_sees_allocations_so_a_zero_above_means_something() {
+    let before = allocations_on_this_thread();
+    let v = std::hint::black_box(vec![1u8; 16]);
+    drop(v);
+    assert!(allocations_on_this_thread() - before >= 2);
+}

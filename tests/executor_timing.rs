@@ -1,0 +1,249 @@
+//! Periodic timing behaviour (not performance): overrun accounting, period skipping,
+//! the deadline grid, limits, stop, escalation. Slow rates (100-200 Hz) keep these
+//! robust on a loaded 2-core machine.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Duration;
+
+use teleop::executor::{
+    CycleControl, CycleInfo, Executor, ExecutorConfig, ExecutorError, OverrunPolicy, StopReason,
+    clock,
+};
+
+fn quiet(rate_hz: u32) -> ExecutorConfig {
+    ExecutorConfig {
+        print_warnings: false,
+        // SCHED_FIFO where allowed (it is as root), a warned fallback elsewhere.
+        priority: Some(50),
+        ..ExecutorConfig::new(rate_hz)
+    }
+}
+
+#[test]
+fn a_slow_cycle_is_one_overrun_that_skips_whole_periods_and_stays_on_the_grid() {
+    const CYCLES: usize = 30;
+    const SLOW: u64 = 10;
+    let mut seen: Vec<CycleInfo> = Vec::with_capacity(CYCLES);
+    let mut slow_end_ns = 0;
+    let report = Executor::new(ExecutorConfig {
+        cycles: Some(CYCLES as u64),
+        ..quiet(100)
+    })
+    .expect("valid config")
+    .run(|c| {
+        seen.push(*c);
+        if c.cycle == SLOW {
+            // 2.5 periods after this cycle's deadline: the next two deadlines are missed.
+            clock::sleep_until_ns(c.deadline_ns + 5 * c.period_ns / 2);
+            slow_end_ns = clock::now_ns();
+        }
+        CycleControl::Continue
+    })
+    .expect("the run completes");
+
+    let period = report.period_ns;
+    assert_eq!(period, 10_000_000);
+    assert_eq!(report.cycles, CYCLES as u64);
+    assert_eq!(seen.len(), CYCLES);
+    for (i, c) in seen.iter().enumerate() {
+        assert_eq!(c.cycle, i as u64);
+        assert_eq!(c.start_ns, report.start_ns);
+        assert_eq!(
+            c.deadline_ns,
+            report.start_ns + c.slot as i64 * period,
+            "cycle {i} is off the grid"
+        );
+        assert!(
+            c.now_ns >= c.deadline_ns,
+            "cycle {i} woke before its deadline"
+        );
+    }
+    assert_eq!(seen[0].slot, 0);
+    let slow = SLOW as usize;
+    assert_eq!(
+        seen[slow + 1].slot,
+        seen[slow].slot + 3,
+        "2.5 periods of work skip exactly 2 periods"
+    );
+    assert!(
+        seen[slow + 1].deadline_ns > slow_end_ns,
+        "no catch-up: the next deadline is in the future when the slow cycle ends"
+    );
+
+    // The report agrees with what the step saw (also if the machine added an overrun).
+    let gaps: Vec<u64> = seen.windows(2).map(|w| w[1].slot - w[0].slot).collect();
+    let skipped: u64 = gaps.iter().map(|g| g - 1).sum::<u64>();
+    let overruns = gaps.iter().filter(|&&g| g > 1).count() as u64;
+    assert_eq!(report.skipped_periods, skipped);
+    assert_eq!(report.overruns, overruns);
+    assert!(report.overruns >= 1 && report.skipped_periods >= 2);
+    assert_eq!(report.wakeup.len(), CYCLES as u64);
+    assert_eq!(report.compute.len(), CYCLES as u64);
+    assert_eq!(report.period.len(), CYCLES as u64 - 1);
+    assert!(report.compute.max_ns().expect("not empty") >= 15_000_000);
+    assert_eq!(report.stop, StopReason::CycleLimit);
+}
+
+#[test]
+fn a_duration_covers_that_many_grid_slots() {
+    let report = Executor::new(ExecutorConfig {
+        duration: Some(Duration::from_millis(100)),
+        ..quiet(200)
+    })
+    .expect("valid config")
+    .run(|_| CycleControl::Continue)
+    .expect("the run completes");
+    assert_eq!(report.stop, StopReason::Duration);
+    assert_eq!(report.cycles + report.skipped_periods, 20);
+}
+
+#[test]
+fn the_step_and_the_stop_flag_end_the_run() {
+    let report = Executor::new(quiet(1_000))
+        .expect("valid config")
+        .run(|c| {
+            if c.cycle == 4 {
+                CycleControl::Stop
+            } else {
+                CycleControl::Continue
+            }
+        })
+        .expect("the run completes");
+    assert_eq!(report.stop, StopReason::StepStopped);
+    assert_eq!(report.cycles, 5);
+
+    let executor = Executor::new(quiet(1_000)).expect("valid config");
+    let stop = executor.stop_flag();
+    let stopper = std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(30));
+        stop.store(true, Ordering::Relaxed);
+    });
+    let report = executor
+        .run(|_| CycleControl::Continue)
+        .expect("the run completes");
+    stopper.join().expect("stopper thread");
+    assert_eq!(report.stop, StopReason::StopFlag);
+    assert!(report.cycles >= 1);
+}
+
+#[test]
+fn too_many_misses_escalate_to_the_safe_state_handler_once_and_stop() {
+    let handler_calls = Arc::new(AtomicU64::new(0));
+    let calls = Arc::clone(&handler_calls);
+    let mut steps = 0u64;
+    let report = Executor::new(ExecutorConfig {
+        overrun: OverrunPolicy::Escalate {
+            max_misses: 2,
+            window_cycles: 50,
+        },
+        cycles: Some(100),
+        ..quiet(200)
+    })
+    .expect("valid config")
+    .on_safe_state(move |_e| {
+        calls.fetch_add(1, Ordering::SeqCst);
+    })
+    .run(|c| {
+        steps += 1;
+        if c.cycle >= 5 {
+            // Every cycle from 5 on misses at least one deadline.
+            clock::sleep_until_ns(c.deadline_ns + 3 * c.period_ns / 2);
+        }
+        CycleControl::Continue
+    })
+    .expect("the run completes");
+
+    let escalation = report.escalation().expect("the run escalated");
+    assert_eq!(handler_calls.load(Ordering::SeqCst), 1);
+    assert!(
+        (5..=7).contains(&escalation.cycle),
+        "escalated at cycle {}",
+        escalation.cycle
+    );
+    assert_eq!(report.cycles, escalation.cycle + 1);
+    assert_eq!(steps, report.cycles, "no step runs after the escalation");
+    assert!(escalation.missed_total >= 3);
+}
+
+#[test]
+fn escalation_without_a_safe_state_handler_is_a_config_error() {
+    let err = Executor::new(ExecutorConfig {
+        overrun: OverrunPolicy::Escalate {
+            max_misses: 1,
+            window_cycles: 10,
+        },
+        cycles: Some(1),
+        ..quiet(100)
+    })
+    .expect("valid config")
+    .run(|_| CycleControl::Continue)
+    .expect_err("no handler");
+    assert!(matches!(
+        err,
+        ExecutorError::Config {
+            field: "overrun",
+            ..
+        }
+    ));
+    assert_eq!(err.exit_code(), 2);
+}
+
+#[test]
+fn invalid_configs_name_the_field_the_value_and_the_range() {
+    let cases = [
+        (ExecutorConfig::new(0), "rate_hz"),
+        (
+            ExecutorConfig {
+                priority: Some(0),
+                ..ExecutorConfig::new(1_000)
+            },
+            "priority",
+        ),
+        (
+            ExecutorConfig {
+                cpu: Some(4096),
+                ..ExecutorConfig::new(1_000)
+            },
+            "cpu",
+        ),
+        (
+            ExecutorConfig {
+                require_rt: true,
+                ..ExecutorConfig::new(1_000)
+            },
+            "require_rt",
+        ),
+        (
+            ExecutorConfig {
+                cycles: Some(0),
+                ..ExecutorConfig::new(1_000)
+            },
+            "cycles",
+        ),
+    ];
+    for (cfg, field) in cases {
+        let err = Executor::new(cfg).err().expect("invalid");
+        let text = err.to_string();
+        assert!(
+            text.starts_with(&format!("invalid {field} = ")) && text.contains("allowed is"),
+            "{text}"
+        );
+    }
+}
+
+#[test]
+fn a_panicking_step_is_reported_not_propagated() {
+    let err = Executor::new(ExecutorConfig {
+        cycles: Some(10),
+        ..quiet(1_000)
+    })
+    .expect("valid config")
+    .run(|c| {
+        assert!(c.cycle < 3, "boom at cycle {}", c.cycle);
+        CycleControl::Continue
+    })
+    .expect_err("the step panicked");
+    assert!(matches!(err, ExecutorError::StepPanicked(ref m) if m.contains("boom at cycle 3")));
+    assert_eq!(err.exit_code(), 1);
+}
