@@ -163,6 +163,9 @@ fn config_from_args(args: &LatencyArgs) -> Result<ExecutorConfig, String> {
         cpu_dma_latency_us: (!args.no_dma_latency).then_some(0),
         duration: Some(Duration::from_secs_f64(args.duration)),
         histogram_max_ns: args.histogram_max_us * 1_000,
+        // Nothing to drain but overrun notices: wake the monitor thread rarely, so it
+        // disturbs the measurement as little as possible.
+        drain_interval: Duration::from_millis(50),
         ..ExecutorConfig::new(args.rate_hz)
     };
     cfg.validate().map_err(|e| match e {

@@ -14,9 +14,10 @@
 //!    ([`clock`]), exactly like cyclictest, and skips whole missed periods after an
 //!    overrun ([`overrun`]). Per cycle it allocates nothing, locks nothing and makes no
 //!    system call but the sleep.
-//! 4. A non-real-time monitor thread drains the executor's events (throttled overrun
-//!    warnings) and, with [`Executor::run_with_telemetry`], the step's own telemetry
-//!    through a lock-free SPSC queue ([`telemetry`]).
+//! 4. A non-real-time monitor thread (kept off the real-time CPU when one is set) drains
+//!    the executor's events (throttled overrun warnings) and, with
+//!    [`Executor::run_with_telemetry`], the step's own telemetry through a lock-free SPSC
+//!    queue ([`telemetry`]).
 //! 5. The run ends on a cycle/duration limit, the step's [`CycleControl::Stop`], the
 //!    [`stop flag`](Executor::stop_flag), SIGINT/SIGTERM ([`shutdown`]) or an overrun
 //!    escalation, and returns an [`ExecutorReport`] with the statistics of the cycles
@@ -236,6 +237,9 @@ impl Executor {
             let monitor = thread::Builder::new()
                 .name("teleop-monitor".to_string())
                 .spawn_scoped(scope, || {
+                    if let Some(cpu) = cfg.cpu {
+                        rt_setup::keep_off_cpu(cpu);
+                    }
                     let mut monitor = Monitor::new(warn_interval, cfg.print_warnings);
                     loop {
                         let done = rt_done.load(Ordering::Acquire);

@@ -337,6 +337,28 @@ pub(crate) fn apply(ops: &dyn SchedulerOps, plan: RtPlan) -> (RtStatus, Option<F
     (status, dma)
 }
 
+/// Best effort: lets the calling (non-real-time) thread run on every allowed CPU except
+/// `cpu`, so that helper threads do not share the real-time thread's CPU. Does nothing
+/// when `cpu` is the only allowed CPU or the call is refused.
+pub(crate) fn keep_off_cpu(cpu: usize) {
+    let others: Vec<usize> = super::config::allowed_cpus()
+        .into_iter()
+        .filter(|&c| c != cpu)
+        .collect();
+    if others.is_empty() {
+        return;
+    }
+    // SAFETY: cpu_set_t is plain data; every index comes from sched_getaffinity and is
+    // below CPU_SETSIZE; pid 0 is the calling thread.
+    unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        for c in others {
+            libc::CPU_SET(c, &mut set);
+        }
+        let _ = libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set);
+    }
+}
+
 /// Touches `bytes` of stack below the caller so that those pages are mapped before the
 /// first cycle (the mlockall of the whole stack does the same when it is granted; this
 /// also covers the fallback).
