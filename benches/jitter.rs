@@ -15,8 +15,8 @@
 use std::f64::consts::TAU;
 
 use rt_core::{
-    Controller, DelayLine, Dynamics, JointState, MasterSample, Matrix, SmcDob, SmcGains,
-    Switching, TorqueLimit, TwoLinkArm, Vector,
+    Controller, DelayLine, Dynamics, JointState, MasterSample, Matrix, SmcDob, SmcGains, Switching,
+    TorqueLimit, TwoLinkArm, Vector,
 };
 use teleop::executor::{
     CycleControl, CycleHistogram, Executor, ExecutorConfig, ExecutorReport, TelemetryQueue,
