@@ -93,13 +93,29 @@ impl Executor {
         cfg.validate()?;
         let histogram = || CycleHistogram::new(cfg.histogram_max_ns);
         let histograms = Box::new([histogram()?, histogram()?, histogram()?]);
+        let mut events: Box<TelemetryQueue<ExecutorEvent, EVENT_QUEUE_SLOTS>> = Box::default();
+        {
+            // Write every slot once, so the first overrun notice does not page-fault even
+            // when mlockall is refused.
+            let (mut tx, mut rx) = events.split();
+            let touch = ExecutorEvent::Overrun {
+                cycle: 0,
+                lateness_ns: 0,
+                compute_ns: 0,
+                missed: 0,
+            };
+            for _ in 0..EVENT_QUEUE_SLOTS {
+                let _ = tx.push(touch);
+                let _ = rx.pop();
+            }
+        }
         Ok(Self {
             cfg,
             ops: Box::new(LinuxScheduler),
             stop: Arc::new(AtomicBool::new(false)),
             safe_state: None,
             histograms,
-            events: Box::new(TelemetryQueue::new()),
+            events,
         })
     }
 
