@@ -252,7 +252,9 @@ impl<const N: usize> Brake<N> {
                         cause: BrakeCause::PowerOn,
                         ..
                     } => true,
-                    BrakeState::Engaged { .. } => self.config.release == BrakeRelease::OnFreshTorque,
+                    BrakeState::Engaged { .. } => {
+                        self.config.release == BrakeRelease::OnFreshTorque
+                    }
                 };
                 if releases {
                     self.state = BrakeState::Released;
@@ -367,7 +369,9 @@ impl<const N: usize> Brake<N> {
         let qdd = self.acceleration(model, q, qd, generalized_force)?;
         let need = model.inertia(q) * qdd + model.coriolis(q, qd) * qd + model.gravity(q)
             - generalized_force;
-        Some(Vector::from_fn(|i, _| if self.locked[i] { need[i] } else { 0.0 }))
+        Some(Vector::from_fn(
+            |i, _| if self.locked[i] { need[i] } else { 0.0 },
+        ))
     }
 
     /// Between integration steps: locks the slipping joints slower than

@@ -41,6 +41,7 @@ pub mod dob;
 pub mod dynamics;
 pub mod error;
 pub mod joint_state;
+pub mod safety;
 mod sliding_surface;
 pub mod smc;
 pub mod smc_dob;

@@ -28,7 +28,8 @@ pub struct SafetyConfigError {
 }
 
 impl SafetyConfigError {
-    pub(crate) const fn new(parameter: &'static str, value: f64, allowed: &'static str) -> Self {
+    /// An error for a scalar parameter.
+    pub const fn new(parameter: &'static str, value: f64, allowed: &'static str) -> Self {
         Self {
             parameter,
             joint: None,
@@ -37,7 +38,8 @@ impl SafetyConfigError {
         }
     }
 
-    pub(crate) const fn joint(
+    /// An error for one joint of a per-joint parameter.
+    pub const fn joint(
         parameter: &'static str,
         joint: usize,
         value: f64,

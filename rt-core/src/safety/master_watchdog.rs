@@ -259,11 +259,7 @@ impl<const N: usize> MasterWatchdog<N> {
             ));
         }
         if !(all_finite(&initial.qd) && all_finite(&initial.qdd)) {
-            return Err(SafetyConfigError::new(
-                "initial.qd/qdd",
-                f64::NAN,
-                "finite",
-            ));
+            return Err(SafetyConfigError::new("initial.qd/qdd", f64::NAN, "finite"));
         }
         Ok(Self {
             config,

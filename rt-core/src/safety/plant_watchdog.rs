@@ -140,7 +140,11 @@ impl<const N: usize> PlantWatchdog<N> {
 
     /// One control period at `now_ns`; `fresh` is the state that arrived in it (already
     /// validated), if any. A state not newer than the last one counts as missing.
-    pub fn update(&mut self, now_ns: i64, fresh: Option<&Stamped<JointState<N>>>) -> PlantOutput<N> {
+    pub fn update(
+        &mut self,
+        now_ns: i64,
+        fresh: Option<&Stamped<JointState<N>>>,
+    ) -> PlantOutput<N> {
         let fresh = fresh.filter(|s| self.last.is_none_or(|l| s.t_ns > l.t_ns));
         if let Some(s) = fresh {
             self.last = Some(*s);

@@ -401,7 +401,10 @@ impl<const N: usize> MasterGuard<N> {
     /// A guard with no sample seen yet. `future_tolerance_ns >= 0` is how far ahead of the
     /// receiver's clock a send stamp may be (clock granularity; on one machine all
     /// processes share CLOCK_MONOTONIC, so a small value).
-    pub fn new(limits: SampleLimits<N>, future_tolerance_ns: i64) -> Result<Self, SafetyConfigError> {
+    pub fn new(
+        limits: SampleLimits<N>,
+        future_tolerance_ns: i64,
+    ) -> Result<Self, SafetyConfigError> {
         limits.validate()?;
         Ok(Self {
             limits,
@@ -451,7 +454,10 @@ pub struct SlaveStateGuard<const N: usize> {
 
 impl<const N: usize> SlaveStateGuard<N> {
     /// A guard with no sample seen yet; see [`MasterGuard::new`].
-    pub fn new(limits: SampleLimits<N>, future_tolerance_ns: i64) -> Result<Self, SafetyConfigError> {
+    pub fn new(
+        limits: SampleLimits<N>,
+        future_tolerance_ns: i64,
+    ) -> Result<Self, SafetyConfigError> {
         limits.validate()?;
         Ok(Self {
             limits,
@@ -503,7 +509,10 @@ pub struct TorqueCommandGuard<const N: usize> {
 
 impl<const N: usize> TorqueCommandGuard<N> {
     /// A guard with no command seen yet; see [`MasterGuard::new`].
-    pub fn new(limits: SampleLimits<N>, future_tolerance_ns: i64) -> Result<Self, SafetyConfigError> {
+    pub fn new(
+        limits: SampleLimits<N>,
+        future_tolerance_ns: i64,
+    ) -> Result<Self, SafetyConfigError> {
         limits.validate()?;
         Ok(Self {
             limits,
