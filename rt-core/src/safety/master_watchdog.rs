@@ -15,6 +15,10 @@
 //!    └──────────────────── Resuming ◄───────────────────────────────────┘
 //! ```
 //!
+//! - **Live**: the delayed sample; if it is older than the time it represents (a late or
+//!   missing sample, or a view between two stamps), carried forward along its own `q'`
+//!   and `q''` by its age, so a short gap does not freeze the position under a non-zero
+//!   velocity. That age is at most `hold_timeout_ns`.
 //! - **Stale view**: the delayed sample is older than `hold_timeout_ns` at the time it is
 //!   meant to represent, `(now - T) - t_stamp > hold_timeout_ns` (or it is not finite).
 //!   With a dead master at `t_d` this fires at `now = t_d + T + hold_timeout_ns`: the
@@ -22,9 +26,12 @@
 //!   the middle of the delay line (a stall that already ended) is caught the same way when
 //!   the view reaches it.
 //! - **Holding**: starts from the last output `(q0, v0, a0)`. The velocity ramps to zero
-//!   over `ramp_ns` as a cubic Hermite (`v(0) = v0`, `v'(0) = a0`, `v = v' = 0` at the end),
-//!   and the position is its exact integral, so `q, q', q''` stay continuous. It ends at
-//!   rest at `q0 + v0 Tr / 2 + a0 Tr^2 / 12`: size the joint limits with that margin.
+//!   over `ramp_ns = Tr` as a quintic Hermite (`v(0) = v0`, `v'(0) = a0`, `v''(0) = 0`;
+//!   `v = v' = v'' = 0` at the end), and the position is its exact integral, so `q, q',
+//!   q''` stay continuous and so does the jerk, which the torque's rate of change follows
+//!   through the law's `M q''_sr` term. The peak added jerk is about `5.8 |v0| / Tr^2`: a
+//!   longer ramp is gentler. It ends at rest at `q0 + Tr v0 / 2 + Tr^2 a0 / 10`: size the
+//!   joint limits with that margin.
 //! - **SafeStop**: after `stop_timeout_ns` in Holding. The reference stays the held one; the
 //!   shell switches to [`SafeStop`](crate::safety::SafeStop) (position hold with damping).
 //! - **Resuming**: from Holding or SafeStop, when the view is fresh again *and* the link is
@@ -32,10 +39,15 @@
 //!   trajectory `h` to the live reference `l` with the quintic smoothstep
 //!   `w(s) = 10 s^3 - 15 s^4 + 6 s^5` (`w, w', w''` are 0 at `s = 0` and `1, 0, 0` at
 //!   `s = 1`): `r = h + w (l - h)`, `r' = h' + w (l' - h') + w_t (l - h)`,
-//!   `r'' = h'' + w (l'' - h'') + 2 w_t (l' - h') + w_tt (l - h)`. The blend lasts
-//!   `max(blend_ns, 1.875 |l - h|_inf / blend_speed_radps)`, so a large offset is closed no
-//!   faster than `blend_speed_radps` on top of the master's own motion (1.875 is the peak
-//!   of `w'`). Then Live.
+//!   `r'' = h'' + w (l'' - h'') + 2 w_t (l' - h') + w_tt (l - h)`. The blend's duration
+//!   `Tb` is chosen at its start from the position offset `dq = |l - h|_inf` and the
+//!   velocity offset `dv = |l' - h'|_inf`: at least `blend_ns`; at least
+//!   `1.875 dq / blend_speed_radps`, so the blend adds no more than `blend_speed_radps` to
+//!   the velocity; and at least the root of `a Tb^2 = 3.75 dv Tb + 5.774 dq` with
+//!   `a = blend_accel_radps2`, so it adds no more than `a` to the acceleration (1.875,
+//!   5.774 and 3.75 are the peaks of `w'`, `w''` and `2 w'`). The acceleration bound is
+//!   what keeps the torque smooth: the law's `M q''_sr` term (eq. 14) passes the
+//!   reference's acceleration, and its rate of change, straight to the torque. Then Live.
 //!
 //! Each transition is returned with its timestamp ([`MasterTransition`]). At most one per
 //! tick.
@@ -58,8 +70,10 @@
 use crate::safety::{SafetyConfigError, error::require_positive_ns};
 use crate::{MasterSample, Stamped, Vector};
 
-/// Peak of the quintic smoothstep's derivative `w'(s)`, at `s = 1/2`.
-const SMOOTHSTEP_PEAK_SLOPE: f64 = 1.875;
+/// Peak of the quintic smoothstep's `|w'(s)|`, at `s = 1/2`.
+const PEAK_W1: f64 = 1.875;
+/// Peak of `|w''(s)|`, `10 / sqrt(3)`, at `s = 1/2 -+ sqrt(3)/6`.
+const PEAK_W2: f64 = 5.773_502_691_896_258;
 
 /// Timeouts and shaping times of the master watchdog, ns.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -74,19 +88,24 @@ pub struct MasterWatchdogConfig {
     pub ramp_ns: i64,
     /// Shortest duration of the blend back to the live reference (> 0).
     pub blend_ns: i64,
-    /// Fastest rate the blend closes the held-to-live offset at, rad/s (> 0; `+inf` =
-    /// always `blend_ns`).
+    /// Most velocity the blend adds on top of the master's, rad/s (> 0; `+inf` = no
+    /// bound).
     pub blend_speed_radps: f64,
+    /// Most acceleration the blend adds on top of the master's, rad/s^2 (> 0; `+inf` = no
+    /// bound).
+    pub blend_accel_radps2: f64,
 }
 
 impl MasterWatchdogConfig {
-    /// 50 ms hold timeout, 500 ms to safe stop, 200 ms ramp, 200 ms blend, 0.5 rad/s.
+    /// 50 ms hold timeout, 500 ms to safe stop, 200 ms ramp, blend of at least 200 ms
+    /// adding at most 0.5 rad/s and 1 rad/s^2.
     pub const DEFAULT: Self = Self {
         hold_timeout_ns: 50_000_000,
         stop_timeout_ns: 500_000_000,
         ramp_ns: 200_000_000,
         blend_ns: 200_000_000,
         blend_speed_radps: 0.5,
+        blend_accel_radps2: 1.0,
     };
 
     /// Checks every field's range; the error names the field and value.
@@ -100,7 +119,15 @@ impl MasterWatchdogConfig {
             return Err(SafetyConfigError::new(
                 "blend_speed_radps",
                 v,
-                "> 0 rad/s (+inf = fixed blend_ns)",
+                "> 0 rad/s (+inf = no bound)",
+            ));
+        }
+        let a = self.blend_accel_radps2;
+        if a.is_nan() || a <= 0.0 {
+            return Err(SafetyConfigError::new(
+                "blend_accel_radps2",
+                a,
+                "> 0 rad/s^2 (+inf = no bound)",
             ));
         }
         Ok(())
@@ -170,24 +197,27 @@ struct HoldRamp<const N: usize> {
 }
 
 impl<const N: usize> HoldRamp<N> {
-    /// Cubic Hermite velocity `v = v0 h00(s) + Tr a0 h10(s)` and its exact integral and
-    /// derivative, `s = (t - t0) / Tr` clamped to `[0, 1]`.
+    /// Quintic Hermite velocity `v = v0 H0(s) + Tr a0 H1(s)` (`H0`: 1 at 0, `H1`: slope 1 at
+    /// 0; both with zero second derivative at 0 and zero value, slope and second
+    /// derivative at 1), its exact integral and derivative; `s = (t - t0) / Tr` clamped
+    /// to `[0, 1]`.
     fn at(&self, t_ns: i64) -> MasterSample<N> {
         let tr = self.tr_s;
         let s = (seconds(t_ns.saturating_sub(self.t0_ns)) / tr).clamp(0.0, 1.0);
-        let (s2, s3) = (s * s, s * s * s);
-        let s4 = s2 * s2;
+        let s2 = s * s;
+        let (s3, s4) = (s2 * s, s2 * s2);
+        let (s5, s6) = (s4 * s, s4 * s2);
         let (v0, a0) = (&self.start.qd, &self.start.qdd);
-        let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
-        let h10 = s3 - 2.0 * s2 + s;
-        let dh00 = 6.0 * s2 - 6.0 * s;
-        let dh10 = 3.0 * s2 - 4.0 * s + 1.0;
-        let ih00 = 0.5 * s4 - s3 + s;
-        let ih10 = 0.25 * s4 - (2.0 / 3.0) * s3 + 0.5 * s2;
+        let h0 = 1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5;
+        let h1 = s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5;
+        let dh0 = -30.0 * s2 + 60.0 * s3 - 30.0 * s4;
+        let dh1 = 1.0 - 18.0 * s2 + 32.0 * s3 - 15.0 * s4;
+        let ih0 = s - 2.5 * s4 + 3.0 * s5 - s6;
+        let ih1 = 0.5 * s2 - 1.5 * s4 + 1.6 * s5 - 0.5 * s6;
         MasterSample {
-            q: self.start.q + (v0 * ih00 + a0 * (tr * ih10)) * tr,
-            qd: v0 * h00 + a0 * (tr * h10),
-            qdd: v0 * (dh00 / tr) + a0 * dh10,
+            q: self.start.q + (v0 * ih0 + a0 * (tr * ih1)) * tr,
+            qd: v0 * h0 + a0 * (tr * h1),
+            qdd: v0 * (dh0 / tr) + a0 * dh1,
         }
     }
 }
@@ -304,21 +334,22 @@ impl<const N: usize> MasterWatchdog<N> {
 
         let from = self.mode;
         let (to, reference) = match self.mode {
-            MasterMode::Live if live_now => (MasterMode::Live, delayed.value),
+            MasterMode::Live if live_now => (MasterMode::Live, advance(&delayed.value, age_ns)),
             MasterMode::Live | MasterMode::Resuming if !live_now => {
                 self.start_hold();
                 (MasterMode::Holding, self.hold.at(now_ns))
             }
             MasterMode::Resuming => {
                 let h = self.hold.at(now_ns);
-                match self.blend.mix(now_ns, &h, &delayed.value) {
+                let l = advance(&delayed.value, age_ns);
+                match self.blend.mix(now_ns, &h, &l) {
                     Some(r) => (MasterMode::Resuming, r),
-                    None => (MasterMode::Live, delayed.value),
+                    None => (MasterMode::Live, l),
                 }
             }
             MasterMode::Holding | MasterMode::SafeStop if live_now && link_alive => {
                 let h = self.hold.at(now_ns);
-                self.start_blend(now_ns, &h, &delayed.value);
+                self.start_blend(now_ns, &h, &advance(&delayed.value, age_ns));
                 (MasterMode::Resuming, h)
             }
             MasterMode::Holding
@@ -365,9 +396,14 @@ impl<const N: usize> MasterWatchdog<N> {
     }
 
     fn start_blend(&mut self, now_ns: i64, h: &MasterSample<N>, l: &MasterSample<N>) {
-        let offset = (l.q - h.q).amax();
-        let by_speed = SMOOTHSTEP_PEAK_SLOPE * offset / self.config.blend_speed_radps;
-        let tb_s = seconds(self.config.blend_ns).max(by_speed);
+        let dq = (l.q - h.q).amax();
+        let dv = (l.qd - h.qd).amax();
+        let by_speed = PEAK_W1 * dq / self.config.blend_speed_radps;
+        // a Tb^2 - b Tb - c = 0 with b = 2 PEAK_W1 dv, c = PEAK_W2 dq: the positive root.
+        let a = self.config.blend_accel_radps2;
+        let (b, c) = (2.0 * PEAK_W1 * dv, PEAK_W2 * dq);
+        let by_accel = (b + libm::sqrt(b * b + 4.0 * a * c)) / (2.0 * a);
+        let tb_s = seconds(self.config.blend_ns).max(by_speed).max(by_accel);
         self.blend = Blend {
             t0_ns: now_ns,
             tb_s: if tb_s.is_finite() {
@@ -396,6 +432,22 @@ impl<const N: usize> MasterWatchdog<N> {
     /// The configuration.
     pub fn config(&self) -> &MasterWatchdogConfig {
         &self.config
+    }
+}
+
+/// The sample carried forward by `age_ns` along its own velocity and acceleration,
+/// `q + q' t + q'' t^2 / 2`, `q' + q'' t`: a late sample (up to `hold_timeout_ns`) then
+/// still gives a reference whose `q'` is the derivative of its `q`, instead of a frozen
+/// position with a non-zero velocity. Unchanged when `age_ns <= 0`.
+fn advance<const N: usize>(m: &MasterSample<N>, age_ns: i64) -> MasterSample<N> {
+    if age_ns <= 0 {
+        return *m;
+    }
+    let t = seconds(age_ns);
+    MasterSample {
+        q: m.q + m.qd * t + m.qdd * (0.5 * t * t),
+        qd: m.qd + m.qdd * t,
+        qdd: m.qdd,
     }
 }
 
