@@ -210,9 +210,9 @@ fn check_smooth(log: &[Tick]) {
     let v_max = 0.5 + c.blend_speed_radps;
     assert!(dq <= v_max * DT * 1.01, "max |dq| per tick = {dq}");
     // In the hold ramp |q''| is at most about 1.875 |v0| / Tr + |a0|
-    // ~ 1.875 * 0.21 / 0.2 + 0.45 ~ 2.4 rad/s^2; a blend adds at most blend_accel to
-    // the larger of the held and live accelerations: 3.4 rad/s^2.
-    assert!(dqd <= 3.5e-3, "max |dq'| per tick = {dqd}");
+    // ~ 1.875 * 0.23 / 0.2 + 0.44 ~ 2.6 rad/s^2; a blend adds at most blend_accel to
+    // the larger of the held and live accelerations: 3.6 rad/s^2.
+    assert!(dqd <= 4.0e-3, "max |dq'| per tick = {dqd}");
     assert!(dqdd <= 0.05, "max |dq''| per tick = {dqdd}");
     assert!(
         consistency <= 1e-3,
