@@ -125,9 +125,10 @@ fn documented_blend_ticks(h: &MasterSample<2>, l: &MasterSample<2>) -> i64 {
     let c = config();
     let dq = (l.q - h.q).amax();
     let dv = (l.qd - h.qd).amax();
+    // Tb from the bounds: 1.875 dq / v <= Tb and 5.774 dq / Tb^2 + 3.94 dv / Tb <= a.
     let a = c.blend_accel_radps2;
-    let by_accel = (3.75 * dv
-        + ((3.75 * dv).powi(2) + 4.0 * a * 5.773_502_691_896_258 * dq).sqrt())
+    let by_accel = (3.940_234 * dv
+        + ((3.940_234 * dv).powi(2) + 4.0 * a * 5.773_502_691_896_258 * dq).sqrt())
         / (2.0 * a);
     let tb = (c.blend_ns as f64 * 1e-9)
         .max(1.875 * dq / c.blend_speed_radps)
@@ -210,8 +211,8 @@ fn check_smooth(log: &[Tick]) {
     let v_max = 0.5 + c.blend_speed_radps;
     assert!(dq <= v_max * DT * 1.01, "max |dq| per tick = {dq}");
     // In the hold ramp |q''| is at most about 1.875 |v0| / Tr + |a0|
-    // ~ 1.875 * 0.23 / 0.2 + 0.44 ~ 2.6 rad/s^2; a blend adds at most blend_accel to
-    // the larger of the held and live accelerations: 3.6 rad/s^2.
+    // ~ 1.875 * 0.23 / 0.2 + 0.44 ~ 2.6 rad/s^2; a blend starts from the held
+    // acceleration and adds at most blend_accel to the decaying offset.
     assert!(dqd <= 4.0e-3, "max |dq'| per tick = {dqd}");
     assert!(dqdd <= 0.05, "max |dq''| per tick = {dqdd}");
     assert!(

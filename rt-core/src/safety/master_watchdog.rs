@@ -35,19 +35,20 @@
 //! - **SafeStop**: after `stop_timeout_ns` in Holding. The reference stays the held one; the
 //!   shell switches to [`SafeStop`](crate::safety::SafeStop) (position hold with damping).
 //! - **Resuming**: from Holding or SafeStop, when the view is fresh again *and* the link is
-//!   live now (`now - newest_stamp <= hold_timeout_ns`). The output blends from the held
-//!   trajectory `h` to the live reference `l` with the quintic smoothstep
-//!   `w(s) = 10 s^3 - 15 s^4 + 6 s^5` (`w, w', w''` are 0 at `s = 0` and `1, 0, 0` at
-//!   `s = 1`): `r = h + w (l - h)`, `r' = h' + w (l' - h') + w_t (l - h)`,
-//!   `r'' = h'' + w (l'' - h'') + 2 w_t (l' - h') + w_tt (l - h)`. The blend's duration
-//!   `Tb` is chosen at its start from the position offset `dq = |l - h|_inf` and the
-//!   velocity offset `dv = |l' - h'|_inf`: at least `blend_ns`; at least
-//!   `1.875 dq / blend_speed_radps`, so the blend adds no more than `blend_speed_radps` to
-//!   the velocity; and at least the root of `a Tb^2 = 3.75 dv Tb + 5.774 dq` with
-//!   `a = blend_accel_radps2`, so it adds no more than `a` to the acceleration (1.875,
-//!   5.774 and 3.75 are the peaks of `w'`, `w''` and `2 w'`). The acceleration bound is
-//!   what keeps the torque smooth: the law's `M q''_sr` term (eq. 14) passes the
-//!   reference's acceleration, and its rate of change, straight to the torque. Then Live.
+//!   live now (`now - newest_stamp <= hold_timeout_ns`). At that tick the held output `h`
+//!   and the live reference `l` differ by `(dq, dv, da)` in position, velocity and
+//!   acceleration; the output is `l + o`, where the offset `o` decays from `(dq, dv, da)`
+//!   to zero along a quintic Hermite over `Tb`: `o = dq H0(s) + Tb dv H1(s) +
+//!   Tb^2 da H2(s)`, `s = (t - t0) / Tb`, so `q, q', q''` are continuous at both ends and
+//!   the output follows the live master's motion throughout. `Tb` is chosen at the start:
+//!   at least `blend_ns`; at least `1.875 |dq|_inf / blend_speed_radps`, so the decay adds
+//!   no more than `blend_speed_radps` to the velocity beyond the initial `dv`; and at
+//!   least the root of `a Tb^2 = 3.94 |dv|_inf Tb + 5.774 |dq|_inf` with
+//!   `a = blend_accel_radps2`, so it adds no more than `a` to the acceleration beyond the
+//!   initial `da` (1.875, 5.774, 3.94 are the peaks of `|H0'|`, `|H0''|`, `|H1''|`). The
+//!   acceleration bound is what keeps the torque smooth: the law's `M q''_sr` term (eq.
+//!   14) passes the reference's acceleration, and its rate of change, to the torque. Then
+//!   Live.
 //!
 //! Each transition is returned with its timestamp ([`MasterTransition`]). At most one per
 //! tick.
@@ -70,10 +71,13 @@
 use crate::safety::{SafetyConfigError, error::require_positive_ns};
 use crate::{MasterSample, Stamped, Vector};
 
-/// Peak of the quintic smoothstep's `|w'(s)|`, at `s = 1/2`.
-const PEAK_W1: f64 = 1.875;
-/// Peak of `|w''(s)|`, `10 / sqrt(3)`, at `s = 1/2 -+ sqrt(3)/6`.
-const PEAK_W2: f64 = 5.773_502_691_896_258;
+/// Peak of `|H0'(s)|` of the quintic Hermite basis (`1 - 10 s^3 + 15 s^4 - 6 s^5`), at
+/// `s = 1/2`.
+const PEAK_H0_SLOPE: f64 = 1.875;
+/// Peak of `|H0''(s)|`, `10 / sqrt(3)`, at `s = 1/2 -+ sqrt(3)/6`.
+const PEAK_H0_CURVATURE: f64 = 5.773_502_691_896_258;
+/// Peak of `|H1''(s)|` (`H1 = s - 6 s^3 + 8 s^4 - 3 s^5`), at `s = (16 - sqrt(76)) / 30`.
+const PEAK_H1_CURVATURE: f64 = 3.940_233_952_969_700;
 
 /// Timeouts and shaping times of the master watchdog, ns.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -222,38 +226,44 @@ impl<const N: usize> HoldRamp<N> {
     }
 }
 
-/// The blend from the held trajectory to the live reference, started at `t0_ns`.
+/// The return to the live reference, started at `t0_ns`: the offset of the held output
+/// from the live reference at the start, `(dq, dv, da)`, decays to zero along a quintic
+/// Hermite, `o = dq H0(s) + Tb dv H1(s) + Tb^2 da H2(s)`, and the output is `l + o`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct Blend {
+struct Blend<const N: usize> {
     t0_ns: i64,
     tb_s: f64,
+    offset: MasterSample<N>,
 }
 
-impl Blend {
-    /// `r = h + w (l - h)` with consistent derivatives; `None` once the blend is over.
-    fn mix<const N: usize>(
-        &self,
-        t_ns: i64,
-        h: &MasterSample<N>,
-        l: &MasterSample<N>,
-    ) -> Option<MasterSample<N>> {
+impl<const N: usize> Blend<N> {
+    /// `l + o(t)`; `None` once the blend is over.
+    fn mix(&self, t_ns: i64, l: &MasterSample<N>) -> Option<MasterSample<N>> {
         let tb = self.tb_s;
         let s = seconds(t_ns.saturating_sub(self.t0_ns)) / tb;
         if s >= 1.0 {
             return None;
         }
         let s = s.max(0.0);
-        let (s2, s3) = (s * s, s * s * s);
-        let w = s3 * (10.0 - 15.0 * s + 6.0 * s2);
-        let w_t = 30.0 * s2 * (1.0 - s) * (1.0 - s) / tb;
-        let w_tt = 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / (tb * tb);
-        let dq = l.q - h.q;
-        let dv = l.qd - h.qd;
-        let da = l.qdd - h.qdd;
+        let u = 1.0 - s;
+        let (s2, u2) = (s * s, u * u);
+        let u3 = u2 * u;
+        // Quintic Hermite basis on [0, 1] (value, slope, curvature at 0; all zero at 1),
+        // with their first and second derivatives in s.
+        let h0 = u3 * (1.0 + 3.0 * s + 6.0 * s2);
+        let h1 = s * u3 * (1.0 + 3.0 * s);
+        let h2 = 0.5 * s2 * u3;
+        let dh0 = -30.0 * s2 * u2;
+        let dh1 = u2 * (1.0 + 2.0 * s - 15.0 * s2);
+        let dh2 = 0.5 * s * u2 * (2.0 - 5.0 * s);
+        let ddh0 = -60.0 * s * u * (1.0 - 2.0 * s);
+        let ddh1 = -12.0 * s * (3.0 - 8.0 * s + 5.0 * s2);
+        let ddh2 = u * (1.0 - 8.0 * s + 10.0 * s2);
+        let (dq, dv, da) = (&self.offset.q, &self.offset.qd, &self.offset.qdd);
         Some(MasterSample {
-            q: h.q + dq * w,
-            qd: h.qd + dv * w + dq * w_t,
-            qdd: h.qdd + da * w + dv * (2.0 * w_t) + dq * w_tt,
+            q: l.q + dq * h0 + dv * (tb * h1) + da * (tb * tb * h2),
+            qd: l.qd + dq * (dh0 / tb) + dv * dh1 + da * (tb * dh2),
+            qdd: l.qdd + dq * (ddh0 / (tb * tb)) + dv * (ddh1 / tb) + da * ddh2,
         })
     }
 }
@@ -265,7 +275,7 @@ pub struct MasterWatchdog<const N: usize> {
     mode: MasterMode,
     mode_since_ns: i64,
     hold: HoldRamp<N>,
-    blend: Blend,
+    blend: Blend<N>,
     last_output: MasterSample<N>,
     last_t_ns: i64,
 }
@@ -303,6 +313,7 @@ impl<const N: usize> MasterWatchdog<N> {
             blend: Blend {
                 t0_ns: start_ns,
                 tb_s: seconds(config.blend_ns),
+                offset: MasterSample::at_rest(Vector::zeros()),
             },
             last_output: initial,
             last_t_ns: start_ns,
@@ -340,9 +351,8 @@ impl<const N: usize> MasterWatchdog<N> {
                 (MasterMode::Holding, self.hold.at(now_ns))
             }
             MasterMode::Resuming => {
-                let h = self.hold.at(now_ns);
                 let l = advance(&delayed.value, age_ns);
-                match self.blend.mix(now_ns, &h, &l) {
+                match self.blend.mix(now_ns, &l) {
                     Some(r) => (MasterMode::Resuming, r),
                     None => (MasterMode::Live, l),
                 }
@@ -396,12 +406,18 @@ impl<const N: usize> MasterWatchdog<N> {
     }
 
     fn start_blend(&mut self, now_ns: i64, h: &MasterSample<N>, l: &MasterSample<N>) {
-        let dq = (l.q - h.q).amax();
-        let dv = (l.qd - h.qd).amax();
-        let by_speed = PEAK_W1 * dq / self.config.blend_speed_radps;
-        // a Tb^2 - b Tb - c = 0 with b = 2 PEAK_W1 dv, c = PEAK_W2 dq: the positive root.
+        let offset = MasterSample {
+            q: h.q - l.q,
+            qd: h.qd - l.qd,
+            qdd: h.qdd - l.qdd,
+        };
+        let dq = offset.q.amax();
+        let dv = offset.qd.amax();
+        let by_speed = PEAK_H0_SLOPE * dq / self.config.blend_speed_radps;
+        // a Tb^2 - b Tb - c = 0 with b = PEAK_H1_CURVATURE dv, c = PEAK_H0_CURVATURE dq:
+        // the positive root.
         let a = self.config.blend_accel_radps2;
-        let (b, c) = (2.0 * PEAK_W1 * dv, PEAK_W2 * dq);
+        let (b, c) = (PEAK_H1_CURVATURE * dv, PEAK_H0_CURVATURE * dq);
         let by_accel = (b + libm::sqrt(b * b + 4.0 * a * c)) / (2.0 * a);
         let tb_s = seconds(self.config.blend_ns).max(by_speed).max(by_accel);
         self.blend = Blend {
@@ -411,6 +427,7 @@ impl<const N: usize> MasterWatchdog<N> {
             } else {
                 seconds(self.config.blend_ns)
             },
+            offset,
         };
     }
 
