@@ -77,7 +77,7 @@ const PEAK_H0_SLOPE: f64 = 1.875;
 /// Peak of `|H0''(s)|`, `10 / sqrt(3)`, at `s = 1/2 -+ sqrt(3)/6`.
 const PEAK_H0_CURVATURE: f64 = 5.773_502_691_896_258;
 /// Peak of `|H1''(s)|` (`H1 = s - 6 s^3 + 8 s^4 - 3 s^5`), at `s = (16 - sqrt(76)) / 30`.
-const PEAK_H1_CURVATURE: f64 = 3.940_233_952_969_700;
+const PEAK_H1_CURVATURE: f64 = 3.940_233_952_969_7;
 
 /// Timeouts and shaping times of the master watchdog, ns.
 #[derive(Clone, Copy, Debug, PartialEq)]
