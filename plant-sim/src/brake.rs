@@ -17,9 +17,16 @@
 //!
 //! With `F = 0` and an unlimited holding torque this is the simple "damping to rest, then
 //! hold" model: `tau = -B q'` until slow, then locked. Note that viscous damping alone
-//! does not stop a joint that gravity drives: it falls at `G / B`. If that speed is above
-//! `lock_below_radps` the joint never locks; a friction torque `F` larger than the gravity
-//! load is what stops it, as in a real brake.
+//! does not stop a joint that gravity drives downhill: it settles at the speed `G / B`,
+//! and if that is above `lock_below_radps` the joint only locks if its speed happens to
+//! pass through the lock band (e.g. while reversing). A friction torque `F` larger than
+//! the gravity load is what stops it, as in a real brake.
+//!
+//! Integration: evaluate [`Brake::joint_torque`] and [`Brake::acceleration`] inside each
+//! RK4 stage (the brake torque depends on `q'`), and call [`Brake::update_locks`] after
+//! each sub-step. Inside the lock band the friction acts like a damping of `F / v_lock`,
+//! which is stiff: keep `h F / v_lock` times the largest entry of `M^-1` below about 2
+//! for an RK4 sub-step `h` (the tests use `h` = 0.25 ms, `F` = 200 N m, `v_lock` = 0.01).
 //!
 //! Life cycle: the brake starts **engaged** (power-on: an arm holds itself until its
 //! controller is live) and releases on the first torque command. After
