@@ -386,6 +386,21 @@ impl<const N: usize> Brake<N> {
     /// holding torque would exceed `holding_torque_nm`. Does nothing when released.
     /// `generalized_force` is `tau + d` with `tau` from [`joint_torque`](Self::joint_torque).
     /// Returns how many joints are locked afterwards.
+    ///
+    /// ```
+    /// use plant_sim::brake::{Brake, BrakeConfig};
+    /// use rt_core::{TwoLinkArm, Vector};
+    /// let arm = TwoLinkArm::PAPER;
+    /// let mut brake = Brake::new(BrakeConfig::<2>::viscous(1, Vector::<2>::new(50.0, 10.0)))
+    ///     .expect("valid config"); // engaged at power-on
+    /// let q = Vector::<2>::new(0.3, 0.2);
+    /// let mut qd = Vector::<2>::new(0.005, 0.5);
+    /// assert_eq!(brake.update_locks(&arm, &q, &mut qd, &Vector::<2>::zeros()), 1);
+    /// assert_eq!(qd[0], 0.0);
+    /// // The locked joint does not accelerate, whatever gravity does.
+    /// let qdd = brake.acceleration(&arm, &q, &qd, &Vector::<2>::zeros()).expect("M > 0");
+    /// assert_eq!(qdd[0], 0.0);
+    /// ```
     pub fn update_locks<D: Dynamics<N>>(
         &mut self,
         model: &D,

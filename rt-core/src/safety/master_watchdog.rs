@@ -113,6 +113,13 @@ impl MasterWatchdogConfig {
     };
 
     /// Checks every field's range; the error names the field and value.
+    ///
+    /// ```
+    /// use rt_core::safety::MasterWatchdogConfig;
+    /// assert!(MasterWatchdogConfig::DEFAULT.validate().is_ok());
+    /// let bad = MasterWatchdogConfig { blend_accel_radps2: 0.0, ..MasterWatchdogConfig::DEFAULT };
+    /// assert_eq!(bad.validate().unwrap_err().parameter, "blend_accel_radps2");
+    /// ```
     pub fn validate(&self) -> Result<(), SafetyConfigError> {
         require_positive_ns("hold_timeout_ns", self.hold_timeout_ns)?;
         require_positive_ns("stop_timeout_ns", self.stop_timeout_ns)?;

@@ -132,6 +132,22 @@ impl<const N: usize> PlantWatchdog<N> {
 
     /// After a loss: wait for a fresh state again, as at startup. Reset the controller too
     /// (its observer state is stale).
+    ///
+    /// ```
+    /// use rt_core::safety::{PlantWatchdog, PlantWatchdogConfig};
+    /// use rt_core::{JointState, Stamped, Vector};
+    /// let mut dog = PlantWatchdog::<1>::new(PlantWatchdogConfig { max_missed_periods: 1, period_ns: 10 })
+    ///     .expect("valid config");
+    /// let s = |t_ns| Stamped { t_ns, value: JointState::at_rest(Vector::<1>::zeros()) };
+    /// dog.update(0, Some(&s(0)));
+    /// dog.update(10, None);
+    /// assert!(dog.is_lost());
+    /// dog.update(20, Some(&s(20)));
+    /// assert!(dog.is_lost()); // latched
+    /// dog.rearm();
+    /// dog.update(30, Some(&s(30)));
+    /// assert!(dog.is_commanding());
+    /// ```
     pub fn rearm(&mut self) {
         self.status = Status::AwaitingFirst;
         self.last = None;

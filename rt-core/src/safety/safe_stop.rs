@@ -114,6 +114,22 @@ impl<D: Dynamics<N>, const N: usize> SafeStop<D, N> {
 
     /// Latches `q_hold = q` (a new engagement replaces the previous hold). A non-finite `q`
     /// is refused (returns `false`) and the previous hold, if any, is kept.
+    ///
+    /// ```
+    /// use rt_core::safety::{SafeStop, SafeStopGains};
+    /// use rt_core::{TwoLinkArm, Vector};
+    /// let gains = SafeStopGains::<2> {
+    ///     kp_nm_per_rad: Vector::<2>::repeat(100.0),
+    ///     kd_nm_s_per_rad: Vector::<2>::repeat(20.0),
+    ///     torque_limit_nm: Vector::<2>::repeat(200.0),
+    /// };
+    /// let mut stop = SafeStop::new(TwoLinkArm::PAPER, gains).expect("valid gains");
+    /// assert!(stop.engage(&Vector::<2>::new(0.1, 0.2)));
+    /// assert!(!stop.engage(&Vector::<2>::new(f64::NAN, 0.2)));
+    /// assert_eq!(stop.hold_position(), Some(&Vector::<2>::new(0.1, 0.2)));
+    /// stop.release();
+    /// assert!(!stop.is_engaged());
+    /// ```
     pub fn engage(&mut self, q: &Vector<N>) -> bool {
         if q.iter().all(|x| x.is_finite()) {
             self.q_hold = Some(*q);

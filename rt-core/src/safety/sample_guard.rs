@@ -279,6 +279,15 @@ impl RejectCounters {
     }
 
     /// Counts one rejection.
+    ///
+    /// ```
+    /// use rt_core::safety::{RejectCounters, RejectReason};
+    /// let mut c = RejectCounters::new();
+    /// c.record(RejectReason::NonFinite);
+    /// c.record(RejectReason::NonFinite);
+    /// assert_eq!(c.get(RejectReason::NonFinite), 2);
+    /// assert_eq!(c.iter().find(|(_, n)| *n > 0).map(|(r, _)| r.name()), Some("non_finite"));
+    /// ```
     pub fn record(&mut self, reason: RejectReason) {
         let c = &mut self.counts[reason.index()];
         *c = c.saturating_add(1);
@@ -467,6 +476,16 @@ impl<const N: usize> SlaveStateGuard<N> {
 
     /// Accepts or rejects one slave state; `force_n` is the magnitude (or any component)
     /// of the measured interaction force, checked as `|force_n| <= force_max_n`.
+    ///
+    /// ```
+    /// use rt_core::safety::{RejectReason, SampleLimits, SlaveStateGuard};
+    /// use rt_core::{JointState, Vector};
+    /// let mut g = SlaveStateGuard::new(SampleLimits::<2>::symmetric(2.0, 3.0, 50.0, 100.0, 20.0), 0)
+    ///     .expect("valid limits");
+    /// let s = JointState::at_rest(Vector::<2>::zeros());
+    /// assert!(g.check(1, 10, 10, &s, 5.0).is_ok());
+    /// assert_eq!(g.check(2, 11, 10, &s, 5.0).unwrap_err().reason, RejectReason::TimestampFromFuture);
+    /// ```
     pub fn check(
         &mut self,
         seq: u64,
@@ -521,6 +540,15 @@ impl<const N: usize> TorqueCommandGuard<N> {
     }
 
     /// Accepts or rejects one torque command.
+    ///
+    /// ```
+    /// use rt_core::safety::{RejectReason, SampleLimits, TorqueCommandGuard};
+    /// use rt_core::Vector;
+    /// let mut g = TorqueCommandGuard::new(SampleLimits::<1>::symmetric(2.0, 3.0, 50.0, 100.0, 20.0), 0)
+    ///     .expect("valid limits");
+    /// let r = g.check(1, 0, 0, &Vector::<1>::new(150.0)).unwrap_err();
+    /// assert_eq!((r.reason, r.joint), (RejectReason::TorqueOutOfRange, Some(0)));
+    /// ```
     pub fn check(
         &mut self,
         seq: u64,
