@@ -364,3 +364,98 @@ fn smc_dob_torque_has_no_spike_through_stall_and_resume() {
         "raw run: {unguarded} vs {normal}"
     );
 }
+
+/// A 1 s stall with the full handover: SMC-DOB while Live/Holding/Resuming, the safe stop
+/// while the watchdog says SafeStop, the SMC-DOB reset when it leaves SafeStop. Returns the
+/// largest |Δtau| per tick at the two handovers and elsewhere.
+fn handover_dtau(follow_arm: bool) -> (f64, f64, f64) {
+    use rt_core::safety::{SafeStop, SafeStopGains};
+    let arm = TwoLinkArm::PAPER;
+    let gains = SmcGains {
+        lambda: Vector::<2>::new(150.0, 150.0),
+        switching_gain: 0.2,
+        switching: Switching::Sign,
+    };
+    let x = Matrix::<2>::new(0.02, 0.0, -0.02, 0.02);
+    let mut ctl = SmcDob::new(arm, gains, x, DT, TorqueLimit::off()).expect("Exp. 3 gains");
+    let mut stop = SafeStop::new(
+        arm,
+        SafeStopGains {
+            kp_nm_per_rad: Vector::<2>::new(400.0, 100.0),
+            kd_nm_s_per_rad: Vector::<2>::new(150.0, 20.0),
+            torque_limit_nm: Vector::<2>::new(250.0, 60.0),
+        },
+    )
+    .expect("valid gains");
+    let start = master(-DELAY_NS as f64 * 1e-9);
+    let mut state = JointState {
+        q: start.q,
+        qd: start.qd,
+    };
+    ctl.reset(&state);
+    let mut line = primed_line();
+    let mut dog = MasterWatchdog::new(config(), 0, start).expect("valid config");
+    let disturbance = |t: f64| Vector::<2>::repeat((core::f64::consts::PI * t).sin());
+    let mut prev: Option<Vector<2>> = None;
+    let (mut enter, mut leave, mut other) = (0.0f64, 0.0f64, 0.0f64);
+    for k in 0..5000 {
+        let now_ns = k * PERIOD_NS;
+        let t = now_ns as f64 * 1e-9;
+        if !(2000..3000).contains(&k) {
+            let s = Stamped {
+                t_ns: now_ns,
+                value: master(t),
+            };
+            line.push(now_ns, s).expect("increasing stamps");
+        }
+        let delayed = line.sample_at(now_ns - DELAY_NS);
+        let newest = line.newest().map_or(0, |s| s.t_ns);
+        if follow_arm {
+            dog.follow_arm(now_ns, &state);
+        }
+        let o = dog.update(now_ns, DELAY_NS, newest, &delayed);
+        let tau = if o.mode == MasterMode::SafeStop {
+            stop.step(&state).tau
+        } else {
+            if stop.is_engaged() {
+                stop.release();
+                ctl.reset(&state);
+            }
+            ctl.step(&state, &o.reference).tau
+        };
+        assert!(tau.iter().all(|v| v.is_finite()));
+        if let Some(p) = prev {
+            let d = (tau - p).amax();
+            match o.transition.map(|tr| (tr.from, tr.to)) {
+                Some((_, MasterMode::SafeStop)) => enter = d,
+                Some((MasterMode::SafeStop, _)) => leave = d,
+                _ if k >= 500 => other = other.max(d),
+                _ => {}
+            }
+        }
+        prev = Some(tau);
+        for j in 0..4 {
+            let h = DT / 4.0;
+            state = common::rk4(&arm, &state, &tau, &disturbance, t + j as f64 * h, h);
+        }
+    }
+    (enter, leave, other)
+}
+
+#[test]
+fn the_safe_stop_handover_steps_the_torque_by_about_the_disturbance() {
+    let (enter, leave, other) = handover_dtau(true);
+    let (_, leave_held, _) = handover_dtau(false);
+    eprintln!(
+        "|dtau| at SafeStop entry {enter:.3} N m, at exit {leave:.3} N m \
+         ({leave_held:.3} N m resuming from the held reference), elsewhere max {other:.3} N m"
+    );
+    // The SMC-DOB cancels d (|d| <= 1 N m here) with d_hat; the safe stop does not, and
+    // the SMC-DOB restarts with d_hat = 0: each handover steps the torque by about |d|
+    // plus the switching term, far from a spike.
+    assert!(enter < 1.5 && leave < 1.0, "entry {enter}, exit {leave}");
+    assert!(other < 1.0, "elsewhere {other}");
+    // Resuming from the held reference instead of the arm's state steps it by the
+    // safe stop's residual error through Lambda e' (the reason for follow_arm).
+    assert!(leave_held > 2.0 * leave, "{leave_held} vs {leave}");
+}

@@ -33,7 +33,9 @@
 //!   longer ramp is gentler. It ends at rest at `q0 + Tr v0 / 2 + Tr^2 a0 / 10`: size the
 //!   joint limits with that margin.
 //! - **SafeStop**: after `stop_timeout_ns` in Holding. The reference stays the held one; the
-//!   shell switches to [`SafeStop`](crate::safety::SafeStop) (position hold with damping).
+//!   shell switches to [`SafeStop`](crate::safety::SafeStop) (position hold with damping)
+//!   and feeds the measured arm state to [`MasterWatchdog::follow_arm`], so that the
+//!   resume starts from where the arm is.
 //! - **Resuming**: from Holding or SafeStop, when the view is fresh again *and* the link is
 //!   live now (`now - newest_stamp <= hold_timeout_ns`). At that tick the held output `h`
 //!   and the live reference `l` differ by `(dq, dv, da)` in position, velocity and
@@ -69,7 +71,7 @@
 //! ```
 
 use crate::safety::{SafetyConfigError, error::require_positive_ns};
-use crate::{MasterSample, Stamped, Vector};
+use crate::{JointState, MasterSample, Stamped, Vector};
 
 /// Peak of `|H0'(s)|` of the quintic Hermite basis (`1 - 10 s^3 + 15 s^4 - 6 s^5`), at
 /// `s = 1/2`.
@@ -436,6 +438,44 @@ impl<const N: usize> MasterWatchdog<N> {
             },
             offset,
         };
+    }
+
+    /// In SafeStop, makes the held reference the arm's measured state `(q, q', 0)`, so the
+    /// blend at resume starts where the arm is, not where the reference was held: the
+    /// tracking controller then takes over with `e = e' = 0` instead of the safe stop's
+    /// residual error (whose `Lambda e'` term in eq. 14 would step the torque). Call it
+    /// before [`update`](Self::update) on each tick in SafeStop; it does nothing in the
+    /// other modes or with a non-finite state.
+    ///
+    /// ```
+    /// use rt_core::safety::{MasterMode, MasterWatchdog, MasterWatchdogConfig};
+    /// use rt_core::{JointState, MasterSample, Stamped, Vector};
+    /// let initial = MasterSample::at_rest(Vector::<1>::zeros());
+    /// let mut dog = MasterWatchdog::new(MasterWatchdogConfig::DEFAULT, 0, initial).expect("valid");
+    /// let old = Stamped { t_ns: 0, value: initial };
+    /// let mut k = 0;
+    /// while dog.mode() != MasterMode::SafeStop {
+    ///     k += 1;
+    ///     dog.update(k * 1_000_000, 0, 0, &old);
+    /// }
+    /// let arm = JointState { q: Vector::<1>::new(0.01), qd: Vector::<1>::new(0.002) };
+    /// dog.follow_arm(k * 1_000_000, &arm);
+    /// let out = dog.update(k * 1_000_000, 0, 0, &old);
+    /// assert_eq!((out.reference.q, out.reference.qd), (arm.q, arm.qd));
+    /// ```
+    pub fn follow_arm(&mut self, now_ns: i64, state: &JointState<N>) {
+        let finite = all_finite(&state.q) && all_finite(&state.qd);
+        if self.mode == MasterMode::SafeStop && finite {
+            self.hold = HoldRamp {
+                t0_ns: now_ns,
+                tr_s: seconds(self.config.ramp_ns),
+                start: MasterSample {
+                    q: state.q,
+                    qd: state.qd,
+                    qdd: Vector::zeros(),
+                },
+            };
+        }
     }
 
     /// The current mode.
