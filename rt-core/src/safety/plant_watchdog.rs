@@ -154,14 +154,24 @@ impl<const N: usize> PlantWatchdog<N> {
         self.missed = 0;
     }
 
-    /// One control period at `now_ns`; `fresh` is the state that arrived in it (already
-    /// validated), if any. A state not newer than the last one counts as missing.
+    /// One control period at `now_ns`; `fresh` is the state that arrived in it (validated
+    /// by a [`SlaveStateGuard`](crate::safety::SlaveStateGuard)), if any. A state not newer
+    /// than the last one, or not finite, counts as missing, so a `Control` state is always
+    /// finite.
     pub fn update(
         &mut self,
         now_ns: i64,
         fresh: Option<&Stamped<JointState<N>>>,
     ) -> PlantOutput<N> {
-        let fresh = fresh.filter(|s| self.last.is_none_or(|l| s.t_ns > l.t_ns));
+        let fresh = fresh.filter(|s| {
+            let finite = s
+                .value
+                .q
+                .iter()
+                .chain(s.value.qd.iter())
+                .all(|x| x.is_finite());
+            finite && self.last.is_none_or(|l| s.t_ns > l.t_ns)
+        });
         if let Some(s) = fresh {
             self.last = Some(*s);
             self.missed = 0;
