@@ -164,7 +164,8 @@ pub enum CommandArrival {
     /// A fresh, valid torque command.
     Torque,
     /// A command that asks for the brake (the controller stopped commanding, e.g. it lost
-    /// the plant state). Engages immediately.
+    /// the plant state). Engages immediately, and latches like a stale-command fault, also
+    /// when it arrives during the power-on hold.
     BrakeRequest,
 }
 
@@ -273,6 +274,15 @@ impl<const N: usize> Brake<N> {
             }
             CommandArrival::BrakeRequest => {
                 self.last_command_tick = Some(tick);
+                if let BrakeState::Engaged {
+                    cause: BrakeCause::PowerOn,
+                    ..
+                } = self.state
+                {
+                    // A request is a fault: it turns the releasable power-on hold into a
+                    // latched engagement.
+                    self.state = BrakeState::Released;
+                }
                 self.engage(tick, BrakeCause::Requested)
             }
             CommandArrival::Nothing => {

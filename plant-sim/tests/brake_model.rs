@@ -90,6 +90,20 @@ fn a_brake_request_engages_at_once_and_release_on_fresh_torque_is_opt_in() {
 }
 
 #[test]
+fn a_brake_request_during_power_on_latches() {
+    let mut b = Brake::new(friction_brake(5)).expect("valid config");
+    assert_eq!(
+        b.on_tick(0, CommandArrival::BrakeRequest),
+        Some(BrakeEvent::Engaged {
+            tick: 0,
+            cause: BrakeCause::Requested
+        })
+    );
+    assert_eq!(b.on_tick(1, CommandArrival::Torque), None);
+    assert!(b.is_engaged());
+}
+
+#[test]
 fn commanded_torque_is_ignored_while_engaged() {
     let b = Brake::new(friction_brake(1)).expect("valid config");
     let tau = b.joint_torque(

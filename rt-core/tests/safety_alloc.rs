@@ -149,7 +149,7 @@ fn the_safety_paths_allocate_nothing() {
             log.push(SafetyEvent::PlantState(tr));
         }
         let tau = match (p.command, out.mode) {
-            (PlantCommand::Stop, _) => {
+            (PlantCommand::Stop | PlantCommand::Wait, _) => {
                 plant_stops += 1;
                 if plant_ok {
                     plant_dog.rearm();

@@ -27,7 +27,7 @@ fn dog(n: u32) -> PlantWatchdog<1> {
 #[test]
 fn stops_at_the_nth_missed_period_and_reports_it_once() {
     let mut d = dog(4);
-    assert_eq!(d.update(0, None).command, PlantCommand::Stop);
+    assert_eq!(d.update(0, None).command, PlantCommand::Wait);
     let first = d.update(P, Some(&state(P, 0.0, 2.0)));
     assert_eq!(first.transition, Some(PlantTransition::Started { t_ns: P }));
     let mut stopped_at = None;
@@ -53,6 +53,7 @@ fn stops_at_the_nth_missed_period_and_reports_it_once() {
                 assert_eq!(x.qd[0], 2.0);
             }
             PlantCommand::Stop => assert!(k >= 5, "stopped early at tick {k}"),
+            PlantCommand::Wait => panic!("waiting after the first state, tick {k}"),
         }
     }
     assert_eq!(stopped_at, Some(5));
@@ -70,7 +71,7 @@ fn the_loss_is_latched_until_rearmed() {
     let o = d.update(3 * P, Some(&state(3 * P, 0.1, 0.0)));
     assert_eq!((o.command, o.transition), (PlantCommand::Stop, None));
     d.rearm();
-    assert_eq!(d.update(4 * P, None).command, PlantCommand::Stop);
+    assert_eq!(d.update(4 * P, None).command, PlantCommand::Wait);
     assert!(matches!(
         d.update(5 * P, Some(&state(5 * P, 0.2, 0.0))).command,
         PlantCommand::Control(_)

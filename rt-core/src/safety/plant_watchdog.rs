@@ -6,8 +6,11 @@
 //!   or, for up to `max_missed_periods - 1` periods without one, the last state
 //!   extrapolated at constant velocity (`q + q' * age`, `q'` held, the age capped at
 //!   `max_missed_periods * period_ns`);
-//! - [`PlantCommand::Stop`] before the first state has arrived, and from the
-//!   `max_missed_periods`-th consecutive period without one. The loss is reported once
+//! - [`PlantCommand::Wait`] before the first state has arrived (and after
+//!   [`PlantWatchdog::rearm`]): publish nothing; the plant's brake holds the arm from
+//!   power-on until the first torque command.
+//! - [`PlantCommand::Stop`] from the `max_missed_periods`-th consecutive period without a
+//!   state. The loss is reported once
 //!   ([`PlantTransition::Lost`]) and **latched**: only [`PlantWatchdog::rearm`] (an
 //!   operator's decision, with the controller reset) allows commanding again. It never
 //!   extrapolates beyond the cap.
@@ -24,7 +27,7 @@
 //! use rt_core::{JointState, Stamped, Vector};
 //! let config = PlantWatchdogConfig { max_missed_periods: 3, period_ns: 1_000_000 };
 //! let mut dog = PlantWatchdog::<1>::new(config).expect("valid config");
-//! assert_eq!(dog.update(0, None).command, PlantCommand::Stop); // nothing yet
+//! assert_eq!(dog.update(0, None).command, PlantCommand::Wait); // nothing yet
 //! let s = Stamped { t_ns: 0, value: JointState { q: Vector::<1>::new(0.0), qd: Vector::<1>::new(1.0) } };
 //! assert!(matches!(dog.update(0, Some(&s)).command, PlantCommand::Control(_)));
 //! // Two periods without a state: extrapolated.
@@ -68,6 +71,9 @@ impl PlantWatchdogConfig {
 pub enum PlantCommand<const N: usize> {
     /// Compute and publish a torque from this state.
     Control(JointState<N>),
+    /// No state has arrived yet: publish nothing (a brake request now would latch the
+    /// plant's brake before the run has started).
+    Wait,
     /// Publish `tau = 0` with the brake request; do not repeat the last torque.
     Stop,
 }
@@ -119,7 +125,7 @@ pub struct PlantWatchdog<const N: usize> {
 }
 
 impl<const N: usize> PlantWatchdog<N> {
-    /// A watchdog waiting for the first state (it answers `Stop` until then).
+    /// A watchdog waiting for the first state (it answers `Wait` until then).
     pub fn new(config: PlantWatchdogConfig) -> Result<Self, SafetyConfigError> {
         config.validate()?;
         Ok(Self {
@@ -145,6 +151,7 @@ impl<const N: usize> PlantWatchdog<N> {
     /// dog.update(20, Some(&s(20)));
     /// assert!(dog.is_lost()); // latched
     /// dog.rearm();
+    /// assert_eq!(dog.update(30, None).command, rt_core::safety::PlantCommand::Wait);
     /// dog.update(30, Some(&s(30)));
     /// assert!(dog.is_commanding());
     /// ```
@@ -180,7 +187,8 @@ impl<const N: usize> PlantWatchdog<N> {
         }
         let mut transition = None;
         let command = match (self.status, self.last) {
-            (Status::Lost, _) | (Status::AwaitingFirst, None) => PlantCommand::Stop,
+            (Status::Lost, _) => PlantCommand::Stop,
+            (Status::AwaitingFirst, None) => PlantCommand::Wait,
             (Status::AwaitingFirst, Some(s)) => {
                 self.status = Status::Commanding;
                 transition = Some(PlantTransition::Started { t_ns: now_ns });
