@@ -3,6 +3,9 @@
 //! The world around the controller: the arm integrated between controller ticks,
 //! disturbance profiles, master trajectories and (later) tissue contact.
 
+/// The plant's holding brake, engaged when the torque command goes stale.
+pub mod brake;
+
 // World models around the arms: tissue contact, force sensor, simulated master arm
 // (docs/world-models.md).
 pub mod contact;
