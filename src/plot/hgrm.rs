@@ -1,0 +1,276 @@
+//! HdrHistogram's percentile-distribution text (".hgrm"): reading it, and writing it from
+//! an `hdrhistogram::Histogram<u64>` of nanoseconds.
+//!
+//! The classic layout is a header `Value Percentile TotalCount 1/(1-Percentile)`, one row
+//! per percentile step, and footer lines beginning with `#[`. The header decides which
+//! column is which, so the Rust CLI's `Value QuantileValue QuantileIteration TotalCount
+//! 1/(1-Quantile)` reads too. The last column is only checked (it is `inf`, `∞` or missing
+//! on the final row).
+//!
+//! ```
+//! use teleop::plot::hgrm;
+//!
+//! let mut h = hdrhistogram::Histogram::<u64>::new_with_bounds(1, 10_000_000, 3).unwrap();
+//! for ns in [12_000u64, 13_000, 15_000, 40_000] { h.record(ns).unwrap(); }
+//! let mut text = Vec::new();
+//! hgrm::write_hgrm(&h, &mut text).unwrap();
+//! let curve = hgrm::parse_hgrm(std::str::from_utf8(&text).unwrap(), "x.hgrm", "wake-up", 1.0).unwrap();
+//! assert_eq!(curve.total_count, 4);
+//! assert!((curve.max_us() - 40.0).abs() < 0.05);
+//! ```
+use std::io::Write;
+use std::path::Path;
+
+use hdrhistogram::Histogram;
+
+use super::PlotError;
+
+/// A latency distribution: (percentile in [0, 1], latency in µs), both non-decreasing.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PercentileCurve {
+    pub label: String,
+    pub points: Vec<(f64, f64)>,
+    pub total_count: u64,
+}
+
+impl PercentileCurve {
+    /// The distribution of a histogram whose values are nanoseconds, sampled the way
+    /// HdrHistogram prints it (5 ticks per half distance to 100 %).
+    pub fn from_histogram(label: impl Into<String>, hist_ns: &Histogram<u64>) -> Self {
+        let points = hist_ns
+            .iter_quantiles(5)
+            .map(|v| {
+                (
+                    v.quantile_iterated_to(),
+                    v.value_iterated_to() as f64 / 1000.0,
+                )
+            })
+            .collect();
+        PercentileCurve {
+            label: label.into(),
+            points,
+            total_count: hist_ns.len(),
+        }
+    }
+
+    /// The largest latency [µs] (0 for an empty curve).
+    pub fn max_us(&self) -> f64 {
+        self.points.iter().map(|p| p.1).fold(0.0, f64::max)
+    }
+
+    /// The latency [µs] at `percentile` (the first point at or above it).
+    pub fn value_at(&self, percentile: f64) -> f64 {
+        self.points
+            .iter()
+            .find(|p| p.0 >= percentile)
+            .or(self.points.last())
+            .map_or(0.0, |p| p.1)
+    }
+}
+
+/// Writes `hist_ns` (values in nanoseconds) as `.hgrm` text with values in microseconds.
+pub fn write_hgrm(hist_ns: &Histogram<u64>, out: &mut impl Write) -> std::io::Result<()> {
+    writeln!(
+        out,
+        "{:>12} {:>14} {:>10} {:>14}\n",
+        "Value", "Percentile", "TotalCount", "1/(1-Percentile)"
+    )?;
+    let mut total = 0u64;
+    for v in hist_ns.iter_quantiles(5) {
+        total += v.count_since_last_iteration();
+        let (us, p) = (
+            v.value_iterated_to() as f64 / 1000.0,
+            v.quantile_iterated_to(),
+        );
+        if p < 1.0 {
+            writeln!(
+                out,
+                "{us:12.3} {p:1.12} {total:10} {:14.2}",
+                1.0 / (1.0 - p)
+            )?;
+        } else {
+            writeln!(out, "{us:12.3} {p:1.12} {total:10}")?;
+        }
+    }
+    let (mean, sd, max) = (
+        hist_ns.mean() / 1000.0,
+        hist_ns.stdev() / 1000.0,
+        hist_ns.max() as f64 / 1000.0,
+    );
+    writeln!(out, "#[Mean    = {mean:12.3}, StdDeviation   = {sd:12.3}]")?;
+    writeln!(
+        out,
+        "#[Max     = {max:12.3}, Total count    = {:12}]",
+        hist_ns.len()
+    )?;
+    writeln!(out, "#[Unit    = µs]")
+}
+
+/// Reads a `.hgrm` file whose values are in units of `us_per_value` microseconds (1 for
+/// µs files, 0.001 for ns); the label is the file stem.
+pub fn read_hgrm(path: &Path, us_per_value: f64) -> Result<PercentileCurve, PlotError> {
+    let text = std::fs::read_to_string(path).map_err(|source| PlotError::Io {
+        path: path.to_path_buf(),
+        action: "read",
+        source,
+    })?;
+    let label = path.file_stem().map_or_else(
+        || path.display().to_string(),
+        |s| s.to_string_lossy().into_owned(),
+    );
+    parse_hgrm(&text, &path.display().to_string(), &label, us_per_value)
+}
+
+/// Parses `.hgrm` text; `source` names it in errors.
+pub fn parse_hgrm(
+    text: &str,
+    source: &str,
+    label: &str,
+    us_per_value: f64,
+) -> Result<PercentileCurve, PlotError> {
+    let err = |line: usize, column: Option<&str>, message: String| PlotError::Parse {
+        file: source.to_string(),
+        line,
+        column: column.map(str::to_string),
+        message,
+    };
+    let mut header: Option<(Vec<String>, usize, usize, usize)> = None;
+    let mut points: Vec<(f64, f64)> = Vec::new();
+    let mut last_count = 0u64;
+    let mut footer_count: Option<u64> = None;
+    let mut last_line = 0;
+    for (i, raw) in text.lines().enumerate() {
+        let line = i + 1;
+        last_line = line;
+        let trimmed = raw.trim();
+        if trimmed.is_empty() {
+            continue;
+        }
+        if trimmed.starts_with("#[") {
+            if let Some(rest) = trimmed.split("Total count").nth(1) {
+                let n = rest
+                    .trim_start_matches([' ', '='])
+                    .trim_end_matches(']')
+                    .trim();
+                footer_count = Some(n.parse().map_err(|_| {
+                    err(
+                        line,
+                        None,
+                        format!("footer `Total count` is `{n}`, not a count"),
+                    )
+                })?);
+            }
+            continue;
+        }
+        let fields: Vec<&str> = trimmed.split_whitespace().collect();
+        let Some((names, value_col, pct_col, count_col)) = &header else {
+            let find = |want: &[&str]| fields.iter().position(|f| want.contains(f));
+            match (
+                find(&["Value"]),
+                find(&["Percentile", "QuantileIteration", "Quantile"]),
+                find(&["TotalCount"]),
+            ) {
+                (Some(v), Some(p), Some(c)) => {
+                    header = Some((fields.iter().map(|s| s.to_string()).collect(), v, p, c));
+                    continue;
+                }
+                _ => {
+                    return Err(err(
+                        line,
+                        None,
+                        format!(
+                            "expected the header `Value Percentile TotalCount 1/(1-Percentile)`, found `{trimmed}`"
+                        ),
+                    ));
+                }
+            }
+        };
+        let needed = names.len() - 1;
+        if fields.len() < needed || fields.len() > names.len() {
+            return Err(err(
+                line,
+                None,
+                format!(
+                    "{} fields, but the header has {} ({} allowed on the last row)",
+                    fields.len(),
+                    names.len(),
+                    needed
+                ),
+            ));
+        }
+        let number = |col: usize| -> Result<f64, PlotError> {
+            let cell = fields[col];
+            cell.parse::<f64>()
+                .ok()
+                .filter(|v| !v.is_nan())
+                .ok_or_else(|| err(line, Some(&names[col]), format!("`{cell}` is not a number")))
+        };
+        for (col, cell) in fields.iter().enumerate() {
+            let infinite_ok = col == names.len() - 1 && *cell == "∞";
+            if !infinite_ok {
+                number(col)?;
+            }
+        }
+        let value = number(*value_col)? * us_per_value;
+        let pct = number(*pct_col)?;
+        let count_cell = fields[*count_col];
+        let count: u64 = count_cell.parse().map_err(|_| {
+            err(
+                line,
+                Some(&names[*count_col]),
+                format!("`{count_cell}` is not a whole count"),
+            )
+        })?;
+        if !(0.0..=1.0).contains(&pct) {
+            return Err(err(
+                line,
+                Some(&names[*pct_col]),
+                format!("{pct} is outside 0..=1"),
+            ));
+        }
+        if let Some(&(p_prev, v_prev)) = points.last() {
+            if pct < p_prev {
+                return Err(err(
+                    line,
+                    Some(&names[*pct_col]),
+                    format!("{pct} is below the previous row's {p_prev}"),
+                ));
+            }
+            if value < v_prev {
+                return Err(err(
+                    line,
+                    Some(&names[*value_col]),
+                    format!("{value} is below the previous row's {v_prev}"),
+                ));
+            }
+        }
+        if count < last_count {
+            return Err(err(
+                line,
+                Some(&names[*count_col]),
+                format!("{count} is below the previous row's {last_count}"),
+            ));
+        }
+        last_count = count;
+        points.push((pct, value));
+    }
+    if header.is_none() {
+        return Err(err(
+            last_line.max(1),
+            None,
+            "the file has no `Value Percentile TotalCount 1/(1-Percentile)` header".into(),
+        ));
+    }
+    if points.is_empty() {
+        return Err(err(
+            last_line.max(1),
+            None,
+            "the header is followed by no rows".into(),
+        ));
+    }
+    Ok(PercentileCurve {
+        label: label.to_string(),
+        points,
+        total_count: footer_count.unwrap_or(last_count),
+    })
+}
