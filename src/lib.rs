@@ -6,4 +6,5 @@
 pub mod cli;
 pub mod latency;
 pub mod plot;
+pub mod progress;
 pub mod sim;

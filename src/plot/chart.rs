@@ -8,8 +8,18 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use super::axis::Ticks;
 use super::{PlotError, font};
 
-/// SVG canvas size in user units (pixels).
-pub(crate) const SIZE: (u32, u32) = (960, 540);
+/// Drawing resolution relative to the nominal 960x540 figure. plotters places everything on
+/// whole units; drawing at 4x (the SVG's viewBox) keeps steep, decimated lines from
+/// wobbling by half a pixel, while the SVG still declares 960x540 for viewers.
+const S: u32 = 4;
+
+/// Nominal figure size, what the SVG's width and height say.
+pub(crate) const NOMINAL: (u32, u32) = (960, 540);
+/// [`S`] for pixel offsets.
+const U: i32 = S as i32;
+
+/// SVG canvas size in user units (the viewBox).
+const SIZE: (u32, u32) = (NOMINAL.0 * S, NOMINAL.1 * S);
 
 /// Colour-blind-safe palette (Okabe & Ito), in the order series get them.
 pub(crate) const PALETTE: [RGBColor; 7] = [
@@ -74,13 +84,13 @@ pub(crate) struct Chart {
     pub(crate) band: Option<(f64, f64, String)>,
 }
 
-const TITLE_PX: u32 = 20;
-const LEGEND_PX: u32 = 15;
-const NOTE_PX: u32 = 13;
-const TICK_PX: u32 = 15;
-const DESC_PX: u32 = 17;
-const LEFT_AREA: u32 = 86;
-const RIGHT_MARGIN: u32 = 24;
+const TITLE_PX: u32 = 20 * S;
+const LEGEND_PX: u32 = 15 * S;
+const NOTE_PX: u32 = 13 * S;
+const TICK_PX: u32 = 15 * S;
+const DESC_PX: u32 = 17 * S;
+const LEFT_AREA: u32 = 86 * S;
+const RIGHT_MARGIN: u32 = 40 * S;
 
 /// Draws `chart` and returns the SVG text.
 pub(crate) fn render_svg(chart: &Chart) -> Result<String, PlotError> {
@@ -91,18 +101,29 @@ pub(crate) fn render_svg(chart: &Chart) -> Result<String, PlotError> {
         root.fill(&WHITE).map_err(PlotError::render)?;
         let legend_rows = legend_layout(&root, chart)?;
         let rows = legend_rows.iter().map(|r| r.1).max().map_or(0, |r| r + 1);
-        let header = 12
+        let header = 26 * S
             + TITLE_PX
-            + 10
-            + rows as u32 * (LEGEND_PX + 8)
-            + chart.notes.len() as u32 * (NOTE_PX + 5)
-            + 4;
+            + rows as u32 * (LEGEND_PX + 8 * S)
+            + chart.notes.len() as u32 * (NOTE_PX + 5 * S);
         let (top, body) = root.split_vertically(header);
         draw_header(&top, chart, &legend_rows)?;
         draw_body(&body, chart)?;
         root.present().map_err(PlotError::render)?;
     }
-    Ok(svg)
+    let drawn = format!(
+        r#"<svg width="{}" height="{}" viewBox="0 0 {0} {1}""#,
+        SIZE.0, SIZE.1
+    );
+    let nominal = format!(
+        r#"<svg width="{}" height="{}" viewBox="0 0 {} {}""#,
+        NOMINAL.0, NOMINAL.1, SIZE.0, SIZE.1
+    );
+    if !svg.starts_with(&drawn) {
+        return Err(PlotError::render(
+            "plotters wrote an unexpected <svg> header",
+        ));
+    }
+    Ok(svg.replacen(&drawn, &nominal, 1))
 }
 
 type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
@@ -117,13 +138,13 @@ fn legend_layout(root: &Area<'_>, chart: &Chart) -> Result<Vec<(i32, usize)>, Pl
         let (w, _) = root
             .estimate_text_size(&line.label, &style)
             .map_err(PlotError::render)?;
-        let entry = 30 + 6 + w as i32;
+        let entry = 36 * U + w as i32;
         if x + entry > max_x && x > LEFT_AREA as i32 {
             row += 1;
             x = LEFT_AREA as i32;
         }
         out.push((x, row));
-        x += entry + 24;
+        x += entry + 24 * U;
     }
     Ok(out)
 }
@@ -133,38 +154,46 @@ fn draw_header(top: &Area<'_>, chart: &Chart, legend: &[(i32, usize)]) -> Result
         .color(&BLACK)
         .pos(Pos::new(HPos::Center, VPos::Top));
     let plot_centre = (LEFT_AREA + (SIZE.0 - LEFT_AREA - RIGHT_MARGIN) / 2) as i32;
-    top.draw(&Text::new(chart.title.clone(), (plot_centre, 12), title))
-        .map_err(PlotError::render)?;
+    top.draw(&Text::new(
+        chart.title.clone(),
+        (plot_centre, 12 * U),
+        title,
+    ))
+    .map_err(PlotError::render)?;
     let text = TextStyle::from((font::FAMILY, LEGEND_PX as f64))
         .color(&BLACK)
         .pos(Pos::new(HPos::Left, VPos::Center));
-    let legend_top = (12 + TITLE_PX + 10) as i32;
+    let legend_top = (22 * S + TITLE_PX) as i32;
     let labelled = chart.lines.iter().filter(|l| !l.label.is_empty());
     for (line, &(x, row)) in labelled.zip(legend) {
-        let y = legend_top + row as i32 * (LEGEND_PX + 8) as i32 + LEGEND_PX as i32 / 2;
-        let style = ShapeStyle::from(&line.color).stroke_width(line.width.max(2));
+        let y = legend_top + row as i32 * (LEGEND_PX + 8 * S) as i32 + LEGEND_PX as i32 / 2;
+        let style = ShapeStyle::from(&line.color).stroke_width(S * line.width.max(2));
         if line.dashed {
             for k in 0..3 {
                 top.draw(&PathElement::new(
-                    vec![(x + k * 11, y), (x + k * 11 + 7, y)],
+                    vec![(x + U * k * 11, y), (x + U * (k * 11 + 7), y)],
                     style,
                 ))
                 .map_err(PlotError::render)?;
             }
         } else {
-            top.draw(&PathElement::new(vec![(x, y), (x + 30, y)], style))
+            top.draw(&PathElement::new(vec![(x, y), (x + 30 * U, y)], style))
                 .map_err(PlotError::render)?;
         }
-        top.draw(&Text::new(line.label.clone(), (x + 36, y), text.clone()))
-            .map_err(PlotError::render)?;
+        top.draw(&Text::new(
+            line.label.clone(),
+            (x + 36 * U, y),
+            text.clone(),
+        ))
+        .map_err(PlotError::render)?;
     }
     let rows = legend.iter().map(|r| r.1).max().map_or(0, |r| r + 1) as i32;
     let note = TextStyle::from((font::FAMILY, NOTE_PX as f64))
         .color(&RGBColor(90, 90, 90))
         .pos(Pos::new(HPos::Left, VPos::Top));
-    let notes_top = legend_top + rows * (LEGEND_PX + 8) as i32;
+    let notes_top = legend_top + rows * (LEGEND_PX + 8 * S) as i32;
     for (i, n) in chart.notes.iter().enumerate() {
-        let y = notes_top + i as i32 * (NOTE_PX + 5) as i32;
+        let y = notes_top + i as i32 * (NOTE_PX + 5 * S) as i32;
         top.draw(&Text::new(n.clone(), (LEFT_AREA as i32, y), note.clone()))
             .map_err(PlotError::render)?;
     }
@@ -176,9 +205,9 @@ fn draw_body(body: &Area<'_>, chart: &Chart) -> Result<(), PlotError> {
     let (y0, y1) = chart.y;
     let mut ctx = ChartBuilder::on(body)
         .margin_right(RIGHT_MARGIN)
-        .margin_top(6)
-        .margin_bottom(6)
-        .x_label_area_size(52)
+        .margin_top(6 * S)
+        .margin_bottom(6 * S)
+        .x_label_area_size(52 * S)
         .y_label_area_size(LEFT_AREA)
         .build_cartesian_2d(
             TickedAxis::new(chart.x, &chart.x_ticks),
@@ -196,9 +225,10 @@ fn draw_body(body: &Area<'_>, chart: &Chart) -> Result<(), PlotError> {
         .y_labels(chart.y_ticks.values.len() + 1)
         .label_style((font::FAMILY, TICK_PX as f64))
         .axis_desc_style((font::FAMILY, DESC_PX as f64))
-        .bold_line_style(RGBColor(225, 225, 225))
+        .bold_line_style(ShapeStyle::from(&RGBColor(225, 225, 225)).stroke_width(S))
         .light_line_style(WHITE)
-        .axis_style(RGBColor(60, 60, 60))
+        .axis_style(ShapeStyle::from(&RGBColor(60, 60, 60)).stroke_width(S))
+        .set_all_tick_mark_size(5 * S)
         .draw()
         .map_err(PlotError::render)?;
 
@@ -222,10 +252,10 @@ fn draw_body(body: &Area<'_>, chart: &Chart) -> Result<(), PlotError> {
 
     let rect = (x0, x1, y0, y1);
     for line in &chart.lines {
-        let style = ShapeStyle::from(&line.color).stroke_width(line.width);
+        let style = ShapeStyle::from(&line.color).stroke_width(S * line.width);
         for piece in clip_polyline(&line.points, rect) {
             if line.dashed {
-                ctx.draw_series(DashedLineSeries::new(piece, 8, 5, style))
+                ctx.draw_series(DashedLineSeries::new(piece, 8 * S, 5 * S, style))
                     .map_err(PlotError::render)?;
             } else {
                 ctx.draw_series(LineSeries::new(piece, style))

@@ -79,7 +79,7 @@ pub(crate) fn check_zoom(trace_t: &[f64], zoom: (f64, f64)) -> Result<(f64, f64)
         .iter()
         .filter(|&&t| t >= zoom.0 && t <= zoom.1)
         .count();
-    if !(zoom.1 > zoom.0) || inside < 2 {
+    if zoom.1.partial_cmp(&zoom.0) != Some(std::cmp::Ordering::Greater) || inside < 2 {
         return Err(PlotError::option(
             "zoom",
             format!("{}:{}", zoom.0, zoom.1),

@@ -1,5 +1,5 @@
 //! Writing a drawn figure to disk as SVG (what plotters produced) or PNG (that same SVG
-//! rasterised by resvg at 1.5x, so PNG and SVG always show the same figure).
+//! rasterised by resvg to 1440x810, so PNG and SVG always show the same figure).
 use std::path::{Path, PathBuf};
 
 use super::{PlotError, font};
@@ -10,7 +10,7 @@ pub enum ImageFormat {
     /// Scalable vector graphics (default): for papers and for diffing.
     #[default]
     Svg,
-    /// Portable network graphics, 1.5x the SVG's pixel size.
+    /// Portable network graphics, 1440x810 pixels.
     Png,
 }
 
@@ -24,7 +24,7 @@ impl ImageFormat {
     }
 }
 
-/// Pixel scale of PNG output relative to the SVG's user units.
+/// Pixel scale of PNG output relative to the SVG's nominal 960x540 (-> 1440x810).
 const PNG_SCALE: f32 = 1.5;
 
 /// `dir/stem.ext` for `format`.

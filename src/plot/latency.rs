@@ -135,7 +135,7 @@ fn percentile_chart(curves: &[PercentileCurve], deadline_us: Option<f64>, title:
     if let Some(d) = deadline_us {
         lines.push(
             Line::new(
-                format!("deadline: control period {} µs", significant(d, 4)),
+                format!("deadline: control period {d} µs"),
                 vec![(0.0, d), (x_max, d)],
                 DEADLINE,
             )

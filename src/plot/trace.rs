@@ -149,7 +149,9 @@ impl Trace {
         }
         let t = &columns[layout.t];
         for (i, pair) in t.windows(2).enumerate() {
-            if !pair[0].is_finite() || !(pair[1] > pair[0]) {
+            if !pair[0].is_finite()
+                || pair[1].partial_cmp(&pair[0]) != Some(std::cmp::Ordering::Greater)
+            {
                 return Err(PlotError::Trace {
                     message: format!(
                         "t must be finite and strictly increasing, but t[{i}] = {} and t[{}] = {}",
