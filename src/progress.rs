@@ -43,6 +43,8 @@ pub struct Progress {
     visible: bool,
     started: Instant,
     last_draw: Option<Instant>,
+    /// Last reported (elapsed_s, misses).
+    last: (f64, u64),
     finished: bool,
 }
 
@@ -68,6 +70,7 @@ impl Progress {
             visible,
             started: Instant::now(),
             last_draw: None,
+            last: (0.0, 0),
             finished: false,
         }
     }
@@ -82,6 +85,7 @@ impl Progress {
         if !self.visible || self.finished {
             return;
         }
+        self.last = (elapsed_s, misses);
         let now = Instant::now();
         if self
             .last_draw
@@ -93,18 +97,12 @@ impl Progress {
         self.draw(elapsed_s, misses, "");
     }
 
-    /// Draws the final state and ends the line. Idempotent; also done on drop.
-    pub fn finish_with(&mut self, elapsed_s: f64, misses: u64) {
-        if self.visible && !self.finished {
-            self.draw(elapsed_s, misses, "\n");
-        }
-        self.finished = true;
-    }
-
-    /// Ends the line at 100 % (misses as last reported are not repeated).
+    /// Redraws the last reported state (even if a throttled update was not shown) and ends
+    /// the line. Idempotent; also done on drop.
     pub fn finish(&mut self) {
         if self.visible && !self.finished {
-            let _ = std::io::stderr().write_all(b"\n");
+            let (elapsed_s, misses) = self.last;
+            self.draw(elapsed_s, misses, "\n");
         }
         self.finished = true;
     }

@@ -1,4 +1,4 @@
-//! The progress line stays out of pipes and CI logs.
+//! The progress line stays out of pipes and CI logs, and shows on a terminal.
 use std::process::{Command, Stdio};
 
 use teleop::progress::Progress;
@@ -52,4 +52,39 @@ fn progress_draws_only_on_a_terminal_outside_ci() {
     assert!(!should_draw(true, Some("true".as_ref())));
     assert!(!should_draw(false, None));
     assert!(!Progress::hidden("x", 1.0).is_visible());
+}
+
+/// On a pseudo-terminal (util-linux `script`), outside CI, the line is drawn in place.
+#[test]
+fn progress_draws_on_a_terminal() {
+    let exe = std::env::current_exe().unwrap();
+    let inner = format!(
+        "{} --exact child_progress_run --nocapture --test-threads=1",
+        exe.display()
+    );
+    let out = match Command::new("script")
+        .args(["-qec", &inner, "/dev/null"])
+        .env(CHILD, "1")
+        .env_remove("CI")
+        .stdin(Stdio::null())
+        .output()
+    {
+        Ok(out) => out,
+        Err(e) => {
+            eprintln!("skipped: util-linux `script` is not available ({e})");
+            return;
+        }
+    };
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}");
+    // The final state is drawn even when the last update fell inside the throttle window.
+    assert!(
+        text.contains("sim [########################]   2.0/2.0 s  100%"),
+        "no progress line on the terminal: {text:?}"
+    );
+    assert!(text.contains("misses 1"));
+    assert!(
+        text.contains("\r"),
+        "redrawn in place with carriage returns"
+    );
 }

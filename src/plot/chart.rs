@@ -90,7 +90,7 @@ const NOTE_PX: u32 = 13 * S;
 const TICK_PX: u32 = 15 * S;
 const DESC_PX: u32 = 17 * S;
 const LEFT_AREA: u32 = 86 * S;
-const RIGHT_MARGIN: u32 = 40 * S;
+const RIGHT_MARGIN: u32 = 52 * S;
 
 /// Draws `chart` and returns the SVG text.
 pub(crate) fn render_svg(chart: &Chart) -> Result<String, PlotError> {

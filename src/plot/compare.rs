@@ -34,7 +34,7 @@ pub fn write_comparison(
     options: &FigureOptions,
 ) -> Result<Vec<PathBuf>, PlotError> {
     let Some((_, first)) = runs.first() else {
-        return Err(PlotError::option("traces", "none", "at least one trace"));
+        return Err(PlotError::option("traces", "", "at least one trace"));
     };
     let data = runs
         .iter()
@@ -48,6 +48,13 @@ pub fn write_comparison(
         Quantity::Q => Some(first.quantity(Quantity::QRef, joint)?),
         _ => None,
     };
+    if let Some((label, r)) = runs.iter().find(|(_, r)| r.len() < 2) {
+        return Err(PlotError::option(
+            "trace",
+            *label,
+            format!("at least two rows (it has {})", r.len()),
+        ));
+    }
     let t_first = runs
         .iter()
         .map(|(_, r)| r.t()[0])
@@ -88,7 +95,7 @@ pub fn write_comparison(
     let title = format!(
         "{} — joint {joint}: {}",
         options.title,
-        quantity.axis_name(joint)
+        quantity.axis_name()
     );
     let mut written = Vec::new();
 
@@ -96,7 +103,7 @@ pub fn write_comparison(
     let chart = time_chart(
         TimeChartSpec {
             title: title.clone(),
-            y_name: quantity.axis_name(joint),
+            y_name: quantity.axis_name().to_string(),
             unit: quantity.unit(),
             window: full,
             hold: false,
@@ -118,7 +125,7 @@ pub fn write_comparison(
         let chart = time_chart(
             TimeChartSpec {
                 title: format!("{title}, t = {:.2}–{:.2} s", zoom.0, zoom.1),
-                y_name: quantity.axis_name(joint),
+                y_name: quantity.axis_name().to_string(),
                 unit: quantity.unit(),
                 window: zoom,
                 hold: true,

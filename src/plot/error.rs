@@ -23,7 +23,7 @@ pub enum PlotError {
     },
     /// An in-memory trace does not have the Trace CSV's columns.
     Trace { message: String },
-    /// An option has a value that cannot be used.
+    /// An option has a value that cannot be used (an empty `value`: it is missing).
     Option {
         name: &'static str,
         value: String,
@@ -85,6 +85,11 @@ impl fmt::Display for PlotError {
                 message,
             } => write!(f, "{file}:{line}: {message}"),
             PlotError::Trace { message } => write!(f, "invalid trace: {message}"),
+            PlotError::Option {
+                name,
+                value,
+                allowed,
+            } if value.is_empty() => write!(f, "{name} is missing: {allowed}"),
             PlotError::Option {
                 name,
                 value,

@@ -100,6 +100,14 @@ pub fn write_trace_figures(
     options: &FigureOptions,
 ) -> Result<Vec<PathBuf>, PlotError> {
     let t = trace.t();
+    if t.len() < 2 {
+        return Err(PlotError::Trace {
+            message: format!(
+                "a figure needs at least two rows, the trace has {}",
+                t.len()
+            ),
+        });
+    }
     let full = (t[0], t[t.len() - 1]);
     let zoom = check_zoom(
         t,
@@ -126,9 +134,9 @@ pub fn write_trace_figures(
         written.push(path);
         Ok(())
     };
-    let spec = |title: String, q: Quantity, j: usize, window, hold, band| TimeChartSpec {
+    let spec = |title: String, q: Quantity, window, hold, band| TimeChartSpec {
         title,
-        y_name: q.axis_name(j),
+        y_name: q.axis_name().to_string(),
         unit: q.unit(),
         window,
         hold,
@@ -143,7 +151,6 @@ pub fn write_trace_figures(
                 ..spec(
                     format!("{name} — joint {j}: trajectory tracking"),
                     Quantity::Q,
-                    j,
                     full,
                     false,
                     None,
@@ -161,7 +168,6 @@ pub fn write_trace_figures(
             spec(
                 format!("{name} — joint {j}: tracking error"),
                 Quantity::Error,
-                j,
                 full,
                 false,
                 None,
@@ -176,7 +182,6 @@ pub fn write_trace_figures(
             spec(
                 format!("{name} — joint {j}: control torque"),
                 Quantity::Tau,
-                j,
                 full,
                 false,
                 band,
@@ -191,7 +196,6 @@ pub fn write_trace_figures(
                     zoom.0, zoom.1
                 ),
                 Quantity::Tau,
-                j,
                 zoom,
                 true,
                 None,
@@ -214,7 +218,6 @@ pub fn write_trace_figures(
                     ..spec(
                         format!("{name} — joint {j}: disturbance and DOB estimate"),
                         Quantity::D,
-                        j,
                         full,
                         false,
                         None,
@@ -231,7 +234,6 @@ pub fn write_trace_figures(
                 spec(
                     format!("{name} — joint {j}: DOB estimation error"),
                     Quantity::DobError,
-                    j,
                     full,
                     false,
                     None,

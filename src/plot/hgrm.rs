@@ -103,7 +103,12 @@ pub fn write_hgrm(hist_ns: &Histogram<u64>, out: &mut impl Write) -> std::io::Re
         "#[Max     = {max:12.3}, Total count    = {:12}]",
         hist_ns.len()
     )?;
-    writeln!(out, "#[Unit    = µs]")
+    let sub_buckets = (2 * 10u64.pow(u32::from(hist_ns.sigfig()))).next_power_of_two();
+    writeln!(
+        out,
+        "#[Buckets = {:12}, SubBuckets     = {sub_buckets:12}]",
+        hist_ns.buckets()
+    )
 }
 
 /// Reads a `.hgrm` file whose values are in units of `us_per_value` microseconds (1 for

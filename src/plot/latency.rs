@@ -61,7 +61,7 @@ pub fn write_curves_plot(
     if curves.is_empty() {
         return Err(PlotError::option(
             "histograms",
-            "none",
+            "",
             "at least one distribution",
         ));
     }

@@ -160,7 +160,7 @@ fn run_plot(args: &PlotArgs) -> Result<Vec<PathBuf>, PlotError> {
     if args.trace.is_none() && args.hgrm.is_empty() {
         return Err(PlotError::option(
             "TRACE",
-            "(none)",
+            "",
             "give a trace CSV, one or more --hgrm files, or both",
         ));
     }

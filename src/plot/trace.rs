@@ -69,16 +69,16 @@ impl Quantity {
         }
     }
 
-    /// Axis description without the unit, for joint `joint`.
-    pub(crate) fn axis_name(self, joint: usize) -> String {
+    /// Axis description without the unit (the joint is in the title).
+    pub(crate) fn axis_name(self) -> &'static str {
         match self {
-            Quantity::Q => format!("Slave position q_s,{joint}"),
-            Quantity::QRef => format!("Delayed master position q_ref,{joint}"),
-            Quantity::Error => format!("Tracking error e{joint} = q_s − q_ref"),
-            Quantity::Tau => format!("Control torque τ{joint}"),
-            Quantity::D => format!("Disturbance d{joint}"),
-            Quantity::DHat => format!("DOB estimate d_hat,{joint}"),
-            Quantity::DobError => format!("DOB estimation error d{joint} − d_hat,{joint}"),
+            Quantity::Q => "Slave position q_s",
+            Quantity::QRef => "Delayed master position q_ref",
+            Quantity::Error => "Tracking error e = q_s − q_ref",
+            Quantity::Tau => "Control torque τ",
+            Quantity::D => "Disturbance d",
+            Quantity::DHat => "DOB estimate d_hat",
+            Quantity::DobError => "DOB estimation error d − d_hat",
         }
     }
 
@@ -364,6 +364,40 @@ impl TraceBuilder {
             .zip(row)
             .for_each(|(c, v)| c.push(*v));
         Ok(())
+    }
+
+    /// Appends one tick of a standard trace built with [`TraceBuilder::new`]; the same
+    /// arguments as the simulator's CSV row writer. Each slice has one value per joint and
+    /// `d_hat` is given exactly when the builder has the observer columns.
+    ///
+    /// ```
+    /// let mut b = teleop::plot::TraceBuilder::new(2, true);
+    /// b.push(0.0, &[0.0, 0.0], &[0.0, 0.0], &[1.0, 2.0], &[0.0, 0.0], Some(&[0.0, 0.0])).unwrap();
+    /// assert!(b.push(0.001, &[0.0], &[0.0], &[1.0], &[0.0], None).is_err());
+    /// assert_eq!(b.build().unwrap().len(), 1);
+    /// ```
+    pub fn push(
+        &mut self,
+        t_s: f64,
+        q_s: &[f64],
+        q_ref: &[f64],
+        tau: &[f64],
+        d: &[f64],
+        d_hat: Option<&[f64]>,
+    ) -> Result<(), PlotError> {
+        let groups = [Some(q_s), Some(q_ref), Some(tau), Some(d), d_hat];
+        let mut row = Vec::with_capacity(self.names.len());
+        row.push(t_s);
+        row.extend(groups.iter().flatten().flat_map(|g| g.iter().copied()));
+        let joints = q_s.len();
+        if groups.iter().flatten().any(|g| g.len() != joints) {
+            return Err(PlotError::Trace {
+                message: format!(
+                    "a row's groups (q_s, q_ref, tau, d, d_hat) must all have {joints} values"
+                ),
+            });
+        }
+        self.push_row(&row)
     }
 
     /// Validates and returns the trace.
