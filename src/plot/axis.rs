@@ -13,14 +13,7 @@ impl Ticks {
     /// Round ticks (1, 2 or 5 times a power of ten) covering `[lo, hi]`, at most about
     /// `max_ticks`, all formatted with the same number of decimals.
     pub(crate) fn nice(lo: f64, hi: f64, max_ticks: usize) -> Ticks {
-        let span = (hi - lo).abs().max(f64::MIN_POSITIVE);
-        let raw = span / max_ticks.max(1) as f64;
-        let magnitude = 10f64.powf(raw.log10().floor());
-        let step = [1.0, 2.0, 2.5, 5.0, 10.0]
-            .iter()
-            .map(|m| m * magnitude)
-            .find(|s| *s >= raw * (1.0 - 1e-9))
-            .unwrap_or(10.0 * magnitude);
+        let step = nice_step(lo, hi, max_ticks);
         // The fewest decimals that write every multiple of the step exactly (0.25 needs 2).
         let decimals = (0..=12)
             .find(|d| {
@@ -44,6 +37,31 @@ impl Ticks {
             .map(|(_, l)| l.clone())
             .unwrap_or_default()
     }
+}
+
+/// The tick step [`Ticks::nice`] uses: 1, 2, 2.5 or 5 times a power of ten.
+fn nice_step(lo: f64, hi: f64, max_ticks: usize) -> f64 {
+    let span = (hi - lo).abs().max(f64::MIN_POSITIVE);
+    let raw = span / max_ticks.max(1) as f64;
+    let magnitude = 10f64.powf(raw.log10().floor());
+    [1.0, 2.0, 2.5, 5.0, 10.0]
+        .iter()
+        .map(|m| m * magnitude)
+        .find(|s| *s >= raw * (1.0 - 1e-9))
+        .unwrap_or(10.0 * magnitude)
+}
+
+/// `[lo, hi]` widened to the neighbouring ticks when they are within 1 % of the span, so a
+/// run from 0 to 19.999 s gets an axis from 0 to 20 s with its last tick labelled.
+pub(crate) fn snap_to_ticks(lo: f64, hi: f64, max_ticks: usize) -> (f64, f64) {
+    let step = nice_step(lo, hi, max_ticks);
+    let slack = 0.01 * (hi - lo);
+    let lo_tick = (lo / step + 1e-9).floor() * step;
+    let hi_tick = (hi / step - 1e-9).ceil() * step;
+    (
+        if lo - lo_tick <= slack { lo_tick } else { lo },
+        if hi_tick - hi <= slack { hi_tick } else { hi },
+    )
 }
 
 /// `v` with `decimals` decimals, never "-0.0".
@@ -151,6 +169,12 @@ mod tests {
         );
         let t = Ticks::nice(-0.6, 0.6, 5);
         assert_eq!(t.labels, vec!["-0.50", "-0.25", "0.00", "0.25", "0.50"]);
+    }
+
+    #[test]
+    fn run_ends_snap_to_the_next_tick_only_when_close() {
+        assert_eq!(snap_to_ticks(0.0, 19.999, 10), (0.0, 20.0));
+        assert_eq!(snap_to_ticks(0.0, 18.7, 10), (0.0, 18.7));
     }
 
     #[test]

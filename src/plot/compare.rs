@@ -17,6 +17,7 @@
 //! ```
 use std::path::{Path, PathBuf};
 
+use super::axis::snap_to_ticks;
 use super::chart::{PALETTE, render_svg};
 use super::figures::{FigureOptions, check_zoom, default_zoom};
 use super::image_file;
@@ -63,7 +64,7 @@ pub fn write_comparison(
         .iter()
         .map(|(_, r)| r.t()[r.len() - 1])
         .fold(f64::NEG_INFINITY, f64::max);
-    let full = (t_first, t_last);
+    let full = snap_to_ticks(t_first, t_last, 10);
 
     let signals = |hold: bool| -> Vec<Signal<'_>> {
         let mut s: Vec<Signal<'_>> = runs

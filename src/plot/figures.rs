@@ -15,6 +15,7 @@
 //! ```
 use std::path::{Path, PathBuf};
 
+use super::axis::snap_to_ticks;
 use super::chart::{PALETTE, render_svg};
 use super::image_file::{self, ImageFormat};
 use super::time_chart::{Signal, TimeChartSpec, time_chart};
@@ -60,15 +61,24 @@ impl FigureOptions {
 }
 
 /// The zoom window used when none is given: 0.2 s (or a tenth of a shorter run) starting
-/// at three quarters of the run, late enough that start-up transients are over.
+/// at three quarters of the run, late enough that start-up transients are over; the start
+/// is rounded to half the window's length when that keeps it inside the run.
 ///
 /// ```
 /// assert_eq!(teleop::plot::default_zoom(0.0, 40.0), (30.0, 30.2));
+/// assert_eq!(teleop::plot::default_zoom(0.0, 19.999), (15.0, 15.2));
 /// ```
 pub fn default_zoom(t_first_s: f64, t_last_s: f64) -> (f64, f64) {
     let duration = t_last_s - t_first_s;
     let length = 0.2f64.min(duration / 10.0);
     let start = t_first_s + 0.75 * duration;
+    let grid = length / 2.0;
+    let rounded = (start / grid).round() * grid;
+    let start = if grid > 0.0 && rounded >= t_first_s && rounded + length <= t_last_s {
+        rounded
+    } else {
+        start
+    };
     (start, (start + length).min(t_last_s))
 }
 
@@ -108,7 +118,7 @@ pub fn write_trace_figures(
             ),
         });
     }
-    let full = (t[0], t[t.len() - 1]);
+    let full = snap_to_ticks(t[0], t[t.len() - 1], 10);
     let zoom = check_zoom(
         t,
         options.zoom.unwrap_or_else(|| default_zoom(full.0, full.1)),
