@@ -202,6 +202,20 @@ fn without_an_observer_there_are_no_dob_figures() {
     assert!(!out.join("joint1_dob_error.svg").exists());
     let zoom = read_svg(&out.join("joint1_torque_zoom.svg"));
     assert!(zoom.has_text("Exp. 2 (SMC, β = 7)"));
+    let o = teleop(&[
+        "plot",
+        csv.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--column",
+        "f_x",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("column = `f_x`") && err.contains("f_z"),
+        "{err}"
+    );
     assert!(zoom.has_text("1.00–1.05 s"));
     // 50 ticks held for one tick each: a staircase of about 2 points per tick.
     let longest = zoom.polylines.iter().max().copied().unwrap_or(0);

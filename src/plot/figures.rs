@@ -27,7 +27,7 @@ pub struct FigureOptions {
     /// Scenario name, shown in every title.
     pub title: String,
     pub format: ImageFormat,
-    /// Time window [s] of the torque zoom; `None` picks [`default_zoom`].
+    /// Time window (s) of the torque zoom; `None` picks [`default_zoom`].
     pub zoom: Option<(f64, f64)>,
     /// Extra (non-standard) columns to plot against time, one figure each.
     pub extra_columns: Vec<String>,

@@ -53,12 +53,12 @@ impl PercentileCurve {
         }
     }
 
-    /// The largest latency [µs] (0 for an empty curve).
+    /// The largest latency in µs (0 for an empty curve).
     pub fn max_us(&self) -> f64 {
         self.points.iter().map(|p| p.1).fold(0.0, f64::max)
     }
 
-    /// The latency [µs] at `percentile` (the first point at or above it).
+    /// The latency in µs at `percentile` (the first point at or above it).
     pub fn value_at(&self, percentile: f64) -> f64 {
         self.points
             .iter()

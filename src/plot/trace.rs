@@ -24,25 +24,25 @@ use super::PlotError;
 /// One of the per-joint signals a figure can show.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Quantity {
-    /// Slave position `q_s` [rad].
+    /// Slave position `q_s` (rad).
     #[value(name = "q")]
     Q,
-    /// Delayed master position the controller used, `q_ref` [rad].
+    /// Delayed master position the controller used, `q_ref` (rad).
     #[value(name = "q_ref")]
     QRef,
-    /// Tracking error `e = q_s - q_ref` [rad].
+    /// Tracking error `e = q_s - q_ref` (rad).
     #[value(name = "error")]
     Error,
-    /// Applied control torque `tau` [Nm].
+    /// Applied control torque `tau` (Nm).
     #[value(name = "tau")]
     Tau,
-    /// Lumped disturbance acting on the plant, `d` [Nm].
+    /// Lumped disturbance acting on the plant, `d` (Nm).
     #[value(name = "d")]
     D,
-    /// DOB estimate `d_hat` [Nm] (needs an observer in the run).
+    /// DOB estimate `d_hat` (Nm; needs an observer in the run).
     #[value(name = "d_hat")]
     DHat,
-    /// DOB estimation error `d - d_hat` [Nm] (needs an observer in the run).
+    /// DOB estimation error `d - d_hat` (Nm; needs an observer in the run).
     #[value(name = "dob_error")]
     DobError,
 }
@@ -190,7 +190,7 @@ impl Trace {
         self.len() == 0
     }
 
-    /// Time stamps [s].
+    /// Time stamps (s).
     pub fn t(&self) -> &[f64] {
         self.column("t").unwrap_or(&[])
     }
