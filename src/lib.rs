@@ -7,4 +7,5 @@ pub mod cli;
 pub mod executor;
 pub mod latency;
 pub mod plot;
+pub mod progress;
 pub mod sim;
