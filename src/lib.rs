@@ -5,5 +5,8 @@
 
 pub mod cli;
 pub mod latency;
+pub mod metrics;
 pub mod plot;
+pub mod scenario;
 pub mod sim;
+pub mod trace;

@@ -8,8 +8,8 @@
 //! torque's content above 50 Hz. The torque over the metrics window is filtered with a
 //! 4th-order Butterworth high-pass at 50 Hz (two biquads from the bilinear transform with
 //! the cutoff pre-warped), run forward and then backward (zero phase, so the magnitude
-//! response is that of the Butterworth squared: -6 dB at 50 Hz, -48 dB at 12.5 Hz,
-//! > -0.1 dB above 80 Hz). The edges are handled like `scipy.signal.sosfiltfilt`: the
+//! response is that of the Butterworth squared: -6 dB at 50 Hz, -96 dB at 12.5 Hz,
+//! within 0.2 dB of unity above 80 Hz). The edges are handled like `scipy.signal.sosfiltfilt`: the
 //! window is extended at each end by an odd reflection and each pass starts from the
 //! filter's steady state for the first extended sample. The reflection is
 //! `max(15, ceil(2 f_s / f_c))` samples (two periods of the cutoff, 40 ms at 50 Hz, five

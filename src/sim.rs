@@ -1,17 +1,638 @@
-//! `teleop sim`: the in-process lockstep simulator. (Stub: to be written.)
-use std::process::ExitCode;
+//! `teleop sim`: the in-process, lockstep, deterministic simulator.
+//!
+//! One scenario, one thread, no clock: tick `k` is at `t_k = k * period_ns`, and each tick
+//!
+//! 1. reads the plant's state (the encoders),
+//! 2. pushes the master's sample of `t_k` into an `rt_core::DelayLine`,
+//! 3. takes the reference `q_m(t_k - T(t_k))` from it,
+//! 4. runs the controller's step,
+//! 5. advances the plant over the tick with the torque held (zero-order hold),
+//! 6. records the tick (and writes a trace row) from the state read in 1, with the
+//!    lumped disturbance `d = M_o q'' + C_o q' + G_o - tau` of the true `q''` at `t_k`.
+//!
+//! The same scenario gives the same bytes in the trace and the JSON summary on every run
+//! and machine with the same build: there is no randomness, no wall clock and no
+//! thread interleaving in the loop.
+//!
+//! ```
+//! use teleop::scenario::{self, Overrides};
+//! let short = Overrides { duration_s: Some(3.0), ..Overrides::default() };
+//! let s = scenario::load("paper-sim-smc-high", &short).expect("built-in");
+//! let run = teleop::sim::run(&s, None).expect("valid setup");
+//! assert!(run.failure.is_none());
+//! let summary = teleop::sim::summarize(&s, &run);
+//! assert_eq!(summary.ticks, 3000);
+//! assert!(summary.tracking_max_rad[0] < 0.01);
+//! ```
 
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use plant_sim::{MasterTrajectory, Plant, PlantError, lumped_disturbance};
+use rt_core::{Controller, DelayLine, JointState, MasterSample, Smc, SmcDob, Stamped, Vector};
+use serde::Serialize;
+
+use crate::metrics::{JointMetrics, JointSignals, max_abs};
+use crate::scenario::{self, ControllerKind, DelayOverride, JOINTS, Overrides, Scenario};
+use crate::trace::TraceWriter;
+
+/// The scenario `teleop sim` (and `teleop` with no arguments) runs by default.
+pub const DEFAULT_SCENARIO: &str = "paper-sim-smc-dob";
+
+/// Arguments of `teleop sim`.
 #[derive(Debug, Clone, clap::Args)]
-pub struct SimArgs {}
+#[command(after_help = builtin_help())]
+pub struct SimArgs {
+    /// Built-in scenario name, or path to a scenario TOML file.
+    #[arg(long, value_name = "NAME|FILE.toml", default_value = DEFAULT_SCENARIO)]
+    pub scenario: String,
+    /// Controller rate, Hz [default: the scenario's run.rate_hz].
+    #[arg(long, value_name = "R")]
+    pub rate_hz: Option<f64>,
+    /// Simulated duration, s [default: the scenario's run.duration_s].
+    #[arg(long, value_name = "S")]
+    pub duration: Option<f64>,
+    /// One-way delay T_m = T_s: `const:SECONDS` or `paper-piecewise` [default: the
+    /// scenario's delay section].
+    #[arg(long, value_name = "const:SECONDS|paper-piecewise")]
+    pub delay: Option<DelayOverride>,
+    /// Write the per-tick trace CSV here (via FILE.csv.tmp, renamed when done).
+    #[arg(long, value_name = "FILE.csv")]
+    pub trace: Option<PathBuf>,
+    /// Write the summary as JSON here.
+    #[arg(long, value_name = "FILE.json")]
+    pub json: Option<PathBuf>,
+}
+
+fn builtin_help() -> String {
+    let mut help = String::from("Built-in scenarios (also shipped as scenarios/NAME.toml):\n");
+    for name in scenario::builtin_names() {
+        let s = scenario::load(name, &Overrides::default());
+        let description = s.map(|s| s.description).unwrap_or_default();
+        let _ = writeln!(help, "  {name:<20} {description}");
+    }
+    help.push_str(
+        "\nThe summary gives, per joint over the metrics window (default 2 s to the end): \
+         tracking error RMS / mean |e| / max |e| against the delayed reference, the \
+         chattering index (RMS of the torque above 50 Hz), torque total variation per \
+         second, peak torque, and the DOB estimation error RMS.",
+    );
+    help
+}
 
 impl SimArgs {
-    /// What `teleop` with no arguments runs.
+    /// What `teleop` with no arguments runs: the default scenario, summary only.
     pub fn default_run() -> Self {
-        Self {}
+        Self {
+            scenario: DEFAULT_SCENARIO.to_string(),
+            rate_hz: None,
+            duration: None,
+            delay: None,
+            trace: None,
+            json: None,
+        }
+    }
+
+    fn overrides(&self) -> Overrides {
+        Overrides {
+            rate_hz: self.rate_hz,
+            duration_s: self.duration,
+            delay: self.delay,
+        }
     }
 }
 
-pub fn main(_args: &SimArgs) -> ExitCode {
-    eprintln!("teleop sim: not implemented yet");
-    ExitCode::FAILURE
+/// Why a run could not start (exit code 2) or stopped (exit code 1).
+#[derive(Debug)]
+pub enum SimError {
+    /// The scenario could not be loaded or checked.
+    Scenario(scenario::ScenarioError),
+    /// The scenario passed its checks but the core or the plant refused it.
+    Setup(String),
+    /// The simulated world diverged.
+    Plant(PlantError),
+    /// Writing the trace failed.
+    Trace(std::io::Error),
+}
+
+impl SimError {
+    /// 2 for bad input or configuration, 1 for a failure while running.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Self::Scenario(_) | Self::Setup(_) => 2,
+            Self::Plant(_) | Self::Trace(_) => 1,
+        }
+    }
+}
+
+impl std::fmt::Display for SimError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Scenario(e) => write!(f, "{e}"),
+            Self::Setup(e) => write!(f, "{e}"),
+            Self::Plant(e) => write!(f, "{e}"),
+            Self::Trace(e) => write!(f, "writing the trace: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for SimError {}
+
+/// Per-tick signals kept for the metrics, one vector per joint.
+#[derive(Clone, Debug, Default)]
+pub struct Record {
+    /// Tracking error `e = q_s - q_ref` (eq. 7), rad.
+    pub e_rad: [Vec<f64>; JOINTS],
+    /// Applied torque, N m.
+    pub tau_nm: [Vec<f64>; JOINTS],
+    /// Lumped disturbance `d = M_o q'' + C_o q' + G_o - tau` with the true `q''`, N m.
+    pub d_nm: [Vec<f64>; JOINTS],
+    /// Observer estimate `d_hat`, N m (empty without an observer).
+    pub d_hat_nm: [Vec<f64>; JOINTS],
+}
+
+impl Record {
+    fn with_capacity(ticks: usize, observer: bool) -> Self {
+        let v = |n| [Vec::with_capacity(n), Vec::with_capacity(n)];
+        Self {
+            e_rad: v(ticks),
+            tau_nm: v(ticks),
+            d_nm: v(ticks),
+            d_hat_nm: v(if observer { ticks } else { 0 }),
+        }
+    }
+
+    /// Ticks recorded.
+    pub fn len(&self) -> usize {
+        self.e_rad[0].len()
+    }
+
+    /// Whether no tick was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// What a run produced.
+#[derive(Debug)]
+pub struct Run {
+    /// Every tick's signals.
+    pub record: Record,
+    /// Steps in which the torque limit clamped.
+    pub torque_limit_hits: u64,
+    /// Steps the controller faulted on (zero torque).
+    pub controller_faults: u64,
+    /// Why the run stopped early, if it did.
+    pub failure: Option<SimError>,
+}
+
+/// Delay lines up to this many samples run on a small stack; larger ones on a big one.
+const SMALL_LINE: usize = 4096;
+const LARGE_LINE: usize = scenario::MAX_DELAY_LINE_SAMPLES;
+
+/// Runs `scenario` to the end (or until the plant diverges), writing trace rows to
+/// `trace` if given. `Err` only when the run cannot start.
+pub fn run(scenario: &Scenario, trace: Option<&mut TraceWriter>) -> Result<Run, SimError> {
+    let required = DelayLine::<MasterSample<JOINTS>, 1>::required_capacity(
+        scenario.delay.max_delay_ns(),
+        scenario.run.period_ns,
+    );
+    let small = required <= SMALL_LINE;
+    let line_bytes =
+        if small { SMALL_LINE } else { LARGE_LINE } * size_of::<Stamped<MasterSample<JOINTS>>>();
+    // The delay line lives on the stack (it is a fixed-size heapless ring, the same type
+    // the real-time bridge uses), so give the loop a thread whose stack holds it a few
+    // times over, whatever the caller's stack is (test threads get 2 MiB).
+    let stack = (4 << 20) + 4 * line_bytes;
+    std::thread::scope(|s| {
+        let handle = std::thread::Builder::new()
+            .name("teleop-sim".into())
+            .stack_size(stack)
+            .spawn_scoped(s, move || dispatch(scenario, trace, small))
+            .map_err(|e| SimError::Setup(format!("cannot start the simulation thread: {e}")))?;
+        handle
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+    })
+}
+
+fn dispatch(sc: &Scenario, trace: Option<&mut TraceWriter>, small: bool) -> Result<Run, SimError> {
+    let c = &sc.controller;
+    let dt_s = sc.run.period_ns as f64 * 1e-9;
+    let setup = |e: rt_core::CoreError| SimError::Setup(format!("controller: {e}"));
+    match (c.kind, c.observer_x) {
+        (ControllerKind::Smc, _) => {
+            let ctl = Smc::new(sc.arm_nominal, c.gains, c.torque_limit).map_err(setup)?;
+            if small {
+                simulate::<_, SMALL_LINE>(sc, ctl, trace)
+            } else {
+                simulate::<_, LARGE_LINE>(sc, ctl, trace)
+            }
+        }
+        (ControllerKind::SmcDob, Some(x)) => {
+            let ctl =
+                SmcDob::new(sc.arm_nominal, c.gains, x, dt_s, c.torque_limit).map_err(setup)?;
+            if small {
+                simulate::<_, SMALL_LINE>(sc, ctl, trace)
+            } else {
+                simulate::<_, LARGE_LINE>(sc, ctl, trace)
+            }
+        }
+        (ControllerKind::SmcDob, None) => Err(SimError::Setup(
+            "controller.observer: required with kind = \"smc-dob\"".into(),
+        )),
+    }
+}
+
+/// The lockstep loop.
+fn simulate<C: Controller<JOINTS>, const CAP: usize>(
+    sc: &Scenario,
+    mut controller: C,
+    mut trace: Option<&mut TraceWriter>,
+) -> Result<Run, SimError> {
+    let period_ns = sc.run.period_ns;
+    let dt_s = period_ns as f64 * 1e-9;
+    let observer = sc.controller.observer_x.is_some();
+    let mut plant = Plant::new(
+        sc.arm_true,
+        sc.disturbance.clone(),
+        sc.initial,
+        sc.run.rk4_substeps,
+    )
+    .map_err(|e| SimError::Setup(format!("plant: {e}")))?;
+    let mut line = DelayLine::<MasterSample<JOINTS>, CAP>::new(
+        sc.master_rest,
+        sc.delay.max_delay_ns(),
+        period_ns,
+    )
+    .map_err(|e| SimError::Setup(format!("delay line: {e}")))?;
+    controller.reset(plant.state());
+    let ticks = usize::try_from(sc.run.ticks).unwrap_or(usize::MAX);
+    let mut record = Record::with_capacity(ticks, observer);
+    let mut failure = None;
+    for k in 0..sc.run.ticks {
+        let t_ns = k as i64 * period_ns;
+        let t_s = t_ns as f64 * 1e-9;
+        let state: JointState<JOINTS> = *plant.state();
+        // Stamps are k * period, strictly increasing: push cannot refuse them.
+        let _ = line.push(t_ns, sc.master.sample(t_s));
+        let reference = line.sample_at(t_ns - sc.delay.delay_ns(t_ns));
+        let out = controller.step(&state, &reference);
+        // Advance first: the first RK4 stage is the tick's true q'', which the lumped
+        // disturbance needs; the row is then written from the pre-advance `state`.
+        let qdd = match plant.advance(t_s, &out.tau, dt_s) {
+            Ok(qdd) => qdd,
+            Err(e) => {
+                failure = Some(SimError::Plant(e));
+                break;
+            }
+        };
+        let d = lumped_disturbance(&sc.arm_nominal, &state, &qdd, &out.tau);
+        for j in 0..JOINTS {
+            record.e_rad[j].push(out.e[j]);
+            record.tau_nm[j].push(out.tau[j]);
+            record.d_nm[j].push(d[j]);
+            if let Some(d_hat) = &out.d_hat {
+                record.d_hat_nm[j].push(d_hat[j]);
+            }
+        }
+        if let Some(w) = trace.as_deref_mut()
+            && let Err(e) = write_row(w, t_s, &state, &reference, &out.tau, &d, out.d_hat.as_ref())
+        {
+            failure = Some(SimError::Trace(e));
+            break;
+        }
+    }
+    Ok(Run {
+        record,
+        torque_limit_hits: controller.torque_limit_hits(),
+        controller_faults: controller.fault_count(),
+        failure,
+    })
+}
+
+fn write_row(
+    w: &mut TraceWriter,
+    t_s: f64,
+    state: &JointState<JOINTS>,
+    reference: &MasterSample<JOINTS>,
+    tau: &Vector<JOINTS>,
+    d: &Vector<JOINTS>,
+    d_hat: Option<&Vector<JOINTS>>,
+) -> std::io::Result<()> {
+    w.write_row(
+        t_s,
+        state.q.as_slice(),
+        reference.q.as_slice(),
+        tau.as_slice(),
+        d.as_slice(),
+        d_hat.map(|v| v.as_slice()),
+    )
+}
+
+/// The run's numbers: what `teleop sim` prints and writes as JSON. Per-joint arrays are
+/// `[joint 1, joint 2]`; metrics are over the window `[window_start_s, end)` unless the
+/// name says `run`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Summary {
+    /// Scenario name.
+    pub scenario: String,
+    /// What it reproduces.
+    pub description: String,
+    /// `"smc"` or `"smc-dob"`.
+    pub controller: &'static str,
+    /// Requested rate, Hz.
+    pub rate_hz: f64,
+    /// Tick period, ns.
+    pub period_ns: i64,
+    /// Requested duration, s.
+    pub duration_s: f64,
+    /// Ticks simulated (fewer than planned if the run stopped).
+    pub ticks: u64,
+    /// RK4 sub-steps per tick.
+    pub rk4_substeps: u32,
+    /// The delay, e.g. `const:1s`.
+    pub delay: String,
+    /// Start of the metrics window, s.
+    pub window_start_s: f64,
+    /// Ticks in the window.
+    pub window_samples: usize,
+    /// RMS of `e = q_s - q_ref`, rad.
+    pub tracking_rms_rad: Vec<f64>,
+    /// Mean `|e|`, rad.
+    pub tracking_mean_abs_rad: Vec<f64>,
+    /// Max `|e|`, rad.
+    pub tracking_max_rad: Vec<f64>,
+    /// Chattering index: RMS of the torque above 50 Hz (zero-phase 4th-order Butterworth
+    /// high-pass), N m; null if the rate is 100 Hz or less.
+    pub torque_hf_rms_nm: Option<Vec<f64>>,
+    /// Torque total variation per second, N m/s.
+    pub torque_tv_per_s_nm: Vec<f64>,
+    /// Peak `|tau|` in the window, N m.
+    pub torque_peak_nm: Vec<f64>,
+    /// Peak `|tau|` over the whole run (includes the start-up spike), N m.
+    pub torque_peak_run_nm: Vec<f64>,
+    /// RMS of the lumped disturbance `d`, N m.
+    pub disturbance_rms_nm: Vec<f64>,
+    /// RMS of `d - d_hat`, N m; null without an observer.
+    pub dob_error_rms: Option<Vec<f64>>,
+    /// Steps in which the torque limit clamped (whole run).
+    pub torque_limit_hits: u64,
+    /// Steps the controller faulted on (whole run).
+    pub controller_faults: u64,
+    /// Whether all planned ticks ran.
+    pub completed: bool,
+    /// Why the run stopped, if it did.
+    pub error: Option<String>,
+}
+
+/// The metrics of `run` over the scenario's window.
+pub fn summarize(sc: &Scenario, run: &Run) -> Summary {
+    let rec = &run.record;
+    let period_ns = sc.run.period_ns;
+    let start_ns = (sc.run.window_start_s * 1e9).round() as i64;
+    let k0 = usize::try_from((start_ns + period_ns - 1) / period_ns)
+        .unwrap_or(0)
+        .min(rec.len());
+    let rate = sc.run.effective_rate_hz();
+    let observer = sc.controller.observer_x.is_some();
+    let joints: Vec<JointMetrics> = (0..JOINTS)
+        .map(|j| {
+            JointMetrics::compute(
+                &JointSignals {
+                    e_rad: &rec.e_rad[j][k0..],
+                    tau_nm: &rec.tau_nm[j][k0..],
+                    d_nm: Some(&rec.d_nm[j][k0..]),
+                    d_hat_nm: observer.then(|| &rec.d_hat_nm[j][k0..]),
+                },
+                rate,
+            )
+        })
+        .collect();
+    let per = |f: fn(&JointMetrics) -> f64| joints.iter().map(f).collect::<Vec<f64>>();
+    let per_opt =
+        |f: fn(&JointMetrics) -> Option<f64>| joints.iter().map(f).collect::<Option<Vec<f64>>>();
+    Summary {
+        scenario: sc.name.clone(),
+        description: sc.description.clone(),
+        controller: sc.controller.kind.as_str(),
+        rate_hz: sc.run.rate_hz,
+        period_ns,
+        duration_s: sc.run.duration_s,
+        ticks: rec.len() as u64,
+        rk4_substeps: sc.run.rk4_substeps,
+        delay: sc.delay_label.clone(),
+        window_start_s: sc.run.window_start_s,
+        window_samples: rec.len() - k0,
+        tracking_rms_rad: per(|m| m.tracking_rms_rad),
+        tracking_mean_abs_rad: per(|m| m.tracking_mean_abs_rad),
+        tracking_max_rad: per(|m| m.tracking_max_rad),
+        torque_hf_rms_nm: per_opt(|m| m.torque_hf_rms_nm),
+        torque_tv_per_s_nm: per(|m| m.torque_tv_per_s_nm),
+        torque_peak_nm: per(|m| m.torque_peak_nm),
+        torque_peak_run_nm: rec.tau_nm.iter().map(|t| max_abs(t)).collect(),
+        disturbance_rms_nm: per(|m| m.disturbance_rms_nm.unwrap_or(f64::NAN)),
+        dob_error_rms: if observer {
+            per_opt(|m| m.dob_error_rms_nm)
+        } else {
+            None
+        },
+        torque_limit_hits: run.torque_limit_hits,
+        controller_faults: run.controller_faults,
+        completed: run.failure.is_none() && rec.len() as u64 == sc.run.ticks,
+        error: run.failure.as_ref().map(|e| e.to_string()),
+    }
+}
+
+/// Four significant digits, in plain decimals where that stays short.
+fn num(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 {
+        "0".into()
+    } else if !v.is_finite() {
+        format!("{v}")
+    } else if (1e-3..1e5).contains(&a) {
+        let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
+        format!("{v:.decimals$}")
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+/// The summary as a readable table.
+pub fn render_table(s: &Summary) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "scenario  {}", s.scenario);
+    if !s.description.is_empty() {
+        let _ = writeln!(out, "          {}", s.description);
+    }
+    let _ = writeln!(
+        out,
+        "run       {} at {} Hz for {} s ({} ticks, RK4 x{}), delay {}",
+        s.controller, s.rate_hz, s.duration_s, s.ticks, s.rk4_substeps, s.delay
+    );
+    let _ = writeln!(
+        out,
+        "window    {} s to the end ({} ticks); e = q_s - q_ref (delayed reference)\n",
+        s.window_start_s, s.window_samples
+    );
+    let _ = writeln!(out, "  {:<34}{:>14}{:>14}", "", "joint 1", "joint 2");
+    let row = |out: &mut String, label: &str, unit: &str, v: Option<&Vec<f64>>, none: &str| {
+        let cells = match v {
+            Some(v) => v
+                .iter()
+                .map(|x| format!("{:>14}", num(*x)))
+                .collect::<String>(),
+            None => format!("{none:>14}{none:>14}"),
+        };
+        let _ = writeln!(out, "  {:<26}{:<8}{cells}", label, unit);
+    };
+    row(
+        &mut out,
+        "tracking error RMS",
+        "rad",
+        Some(&s.tracking_rms_rad),
+        "",
+    );
+    row(
+        &mut out,
+        "tracking error mean |e|",
+        "rad",
+        Some(&s.tracking_mean_abs_rad),
+        "",
+    );
+    row(
+        &mut out,
+        "tracking error max |e|",
+        "rad",
+        Some(&s.tracking_max_rad),
+        "",
+    );
+    row(
+        &mut out,
+        "chattering (>50 Hz RMS)",
+        "N m",
+        s.torque_hf_rms_nm.as_ref(),
+        "n/a",
+    );
+    row(
+        &mut out,
+        "torque variation / s",
+        "N m/s",
+        Some(&s.torque_tv_per_s_nm),
+        "",
+    );
+    row(
+        &mut out,
+        "torque peak (window)",
+        "N m",
+        Some(&s.torque_peak_nm),
+        "",
+    );
+    row(
+        &mut out,
+        "torque peak (whole run)",
+        "N m",
+        Some(&s.torque_peak_run_nm),
+        "",
+    );
+    row(
+        &mut out,
+        "disturbance d RMS",
+        "N m",
+        Some(&s.disturbance_rms_nm),
+        "",
+    );
+    row(
+        &mut out,
+        "DOB error d - d_hat RMS",
+        "N m",
+        s.dob_error_rms.as_ref(),
+        "no DOB",
+    );
+    let _ = writeln!(
+        out,
+        "\n  torque-limit hits {}, controller faults {}{}",
+        s.torque_limit_hits,
+        s.controller_faults,
+        if s.completed {
+            ""
+        } else {
+            ", RUN STOPPED EARLY"
+        }
+    );
+    out
+}
+
+/// `teleop sim`.
+pub fn main(args: &SimArgs) -> ExitCode {
+    let sc = match scenario::load(&args.scenario, &args.overrides()) {
+        Ok(sc) => sc,
+        Err(e) => {
+            eprintln!("teleop sim: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    for w in &sc.warnings {
+        eprintln!("teleop sim: warning: {w}");
+    }
+    let mut trace = match &args.trace {
+        Some(path) => match TraceWriter::create(path, JOINTS, sc.controller.observer_x.is_some()) {
+            Ok(w) => Some(w),
+            Err(e) => {
+                eprintln!(
+                    "teleop sim: cannot create the trace {}.tmp: {e}",
+                    path.display()
+                );
+                return ExitCode::from(1);
+            }
+        },
+        None => None,
+    };
+    let started = Instant::now();
+    let result = run(&sc, trace.as_mut());
+    let wall_s = started.elapsed().as_secs_f64();
+    // Finish the trace whatever happened, so that what was simulated is on disk.
+    let mut code = 0u8;
+    if let Some(w) = trace {
+        let rows = w.rows();
+        match w.finish() {
+            Ok(path) => eprintln!("teleop sim: trace {} ({rows} rows)", path.display()),
+            Err(e) => {
+                eprintln!("teleop sim: finishing the trace failed: {e}");
+                code = 1;
+            }
+        }
+    }
+    let run = match result {
+        Ok(run) => run,
+        Err(e) => {
+            eprintln!("teleop sim: {e}");
+            return ExitCode::from(e.exit_code());
+        }
+    };
+    let summary = summarize(&sc, &run);
+    print!("{}", render_table(&summary));
+    let simulated_s = summary.ticks as f64 * sc.run.period_ns as f64 * 1e-9;
+    println!(
+        "  simulated {simulated_s} s in {:.1} ms of wall time ({:.0}x real time)",
+        wall_s * 1e3,
+        simulated_s / wall_s.max(1e-9)
+    );
+    if let Some(path) = &args.json {
+        let written = serde_json::to_string_pretty(&summary)
+            .map_err(|e| e.to_string())
+            .and_then(|text| std::fs::write(path, text + "\n").map_err(|e| e.to_string()));
+        if let Err(e) = written {
+            eprintln!("teleop sim: cannot write {}: {e}", path.display());
+            code = 1;
+        }
+    }
+    if let Some(e) = &run.failure {
+        eprintln!("teleop sim: the run stopped early: {e}");
+        code = code.max(e.exit_code());
+    }
+    ExitCode::from(code)
 }

@@ -111,34 +111,61 @@ impl<D: Dynamics<N>, W: Disturbance<N>, const N: usize> Plant<D, W, N> {
 
     /// Advances the state from `t_s` to `t_s + dt_s` with `tau` held constant (ZOH), in
     /// [`substeps`](Self::substeps) RK4 steps. On error the state is left unchanged.
-    pub fn advance(&mut self, t_s: f64, tau: &Vector<N>, dt_s: f64) -> Result<(), PlantError> {
+    ///
+    /// Returns the acceleration `q''` at the start of the tick (the first RK4 stage, the
+    /// same value [`acceleration`](Self::acceleration) gives), so that a caller that
+    /// needs the tick's `q''`, e.g. for [`lumped_disturbance`], does not evaluate the
+    /// dynamics once more.
+    ///
+    /// ```
+    /// use plant_sim::{NoDisturbance, Plant};
+    /// use rt_core::{JointState, TwoLinkArm, Vector};
+    /// let s0 = JointState::at_rest(Vector::<2>::zeros());
+    /// let mut plant = Plant::new(TwoLinkArm::PAPER, NoDisturbance, s0, 2).expect("valid");
+    /// let tau = Vector::<2>::new(130.0, 20.0);
+    /// let qdd = plant.acceleration(0.0, &tau).expect("finite");
+    /// assert_eq!(plant.advance(0.0, &tau, 1e-3).expect("finite"), qdd);
+    /// ```
+    pub fn advance(
+        &mut self,
+        t_s: f64,
+        tau: &Vector<N>,
+        dt_s: f64,
+    ) -> Result<Vector<N>, PlantError> {
         if !(dt_s.is_finite() && dt_s > 0.0) {
             return Err(PlantError::InvalidTimeStep { dt_s });
         }
         let h = dt_s / f64::from(self.substeps);
         let (mut q, mut qd) = (self.state.q, self.state.qd);
+        let qdd0 = self.derivative(t_s, &q, &qd, tau)?;
+        let mut k1v = qdd0;
         for i in 0..self.substeps {
             let t = t_s + f64::from(i) * h;
-            (q, qd) = self.rk4_step(t, &q, &qd, tau, h)?;
+            if i > 0 {
+                k1v = self.derivative(t, &q, &qd, tau)?;
+            }
+            (q, qd) = self.rk4_step(t, &q, &qd, &k1v, tau, h)?;
         }
         if !finite(&q) || !finite(&qd) {
             return Err(PlantError::NonFiniteState { t_s: t_s + dt_s });
         }
         self.state = JointState { q, qd };
-        Ok(())
+        Ok(qdd0)
     }
 
-    /// One classical RK4 step of `x' = (q', q'')` from `(t, q, qd)` with step `h`.
+    /// One classical RK4 step of `x' = (q', q'')` from `(t, q, qd)` with step `h`, given
+    /// the first stage's acceleration `k1v`.
     fn rk4_step(
         &self,
         t: f64,
         q: &Vector<N>,
         qd: &Vector<N>,
+        k1v: &Vector<N>,
         tau: &Vector<N>,
         h: f64,
     ) -> Result<(Vector<N>, Vector<N>), PlantError> {
         let half = 0.5 * h;
-        let (k1q, k1v) = (*qd, self.derivative(t, q, qd, tau)?);
+        let (k1q, k1v) = (*qd, *k1v);
         let (q2, v2) = (q + k1q * half, qd + k1v * half);
         let (k2q, k2v) = (v2, self.derivative(t + half, &q2, &v2, tau)?);
         let (q3, v3) = (q + k2q * half, qd + k2v * half);

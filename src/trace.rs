@@ -1,0 +1,153 @@
+//! The trace CSV a run writes, one row per controller tick (read by `teleop plot`).
+//!
+//! Columns: `t,q_s_1..q_s_N,q_ref_1..q_ref_N,tau_1..tau_N,d_1..d_N[,d_hat_1..d_hat_N]`,
+//! with `t` in seconds, `q_ref` the delayed master position the controller used, `d` the
+//! lumped disturbance acting on the plant at that tick and `d_hat` the observer's estimate
+//! (only when there is an observer). Numbers are written in Rust's shortest round-trip
+//! form, so the file reproduces the run's values exactly and identical runs give identical
+//! bytes.
+//!
+//! The file is written through a buffer to `FILE.tmp` and renamed to `FILE` by
+//! [`TraceWriter::finish`]: a run that crashes leaves only the `.tmp`, never a truncated
+//! file under the real name.
+//!
+//! ```
+//! use teleop::trace::{TraceWriter, header};
+//! assert_eq!(header(1, false), "t,q_s_1,q_ref_1,tau_1,d_1");
+//! let path = std::env::temp_dir().join(format!("trace-doc-{}.csv", std::process::id()));
+//! let mut w = TraceWriter::create(&path, 1, false).expect("writable temp dir");
+//! w.write_row(0.001, &[0.5], &[0.25], &[-1.5], &[0.0], None).expect("write");
+//! w.finish().expect("rename");
+//! let text = std::fs::read_to_string(&path).expect("written");
+//! assert_eq!(text, "t,q_s_1,q_ref_1,tau_1,d_1\n0.001,0.5,0.25,-1.5,0\n");
+//! std::fs::remove_file(&path).expect("cleanup");
+//! ```
+
+use std::fs::File;
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// The header line (without the newline) for `joints` joints.
+pub fn header(joints: usize, with_observer: bool) -> String {
+    let mut groups = vec!["q_s", "q_ref", "tau", "d"];
+    if with_observer {
+        groups.push("d_hat");
+    }
+    let mut columns = vec!["t".to_string()];
+    for g in groups {
+        columns.extend((1..=joints).map(|j| format!("{g}_{j}")));
+    }
+    columns.join(",")
+}
+
+/// A trace being written.
+#[derive(Debug)]
+pub struct TraceWriter {
+    out: BufWriter<File>,
+    tmp_path: PathBuf,
+    path: PathBuf,
+    joints: usize,
+    with_observer: bool,
+    rows: u64,
+}
+
+impl TraceWriter {
+    /// Creates `path.tmp` and writes the header.
+    pub fn create(path: &Path, joints: usize, with_observer: bool) -> io::Result<Self> {
+        let mut tmp = path.as_os_str().to_owned();
+        tmp.push(".tmp");
+        let tmp_path = PathBuf::from(tmp);
+        let mut out = BufWriter::with_capacity(1 << 16, File::create(&tmp_path)?);
+        writeln!(out, "{}", header(joints, with_observer))?;
+        Ok(Self {
+            out,
+            tmp_path,
+            path: path.to_path_buf(),
+            joints,
+            with_observer,
+            rows: 0,
+        })
+    }
+
+    /// Appends one row. Each slice has one value per joint; `d_hat` must be given exactly
+    /// when the writer was created with an observer.
+    pub fn write_row(
+        &mut self,
+        t_s: f64,
+        q_s: &[f64],
+        q_ref: &[f64],
+        tau: &[f64],
+        d: &[f64],
+        d_hat: Option<&[f64]>,
+    ) -> io::Result<()> {
+        if d_hat.is_some() != self.with_observer {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                "trace row: d_hat given without an observer column, or missing",
+            ));
+        }
+        let groups = [Some(q_s), Some(q_ref), Some(tau), Some(d), d_hat];
+        if groups.iter().flatten().any(|g| g.len() != self.joints) {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!("trace row: every group needs {} values", self.joints),
+            ));
+        }
+        write_number(&mut self.out, t_s)?;
+        for v in groups.iter().flatten().flat_map(|g| g.iter()) {
+            self.out.write_all(b",")?;
+            write_number(&mut self.out, *v)?;
+        }
+        self.out.write_all(b"\n")?;
+        self.rows += 1;
+        Ok(())
+    }
+
+    /// Rows written so far.
+    pub fn rows(&self) -> u64 {
+        self.rows
+    }
+
+    /// Flushes, syncs and renames `FILE.tmp` to `FILE`; returns `FILE`.
+    pub fn finish(mut self) -> io::Result<PathBuf> {
+        self.out.flush()?;
+        self.out.get_ref().sync_all()?;
+        std::fs::rename(&self.tmp_path, &self.path)?;
+        Ok(self.path)
+    }
+}
+
+/// Shortest round-trip decimal; scientific notation only for very small or large
+/// magnitudes, where plain decimals would run to hundreds of digits.
+fn write_number(out: &mut impl Write, v: f64) -> io::Result<()> {
+    let a = v.abs();
+    if v == 0.0 || (1e-5..1e16).contains(&a) || !v.is_finite() {
+        write!(out, "{v}")
+    } else {
+        write!(out, "{v:e}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_round_trip() {
+        for v in [0.0, -0.0, 1e-300, 3.5e-7, 0.1, 127.4, 1e20, -2.5e-12] {
+            let mut buf = Vec::new();
+            write_number(&mut buf, v).expect("vec write");
+            let text = String::from_utf8(buf).expect("ascii");
+            assert_eq!(text.parse::<f64>().expect("parses"), v, "{text}");
+            assert!(text.len() < 30, "{text}");
+        }
+    }
+
+    #[test]
+    fn header_with_observer() {
+        assert_eq!(
+            header(2, true),
+            "t,q_s_1,q_s_2,q_ref_1,q_ref_2,tau_1,tau_2,d_1,d_2,d_hat_1,d_hat_2"
+        );
+    }
+}
