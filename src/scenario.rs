@@ -592,6 +592,10 @@ fn default_velocity_scale() -> f64 {
 struct Labels(Vec<(&'static str, &'static str)>);
 
 impl Labels {
+    fn has(&self, field: &str) -> bool {
+        self.0.iter().any(|(f, _)| *f == field)
+    }
+
     fn name(&self, field: &str) -> String {
         match self.0.iter().find(|(f, _)| *f == field) {
             Some((_, flag)) => format!("{field} (from {flag})"),
@@ -696,7 +700,7 @@ impl ScenarioFile {
         labels: &Labels,
     ) -> Result<Scenario, ScenarioError> {
         let mut warnings = Vec::new();
-        let run = self.run.check(labels)?;
+        let run = self.run.check(labels, &mut warnings)?;
         let controller = self.controller.check(labels)?;
         let h = run.period_ns as f64 * 1e-9;
         for (i, l) in controller.gains.lambda.iter().enumerate() {
@@ -794,7 +798,11 @@ impl ScenarioFile {
 }
 
 impl RunFile {
-    fn check(&self, labels: &Labels) -> Result<RunSettings, ScenarioError> {
+    fn check(
+        &self,
+        labels: &Labels,
+        warnings: &mut Vec<String>,
+    ) -> Result<RunSettings, ScenarioError> {
         let rate_hz = check(
             labels,
             "run.rate_hz",
@@ -829,18 +837,25 @@ impl RunFile {
             self.rk4_substeps as f64,
             Range::closed(1.0, 1000.0, ""),
         )? as u32;
-        let window_start_s = check(
+        let mut window_start_s = check(
             labels,
             "run.metrics_window_start_s",
             self.metrics_window_start_s,
-            Range::closed(0.0, duration_s, "s"),
+            Range::closed(0.0, 3600.0, "s"),
         )?;
         if window_start_s >= duration_s {
-            return Err(ScenarioError::OutOfRange {
-                field: "run.metrics_window_start_s".to_string(),
-                value: window_start_s.to_string(),
-                allowed: format!("[0, {duration_s}) s (before the end of the run)"),
-            });
+            if !labels.has("run.duration_s") {
+                return Err(ScenarioError::OutOfRange {
+                    field: "run.metrics_window_start_s".to_string(),
+                    value: window_start_s.to_string(),
+                    allowed: format!("[0, {duration_s}) s (before the end of the run)"),
+                });
+            }
+            // A short --duration on a scenario whose window starts later: measure it all.
+            warnings.push(format!(
+                "--duration {duration_s} s ends before run.metrics_window_start_s = {window_start_s} s: the metrics window starts at 0 instead"
+            ));
+            window_start_s = 0.0;
         }
         Ok(RunSettings {
             rate_hz,

@@ -220,7 +220,7 @@ pub fn run(scenario: &Scenario, trace: Option<&mut TraceWriter>) -> Result<Run, 
 
 fn dispatch(sc: &Scenario, trace: Option<&mut TraceWriter>, small: bool) -> Result<Run, SimError> {
     let c = &sc.controller;
-    let dt_s = sc.run.period_ns as f64 * 1e-9;
+    let dt_s = sc.run.period_ns as f64 / 1e9;
     let setup = |e: rt_core::CoreError| SimError::Setup(format!("controller: {e}"));
     match (c.kind, c.observer_x) {
         (ControllerKind::Smc, _) => {
@@ -253,7 +253,7 @@ fn simulate<C: Controller<JOINTS>, const CAP: usize>(
     mut trace: Option<&mut TraceWriter>,
 ) -> Result<Run, SimError> {
     let period_ns = sc.run.period_ns;
-    let dt_s = period_ns as f64 * 1e-9;
+    let dt_s = period_ns as f64 / 1e9;
     let observer = sc.controller.observer_x.is_some();
     let mut plant = Plant::new(
         sc.arm_true,
@@ -274,7 +274,7 @@ fn simulate<C: Controller<JOINTS>, const CAP: usize>(
     let mut failure = None;
     for k in 0..sc.run.ticks {
         let t_ns = k as i64 * period_ns;
-        let t_s = t_ns as f64 * 1e-9;
+        let t_s = t_ns as f64 / 1e9;
         let state: JointState<JOINTS> = *plant.state();
         // Stamps are k * period, strictly increasing: push cannot refuse them.
         let _ = line.push(t_ns, sc.master.sample(t_s));
@@ -615,7 +615,7 @@ pub fn main(args: &SimArgs) -> ExitCode {
     };
     let summary = summarize(&sc, &run);
     print!("{}", render_table(&summary));
-    let simulated_s = summary.ticks as f64 * sc.run.period_ns as f64 * 1e-9;
+    let simulated_s = summary.ticks as f64 * sc.run.period_ns as f64 / 1e9;
     println!(
         "  simulated {simulated_s} s in {:.1} ms of wall time ({:.0}x real time)",
         wall_s * 1e3,

@@ -68,7 +68,8 @@ impl<const N: usize> MasterTrajectory<N> for SineTrajectory<N> {
 /// interpolates noise faithfully, and `q''` amplifies it by `1/h^2`.
 ///
 /// **Outside the table** the master is at rest: before the first time at the first
-/// position, after the last time at the last position (zero velocity and acceleration).
+/// position, from the last time on at the last position (zero velocity and
+/// acceleration). The first time itself is inside: it gets the spline's derivatives.
 ///
 /// ```
 /// use plant_sim::{MasterTrajectory, TableTrajectory};
@@ -203,7 +204,7 @@ impl<const N: usize> TableTrajectory<N> {
 impl<const N: usize> MasterTrajectory<N> for TableTrajectory<N> {
     fn sample(&self, t_s: f64) -> MasterSample<N> {
         let last = self.t_s.len() - 1;
-        if t_s.is_nan() || t_s <= self.t_s[0] {
+        if t_s.is_nan() || t_s < self.t_s[0] {
             return MasterSample::at_rest(self.q[0]);
         }
         if t_s >= self.t_s[last] {

@@ -1,0 +1,85 @@
+//! The plant's per-step path (integration, disturbances, table sampling) allocates
+//! nothing, so a real-time plant process can run it: a counting global allocator watches
+//! many steps. (Its own test binary: the allocator is process-wide.)
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use plant_sim::{
+    DisturbanceSum, DisturbanceTerm, Friction, MasterTrajectory, Plant, SineTrajectory, Sinusoid,
+    TableTrajectory, lumped_disturbance,
+};
+use rt_core::{Dynamics, JointState, TwoLinkArm, Vector};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+// SAFETY: forwards to the system allocator unchanged; only counts calls.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn plant_steps_and_trajectory_samples_allocate_nothing() {
+    let world = DisturbanceSum::from_terms([
+        DisturbanceTerm::PaperEq46,
+        DisturbanceTerm::Sinusoid(Sinusoid {
+            amplitude_nm: Vector::<2>::new(1.0, 2.0),
+            frequency_hz: 5.0,
+            phase_rad: 0.0,
+        }),
+        DisturbanceTerm::Friction(Friction {
+            viscous_nm_s_per_rad: Vector::<2>::new(0.3, 0.3),
+            coulomb_nm: Vector::<2>::new(0.5, 0.5),
+            velocity_scale_rad_s: 0.01,
+        }),
+    ])
+    .expect("three terms");
+    let mut plant = Plant::new(
+        TwoLinkArm::PAPER,
+        world,
+        JointState::at_rest(Vector::zeros()),
+        4,
+    )
+    .expect("valid");
+    let times: Vec<f64> = (0..2000).map(|k| k as f64 * 0.01).collect();
+    let positions = times
+        .iter()
+        .map(|t| Vector::<2>::new(t.sin(), t.cos()))
+        .collect();
+    let table = TableTrajectory::from_samples(times, positions).expect("valid");
+    let sine = SineTrajectory::paper();
+
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let mut checksum = 0.0;
+    for k in 0..20_000 {
+        let t = k as f64 * 1e-3;
+        let m = table.sample(t);
+        let s = sine.sample(t);
+        let state = *plant.state();
+        let tau = TwoLinkArm::PAPER.gravity(&state.q) + (m.q - state.q) * 50.0 - state.qd * 5.0;
+        let qdd = plant.advance(t, &tau, 1e-3).expect("finite");
+        let d = lumped_disturbance(&TwoLinkArm::PAPER, &state, &qdd, &tau);
+        checksum += d[0] + s.qdd[1];
+    }
+    let after = ALLOCATIONS.load(Ordering::Relaxed);
+    assert!(checksum.is_finite());
+    assert_eq!(after - before, 0, "allocations in 20 000 plant steps");
+}
