@@ -221,3 +221,41 @@ fn section5_x_diag_3_2_is_too_slow_on_the_model() {
         assert!(dob.tracking_max_rad[j] < 0.5 && smc.tracking_max_rad[j] < 0.5);
     }
 }
+
+/// Section II: the DOB estimates the lumped disturbance *including model error* (eqs. 4-6).
+/// With a heavier, longer true link 2 (m2 = 6 kg, l2 = 0.55 m against the nominal 5 kg,
+/// 0.5 m) and no external disturbance, d is the slowly varying model error, which the
+/// paper's X follows closely, and the SMC-DOB out-tracks the SMC with the same gains.
+#[test]
+fn dob_compensates_model_error() {
+    let no_disturbance = |name: &str| {
+        let text = scenario::builtin_text(name)
+            .expect("built-in")
+            .replace("[[disturbance]]\n", "")
+            .replace("kind = \"paper-eq46\"\n", "")
+            .replacen(
+                "g_mps2 = 9.8\n",
+                "g_mps2 = 9.8\n\n[arm.true]\nm2_kg = 6.0\nl2_m = 0.55\n",
+                1,
+            );
+        let s = scenario::parse(&text, name, None, &Overrides::default()).expect("valid");
+        assert!(s.disturbance.terms().is_empty() && s.arm_true != s.arm_nominal);
+        run_scenario(&s)
+    };
+    let dob = no_disturbance("paper-sim-smc-dob");
+    let smc = no_disturbance("paper-sim-smc-low");
+    let err = dob.dob_error_rms.clone().expect("observer");
+    for j in 0..2 {
+        assert!(
+            dob.disturbance_rms_nm[j] > 3.0,
+            "the model error is a real disturbance"
+        );
+        assert!(
+            err[j] < 0.1 * dob.disturbance_rms_nm[j],
+            "joint {}: {}",
+            j + 1,
+            err[j]
+        );
+        assert!(dob.tracking_rms_rad[j] * 5.0 < smc.tracking_rms_rad[j]);
+    }
+}

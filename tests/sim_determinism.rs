@@ -130,3 +130,39 @@ fn the_delay_holds_the_master_at_rest_until_its_first_sample_arrives() {
         );
     }
 }
+
+/// A loop that diverges (Lambda h = 2.5 at 60 Hz) stops with exit code 1, and what was
+/// simulated is still on disk under the real name, with the JSON saying it stopped.
+#[test]
+fn a_diverging_run_exits_1_and_still_finishes_its_trace() {
+    let (trace, json) = (temp("diverge.csv"), temp("diverge.json"));
+    let out = Command::new(env!("CARGO_BIN_EXE_teleop"))
+        .args(["sim", "--scenario", "paper-sim-smc-high", "--rate-hz", "60"])
+        .args([
+            "--trace",
+            trace.to_str().expect("utf-8"),
+            "--json",
+            json.to_str().expect("utf-8"),
+        ])
+        .output()
+        .expect("the teleop binary runs");
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("Lambda * h < 2") && err.contains("warning"),
+        "{err}"
+    );
+    let text = std::fs::read_to_string(&trace).expect("the trace was renamed into place");
+    assert!(text.lines().count() > 1);
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&json).expect("json")).expect("valid JSON");
+    assert_eq!(summary["completed"], false);
+    assert!(
+        summary["error"]
+            .as_str()
+            .expect("error text")
+            .contains("non-finite")
+    );
+    std::fs::remove_file(&trace).expect("cleanup");
+    std::fs::remove_file(&json).expect("cleanup");
+}

@@ -84,12 +84,12 @@ impl fmt::Display for PlantError {
             } => write!(f, "{parameter} = {value}: allowed is {allowed}"),
             Self::NonFiniteState { t_s } => write!(
                 f,
-                "the plant state became non-finite at t = {t_s} s: the closed loop diverged \
+                "the plant state became non-finite at t = {t_s:.6} s: the closed loop diverged \
                  (check the rate against Lambda * h < 2, the gains and the torque limit)"
             ),
             Self::InertiaNotPositiveDefinite { t_s } => write!(
                 f,
-                "the true arm's inertia matrix is not positive definite at t = {t_s} s \
+                "the true arm's inertia matrix is not positive definite at t = {t_s:.6} s \
                  (check the arm parameters)"
             ),
             Self::Trajectory { line: 0, reason } => write!(f, "trajectory table: {reason}"),
