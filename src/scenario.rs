@@ -18,10 +18,10 @@
 //! name = "my-run"              # optional; default: the file's stem
 //! description = "..."          # optional
 //!
-//! [run]                        # whole section optional
+//! [run]                        # optional; the values shown are the defaults
 //! rate_hz = 1000.0             # controller rate, [50, 100000] Hz
 //! duration_s = 20.0            # (0, 3600] s, and rate_hz * duration_s <= 4e6 ticks
-//! rk4_substeps = 4             # RK4 steps of the plant per tick, [1, 1000]
+//! rk4_substeps = 4             # RK4 steps of the plant per tick, [1, 1000] (built-ins: 1)
 //! metrics_window_start_s = 2.0 # metrics over [start, duration), [0, duration_s)
 //!
 //! [controller]                 # required
@@ -702,7 +702,7 @@ impl ScenarioFile {
         let mut warnings = Vec::new();
         let run = self.run.check(labels, &mut warnings)?;
         let controller = self.controller.check(labels)?;
-        let h = run.period_ns as f64 * 1e-9;
+        let h = run.period_ns as f64 / 1e9;
         for (i, l) in controller.gains.lambda.iter().enumerate() {
             if l * h >= 2.0 {
                 warnings.push(format!(
@@ -722,7 +722,7 @@ impl ScenarioFile {
                 field: labels.name("delay"),
                 reason: format!(
                     "a maximum delay of {} s at {} Hz needs a delay line of {required} samples: allowed is at most {MAX_DELAY_LINE_SAMPLES} (lower the delay or the rate)",
-                    delay.max_delay_ns() as f64 * 1e-9,
+                    delay.max_delay_ns() as f64 / 1e9,
                     run.rate_hz
                 ),
             });
