@@ -594,17 +594,24 @@ pub fn main(args: &SimArgs) -> ExitCode {
     let started = Instant::now();
     let result = run(&sc, trace.as_mut());
     let wall_s = started.elapsed().as_secs_f64();
-    // Finish the trace whatever happened, so that what was simulated is on disk.
+    // Finish the trace whatever happened in the run, so that what was simulated is on
+    // disk; a run that could not start leaves no trace.
     let mut code = 0u8;
-    if let Some(w) = trace {
-        let rows = w.rows();
-        match w.finish() {
-            Ok(path) => eprintln!("teleop sim: trace {} ({rows} rows)", path.display()),
-            Err(e) => {
-                eprintln!("teleop sim: finishing the trace failed: {e}");
-                code = 1;
+    match (trace, &result) {
+        (Some(w), Err(_)) => {
+            let _ = w.discard();
+        }
+        (Some(w), Ok(_)) => {
+            let rows = w.rows();
+            match w.finish() {
+                Ok(path) => eprintln!("teleop sim: trace {} ({rows} rows)", path.display()),
+                Err(e) => {
+                    eprintln!("teleop sim: finishing the trace failed: {e}");
+                    code = 1;
+                }
             }
         }
+        (None, _) => {}
     }
     let run = match result {
         Ok(run) => run,
@@ -622,9 +629,12 @@ pub fn main(args: &SimArgs) -> ExitCode {
         simulated_s / wall_s.max(1e-9)
     );
     if let Some(path) = &args.json {
+        let mut tmp = path.as_os_str().to_owned();
+        tmp.push(".tmp");
         let written = serde_json::to_string_pretty(&summary)
             .map_err(|e| e.to_string())
-            .and_then(|text| std::fs::write(path, text + "\n").map_err(|e| e.to_string()));
+            .and_then(|text| std::fs::write(&tmp, text + "\n").map_err(|e| e.to_string()))
+            .and_then(|()| std::fs::rename(&tmp, path).map_err(|e| e.to_string()));
         if let Err(e) = written {
             eprintln!("teleop sim: cannot write {}: {e}", path.display());
             code = 1;

@@ -108,6 +108,14 @@ impl TraceWriter {
         self.rows
     }
 
+    /// Deletes `FILE.tmp` without renaming it: for a run that never started, whose trace
+    /// would only hold the header.
+    pub fn discard(self) -> io::Result<()> {
+        let tmp = self.tmp_path.clone();
+        drop(self);
+        std::fs::remove_file(tmp)
+    }
+
     /// Flushes, syncs and renames `FILE.tmp` to `FILE`; returns `FILE`.
     pub fn finish(mut self) -> io::Result<PathBuf> {
         self.out.flush()?;
