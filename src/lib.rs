@@ -6,6 +6,9 @@
 pub mod cli;
 pub mod executor;
 pub mod latency;
+pub mod metrics;
 pub mod plot;
 pub mod progress;
+pub mod scenario;
 pub mod sim;
+pub mod trace;
