@@ -16,6 +16,12 @@ use crate::executor::{
     CycleControl, CycleHistogram, Executor, ExecutorConfig, ExecutorReport, SimulatedRefusal,
     StopReason, shutdown,
 };
+use crate::plot::hgrm::PercentileCurve;
+use crate::plot::{ImageFormat, latency::write_curves_plot};
+use crate::progress::Progress;
+
+/// Runs longer than this show a progress line (on a terminal, outside CI).
+const PROGRESS_AFTER_S: f64 = 2.0;
 
 /// Measure the executor's wake-up latency, cyclictest-style.
 #[derive(Debug, Clone, clap::Args)]
@@ -26,7 +32,7 @@ use crate::executor::{
     overruns and the cycles. Compare with `cyclictest -m -p 80 -i 250 -a 1 -q -D 60` on the \
     same machine. Ctrl-C ends early and prints the statistics of the cycles that ran.",
     after_help = "Example: teleop latency --rate-hz 4000 --duration 60 --priority 80 --cpu 1 \
-    --hgrm wakeup.hgrm --json wakeup.json"
+    --hgrm wakeup.hgrm --json wakeup.json --plot figures"
 )]
 pub struct LatencyArgs {
     /// Loop rate in Hz; the period is 1e9/rate ns (cyclictest -i 250 is 4000 Hz).
@@ -64,6 +70,13 @@ pub struct LatencyArgs {
     /// p99,p999,p9999,max}, compute_us, period_us, rt, ...).
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
+    /// Write the latency figure DIR/latency.svg (or .png): the wake-up lateness and compute
+    /// time percentile distributions on HdrHistogram's log axis, the period as the deadline.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+    /// Image format of --plot.
+    #[arg(long, value_enum, default_value_t = ImageFormat::Svg, requires = "plot")]
+    pub format: ImageFormat,
     /// Upper bound of the histograms in microseconds; larger samples are recorded at the
     /// bound and counted as clamped (the exact max is still reported).
     #[arg(long, value_name = "US", default_value_t = 100_000)]
@@ -95,11 +108,36 @@ pub fn main(args: &LatencyArgs) -> ExitCode {
     } else {
         executor
     };
+    if let Some(dir) = &args.plot
+        && let Err(e) = std::fs::create_dir_all(dir)
+    {
+        eprintln!(
+            "teleop latency: cannot create --plot {}: {e}",
+            dir.display()
+        );
+        return ExitCode::FAILURE;
+    }
     if let Err(e) = shutdown::install() {
         eprintln!("teleop latency: cannot install the SIGINT/SIGTERM handler: {e}");
         return ExitCode::FAILURE;
     }
-    let report = match executor.run(|_| CycleControl::Continue) {
+    let result = if args.duration > PROGRESS_AFTER_S {
+        // Drawn from the executor's monitor thread, never from the real-time step.
+        let mut progress = Progress::new(&format!("latency {} Hz", args.rate_hz), args.duration);
+        let started = std::time::Instant::now();
+        let result = executor.run_with_monitor(
+            |_| CycleControl::Continue,
+            |status| {
+                let elapsed_s = started.elapsed().as_secs_f64().min(args.duration);
+                progress.update(elapsed_s, status.overruns);
+            },
+        );
+        progress.finish();
+        result
+    } else {
+        executor.run(|_| CycleControl::Continue)
+    };
+    let report = match result {
         Ok(r) => r,
         Err(e) => {
             eprintln!("teleop latency: {e}");
@@ -117,6 +155,19 @@ pub fn main(args: &LatencyArgs) -> ExitCode {
             path.display()
         );
         status = ExitCode::FAILURE;
+    }
+    if let Some(dir) = &args.plot {
+        let path = dir.join(format!("latency.{}", args.format.extension()));
+        match write_plot(&report, &path, args.format) {
+            Ok(()) => eprintln!("teleop latency: figure {}", path.display()),
+            Err(e) => {
+                eprintln!(
+                    "teleop latency: cannot write --plot {}: {e}",
+                    path.display()
+                );
+                status = ExitCode::FAILURE;
+            }
+        }
     }
     if let Some(path) = &args.json {
         let json = render_json(&report);
@@ -189,6 +240,39 @@ fn write_file(
     let mut w = BufWriter::new(File::create(path)?);
     write(&mut w)?;
     w.flush()
+}
+
+/// The latency figure: wake-up lateness and compute time against the period.
+fn write_plot(
+    r: &ExecutorReport,
+    path: &Path,
+    format: ImageFormat,
+) -> Result<(), crate::plot::PlotError> {
+    let curves = [
+        ("wake-up lateness", &r.wakeup),
+        ("compute time", &r.compute),
+    ]
+    .into_iter()
+    .filter(|(_, h)| !h.is_empty())
+    .map(|(label, h)| PercentileCurve::from_cycle_histogram(label, h))
+    .collect::<Vec<_>>();
+    let scheduling = match (r.rt.requested_priority, r.rt.fifo_granted) {
+        (Some(p), true) => format!("SCHED_FIFO {p}"),
+        _ => "SCHED_OTHER (not real-time)".to_string(),
+    };
+    let title = format!(
+        "teleop latency: {} Hz, {} cycles in {:.1} s, {scheduling}",
+        r.rate_hz,
+        r.cycles,
+        r.elapsed_s(),
+    );
+    write_curves_plot(
+        &curves,
+        Some(r.period_ns as f64 / 1e3),
+        &title,
+        path,
+        format,
+    )
 }
 
 fn stop_text(stop: StopReason) -> &'static str {

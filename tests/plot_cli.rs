@@ -1,37 +1,10 @@
 //! `teleop plot` and `teleop compare` end to end: files appear, parse as SVG/PNG and hold
 //! the expected series; bad input exits with 2 and a message naming line and column.
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn teleop(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_teleop"))
-        .args(args)
-        .output()
-        .expect("the teleop binary runs")
-}
+use std::path::Path;
 
-/// A temporary directory removed when the test ends.
-struct Scratch(PathBuf);
-
-impl std::ops::Deref for Scratch {
-    type Target = Path;
-    fn deref(&self) -> &Path {
-        &self.0
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-fn scratch(name: &str) -> Scratch {
-    let dir = std::env::temp_dir().join(format!("teleop-plot-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    Scratch(dir)
-}
+use common::{read_svg, scratch, teleop};
 
 /// 2 s at 1 kHz, 2 joints; `dob` adds the d_hat columns; an extra `f_z` column rides along;
 /// one torque spike at the second tick like the master start in the paper's runs.
@@ -58,50 +31,6 @@ fn write_trace(path: &Path, dob: bool, chatter: f64) {
         s.push('\n');
     }
     std::fs::write(path, s).unwrap();
-}
-
-struct Svg {
-    /// Point count of every <polyline>.
-    polylines: Vec<usize>,
-    texts: Vec<String>,
-}
-
-fn read_svg(path: &Path) -> Svg {
-    let text = std::fs::read_to_string(path).unwrap();
-    assert!(
-        text.len() > 1000,
-        "{} is too small to be a figure",
-        path.display()
-    );
-    let doc = roxmltree::Document::parse(&text)
-        .unwrap_or_else(|e| panic!("{} is not well-formed XML: {e}", path.display()));
-    assert_eq!(doc.root_element().tag_name().name(), "svg");
-    let polylines = doc
-        .descendants()
-        .filter(|n| n.has_tag_name("polyline"))
-        .map(|n| {
-            n.attribute("points")
-                .unwrap_or("")
-                .split_whitespace()
-                .count()
-        })
-        .collect();
-    let texts = doc
-        .descendants()
-        .filter(|n| n.has_tag_name("text"))
-        .filter_map(|n| n.text().map(|t| t.trim().to_string()))
-        .collect();
-    Svg { polylines, texts }
-}
-
-impl Svg {
-    fn has_text(&self, want: &str) -> bool {
-        self.texts.iter().any(|t| t.contains(want))
-    }
-    /// Polylines long enough to be data, not legend samples or tick marks.
-    fn data_lines(&self) -> usize {
-        self.polylines.iter().filter(|&&n| n >= 50).count()
-    }
 }
 
 #[test]

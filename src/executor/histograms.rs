@@ -188,10 +188,9 @@ impl CycleHistogram {
         &self.hist
     }
 
-    /// Writes the HdrHistogram *percentile distribution* text (`.hgrm`), the format of
-    /// Java's `Histogram.outputPercentileDistribution(out, 5, 1000.0)` that
-    /// `HistogramLogProcessor` writes and the HdrHistogram plotter reads. Values are in
-    /// **microseconds** (nanoseconds / 1000), with 5 percentile ticks per half distance.
+    /// Writes the HdrHistogram *percentile distribution* text (`.hgrm`, values in
+    /// microseconds); see [`write_hgrm`]. The exact maximum of clamped samples is not in
+    /// the file (its rows and footer are the histogram's, at most the bound).
     ///
     /// ```
     /// use teleop::executor::CycleHistogram;
@@ -207,55 +206,76 @@ impl CycleHistogram {
     /// assert!(text.contains("#[Max     =       30.015, Total count    =            3]"));
     /// ```
     pub fn write_hgrm(&self, out: &mut impl Write) -> io::Result<()> {
-        const TICKS_PER_HALF_DISTANCE: u32 = 5;
-        const SCALE: f64 = 1_000.0;
-        writeln!(
-            out,
-            "{:>12} {:>14} {:>10} {:>14}\n",
-            "Value", "Percentile", "TotalCount", "1/(1-Percentile)"
-        )?;
-        let mut total = 0u64;
-        if !self.is_empty() {
-            for v in self.hist.iter_quantiles(TICKS_PER_HALF_DISTANCE) {
-                total += v.count_since_last_iteration();
-                let value = v.value_iterated_to() as f64 / SCALE;
-                let q = v.quantile_iterated_to();
-                if q < 1.0 {
-                    writeln!(
-                        out,
-                        "{value:12.3} {q:2.12} {total:10} {:14.2}",
-                        1.0 / (1.0 - q)
-                    )?;
-                } else {
-                    writeln!(out, "{value:12.3} {q:2.12} {total:10}")?;
-                }
+        write_hgrm(&self.hist, out)
+    }
+}
+
+/// Writes a histogram of nanoseconds as HdrHistogram's *percentile distribution* text
+/// (`.hgrm`), the format of Java's `Histogram.outputPercentileDistribution(out, 5, 1000.0)`
+/// that `HistogramLogProcessor` writes and the HdrHistogram plotter reads: values in
+/// **microseconds** (nanoseconds / 1000), 5 percentile ticks per half distance, the
+/// `#[Mean`, `#[Max` and `#[Buckets` footer. An empty histogram gives the header and the
+/// footer only. This is the one `.hgrm` writer of the crate (also
+/// `teleop::plot::hgrm::write_hgrm`).
+///
+/// ```
+/// let mut h = hdrhistogram::Histogram::<u64>::new_with_bounds(1, 1_000_000, 3).expect("bounds");
+/// h.record(12_000).expect("in range");
+/// let mut out = Vec::new();
+/// teleop::executor::write_hgrm(&h, &mut out).expect("writing to a Vec cannot fail");
+/// let text = String::from_utf8(out).expect("ASCII");
+/// let last_row = text.lines().filter(|l| !l.starts_with('#')).last().expect("a row");
+/// assert_eq!(last_row.split_whitespace().collect::<Vec<_>>(), ["12.007", "1.000000000000", "1"]);
+/// ```
+pub fn write_hgrm(hist_ns: &Histogram<u64>, out: &mut impl Write) -> io::Result<()> {
+    const TICKS_PER_HALF_DISTANCE: u32 = 5;
+    const SCALE: f64 = 1_000.0;
+    writeln!(
+        out,
+        "{:>12} {:>14} {:>10} {:>14}\n",
+        "Value", "Percentile", "TotalCount", "1/(1-Percentile)"
+    )?;
+    let mut total = 0u64;
+    if !hist_ns.is_empty() {
+        for v in hist_ns.iter_quantiles(TICKS_PER_HALF_DISTANCE) {
+            total += v.count_since_last_iteration();
+            let value = v.value_iterated_to() as f64 / SCALE;
+            let q = v.quantile_iterated_to();
+            if q < 1.0 {
+                writeln!(
+                    out,
+                    "{value:12.3} {q:2.12} {total:10} {:14.2}",
+                    1.0 / (1.0 - q)
+                )?;
+            } else {
+                writeln!(out, "{value:12.3} {q:2.12} {total:10}")?;
             }
         }
-        let (mean, stdev, max) = if self.is_empty() {
-            (0.0, 0.0, 0.0)
-        } else {
-            (
-                self.hist.mean() / SCALE,
-                self.hist.stdev() / SCALE,
-                self.hist.max() as f64 / SCALE,
-            )
-        };
-        let sub_buckets = (2 * 10u64.pow(u32::from(SIGNIFICANT_DIGITS))).next_power_of_two();
-        writeln!(
-            out,
-            "#[Mean    = {mean:12.3}, StdDeviation   = {stdev:12.3}]"
-        )?;
-        writeln!(
-            out,
-            "#[Max     = {max:12.3}, Total count    = {:12}]",
-            self.hist.len()
-        )?;
-        writeln!(
-            out,
-            "#[Buckets = {:12}, SubBuckets     = {sub_buckets:12}]",
-            self.hist.buckets()
-        )
     }
+    let (mean, stdev, max) = if hist_ns.is_empty() {
+        (0.0, 0.0, 0.0)
+    } else {
+        (
+            hist_ns.mean() / SCALE,
+            hist_ns.stdev() / SCALE,
+            hist_ns.max() as f64 / SCALE,
+        )
+    };
+    let sub_buckets = (2 * 10u64.pow(u32::from(hist_ns.sigfig()))).next_power_of_two();
+    writeln!(
+        out,
+        "#[Mean    = {mean:12.3}, StdDeviation   = {stdev:12.3}]"
+    )?;
+    writeln!(
+        out,
+        "#[Max     = {max:12.3}, Total count    = {:12}]",
+        hist_ns.len()
+    )?;
+    writeln!(
+        out,
+        "#[Buckets = {:12}, SubBuckets     = {sub_buckets:12}]",
+        hist_ns.buckets()
+    )
 }
 
 #[cfg(test)]

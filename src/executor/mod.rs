@@ -53,7 +53,7 @@ pub mod telemetry;
 
 pub use config::{ExecutorConfig, ExecutorError, MAX_RATE_HZ};
 pub use cycle::{CycleControl, CycleInfo};
-pub use histograms::{CycleHistogram, PercentileSummary, SIGNIFICANT_DIGITS};
+pub use histograms::{CycleHistogram, PercentileSummary, SIGNIFICANT_DIGITS, write_hgrm};
 pub use overrun::{Escalation, OverrunPolicy};
 pub use report::{ExecutorReport, StopReason};
 pub use rt_setup::{
@@ -154,7 +154,39 @@ impl Executor {
     where
         S: FnMut(&CycleInfo) -> CycleControl + Send,
     {
-        self.run_inner(&mut step, &mut || {})
+        self.run_inner(&mut step, &mut |_| {})
+    }
+
+    /// Like [`run`](Self::run), and `monitor` is called on the non-real-time monitor
+    /// thread about every [`drain_interval`](ExecutorConfig::drain_interval), and once more
+    /// after the loop ended, with the overruns seen so far: the place for a progress bar,
+    /// which must never be drawn from the step.
+    ///
+    /// ```
+    /// use teleop::executor::{CycleControl, Executor, ExecutorConfig};
+    ///
+    /// let cfg = ExecutorConfig { cycles: Some(20), print_warnings: false, ..ExecutorConfig::new(1_000) };
+    /// let mut calls = 0;
+    /// let report = Executor::new(cfg)
+    ///     .expect("valid config")
+    ///     .run_with_monitor(|_| CycleControl::Continue, |status| {
+    ///         calls += 1;
+    ///         assert!(status.overruns <= 20);
+    ///     })
+    ///     .expect("the run completes");
+    /// assert_eq!(report.cycles, 20);
+    /// assert!(calls >= 1);
+    /// ```
+    pub fn run_with_monitor<S, M>(
+        self,
+        mut step: S,
+        mut monitor: M,
+    ) -> Result<ExecutorReport, ExecutorError>
+    where
+        S: FnMut(&CycleInfo) -> CycleControl + Send,
+        M: FnMut(&MonitorStatus) + Send,
+    {
+        self.run_inner(&mut step, &mut monitor)
     }
 
     /// Like [`run`](Self::run), and the step also gets the producer end of `queue`; the
@@ -190,7 +222,7 @@ impl Executor {
         let (mut tx, mut rx) = queue.split();
         let mut report = {
             let mut rt_step = |cycle: &CycleInfo| step(cycle, &mut tx);
-            let mut drain = || {
+            let mut drain = |_: &MonitorStatus| {
                 rx.drain(&mut consume);
             };
             self.run_inner(&mut rt_step, &mut drain)?
@@ -202,7 +234,7 @@ impl Executor {
     fn run_inner(
         self,
         step: &mut (dyn FnMut(&CycleInfo) -> CycleControl + Send),
-        drain: &mut (dyn FnMut() + Send),
+        drain: &mut (dyn FnMut(&MonitorStatus) + Send),
     ) -> Result<ExecutorReport, ExecutorError> {
         let Executor {
             cfg,
@@ -260,7 +292,7 @@ impl Executor {
                     loop {
                         let done = rt_done.load(Ordering::Acquire);
                         event_rx.drain(|e| monitor.on_event(e));
-                        drain();
+                        drain(&monitor.status());
                         if done {
                             break;
                         }
@@ -361,8 +393,21 @@ fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
+/// What the monitor thread knows while the loop runs, handed to
+/// [`Executor::run_with_monitor`]'s callback.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct MonitorStatus {
+    /// Overruns (cycles that finished after the next deadline) reported so far. Counted
+    /// from the overrun notices received, so it can lag the loop by one drain interval and
+    /// misses notices lost to a full queue; [`ExecutorReport::overruns`] is exact.
+    pub overruns: u64,
+    /// Periods skipped after those overruns (missed deadlines).
+    pub skipped_periods: u64,
+}
+
 /// The monitor thread's view of overruns: accumulates them and prints throttled lines.
 struct Monitor {
+    total: MonitorStatus,
     throttle: WarnThrottle,
     print: bool,
     pending_overruns: u64,
@@ -377,6 +422,7 @@ impl Monitor {
         Self {
             throttle: WarnThrottle::new(interval),
             print,
+            total: MonitorStatus::default(),
             pending_overruns: 0,
             pending_missed: 0,
             worst_lateness_ns: 0,
@@ -395,6 +441,8 @@ impl Monitor {
             } => {
                 self.pending_overruns += 1;
                 self.pending_missed += missed;
+                self.total.overruns += 1;
+                self.total.skipped_periods += missed;
                 self.worst_lateness_ns = self.worst_lateness_ns.max(lateness_ns);
                 self.worst_compute_ns = self.worst_compute_ns.max(compute_ns);
                 self.last_cycle = cycle;
@@ -412,6 +460,10 @@ impl Monitor {
                 }
             }
         }
+    }
+
+    fn status(&self) -> MonitorStatus {
+        self.total
     }
 
     fn flush_if_due(&mut self) {

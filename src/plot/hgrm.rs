@@ -1,5 +1,5 @@
 //! HdrHistogram's percentile-distribution text (".hgrm"): reading it, and writing it from
-//! an `hdrhistogram::Histogram<u64>` of nanoseconds.
+//! an `hdrhistogram::Histogram<u64>` of nanoseconds ([`write_hgrm`], the executor's writer).
 //!
 //! The classic layout is a header `Value Percentile TotalCount 1/(1-Percentile)`, one row
 //! per percentile step, and footer lines beginning with `#[`. The header decides which
@@ -18,12 +18,12 @@
 //! assert_eq!(curve.total_count, 4);
 //! assert!((curve.max_us() - 40.0).abs() < 0.05);
 //! ```
-use std::io::Write;
 use std::path::Path;
 
 use hdrhistogram::Histogram;
 
 use super::PlotError;
+use crate::executor::CycleHistogram;
 
 /// A latency distribution: (percentile in [0, 1], latency in µs), both non-decreasing.
 #[derive(Debug, Clone, PartialEq)]
@@ -31,6 +31,20 @@ pub struct PercentileCurve {
     pub label: String,
     pub points: Vec<(f64, f64)>,
     pub total_count: u64,
+    /// Samples that were above the histogram's range and are drawn at its bound (the last
+    /// point), with the exact largest of them in µs; `None` when nothing was clamped.
+    pub above_range: Option<AboveRange>,
+}
+
+/// Samples a fixed-range histogram clamped at its upper bound.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AboveRange {
+    /// How many samples were above the bound.
+    pub count: u64,
+    /// The bound they are recorded at, µs.
+    pub bound_us: f64,
+    /// The exact largest sample, µs.
+    pub exact_max_us: f64,
 }
 
 impl PercentileCurve {
@@ -50,12 +64,47 @@ impl PercentileCurve {
             label: label.into(),
             points,
             total_count: hist_ns.len(),
+            above_range: None,
         }
+    }
+
+    /// The distribution of an executor histogram; samples it clamped at its bound are
+    /// counted in [`above_range`](Self::above_range) with their exact maximum.
+    ///
+    /// ```
+    /// use teleop::executor::CycleHistogram;
+    /// use teleop::plot::hgrm::PercentileCurve;
+    ///
+    /// let mut h = CycleHistogram::new(100_000).expect("valid bound"); // 100 µs
+    /// h.record(20_000);
+    /// h.record(2_500_000); // 2.5 ms, recorded at 100 µs
+    /// let c = PercentileCurve::from_cycle_histogram("wake-up", &h);
+    /// let above = c.above_range.expect("one sample was clamped");
+    /// assert_eq!((above.count, above.exact_max_us), (1, 2500.0));
+    /// assert!((c.max_us() - 100.0).abs() < 0.1);
+    /// ```
+    pub fn from_cycle_histogram(label: impl Into<String>, hist: &CycleHistogram) -> Self {
+        let mut curve = Self::from_histogram(label, hist.histogram());
+        if hist.clamped_high() > 0 {
+            curve.above_range = Some(AboveRange {
+                count: hist.clamped_high(),
+                bound_us: hist.upper_ns() as f64 / 1000.0,
+                exact_max_us: hist.max_ns().unwrap_or(0) as f64 / 1000.0,
+            });
+        }
+        curve
     }
 
     /// The largest latency in µs (0 for an empty curve).
     pub fn max_us(&self) -> f64 {
         self.points.iter().map(|p| p.1).fold(0.0, f64::max)
+    }
+
+    /// The exact largest sample in µs: [`AboveRange::exact_max_us`] when samples were
+    /// clamped, else [`max_us`](Self::max_us).
+    pub fn largest_us(&self) -> f64 {
+        self.above_range
+            .map_or_else(|| self.max_us(), |a| a.exact_max_us.max(self.max_us()))
     }
 
     /// The latency in µs at `percentile` (the first point at or above it).
@@ -68,48 +117,9 @@ impl PercentileCurve {
     }
 }
 
-/// Writes `hist_ns` (values in nanoseconds) as `.hgrm` text with values in microseconds.
-pub fn write_hgrm(hist_ns: &Histogram<u64>, out: &mut impl Write) -> std::io::Result<()> {
-    writeln!(
-        out,
-        "{:>12} {:>14} {:>10} {:>14}\n",
-        "Value", "Percentile", "TotalCount", "1/(1-Percentile)"
-    )?;
-    let mut total = 0u64;
-    for v in hist_ns.iter_quantiles(5) {
-        total += v.count_since_last_iteration();
-        let (us, p) = (
-            v.value_iterated_to() as f64 / 1000.0,
-            v.quantile_iterated_to(),
-        );
-        if p < 1.0 {
-            writeln!(
-                out,
-                "{us:12.3} {p:1.12} {total:10} {:14.2}",
-                1.0 / (1.0 - p)
-            )?;
-        } else {
-            writeln!(out, "{us:12.3} {p:1.12} {total:10}")?;
-        }
-    }
-    let (mean, sd, max) = (
-        hist_ns.mean() / 1000.0,
-        hist_ns.stdev() / 1000.0,
-        hist_ns.max() as f64 / 1000.0,
-    );
-    writeln!(out, "#[Mean    = {mean:12.3}, StdDeviation   = {sd:12.3}]")?;
-    writeln!(
-        out,
-        "#[Max     = {max:12.3}, Total count    = {:12}]",
-        hist_ns.len()
-    )?;
-    let sub_buckets = (2 * 10u64.pow(u32::from(hist_ns.sigfig()))).next_power_of_two();
-    writeln!(
-        out,
-        "#[Buckets = {:12}, SubBuckets     = {sub_buckets:12}]",
-        hist_ns.buckets()
-    )
-}
+/// Writes a histogram of nanoseconds as `.hgrm` text with values in microseconds: the
+/// executor's writer, re-exported so the format's reader and writer are found together.
+pub use crate::executor::write_hgrm;
 
 /// Reads a `.hgrm` file whose values are in units of `us_per_value` microseconds (1 for
 /// µs files, 0.001 for ns); the label is the file stem.
@@ -277,5 +287,6 @@ pub fn parse_hgrm(
         label: label.to_string(),
         points,
         total_count: footer_count.unwrap_or(last_count),
+        above_range: None,
     })
 }

@@ -108,25 +108,39 @@ fn percentile_chart(curves: &[PercentileCurve], deadline_us: Option<f64>, title:
             .collect();
         x_max = x_max.max(previous);
         y_max = y_max.max(c.max_us());
+        let max = match c.above_range {
+            Some(a) => format!(
+                "max {} µs ({} above the {} µs range, drawn at it)",
+                significant(c.largest_us(), 3),
+                a.count,
+                a.bound_us
+            ),
+            None => format!("max {} µs", significant(c.max_us(), 3)),
+        };
         let label = format!(
-            "{}: median {} µs, p99.9 {} µs, max {} µs (n = {})",
+            "{}: median {} µs, p99.9 {} µs, {max} (n = {})",
             c.label,
             significant(c.value_at(0.5), 3),
             significant(c.value_at(0.999), 3),
-            significant(c.max_us(), 3),
             c.total_count
         );
-        if let Some(d) = deadline_us.filter(|d| c.max_us() > *d) {
+        if let Some(d) = deadline_us.filter(|d| c.largest_us() > *d) {
             let on_time = c
                 .points
                 .iter()
                 .filter(|p| p.1 <= d)
                 .map(|p| p.0)
                 .fold(0.0, f64::max);
+            // Samples clamped below the deadline could each be late or not: only their
+            // count bounds the late fraction.
+            let late = match c.above_range {
+                Some(a) if a.bound_us <= d => a.count as f64 / c.total_count.max(1) as f64,
+                _ => 1.0 - on_time,
+            };
             notes.push(format!(
                 "{}: over the deadline; at most {}% of the samples are late (resolution of the distribution)",
                 c.label,
-                significant((1.0 - on_time) * 100.0, 3)
+                significant(late * 100.0, 3)
             ));
         }
         lines.push(Line::new(label, points, PALETTE[i % PALETTE.len()]).width(2));

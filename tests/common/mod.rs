@@ -1,0 +1,100 @@
+//! Helpers shared by the test binaries that run `teleop` and read the figures it writes
+//! (each test file includes this module with `mod common;`).
+#![allow(dead_code)] // each test binary uses a different subset
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+pub fn teleop(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_teleop"))
+        .args(args)
+        .output()
+        .expect("the teleop binary runs")
+}
+
+/// A temporary directory removed when the test ends.
+pub struct Scratch(pub PathBuf);
+
+impl std::ops::Deref for Scratch {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+pub fn scratch(name: &str) -> Scratch {
+    let dir = std::env::temp_dir().join(format!("teleop-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    Scratch(dir)
+}
+
+pub struct Svg {
+    /// Point count of every <polyline>.
+    pub polylines: Vec<usize>,
+    /// Stroke colour of every <polyline>, in the same order.
+    pub strokes: Vec<String>,
+    pub texts: Vec<String>,
+}
+
+pub fn read_svg(path: &Path) -> Svg {
+    let text = std::fs::read_to_string(path).unwrap();
+    assert!(
+        text.len() > 1000,
+        "{} is too small to be a figure",
+        path.display()
+    );
+    let doc = roxmltree::Document::parse(&text)
+        .unwrap_or_else(|e| panic!("{} is not well-formed XML: {e}", path.display()));
+    assert_eq!(doc.root_element().tag_name().name(), "svg");
+    let polylines = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("polyline"))
+        .map(|n| {
+            n.attribute("points")
+                .unwrap_or("")
+                .split_whitespace()
+                .count()
+        })
+        .collect();
+    let strokes = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("polyline"))
+        .map(|n| n.attribute("stroke").unwrap_or("").to_string())
+        .collect();
+    let texts = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .filter_map(|n| n.text().map(|t| t.trim().to_string()))
+        .collect();
+    Svg {
+        polylines,
+        strokes,
+        texts,
+    }
+}
+
+impl Svg {
+    pub fn has_text(&self, want: &str) -> bool {
+        self.texts.iter().any(|t| t.contains(want))
+    }
+    /// Polylines long enough to be data, not legend samples or tick marks.
+    pub fn data_lines(&self) -> usize {
+        self.polylines.iter().filter(|&&n| n >= 50).count()
+    }
+    /// Point counts of the polylines drawn in `stroke` (e.g. `#0072B2`).
+    pub fn lines_in(&self, stroke: &str) -> Vec<usize> {
+        self.polylines
+            .iter()
+            .zip(&self.strokes)
+            .filter(|(_, s)| s.eq_ignore_ascii_case(stroke))
+            .map(|(n, _)| *n)
+            .collect()
+    }
+}
