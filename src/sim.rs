@@ -26,7 +26,7 @@
 //! ```
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -35,6 +35,7 @@ use rt_core::{Controller, DelayLine, JointState, MasterSample, Smc, SmcDob, Stam
 use serde::Serialize;
 
 use crate::metrics::{JointMetrics, JointSignals, max_abs};
+use crate::plot::{FigureOptions, ImageFormat, TraceBuilder, write_trace_figures};
 use crate::scenario::{self, ControllerKind, DelayOverride, JOINTS, Overrides, Scenario};
 use crate::trace::TraceWriter;
 
@@ -64,6 +65,13 @@ pub struct SimArgs {
     /// Write the summary as JSON here.
     #[arg(long, value_name = "FILE.json")]
     pub json: Option<PathBuf>,
+    /// Write the paper's Section IV figures of the run into DIR, per joint (tracking,
+    /// error, torque and its zoom; disturbance and DOB error with an observer).
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+    /// Image format of --plot.
+    #[arg(long, value_enum, default_value_t = ImageFormat::Svg, requires = "plot")]
+    pub format: ImageFormat,
 }
 
 fn builtin_help() -> String {
@@ -92,6 +100,8 @@ impl SimArgs {
             delay: None,
             trace: None,
             json: None,
+            plot: None,
+            format: ImageFormat::Svg,
         }
     }
 
@@ -195,6 +205,26 @@ const LARGE_LINE: usize = scenario::MAX_DELAY_LINE_SAMPLES;
 /// Runs `scenario` to the end (or until the plant diverges), writing trace rows to
 /// `trace` if given. `Err` only when the run cannot start.
 pub fn run(scenario: &Scenario, trace: Option<&mut TraceWriter>) -> Result<Run, SimError> {
+    run_recording(scenario, trace, None)
+}
+
+/// Like [`run`], and also appends every tick to `figures` (a [`TraceBuilder`] with the
+/// scenario's joints and observer columns), so the run can be plotted without writing
+/// and re-reading a CSV.
+///
+/// ```
+/// use teleop::scenario::{self, Overrides};
+/// let short = Overrides { duration_s: Some(0.5), ..Overrides::default() };
+/// let s = scenario::load("paper-sim-smc-dob", &short).expect("built-in");
+/// let mut figures = teleop::plot::TraceBuilder::new(2, true);
+/// teleop::sim::run_recording(&s, None, Some(&mut figures)).expect("valid setup");
+/// assert_eq!(figures.build().expect("a valid trace").len(), 500);
+/// ```
+pub fn run_recording(
+    scenario: &Scenario,
+    trace: Option<&mut TraceWriter>,
+    figures: Option<&mut TraceBuilder>,
+) -> Result<Run, SimError> {
     let required = DelayLine::<MasterSample<JOINTS>, 1>::required_capacity(
         scenario.delay.max_delay_ns(),
         scenario.run.period_ns,
@@ -210,7 +240,7 @@ pub fn run(scenario: &Scenario, trace: Option<&mut TraceWriter>) -> Result<Run, 
         let handle = std::thread::Builder::new()
             .name("teleop-sim".into())
             .stack_size(stack)
-            .spawn_scoped(s, move || dispatch(scenario, trace, small))
+            .spawn_scoped(s, move || dispatch(scenario, trace, figures, small))
             .map_err(|e| SimError::Setup(format!("cannot start the simulation thread: {e}")))?;
         handle
             .join()
@@ -218,7 +248,12 @@ pub fn run(scenario: &Scenario, trace: Option<&mut TraceWriter>) -> Result<Run, 
     })
 }
 
-fn dispatch(sc: &Scenario, trace: Option<&mut TraceWriter>, small: bool) -> Result<Run, SimError> {
+fn dispatch(
+    sc: &Scenario,
+    trace: Option<&mut TraceWriter>,
+    figures: Option<&mut TraceBuilder>,
+    small: bool,
+) -> Result<Run, SimError> {
     let c = &sc.controller;
     let dt_s = sc.run.period_ns as f64 / 1e9;
     let setup = |e: rt_core::CoreError| SimError::Setup(format!("controller: {e}"));
@@ -226,18 +261,18 @@ fn dispatch(sc: &Scenario, trace: Option<&mut TraceWriter>, small: bool) -> Resu
         (ControllerKind::Smc, _) => {
             let ctl = Smc::new(sc.arm_nominal, c.gains, c.torque_limit).map_err(setup)?;
             if small {
-                simulate::<_, SMALL_LINE>(sc, ctl, trace)
+                simulate::<_, SMALL_LINE>(sc, ctl, trace, figures)
             } else {
-                simulate::<_, LARGE_LINE>(sc, ctl, trace)
+                simulate::<_, LARGE_LINE>(sc, ctl, trace, figures)
             }
         }
         (ControllerKind::SmcDob, Some(x)) => {
             let ctl =
                 SmcDob::new(sc.arm_nominal, c.gains, x, dt_s, c.torque_limit).map_err(setup)?;
             if small {
-                simulate::<_, SMALL_LINE>(sc, ctl, trace)
+                simulate::<_, SMALL_LINE>(sc, ctl, trace, figures)
             } else {
-                simulate::<_, LARGE_LINE>(sc, ctl, trace)
+                simulate::<_, LARGE_LINE>(sc, ctl, trace, figures)
             }
         }
         (ControllerKind::SmcDob, None) => Err(SimError::Setup(
@@ -251,6 +286,7 @@ fn simulate<C: Controller<JOINTS>, const CAP: usize>(
     sc: &Scenario,
     mut controller: C,
     mut trace: Option<&mut TraceWriter>,
+    mut figures: Option<&mut TraceBuilder>,
 ) -> Result<Run, SimError> {
     let period_ns = sc.run.period_ns;
     let dt_s = period_ns as f64 / 1e9;
@@ -271,6 +307,9 @@ fn simulate<C: Controller<JOINTS>, const CAP: usize>(
     controller.reset(plant.state());
     let ticks = usize::try_from(sc.run.ticks).unwrap_or(usize::MAX);
     let mut record = Record::with_capacity(ticks, observer);
+    if let Some(b) = figures.as_deref_mut() {
+        b.reserve(ticks);
+    }
     let mut failure = None;
     for k in 0..sc.run.ticks {
         let t_ns = k as i64 * period_ns;
@@ -302,6 +341,19 @@ fn simulate<C: Controller<JOINTS>, const CAP: usize>(
             && let Err(e) = write_row(w, t_s, &state, &reference, &out.tau, &d, out.d_hat.as_ref())
         {
             failure = Some(SimError::Trace(e));
+            break;
+        }
+        if let Some(b) = figures.as_deref_mut()
+            && let Err(e) = b.push(
+                t_s,
+                state.q.as_slice(),
+                reference.q.as_slice(),
+                out.tau.as_slice(),
+                d.as_slice(),
+                out.d_hat.as_ref().map(|v| v.as_slice()),
+            )
+        {
+            failure = Some(SimError::Setup(format!("figure trace: {e}")));
             break;
         }
     }
@@ -566,6 +618,26 @@ pub fn render_table(s: &Summary) -> String {
     out
 }
 
+/// Draws the run's figures into `dir`, listing them on stderr; returns the exit code (0
+/// when written, 1 when not: the trace is the run's own, so a failure is not bad input).
+fn write_figures(sc: &Scenario, builder: TraceBuilder, dir: &Path, format: ImageFormat) -> u8 {
+    let written = builder.build().and_then(|trace| {
+        write_trace_figures(&trace, dir, &FigureOptions::new(&sc.name).format(format))
+    });
+    match written {
+        Ok(paths) => {
+            for p in paths {
+                eprintln!("teleop sim: figure {}", p.display());
+            }
+            0
+        }
+        Err(e) => {
+            eprintln!("teleop sim: cannot write --plot {}: {e}", dir.display());
+            1
+        }
+    }
+}
+
 /// `teleop sim`.
 pub fn main(args: &SimArgs) -> ExitCode {
     let sc = match scenario::load(&args.scenario, &args.overrides()) {
@@ -591,8 +663,12 @@ pub fn main(args: &SimArgs) -> ExitCode {
         },
         None => None,
     };
+    let mut figures = args
+        .plot
+        .as_ref()
+        .map(|_| TraceBuilder::new(JOINTS, sc.controller.observer_x.is_some()));
     let started = Instant::now();
-    let result = run(&sc, trace.as_mut());
+    let result = run_recording(&sc, trace.as_mut(), figures.as_mut());
     let wall_s = started.elapsed().as_secs_f64();
     // Finish the trace whatever happened in the run, so that what was simulated is on
     // disk; a run that could not start leaves no trace.
@@ -639,6 +715,9 @@ pub fn main(args: &SimArgs) -> ExitCode {
             eprintln!("teleop sim: cannot write {}: {e}", path.display());
             code = 1;
         }
+    }
+    if let (Some(dir), Some(builder)) = (&args.plot, figures) {
+        code = code.max(write_figures(&sc, builder, dir, args.format));
     }
     if let Some(e) = &run.failure {
         eprintln!("teleop sim: the run stopped early: {e}");

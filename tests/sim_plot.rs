@@ -1,0 +1,116 @@
+//! `teleop sim --plot`: the Section IV figures of the run, drawn from the in-memory trace,
+//! identical to plotting the run's trace CSV.
+mod common;
+
+use common::{read_svg, scratch, teleop};
+
+const FIGURES: [&str; 6] = [
+    "tracking",
+    "error",
+    "torque",
+    "torque_zoom",
+    "disturbance",
+    "dob_error",
+];
+
+fn names_in(dir: &std::path::Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+#[test]
+fn sim_plot_writes_every_figure_and_matches_plotting_the_csv() {
+    let dir = scratch("sim-plot");
+    let (fig, csv, replot) = (dir.join("fig"), dir.join("run.csv"), dir.join("replot"));
+    let o = teleop(&[
+        "sim",
+        "--scenario",
+        "paper-sim-smc-dob",
+        "--duration",
+        "2",
+        "--trace",
+        csv.to_str().unwrap(),
+        "--plot",
+        fig.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "stderr: {stderr}");
+    assert_eq!(
+        stderr.matches("teleop sim: figure ").count(),
+        12,
+        "{stderr}"
+    );
+    let mut want: Vec<String> = (1..=2)
+        .flat_map(|j| FIGURES.iter().map(move |f| format!("joint{j}_{f}.svg")))
+        .collect();
+    want.sort();
+    assert_eq!(names_in(&fig), want);
+    for name in &want {
+        let svg = read_svg(&fig.join(name));
+        assert!(
+            svg.has_text("paper-sim-smc-dob"),
+            "{name}: no scenario name"
+        );
+        assert!(svg.has_text("Time t [s]"), "{name}: no time axis");
+    }
+    assert_eq!(read_svg(&fig.join("joint1_tracking.svg")).data_lines(), 2);
+
+    // The same figures from the CSV the run wrote: the in-memory trace holds the same
+    // values (the CSV's numbers round-trip exactly), so the files are identical.
+    let o = teleop(&[
+        "plot",
+        csv.to_str().unwrap(),
+        "--out",
+        replot.to_str().unwrap(),
+        "--title",
+        "paper-sim-smc-dob",
+    ]);
+    assert!(o.status.success());
+    for name in &want {
+        let a = std::fs::read(fig.join(name)).unwrap();
+        let b = std::fs::read(replot.join(name)).unwrap();
+        assert!(a == b, "{name} differs from the CSV's figure");
+    }
+}
+
+#[test]
+fn sim_plot_without_an_observer_has_no_dob_figures() {
+    let dir = scratch("sim-plot-smc");
+    let fig = dir.join("fig");
+    let o = teleop(&[
+        "sim",
+        "--scenario",
+        "paper-sim-smc-high",
+        "--duration",
+        "2",
+        "--plot",
+        fig.to_str().unwrap(),
+        "--format",
+        "png",
+    ]);
+    assert!(
+        o.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let names = names_in(&fig);
+    assert_eq!(names.len(), 8, "{names:?}");
+    assert!(names.iter().all(|n| n.ends_with(".png")), "{names:?}");
+    assert!(
+        !names
+            .iter()
+            .any(|n| n.contains("disturbance") || n.contains("dob"))
+    );
+    let png = std::fs::read(fig.join("joint2_torque_zoom.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+}
+
+#[test]
+fn sim_format_needs_plot() {
+    let o = teleop(&["sim", "--duration", "0.1", "--format", "png"]);
+    assert_eq!(o.status.code(), Some(2));
+}
