@@ -1,0 +1,310 @@
+//! The typed ports: one [`Bridge`] (an iceoryx2 node) per process, and a [`Publisher`] /
+//! [`Subscriber`] per stream, all opened with [`SERVICE_SETTINGS`].
+//!
+//! ```
+//! use shm_bridge::{Bridge, Instance, MasterCommand, Message};
+//! use rt_core::{MasterSample, Vector};
+//! let run = Instance::new("doc-port").expect("valid name");
+//! let bridge = Bridge::open(&run, "doc").expect("iceoryx2 node");
+//! let mut tx = bridge.publisher::<MasterCommand<2>>().expect("service");
+//! let rx = bridge.subscriber::<MasterCommand<2>>().expect("service");
+//! let sent = tx.send(MasterCommand::from_sample(&MasterSample::at_rest(Vector::zeros()))).expect("send");
+//! let got = rx.receive().expect("receive").expect("one sample");
+//! assert_eq!((got.seq(), got.t_send_ns()), (sent.seq(), sent.t_send_ns()));
+//! drop((tx, rx, bridge));
+//! run.remove().expect("cleanup");
+//! assert!(run.leftover_files().is_empty());
+//! ```
+//!
+//! The hot path ([`Publisher::send`], [`Subscriber::receive`]) allocates nothing with the
+//! pinned iceoryx2 release (checked by `tests/hot_path_alloc.rs`), takes no lock shared
+//! with another process, and makes no syscall but the clock read (vDSO).
+use iceoryx2::port::publisher::Publisher as IoxPublisher;
+use iceoryx2::port::subscriber::Subscriber as IoxSubscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::service::builder::publish_subscribe::{
+    PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
+};
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory as IoxPortFactory;
+
+use crate::{BridgeError, CleanupReport, Instance, Message, SERVICE_SETTINGS, monotonic_ns};
+
+/// One process's connection to an instance: an iceoryx2 node named after the process role.
+/// Not `Send`: create it on the thread that uses its ports.
+pub struct Bridge {
+    instance: Instance,
+    node_name: String,
+    node: Node<ipc::Service>,
+    startup_cleanup: CleanupReport,
+}
+
+impl Bridge {
+    /// Creates the node `node_name` (e.g. `"controller"`) in `instance`, after running
+    /// iceoryx2's dead-node cleanup on the instance (the result is in
+    /// [`Bridge::startup_cleanup`]). For leftovers of *other*, crashed runs call
+    /// [`cleanup_stale_runs`](crate::cleanup_stale_runs) first.
+    pub fn open(instance: &Instance, node_name: &str) -> Result<Self, BridgeError> {
+        let iox_name = NodeName::new(node_name).map_err(|e| BridgeError::InvalidNodeName {
+            name: node_name.to_owned(),
+            reason: format!("{e:?}"),
+        })?;
+        let startup_cleanup = instance.cleanup_dead_nodes();
+        let node = NodeBuilder::new()
+            .name(&iox_name)
+            .config(instance.config())
+            // The processes handle SIGINT/SIGTERM themselves (stop the loop, drop the
+            // ports); iceoryx2 must not install handlers behind their back.
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(|e| BridgeError::NodeCreation {
+                node: node_name.to_owned(),
+                instance: instance.name().to_owned(),
+                cause: format!("{e:?}"),
+            })?;
+        Ok(Self {
+            instance: instance.clone(),
+            node_name: node_name.to_owned(),
+            node,
+            startup_cleanup,
+        })
+    }
+
+    /// What the dead-node cleanup at [`Bridge::open`] removed.
+    pub fn startup_cleanup(&self) -> &CleanupReport {
+        &self.startup_cleanup
+    }
+
+    /// The instance this node belongs to.
+    pub fn instance(&self) -> &Instance {
+        &self.instance
+    }
+
+    /// The node name.
+    pub fn node_name(&self) -> &str {
+        &self.node_name
+    }
+
+    /// The publisher of stream `M::STREAM`. Each stream has one publisher per instance.
+    pub fn publisher<M: Message>(&self) -> Result<Publisher<M>, BridgeError> {
+        let (service, factory) = self.service::<M>()?;
+        let inner = factory
+            .publisher_builder()
+            .max_loaned_samples(SERVICE_SETTINGS.publisher_max_loaned_samples)
+            .create()
+            .map_err(|e| BridgeError::Port {
+                service: service.clone(),
+                port: "publisher",
+                cause: format!("{e:?}"),
+                hint: "each stream has exactly one publisher per instance; is another \
+                       process of this instance already publishing it?",
+            })?;
+        Ok(Publisher {
+            inner,
+            service,
+            next_seq: 0,
+        })
+    }
+
+    /// A subscriber of stream `M::STREAM`.
+    pub fn subscriber<M: Message>(&self) -> Result<Subscriber<M>, BridgeError> {
+        let (service, factory) = self.service::<M>()?;
+        let inner = factory
+            .subscriber_builder()
+            .buffer_size(SERVICE_SETTINGS.subscriber_max_buffer_size)
+            .create()
+            .map_err(|e| BridgeError::Port {
+                service: service.clone(),
+                port: "subscriber",
+                cause: format!("{e:?}"),
+                hint: "at most SERVICE_SETTINGS.max_subscribers subscribers per stream",
+            })?;
+        Ok(Subscriber { inner, service })
+    }
+
+    fn service<M: Message>(
+        &self,
+    ) -> Result<(String, IoxPortFactory<ipc::Service, M, ()>), BridgeError> {
+        let service = self.instance.service_name(M::STREAM);
+        let name = ServiceName::new(&service).map_err(|e| BridgeError::Service {
+            service: service.clone(),
+            cause: format!("{e:?}"),
+            hint: "the instance name or stream is not a valid iceoryx2 service name",
+        })?;
+        let s = SERVICE_SETTINGS;
+        let factory = self
+            .node
+            .service_builder(&name)
+            .publish_subscribe::<M>()
+            .subscriber_max_buffer_size(s.subscriber_max_buffer_size)
+            .history_size(s.history_size)
+            .max_publishers(s.max_publishers)
+            .max_subscribers(s.max_subscribers)
+            .max_nodes(s.max_nodes)
+            .enable_safe_overflow(s.enable_safe_overflow)
+            .subscriber_max_borrowed_samples(s.subscriber_max_borrowed_samples)
+            .open_or_create()
+            .map_err(|e| BridgeError::Service {
+                service: service.clone(),
+                cause: format!("{e:?}"),
+                hint: open_hint(&e),
+            })?;
+        Ok((service, factory))
+    }
+}
+
+fn open_hint(e: &PublishSubscribeOpenOrCreateError) -> &'static str {
+    use PublishSubscribeOpenError as O;
+    match e {
+        PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(open) => match open {
+            O::IncompatibleTypes => {
+                "another process of this instance uses a different wire type (joint count or \
+                 layout version in the type name); build all processes from the same source"
+            }
+            O::IncompatibleOverflowBehavior
+            | O::DoesNotSupportRequestedMinBufferSize
+            | O::DoesNotSupportRequestedMinHistorySize
+            | O::DoesNotSupportRequestedMinSubscriberBorrowedSamples
+            | O::DoesNotSupportRequestedAmountOfPublishers
+            | O::DoesNotSupportRequestedAmountOfSubscribers
+            | O::DoesNotSupportRequestedAmountOfNodes => {
+                "the service was created with other settings; all processes must be built \
+                 with the same SERVICE_SETTINGS"
+            }
+            O::ExceedsMaxNumberOfNodes => {
+                "too many processes opened this service (SERVICE_SETTINGS.max_nodes)"
+            }
+            O::InsufficientPermissions => {
+                "the service files belong to another user; use another --instance"
+            }
+            O::ServiceInCorruptedState | O::IsMarkedForDestruction | O::HangsInCreation => {
+                "a crashed earlier run left it behind; use another --instance or run the \
+                 stale-run cleanup (shm_bridge::cleanup_stale_runs)"
+            }
+            _ => "see the iceoryx2 failure",
+        },
+        _ => "a crashed earlier run may have left it half-created; use another --instance or \
+              run the stale-run cleanup (shm_bridge::cleanup_stale_runs)",
+    }
+}
+
+/// What [`Publisher::send`] stamped on a sample.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Sent {
+    seq: u64,
+    t_send_ns: i64,
+}
+
+impl Sent {
+    /// The sequence number given to the sample.
+    pub fn seq(&self) -> u64 {
+        self.seq
+    }
+    /// Its CLOCK_MONOTONIC send time, ns.
+    pub fn t_send_ns(&self) -> i64 {
+        self.t_send_ns
+    }
+}
+
+/// The writer of one stream. Stamps each sample with the next sequence number and the send
+/// time, then loans a shared-memory chunk, writes and sends it (one copy of a few dozen
+/// bytes into shared memory, no allocation).
+pub struct Publisher<M: Message> {
+    inner: IoxPublisher<ipc::Service, M, ()>,
+    service: String,
+    next_seq: u64,
+}
+
+impl<M: Message> Publisher<M> {
+    /// Sends `msg` with the next sequence number and `t_send_ns` = CLOCK_MONOTONIC now.
+    pub fn send(&mut self, mut msg: M) -> Result<Sent, BridgeError> {
+        let stamp = Sent {
+            seq: self.next_seq,
+            t_send_ns: monotonic_ns(),
+        };
+        msg.set_stamp(stamp.seq, stamp.t_send_ns);
+        self.send_as_is(msg)?;
+        self.next_seq += 1;
+        Ok(stamp)
+    }
+
+    /// Sends `msg` exactly as given, without stamping (replay, simulated clocks, tests).
+    /// Does not advance this publisher's sequence counter.
+    pub fn send_as_is(&self, msg: M) -> Result<(), BridgeError> {
+        let sample = self.inner.loan_uninit().map_err(|e| BridgeError::Transfer {
+            service: self.service.clone(),
+            operation: "loan",
+            cause: format!("{e:?}"),
+        })?;
+        sample
+            .write_payload(msg)
+            .send()
+            .map_err(|e| BridgeError::Transfer {
+                service: self.service.clone(),
+                operation: "send",
+                cause: format!("{e:?}"),
+            })?;
+        Ok(())
+    }
+
+    /// The sequence number the next [`Publisher::send`] will use.
+    pub fn next_seq(&self) -> u64 {
+        self.next_seq
+    }
+
+    /// The full service name.
+    pub fn service(&self) -> &str {
+        &self.service
+    }
+}
+
+/// The reader of one stream. Poll [`Subscriber::receive`] every cycle (no WaitSet on the RT
+/// path: it was measured to allocate per wake-up).
+pub struct Subscriber<M: Message> {
+    inner: IoxSubscriber<ipc::Service, M, ()>,
+    service: String,
+}
+
+impl<M: Message> Subscriber<M> {
+    /// The oldest sample not yet received, copied out of shared memory (the chunk is released
+    /// at once), or `None` if there is none.
+    pub fn receive(&self) -> Result<Option<M>, BridgeError> {
+        match self.inner.receive() {
+            Ok(Some(sample)) => Ok(Some(*sample)),
+            Ok(None) => Ok(None),
+            Err(e) => Err(BridgeError::Transfer {
+                service: self.service.clone(),
+                operation: "receive",
+                cause: format!("{e:?}"),
+            }),
+        }
+    }
+
+    /// Receives everything pending and returns the newest sample, if any. For streams where
+    /// only the latest value matters (the plant state in the controller).
+    pub fn latest(&self) -> Result<Option<M>, BridgeError> {
+        let mut newest = None;
+        while let Some(m) = self.receive()? {
+            newest = Some(m);
+        }
+        Ok(newest)
+    }
+
+    /// Receives everything pending into `link` (sequence checks, emulated delay and loss);
+    /// returns how many samples arrived.
+    pub fn receive_into<const CAP: usize>(
+        &self,
+        link: &mut crate::DelayedLink<M, CAP>,
+    ) -> Result<usize, BridgeError> {
+        let mut count = 0;
+        while let Some(m) = self.receive()? {
+            link.arrive(m);
+            count += 1;
+        }
+        Ok(count)
+    }
+
+    /// The full service name.
+    pub fn service(&self) -> &str {
+        &self.service
+    }
+}
