@@ -25,6 +25,8 @@ pub const MAX_INSTANCE_NAME_LEN: usize = 64;
 
 /// The iceoryx2 file-name prefix of every instance: `teleop.<name>_`.
 const FAMILY_PREFIX: &str = "teleop.";
+/// Files of an instance without any node are left alone this long (see [`cleanup_stale_runs`]).
+const STARTUP_GRACE: std::time::Duration = std::time::Duration::from_secs(10);
 /// Where iceoryx2 puts POSIX shared memory on Linux.
 const SHM_DIR: &str = "/dev/shm";
 
@@ -135,7 +137,9 @@ impl Instance {
         &self.prefix
     }
 
-    pub(crate) fn config(&self) -> &Config {
+    /// The iceoryx2 configuration of this instance (file prefix, cleanup flags), for code
+    /// that talks to iceoryx2 directly (the bare-iceoryx2 benchmark, tools).
+    pub fn iceoryx2_config(&self) -> &Config {
         &self.config
     }
 
@@ -156,23 +160,40 @@ impl Instance {
     pub fn remove(&self) -> Result<CleanupReport, BridgeError> {
         let mut report = self.cleanup_dead_nodes();
         if self.node_count() == 0 {
-            for path in self.leftover_files() {
-                match std::fs::remove_file(&path) {
-                    Ok(()) => report.files_removed += 1,
-                    Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-                    Err(e) => {
-                        return Err(BridgeError::Cleanup {
-                            path: path.display().to_string(),
-                            cause: e.to_string(),
-                        });
-                    }
-                }
-            }
+            report.files_removed = self.remove_files()?;
         }
         if report.dead_nodes_removed + report.dead_nodes_failed + report.files_removed > 0 {
             report.instances.push(self.name.clone());
         }
         Ok(report)
+    }
+
+    fn remove_files(&self) -> Result<u64, BridgeError> {
+        let mut removed = 0;
+        for path in self.leftover_files() {
+            match std::fs::remove_file(&path) {
+                Ok(()) => removed += 1,
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                Err(e) => {
+                    return Err(BridgeError::Cleanup {
+                        path: path.display().to_string(),
+                        cause: e.to_string(),
+                    });
+                }
+            }
+        }
+        Ok(removed)
+    }
+
+    /// Whether every file of the instance was last modified more than `age` ago.
+    fn files_older_than(&self, age: std::time::Duration) -> bool {
+        self.leftover_files().iter().all(|p| {
+            std::fs::metadata(p)
+                .and_then(|m| m.modified())
+                .ok()
+                .and_then(|t| t.elapsed().ok())
+                .is_some_and(|elapsed| elapsed > age)
+        })
     }
 
     /// iceoryx2's dead-node cleanup for this instance: removes the resources of nodes whose
@@ -205,8 +226,10 @@ impl Instance {
 
 /// Cleans up after earlier runs that crashed: for every instance that has files in
 /// `/dev/shm` or the iceoryx2 root, runs iceoryx2's dead-node cleanup, and removes the
-/// instance's remaining files if no node of it is left. Instances with a live process are
-/// only cleaned of their dead nodes. Call once at startup, before creating the node.
+/// instance's remaining files if no node of it is left (and either dead nodes were just
+/// cleaned, or its files are older than 10 s, so a run starting at the same moment is not
+/// touched). Instances with a live process are only cleaned of their dead nodes. Call once
+/// at startup, before creating the node; the report says what was removed.
 pub fn cleanup_stale_runs() -> CleanupReport {
     let mut names: Vec<String> = Vec::new();
     let mut files = Vec::new();
@@ -231,11 +254,22 @@ pub fn cleanup_stale_runs() -> CleanupReport {
     }
     let mut report = CleanupReport::default();
     for name in names {
-        if let Ok(instance) = Instance::new(&name)
-            && let Ok(r) = instance.remove()
+        let Ok(instance) = Instance::new(&name) else {
+            continue;
+        };
+        let mut r = instance.cleanup_dead_nodes();
+        // Remove the files only when no node is left, and either this cleanup found the
+        // run's dead nodes (it crashed) or the files are old: a run that is starting right
+        // now has its node-counter segment for a moment before its first node exists.
+        if instance.node_count() == 0
+            && (r.dead_nodes_removed > 0 || instance.files_older_than(STARTUP_GRACE))
         {
-            report.absorb(r);
+            r.files_removed = instance.remove_files().unwrap_or(0);
         }
+        if r.dead_nodes_removed + r.dead_nodes_failed + r.files_removed > 0 {
+            r.instances.push(name);
+        }
+        report.absorb(r);
     }
     report
 }

@@ -51,7 +51,7 @@ impl Bridge {
         let startup_cleanup = instance.cleanup_dead_nodes();
         let node = NodeBuilder::new()
             .name(&iox_name)
-            .config(instance.config())
+            .config(instance.iceoryx2_config())
             // The processes handle SIGINT/SIGTERM themselves (stop the loop, drop the
             // ports); iceoryx2 must not install handlers behind their back.
             .signal_handling_mode(SignalHandlingMode::Disabled)

@@ -1,59 +1,249 @@
-//! probe
+//! The hot path allocates nothing: a counting global allocator around a steady-state loop
+//! of loan/write/send and receive, bare iceoryx2 and through the wrappers, plus the delay
+//! emulation's `arrive` / `output_at` and the CSV table lookup.
+//!
+//! This is the regression test for the iceoryx2 pin: with 0.10.0 every `loan_uninit` (and
+//! so `loan`, `send_copy`) made one heap allocation (an `Arc` per sample); with 0.9.3 none.
+//! Run `cargo test -p shm-bridge --test hot_path_alloc -- --nocapture` to see the counts.
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use iceoryx2::prelude::*;
+use rt_core::{DelayProfile, MasterSample, Vector};
+use shm_bridge::{
+    Bridge, DelaySchedule, DelayTable, DelayedLink, Impairment, Instance, LinkConfig,
+    MasterCommand, Message, SlaveState, TorqueCommand,
+};
 
+/// Counts allocations made by the thread that switched counting on (the test harness runs
+/// tests on parallel threads; their allocations must not be counted).
 struct Counting;
-static ALLOCS: AtomicU64 = AtomicU64::new(0);
-thread_local! { static ON: Cell<bool> = const { Cell::new(false) }; }
+static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+thread_local! { static COUNTING: Cell<bool> = const { Cell::new(false) }; }
+
 unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        if ON.with(|c| c.get()) { ALLOCS.fetch_add(1, Ordering::Relaxed); }
-        unsafe { System.alloc(l) }
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if COUNTING.with(Cell::get) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.alloc(layout) }
     }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) { unsafe { System.dealloc(p, l) } }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        if ON.with(|c| c.get()) { ALLOCS.fetch_add(1, Ordering::Relaxed); }
-        unsafe { System.realloc(p, l, n) }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        if COUNTING.with(Cell::get) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if COUNTING.with(Cell::get) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
     }
 }
-#[global_allocator]
-static A: Counting = Counting;
 
-fn count<R>(f: impl FnOnce() -> R) -> (R, u64) {
-    let before = ALLOCS.load(Ordering::Relaxed);
-    ON.with(|c| c.set(true));
-    let r = f();
-    ON.with(|c| c.set(false));
-    (r, ALLOCS.load(Ordering::Relaxed) - before)
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Allocations made by `f` on this thread.
+fn allocations_in(f: impl FnOnce()) -> u64 {
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    COUNTING.with(|c| c.set(true));
+    f();
+    COUNTING.with(|c| c.set(false));
+    ALLOCATIONS.load(Ordering::Relaxed) - before
+}
+
+const ITERATIONS: i64 = 2_000;
+const WARMUP: i64 = 100;
+const MS: i64 = 1_000_000;
+
+fn instance(test: &str) -> Instance {
+    Instance::new(&format!("alloc-{test}-{}", std::process::id())).expect("valid name")
+}
+
+fn finish(run: &Instance) {
+    run.remove().expect("cleanup");
+    assert_eq!(run.leftover_files(), Vec::<std::path::PathBuf>::new());
+}
+
+fn command(k: i64) -> MasterCommand<2> {
+    let mut m = MasterCommand::from_sample(&MasterSample::at_rest(Vector::<2>::new(k as f64, 0.0)));
+    m.set_stamp(k as u64, k * MS);
+    m
 }
 
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
 #[repr(C)]
-#[type_name("probe.Payload")]
-struct Payload { seq: u64, t: i64, q: [f64; 6] }
+#[type_name("test.BarePayload")]
+struct BarePayload {
+    seq: u64,
+    t_send_ns: i64,
+    q: [f64; 6],
+}
 
 #[test]
-fn probe() {
-    let node = NodeBuilder::new().create::<ipc::Service>().unwrap();
-    let name: ServiceName = format!("probe/{}", std::process::id()).as_str().try_into().unwrap();
-    let svc = node.service_builder(&name).publish_subscribe::<Payload>().open_or_create().unwrap();
-    let publisher = svc.publisher_builder().create().unwrap();
-    let subscriber = svc.subscriber_builder().create().unwrap();
-    let p = Payload { seq: 0, t: 0, q: [1.0; 6] };
-    const K: u64 = 1000;
-    for _ in 0..100 {
-        publisher.loan_uninit().unwrap().write_payload(p).send().unwrap();
-        while subscriber.receive().unwrap().is_some() {}
+fn bare_iceoryx2_loan_write_send_receive_allocates_nothing() {
+    let run = instance("bare");
+    {
+        let node = NodeBuilder::new()
+            .config(run.iceoryx2_config())
+            .create::<ipc::Service>()
+            .expect("node");
+        let name = ServiceName::new(&run.service_name("bare")).expect("service name");
+        let service = node
+            .service_builder(&name)
+            .publish_subscribe::<BarePayload>()
+            .open_or_create()
+            .expect("service");
+        let publisher = service.publisher_builder().create().expect("publisher");
+        let subscriber = service.subscriber_builder().create().expect("subscriber");
+        let payload = BarePayload {
+            seq: 0,
+            t_send_ns: 0,
+            q: [1.0; 6],
+        };
+        let mut step = |k: i64| {
+            let sample = publisher.loan_uninit().expect("loan");
+            sample
+                .write_payload(BarePayload {
+                    seq: k as u64,
+                    ..payload
+                })
+                .send()
+                .expect("send");
+            let got = subscriber.receive().expect("receive").expect("sample");
+            assert_eq!(got.seq, k as u64);
+        };
+        (0..WARMUP).for_each(&mut step);
+        let per_round_trip = allocations_in(|| (WARMUP..WARMUP + ITERATIONS).for_each(&mut step));
+        let per_send_copy = allocations_in(|| {
+            for _ in 0..ITERATIONS {
+                publisher.send_copy(payload).expect("send_copy");
+                subscriber.receive().expect("receive").expect("sample");
+            }
+        });
+        let per_empty_receive = allocations_in(|| {
+            for _ in 0..ITERATIONS {
+                assert!(subscriber.receive().expect("receive").is_none());
+            }
+        });
+        println!(
+            "iceoryx2 {} over {ITERATIONS} iterations: loan_uninit+write+send+receive {per_round_trip}, \
+             send_copy+receive {per_send_copy}, empty receive {per_empty_receive} allocations",
+            shm_bridge::ICEORYX2_VERSION
+        );
+        assert_eq!(per_round_trip, 0, "loan_uninit/write_payload/send/receive allocated");
+        assert_eq!(per_send_copy, 0, "send_copy/receive allocated");
+        assert_eq!(per_empty_receive, 0, "an empty receive allocated");
     }
-    let (_, a_loan_uninit) = count(|| for _ in 0..K { let s = publisher.loan_uninit().unwrap(); drop(s); });
-    let (_, a_write_send) = count(|| for _ in 0..K { publisher.loan_uninit().unwrap().write_payload(p).send().unwrap(); while subscriber.receive().unwrap().is_some() {} });
-    let (_, a_send_copy) = count(|| for _ in 0..K { publisher.send_copy(p).unwrap(); });
-    let (_, a_recv) = count(|| for _ in 0..K { let _ = subscriber.receive().unwrap(); });
-    let (_, a_recv_empty) = count(|| for _ in 0..K { let _ = subscriber.receive().unwrap(); });
-    println!("hash={}", iceoryx2::service::port_factory::PortFactory::service_hash(&svc).as_str());
-    std::process::Command::new("sh").arg("-c").arg("ls -la /dev/shm; ls -laR /tmp/iceoryx2").status().unwrap();
-    println!("per {K}: loan_uninit(drop)={a_loan_uninit} loan_uninit+write+send+receive={a_write_send} send_copy={a_send_copy} receive={a_recv} receive_empty={a_recv_empty}");
+    finish(&run);
+}
+
+#[test]
+fn wrapper_send_and_receive_allocate_nothing() {
+    let run = instance("wrap");
+    {
+        let plant = Bridge::open(&run, "plant").expect("node");
+        let controller = Bridge::open(&run, "controller").expect("node");
+        let mut state_tx = plant.publisher::<SlaveState<2>>().expect("publisher");
+        let state_rx = controller.subscriber::<SlaveState<2>>().expect("subscriber");
+        let mut torque_tx = controller.publisher::<TorqueCommand<2>>().expect("publisher");
+        let torque_rx = plant.subscriber::<TorqueCommand<2>>().expect("subscriber");
+        let state = SlaveState::from_state(
+            &rt_core::JointState::at_rest(Vector::<2>::new(0.1, 0.2)),
+            &Vector::zeros(),
+        );
+        let mut round_trip = || {
+            state_tx.send(state).expect("send state");
+            let got = state_rx.latest().expect("receive").expect("a state");
+            torque_tx
+                .send(TorqueCommand::answering(&got, &Vector::<2>::new(1.0, -1.0)))
+                .expect("send torque");
+            let tau = torque_rx.receive().expect("receive").expect("a torque");
+            assert_eq!(tau.answers_seq, got.seq);
+        };
+        (0..WARMUP).for_each(|_| round_trip());
+        let count = allocations_in(|| (0..ITERATIONS).for_each(|_| round_trip()));
+        println!("wrappers over {ITERATIONS} round trips (send, latest, send, receive): {count} allocations");
+        assert_eq!(count, 0, "the wrappers' send/receive allocated");
+
+        // receive_into a delayed link, as the controller does with the master stream.
+        let master = Bridge::open(&run, "master").expect("node");
+        let mut cmd_tx = master.publisher::<MasterCommand<2>>().expect("publisher");
+        let cmd_rx = controller.subscriber::<MasterCommand<2>>().expect("subscriber");
+        let mut link = Box::new(
+            DelayedLink::<MasterCommand<2>, 64>::new(
+                command(0),
+                LinkConfig {
+                    schedule: DelaySchedule::Profile(DelayProfile::Constant { delay_ns: 20 * MS }),
+                    impairment: Impairment::NONE,
+                    period_ns: MS,
+                    epoch_ns: 0,
+                },
+            )
+            .expect("link"),
+        );
+        let mut cycle = |k: i64| {
+            cmd_tx.send_as_is(command(k)).expect("send");
+            assert_eq!(cmd_rx.receive_into(&mut link).expect("receive"), 1);
+            let _ = link.output_at(k * MS);
+        };
+        (1..WARMUP).for_each(&mut cycle);
+        let count = allocations_in(|| (WARMUP..WARMUP + ITERATIONS).for_each(&mut cycle));
+        println!("send_as_is + receive_into + output_at over {ITERATIONS} cycles: {count} allocations");
+        assert_eq!(count, 0, "receive_into/output_at allocated");
+        cmd_tx.send(command(0)).expect("stamped send");
+    }
+    finish(&run);
+}
+
+#[test]
+fn delay_emulation_allocates_nothing() {
+    let table = DelayTable::from_csv("0,0.010\n0.5,0.030\n1.0,0.020\n", "inline").expect("valid");
+    let schedules = [
+        DelaySchedule::Profile(DelayProfile::PaperPiecewise),
+        DelaySchedule::Table(Box::new(table)),
+    ];
+    for schedule in schedules {
+        for impairment in [
+            Impairment::NONE,
+            Impairment {
+                jitter_max_ns: 3 * MS,
+                loss_rate: 0.1,
+                seed: 7,
+            },
+        ] {
+            let mut link = Box::new(
+                DelayedLink::<MasterCommand<2>, 1_300>::new(
+                    command(0),
+                    LinkConfig {
+                        schedule: schedule.clone(),
+                        impairment,
+                        period_ns: MS,
+                        epoch_ns: 0,
+                    },
+                )
+                .expect("capacity for 1.2 s + 3 ms at 1 kHz"),
+            );
+            // Fill past the maximum delay so eviction is part of the measured loop.
+            for k in 0..1_500 {
+                link.arrive(command(k));
+                let _ = link.output_at(k * MS);
+            }
+            let count = allocations_in(|| {
+                for k in 1_500..1_500 + ITERATIONS {
+                    link.arrive(command(k));
+                    let _ = link.output_at(k * MS);
+                    let _ = link.delay_ns_at(k * MS);
+                }
+            });
+            println!("DelayedLink ({schedule:?} / jitter {} ns): {count} allocations", impairment.jitter_max_ns);
+            assert_eq!(count, 0, "delay emulation allocated");
+        }
+    }
 }

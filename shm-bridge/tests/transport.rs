@@ -1,0 +1,215 @@
+//! The transport: every wire type makes the round trip intact, runs are isolated by their
+//! instance, the service settings are enforced, and nothing is left in /dev/shm.
+use std::path::PathBuf;
+
+use rt_core::{JointState, MasterSample, Vector};
+use shm_bridge::{
+    Bridge, BridgeError, ForceFeedback, Instance, MasterCommand, Message, SlaveState,
+    TorqueCommand,
+};
+
+fn instance(test: &str) -> Instance {
+    Instance::new(&format!("transport-{test}-{}", std::process::id())).expect("valid name")
+}
+
+fn finish(run: &Instance) {
+    run.remove().expect("cleanup");
+    assert_eq!(run.leftover_files(), Vec::<PathBuf>::new(), "files left under {}", run.file_prefix());
+}
+
+/// Sends three samples made by `make(k)` from one node to another and checks they come back
+/// bit-identical, stamped with consecutive sequence numbers and increasing send times.
+fn round_trip<M: Message + PartialEq>(run: &Instance, make: impl Fn(f64) -> M) {
+    let tx_node = Bridge::open(run, "tx").expect("node");
+    let rx_node = Bridge::open(run, "rx").expect("node");
+    let rx = rx_node.subscriber::<M>().expect("subscriber");
+    let mut tx = tx_node.publisher::<M>().expect("publisher");
+    assert!(rx.receive().expect("receive").is_none());
+    let mut last_t = i64::MIN;
+    for k in 0..3 {
+        let msg = make(k as f64 + 0.25);
+        let sent = tx.send(msg).expect("send");
+        let got = rx.receive().expect("receive").expect("a sample");
+        assert_eq!(got.seq(), k);
+        assert_eq!(sent.seq(), k);
+        assert_eq!(got.t_send_ns(), sent.t_send_ns());
+        assert!(got.t_send_ns() > last_t);
+        last_t = got.t_send_ns();
+        let mut expected = msg;
+        expected.set_stamp(sent.seq(), sent.t_send_ns());
+        assert_eq!(got, expected);
+    }
+    assert!(rx.receive().expect("receive").is_none());
+    assert_eq!(tx.next_seq(), 3);
+    assert_eq!(tx.service(), run.service_name(M::STREAM));
+}
+
+#[test]
+fn every_wire_type_round_trips_intact() {
+    let run = instance("types");
+    round_trip(&run, |x| {
+        MasterCommand::from_sample(&MasterSample {
+            q: Vector::<2>::new(x, -x),
+            qd: Vector::<2>::new(2.0 * x, 0.5),
+            qdd: Vector::<2>::new(-3.0, x * x),
+        })
+    });
+    round_trip(&run, |x| {
+        SlaveState::from_state(
+            &JointState {
+                q: Vector::<2>::new(x, 1.0),
+                qd: Vector::<2>::new(-x, 2.0),
+            },
+            &Vector::<2>::new(0.1 * x, -0.2),
+        )
+    });
+    round_trip(&run, |x| {
+        let mut state = SlaveState::<2>::from_state(&JointState::at_rest(Vector::zeros()), &Vector::zeros());
+        state.set_stamp(41, 1_234_567);
+        TorqueCommand::answering(&state, &Vector::<2>::new(x, -x))
+    });
+    round_trip(&run, |x| ForceFeedback::from_force(&Vector::<2>::new(x, 3.0)));
+    // Six joints: a different type name, its own services.
+    round_trip(&run, |x| ForceFeedback::from_force(&Vector::<6>::repeat(x)));
+    finish(&run);
+}
+
+#[test]
+fn torque_command_carries_the_state_it_answers() {
+    let run = instance("answers");
+    {
+        let plant = Bridge::open(&run, "plant").expect("node");
+        let controller = Bridge::open(&run, "controller").expect("node");
+        let mut state_tx = plant.publisher::<SlaveState<2>>().expect("publisher");
+        let torque_rx = plant.subscriber::<TorqueCommand<2>>().expect("subscriber");
+        let state_rx = controller.subscriber::<SlaveState<2>>().expect("subscriber");
+        let mut torque_tx = controller.publisher::<TorqueCommand<2>>().expect("publisher");
+        let rest = SlaveState::from_state(&JointState::at_rest(Vector::<2>::zeros()), &Vector::zeros());
+        for _ in 0..5 {
+            state_tx.send(rest).expect("send");
+        }
+        let newest = state_rx.latest().expect("receive").expect("states");
+        assert_eq!(newest.seq, 4, "latest() returns the newest of the pending samples");
+        assert!(state_rx.receive().expect("receive").is_none());
+        torque_tx
+            .send(TorqueCommand::answering(&newest, &Vector::<2>::new(1.0, 2.0)))
+            .expect("send");
+        let tau = torque_rx.receive().expect("receive").expect("torque");
+        assert_eq!((tau.answers_seq, tau.answers_t_send_ns), (newest.seq, newest.t_send_ns));
+        assert!(tau.t_send_ns >= newest.t_send_ns);
+        assert_eq!(tau.tau(), Vector::<2>::new(1.0, 2.0));
+    }
+    finish(&run);
+}
+
+#[test]
+fn two_instances_in_parallel_do_not_interfere() {
+    let a = instance("par-a");
+    let b = instance("par-b");
+    {
+        let threads: Vec<_> = [a.clone(), b.clone()]
+            .into_iter()
+            .enumerate()
+            .map(|(i, run)| {
+                std::thread::spawn(move || {
+                    let node = Bridge::open(&run, "both").expect("node");
+                    let mut tx = node.publisher::<MasterCommand<2>>().expect("publisher");
+                    let rx = node.subscriber::<MasterCommand<2>>().expect("subscriber");
+                    let marker = i as f64 + 1.0;
+                    let mut received = 0;
+                    for _ in 0..200 {
+                        let cmd = MasterCommand::from_sample(&MasterSample::at_rest(Vector::<2>::repeat(marker)));
+                        tx.send(cmd).expect("send");
+                        while let Some(m) = rx.receive().expect("receive") {
+                            assert_eq!(m.q, [marker; 2], "a sample of the other instance arrived");
+                            assert_eq!(m.seq, received);
+                            received += 1;
+                        }
+                    }
+                    assert_eq!(received, 200);
+                })
+            })
+            .collect();
+        for t in threads {
+            t.join().expect("thread");
+        }
+    }
+    finish(&a);
+    finish(&b);
+}
+
+#[test]
+fn a_second_publisher_of_a_stream_is_refused_with_the_service_named() {
+    let run = instance("twopub");
+    {
+        let one = Bridge::open(&run, "one").expect("node");
+        let two = Bridge::open(&run, "two").expect("node");
+        let _first = one.publisher::<SlaveState<2>>().expect("publisher");
+        let Err(err) = two.publisher::<SlaveState<2>>() else {
+            panic!("a second publisher was accepted");
+        };
+        assert!(matches!(err, BridgeError::Port { port: "publisher", .. }), "{err:?}");
+        let message = err.to_string();
+        assert!(message.contains(&run.service_name("slave_state")), "{message}");
+        assert!(message.contains("exactly one publisher"), "{message}");
+    }
+    finish(&run);
+}
+
+#[test]
+fn a_joint_count_mismatch_is_an_explicit_type_error() {
+    let run = instance("mismatch");
+    {
+        let two = Bridge::open(&run, "two").expect("node");
+        let six = Bridge::open(&run, "six").expect("node");
+        let _rx = two.subscriber::<MasterCommand<2>>().expect("subscriber");
+        let Err(err) = six.publisher::<MasterCommand<6>>() else {
+            panic!("N = 6 opened an N = 2 service");
+        };
+        let message = err.to_string();
+        assert!(message.contains("IncompatibleTypes"), "{message}");
+        assert!(message.contains("joint count"), "{message}");
+    }
+    finish(&run);
+}
+
+#[test]
+fn bad_names_are_rejected_with_the_rule() {
+    for bad in ["", "a/b", "a_b", "white space", &"x".repeat(65)] {
+        let err = Instance::new(bad).expect_err(bad);
+        assert!(err.to_string().contains("A-Z a-z 0-9"), "{err}");
+    }
+    let run = instance("nodename");
+    assert!(matches!(
+        Bridge::open(&run, &"n".repeat(300)),
+        Err(BridgeError::InvalidNodeName { .. })
+    ));
+    finish(&run);
+}
+
+#[test]
+fn unique_instances_differ() {
+    let a = Instance::unique();
+    let b = Instance::unique();
+    assert_ne!(a.name(), b.name());
+    assert!(a.name().starts_with("teleop-"));
+}
+
+#[test]
+fn files_exist_while_running_and_are_gone_after() {
+    let run = instance("files");
+    {
+        let node = Bridge::open(&run, "n").expect("node");
+        let _tx = node.publisher::<SlaveState<2>>().expect("publisher");
+        let _rx = node.subscriber::<SlaveState<2>>().expect("subscriber");
+        let files = run.leftover_files();
+        assert!(
+            files.iter().any(|p| p.starts_with("/dev/shm")),
+            "the check must see the live shared memory: {files:?}"
+        );
+        let report = run.remove().expect("remove");
+        assert_eq!(report.files_removed, 0, "remove() must not touch a live instance");
+        assert!(!run.leftover_files().is_empty());
+    }
+    finish(&run);
+}
