@@ -22,6 +22,8 @@ pub const MAX_TABLE_DELAY_S: f64 = 60.0;
 const NS_PER_S: f64 = 1e9;
 
 /// A delay as a function of time since the run's epoch, ns.
+// Built once at startup; the profile's inline segments (~270 bytes) are not worth a box.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum DelaySchedule {
     /// Constant, the paper's piecewise profile, or steps (rt-core).
@@ -116,12 +118,17 @@ impl DelayTable {
             };
             first_data_line = false;
             if !t_s.is_finite() || t_s.abs() > 1e9 {
-                return Err(err(line_no, format!("t = {t_s} s is not a finite time (|t| <= 1e9 s)")));
+                return Err(err(
+                    line_no,
+                    format!("t = {t_s} s is not a finite time (|t| <= 1e9 s)"),
+                ));
             }
             if !(0.0..=MAX_TABLE_DELAY_S).contains(&delay_s) {
                 return Err(err(
                     line_no,
-                    format!("delay = {delay_s} s is out of range (allowed: 0 to {MAX_TABLE_DELAY_S} s)"),
+                    format!(
+                        "delay = {delay_s} s is out of range (allowed: 0 to {MAX_TABLE_DELAY_S} s)"
+                    ),
                 ));
             }
             let t_ns = (t_s * NS_PER_S).round() as i64;
@@ -131,7 +138,10 @@ impl DelayTable {
             {
                 return Err(err(
                     line_no,
-                    format!("t = {t_s} s does not increase (previous row: {} s)", prev as f64 / NS_PER_S),
+                    format!(
+                        "t = {t_s} s does not increase (previous row: {} s)",
+                        prev as f64 / NS_PER_S
+                    ),
                 ));
             }
             count += 1;
@@ -143,7 +153,9 @@ impl DelayTable {
         if count > MAX_DELAY_TABLE_ROWS {
             return Err(err(
                 0,
-                format!("{count} rows, at most {MAX_DELAY_TABLE_ROWS} are supported; resample the profile"),
+                format!(
+                    "{count} rows, at most {MAX_DELAY_TABLE_ROWS} are supported; resample the profile"
+                ),
             ));
         }
         if rows.is_empty() {

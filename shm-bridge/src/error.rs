@@ -110,13 +110,19 @@ impl fmt::Display for BridgeError {
                 service,
                 cause,
                 hint,
-            } => write!(f, "cannot create or open service {service:?}: {cause}; {hint}"),
+            } => write!(
+                f,
+                "cannot create or open service {service:?}: {cause}; {hint}"
+            ),
             Self::Port {
                 service,
                 port,
                 cause,
                 hint,
-            } => write!(f, "cannot create a {port} on service {service:?}: {cause}; {hint}"),
+            } => write!(
+                f,
+                "cannot create a {port} on service {service:?}: {cause}; {hint}"
+            ),
             Self::Transfer {
                 service,
                 operation,
@@ -126,7 +132,10 @@ impl fmt::Display for BridgeError {
                 parameter,
                 value,
                 allowed,
-            } => write!(f, "{parameter} = {value} is out of range (allowed: {allowed})"),
+            } => write!(
+                f,
+                "{parameter} = {value} is out of range (allowed: {allowed})"
+            ),
             Self::DelayFile { path, line, reason } => {
                 if *line == 0 {
                     write!(f, "delay file {path}: {reason}")

@@ -94,13 +94,14 @@ impl Instance {
             return Err(invalid("it is too long"));
         }
         if !name.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'-') {
-            return Err(invalid("it contains a character other than A-Z a-z 0-9 '-'"));
+            return Err(invalid(
+                "it contains a character other than A-Z a-z 0-9 '-'",
+            ));
         }
         let prefix = format!("{FAMILY_PREFIX}{name}_");
         let mut config = Config::default();
-        config.global.prefix = FileName::new(prefix.as_bytes()).map_err(|_| {
-            invalid("iceoryx2 rejects it as a file-name prefix")
-        })?;
+        config.global.prefix = FileName::new(prefix.as_bytes())
+            .map_err(|_| invalid("iceoryx2 rejects it as a file-name prefix"))?;
         // Explicit, so that a machine-wide iceoryx2 config file cannot change them.
         config.global.node.cleanup_dead_nodes_on_creation = true;
         config.global.node.cleanup_dead_nodes_on_destruction = true;
@@ -114,11 +115,7 @@ impl Instance {
 
     /// A fresh name for this launch: `teleop-<pid>-<CLOCK_MONOTONIC ns>`.
     pub fn unique() -> Self {
-        let name = format!(
-            "teleop-{}-{}",
-            std::process::id(),
-            crate::monotonic_ns()
-        );
+        let name = format!("teleop-{}-{}", std::process::id(), crate::monotonic_ns());
         Self::new(&name).expect("pid and clock digits form a valid instance name")
     }
 
@@ -286,7 +283,11 @@ fn collect_prefixed(dir: &Path, prefix: &str, recursive: bool, found: &mut Vec<P
             if recursive {
                 collect_prefixed(&path, prefix, true, found);
             }
-        } else if entry.file_name().to_str().is_some_and(|n| n.starts_with(prefix)) {
+        } else if entry
+            .file_name()
+            .to_str()
+            .is_some_and(|n| n.starts_with(prefix))
+        {
             found.push(path);
         }
     }

@@ -182,8 +182,10 @@ fn open_hint(e: &PublishSubscribeOpenOrCreateError) -> &'static str {
             }
             _ => "see the iceoryx2 failure",
         },
-        _ => "a crashed earlier run may have left it half-created; use another --instance or \
-              run the stale-run cleanup (shm_bridge::cleanup_stale_runs)",
+        _ => {
+            "a crashed earlier run may have left it half-created; use another --instance or \
+              run the stale-run cleanup (shm_bridge::cleanup_stale_runs)"
+        }
     }
 }
 
@@ -230,11 +232,14 @@ impl<M: Message> Publisher<M> {
     /// Sends `msg` exactly as given, without stamping (replay, simulated clocks, tests).
     /// Does not advance this publisher's sequence counter.
     pub fn send_as_is(&self, msg: M) -> Result<(), BridgeError> {
-        let sample = self.inner.loan_uninit().map_err(|e| BridgeError::Transfer {
-            service: self.service.clone(),
-            operation: "loan",
-            cause: format!("{e:?}"),
-        })?;
+        let sample = self
+            .inner
+            .loan_uninit()
+            .map_err(|e| BridgeError::Transfer {
+                service: self.service.clone(),
+                operation: "loan",
+                cause: format!("{e:?}"),
+            })?;
         sample
             .write_payload(msg)
             .send()

@@ -313,8 +313,14 @@ mod tests {
     #[test]
     fn names_carry_the_joint_count() {
         assert_eq!(SlaveState::<6>::wire_type_name(), "teleop.SlaveState.v1.N6");
-        assert_eq!(TorqueCommand::<12>::wire_type_name(), "teleop.TorqueCommand.v1.N12");
-        assert_eq!(ForceFeedback::<2>::wire_type_name(), "teleop.ForceFeedback.v1.N2");
+        assert_eq!(
+            TorqueCommand::<12>::wire_type_name(),
+            "teleop.TorqueCommand.v1.N12"
+        );
+        assert_eq!(
+            ForceFeedback::<2>::wire_type_name(),
+            "teleop.ForceFeedback.v1.N2"
+        );
     }
 
     #[test]

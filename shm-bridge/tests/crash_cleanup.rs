@@ -21,14 +21,22 @@ fn crashing_child() {
     let plant = Bridge::open(&run, "plant").expect("node");
     let mut tx = plant.publisher::<SlaveState<2>>().expect("publisher");
     let _rx = plant.subscriber::<TorqueCommand<2>>().expect("subscriber");
-    tx.send(SlaveState::from_state(&JointState::at_rest(Vector::zeros()), &Vector::zeros()))
-        .expect("send");
+    tx.send(SlaveState::from_state(
+        &JointState::at_rest(Vector::zeros()),
+        &Vector::zeros(),
+    ))
+    .expect("send");
     std::process::abort();
 }
 
 fn crash_a_child(run: &Instance) {
     let status = Command::new(std::env::current_exe().expect("test binary path"))
-        .args(["--exact", "crashing_child", "--nocapture", "--test-threads=1"])
+        .args([
+            "--exact",
+            "crashing_child",
+            "--nocapture",
+            "--test-threads=1",
+        ])
         .env(CHILD_ENV, run.name())
         .output()
         .expect("spawn child");
@@ -46,8 +54,15 @@ fn a_crashed_run_is_cleaned_up_by_the_next_startup() {
 
     let report = cleanup_stale_runs();
     assert!(report.dead_nodes_removed >= 1, "{report}");
-    assert!(report.instances.contains(&crashed.name().to_owned()), "{report}");
-    assert_eq!(crashed.leftover_files(), Vec::<PathBuf>::new(), "after {report}");
+    assert!(
+        report.instances.contains(&crashed.name().to_owned()),
+        "{report}"
+    );
+    assert_eq!(
+        crashed.leftover_files(),
+        Vec::<PathBuf>::new(),
+        "after {report}"
+    );
 }
 
 /// One test, run in sequence: the stale-run scan of the first part must not race with the
@@ -65,8 +80,14 @@ fn reusing_the_name_of_a_crashed_run_works_after_its_cleanup() {
         // Opening a node runs the instance's dead-node cleanup; the stream's single
         // publisher slot, held by the dead process, is free again.
         let plant = Bridge::open(&run, "plant").expect("node");
-        assert!(plant.startup_cleanup().dead_nodes_removed >= 1, "{}", plant.startup_cleanup());
-        let _tx = plant.publisher::<SlaveState<2>>().expect("publisher slot freed");
+        assert!(
+            plant.startup_cleanup().dead_nodes_removed >= 1,
+            "{}",
+            plant.startup_cleanup()
+        );
+        let _tx = plant
+            .publisher::<SlaveState<2>>()
+            .expect("publisher slot freed");
     }
     run.remove().expect("cleanup");
     assert_eq!(run.leftover_files(), Vec::<PathBuf>::new());

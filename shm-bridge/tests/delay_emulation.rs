@@ -8,8 +8,8 @@ use std::path::PathBuf;
 
 use rt_core::{DelayProfile, MasterSample, Vector};
 use shm_bridge::{
-    Bridge, BridgeError, DelaySchedule, DelayTable, DelayedLink, Impairment, Instance,
-    LinkConfig, LinkCounters, MAX_DELAY_TABLE_ROWS, MasterCommand, Message,
+    Bridge, BridgeError, DelaySchedule, DelayTable, DelayedLink, Impairment, Instance, LinkConfig,
+    LinkCounters, MAX_DELAY_TABLE_ROWS, MasterCommand, Message,
 };
 
 const MS: i64 = 1_000_000;
@@ -19,7 +19,8 @@ const S: i64 = 1_000_000_000;
 type Cmd = MasterCommand<2>;
 
 fn command(seq: u64, t_send_ns: i64) -> Cmd {
-    let mut m = MasterCommand::from_sample(&MasterSample::at_rest(Vector::<2>::new(seq as f64, 0.0)));
+    let mut m =
+        MasterCommand::from_sample(&MasterSample::at_rest(Vector::<2>::new(seq as f64, 0.0)));
     m.set_stamp(seq, t_send_ns);
     m
 }
@@ -28,7 +29,12 @@ fn initial() -> Cmd {
     command(u64::MAX, i64::MIN)
 }
 
-fn config(schedule: DelaySchedule, impairment: Impairment, period_ns: i64, epoch_ns: i64) -> LinkConfig {
+fn config(
+    schedule: DelaySchedule,
+    impairment: Impairment,
+    period_ns: i64,
+    epoch_ns: i64,
+) -> LinkConfig {
     LinkConfig {
         schedule,
         impairment,
@@ -62,8 +68,11 @@ fn a_constant_delay_is_measured_within_one_period_on_the_received_stream() {
         let delay = 50 * MS;
         let epoch = 1_000 * S; // an arbitrary CLOCK_MONOTONIC origin
         let mut link = Box::new(
-            DelayedLink::<Cmd, 64>::new(initial(), config(constant(delay), Impairment::NONE, period, epoch))
-                .expect("link"),
+            DelayedLink::<Cmd, 64>::new(
+                initial(),
+                config(constant(delay), Impairment::NONE, period, epoch),
+            )
+            .expect("link"),
         );
         // The controller polls 0.3 ms after each master send, as a phase-shifted RT loop.
         let phase = 300 * US;
@@ -75,14 +84,21 @@ fn a_constant_delay_is_measured_within_one_period_on_the_received_stream() {
             let now = t_send + phase;
             let out = link.output_at(now);
             if now - epoch < delay {
-                assert_eq!(out.seq(), u64::MAX, "before D the consumer holds the initial value");
+                assert_eq!(
+                    out.seq(),
+                    u64::MAX,
+                    "before D the consumer holds the initial value"
+                );
             } else {
                 measured.push(now - out.t_send_ns());
             }
         }
         assert_eq!(measured.len(), 450);
         for d in &measured {
-            assert!((delay..delay + period).contains(d), "measured {d} ns for D = {delay} ns");
+            assert!(
+                (delay..delay + period).contains(d),
+                "measured {d} ns for D = {delay} ns"
+            );
         }
         assert_eq!(
             link.counters(),
@@ -101,7 +117,12 @@ fn the_paper_profile_switches_where_it_should() {
     let mut link = Box::new(
         DelayedLink::<Cmd, 1_300>::new(
             initial(),
-            config(DelaySchedule::Profile(DelayProfile::PaperPiecewise), Impairment::NONE, period, 0),
+            config(
+                DelaySchedule::Profile(DelayProfile::PaperPiecewise),
+                Impairment::NONE,
+                period,
+                0,
+            ),
         )
         .expect("1.2 s at 1 kHz fits in 1300"),
     );
@@ -114,7 +135,13 @@ fn the_paper_profile_switches_where_it_should() {
             delay_at.push((t, t - out.t_send_ns()));
         }
     }
-    let measured = |t: i64| delay_at.iter().find(|(at, _)| *at == t).map(|&(_, d)| d).expect("on the grid");
+    let measured = |t: i64| {
+        delay_at
+            .iter()
+            .find(|(at, _)| *at == t)
+            .map(|&(_, d)| d)
+            .expect("on the grid")
+    };
     // On the grid the delay is exact; T switches just after 10, 15, 25 and 30 s.
     for (t, expected) in [
         (9_999 * MS, 600 * MS),
@@ -141,20 +168,36 @@ fn a_csv_delay_table_is_followed() {
     let dir = std::env::temp_dir().join(format!("shm-bridge-delay-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     let path = dir.join("delay.csv");
-    std::fs::write(&path, "# t_s, delay_s\nt_s,delay_s\n0,0.020\n0.5,0.005\n1.0,0.040\n").expect("write");
+    std::fs::write(
+        &path,
+        "# t_s, delay_s\nt_s,delay_s\n0,0.020\n0.5,0.005\n1.0,0.040\n",
+    )
+    .expect("write");
     let table = DelayTable::load(&path).expect("valid table");
     std::fs::remove_dir_all(&dir).expect("remove temp dir");
     assert_eq!((table.len(), table.max_delay_ns()), (3, 40 * MS));
 
     let mut link = Box::new(
-        DelayedLink::<Cmd, 64>::new(initial(), config(DelaySchedule::Table(Box::new(table)), Impairment::NONE, MS, 0))
-            .expect("link"),
+        DelayedLink::<Cmd, 64>::new(
+            initial(),
+            config(
+                DelaySchedule::Table(Box::new(table)),
+                Impairment::NONE,
+                MS,
+                0,
+            ),
+        )
+        .expect("link"),
     );
     let mut at = Vec::new();
     for k in 0..1_500 {
         link.arrive(command(k as u64, k * MS));
         let out = link.output_at(k * MS);
-        at.push(if out.seq() == u64::MAX { -1 } else { k * MS - out.t_send_ns() });
+        at.push(if out.seq() == u64::MAX {
+            -1
+        } else {
+            k * MS - out.t_send_ns()
+        });
     }
     assert_eq!(at[19], -1, "nothing sent 20 ms before 19 ms");
     assert_eq!(at[499], 20 * MS);
@@ -165,28 +208,52 @@ fn a_csv_delay_table_is_followed() {
 
 #[test]
 fn bad_csv_tables_are_rejected_with_line_and_rule() {
-    let too_many: String = (0..=MAX_DELAY_TABLE_ROWS).map(|i| format!("{i},0.1\n")).collect();
+    let too_many: String = (0..=MAX_DELAY_TABLE_ROWS)
+        .map(|i| format!("{i},0.1\n"))
+        .collect();
     let err = DelayTable::from_csv(&too_many, "big.csv").expect_err("too many rows");
     assert!(err.to_string().contains("4097 rows, at most 4096"), "{err}");
 
-    let err = DelayTable::from_csv("0,0.1\n1,0.2\n1,0.3\n", "dup.csv").expect_err("t not increasing");
-    assert_eq!(err.to_string(), "delay file dup.csv, line 3: t = 1 s does not increase (previous row: 1 s)");
+    let err =
+        DelayTable::from_csv("0,0.1\n1,0.2\n1,0.3\n", "dup.csv").expect_err("t not increasing");
+    assert_eq!(
+        err.to_string(),
+        "delay file dup.csv, line 3: t = 1 s does not increase (previous row: 1 s)"
+    );
     let err = DelayTable::from_csv("0,-0.1\n", "neg.csv").expect_err("negative delay");
-    assert!(err.to_string().contains("line 1: delay = -0.1 s is out of range"), "{err}");
+    assert!(
+        err.to_string()
+            .contains("line 1: delay = -0.1 s is out of range"),
+        "{err}"
+    );
     let err = DelayTable::from_csv("t,d\n0,0.1\nx,y\n", "junk.csv").expect_err("junk row");
     assert!(err.to_string().contains("line 3: not two numbers"), "{err}");
     let err = DelayTable::from_csv("0,0.1,7\n", "three.csv").expect_err("three columns");
-    assert!(err.to_string().contains("expected two comma-separated values"), "{err}");
+    assert!(
+        err.to_string()
+            .contains("expected two comma-separated values"),
+        "{err}"
+    );
     assert!(DelayTable::from_csv("# only a comment\n", "empty.csv").is_err());
-    let err = DelayTable::load(std::path::Path::new("/nonexistent/delay.csv")).expect_err("missing file");
-    assert!(err.to_string().starts_with("delay file /nonexistent/delay.csv: cannot read it"), "{err}");
+    let err =
+        DelayTable::load(std::path::Path::new("/nonexistent/delay.csv")).expect_err("missing file");
+    assert!(
+        err.to_string()
+            .starts_with("delay file /nonexistent/delay.csv: cannot read it"),
+        "{err}"
+    );
 }
 
 #[test]
 fn a_link_too_small_for_the_delay_names_the_capacity_it_needs() {
     let err = DelayedLink::<Cmd, 100>::new(
         initial(),
-        config(DelaySchedule::Profile(DelayProfile::PaperPiecewise), Impairment::NONE, MS, 0),
+        config(
+            DelaySchedule::Profile(DelayProfile::PaperPiecewise),
+            Impairment::NONE,
+            MS,
+            0,
+        ),
     )
     .err()
     .expect("100 slots cannot hold 1.2 s at 1 kHz");
@@ -194,7 +261,15 @@ fn a_link_too_small_for_the_delay_names_the_capacity_it_needs() {
     assert!(err.to_string().contains("1205"), "{err}");
     let err = DelayedLink::<Cmd, 2_000>::new(
         initial(),
-        config(constant(MS), Impairment { loss_rate: 1.5, ..Impairment::NONE }, MS, 0),
+        config(
+            constant(MS),
+            Impairment {
+                loss_rate: 1.5,
+                ..Impairment::NONE
+            },
+            MS,
+            0,
+        ),
     )
     .err()
     .expect("loss rate out of range");
@@ -205,7 +280,8 @@ fn a_link_too_small_for_the_delay_names_the_capacity_it_needs() {
 /// counters and the measured delays (query time minus send time of the output).
 fn run_link(delay: i64, impairment: Impairment, n: i64) -> (LinkCounters, Vec<i64>) {
     let mut link = Box::new(
-        DelayedLink::<Cmd, 256>::new(initial(), config(constant(delay), impairment, MS, 0)).expect("link"),
+        DelayedLink::<Cmd, 256>::new(initial(), config(constant(delay), impairment, MS, 0))
+            .expect("link"),
     );
     let mut measured = Vec::new();
     for k in 0..n {
@@ -230,13 +306,25 @@ fn the_loss_rate_is_followed_and_repeatable_with_the_seed() {
     let (counters, measured) = run_link(10 * MS, lossy, n);
     let rate = counters.dropped_by_emulation as f64 / n as f64;
     let sigma = (p * (1.0 - p) / n as f64).sqrt();
-    assert!((rate - p).abs() < 4.0 * sigma, "loss rate {rate} for p = {p} (4 sigma = {})", 4.0 * sigma);
+    assert!(
+        (rate - p).abs() < 4.0 * sigma,
+        "loss rate {rate} for p = {p} (4 sigma = {})",
+        4.0 * sigma
+    );
     // A lost sample is not seen: the consumer holds the previous one a period longer.
-    assert!(measured.iter().all(|d| *d >= 10 * MS && (*d - 10 * MS) % MS == 0));
+    assert!(
+        measured
+            .iter()
+            .all(|d| *d >= 10 * MS && (*d - 10 * MS) % MS == 0)
+    );
     assert!(measured.iter().any(|d| *d > 10 * MS));
     assert_eq!(counters.lost, 0, "emulated loss is not a sequence gap");
 
-    assert_eq!(run_link(10 * MS, lossy, n), (counters, measured.clone()), "same seed, same run");
+    assert_eq!(
+        run_link(10 * MS, lossy, n),
+        (counters, measured.clone()),
+        "same seed, same run"
+    );
     let other = run_link(10 * MS, Impairment { seed: 43, ..lossy }, n);
     assert_ne!(other.1, measured, "another seed drops other samples");
 }
@@ -251,7 +339,16 @@ fn small_jitter_follows_its_uniform_distribution() {
     let mut link = Box::new(
         DelayedLink::<Cmd, 64>::new(
             initial(),
-            config(constant(delay), Impairment { jitter_max_ns: jitter, loss_rate: 0.0, seed: 9 }, MS, 0),
+            config(
+                constant(delay),
+                Impairment {
+                    jitter_max_ns: jitter,
+                    loss_rate: 0.0,
+                    seed: 9,
+                },
+                MS,
+                0,
+            ),
         )
         .expect("link"),
     );
@@ -291,10 +388,20 @@ fn small_jitter_follows_its_uniform_distribution() {
     // Seen on a 10 us grid: the first query at or after visibility, on average grid/2 late.
     let expected_mean = delay as f64 + grid as f64 / 2.0;
     let mean_tolerance = 5.0 * expected_sd / (own.len() as f64).sqrt() + grid as f64;
-    assert!((mean - expected_mean).abs() < mean_tolerance, "mean {mean} ns, expected {expected_mean} +- {mean_tolerance}");
-    assert!((var.sqrt() / expected_sd - 1.0).abs() < 0.08, "sd {} ns, expected {expected_sd}", var.sqrt());
+    assert!(
+        (mean - expected_mean).abs() < mean_tolerance,
+        "mean {mean} ns, expected {expected_mean} +- {mean_tolerance}"
+    );
+    assert!(
+        (var.sqrt() / expected_sd - 1.0).abs() < 0.08,
+        "sd {} ns, expected {expected_sd}",
+        var.sqrt()
+    );
     let c = link.counters();
-    assert_eq!((c.overtaken, c.out_of_order, c.dropped_by_emulation), (0, 0, 0));
+    assert_eq!(
+        (c.overtaken, c.out_of_order, c.dropped_by_emulation),
+        (0, 0, 0)
+    );
 }
 
 #[test]
@@ -307,14 +414,29 @@ fn large_jitter_reorders_and_the_view_never_goes_back() {
         seed: 1,
     };
     let (counters, measured) = run_link(delay, impairment, 10_000);
-    assert!(counters.overtaken > 0, "5 ms jitter at 1 ms spacing must reorder");
+    assert!(
+        counters.overtaken > 0,
+        "5 ms jitter at 1 ms spacing must reorder"
+    );
     // Bounds: the output was visible (delay >= D - J) and every sample sent before
     // now - (D + J) is visible, so the output is at most one period older than that.
-    let (min, max) = (*measured.iter().min().expect("some"), *measured.iter().max().expect("some"));
-    assert!(min >= delay - jitter && max < delay + jitter + MS, "measured {min}..{max}");
-    assert!(min <= delay - jitter + MS && max >= delay + jitter - MS, "the whole range is used: {min}..{max}");
+    let (min, max) = (
+        *measured.iter().min().expect("some"),
+        *measured.iter().max().expect("some"),
+    );
+    assert!(
+        min >= delay - jitter && max < delay + jitter + MS,
+        "measured {min}..{max}"
+    );
+    assert!(
+        min <= delay - jitter + MS && max >= delay + jitter - MS,
+        "the whole range is used: {min}..{max}"
+    );
     // Monotone view: the send time of the output never decreases.
-    let mut link = Box::new(DelayedLink::<Cmd, 256>::new(initial(), config(constant(delay), impairment, MS, 0)).expect("link"));
+    let mut link = Box::new(
+        DelayedLink::<Cmd, 256>::new(initial(), config(constant(delay), impairment, MS, 0))
+            .expect("link"),
+    );
     let mut last = i64::MIN;
     for k in 0..5_000 {
         link.arrive(command(k as u64, k * MS));
@@ -322,7 +444,11 @@ fn large_jitter_reorders_and_the_view_never_goes_back() {
         assert!(t >= last, "the view went back in time at k = {k}");
         last = t;
     }
-    assert_eq!(run_link(delay, impairment, 10_000), (counters, measured), "same seed, same run");
+    assert_eq!(
+        run_link(delay, impairment, 10_000),
+        (counters, measured),
+        "same seed, same run"
+    );
 }
 
 #[test]
@@ -334,7 +460,11 @@ fn duplicates_out_of_order_and_gaps_are_counted_by_sequence_number() {
         let tx = master.publisher::<Cmd>().expect("publisher");
         let rx = controller.subscriber::<Cmd>().expect("subscriber");
         let mut link = Box::new(
-            DelayedLink::<Cmd, 64>::new(initial(), config(constant(5 * MS), Impairment::NONE, MS, 0)).expect("link"),
+            DelayedLink::<Cmd, 64>::new(
+                initial(),
+                config(constant(5 * MS), Impairment::NONE, MS, 0),
+            )
+            .expect("link"),
         );
         // (seq, stamp): what a misbehaving transport could deliver.
         let arrivals = [
@@ -361,7 +491,10 @@ fn duplicates_out_of_order_and_gaps_are_counted_by_sequence_number() {
         for (seq, t) in &arrivals[7..] {
             tx.send_as_is(command(*seq, *t)).expect("send");
         }
-        assert_eq!(rx.receive_into(&mut link).expect("receive"), arrivals.len() - 7);
+        assert_eq!(
+            rx.receive_into(&mut link).expect("receive"),
+            arrivals.len() - 7
+        );
         assert_eq!(
             link.counters(),
             LinkCounters {

@@ -137,7 +137,10 @@ fn bare_iceoryx2_loan_write_send_receive_allocates_nothing() {
              send_copy+receive {per_send_copy}, empty receive {per_empty_receive} allocations",
             shm_bridge::ICEORYX2_VERSION
         );
-        assert_eq!(per_round_trip, 0, "loan_uninit/write_payload/send/receive allocated");
+        assert_eq!(
+            per_round_trip, 0,
+            "loan_uninit/write_payload/send/receive allocated"
+        );
         assert_eq!(per_send_copy, 0, "send_copy/receive allocated");
         assert_eq!(per_empty_receive, 0, "an empty receive allocated");
     }
@@ -151,8 +154,12 @@ fn wrapper_send_and_receive_allocate_nothing() {
         let plant = Bridge::open(&run, "plant").expect("node");
         let controller = Bridge::open(&run, "controller").expect("node");
         let mut state_tx = plant.publisher::<SlaveState<2>>().expect("publisher");
-        let state_rx = controller.subscriber::<SlaveState<2>>().expect("subscriber");
-        let mut torque_tx = controller.publisher::<TorqueCommand<2>>().expect("publisher");
+        let state_rx = controller
+            .subscriber::<SlaveState<2>>()
+            .expect("subscriber");
+        let mut torque_tx = controller
+            .publisher::<TorqueCommand<2>>()
+            .expect("publisher");
         let torque_rx = plant.subscriber::<TorqueCommand<2>>().expect("subscriber");
         let state = SlaveState::from_state(
             &rt_core::JointState::at_rest(Vector::<2>::new(0.1, 0.2)),
@@ -169,13 +176,17 @@ fn wrapper_send_and_receive_allocate_nothing() {
         };
         (0..WARMUP).for_each(|_| round_trip());
         let count = allocations_in(|| (0..ITERATIONS).for_each(|_| round_trip()));
-        println!("wrappers over {ITERATIONS} round trips (send, latest, send, receive): {count} allocations");
+        println!(
+            "wrappers over {ITERATIONS} round trips (send, latest, send, receive): {count} allocations"
+        );
         assert_eq!(count, 0, "the wrappers' send/receive allocated");
 
         // receive_into a delayed link, as the controller does with the master stream.
         let master = Bridge::open(&run, "master").expect("node");
         let mut cmd_tx = master.publisher::<MasterCommand<2>>().expect("publisher");
-        let cmd_rx = controller.subscriber::<MasterCommand<2>>().expect("subscriber");
+        let cmd_rx = controller
+            .subscriber::<MasterCommand<2>>()
+            .expect("subscriber");
         let mut link = Box::new(
             DelayedLink::<MasterCommand<2>, 64>::new(
                 command(0),
@@ -195,7 +206,9 @@ fn wrapper_send_and_receive_allocate_nothing() {
         };
         (1..WARMUP).for_each(&mut cycle);
         let count = allocations_in(|| (WARMUP..WARMUP + ITERATIONS).for_each(&mut cycle));
-        println!("send_as_is + receive_into + output_at over {ITERATIONS} cycles: {count} allocations");
+        println!(
+            "send_as_is + receive_into + output_at over {ITERATIONS} cycles: {count} allocations"
+        );
         assert_eq!(count, 0, "receive_into/output_at allocated");
         cmd_tx.send(command(0)).expect("stamped send");
     }
@@ -242,7 +255,10 @@ fn delay_emulation_allocates_nothing() {
                     let _ = link.delay_ns_at(k * MS);
                 }
             });
-            println!("DelayedLink ({schedule:?} / jitter {} ns): {count} allocations", impairment.jitter_max_ns);
+            println!(
+                "DelayedLink ({schedule:?} / jitter {} ns): {count} allocations",
+                impairment.jitter_max_ns
+            );
             assert_eq!(count, 0, "delay emulation allocated");
         }
     }

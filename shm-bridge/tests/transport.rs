@@ -4,8 +4,7 @@ use std::path::PathBuf;
 
 use rt_core::{JointState, MasterSample, Vector};
 use shm_bridge::{
-    Bridge, BridgeError, ForceFeedback, Instance, MasterCommand, Message, SlaveState,
-    TorqueCommand,
+    Bridge, BridgeError, ForceFeedback, Instance, MasterCommand, Message, SlaveState, TorqueCommand,
 };
 
 fn instance(test: &str) -> Instance {
@@ -14,7 +13,12 @@ fn instance(test: &str) -> Instance {
 
 fn finish(run: &Instance) {
     run.remove().expect("cleanup");
-    assert_eq!(run.leftover_files(), Vec::<PathBuf>::new(), "files left under {}", run.file_prefix());
+    assert_eq!(
+        run.leftover_files(),
+        Vec::<PathBuf>::new(),
+        "files left under {}",
+        run.file_prefix()
+    );
 }
 
 /// Sends three samples made by `make(k)` from one node to another and checks they come back
@@ -64,11 +68,14 @@ fn every_wire_type_round_trips_intact() {
         )
     });
     round_trip(&run, |x| {
-        let mut state = SlaveState::<2>::from_state(&JointState::at_rest(Vector::zeros()), &Vector::zeros());
+        let mut state =
+            SlaveState::<2>::from_state(&JointState::at_rest(Vector::zeros()), &Vector::zeros());
         state.set_stamp(41, 1_234_567);
         TorqueCommand::answering(&state, &Vector::<2>::new(x, -x))
     });
-    round_trip(&run, |x| ForceFeedback::from_force(&Vector::<2>::new(x, 3.0)));
+    round_trip(&run, |x| {
+        ForceFeedback::from_force(&Vector::<2>::new(x, 3.0))
+    });
     // Six joints: a different type name, its own services.
     round_trip(&run, |x| ForceFeedback::from_force(&Vector::<6>::repeat(x)));
     finish(&run);
@@ -82,20 +89,34 @@ fn torque_command_carries_the_state_it_answers() {
         let controller = Bridge::open(&run, "controller").expect("node");
         let mut state_tx = plant.publisher::<SlaveState<2>>().expect("publisher");
         let torque_rx = plant.subscriber::<TorqueCommand<2>>().expect("subscriber");
-        let state_rx = controller.subscriber::<SlaveState<2>>().expect("subscriber");
-        let mut torque_tx = controller.publisher::<TorqueCommand<2>>().expect("publisher");
-        let rest = SlaveState::from_state(&JointState::at_rest(Vector::<2>::zeros()), &Vector::zeros());
+        let state_rx = controller
+            .subscriber::<SlaveState<2>>()
+            .expect("subscriber");
+        let mut torque_tx = controller
+            .publisher::<TorqueCommand<2>>()
+            .expect("publisher");
+        let rest =
+            SlaveState::from_state(&JointState::at_rest(Vector::<2>::zeros()), &Vector::zeros());
         for _ in 0..5 {
             state_tx.send(rest).expect("send");
         }
         let newest = state_rx.latest().expect("receive").expect("states");
-        assert_eq!(newest.seq, 4, "latest() returns the newest of the pending samples");
+        assert_eq!(
+            newest.seq, 4,
+            "latest() returns the newest of the pending samples"
+        );
         assert!(state_rx.receive().expect("receive").is_none());
         torque_tx
-            .send(TorqueCommand::answering(&newest, &Vector::<2>::new(1.0, 2.0)))
+            .send(TorqueCommand::answering(
+                &newest,
+                &Vector::<2>::new(1.0, 2.0),
+            ))
             .expect("send");
         let tau = torque_rx.receive().expect("receive").expect("torque");
-        assert_eq!((tau.answers_seq, tau.answers_t_send_ns), (newest.seq, newest.t_send_ns));
+        assert_eq!(
+            (tau.answers_seq, tau.answers_t_send_ns),
+            (newest.seq, newest.t_send_ns)
+        );
         assert!(tau.t_send_ns >= newest.t_send_ns);
         assert_eq!(tau.tau(), Vector::<2>::new(1.0, 2.0));
     }
@@ -118,7 +139,9 @@ fn two_instances_in_parallel_do_not_interfere() {
                     let marker = i as f64 + 1.0;
                     let mut received = 0;
                     for _ in 0..200 {
-                        let cmd = MasterCommand::from_sample(&MasterSample::at_rest(Vector::<2>::repeat(marker)));
+                        let cmd = MasterCommand::from_sample(&MasterSample::at_rest(
+                            Vector::<2>::repeat(marker),
+                        ));
                         tx.send(cmd).expect("send");
                         while let Some(m) = rx.receive().expect("receive") {
                             assert_eq!(m.q, [marker; 2], "a sample of the other instance arrived");
@@ -148,9 +171,21 @@ fn a_second_publisher_of_a_stream_is_refused_with_the_service_named() {
         let Err(err) = two.publisher::<SlaveState<2>>() else {
             panic!("a second publisher was accepted");
         };
-        assert!(matches!(err, BridgeError::Port { port: "publisher", .. }), "{err:?}");
+        assert!(
+            matches!(
+                err,
+                BridgeError::Port {
+                    port: "publisher",
+                    ..
+                }
+            ),
+            "{err:?}"
+        );
         let message = err.to_string();
-        assert!(message.contains(&run.service_name("slave_state")), "{message}");
+        assert!(
+            message.contains(&run.service_name("slave_state")),
+            "{message}"
+        );
         assert!(message.contains("exactly one publisher"), "{message}");
     }
     finish(&run);
@@ -208,7 +243,10 @@ fn files_exist_while_running_and_are_gone_after() {
             "the check must see the live shared memory: {files:?}"
         );
         let report = run.remove().expect("remove");
-        assert_eq!(report.files_removed, 0, "remove() must not touch a live instance");
+        assert_eq!(
+            report.files_removed, 0,
+            "remove() must not touch a live instance"
+        );
         assert!(!run.leftover_files().is_empty());
     }
     finish(&run);
