@@ -251,3 +251,92 @@ fn files_exist_while_running_and_are_gone_after() {
     }
     finish(&run);
 }
+
+const CHILD_ENV: &str = "SHM_BRIDGE_PUBLISHER_CHILD_INSTANCE";
+const CHILD_SAMPLES: u64 = 300;
+
+/// In the child process: publish `CHILD_SAMPLES` master commands once the parent's
+/// subscriber is connected, then exit normally. Nothing to do in a normal test run.
+#[test]
+fn publishing_child() {
+    let Ok(name) = std::env::var(CHILD_ENV) else {
+        return;
+    };
+    let run = Instance::new(&name).expect("valid name");
+    let master = Bridge::open(&run, "master").expect("node");
+    let mut tx = master.publisher::<MasterCommand<2>>().expect("publisher");
+    let ack = master.subscriber::<ForceFeedback<2>>().expect("subscriber");
+    // The parent answers every sample with a feedback; wait for the first answer so that
+    // no sample is sent before the parent's subscriber is connected.
+    let first = MasterCommand::from_sample(&MasterSample::at_rest(Vector::<2>::repeat(-1.0)));
+    loop {
+        tx.send_as_is(first).expect("send");
+        std::thread::sleep(std::time::Duration::from_millis(1));
+        if ack.receive().expect("receive").is_some() {
+            break;
+        }
+    }
+    for k in 0..CHILD_SAMPLES {
+        let cmd = MasterCommand::from_sample(&MasterSample::at_rest(Vector::<2>::repeat(k as f64)));
+        tx.send(cmd).expect("send");
+        // Pace the child so the parent's 256-sample queue never overflows.
+        while ack.receive().expect("receive").is_none() {
+            std::thread::yield_now();
+        }
+    }
+}
+
+#[test]
+fn two_processes_exchange_samples() {
+    let run = instance("procs");
+    {
+        let controller = Bridge::open(&run, "controller").expect("node");
+        let rx = controller
+            .subscriber::<MasterCommand<2>>()
+            .expect("subscriber");
+        let mut feedback = controller
+            .publisher::<ForceFeedback<2>>()
+            .expect("publisher");
+        let mut child = std::process::Command::new(std::env::current_exe().expect("test binary"))
+            .args([
+                "--exact",
+                "publishing_child",
+                "--nocapture",
+                "--test-threads=1",
+            ])
+            .env(CHILD_ENV, run.name())
+            .stdout(std::process::Stdio::null())
+            .spawn()
+            .expect("spawn child");
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
+        let mut next = 0;
+        while next < CHILD_SAMPLES {
+            assert!(
+                std::time::Instant::now() < deadline,
+                "child stalled at sample {next}"
+            );
+            match rx.receive().expect("receive") {
+                Some(m) if m.q == [-1.0; 2] => {
+                    feedback
+                        .send(ForceFeedback::from_force(&Vector::zeros()))
+                        .expect("ack");
+                }
+                Some(m) => {
+                    assert_eq!(
+                        (m.seq, m.q),
+                        (next, [next as f64; 2]),
+                        "samples arrive intact and in order"
+                    );
+                    assert!(m.t_send_ns > 0);
+                    next += 1;
+                    feedback
+                        .send(ForceFeedback::from_force(&Vector::zeros()))
+                        .expect("ack");
+                }
+                None => std::thread::yield_now(),
+            }
+        }
+        assert!(child.wait().expect("child exit").success());
+    }
+    finish(&run);
+}
