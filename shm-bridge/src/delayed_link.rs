@@ -8,7 +8,9 @@
 //! the newest accepted one is **out of order** (so is a newer number whose send stamp does
 //! not increase); both are dropped and counted. A jump forward counts the skipped numbers
 //! as **lost** (a late arrival that fills such a gap moves it from `lost` to
-//! `out_of_order`). Accepted samples are then dropped with probability `loss_rate`
+//! `out_of_order`). A number not above the newest but with a newer send stamp is a
+//! restarted sender (a new publisher process counting from 0): the check starts over and
+//! **restarts** counts it. Accepted samples are then dropped with probability `loss_rate`
 //! (**dropped_by_emulation**). What remains is delayed:
 //!
 //! - **Without jitter** (the paper's model, eq. 7): the samples go into an rt-core
@@ -81,6 +83,10 @@ pub struct LinkCounters {
     pub overtaken: u64,
     /// Dropped because the buffers were full (a sender faster than `period_ns`).
     pub overflows: u64,
+    /// Times the sender restarted its numbering (a sequence number not above the newest,
+    /// but with a newer send stamp: a restarted publisher process). The sequence check
+    /// starts over from the new number; the sample is accepted.
+    pub restarts: u64,
 }
 
 /// Tracks the newest accepted sequence number and which of the 64 before it were seen.
@@ -102,6 +108,12 @@ impl SeqWindow {
             newest: None,
             seen: 0,
         }
+    }
+
+    /// Forgets the history: the next number is accepted as the first.
+    fn restart(&mut self, seq: u64) {
+        self.newest = Some(seq);
+        self.seen = 1;
     }
 
     fn check(&mut self, seq: u64) -> Verdict {
@@ -201,6 +213,12 @@ impl<M: Message, const CAP: usize> DelayedLink<M, CAP> {
     pub fn arrive(&mut self, msg: M) {
         self.counters.received += 1;
         match self.seq.check(msg.seq()) {
+            Verdict::Duplicate | Verdict::Late { .. }
+                if self.newest_stamp_ns.is_some_and(|t| msg.t_send_ns() > t) =>
+            {
+                self.seq.restart(msg.seq());
+                self.counters.restarts += 1;
+            }
             Verdict::Duplicate => {
                 self.counters.duplicates += 1;
                 return;

@@ -511,3 +511,41 @@ fn duplicates_out_of_order_and_gaps_are_counted_by_sequence_number() {
     }
     finish(&run);
 }
+
+#[test]
+fn a_restarted_sender_is_followed_not_ignored() {
+    let mut link = Box::new(
+        DelayedLink::<Cmd, 64>::new(initial(), config(constant(0), Impairment::NONE, MS, 0))
+            .expect("link"),
+    );
+    for k in 0..500u64 {
+        link.arrive(command(k, k as i64 * MS));
+    }
+    // The master process restarts: numbering from 0 again, on the same monotonic clock.
+    for k in 0..10u64 {
+        link.arrive(command(k, (600 + k as i64) * MS));
+    }
+    let c = link.counters();
+    assert_eq!(
+        (c.restarts, c.out_of_order, c.duplicates, c.lost),
+        (1, 0, 0, 0)
+    );
+    assert_eq!(link.output_at(609 * MS).seq(), 9);
+    // A restart soon after the previous one (numbers still in the 64-wide window).
+    for k in 0..5u64 {
+        link.arrive(command(k, (700 + k as i64) * MS));
+    }
+    let c = link.counters();
+    assert_eq!(
+        (c.restarts, c.out_of_order, c.duplicates, c.lost),
+        (2, 0, 0, 0)
+    );
+    assert_eq!(link.output_at(704 * MS).seq(), 4);
+    // A repeated number with an old stamp is still a duplicate, not a restart.
+    link.arrive(command(2, 100 * MS));
+    assert_eq!(
+        (link.counters().restarts, link.counters().duplicates),
+        (2, 1)
+    );
+    assert_eq!(link.output_at(704 * MS).seq(), 4);
+}
