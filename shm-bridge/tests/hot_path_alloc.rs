@@ -7,7 +7,6 @@
 //! Run `cargo test -p shm-bridge --test hot_path_alloc -- --nocapture` to see the counts.
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use iceoryx2::prelude::*;
 use rt_core::{DelayProfile, MasterSample, Vector};
@@ -16,29 +15,32 @@ use shm_bridge::{
     MasterCommand, Message, SlaveState, TorqueCommand,
 };
 
-/// Counts allocations made by the thread that switched counting on (the test harness runs
-/// tests on parallel threads; their allocations must not be counted).
+/// Counts allocations per thread, while the thread has switched counting on (the test
+/// harness runs tests on parallel threads; their allocations must not be counted, and the
+/// count must not be shared between tests counting at the same time).
 struct Counting;
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
-thread_local! { static COUNTING: Cell<bool> = const { Cell::new(false) }; }
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+fn count_one() {
+    if COUNTING.with(Cell::get) {
+        ALLOCATIONS.with(|n| n.set(n.get() + 1));
+    }
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.with(Cell::get) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
+        count_one();
         unsafe { System.alloc(layout) }
     }
     unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.with(Cell::get) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
+        count_one();
         unsafe { System.alloc_zeroed(layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if COUNTING.with(Cell::get) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
+        count_one();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -51,11 +53,11 @@ static GLOBAL: Counting = Counting;
 
 /// Allocations made by `f` on this thread.
 fn allocations_in(f: impl FnOnce()) -> u64 {
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = ALLOCATIONS.with(Cell::get);
     COUNTING.with(|c| c.set(true));
     f();
     COUNTING.with(|c| c.set(false));
-    ALLOCATIONS.load(Ordering::Relaxed) - before
+    ALLOCATIONS.with(Cell::get) - before
 }
 
 const ITERATIONS: i64 = 2_000;
@@ -262,4 +264,15 @@ fn delay_emulation_allocates_nothing() {
             assert_eq!(count, 0, "delay emulation allocated");
         }
     }
+}
+
+#[test]
+fn the_counter_sees_an_allocation() {
+    let count = allocations_in(|| {
+        std::hint::black_box(Box::new(std::hint::black_box(1u64)));
+    });
+    assert_eq!(
+        count, 1,
+        "the counting allocator must catch a heap allocation"
+    );
 }
