@@ -6,9 +6,11 @@
 //! use rt_core::DelayProfile;
 //! let paper = DelaySchedule::Profile(DelayProfile::PaperPiecewise);
 //! assert_eq!(paper.delay_ns(12_000_000_000), 1_000_000_000);
+//! assert_eq!((paper.min_delay_ns(), paper.max_delay_ns()), (600_000_000, 1_200_000_000));
 //! let table = DelayTable::from_csv("t_s,delay_s\n0,0.1\n2.5,0.3\n", "inline").expect("valid");
 //! let csv = DelaySchedule::Table(Box::new(table));
 //! assert_eq!((csv.delay_ns(2_499_999_999), csv.delay_ns(2_500_000_000)), (100_000_000, 300_000_000));
+//! assert_eq!(csv.min_delay_ns(), 100_000_000);
 //! ```
 use rt_core::DelayProfile;
 
@@ -49,6 +51,19 @@ impl DelaySchedule {
         }
     }
 
+    /// The smallest delay the schedule ever gives, ns (a bound the jitter emulation uses to
+    /// skip samples that cannot have arrived yet).
+    pub fn min_delay_ns(&self) -> i64 {
+        match self {
+            Self::Profile(DelayProfile::Constant { delay_ns }) => *delay_ns,
+            Self::Profile(DelayProfile::PaperPiecewise) => 600_000_000,
+            Self::Profile(DelayProfile::Steps(segments)) => {
+                segments.iter().map(|s| s.delay_ns).min().unwrap_or(0)
+            }
+            Self::Table(t) => t.min_delay_ns(),
+        }
+    }
+
     /// Checks the schedule's values (rt-core profile validation; a table is checked when
     /// loaded).
     pub fn validate(&self) -> Result<(), BridgeError> {
@@ -65,6 +80,7 @@ impl DelaySchedule {
 pub struct DelayTable {
     rows: heapless::Vec<(i64, i64), MAX_DELAY_TABLE_ROWS>,
     max_delay_ns: i64,
+    min_delay_ns: i64,
 }
 
 impl DelayTable {
@@ -91,6 +107,7 @@ impl DelayTable {
         let mut rows = heapless::Vec::new();
         let mut count = 0usize;
         let mut max_delay_ns = 0;
+        let mut min_delay_ns = i64::MAX;
         let mut first_data_line = true;
         for (index, raw) in text.lines().enumerate() {
             let line_no = index + 1;
@@ -149,6 +166,7 @@ impl DelayTable {
                 continue; // counted; reported below with the total
             }
             max_delay_ns = max_delay_ns.max(delay_ns);
+            min_delay_ns = min_delay_ns.min(delay_ns);
         }
         if count > MAX_DELAY_TABLE_ROWS {
             return Err(err(
@@ -161,7 +179,11 @@ impl DelayTable {
         if rows.is_empty() {
             return Err(err(0, "no `t_s,delay_s` rows".to_owned()));
         }
-        Ok(Self { rows, max_delay_ns })
+        Ok(Self {
+            rows,
+            max_delay_ns,
+            min_delay_ns,
+        })
     }
 
     /// The delay at `t_ns`, ns. `O(log rows)`, no allocation.
@@ -174,6 +196,11 @@ impl DelayTable {
     /// The largest delay in the table, ns.
     pub fn max_delay_ns(&self) -> i64 {
         self.max_delay_ns
+    }
+
+    /// The smallest delay in the table, ns.
+    pub fn min_delay_ns(&self) -> i64 {
+        self.min_delay_ns
     }
 
     /// Number of rows.

@@ -165,6 +165,8 @@ enum Mode<M: Copy, const CAP: usize> {
 pub struct DelayedLink<M: Message, const CAP: usize> {
     schedule: DelaySchedule,
     impairment: Impairment,
+    /// Lower bound of any sample's delay: `min T - J`, at least 0.
+    min_delay_ns: i64,
     epoch_ns: i64,
     initial: M,
     rng: SplitMix64,
@@ -196,7 +198,13 @@ impl<M: Message, const CAP: usize> DelayedLink<M, CAP> {
                 current: None,
             }
         };
+        let min_delay_ns = config
+            .schedule
+            .min_delay_ns()
+            .saturating_sub(config.impairment.jitter_max_ns)
+            .max(0);
         Ok(Self {
+            min_delay_ns,
             schedule: config.schedule,
             impairment: config.impairment,
             epoch_ns: config.epoch_ns,
@@ -276,12 +284,16 @@ impl<M: Message, const CAP: usize> DelayedLink<M, CAP> {
             }
             Mode::PerSample { in_flight, current } => {
                 // The newest visible sample; everything sent before it is now obsolete.
+                // In send order, so the scan stops at the first sample sent too recently
+                // to have arrived even with the smallest delay.
+                let sent_by_ns = now_ns.saturating_sub(self.min_delay_ns);
                 let newest_visible = in_flight
                     .iter()
+                    .take_while(|f| f.msg.t_send_ns() <= sent_by_ns)
                     .enumerate()
                     .filter(|(_, f)| f.visible_at_ns <= now_ns)
                     .map(|(i, _)| i)
-                    .next_back();
+                    .last();
                 if let Some(index) = newest_visible {
                     for _ in 0..index {
                         if let Some(older) = in_flight.pop_front()
