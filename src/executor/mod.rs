@@ -350,7 +350,7 @@ impl Executor {
                 && !cfg.require_rt
                 && let Some(text) = status.explanation()
             {
-                eprintln!("teleop executor: {text}");
+                warn_line(&format!("teleop executor: {text}"));
             }
             let joined = rt.join();
             rt_done.store(true, Ordering::Release);
@@ -391,6 +391,18 @@ fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
     } else {
         "non-string panic payload".to_string()
     }
+}
+
+/// Prints one diagnostic line to stderr. On a terminal it first clears the current line, so
+/// a progress line drawn in place ([`crate::progress`]) is replaced rather than run into.
+fn warn_line(text: &str) {
+    use std::io::IsTerminal;
+    let clear = if std::io::stderr().is_terminal() {
+        "\r\x1b[K"
+    } else {
+        ""
+    };
+    eprintln!("{clear}{text}");
 }
 
 /// What the monitor thread knows while the loop runs, handed to
@@ -451,12 +463,12 @@ impl Monitor {
             ExecutorEvent::Escalated(e) => {
                 self.flush();
                 if self.print {
-                    eprintln!(
+                    warn_line(&format!(
                         "teleop executor: ESCALATED at cycle {} (slot {}): {} deadlines missed \
                          so far, over the overrun policy's limit; safe-state handler called, \
                          loop stopped",
                         e.cycle, e.slot, e.missed_total
-                    );
+                    ));
                 }
             }
         }
@@ -477,7 +489,7 @@ impl Monitor {
             return;
         }
         if self.print {
-            eprintln!(
+            warn_line(&format!(
                 "teleop executor: {} overrun(s), {} period(s) skipped, up to cycle {}; worst \
                  wake-up lateness {:.1} us, worst compute {:.1} us",
                 self.pending_overruns,
@@ -485,7 +497,7 @@ impl Monitor {
                 self.last_cycle,
                 self.worst_lateness_ns as f64 / 1e3,
                 self.worst_compute_ns as f64 / 1e3
-            );
+            ));
         }
         self.pending_overruns = 0;
         self.pending_missed = 0;
