@@ -16,8 +16,7 @@ use crate::executor::{
     CycleControl, CycleHistogram, Executor, ExecutorConfig, ExecutorReport, SimulatedRefusal,
     StopReason, shutdown,
 };
-use crate::plot::hgrm::PercentileCurve;
-use crate::plot::{ImageFormat, latency::write_curves_plot};
+use crate::plot::{ImageFormat, latency::write_cycle_histogram_plot};
 use crate::progress::Progress;
 
 /// Runs longer than this show a progress line (on a terminal, outside CI).
@@ -248,14 +247,13 @@ fn write_plot(
     path: &Path,
     format: ImageFormat,
 ) -> Result<(), crate::plot::PlotError> {
-    let curves = [
+    let series: Vec<(&str, &CycleHistogram)> = [
         ("wake-up lateness", &r.wakeup),
         ("compute time", &r.compute),
     ]
     .into_iter()
     .filter(|(_, h)| !h.is_empty())
-    .map(|(label, h)| PercentileCurve::from_cycle_histogram(label, h))
-    .collect::<Vec<_>>();
+    .collect();
     let scheduling = match (r.rt.requested_priority, r.rt.fifo_granted) {
         (Some(p), true) => format!("SCHED_FIFO {p}"),
         _ => "SCHED_OTHER (not real-time)".to_string(),
@@ -266,8 +264,8 @@ fn write_plot(
         r.cycles,
         r.elapsed_s(),
     );
-    write_curves_plot(
-        &curves,
+    write_cycle_histogram_plot(
+        &series,
         Some(r.period_ns as f64 / 1e3),
         &title,
         path,

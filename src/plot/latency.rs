@@ -20,6 +20,7 @@ use super::chart::{Chart, DEADLINE, Line, PALETTE, render_svg};
 use super::hgrm::PercentileCurve;
 use super::image_file::{self, ImageFormat};
 use super::time_chart::significant;
+use crate::executor::CycleHistogram;
 
 /// Plots histograms of nanosecond values, each with its label, into `path`.
 pub fn write_percentile_plot(
@@ -32,6 +33,32 @@ pub fn write_percentile_plot(
     let curves: Vec<PercentileCurve> = series
         .iter()
         .map(|(label, h)| PercentileCurve::from_histogram(*label, h))
+        .collect();
+    write_curves_plot(&curves, deadline_us, title, path, format)
+}
+
+/// Plots the executor's histograms (nanoseconds), each with its label, into `path`; samples
+/// a histogram clamped at its bound are counted in the legend with their exact maximum.
+///
+/// ```no_run
+/// use teleop::executor::CycleHistogram;
+/// use teleop::plot::{ImageFormat, latency::write_cycle_histogram_plot};
+///
+/// let mut wake = CycleHistogram::new(100_000_000).expect("valid bound");
+/// wake.record(12_345);
+/// write_cycle_histogram_plot(&[("wake-up", &wake)], Some(1000.0), "latency, 1 kHz", "latency.svg".as_ref(), ImageFormat::Svg)?;
+/// # Ok::<(), teleop::plot::PlotError>(())
+/// ```
+pub fn write_cycle_histogram_plot(
+    series: &[(&str, &CycleHistogram)],
+    deadline_us: Option<f64>,
+    title: &str,
+    path: &Path,
+    format: ImageFormat,
+) -> Result<(), PlotError> {
+    let curves: Vec<PercentileCurve> = series
+        .iter()
+        .map(|(label, h)| PercentileCurve::from_cycle_histogram(*label, h))
         .collect();
     write_curves_plot(&curves, deadline_us, title, path, format)
 }

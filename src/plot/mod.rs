@@ -3,8 +3,9 @@
 //! - [`write_trace_figures`]: per joint, the paper's Section IV figures from a [`Trace`]
 //!   (read from CSV with [`read_trace`], or built in memory with [`TraceBuilder`]).
 //! - [`write_comparison`]: one quantity from several runs on one figure.
-//! - [`latency::write_percentile_plot`]: latency distributions (HdrHistogram style)
-//!   against the deadline, from histograms or `.hgrm` files ([`hgrm`]).
+//! - [`latency::write_cycle_histogram_plot`] / [`latency::write_percentile_plot`]: latency
+//!   distributions (HdrHistogram style) against the deadline, from the executor's or any
+//!   histograms, or from `.hgrm` files ([`hgrm`]).
 //!
 //! Figures are drawn once, as SVG, by plotters; PNG is that SVG rasterised by resvg. Both
 //! use the vendored DejaVu Sans (`assets/fonts/`), so no system font library is needed and
