@@ -64,6 +64,40 @@
 //! kind = "paper-eq46"          # eq. 46 on every joint
 //! # kind = "sinusoid"; amplitude_nm = [1.0, 0.0]; frequency_hz = 2.0; phase_rad = 0.0
 //! # kind = "friction"; viscous_nm_s_per_rad = [0.5, 0.5]; coulomb_nm = [1.0, 1.0]; velocity_scale_rad_s = 0.01
+//!
+//! [limits]                     # optional; each field optional; absent = unchecked (only NaN/inf are rejected)
+//! q_min_rad = [-3.2, -3.2]     # joint position range, [-1000, 1000] rad, q_min < q_max per joint
+//! q_max_rad = [3.2, 3.2]
+//! qd_max_rad_s = [10.0, 10.0]  # |q'| of master samples and slave states, (0, 1e4] rad/s
+//! qdd_max_rad_s2 = [1000.0, 1000.0] # |q''| of master samples, (0, 1e7] rad/s^2
+//! torque_nm = [2000.0, 2000.0] # |tau| of every published torque, (0, 1e6] N m (the paper's
+//!                              # scenarios spike to ~1.3 kN m for one tick at t = T: a lower
+//!                              # limit clamps that spike and changes their numbers)
+//! force_n = 50.0               # |measured interaction force|, (0, 1e6] N
+//!
+//! [safety]                     # optional; the values shown are the defaults
+//! hold_timeout_s = 0.05        # master view older than this: hold the reference, (0, 10] s
+//! stop_timeout_s = 0.5         # in Holding this long: safe stop, (0, 60] s
+//! ramp_s = 0.2                 # hold: velocity ramp to rest, (0, 10] s
+//! blend_s = 0.2                # resume: shortest blend back to the live master, (0, 10] s
+//! blend_speed_rad_s = 0.5      # resume: most velocity the blend adds, (0, 1000] rad/s
+//! blend_accel_rad_s2 = 1.0     # resume: most acceleration the blend adds, (0, 1e5] rad/s^2
+//! plant_missed_periods = 3     # stop commanding (tau = 0 + brake) after this many periods without a state, [1, 10000]
+//! future_tolerance_s = 0.0     # how far a send stamp may be ahead of the receiver, [0, 1] s
+//! safe_stop_kp_nm_per_rad = [400.0, 400.0]  # safe stop tau = G_o + Kp (q_hold - q) - Kd q', [0, 1e6]
+//! safe_stop_kd_nm_s_per_rad = [150.0, 150.0] # (0, 1e6]
+//! brake_after_periods = 5      # plant: brake after this many periods without a torque command, [1, 10000]
+//! brake_damping_nm_s_per_rad = [50.0, 10.0] # plant: brake's viscous damping, (0, 1e6]
+//!
+//! [faults]                     # optional: deterministic fault injection (teleop sim); every key optional
+//! master_stall = { start_s = 5.0, duration_s = 0.2 }   # master samples in [start, start + duration) never sent
+//! nan_master_ticks = [3000]    # master samples of these ticks have q_1 = NaN, at most 10000 ticks
+//! out_of_range_master_ticks = [4000] # q_1 = 1e6 rad (rejected only if [limits] bounds q)
+//! delay_spike = { start_s = 8.0, duration_s = 0.1, extra_delay_s = 0.3 } # samples sent in the window arrive extra_delay_s late (FIFO)
+//! master_loss_rate = 0.1       # each master sample lost with this probability, [0, 0.9]
+//! seed = 1                     # of the loss draws, [0, 2^53]
+//! plant_state_stall = { start_s = 12.0, duration_s = 1.0 } # no slave state reaches the controller in the window
+//! # windows: start_s in [0, 3600] s, duration_s in (0, 3600] s; extra_delay_s in (0, 10] s
 //! ```
 //!
 //! Later issues add sections (a tissue contact model, a master mode) as new optional
@@ -86,6 +120,8 @@ use plant_sim::{
     DisturbanceSum, DisturbanceTerm, Friction, MAX_DISTURBANCE_TERMS, SineTrajectory, Sinusoid,
     TableTrajectory, Trajectory,
 };
+use rt_core::pipeline::unchecked_limits;
+use rt_core::safety::{MasterWatchdogConfig, SafeStopGains, SampleLimits};
 use rt_core::{
     DelayLine, DelayProfile, DelaySegment, JointState, MAX_DELAY_SEGMENTS, MasterSample, Matrix,
     SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector,
@@ -169,9 +205,70 @@ pub struct Scenario {
     pub arm_true: TwoLinkArm,
     /// The external disturbance on the plant.
     pub disturbance: DisturbanceSum<JOINTS>,
+    /// Limits on samples and torques (`[limits]`; unchecked when absent).
+    pub limits: SampleLimits<JOINTS>,
+    /// Watchdog, safe-stop and brake settings (`[safety]`).
+    pub safety: SafetySettings,
+    /// Fault injection for the simulator (`[faults]`), if the file has the section.
+    pub faults: Option<FaultSettings>,
     /// Things that are allowed but probably not meant (e.g. `Lambda h >= 2`).
     pub warnings: Vec<String>,
 }
+
+/// The `[safety]` section, in the units the core takes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SafetySettings {
+    /// The master watchdog's timeouts and shaping.
+    pub master_watchdog: MasterWatchdogConfig,
+    /// Periods without a plant state before the controller stops commanding.
+    pub plant_missed_periods: u32,
+    /// How far ahead of the receiver a send stamp may be, ns.
+    pub future_tolerance_ns: i64,
+    /// The safe stop's gains (its torque limit: `[limits] torque_nm`, else unlimited).
+    pub safe_stop: SafeStopGains<JOINTS>,
+    /// The plant's brake: periods without a torque command before it engages.
+    pub brake_after_periods: u32,
+    /// The plant's brake: viscous damping, N m s/rad.
+    pub brake_damping_nm_s_per_rad: Vector<JOINTS>,
+}
+
+/// A time window `[start_ns, start_ns + duration_ns)`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Window {
+    /// Start, ns.
+    pub start_ns: i64,
+    /// Duration, ns (> 0).
+    pub duration_ns: i64,
+}
+
+impl Window {
+    /// Whether `t_ns` is inside.
+    pub fn contains(&self, t_ns: i64) -> bool {
+        t_ns >= self.start_ns && t_ns - self.start_ns < self.duration_ns
+    }
+}
+
+/// The `[faults]` section: what the simulator injects.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FaultSettings {
+    /// Master samples of this window are never sent.
+    pub master_stall: Option<Window>,
+    /// Ticks whose master sample has `q_1 = NaN` (sorted).
+    pub nan_master_ticks: Vec<u64>,
+    /// Ticks whose master sample has `q_1 = 1e6 rad` (sorted).
+    pub out_of_range_master_ticks: Vec<u64>,
+    /// Master samples sent in the window arrive this much later, ns (FIFO).
+    pub delay_spike: Option<(Window, i64)>,
+    /// Probability that a master sample is lost.
+    pub master_loss_rate: f64,
+    /// Seed of the loss draws.
+    pub seed: u64,
+    /// No slave state reaches the controller in this window.
+    pub plant_state_stall: Option<Window>,
+}
+
+/// The position an out-of-range fault puts on joint 1, rad.
+pub const OUT_OF_RANGE_Q_RAD: f64 = 1e6;
 
 /// How a run is clocked and measured.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -415,6 +512,68 @@ struct ScenarioFile {
     arm: ArmsFile,
     #[serde(default)]
     disturbance: Vec<DisturbanceFile>,
+    #[serde(default)]
+    limits: LimitsFile,
+    #[serde(default)]
+    safety: SafetyFile,
+    faults: Option<FaultsFile>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LimitsFile {
+    q_min_rad: Option<Vec<f64>>,
+    q_max_rad: Option<Vec<f64>>,
+    qd_max_rad_s: Option<Vec<f64>>,
+    qdd_max_rad_s2: Option<Vec<f64>>,
+    torque_nm: Option<Vec<f64>>,
+    force_n: Option<f64>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SafetyFile {
+    hold_timeout_s: Option<f64>,
+    stop_timeout_s: Option<f64>,
+    ramp_s: Option<f64>,
+    blend_s: Option<f64>,
+    blend_speed_rad_s: Option<f64>,
+    blend_accel_rad_s2: Option<f64>,
+    plant_missed_periods: Option<i64>,
+    future_tolerance_s: Option<f64>,
+    safe_stop_kp_nm_per_rad: Option<Vec<f64>>,
+    safe_stop_kd_nm_s_per_rad: Option<Vec<f64>>,
+    brake_after_periods: Option<i64>,
+    brake_damping_nm_s_per_rad: Option<Vec<f64>>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FaultsFile {
+    master_stall: Option<WindowFile>,
+    #[serde(default)]
+    nan_master_ticks: Vec<i64>,
+    #[serde(default)]
+    out_of_range_master_ticks: Vec<i64>,
+    delay_spike: Option<SpikeFile>,
+    master_loss_rate: Option<f64>,
+    seed: Option<i64>,
+    plant_state_stall: Option<WindowFile>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WindowFile {
+    start_s: f64,
+    duration_s: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SpikeFile {
+    start_s: f64,
+    duration_s: f64,
+    extra_delay_s: f64,
 }
 
 #[derive(Debug, Deserialize)]
@@ -779,6 +938,9 @@ impl ScenarioFile {
             .collect::<Result<Vec<_>, _>>()?;
         let disturbance =
             DisturbanceSum::from_terms(terms).map_err(|e| invalid("disturbance", e.to_string()))?;
+        let limits = self.limits.check(labels)?;
+        let safety = self.safety.check(labels)?;
+        let faults = self.faults.as_ref().map(|f| f.check(labels)).transpose()?;
         Ok(Scenario {
             name: self.name.unwrap_or(default_name),
             description: self.description.unwrap_or_default(),
@@ -792,7 +954,327 @@ impl ScenarioFile {
             arm_nominal,
             arm_true,
             disturbance,
+            limits,
+            safety,
+            faults,
             warnings,
+        })
+    }
+}
+
+impl LimitsFile {
+    fn check(&self, labels: &Labels) -> Result<SampleLimits<JOINTS>, ScenarioError> {
+        let mut limits = unchecked_limits::<JOINTS>();
+        let position = Range::closed(-1000.0, 1000.0, "rad");
+        if let Some(v) = &self.q_min_rad {
+            limits.q_min_rad = check_vector(labels, "limits.q_min_rad", v, position)?;
+        }
+        if let Some(v) = &self.q_max_rad {
+            limits.q_max_rad = check_vector(labels, "limits.q_max_rad", v, position)?;
+        }
+        for i in 0..JOINTS {
+            let (lo, hi) = (limits.q_min_rad[i], limits.q_max_rad[i]);
+            if hi <= lo {
+                return Err(ScenarioError::OutOfRange {
+                    field: format!("limits.q_max_rad[{i}]"),
+                    value: hi.to_string(),
+                    allowed: format!("> limits.q_min_rad[{i}] = {lo} rad"),
+                });
+            }
+        }
+        let magnitude =
+            |field: &str, v: &Option<Vec<f64>>, max: f64, unit, default: Vector<JOINTS>| {
+                v.as_ref().map_or(Ok(default), |v| {
+                    check_vector(labels, field, v, Range::left_open(0.0, max, unit))
+                })
+            };
+        limits.qd_max_radps = magnitude(
+            "limits.qd_max_rad_s",
+            &self.qd_max_rad_s,
+            1e4,
+            "rad/s",
+            limits.qd_max_radps,
+        )?;
+        limits.qdd_max_radps2 = magnitude(
+            "limits.qdd_max_rad_s2",
+            &self.qdd_max_rad_s2,
+            1e7,
+            "rad/s^2",
+            limits.qdd_max_radps2,
+        )?;
+        limits.tau_max_nm = magnitude(
+            "limits.torque_nm",
+            &self.torque_nm,
+            1e6,
+            "N m",
+            limits.tau_max_nm,
+        )?;
+        if let Some(f) = self.force_n {
+            limits.force_max_n =
+                check(labels, "limits.force_n", f, Range::left_open(0.0, 1e6, "N"))?;
+        }
+        limits
+            .validate()
+            .map_err(|e| invalid("limits", e.to_string()))?;
+        Ok(limits)
+    }
+}
+
+fn seconds_field(
+    labels: &Labels,
+    field: &str,
+    value: Option<f64>,
+    default_ns: i64,
+    range: Range,
+) -> Result<i64, ScenarioError> {
+    match value {
+        Some(v) => Ok(seconds_to_ns(check(labels, field, v, range)?).max(1)),
+        None => Ok(default_ns),
+    }
+}
+
+fn count_field(
+    labels: &Labels,
+    field: &str,
+    value: Option<i64>,
+    default: u32,
+) -> Result<u32, ScenarioError> {
+    match value {
+        Some(v) if (1..=10_000).contains(&v) => Ok(v as u32),
+        Some(v) => Err(ScenarioError::OutOfRange {
+            field: labels.name(field),
+            value: v.to_string(),
+            allowed: "[1, 10000] periods".into(),
+        }),
+        None => Ok(default),
+    }
+}
+
+impl SafetyFile {
+    fn check(&self, labels: &Labels) -> Result<SafetySettings, ScenarioError> {
+        let d = MasterWatchdogConfig::DEFAULT;
+        let master_watchdog = MasterWatchdogConfig {
+            hold_timeout_ns: seconds_field(
+                labels,
+                "safety.hold_timeout_s",
+                self.hold_timeout_s,
+                d.hold_timeout_ns,
+                Range::left_open(0.0, 10.0, "s"),
+            )?,
+            stop_timeout_ns: seconds_field(
+                labels,
+                "safety.stop_timeout_s",
+                self.stop_timeout_s,
+                d.stop_timeout_ns,
+                Range::left_open(0.0, 60.0, "s"),
+            )?,
+            ramp_ns: seconds_field(
+                labels,
+                "safety.ramp_s",
+                self.ramp_s,
+                d.ramp_ns,
+                Range::left_open(0.0, 10.0, "s"),
+            )?,
+            blend_ns: seconds_field(
+                labels,
+                "safety.blend_s",
+                self.blend_s,
+                d.blend_ns,
+                Range::left_open(0.0, 10.0, "s"),
+            )?,
+            blend_speed_radps: match self.blend_speed_rad_s {
+                Some(v) => check(
+                    labels,
+                    "safety.blend_speed_rad_s",
+                    v,
+                    Range::left_open(0.0, 1000.0, "rad/s"),
+                )?,
+                None => d.blend_speed_radps,
+            },
+            blend_accel_radps2: match self.blend_accel_rad_s2 {
+                Some(v) => check(
+                    labels,
+                    "safety.blend_accel_rad_s2",
+                    v,
+                    Range::left_open(0.0, 1e5, "rad/s^2"),
+                )?,
+                None => d.blend_accel_radps2,
+            },
+        };
+        let future_tolerance_ns = match self.future_tolerance_s {
+            Some(v) => seconds_to_ns(check(
+                labels,
+                "safety.future_tolerance_s",
+                v,
+                Range::closed(0.0, 1.0, "s"),
+            )?),
+            None => 0,
+        };
+        let gains = |field: &str, v: &Option<Vec<f64>>, range: Range, default: f64| {
+            v.as_ref().map_or(Ok(Vector::repeat(default)), |v| {
+                check_vector(labels, field, v, range)
+            })
+        };
+        let safe_stop = SafeStopGains {
+            kp_nm_per_rad: gains(
+                "safety.safe_stop_kp_nm_per_rad",
+                &self.safe_stop_kp_nm_per_rad,
+                Range::closed(0.0, 1e6, "N m/rad"),
+                400.0,
+            )?,
+            kd_nm_s_per_rad: gains(
+                "safety.safe_stop_kd_nm_s_per_rad",
+                &self.safe_stop_kd_nm_s_per_rad,
+                Range::left_open(0.0, 1e6, "N m s/rad"),
+                150.0,
+            )?,
+            torque_limit_nm: Vector::repeat(f64::MAX),
+        };
+        let brake_damping_nm_s_per_rad = match &self.brake_damping_nm_s_per_rad {
+            Some(v) => check_vector(
+                labels,
+                "safety.brake_damping_nm_s_per_rad",
+                v,
+                Range::left_open(0.0, 1e6, "N m s/rad"),
+            )?,
+            None => Vector::<JOINTS>::new(50.0, 10.0),
+        };
+        Ok(SafetySettings {
+            master_watchdog,
+            plant_missed_periods: count_field(
+                labels,
+                "safety.plant_missed_periods",
+                self.plant_missed_periods,
+                3,
+            )?,
+            future_tolerance_ns,
+            safe_stop,
+            brake_after_periods: count_field(
+                labels,
+                "safety.brake_after_periods",
+                self.brake_after_periods,
+                5,
+            )?,
+            brake_damping_nm_s_per_rad,
+        })
+    }
+}
+
+/// The most ticks a `[faults]` tick list may hold.
+const MAX_FAULT_TICKS: usize = 10_000;
+
+fn window(labels: &Labels, field: &str, w: (f64, f64)) -> Result<Window, ScenarioError> {
+    let start_s = check(
+        labels,
+        &format!("{field}.start_s"),
+        w.0,
+        Range::closed(0.0, 3600.0, "s"),
+    )?;
+    let duration_s = check(
+        labels,
+        &format!("{field}.duration_s"),
+        w.1,
+        Range::left_open(0.0, 3600.0, "s"),
+    )?;
+    Ok(Window {
+        start_ns: seconds_to_ns(start_s),
+        duration_ns: seconds_to_ns(duration_s).max(1),
+    })
+}
+
+fn ticks_field(labels: &Labels, field: &str, ticks: &[i64]) -> Result<Vec<u64>, ScenarioError> {
+    if ticks.len() > MAX_FAULT_TICKS {
+        return Err(invalid(
+            field,
+            format!(
+                "{} ticks: at most {MAX_FAULT_TICKS} are allowed",
+                ticks.len()
+            ),
+        ));
+    }
+    let mut out = Vec::with_capacity(ticks.len());
+    for (i, &t) in ticks.iter().enumerate() {
+        if !(0..=MAX_TICKS as i64).contains(&t) {
+            return Err(ScenarioError::OutOfRange {
+                field: labels.name(&format!("{field}[{i}]")),
+                value: t.to_string(),
+                allowed: format!("[0, {MAX_TICKS}] (a tick index)"),
+            });
+        }
+        out.push(t as u64);
+    }
+    out.sort_unstable();
+    out.dedup();
+    Ok(out)
+}
+
+impl FaultsFile {
+    fn check(&self, labels: &Labels) -> Result<FaultSettings, ScenarioError> {
+        let master_stall = self
+            .master_stall
+            .as_ref()
+            .map(|w| window(labels, "faults.master_stall", (w.start_s, w.duration_s)))
+            .transpose()?;
+        let plant_state_stall = self
+            .plant_state_stall
+            .as_ref()
+            .map(|w| {
+                window(
+                    labels,
+                    "faults.plant_state_stall",
+                    (w.start_s, w.duration_s),
+                )
+            })
+            .transpose()?;
+        let delay_spike = match &self.delay_spike {
+            Some(s) => {
+                let w = window(labels, "faults.delay_spike", (s.start_s, s.duration_s))?;
+                let extra = check(
+                    labels,
+                    "faults.delay_spike.extra_delay_s",
+                    s.extra_delay_s,
+                    Range::left_open(0.0, MAX_DELAY_S, "s"),
+                )?;
+                Some((w, seconds_to_ns(extra).max(1)))
+            }
+            None => None,
+        };
+        let master_loss_rate = match self.master_loss_rate {
+            Some(r) => check(
+                labels,
+                "faults.master_loss_rate",
+                r,
+                Range::closed(0.0, 0.9, ""),
+            )?,
+            None => 0.0,
+        };
+        let seed = match self.seed {
+            Some(s) if (0..=(1_i64 << 53)).contains(&s) => s as u64,
+            Some(s) => {
+                return Err(ScenarioError::OutOfRange {
+                    field: labels.name("faults.seed"),
+                    value: s.to_string(),
+                    allowed: "[0, 9007199254740992]".into(),
+                });
+            }
+            None => 0,
+        };
+        Ok(FaultSettings {
+            master_stall,
+            nan_master_ticks: ticks_field(
+                labels,
+                "faults.nan_master_ticks",
+                &self.nan_master_ticks,
+            )?,
+            out_of_range_master_ticks: ticks_field(
+                labels,
+                "faults.out_of_range_master_ticks",
+                &self.out_of_range_master_ticks,
+            )?,
+            delay_spike,
+            master_loss_rate,
+            seed,
+            plant_state_stall,
         })
     }
 }

@@ -30,12 +30,18 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use plant_sim::{MasterTrajectory, Plant, PlantError, lumped_disturbance};
+use plant_sim::{MasterTrajectory, Plant, PlantError, Xoshiro256StarStar, lumped_disturbance};
+use rt_core::pipeline::{
+    MasterArrival, PipelineConfig, PipelineCounters, Publish, SlavePipeline, StateArrival,
+    TrackingController,
+};
 use rt_core::{Controller, DelayLine, JointState, MasterSample, Smc, SmcDob, Stamped, Vector};
 use serde::Serialize;
 
 use crate::metrics::{JointMetrics, JointSignals, max_abs};
-use crate::scenario::{self, ControllerKind, DelayOverride, JOINTS, Overrides, Scenario};
+use crate::scenario::{
+    self, ControllerKind, DelayOverride, FaultSettings, JOINTS, Overrides, Scenario,
+};
 use crate::trace::TraceWriter;
 
 /// The scenario `teleop sim` (and `teleop` with no arguments) runs by default.
@@ -151,6 +157,10 @@ pub struct Record {
     pub d_nm: [Vec<f64>; JOINTS],
     /// Observer estimate `d_hat`, N m (empty without an observer).
     pub d_hat_nm: [Vec<f64>; JOINTS],
+    /// The pipeline's mode per tick ([`rt_core::pipeline::SlaveMode::code`]).
+    pub mode: Vec<u8>,
+    /// Whether the brake was requested, per tick.
+    pub brake: Vec<bool>,
 }
 
 impl Record {
@@ -161,6 +171,8 @@ impl Record {
             tau_nm: v(ticks),
             d_nm: v(ticks),
             d_hat_nm: v(if observer { ticks } else { 0 }),
+            mode: Vec::with_capacity(ticks),
+            brake: Vec::with_capacity(ticks),
         }
     }
 
@@ -184,13 +196,65 @@ pub struct Run {
     pub torque_limit_hits: u64,
     /// Steps the controller faulted on (zero torque).
     pub controller_faults: u64,
+    /// The safety pipeline's counters.
+    pub safety: SafetySummary,
     /// Why the run stopped early, if it did.
     pub failure: Option<SimError>,
+}
+
+/// What the safety pipeline counted over a run (the `safety` object of the JSON).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct SafetySummary {
+    /// Master samples accepted into the delay line.
+    pub master_accepted: u64,
+    /// Master samples rejected, total.
+    pub master_rejected: u64,
+    /// Master samples rejected, by reason (only reasons that occurred).
+    pub master_rejected_by_reason: std::collections::BTreeMap<&'static str, u64>,
+    /// Slave states rejected, total.
+    pub states_rejected: u64,
+    /// Ticks without a fresh slave state.
+    pub states_missed: u64,
+    /// Ticks commanded from an extrapolated state.
+    pub states_extrapolated: u64,
+    /// Ticks the safe-stop law ran.
+    pub safe_stop_ticks: u64,
+    /// Ticks with the brake request (plant state lost).
+    pub brake_ticks: u64,
+    /// Published torques clamped by the limit.
+    pub torque_clamped: u64,
+    /// Published torques replaced (non-finite).
+    pub torque_replaced: u64,
+}
+
+impl SafetySummary {
+    fn of(c: &PipelineCounters) -> Self {
+        Self {
+            master_accepted: c.master_accepted,
+            master_rejected: c.master_rejected.total(),
+            master_rejected_by_reason: c
+                .master_rejected
+                .iter()
+                .filter(|(_, n)| *n > 0)
+                .map(|(r, n)| (r.name(), n))
+                .collect(),
+            states_rejected: c.states_rejected.total(),
+            states_missed: c.states_missed,
+            states_extrapolated: c.states_extrapolated,
+            safe_stop_ticks: c.safe_stop_ticks,
+            brake_ticks: c.brake_ticks,
+            torque_clamped: c.torque_clamped,
+            torque_replaced: c.torque_replaced,
+        }
+    }
 }
 
 /// Delay lines up to this many samples run on a small stack; larger ones on a big one.
 const SMALL_LINE: usize = 4096;
 const LARGE_LINE: usize = scenario::MAX_DELAY_LINE_SAMPLES;
+
+/// One delay-line slot of the pipeline: the tick stamp and the stamped sample.
+type LineSlot = Stamped<Stamped<MasterSample<JOINTS>>>;
 
 /// Runs `scenario` to the end (or until the plant diverges), writing trace rows to
 /// `trace` if given. `Err` only when the run cannot start.
@@ -200,11 +264,10 @@ pub fn run(scenario: &Scenario, trace: Option<&mut TraceWriter>) -> Result<Run, 
         scenario.run.period_ns,
     );
     let small = required <= SMALL_LINE;
-    let line_bytes =
-        if small { SMALL_LINE } else { LARGE_LINE } * size_of::<Stamped<MasterSample<JOINTS>>>();
-    // The delay line lives on the stack (it is a fixed-size heapless ring, the same type
-    // the real-time bridge uses), so give the loop a thread whose stack holds it a few
-    // times over, whatever the caller's stack is (test threads get 2 MiB).
+    let line_bytes = if small { SMALL_LINE } else { LARGE_LINE } * size_of::<LineSlot>();
+    // The pipeline's delay line lives on the stack (it is a fixed-size heapless ring, the
+    // same type the controller process uses), so give the loop a thread whose stack holds
+    // it a few times over, whatever the caller's stack is (test threads get 2 MiB).
     let stack = (4 << 20) + 4 * line_bytes;
     std::thread::scope(|s| {
         let handle = std::thread::Builder::new()
@@ -218,38 +281,117 @@ pub fn run(scenario: &Scenario, trace: Option<&mut TraceWriter>) -> Result<Run, 
     })
 }
 
-fn dispatch(sc: &Scenario, trace: Option<&mut TraceWriter>, small: bool) -> Result<Run, SimError> {
+/// The tracking controller of the scenario.
+pub fn build_controller(
+    sc: &Scenario,
+) -> Result<TrackingController<rt_core::TwoLinkArm, JOINTS>, SimError> {
     let c = &sc.controller;
     let dt_s = sc.run.period_ns as f64 / 1e9;
     let setup = |e: rt_core::CoreError| SimError::Setup(format!("controller: {e}"));
     match (c.kind, c.observer_x) {
-        (ControllerKind::Smc, _) => {
-            let ctl = Smc::new(sc.arm_nominal, c.gains, c.torque_limit).map_err(setup)?;
-            if small {
-                simulate::<_, SMALL_LINE>(sc, ctl, trace)
-            } else {
-                simulate::<_, LARGE_LINE>(sc, ctl, trace)
-            }
-        }
-        (ControllerKind::SmcDob, Some(x)) => {
-            let ctl =
-                SmcDob::new(sc.arm_nominal, c.gains, x, dt_s, c.torque_limit).map_err(setup)?;
-            if small {
-                simulate::<_, SMALL_LINE>(sc, ctl, trace)
-            } else {
-                simulate::<_, LARGE_LINE>(sc, ctl, trace)
-            }
-        }
+        (ControllerKind::Smc, _) => Ok(TrackingController::Smc(
+            Smc::new(sc.arm_nominal, c.gains, c.torque_limit).map_err(setup)?,
+        )),
+        (ControllerKind::SmcDob, Some(x)) => Ok(TrackingController::SmcDob(
+            SmcDob::new(sc.arm_nominal, c.gains, x, dt_s, c.torque_limit).map_err(setup)?,
+        )),
         (ControllerKind::SmcDob, None) => Err(SimError::Setup(
             "controller.observer: required with kind = \"smc-dob\"".into(),
         )),
     }
 }
 
+/// The pipeline configuration of the scenario, for a run whose tick 0 is at `start_ns`:
+/// what `teleop sim` and the controller process both build.
+pub fn pipeline_config(sc: &Scenario, start_ns: i64) -> PipelineConfig<JOINTS> {
+    let s = &sc.safety;
+    PipelineConfig {
+        period_ns: sc.run.period_ns,
+        start_ns,
+        delay: sc.delay.clone(),
+        master_rest: sc.master_rest,
+        limits: sc.limits,
+        future_tolerance_ns: s.future_tolerance_ns,
+        master_watchdog: s.master_watchdog,
+        max_missed_state_periods: s.plant_missed_periods,
+        safe_stop: s.safe_stop,
+    }
+}
+
+fn dispatch(sc: &Scenario, trace: Option<&mut TraceWriter>, small: bool) -> Result<Run, SimError> {
+    let ctl = build_controller(sc)?;
+    if small {
+        simulate::<SMALL_LINE>(sc, ctl, trace)
+    } else {
+        simulate::<LARGE_LINE>(sc, ctl, trace)
+    }
+}
+
+/// The master stream between the master and the controller: the faults of the scenario
+/// applied to it. A FIFO, so a delay spike holds back what is sent after it too.
+struct MasterLink {
+    faults: FaultSettings,
+    rng: Xoshiro256StarStar,
+    queue: std::collections::VecDeque<(i64, MasterArrival<JOINTS>)>,
+    last_release_ns: i64,
+}
+
+impl MasterLink {
+    fn new(faults: Option<&FaultSettings>, capacity: usize) -> Self {
+        let faults = faults.cloned().unwrap_or_default();
+        Self {
+            rng: Xoshiro256StarStar::seed_from_u64(faults.seed),
+            faults,
+            queue: std::collections::VecDeque::with_capacity(capacity),
+            last_release_ns: i64::MIN,
+        }
+    }
+
+    /// The master sends the sample of tick `k` (at `t_ns`).
+    fn send(&mut self, k: u64, t_ns: i64, mut sample: MasterSample<JOINTS>) {
+        let f = &self.faults;
+        if f.master_stall.is_some_and(|w| w.contains(t_ns)) {
+            return;
+        }
+        // Draw for every sample, so the losses do not depend on the other faults.
+        let lost = f.master_loss_rate > 0.0 && self.rng.next_f64() < f.master_loss_rate;
+        if lost {
+            return;
+        }
+        if f.nan_master_ticks.binary_search(&k).is_ok() {
+            sample.q[0] = f64::NAN;
+        }
+        if f.out_of_range_master_ticks.binary_search(&k).is_ok() {
+            sample.q[0] = scenario::OUT_OF_RANGE_Q_RAD;
+        }
+        let extra_ns = match f.delay_spike {
+            Some((w, extra)) if w.contains(t_ns) => extra,
+            _ => 0,
+        };
+        let release_ns = (t_ns + extra_ns).max(self.last_release_ns);
+        self.last_release_ns = release_ns;
+        let arrival = MasterArrival {
+            seq: k,
+            t_send_ns: t_ns,
+            t_tick_ns: t_ns,
+            sample,
+        };
+        self.queue.push_back((release_ns, arrival));
+    }
+
+    /// The next sample that has arrived by `t_ns`.
+    fn receive(&mut self, t_ns: i64) -> Option<MasterArrival<JOINTS>> {
+        match self.queue.front() {
+            Some((release_ns, _)) if *release_ns <= t_ns => self.queue.pop_front().map(|(_, a)| a),
+            _ => None,
+        }
+    }
+}
+
 /// The lockstep loop.
-fn simulate<C: Controller<JOINTS>, const CAP: usize>(
+fn simulate<const CAP: usize>(
     sc: &Scenario,
-    mut controller: C,
+    controller: TrackingController<rt_core::TwoLinkArm, JOINTS>,
     mut trace: Option<&mut TraceWriter>,
 ) -> Result<Run, SimError> {
     let period_ns = sc.run.period_ns;
@@ -262,74 +404,97 @@ fn simulate<C: Controller<JOINTS>, const CAP: usize>(
         sc.run.rk4_substeps,
     )
     .map_err(|e| SimError::Setup(format!("plant: {e}")))?;
-    let mut line = DelayLine::<MasterSample<JOINTS>, CAP>::new(
-        sc.master_rest,
-        sc.delay.max_delay_ns(),
-        period_ns,
-    )
-    .map_err(|e| SimError::Setup(format!("delay line: {e}")))?;
-    controller.reset(plant.state());
+    let mut pipeline =
+        SlavePipeline::<_, _, JOINTS, CAP>::new(pipeline_config(sc, 0), controller, sc.arm_nominal)
+            .map_err(|e| SimError::Setup(format!("pipeline: {e}")))?;
     let ticks = usize::try_from(sc.run.ticks).unwrap_or(usize::MAX);
     let mut record = Record::with_capacity(ticks, observer);
+    let mut link = MasterLink::new(sc.faults.as_ref(), 1024);
+    let state_stall = sc.faults.as_ref().and_then(|f| f.plant_state_stall);
     let mut failure = None;
+    // What the plant applies: the last published torque (ZOH), zero before the first.
+    let mut applied = Vector::<JOINTS>::zeros();
     for k in 0..sc.run.ticks {
         let t_ns = k as i64 * period_ns;
         let t_s = t_ns as f64 / 1e9;
         let state: JointState<JOINTS> = *plant.state();
-        // Stamps are k * period, strictly increasing: push cannot refuse them.
-        let _ = line.push(t_ns, sc.master.sample(t_s));
-        let reference = line.sample_at(t_ns - sc.delay.delay_ns(t_ns));
-        let out = controller.step(&state, &reference);
+        link.send(k, t_ns, sc.master.sample(t_s));
+        while let Some(arrival) = link.receive(t_ns) {
+            // Rejections are counted by the pipeline.
+            let _ = pipeline.offer_master(t_ns, &arrival);
+        }
+        if !state_stall.is_some_and(|w| w.contains(t_ns)) {
+            let arrival = StateArrival {
+                seq: k,
+                t_send_ns: t_ns,
+                t_tick_ns: t_ns,
+                state,
+                force_n: 0.0,
+            };
+            let _ = pipeline.offer_state(t_ns, &arrival);
+        }
+        let out = pipeline.step(t_ns);
+        match out.publish {
+            Publish::Torque => applied = out.tau,
+            // The sim has no brake physics: the drive's torque is off (see docs/safety.md).
+            Publish::Brake => applied = Vector::zeros(),
+            Publish::Nothing => {}
+        }
         // Advance first: the first RK4 stage is the tick's true q'', which the lumped
         // disturbance needs; the row is then written from the pre-advance `state`.
-        let qdd = match plant.advance(t_s, &out.tau, dt_s) {
+        let qdd = match plant.advance(t_s, &applied, dt_s) {
             Ok(qdd) => qdd,
             Err(e) => {
                 failure = Some(SimError::Plant(e));
                 break;
             }
         };
-        let d = lumped_disturbance(&sc.arm_nominal, &state, &qdd, &out.tau);
+        let d = lumped_disturbance(&sc.arm_nominal, &state, &qdd, &applied);
+        let d_hat = if observer {
+            Some(out.d_hat.unwrap_or_else(Vector::zeros))
+        } else {
+            None
+        };
+        let e = match out.state {
+            Some(_) => out.e,
+            None => state.q - out.reference.q,
+        };
         for j in 0..JOINTS {
-            record.e_rad[j].push(out.e[j]);
-            record.tau_nm[j].push(out.tau[j]);
+            record.e_rad[j].push(e[j]);
+            record.tau_nm[j].push(applied[j]);
             record.d_nm[j].push(d[j]);
-            if let Some(d_hat) = &out.d_hat {
+            if let Some(d_hat) = &d_hat {
                 record.d_hat_nm[j].push(d_hat[j]);
             }
         }
+        record.mode.push(out.mode.code());
+        record.brake.push(out.brake_request);
         if let Some(w) = trace.as_deref_mut()
-            && let Err(e) = write_row(w, t_s, &state, &reference, &out.tau, &d, out.d_hat.as_ref())
+            && let Err(e) = w.write_row_with_mode(
+                t_s,
+                state.q.as_slice(),
+                out.reference.q.as_slice(),
+                applied.as_slice(),
+                d.as_slice(),
+                d_hat.as_ref().map(|v| v.as_slice()),
+                out.mode.code(),
+                out.brake_request,
+            )
         {
             failure = Some(SimError::Trace(e));
             break;
         }
+        while pipeline.pop_event().is_some() {}
     }
+    let counters = pipeline.counters();
+    let ctl = pipeline.controller();
     Ok(Run {
         record,
-        torque_limit_hits: controller.torque_limit_hits(),
-        controller_faults: controller.fault_count(),
+        torque_limit_hits: ctl.torque_limit_hits(),
+        controller_faults: ctl.fault_count(),
+        safety: SafetySummary::of(&counters),
         failure,
     })
-}
-
-fn write_row(
-    w: &mut TraceWriter,
-    t_s: f64,
-    state: &JointState<JOINTS>,
-    reference: &MasterSample<JOINTS>,
-    tau: &Vector<JOINTS>,
-    d: &Vector<JOINTS>,
-    d_hat: Option<&Vector<JOINTS>>,
-) -> std::io::Result<()> {
-    w.write_row(
-        t_s,
-        state.q.as_slice(),
-        reference.q.as_slice(),
-        tau.as_slice(),
-        d.as_slice(),
-        d_hat.map(|v| v.as_slice()),
-    )
 }
 
 /// The run's numbers: what `teleop sim` prints and writes as JSON. Per-joint arrays are
@@ -382,6 +547,8 @@ pub struct Summary {
     pub torque_limit_hits: u64,
     /// Steps the controller faulted on (whole run).
     pub controller_faults: u64,
+    /// The safety pipeline's counters (whole run).
+    pub safety: SafetySummary,
     /// Whether all planned ticks ran.
     pub completed: bool,
     /// Why the run stopped, if it did.
@@ -441,6 +608,7 @@ pub fn summarize(sc: &Scenario, run: &Run) -> Summary {
         },
         torque_limit_hits: run.torque_limit_hits,
         controller_faults: run.controller_faults,
+        safety: run.safety.clone(),
         completed: run.failure.is_none() && rec.len() as u64 == sc.run.ticks,
         error: run.failure.as_ref().map(|e| e.to_string()),
     }
@@ -579,7 +747,12 @@ pub fn main(args: &SimArgs) -> ExitCode {
         eprintln!("teleop sim: warning: {w}");
     }
     let mut trace = match &args.trace {
-        Some(path) => match TraceWriter::create(path, JOINTS, sc.controller.observer_x.is_some()) {
+        Some(path) => match TraceWriter::create_with_mode(
+            path,
+            JOINTS,
+            sc.controller.observer_x.is_some(),
+            sc.faults.is_some(),
+        ) {
             Ok(w) => Some(w),
             Err(e) => {
                 eprintln!(

@@ -3,7 +3,11 @@
 //! Columns: `t,q_s_1..q_s_N,q_ref_1..q_ref_N,tau_1..tau_N,d_1..d_N[,d_hat_1..d_hat_N]`,
 //! with `t` in seconds, `q_ref` the delayed master position the controller used, `d` the
 //! lumped disturbance acting on the plant at that tick and `d_hat` the observer's estimate
-//! (only when there is an observer). Numbers are written in Rust's shortest round-trip
+//! (only when there is an observer). A run with fault injection (a `[faults]` section)
+//! appends `mode,brake`: `mode` is the safety pipeline's numeric code
+//! (`rt_core::pipeline::SlaveMode::code`: 0 waiting, 1 live, 2 holding, 3 resuming,
+//! 4 safe stop (master lost), 5 safe stop (deadline overruns), 6 safe stop (requested),
+//! 7 plant state lost) and `brake` is 1 when the brake was requested, else 0. Numbers are written in Rust's shortest round-trip
 //! form, so the file reproduces the run's values exactly and identical runs give identical
 //! bytes.
 //!
@@ -40,6 +44,9 @@ pub fn header(joints: usize, with_observer: bool) -> String {
     columns.join(",")
 }
 
+/// The columns [`TraceWriter::create_with_mode`] appends.
+pub const MODE_COLUMNS: &str = "mode,brake";
+
 /// A trace being written.
 #[derive(Debug)]
 pub struct TraceWriter {
@@ -48,30 +55,94 @@ pub struct TraceWriter {
     path: PathBuf,
     joints: usize,
     with_observer: bool,
+    with_mode: bool,
     rows: u64,
 }
 
 impl TraceWriter {
     /// Creates `path.tmp` and writes the header.
     pub fn create(path: &Path, joints: usize, with_observer: bool) -> io::Result<Self> {
+        Self::create_with_mode(path, joints, with_observer, false)
+    }
+
+    /// Like [`create`](Self::create), with the `mode,brake` columns after the standard
+    /// ones when `with_mode`.
+    pub fn create_with_mode(
+        path: &Path,
+        joints: usize,
+        with_observer: bool,
+        with_mode: bool,
+    ) -> io::Result<Self> {
         let mut tmp = path.as_os_str().to_owned();
         tmp.push(".tmp");
         let tmp_path = PathBuf::from(tmp);
         let mut out = BufWriter::with_capacity(1 << 16, File::create(&tmp_path)?);
-        writeln!(out, "{}", header(joints, with_observer))?;
+        let mut head = header(joints, with_observer);
+        if with_mode {
+            head.push(',');
+            head.push_str(MODE_COLUMNS);
+        }
+        writeln!(out, "{head}")?;
         Ok(Self {
             out,
             tmp_path,
             path: path.to_path_buf(),
             joints,
             with_observer,
+            with_mode,
             rows: 0,
         })
+    }
+
+    /// [`write_row`](Self::write_row) plus the pipeline's mode code and the brake
+    /// request, written only if the writer was created with the mode columns.
+    #[allow(clippy::too_many_arguments)]
+    pub fn write_row_with_mode(
+        &mut self,
+        t_s: f64,
+        q_s: &[f64],
+        q_ref: &[f64],
+        tau: &[f64],
+        d: &[f64],
+        d_hat: Option<&[f64]>,
+        mode: u8,
+        brake: bool,
+    ) -> io::Result<()> {
+        self.write_fields(t_s, q_s, q_ref, tau, d, d_hat)?;
+        if self.with_mode {
+            write!(self.out, ",{mode},{}", u8::from(brake))?;
+        }
+        self.end_row()
     }
 
     /// Appends one row. Each slice has one value per joint; `d_hat` must be given exactly
     /// when the writer was created with an observer.
     pub fn write_row(
+        &mut self,
+        t_s: f64,
+        q_s: &[f64],
+        q_ref: &[f64],
+        tau: &[f64],
+        d: &[f64],
+        d_hat: Option<&[f64]>,
+    ) -> io::Result<()> {
+        if self.with_mode {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                "trace row: this trace has mode columns: use write_row_with_mode",
+            ));
+        }
+        self.write_fields(t_s, q_s, q_ref, tau, d, d_hat)?;
+        self.end_row()
+    }
+
+    fn end_row(&mut self) -> io::Result<()> {
+        self.out.write_all(b"\n")?;
+        self.rows += 1;
+        Ok(())
+    }
+
+    fn write_fields(
         &mut self,
         t_s: f64,
         q_s: &[f64],
@@ -98,8 +169,6 @@ impl TraceWriter {
             self.out.write_all(b",")?;
             write_number(&mut self.out, *v)?;
         }
-        self.out.write_all(b"\n")?;
-        self.rows += 1;
         Ok(())
     }
 

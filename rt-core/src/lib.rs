@@ -42,6 +42,7 @@ pub mod dob;
 pub mod dynamics;
 pub mod error;
 pub mod joint_state;
+pub mod pipeline;
 pub mod safety;
 mod sliding_surface;
 pub mod smc;
