@@ -93,11 +93,12 @@
 //! master_stall = { start_s = 5.0, duration_s = 0.2 }   # master samples in [start, start + duration) never sent
 //! nan_master_ticks = [3000]    # master samples of these ticks have q_1 = NaN, at most 10000 ticks
 //! out_of_range_master_ticks = [4000] # q_1 = 1e6 rad (rejected only if [limits] bounds q)
-//! delay_spike = { start_s = 8.0, duration_s = 0.1, extra_delay_s = 0.3 } # samples sent in the window arrive extra_delay_s late (FIFO)
+//! delay_spike = { start_s = 8.0, duration_s = 0.1, delay_s = 1.3 } # samples sent in the window take delay_s to arrive, FIFO
+//!                              # (the controller still looks up T(t): beyond T + hold_timeout_s it holds)
 //! master_loss_rate = 0.1       # each master sample lost with this probability, [0, 0.9]
 //! seed = 1                     # of the loss draws, [0, 2^53]
 //! plant_state_stall = { start_s = 12.0, duration_s = 1.0 } # no slave state reaches the controller in the window
-//! # windows: start_s in [0, 3600] s, duration_s in (0, 3600] s; extra_delay_s in (0, 10] s
+//! # windows: start_s in [0, 3600] s, duration_s in (0, 3600] s; delay_spike.delay_s in (0, 10] s
 //! ```
 //!
 //! Later issues add sections (a tissue contact model, a master mode) as new optional
@@ -257,7 +258,8 @@ pub struct FaultSettings {
     pub nan_master_ticks: Vec<u64>,
     /// Ticks whose master sample has `q_1 = 1e6 rad` (sorted).
     pub out_of_range_master_ticks: Vec<u64>,
-    /// Master samples sent in the window arrive this much later, ns (FIFO).
+    /// Master samples sent in the window take this long to arrive, ns (FIFO: later
+    /// samples queue behind them).
     pub delay_spike: Option<(Window, i64)>,
     /// Probability that a master sample is lost.
     pub master_loss_rate: f64,
@@ -573,7 +575,7 @@ struct WindowFile {
 struct SpikeFile {
     start_s: f64,
     duration_s: f64,
-    extra_delay_s: f64,
+    delay_s: f64,
 }
 
 #[derive(Debug, Deserialize)]
@@ -1231,8 +1233,8 @@ impl FaultsFile {
                 let w = window(labels, "faults.delay_spike", (s.start_s, s.duration_s))?;
                 let extra = check(
                     labels,
-                    "faults.delay_spike.extra_delay_s",
-                    s.extra_delay_s,
+                    "faults.delay_spike.delay_s",
+                    s.delay_s,
                     Range::left_open(0.0, MAX_DELAY_S, "s"),
                 )?;
                 Some((w, seconds_to_ns(extra).max(1)))

@@ -364,11 +364,13 @@ impl MasterLink {
         if f.out_of_range_master_ticks.binary_search(&k).is_ok() {
             sample.q[0] = scenario::OUT_OF_RANGE_Q_RAD;
         }
-        let extra_ns = match f.delay_spike {
-            Some((w, extra)) if w.contains(t_ns) => extra,
+        // A sample on time arrives at once: the pipeline's delay line emulates T(t). One
+        // in a spike arrives after its own delay, which may be longer than T(t).
+        let transport_ns = match f.delay_spike {
+            Some((w, delay_ns)) if w.contains(t_ns) => delay_ns,
             _ => 0,
         };
-        let release_ns = (t_ns + extra_ns).max(self.last_release_ns);
+        let release_ns = (t_ns + transport_ns).max(self.last_release_ns);
         self.last_release_ns = release_ns;
         let arrival = MasterArrival {
             seq: k,
