@@ -1,0 +1,156 @@
+//! The slave pipeline's per-tick path allocates nothing: 60k ticks through every mode
+//! (live, bad samples, master stall to holding, safe stop and back, a requested safe
+//! stop, plant-state loss with the brake request), counted by a per-thread global
+//! allocator. (Its own test binary: the allocator is process-wide.)
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::hint::black_box;
+
+use rt_core::pipeline::{
+    MasterArrival, PipelineConfig, SlaveMode, SlavePipeline, StateArrival, TrackingController,
+};
+use rt_core::safety::StopCause;
+use rt_core::{
+    DelayProfile, Dynamics, JointState, MasterSample, Matrix, SmcDob, SmcGains, Switching,
+    TorqueLimit, TwoLinkArm, Vector,
+};
+
+struct CountingAllocator;
+
+thread_local! {
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+fn count() {
+    let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+}
+
+fn allocations() -> u64 {
+    ALLOCATIONS.with(Cell::get)
+}
+
+// SAFETY: forwards every call unchanged to the system allocator; the counting touches only
+// a const-initialised thread-local `Cell`, which does not allocate.
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        count();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc_zeroed(layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: CountingAllocator = CountingAllocator;
+
+const P: i64 = 1_000_000;
+
+#[test]
+fn every_mode_of_the_pipeline_allocates_nothing() {
+    let gains = SmcGains {
+        lambda: Vector::<2>::repeat(150.0),
+        switching_gain: 0.2,
+        switching: Switching::Sign,
+    };
+    let x = Matrix::<2>::new(0.02, 0.0, -0.02, 0.02);
+    let ctl = SmcDob::new(TwoLinkArm::PAPER, gains, x, 1e-3, TorqueLimit::off()).expect("valid");
+    let mut config = PipelineConfig::new(P, 0, MasterSample::at_rest(Vector::zeros()));
+    config.delay = DelayProfile::Constant {
+        delay_ns: 100_000_000,
+    };
+    config.limits.q_min_rad = Vector::repeat(-3.2);
+    config.limits.q_max_rad = Vector::repeat(3.2);
+    config.limits.tau_max_nm = Vector::repeat(500.0);
+    // Built (and moved into a Box) before counting: construction may allocate nothing
+    // either, but only the loop is the claim.
+    let mut pipe = Box::new(
+        SlavePipeline::<_, _, 2, 256>::new(
+            config,
+            TrackingController::SmcDob(ctl),
+            TwoLinkArm::PAPER,
+        )
+        .expect("valid config"),
+    );
+    let mut s = JointState::at_rest(Vector::<2>::zeros());
+    let mut seen = [false; 8];
+    let before = allocations();
+    for k in 0..60_000_i64 {
+        let t = k * P;
+        let ts = t as f64 * 1e-9;
+        let stalled = (5_000..7_000).contains(&(k % 20_000));
+        if !stalled {
+            let mut sample = MasterSample::at_rest(Vector::repeat(0.5 * ts.sin()));
+            if k % 997 == 0 {
+                sample.q[0] = f64::NAN;
+            }
+            if k % 1009 == 0 {
+                sample.q[1] = 10.0;
+            }
+            let a = MasterArrival {
+                seq: k as u64,
+                t_send_ns: t,
+                t_tick_ns: t,
+                sample,
+            };
+            let _ = black_box(pipe.offer_master(t, &a));
+        }
+        if k == 30_000 {
+            pipe.request_safe_stop(StopCause::DeadlineOverruns);
+        }
+        if k == 31_000 {
+            pipe.release_safe_stop();
+        }
+        if !(50_000..50_010).contains(&k) {
+            let a = StateArrival {
+                seq: k as u64,
+                t_send_ns: t,
+                t_tick_ns: t,
+                state: s,
+                force_n: 0.0,
+            };
+            let _ = black_box(pipe.offer_state(t, &a));
+        }
+        let out = pipe.step(t);
+        seen[usize::from(out.mode.code())] = true;
+        while black_box(pipe.pop_event()).is_some() {}
+        let f = out.tau + Vector::repeat((std::f64::consts::PI * ts).sin());
+        if let Some(qdd) = TwoLinkArm::PAPER.acceleration(&s.q, &s.qd, &f) {
+            s.qd += qdd * 1e-3;
+            s.q += s.qd * 1e-3;
+        }
+    }
+    let after = allocations();
+    for mode in [
+        SlaveMode::Live,
+        SlaveMode::Holding,
+        SlaveMode::Resuming,
+        SlaveMode::SafeStop(StopCause::MasterLost),
+        SlaveMode::SafeStop(StopCause::DeadlineOverruns),
+        SlaveMode::PlantLost,
+    ] {
+        assert!(
+            seen[usize::from(mode.code())],
+            "{} not reached",
+            mode.name()
+        );
+    }
+    assert!(pipe.counters().master_rejected.total() > 0);
+    assert_eq!(after - before, 0, "allocations in 60 000 pipeline ticks");
+}
