@@ -205,7 +205,7 @@ fn long_master_stall_ends_in_safe_stop_in_time_with_the_arm_held() {
     let stop = first_tick(&tr, 0.0, SAFE_STOP_MASTER).expect("safe stop");
     let waited = tr.t[stop] - tr.t[hold];
     assert!(
-        waited >= STOP_S - 1e-9 && waited <= STOP_S + PERIOD_S + 1e-9,
+        (STOP_S - 1e-9..=STOP_S + PERIOD_S + 1e-9).contains(&waited),
         "SafeStop {waited} s after Holding"
     );
     assert!(tr.mode[stop..].iter().all(|&m| m == SAFE_STOP_MASTER));
