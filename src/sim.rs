@@ -3,15 +3,25 @@
 //! One scenario, one thread, no clock: tick `k` is at `t_k = k * period_ns`, and each tick
 //!
 //! 1. reads the plant's state (the encoders),
-//! 2. pushes the master's sample of `t_k` into an `rt_core::DelayLine`,
-//! 3. takes the reference `q_m(t_k - T(t_k))` from it,
-//! 4. runs the controller's step,
-//! 5. advances the plant over the tick with the torque held (zero-order hold),
+//! 2. sends the master's sample of `t_k` through the master link (where the scenario's
+//!    `[faults]` stall, drop, corrupt or hold back samples) and offers what arrived to
+//!    the slave pipeline (`rt_core::pipeline::SlavePipeline::offer_master`),
+//! 3. offers the state (`offer_state`; not during a `plant_state_stall`),
+//! 4. steps the pipeline (`step`): guards, delay line `q_m(t_k - T(t_k))`, master and
+//!    plant watchdogs, SMC / SMC-DOB or safe stop, torque sanitizer: the same call the
+//!    controller process makes,
+//! 5. advances the plant over the tick with the published torque held (zero-order hold;
+//!    `tau = 0` while the brake is requested: the simulated arm has no brake model),
 //! 6. records the tick (and writes a trace row) from the state read in 1, with the
 //!    lumped disturbance `d = M_o q'' + C_o q' + G_o - tau` of the true `q''` at `t_k`.
 //!
+//! Without faults and limits the pipeline passes the delay line's sample straight to
+//! the controller, so the paper scenarios give the same numbers, bit for bit, as the
+//! bare controller loop did.
+//!
 //! The same scenario gives the same bytes in the trace and the JSON summary on every run
-//! and machine with the same build: there is no randomness, no wall clock and no
+//! and machine with the same build: there is no randomness (the `[faults]` sample loss
+//! draws from a seeded generator), no wall clock and no
 //! thread interleaving in the loop.
 //!
 //! ```
@@ -732,6 +742,18 @@ pub fn render_table(s: &Summary) -> String {
         } else {
             ", RUN STOPPED EARLY"
         }
+    );
+    let f = &s.safety;
+    let _ = writeln!(
+        out,
+        "  safety: master samples accepted {}, rejected {}; plant states missed {}; safe-stop ticks {}; brake ticks {}; torque clamped {}, replaced {}",
+        f.master_accepted,
+        f.master_rejected,
+        f.states_missed,
+        f.safe_stop_ticks,
+        f.brake_ticks,
+        f.torque_clamped,
+        f.torque_replaced
     );
     out
 }
