@@ -1759,6 +1759,47 @@ mod tests {
     }
 
     #[test]
+    fn safety_sections_default_and_are_range_checked() {
+        let s = load("paper-sim-smc-dob", &Overrides::default()).expect("built-in");
+        assert!(s.faults.is_none());
+        assert_eq!(s.limits.tau_max_nm[0], f64::MAX);
+        assert_eq!(s.safety.master_watchdog, MasterWatchdogConfig::DEFAULT);
+        let extra = |section: &str| with("g_mps2 = 9.8\n", &format!("g_mps2 = 9.8\n{section}\n"));
+        let err = extra("[limits]\nq_min_rad = [0.0, 0.0]\nq_max_rad = [1.0, -1.0]").unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "limits.q_max_rad[1] = -1 is out of range: allowed is > limits.q_min_rad[1] = 0 rad"
+        );
+        let err = extra("[safety]\nhold_timeout_s = 0.0").unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "safety.hold_timeout_s = 0 is out of range: allowed is (0, 10] s"
+        );
+        let err = extra("[faults]\nmaster_loss_rate = 1.5").unwrap_err();
+        assert!(
+            err.to_string().starts_with("faults.master_loss_rate = 1.5"),
+            "{err}"
+        );
+        let err = extra("[faults]\nnan_master_ticks = [1, -2]").unwrap_err();
+        assert!(
+            err.to_string()
+                .starts_with("faults.nan_master_ticks[1] = -2"),
+            "{err}"
+        );
+        let err =
+            extra("[faults]\nmaster_stall = { start_s = 1.0, duration_s = 0.0 }").unwrap_err();
+        assert!(
+            err.to_string()
+                .starts_with("faults.master_stall.duration_s = 0"),
+            "{err}"
+        );
+        let s = extra("[faults]\nnan_master_ticks = [5, 3, 5]\n[safety]\nplant_missed_periods = 7")
+            .expect("valid");
+        assert_eq!(s.faults.expect("faults").nan_master_ticks, vec![3, 5]);
+        assert_eq!(s.safety.plant_missed_periods, 7);
+    }
+
+    #[test]
     fn true_arm_defaults_to_nominal_field_by_field() {
         let s = with("g_mps2 = 9.8\n", "g_mps2 = 9.8\n[arm.true]\nm2_kg = 6.0\n").expect("valid");
         assert_eq!(

@@ -360,12 +360,9 @@ impl MasterLink {
     /// The master sends the sample of tick `k` (at `t_ns`).
     fn send(&mut self, k: u64, t_ns: i64, mut sample: MasterSample<JOINTS>) {
         let f = &self.faults;
-        if f.master_stall.is_some_and(|w| w.contains(t_ns)) {
-            return;
-        }
-        // Draw for every sample, so the losses do not depend on the other faults.
+        // One draw per sample, so the losses do not depend on the other faults.
         let lost = f.master_loss_rate > 0.0 && self.rng.next_f64() < f.master_loss_rate;
-        if lost {
+        if lost || f.master_stall.is_some_and(|w| w.contains(t_ns)) {
             return;
         }
         if f.nan_master_ticks.binary_search(&k).is_ok() {
