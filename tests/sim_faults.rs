@@ -335,3 +335,15 @@ fn plant_state_stall_stops_commanding_within_n_periods_and_requests_the_brake() 
     assert_eq!(s.safety.brake_ticks as usize, tr.t.len() - lost);
     assert_eq!(s.safety.states_extrapolated, 2);
 }
+
+#[test]
+fn fault_injection_is_deterministic() {
+    let faults = "master_loss_rate = 0.1\nseed = 3\nnan_master_ticks = [2000]\ndelay_spike = { start_s = 3.0, duration_s = 0.1, delay_s = 1.3 }";
+    let (a, sa) = run("det-a", faults, 5.0);
+    let (b, sb) = run("det-b", faults, 5.0);
+    assert_eq!(a.tau, b.tau);
+    assert_eq!(a.mode, b.mode);
+    assert_eq!(sa, sb);
+    let (c, _) = run("det-c", &faults.replace("seed = 3", "seed = 4"), 5.0);
+    assert_ne!(a.tau, c.tau, "another seed loses other samples");
+}
