@@ -114,3 +114,63 @@ fn sim_format_needs_plot() {
     let o = teleop(&["sim", "--duration", "0.1", "--format", "png"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn sim_plot_of_a_fault_run_adds_the_mode_and_brake_figures() {
+    let dir = scratch("sim-plot-faults");
+    let toml = dir.join("stall.toml");
+    let text = format!(
+        "{}\n[limits]\nq_min_rad = [-3.2, -3.2]\nq_max_rad = [3.2, 3.2]\ntorque_nm = [2000.0, 2000.0]\n\
+         \n[faults]\nmaster_stall = {{ start_s = 1.5, duration_s = 0.8 }}\n",
+        teleop::scenario::builtin_text("paper-sim-smc-dob").unwrap()
+    );
+    std::fs::write(&toml, text).unwrap();
+    let (fig, csv, replot) = (dir.join("fig"), dir.join("run.csv"), dir.join("replot"));
+    let o = teleop(&[
+        "sim",
+        "--scenario",
+        toml.to_str().unwrap(),
+        "--duration",
+        "3",
+        "--trace",
+        csv.to_str().unwrap(),
+        "--plot",
+        fig.to_str().unwrap(),
+    ]);
+    assert!(
+        o.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let names = names_in(&fig);
+    assert_eq!(names.len(), 14, "{names:?}");
+    let mode = read_svg(&fig.join("column_mode.svg"));
+    assert_eq!(mode.data_lines(), 1);
+    assert!(fig.join("column_brake.svg").exists());
+    let title = mode
+        .texts
+        .iter()
+        .find(|t| t.contains(" — "))
+        .and_then(|t| t.split(" — ").next())
+        .expect("a title")
+        .to_string();
+    let o = teleop(&[
+        "plot",
+        csv.to_str().unwrap(),
+        "--out",
+        replot.to_str().unwrap(),
+        "--title",
+        &title,
+        "--column",
+        "mode",
+        "--column",
+        "brake",
+    ]);
+    assert!(o.status.success());
+    assert_eq!(names_in(&replot), names);
+    for name in &names {
+        let a = std::fs::read(fig.join(name)).unwrap();
+        let b = std::fs::read(replot.join(name)).unwrap();
+        assert!(a == b, "{name} differs from the CSV's figure");
+    }
+}
