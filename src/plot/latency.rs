@@ -215,4 +215,37 @@ mod tests {
         assert!((x_of(0.999, 10, 0.0) - 3.0).abs() < 1e-9);
         assert_eq!(x_of(1.0, 10_000, 2.0), 4.0);
     }
+
+    #[test]
+    fn clamped_samples_bound_the_late_fraction_and_give_the_exact_max() {
+        use crate::plot::hgrm::AboveRange;
+        // 8 of 300 samples clamped at a 200 µs bound, below the 1000 µs deadline: they may
+        // or may not be late, so at most 8/300 are.
+        let mut points: Vec<(f64, f64)> = (0..=20).map(|i| (i as f64 / 25.0, 100.0)).collect();
+        points.push((1.0, 200.0));
+        let curve = PercentileCurve {
+            label: "wake-up".into(),
+            points,
+            total_count: 300,
+            above_range: Some(AboveRange {
+                count: 8,
+                bound_us: 200.0,
+                exact_max_us: 3855.0,
+            }),
+        };
+        let chart = percentile_chart(&[curve], Some(1000.0), "t");
+        assert!(
+            chart.lines[0]
+                .label
+                .contains("max 3855 µs (8 above the 200 µs range, drawn at it)"),
+            "{}",
+            chart.lines[0].label
+        );
+        assert_eq!(chart.notes.len(), 1);
+        assert!(
+            chart.notes[0].contains("at most 2.67% of the samples are late"),
+            "{}",
+            chart.notes[0]
+        );
+    }
 }
