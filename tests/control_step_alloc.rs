@@ -4,66 +4,27 @@
 //! The counter is per thread, so allocations by the test harness's other threads cannot
 //! mask or fake a result.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::hint::black_box;
+
+use alloc_probe::allocations_on_this_thread;
 
 use rt_core::{
     Controller, DelayLine, DelayProfile, Dynamics, JointState, MasterSample, Matrix, Smc, SmcDob,
     SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector,
 };
 
-struct CountingAllocator;
-
-thread_local! {
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-}
-
-fn count() {
-    // `try_with`: the slot may be gone while the thread shuts down.
-    let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
-}
-
-fn allocations() -> u64 {
-    ALLOCATIONS.with(Cell::get)
-}
-
-// SAFETY: forwards every call unchanged to the system allocator; the counting touches only
-// a const-initialised thread-local `Cell`, which does not allocate.
-unsafe impl GlobalAlloc for CountingAllocator {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc_zeroed(layout) }
-    }
-
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: CountingAllocator = CountingAllocator;
+static ALLOC: alloc_probe::CountingAllocator = alloc_probe::CountingAllocator::new();
 
 #[test]
 fn the_counter_counts() {
-    let before = allocations();
+    let before = allocations_on_this_thread();
     let boxed = black_box(Box::new(black_box(42u64)));
     assert_eq!(*boxed, 42);
-    assert!(allocations() > before, "a Box allocation was not counted");
+    assert!(
+        allocations_on_this_thread() > before,
+        "a Box allocation was not counted"
+    );
 }
 
 #[test]
@@ -95,7 +56,7 @@ fn control_step_and_delay_line_allocate_nothing() {
     smc_dob.reset(&state);
     let nan_state = JointState::at_rest(Vector::<2>::new(f64::NAN, 0.0));
 
-    let before = allocations();
+    let before = allocations_on_this_thread();
     let mut faults = 0u64;
     for k in 0..TICKS {
         let t_ns = k * PERIOD_NS;
@@ -121,7 +82,7 @@ fn control_step_and_delay_line_allocate_nothing() {
         state.qd += qdd * DT_S;
         state.q += state.qd * DT_S;
     }
-    let delta = allocations() - before;
+    let delta = allocations_on_this_thread() - before;
 
     assert_eq!(delta, 0, "{delta} allocations in {TICKS} control ticks");
     assert_eq!(faults, 0, "delay line rejected a sample");

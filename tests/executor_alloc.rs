@@ -4,50 +4,19 @@
 //!
 //! Its own test binary: the global allocator below counts for this file only.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use teleop::executor::{
     CycleControl, CycleHistogram, Executor, ExecutorConfig, TelemetryQueue, clock,
 };
 
-struct CountingAllocator;
-
-thread_local! {
-    // const-initialised, no destructor: touching it from inside the allocator is safe.
-    static ALLOCATIONS_ON_THIS_THREAD: Cell<u64> = const { Cell::new(0) };
-}
-
-fn count_one() {
-    let _ = ALLOCATIONS_ON_THIS_THREAD.try_with(|c| c.set(c.get() + 1));
-}
-
-// SAFETY: forwards to the system allocator; counting has no effect on the memory.
-unsafe impl GlobalAlloc for CountingAllocator {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count_one();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count_one();
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count_one();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        count_one();
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: CountingAllocator = CountingAllocator;
+static ALLOC: alloc_probe::CountingAllocator = alloc_probe::CountingAllocator::new();
 
-fn allocations_on_this_thread() -> u64 {
-    ALLOCATIONS_ON_THIS_THREAD.with(Cell::get)
+/// Heap operations (allocations, reallocations and deallocations) on the calling thread:
+/// read from inside the step closure, this is the RT thread's own count.
+fn heap_operations_on_this_thread() -> u64 {
+    alloc_probe::allocations_on_this_thread() + alloc_probe::deallocations_on_this_thread()
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -91,10 +60,10 @@ fn steady_state_cycles_allocate_nothing_on_the_rt_thread() {
                         std::thread::current().name().unwrap_or("").to_string();
                 }
                 if cycle.cycle == FIRST_COUNTED {
-                    before = Some(allocations_on_this_thread());
+                    before = Some(heap_operations_on_this_thread());
                 }
                 if cycle.cycle == CYCLES - 1 {
-                    after = Some(allocations_on_this_thread());
+                    after = Some(heap_operations_on_this_thread());
                 }
                 if cycle.cycle >= FIRST_COUNTED
                     && std::thread::current().name() != Some("teleop-rt")
@@ -150,8 +119,8 @@ fn steady_state_cycles_allocate_nothing_on_the_rt_thread() {
 
 #[test]
 fn the_counter_sees_allocations_so_a_zero_above_means_something() {
-    let before = allocations_on_this_thread();
+    let before = heap_operations_on_this_thread();
     let v = std::hint::black_box(vec![1u8; 16]);
     drop(v);
-    assert!(allocations_on_this_thread() - before >= 2);
+    assert!(heap_operations_on_this_thread() - before >= 2);
 }

@@ -1,9 +1,9 @@
 //! The plant's per-step path (integration, disturbances, table sampling) allocates
 //! nothing, so a real-time plant process can run it: a counting global allocator watches
-//! many steps. (Its own test binary: the allocator is process-wide.)
+//! many steps on this thread (its own test binary; the count is per thread, so the test
+//! harness's other threads cannot mask or fake a result).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use alloc_probe::allocations_on_this_thread;
 
 use plant_sim::{
     DisturbanceSum, DisturbanceTerm, Friction, MasterTrajectory, Plant, SineTrajectory, Sinusoid,
@@ -11,30 +11,8 @@ use plant_sim::{
 };
 use rt_core::{Dynamics, JointState, TwoLinkArm, Vector};
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: forwards to the system allocator unchanged; only counts calls.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static ALLOC: alloc_probe::CountingAllocator = alloc_probe::CountingAllocator::new();
 
 #[test]
 fn plant_steps_and_trajectory_samples_allocate_nothing() {
@@ -67,7 +45,7 @@ fn plant_steps_and_trajectory_samples_allocate_nothing() {
     let table = TableTrajectory::from_samples(times, positions).expect("valid");
     let sine = SineTrajectory::paper();
 
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = allocations_on_this_thread();
     let mut checksum = 0.0;
     for k in 0..20_000 {
         let t = k as f64 * 1e-3;
@@ -79,7 +57,10 @@ fn plant_steps_and_trajectory_samples_allocate_nothing() {
         let d = lumped_disturbance(&TwoLinkArm::PAPER, &state, &qdd, &tau);
         checksum += d[0] + s.qdd[1];
     }
-    let after = ALLOCATIONS.load(Ordering::Relaxed);
+    let after = allocations_on_this_thread();
     assert!(checksum.is_finite());
     assert_eq!(after - before, 0, "allocations in 20 000 plant steps");
+    // The counter is live: a real allocation is seen.
+    std::hint::black_box(Vec::<u8>::with_capacity(8));
+    assert!(allocations_on_this_thread() > after);
 }

@@ -1,57 +1,15 @@
 //! The brake's per-tick paths (watchdog tick, brake torque, constrained acceleration,
 //! lock update) allocate nothing, counted by a per-thread global allocator.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::hint::black_box;
+
+use alloc_probe::allocations_on_this_thread;
 
 use plant_sim::brake::{Brake, BrakeConfig, BrakeRelease, CommandArrival};
 use rt_core::{Dynamics, TwoLinkArm, Vector};
 
-struct CountingAllocator;
-
-thread_local! {
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-}
-
-fn count() {
-    // `try_with`: the slot may be gone while the thread shuts down.
-    let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
-}
-
-fn allocations() -> u64 {
-    ALLOCATIONS.with(Cell::get)
-}
-
-// SAFETY: forwards every call unchanged to the system allocator; the counting touches only
-// a const-initialised thread-local `Cell`, which does not allocate.
-unsafe impl GlobalAlloc for CountingAllocator {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc_zeroed(layout) }
-    }
-
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: CountingAllocator = CountingAllocator;
+static ALLOC: alloc_probe::CountingAllocator = alloc_probe::CountingAllocator::new();
 
 #[test]
 fn the_brake_paths_allocate_nothing() {
@@ -68,7 +26,7 @@ fn the_brake_paths_allocate_nothing() {
     let mut q = Vector::<2>::new(0.3, 0.2);
     let mut qd = Vector::<2>::new(0.5, -0.5);
     let mut engaged_ticks = 0u64;
-    let before = allocations();
+    let before = allocations_on_this_thread();
     for k in 0..100_000u64 {
         // Commands for 700 ticks, silence for 300, repeatedly.
         let arrival = if k % 1000 < 700 {
@@ -87,9 +45,9 @@ fn the_brake_paths_allocate_nothing() {
         black_box(brake.update_locks(&arm, &q, &mut qd, &tau));
         engaged_ticks += u64::from(brake.is_engaged());
     }
-    let after = allocations();
+    let after = allocations_on_this_thread();
     assert_eq!(after - before, 0, "allocations on the brake paths");
     assert!(engaged_ticks > 0 && engaged_ticks < 100_000);
     black_box(Vec::<u8>::with_capacity(8));
-    assert!(allocations() > after, "the counter is live");
+    assert!(allocations_on_this_thread() > after, "the counter is live");
 }

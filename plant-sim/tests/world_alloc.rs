@@ -2,58 +2,23 @@
 //! file is its own test binary so no other test's allocations are counted, and the count
 //! is per thread so the test harness's own threads do not show up either).
 
+use alloc_probe::allocations_on_this_thread;
 use plant_sim::{
     Contact, ForceSensor, ForceSensorParams, MasterArm, NeedleInsertion, NeedleParams, Surface,
     Surgeon, SurgeonGains, TissueContact, Wall, WallLaw, Xoshiro256StarStar, contact_on_arm,
 };
 use rt_core::{MasterSample, TwoLinkArm, Vector};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
-struct Counting;
-
-thread_local! {
-    // Const-initialised: touching it never allocates.
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn count() {
-    // `try_with`: during thread teardown the slot may be gone; those calls are not ours.
-    let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
-}
-
-fn allocations() -> usize {
-    ALLOCATIONS.with(Cell::get)
-}
-
-// SAFETY: forwards to the system allocator unchanged; only counts the calls.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static ALLOC: alloc_probe::CountingAllocator = alloc_probe::CountingAllocator::new();
 
 #[test]
 fn world_steps_allocate_nothing() {
     // The counter sees this thread's allocations (so a zero below means something).
-    let probe = allocations();
+    let probe = allocations_on_this_thread();
     let v = std::hint::black_box(vec![1u8; 64]);
     assert!(
-        allocations() > probe && v.len() == 64,
+        allocations_on_this_thread() > probe && v.len() == 64,
         "the counting allocator is not in use"
     );
 
@@ -79,7 +44,7 @@ fn world_steps_allocate_nothing() {
     let mut checksum = 0.0;
     let mut peak_force = 0.0f64;
 
-    let before = allocations();
+    let before = allocations_on_this_thread();
     let mut feedback = Vector::<2>::zeros();
     for k in 0..2000 {
         let t = k as f64 * 1e-3;
@@ -94,7 +59,7 @@ fn world_steps_allocate_nothing() {
             sensor.measure(&contact_on_arm(&arm, &contacts[2], &sample.q, &sample.qd).force_n);
         checksum += rng.standard_normal() * 1e-9;
     }
-    let after = allocations();
+    let after = allocations_on_this_thread();
     assert!(checksum.is_finite());
     assert!(
         peak_force > 1.0,

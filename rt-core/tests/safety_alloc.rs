@@ -5,9 +5,9 @@
 //! The counter is per thread, so allocations by the test harness's other threads cannot
 //! mask or fake a result.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::hint::black_box;
+
+use alloc_probe::allocations_on_this_thread;
 
 use rt_core::safety::{
     EventLog, MasterGuard, MasterMode, MasterWatchdog, MasterWatchdogConfig, PlantCommand,
@@ -16,50 +16,8 @@ use rt_core::safety::{
 };
 use rt_core::{DelayLine, Dynamics, JointState, MasterSample, Stamped, TwoLinkArm, Vector};
 
-struct CountingAllocator;
-
-thread_local! {
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-}
-
-fn count() {
-    // `try_with`: the slot may be gone while the thread shuts down.
-    let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
-}
-
-fn allocations() -> u64 {
-    ALLOCATIONS.with(Cell::get)
-}
-
-// SAFETY: forwards every call unchanged to the system allocator; the counting touches only
-// a const-initialised thread-local `Cell`, which does not allocate.
-unsafe impl GlobalAlloc for CountingAllocator {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc_zeroed(layout) }
-    }
-
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: CountingAllocator = CountingAllocator;
+static ALLOC: alloc_probe::CountingAllocator = alloc_probe::CountingAllocator::new();
 
 const PERIOD_NS: i64 = 1_000_000;
 const DELAY_NS: i64 = 100_000_000;
@@ -104,7 +62,7 @@ fn the_safety_paths_allocate_nothing() {
     let mut seen = [false; 4];
     let mut plant_stops = 0u64;
 
-    let before = allocations();
+    let before = allocations_on_this_thread();
     for k in 0..TICKS {
         let now = k * PERIOD_NS;
         let t = now as f64 * 1e-9;
@@ -182,7 +140,7 @@ fn the_safety_paths_allocate_nothing() {
             black_box(log.pop());
         }
     }
-    let after = allocations();
+    let after = allocations_on_this_thread();
 
     assert_eq!(after - before, 0, "allocations on the safety paths");
     assert_eq!(seen, [true; 4], "every master mode was exercised");
@@ -190,5 +148,5 @@ fn the_safety_paths_allocate_nothing() {
     assert!(master_guard.counters().total() > 0);
     // The counter is live: a real allocation is seen.
     black_box(Vec::<u8>::with_capacity(8));
-    assert!(allocations() > after);
+    assert!(allocations_on_this_thread() > after);
 }

@@ -5,9 +5,6 @@
 //! This is the regression test for the iceoryx2 pin: with 0.10.0 every `loan_uninit` (and
 //! so `loan`, `send_copy`) made one heap allocation (an `Arc` per sample); with 0.9.3 none.
 //! Run `cargo test -p shm-bridge --test hot_path_alloc -- --nocapture` to see the counts.
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use iceoryx2::prelude::*;
 use rt_core::{DelayProfile, MasterSample, Vector};
 use shm_bridge::{
@@ -15,49 +12,13 @@ use shm_bridge::{
     MasterCommand, Message, SlaveState, TorqueCommand,
 };
 
-/// Counts allocations per thread, while the thread has switched counting on (the test
-/// harness runs tests on parallel threads; their allocations must not be counted, and the
-/// count must not be shared between tests counting at the same time).
-struct Counting;
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-}
-
-fn count_one() {
-    if COUNTING.with(Cell::get) {
-        ALLOCATIONS.with(|n| n.set(n.get() + 1));
-    }
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count_one();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count_one();
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count_one();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static ALLOC: alloc_probe::CountingAllocator = alloc_probe::CountingAllocator::new();
 
-/// Allocations made by `f` on this thread.
+/// Allocations made by `f` on this thread (the count is per thread: the harness runs tests
+/// on parallel threads, and their allocations must not be counted).
 fn allocations_in(f: impl FnOnce()) -> u64 {
-    let before = ALLOCATIONS.with(Cell::get);
-    COUNTING.with(|c| c.set(true));
-    f();
-    COUNTING.with(|c| c.set(false));
-    ALLOCATIONS.with(Cell::get) - before
+    alloc_probe::count(f).1
 }
 
 const ITERATIONS: i64 = 2_000;
