@@ -32,8 +32,8 @@
 //! assert!((f[1] - 5.0).abs() < 1e-9 && f[0] == 0.0);
 //! ```
 
+use crate::error::{PlantError, non_negative, positive};
 use crate::kinematics::Kinematics;
-use crate::world_error::{WorldError, non_negative, positive};
 use rt_core::Vector;
 
 /// Position (m) and velocity (m/s) of the instrument tip in the task frame.
@@ -139,9 +139,9 @@ impl<const M: usize> Surface<M> {
     /// assert!(Surface::new(Vector::<2>::zeros(), Vector::<2>::new(0.0, 2.0)).is_ok());
     /// assert!(Surface::new(Vector::<2>::zeros(), Vector::<2>::zeros()).is_err());
     /// ```
-    pub fn new(point_m: Vector<M>, normal: Vector<M>) -> Result<Self, WorldError> {
+    pub fn new(point_m: Vector<M>, normal: Vector<M>) -> Result<Self, PlantError> {
         if !point_m.iter().all(|x| x.is_finite()) {
-            return Err(WorldError::InvalidParameter {
+            return Err(PlantError::InvalidParameter {
                 parameter: "Surface.point_m",
                 value: point_m
                     .iter()
@@ -153,7 +153,7 @@ impl<const M: usize> Surface<M> {
         }
         let length = normal.norm();
         if !(length.is_finite() && length > 1e-12) {
-            return Err(WorldError::InvalidParameter {
+            return Err(PlantError::InvalidParameter {
                 parameter: "Surface.normal (its length)",
                 value: length,
                 allowed: "finite and > 1e-12",
@@ -244,7 +244,7 @@ impl WallLaw {
     /// let bad = WallLaw::KelvinVoigt { stiffness_n_per_m: f64::NAN, damping_ns_per_m: 1.0 };
     /// assert!(bad.validate().unwrap_err().to_string().contains("stiffness_n_per_m = NaN"));
     /// ```
-    pub fn validate(&self) -> Result<(), WorldError> {
+    pub fn validate(&self) -> Result<(), PlantError> {
         match *self {
             Self::KelvinVoigt {
                 stiffness_n_per_m,
@@ -263,7 +263,7 @@ impl WallLaw {
                     stiffness_n_per_m_pow_n,
                 )?;
                 if !(exponent.is_finite() && exponent >= 1.0) {
-                    return Err(WorldError::InvalidParameter {
+                    return Err(PlantError::InvalidParameter {
                         parameter: "WallLaw::HuntCrossley.exponent",
                         value: exponent,
                         allowed: "finite and >= 1",
@@ -343,7 +343,7 @@ impl<const M: usize> Wall<M> {
     /// let bad = WallLaw::KelvinVoigt { stiffness_n_per_m: -5.0, damping_ns_per_m: 0.0 };
     /// assert!(Wall::new(s, bad).is_err());
     /// ```
-    pub fn new(surface: Surface<M>, law: WallLaw) -> Result<Self, WorldError> {
+    pub fn new(surface: Surface<M>, law: WallLaw) -> Result<Self, PlantError> {
         law.validate()?;
         Ok(Self { surface, law })
     }
@@ -421,7 +421,7 @@ impl NeedleParams {
     /// let bad = NeedleParams { puncture_force_n: 0.0, ..NeedleParams::SOFT_TISSUE };
     /// assert!(bad.validate().unwrap_err().to_string().contains("puncture_force_n = 0"));
     /// ```
-    pub fn validate(&self) -> Result<(), WorldError> {
+    pub fn validate(&self) -> Result<(), PlantError> {
         positive("NeedleParams.stiffness_n_per_m", self.stiffness_n_per_m)?;
         non_negative("NeedleParams.stiffness_n_per_m2", self.stiffness_n_per_m2)?;
         positive("NeedleParams.puncture_force_n", self.puncture_force_n)?;
@@ -547,7 +547,7 @@ pub struct NeedleInsertion<const M: usize> {
 impl<const M: usize> NeedleInsertion<M> {
     /// An intact tissue behind `surface`, with `params` (checked with
     /// [`NeedleParams::validate`]).
-    pub fn new(surface: Surface<M>, params: NeedleParams) -> Result<Self, WorldError> {
+    pub fn new(surface: Surface<M>, params: NeedleParams) -> Result<Self, PlantError> {
         params.validate()?;
         Ok(Self {
             surface,

@@ -78,21 +78,21 @@ pub struct Sinusoid<const N: usize> {
 impl<const N: usize> Sinusoid<N> {
     fn validate(&self) -> Result<(), PlantError> {
         if let Some(&a) = self.amplitude_nm.iter().find(|a| !a.is_finite()) {
-            return Err(PlantError::InvalidDisturbance {
+            return Err(PlantError::InvalidParameter {
                 parameter: "Sinusoid.amplitude_nm",
                 value: a,
                 allowed: "finite values",
             });
         }
         if !(self.frequency_hz.is_finite() && self.frequency_hz >= 0.0) {
-            return Err(PlantError::InvalidDisturbance {
+            return Err(PlantError::InvalidParameter {
                 parameter: "Sinusoid.frequency_hz",
                 value: self.frequency_hz,
                 allowed: "finite and >= 0",
             });
         }
         if !self.phase_rad.is_finite() {
-            return Err(PlantError::InvalidDisturbance {
+            return Err(PlantError::InvalidParameter {
                 parameter: "Sinusoid.phase_rad",
                 value: self.phase_rad,
                 allowed: "finite",
@@ -132,7 +132,7 @@ impl<const N: usize> Friction<N> {
     fn validate(&self) -> Result<(), PlantError> {
         let nonneg =
             |parameter, v: &Vector<N>| match v.iter().find(|x| !(x.is_finite() && **x >= 0.0)) {
-                Some(&value) => Err(PlantError::InvalidDisturbance {
+                Some(&value) => Err(PlantError::InvalidParameter {
                     parameter,
                     value,
                     allowed: "finite and >= 0",
@@ -142,7 +142,7 @@ impl<const N: usize> Friction<N> {
         nonneg("Friction.viscous_nm_s_per_rad", &self.viscous_nm_s_per_rad)?;
         nonneg("Friction.coulomb_nm", &self.coulomb_nm)?;
         if !(self.velocity_scale_rad_s.is_finite() && self.velocity_scale_rad_s > 0.0) {
-            return Err(PlantError::InvalidDisturbance {
+            return Err(PlantError::InvalidParameter {
                 parameter: "Friction.velocity_scale_rad_s",
                 value: self.velocity_scale_rad_s,
                 allowed: "finite and > 0",

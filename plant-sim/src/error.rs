@@ -1,19 +1,30 @@
 //! The one error type of `plant-sim`.
 //!
-//! Configuration errors (bad sub-step count, too many disturbance terms, a malformed
-//! trajectory table) come out of constructors; the only run-time errors are a plant state
-//! that stopped being finite or an inertia matrix that lost positive definiteness, both
-//! of which mean the simulated world has diverged.
+//! Configuration errors (bad sub-step count, too many disturbance terms, a parameter of a
+//! disturbance or world model out of range, a malformed trajectory table) come out of
+//! constructors; the only run-time errors are a plant or master-arm state that stopped
+//! being finite or an inertia matrix that lost positive definiteness, both of which mean
+//! the simulated world has diverged.
 //!
 //! ```
 //! use plant_sim::PlantError;
 //! let e = PlantError::InvalidSubsteps { value: 0 };
 //! assert!(e.to_string().contains("substeps = 0"));
+//! let e = PlantError::InvalidParameter {
+//!     parameter: "WallLaw::KelvinVoigt.stiffness_n_per_m",
+//!     value: -1.0,
+//!     allowed: "finite and >= 0",
+//! };
+//! assert_eq!(
+//!     e.to_string(),
+//!     "WallLaw::KelvinVoigt.stiffness_n_per_m = -1: allowed is finite and >= 0"
+//! );
 //! ```
 
 use std::fmt;
 
-/// Why the plant, a disturbance or a trajectory could not be built or advanced.
+/// Why the plant, a disturbance, a trajectory or a world model (contact, force sensor,
+/// surgeon, master arm) could not be built or advanced.
 #[derive(Clone, Debug, PartialEq)]
 pub enum PlantError {
     /// The number of RK4 sub-steps per controller tick is outside `1..=MAX_SUBSTEPS`.
@@ -31,9 +42,9 @@ pub enum PlantError {
         /// The maximum allowed.
         max: usize,
     },
-    /// A disturbance parameter is out of range.
-    InvalidDisturbance {
-        /// Which parameter.
+    /// A parameter of a disturbance or a world model is out of range (construction time).
+    InvalidParameter {
+        /// Which parameter, as `Type.field`.
         parameter: &'static str,
         /// The rejected value.
         value: f64,
@@ -50,6 +61,16 @@ pub enum PlantError {
     /// violated), so the forward dynamics have no solution.
     InertiaNotPositiveDefinite {
         /// Simulation time at which it was detected, s.
+        t_s: f64,
+    },
+    /// The simulated master arm's state became NaN or infinite.
+    MasterArmNonFiniteState {
+        /// Time at which it was detected, s.
+        t_s: f64,
+    },
+    /// The master arm's `M(q)` is not positive definite (Property 2 violated).
+    MasterArmInertiaNotPositiveDefinite {
+        /// Time at which it was detected, s.
         t_s: f64,
     },
     /// A trajectory table could not be read.
@@ -77,7 +98,7 @@ impl fmt::Display for PlantError {
             Self::TooManyDisturbanceTerms { max } => {
                 write!(f, "too many disturbance terms: at most {max} are allowed")
             }
-            Self::InvalidDisturbance {
+            Self::InvalidParameter {
                 parameter,
                 value,
                 allowed,
@@ -92,6 +113,16 @@ impl fmt::Display for PlantError {
                 "the true arm's inertia matrix is not positive definite at t = {t_s:.6} s \
                  (check the arm parameters)"
             ),
+            Self::MasterArmNonFiniteState { t_s } => write!(
+                f,
+                "the simulated master arm's state became non-finite at t = {t_s} s \
+                 (check the surgeon gains, the feedback force and the step size)"
+            ),
+            Self::MasterArmInertiaNotPositiveDefinite { t_s } => write!(
+                f,
+                "the master arm's inertia matrix is not positive definite at t = {t_s} s \
+                 (check the arm parameters)"
+            ),
             Self::Trajectory { line: 0, reason } => write!(f, "trajectory table: {reason}"),
             Self::Trajectory { line, reason } => {
                 write!(f, "trajectory table, line {line}: {reason}")
@@ -101,3 +132,29 @@ impl fmt::Display for PlantError {
 }
 
 impl std::error::Error for PlantError {}
+
+/// `Ok(value)` when `value` is finite and `>= 0`.
+pub(crate) fn non_negative(parameter: &'static str, value: f64) -> Result<f64, PlantError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(PlantError::InvalidParameter {
+            parameter,
+            value,
+            allowed: "finite and >= 0",
+        })
+    }
+}
+
+/// `Ok(value)` when `value` is finite and `> 0`.
+pub(crate) fn positive(parameter: &'static str, value: f64) -> Result<f64, PlantError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(PlantError::InvalidParameter {
+            parameter,
+            value,
+            allowed: "finite and > 0",
+        })
+    }
+}

@@ -29,8 +29,8 @@
 //! assert_eq!(m[1], 12.0);               // saturated at the range
 //! ```
 
+use crate::error::{PlantError, non_negative, positive};
 use crate::rng::Xoshiro256StarStar;
-use crate::world_error::{WorldError, non_negative, positive};
 use rt_core::Vector;
 
 /// Parameters of a [`ForceSensor`] with `M` axes. Forces in N.
@@ -66,11 +66,11 @@ impl<const M: usize> ForceSensorParams<M> {
     /// assert!(p.validate(1e-3).is_ok());
     /// assert!(p.validate(1e-2).is_err()); // 200 Hz is above the 50 Hz Nyquist limit
     /// ```
-    pub fn validate(&self, sample_period_s: f64) -> Result<(), WorldError> {
+    pub fn validate(&self, sample_period_s: f64) -> Result<(), PlantError> {
         positive("ForceSensor sample_period_s", sample_period_s)?;
         for i in 0..M {
             if !self.bias_n[i].is_finite() {
-                return Err(WorldError::InvalidParameter {
+                return Err(PlantError::InvalidParameter {
                     parameter: "ForceSensorParams.bias_n",
                     value: self.bias_n[i],
                     allowed: "finite",
@@ -82,7 +82,7 @@ impl<const M: usize> ForceSensorParams<M> {
         if let Some(fc) = self.cutoff_hz {
             positive("ForceSensorParams.cutoff_hz", fc)?;
             if fc >= 0.5 / sample_period_s {
-                return Err(WorldError::InvalidParameter {
+                return Err(PlantError::InvalidParameter {
                     parameter: "ForceSensorParams.cutoff_hz",
                     value: fc,
                     allowed: "below the Nyquist frequency 1 / (2 sample_period_s)",
@@ -111,7 +111,7 @@ impl<const M: usize> ForceSensor<M> {
         params: ForceSensorParams<M>,
         sample_period_s: f64,
         seed: u64,
-    ) -> Result<Self, WorldError> {
+    ) -> Result<Self, PlantError> {
         params.validate(sample_period_s)?;
         let alpha = match params.cutoff_hz {
             None => 1.0,

@@ -47,7 +47,6 @@ pub mod kinematics;
 pub mod master_arm;
 pub mod rng;
 pub mod surgeon;
-pub mod world_error;
 
 pub use contact::{
     Contact, ContactOutput, NeedleInsertion, NeedleParams, NeedlePhase, Surface, TipState,
@@ -58,4 +57,3 @@ pub use kinematics::{Jacobian, Kinematics};
 pub use master_arm::{MAX_MASTER_SUBSTEPS, MasterArm};
 pub use rng::Xoshiro256StarStar;
 pub use surgeon::{Surgeon, SurgeonGains, SurgeonTorque};
-pub use world_error::WorldError;

@@ -45,9 +45,9 @@
 //! assert!((sample.q - Vector::<2>::new(0.2, 0.4)).norm() < 1e-9); // held still
 //! ```
 
+use crate::PlantError;
 use crate::kinematics::Kinematics;
 use crate::surgeon::{Surgeon, SurgeonTorque};
-use crate::world_error::WorldError;
 use rt_core::{Dynamics, JointState, MasterSample, Vector};
 
 /// The largest number of RK4 sub-steps per tick.
@@ -86,9 +86,9 @@ where
 {
     /// The master `arm` at rest at `q0` (rad), held by `surgeon`, with 4 RK4 sub-steps
     /// per tick and feedback scale 1.
-    pub fn new(arm: A, surgeon: Surgeon<T, N>, q0: Vector<N>) -> Result<Self, WorldError> {
+    pub fn new(arm: A, surgeon: Surgeon<T, N>, q0: Vector<N>) -> Result<Self, PlantError> {
         if let Some(bad) = q0.iter().copied().find(|x| !x.is_finite()) {
-            return Err(WorldError::InvalidParameter {
+            return Err(PlantError::InvalidParameter {
                 parameter: "MasterArm q0",
                 value: bad,
                 allowed: "finite joint positions",
@@ -108,9 +108,9 @@ where
 
     /// The same master with `substeps` RK4 sub-steps per tick (1 to
     /// [`MAX_MASTER_SUBSTEPS`]).
-    pub fn with_substeps(mut self, substeps: u32) -> Result<Self, WorldError> {
+    pub fn with_substeps(mut self, substeps: u32) -> Result<Self, PlantError> {
         if !(1..=MAX_MASTER_SUBSTEPS).contains(&substeps) {
-            return Err(WorldError::InvalidParameter {
+            return Err(PlantError::InvalidParameter {
                 parameter: "MasterArm substeps",
                 value: f64::from(substeps),
                 allowed: "1 to 1000",
@@ -133,9 +133,9 @@ where
     /// assert!(master.clone().with_feedback_scale(0.5).is_ok());
     /// assert!(master.with_feedback_scale(f64::NAN).is_err());
     /// ```
-    pub fn with_feedback_scale(mut self, k_f: f64) -> Result<Self, WorldError> {
+    pub fn with_feedback_scale(mut self, k_f: f64) -> Result<Self, PlantError> {
         if !k_f.is_finite() {
-            return Err(WorldError::InvalidParameter {
+            return Err(PlantError::InvalidParameter {
                 parameter: "MasterArm feedback_scale",
                 value: k_f,
                 allowed: "finite",
@@ -190,13 +190,13 @@ where
         q: &Vector<N>,
         qd: &Vector<N>,
         f_n: &Vector<M>,
-    ) -> Result<Vector<N>, WorldError> {
+    ) -> Result<Vector<N>, PlantError> {
         if !q_is_finite(q, qd) {
-            return Err(WorldError::NonFiniteState { t_s });
+            return Err(PlantError::MasterArmNonFiniteState { t_s });
         }
         self.acceleration(t_s, q, qd, f_n)
             .map(|(qdd, _)| qdd)
-            .ok_or(WorldError::InertiaNotPositiveDefinite { t_s })
+            .ok_or(PlantError::MasterArmInertiaNotPositiveDefinite { t_s })
     }
 
     /// Integrates the master from `t_s` to `t_s + dt_s` with the feedback force
@@ -229,9 +229,9 @@ where
         t_s: f64,
         dt_s: f64,
         feedback_force_n: &Vector<M>,
-    ) -> Result<MasterSample<N>, WorldError> {
+    ) -> Result<MasterSample<N>, PlantError> {
         if !(dt_s.is_finite() && dt_s > 0.0) {
-            return Err(WorldError::InvalidParameter {
+            return Err(PlantError::InvalidParameter {
                 parameter: "MasterArm::step dt_s",
                 value: dt_s,
                 allowed: "finite and > 0",
@@ -256,12 +256,12 @@ where
         let (qdd, surgeon) =
             self.acceleration(t_end, &q, &qd, f)
                 .ok_or(if q_is_finite(&q, &qd) {
-                    WorldError::InertiaNotPositiveDefinite { t_s: t_end }
+                    PlantError::MasterArmInertiaNotPositiveDefinite { t_s: t_end }
                 } else {
-                    WorldError::NonFiniteState { t_s: t_end }
+                    PlantError::MasterArmNonFiniteState { t_s: t_end }
                 })?;
         if !(q_is_finite(&q, &qd) && qdd.iter().all(|x| x.is_finite())) {
-            return Err(WorldError::NonFiniteState { t_s: t_end });
+            return Err(PlantError::MasterArmNonFiniteState { t_s: t_end });
         }
         self.state = JointState { q, qd };
         self.last = surgeon;

@@ -29,7 +29,7 @@
 //! assert!(out.s.norm() < 1e-12);
 //! ```
 
-use crate::world_error::{WorldError, positive};
+use crate::error::{PlantError, positive};
 use rt_core::{Dynamics, MasterSample, Matrix, Switching, Vector};
 
 /// The surgeon's gains.
@@ -65,7 +65,7 @@ impl<const N: usize> SurgeonGains<N> {
     /// let bad = SurgeonGains::<2> { xi_nm: -1.0, ..SurgeonGains::DEFAULT };
     /// assert!(bad.validate().unwrap_err().to_string().contains("xi_nm = -1"));
     /// ```
-    pub fn validate(&self) -> Result<(), WorldError> {
+    pub fn validate(&self) -> Result<(), PlantError> {
         for k in self.k_per_s.iter() {
             positive("SurgeonGains.k_per_s", *k)?;
         }
@@ -116,7 +116,7 @@ impl<T, const N: usize> core::fmt::Debug for Surgeon<T, N> {
 impl<T: Fn(f64) -> MasterSample<N>, const N: usize> Surgeon<T, N> {
     /// A surgeon with `gains` (checked with [`SurgeonGains::validate`]) who wants the
     /// master to follow `desired`.
-    pub fn new(gains: SurgeonGains<N>, desired: T) -> Result<Self, WorldError> {
+    pub fn new(gains: SurgeonGains<N>, desired: T) -> Result<Self, PlantError> {
         gains.validate()?;
         Ok(Self { gains, desired })
     }
