@@ -10,6 +10,17 @@ fn teleop(args: &[&str]) -> Output {
         .expect("the teleop binary runs")
 }
 
+/// `teleop args`, which must succeed (its stderr is shown when it does not).
+fn teleop_ok(args: &[&str]) -> Output {
+    let o = teleop(args);
+    assert!(
+        o.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
 /// A temporary directory removed when the test ends.
 struct Scratch(PathBuf);
 
@@ -110,7 +121,7 @@ fn plot_writes_every_section_iv_figure_as_well_formed_svg() {
     let csv = dir.join("exp3.csv");
     write_trace(&csv, true, 0.2);
     let out = dir.join("fig");
-    let o = teleop(&[
+    let o = teleop_ok(&[
         "plot",
         csv.to_str().unwrap(),
         "--out",
@@ -118,11 +129,6 @@ fn plot_writes_every_section_iv_figure_as_well_formed_svg() {
         "--column",
         "f_z",
     ]);
-    assert!(
-        o.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
     for j in 1..=2 {
         for kind in [
             "tracking",
@@ -182,7 +188,7 @@ fn without_an_observer_there_are_no_dob_figures() {
     let csv = dir.join("exp2.csv");
     write_trace(&csv, false, 7.0);
     let out = dir.join("fig");
-    let o = teleop(&[
+    teleop_ok(&[
         "plot",
         csv.to_str().unwrap(),
         "--out",
@@ -192,11 +198,6 @@ fn without_an_observer_there_are_no_dob_figures() {
         "--zoom",
         "1.0:1.05",
     ]);
-    assert!(
-        o.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
     assert!(out.join("joint1_torque.svg").exists());
     assert!(!out.join("joint1_disturbance.svg").exists());
     assert!(!out.join("joint1_dob_error.svg").exists());
@@ -231,7 +232,7 @@ fn png_output_is_a_real_png() {
     let csv = dir.join("run.csv");
     write_trace(&csv, true, 0.2);
     let out = dir.join("fig");
-    let o = teleop(&[
+    teleop_ok(&[
         "plot",
         csv.to_str().unwrap(),
         "--out",
@@ -239,11 +240,6 @@ fn png_output_is_a_real_png() {
         "--format",
         "png",
     ]);
-    assert!(
-        o.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
     let png = std::fs::read(out.join("joint1_tracking.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     assert!(
@@ -266,7 +262,7 @@ fn compare_overlays_runs_on_one_figure() {
     write_trace(&a, false, 7.0);
     write_trace(&b, true, 0.2);
     let out = dir.join("fig");
-    let o = teleop(&[
+    teleop_ok(&[
         "compare",
         a.to_str().unwrap(),
         b.to_str().unwrap(),
@@ -279,11 +275,6 @@ fn compare_overlays_runs_on_one_figure() {
         "--labels",
         "SMC β = 7,SMC-DOB δ = 0.2",
     ]);
-    assert!(
-        o.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
     let svg = read_svg(&out.join("compare_joint2_tau.svg"));
     assert!(svg.has_text("SMC β = 7") && svg.has_text("SMC-DOB δ = 0.2"));
     let zoom = read_svg(&out.join("compare_joint2_tau_zoom.svg"));
@@ -372,7 +363,7 @@ fn hgrm_files_plot_against_the_deadline() {
     teleop::plot::hgrm::write_hgrm(&h, &mut text).unwrap();
     std::fs::write(&file, text).unwrap();
     let out = dir.join("fig");
-    let o = teleop(&[
+    teleop_ok(&[
         "plot",
         "--hgrm",
         file.to_str().unwrap(),
@@ -381,11 +372,6 @@ fn hgrm_files_plot_against_the_deadline() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert!(
-        o.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
     let svg = read_svg(&out.join("latency.svg"));
     for tick in ["0%", "90%", "99%", "99.9%", "99.99%"] {
         assert!(
