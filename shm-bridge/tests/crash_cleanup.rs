@@ -8,6 +8,8 @@ use std::process::Command;
 use rt_core::{JointState, Vector};
 use shm_bridge::{Bridge, Instance, SlaveState, TorqueCommand, cleanup_stale_runs};
 
+mod common;
+
 const CHILD_ENV: &str = "SHM_BRIDGE_CRASH_CHILD_INSTANCE";
 
 /// In the child: open the services of a plant, publish, and crash. In a normal test run
@@ -89,6 +91,5 @@ fn reusing_the_name_of_a_crashed_run_works_after_its_cleanup() {
             .publisher::<SlaveState<2>>()
             .expect("publisher slot freed");
     }
-    run.remove().expect("cleanup");
-    assert_eq!(run.leftover_files(), Vec::<PathBuf>::new());
+    common::finish(&run);
 }

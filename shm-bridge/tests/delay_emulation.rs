@@ -4,7 +4,6 @@
 //!
 //! Time is synthetic (send stamps `k * period`, queries on a known grid), so the results
 //! are exact and the tests do not depend on scheduling.
-use std::path::PathBuf;
 
 use rt_core::{DelayProfile, MasterSample, Vector};
 use shm_bridge::{
@@ -47,13 +46,11 @@ fn constant(delay_ns: i64) -> DelaySchedule {
     DelaySchedule::Profile(DelayProfile::Constant { delay_ns })
 }
 
-fn instance(test: &str) -> Instance {
-    Instance::new(&format!("delay-{test}-{}", std::process::id())).expect("valid name")
-}
+mod common;
+use common::finish;
 
-fn finish(run: &Instance) {
-    run.remove().expect("cleanup");
-    assert_eq!(run.leftover_files(), Vec::<PathBuf>::new());
+fn instance(test: &str) -> Instance {
+    common::instance("delay", test)
 }
 
 #[test]

@@ -25,13 +25,11 @@ const ITERATIONS: i64 = 2_000;
 const WARMUP: i64 = 100;
 const MS: i64 = 1_000_000;
 
-fn instance(test: &str) -> Instance {
-    Instance::new(&format!("alloc-{test}-{}", std::process::id())).expect("valid name")
-}
+mod common;
+use common::finish;
 
-fn finish(run: &Instance) {
-    run.remove().expect("cleanup");
-    assert_eq!(run.leftover_files(), Vec::<std::path::PathBuf>::new());
+fn instance(test: &str) -> Instance {
+    common::instance("alloc", test)
 }
 
 fn command(k: i64) -> MasterCommand<2> {

@@ -1,24 +1,16 @@
 //! The transport: every wire type makes the round trip intact, runs are isolated by their
 //! instance, the service settings are enforced, and nothing is left in /dev/shm.
-use std::path::PathBuf;
 
 use rt_core::{JointState, MasterSample, Vector};
 use shm_bridge::{
     Bridge, BridgeError, ForceFeedback, Instance, MasterCommand, Message, SlaveState, TorqueCommand,
 };
 
-fn instance(test: &str) -> Instance {
-    Instance::new(&format!("transport-{test}-{}", std::process::id())).expect("valid name")
-}
+mod common;
+use common::finish;
 
-fn finish(run: &Instance) {
-    run.remove().expect("cleanup");
-    assert_eq!(
-        run.leftover_files(),
-        Vec::<PathBuf>::new(),
-        "files left under {}",
-        run.file_prefix()
-    );
+fn instance(test: &str) -> Instance {
+    common::instance("transport", test)
 }
 
 /// Sends three samples made by `make(k)` from one node to another and checks they come back
