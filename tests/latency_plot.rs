@@ -5,7 +5,7 @@ mod common;
 
 use std::process::{Command, Stdio};
 
-use common::{read_svg, scratch, teleop};
+use common::{read_svg, scratch, teleop, teleop_ok};
 
 /// First two colours of the plot palette: wake-up lateness, then compute time.
 const WAKEUP: &str = "#0072B2";
@@ -59,7 +59,7 @@ fn clamped_samples_show_their_exact_max_in_the_legend() {
     let out = dir.join("fig");
     // A 1 µs histogram range: every wake-up is later than that, so every sample is
     // clamped; the legend must give the exact max, not the bound.
-    let o = teleop(&[
+    teleop_ok(&[
         "latency",
         "--rate-hz",
         "1000",
@@ -73,11 +73,6 @@ fn clamped_samples_show_their_exact_max_in_the_legend() {
         "--format",
         "png",
     ]);
-    assert!(
-        o.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
     let png = std::fs::read(out.join("latency.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     let o = teleop(&[

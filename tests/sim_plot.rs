@@ -2,7 +2,7 @@
 //! identical to plotting the run's trace CSV.
 mod common;
 
-use common::{read_svg, scratch, teleop};
+use common::{read_svg, scratch, teleop, teleop_ok};
 
 const FIGURES: [&str; 6] = [
     "tracking",
@@ -81,7 +81,7 @@ fn sim_plot_writes_every_figure_and_matches_plotting_the_csv() {
 fn sim_plot_without_an_observer_has_no_dob_figures() {
     let dir = scratch("sim-plot-smc");
     let fig = dir.join("fig");
-    let o = teleop(&[
+    teleop_ok(&[
         "sim",
         "--scenario",
         "paper-sim-smc-high",
@@ -92,11 +92,6 @@ fn sim_plot_without_an_observer_has_no_dob_figures() {
         "--format",
         "png",
     ]);
-    assert!(
-        o.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
     let names = names_in(&fig);
     assert_eq!(names.len(), 8, "{names:?}");
     assert!(names.iter().all(|n| n.ends_with(".png")), "{names:?}");
@@ -126,7 +121,7 @@ fn sim_plot_of_a_fault_run_adds_the_mode_and_brake_figures() {
     );
     std::fs::write(&toml, text).unwrap();
     let (fig, csv, replot) = (dir.join("fig"), dir.join("run.csv"), dir.join("replot"));
-    let o = teleop(&[
+    teleop_ok(&[
         "sim",
         "--scenario",
         toml.to_str().unwrap(),
@@ -137,11 +132,6 @@ fn sim_plot_of_a_fault_run_adds_the_mode_and_brake_figures() {
         "--plot",
         fig.to_str().unwrap(),
     ]);
-    assert!(
-        o.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
     let names = names_in(&fig);
     assert_eq!(names.len(), 14, "{names:?}");
     let mode = read_svg(&fig.join("column_mode.svg"));

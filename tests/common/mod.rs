@@ -12,6 +12,17 @@ pub fn teleop(args: &[&str]) -> Output {
         .expect("the teleop binary runs")
 }
 
+/// `teleop args`, which must succeed (its stderr is shown when it does not).
+pub fn teleop_ok(args: &[&str]) -> Output {
+    let o = teleop(args);
+    assert!(
+        o.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
 /// A temporary directory removed when the test ends.
 pub struct Scratch(pub PathBuf);
 
