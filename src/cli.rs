@@ -20,4 +20,15 @@ pub enum Command {
     Plot(crate::plot::PlotArgs),
     /// Overlay the same quantity from several traces on one figure.
     Compare(crate::plot::CompareArgs),
+    /// Run the deployed system: plant, controller and master processes over shared memory.
+    Run(crate::run::RunArgs),
+    /// One process of `teleop run`: the master (started by `teleop run`).
+    #[command(hide = true)]
+    Master(crate::process::master::MasterArgs),
+    /// One process of `teleop run`: the controller (started by `teleop run`).
+    #[command(hide = true)]
+    Controller(crate::process::controller::ControllerArgs),
+    /// One process of `teleop run`: the plant (started by `teleop run`).
+    #[command(hide = true)]
+    Plant(crate::process::plant::PlantArgs),
 }

@@ -8,6 +8,8 @@ pub mod executor;
 pub mod latency;
 pub mod metrics;
 pub mod plot;
+pub mod process;
+pub mod run;
 pub mod scenario;
 pub mod sim;
 pub mod trace;

@@ -10,6 +10,10 @@ fn main() -> ExitCode {
         Some(Command::Latency(args)) => teleop::latency::main(&args),
         Some(Command::Plot(args)) => teleop::plot::main(&args),
         Some(Command::Compare(args)) => teleop::plot::compare_main(&args),
-        None => teleop::sim::main(&teleop::sim::SimArgs::default_run()),
+        Some(Command::Run(args)) => teleop::run::main(&args),
+        Some(Command::Master(args)) => teleop::process::master::main(&args),
+        Some(Command::Controller(args)) => teleop::process::controller::main(&args),
+        Some(Command::Plant(args)) => teleop::process::plant::main(&args),
+        None => teleop::run::main(&teleop::run::RunArgs::default_run()),
     }
 }

@@ -51,6 +51,9 @@ pub struct ExecutorConfig {
     pub cycles: Option<u64>,
     /// Stop when the grid reaches `duration` (that many periods after the first deadline).
     pub duration: Option<Duration>,
+    /// The first deadline, `CLOCK_MONOTONIC` ns, so that several processes share one tick
+    /// grid (`None`: one period after the real-time thread is ready).
+    pub start_ns: Option<i64>,
     /// Upper bound of the histograms; larger samples are clamped and counted (default 1 s,
     /// at least 1 µs).
     pub histogram_max_ns: u64,
@@ -78,6 +81,7 @@ impl ExecutorConfig {
             stack_prefault_bytes: 256 * 1024,
             cycles: None,
             duration: None,
+            start_ns: None,
             histogram_max_ns: 1_000_000_000,
             drain_interval: Duration::from_millis(5),
             print_warnings: true,

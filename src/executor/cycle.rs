@@ -65,6 +65,7 @@ pub(crate) struct CycleLoop<'a, 'q> {
     pub period_ns: i64,
     pub cycle_limit: Option<u64>,
     pub slot_limit: Option<u64>,
+    pub start_ns: Option<i64>,
     pub wakeup: &'a mut CycleHistogram,
     pub compute: &'a mut CycleHistogram,
     pub period: &'a mut CycleHistogram,
@@ -90,7 +91,7 @@ impl CycleLoop<'_, '_> {
     /// Allocates nothing; the only system call is the sleep.
     pub(crate) fn run(mut self, step: &mut dyn FnMut(&CycleInfo) -> CycleControl) -> LoopOutcome {
         let period_ns = self.period_ns;
-        let start_ns = clock::now_ns() + period_ns;
+        let start_ns = self.start_ns.unwrap_or_else(|| clock::now_ns() + period_ns);
         let mut deadline_ns = start_ns;
         let mut slot = 0u64;
         let mut cycles = 0u64;

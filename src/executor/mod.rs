@@ -274,6 +274,7 @@ impl Executor {
                         period_ns,
                         cycle_limit: cfg.cycles,
                         slot_limit,
+                        start_ns: cfg.start_ns,
                         wakeup,
                         compute,
                         period,

@@ -1,0 +1,237 @@
+//! `teleop master`: the operator's side. Cycle `k` at `t0 + k * period` publishes
+//! `MasterCommand(seq = k)` with the master's `q_m, q'_m, q''_m` at `t_k`, receives the
+//! force feedback into the delay emulation (keyed by the tick time each sample
+//! represents) and records the feedback delayed by `T_s(t_k)` in `master.csv`.
+//!
+//! Mode `scripted` (the paper's simulation): `q_m = q_d`, the scenario's trajectory.
+
+use std::fmt::Write as _;
+use std::process::ExitCode;
+
+use plant_sim::MasterTrajectory;
+use serde::Serialize;
+use shm_bridge::{
+    Bridge, DelaySchedule, DelayedLink, ForceFeedback, Impairment, LinkConfig, MasterCommand,
+    Message, Publisher, Subscriber, monotonic_ns,
+};
+
+use super::controller::LinkCountersJson;
+use super::results::AtomicFile;
+use super::{
+    CycleThreadOnly, ExecutorRecord, Failure, Freshness, LINK_CAPACITY, ProcessArgs, Role, Setup,
+    csv_fields, finish, write_json,
+};
+use crate::executor::{CycleControl, Executor, TelemetryQueue};
+use crate::scenario::JOINTS;
+
+/// How the master moves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum MasterMode {
+    /// `q_m = q_d`: the scenario's trajectory, as in the paper's simulation.
+    Scripted,
+}
+
+/// Arguments of `teleop master`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct MasterArgs {
+    #[command(flatten)]
+    pub common: ProcessArgs,
+    /// How the master moves.
+    #[arg(long, value_enum, default_value_t = MasterMode::Scripted)]
+    pub mode: MasterMode,
+}
+
+/// Header of `master.csv`: tick, master position, and the force feedback as the master
+/// receives it, delayed by `T_s(t_k)` (joint space, N m).
+pub const CSV_HEADER: &str = "k,q_m_1,q_m_2,f_fb_1,f_fb_2";
+
+#[derive(Clone, Copy, Debug)]
+struct Row {
+    k: u64,
+    q_m: [f64; JOINTS],
+    f_fb: [f64; JOINTS],
+}
+
+fn write_row(out: &mut AtomicFile, line: &mut String, r: &Row) -> std::io::Result<()> {
+    line.clear();
+    let _ = write!(line, "{}", r.k);
+    csv_fields(line, &r.q_m);
+    csv_fields(line, &r.f_fb);
+    out.write_line(line)
+}
+
+#[derive(Debug, Serialize)]
+struct MasterResults {
+    role: &'static str,
+    mode: &'static str,
+    ticks_planned: u64,
+    ticks_run: u64,
+    feedback_link: LinkCountersJson,
+    csv_rows: u64,
+    executor: ExecutorRecord,
+    failure: Option<String>,
+}
+
+struct Ports {
+    command_tx: Publisher<MasterCommand<JOINTS>>,
+    feedback_rx: Subscriber<ForceFeedback<JOINTS>>,
+    /// Last: dropped after its ports.
+    _bridge: Bridge,
+}
+
+fn open_ports(setup: &Setup) -> Result<Ports, shm_bridge::BridgeError> {
+    let bridge = Bridge::open(&setup.instance, Role::Master.name())?;
+    Ok(Ports {
+        command_tx: bridge.publisher()?,
+        feedback_rx: bridge.subscriber()?,
+        _bridge: bridge,
+    })
+}
+
+/// `teleop master`.
+pub fn main(args: &MasterArgs) -> ExitCode {
+    let _ = crate::executor::shutdown::install();
+    let setup = match Setup::load(Role::Master, &args.common) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    let sc = &setup.scenario;
+    let trajectory = sc.master.clone();
+    let initial = ForceFeedback::from_force(&rt_core::Vector::<JOINTS>::zeros());
+    let link = DelayedLink::<ForceFeedback<JOINTS>, LINK_CAPACITY>::new(
+        initial,
+        LinkConfig {
+            schedule: DelaySchedule::Profile(sc.delay.clone()),
+            impairment: Impairment::NONE,
+            period_ns: setup.period_ns,
+            epoch_ns: setup.t0_ns,
+        },
+    );
+    let mut link = match link {
+        Ok(l) => Box::new(l),
+        Err(e) => {
+            setup.say(format!("delay emulation: {e}"));
+            return ExitCode::from(2);
+        }
+    };
+    let ports = match open_ports(&setup) {
+        Ok(p) => CycleThreadOnly::new(p),
+        Err(e) => {
+            setup.say(e);
+            return ExitCode::from(1);
+        }
+    };
+    let csv_path = setup.out_file("csv");
+    let mut csv = match AtomicFile::create(&csv_path) {
+        Ok(f) => f,
+        Err(e) => {
+            setup.say(format!("cannot create {}: {e}", csv_path.display()));
+            return ExitCode::from(1);
+        }
+    };
+    let mut write_errors = Vec::new();
+    if let Err(e) = csv.write_line(CSV_HEADER) {
+        write_errors.push(format!("{}: {e}", csv_path.display()));
+    }
+    if let Err(f) = setup.check_not_late() {
+        return finish(&setup, Some(&f), &write_errors);
+    }
+
+    let period_ns = setup.period_ns;
+    let dt_s = period_ns as f64 * 1e-9;
+    let t0_ns = setup.t0_ns;
+    let ticks = setup.ticks;
+    let faults = setup.faults;
+    let mut feedback = Freshness::new("force_feedback", "controller", setup.stale_periods);
+    let mut ticks_run = 0u64;
+    let mut failure: Option<Failure> = None;
+    let mut queue: Box<TelemetryQueue<Row, 8192>> = Box::new(TelemetryQueue::new());
+    let mut rows = 0u64;
+    let mut line = String::with_capacity(256);
+    let mut row_error: Option<String> = None;
+
+    let executor = match Executor::new(setup.executor_config(t0_ns, ticks)) {
+        Ok(e) => e,
+        Err(e) => {
+            setup.say(e);
+            return ExitCode::from(2);
+        }
+    };
+    let mut ports = ports;
+    let result = executor.run_with_telemetry(
+        &mut queue,
+        |row: Row| {
+            if row_error.is_none() {
+                match write_row(&mut csv, &mut line, &row) {
+                    Ok(()) => rows += 1,
+                    Err(e) => row_error = Some(e.to_string()),
+                }
+            }
+        },
+        |cycle, tx| {
+            let k = cycle.slot;
+            let p = ports.get();
+            let step = (|| -> Result<(), Failure> {
+                if faults.exits(k) {
+                    return Err(Failure::Injected { tick: k });
+                }
+                let sample = trajectory.sample(k as f64 * dt_s);
+                if !faults.stalls(k) {
+                    let mut cmd = MasterCommand::from_sample(&sample);
+                    cmd.set_stamp(k, monotonic_ns());
+                    p.command_tx.send_as_is(cmd).map_err(Failure::Bridge)?;
+                }
+                while let Some(mut f) = p.feedback_rx.receive().map_err(Failure::Bridge)? {
+                    feedback.saw(f.seq);
+                    let seq = f.seq;
+                    f.set_stamp(seq, t0_ns + seq as i64 * period_ns);
+                    link.arrive(f);
+                }
+                feedback.check(k)?;
+                let delayed = link.output_at(t0_ns + k as i64 * period_ns);
+                let _ = tx.push(Row {
+                    k,
+                    q_m: sample.q.into(),
+                    f_fb: delayed.force,
+                });
+                Ok(())
+            })();
+            ticks_run = k + 1;
+            match step {
+                Ok(()) => CycleControl::Continue,
+                Err(f) => {
+                    failure = Some(f);
+                    CycleControl::Stop
+                }
+            }
+        },
+    );
+    let report = match result {
+        Ok(r) => r,
+        Err(e) => {
+            setup.say(format!("executor: {e}"));
+            return ExitCode::from(e.exit_code());
+        }
+    };
+    drop(ports);
+    if let Some(e) = row_error {
+        write_errors.push(format!("{}: {e}", csv_path.display()));
+    }
+    if let Err(e) = csv.finish() {
+        write_errors.push(format!("{}: {e}", csv_path.display()));
+    }
+    let results = MasterResults {
+        role: Role::Master.name(),
+        mode: "scripted",
+        ticks_planned: ticks,
+        ticks_run,
+        feedback_link: link.counters().into(),
+        csv_rows: rows,
+        executor: ExecutorRecord::of(&report),
+        failure: failure.as_ref().map(ToString::to_string),
+    };
+    if let Err(e) = write_json(&setup.out_file("json"), &results) {
+        write_errors.push(format!("master.json: {e}"));
+    }
+    finish(&setup, failure.as_ref(), &write_errors)
+}

@@ -1,0 +1,569 @@
+//! The three processes of a deployed run (`teleop master`, `teleop controller`,
+//! `teleop plant`) and what they share: their command line ([`ProcessArgs`]), start-up
+//! (scenario, shared-memory instance, tick grid), staleness detection and result files.
+//!
+//! Every process follows one lifecycle (see `docs/architecture.md`):
+//!
+//! 1. parse its arguments and load the scenario (the same file or name in all three);
+//! 2. open its iceoryx2 node and services under `--instance` and allocate everything its
+//!    cycle uses;
+//! 3. run its periodic cycle in the real-time executor on the shared tick grid: tick `k`
+//!    at `--t0-ns + k * period` (the controller a quarter period later);
+//! 4. stop after the scenario's duration, on SIGTERM/SIGINT (exit 0), or when a peer's
+//!    samples go stale or the transport fails (exit 1, with a message naming the cause);
+//! 5. write `ROLE.json` (counters, latency percentiles and histograms) and `ROLE.csv`
+//!    into `--out-dir`, each through a `.tmp` file renamed when complete.
+//!
+//! `teleop run` starts the three and gathers their files; the subcommands are hidden
+//! from the top-level help but each has its own `--help`.
+
+pub mod controller;
+pub mod master;
+pub mod plant;
+pub mod results;
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::str::FromStr;
+use std::time::Duration;
+
+use serde::Serialize;
+use shm_bridge::{BridgeError, Instance};
+
+use crate::executor::{CycleHistogram, ExecutorConfig, ExecutorReport, PercentileSummary};
+use crate::scenario::{self, DelayOverride, JOINTS, Overrides, Scenario};
+
+/// Samples per stream that may be missed in a row before a peer counts as dead or stalled.
+pub const DEFAULT_STALE_PERIODS: u64 = 20;
+
+/// The largest delay line (samples) a process keeps: `max_delay * rate + 5` must fit.
+/// 16384 holds 16 s at 1 kHz, 4 s at 4 kHz.
+pub const LINK_CAPACITY: usize = 16_384;
+
+/// The arguments every process takes. `teleop run` passes the same values to all three.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ProcessArgs {
+    /// The run's shared-memory namespace (iceoryx2 services and files); A-Z a-z 0-9 '-'.
+    #[arg(long, value_name = "NAME")]
+    pub instance: String,
+    /// Built-in scenario name or scenario TOML file (the same in all three processes).
+    #[arg(long, value_name = "NAME|FILE.toml", default_value = crate::sim::DEFAULT_SCENARIO)]
+    pub scenario: String,
+    /// CLOCK_MONOTONIC time of tick 0, ns: tick k is at t0 + k * period.
+    #[arg(long, value_name = "NS", allow_hyphen_values = true)]
+    pub t0_ns: i64,
+    /// Duration, s [default: the scenario's run.duration_s].
+    #[arg(long, value_name = "S")]
+    pub duration: Option<f64>,
+    /// Rate, Hz [default: the scenario's run.rate_hz]; must be a whole number of Hz.
+    #[arg(long, value_name = "R")]
+    pub rate_hz: Option<f64>,
+    /// One-way delay override: `const:SECONDS` or `paper-piecewise`.
+    #[arg(long, value_name = "const:SECONDS|paper-piecewise")]
+    pub delay: Option<DelayOverride>,
+    /// Directory for ROLE.json and ROLE.csv.
+    #[arg(long, value_name = "DIR")]
+    pub out_dir: PathBuf,
+    /// SCHED_FIFO priority of the cycle thread, 1..=99; 0 runs it as a normal thread
+    /// [default: plant 70, controller 80, master 60].
+    #[arg(long, value_name = "P")]
+    pub priority: Option<u8>,
+    /// Missed samples in a row after which a peer counts as dead or stalled.
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_STALE_PERIODS)]
+    pub stale_periods: u64,
+    /// Test hook: `exit@SECONDS` (exit 1 at that tick) or `stall@SECONDS` (stop publishing).
+    #[arg(long, value_name = "exit@S|stall@S", hide = true)]
+    pub fault: Option<Fault>,
+}
+
+impl ProcessArgs {
+    /// The scenario overrides these arguments ask for.
+    pub fn overrides(&self) -> Overrides {
+        Overrides {
+            rate_hz: self.rate_hz,
+            duration_s: self.duration,
+            delay: self.delay,
+        }
+    }
+}
+
+/// The three processes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Role {
+    /// `teleop master`.
+    Master,
+    /// `teleop controller`.
+    Controller,
+    /// `teleop plant`.
+    Plant,
+}
+
+impl Role {
+    /// `"master"`, `"controller"` or `"plant"`: the subcommand, node and file name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Master => "master",
+            Self::Controller => "controller",
+            Self::Plant => "plant",
+        }
+    }
+
+    /// The SCHED_FIFO priority used when `--priority` is not given: the controller above
+    /// the plant above the master, all below the kernel's threaded IRQs (50) + margin.
+    fn default_priority(self) -> u8 {
+        match self {
+            Self::Master => 60,
+            Self::Controller => 80,
+            Self::Plant => 70,
+        }
+    }
+}
+
+/// A fault injected for tests of the supervision (`--fault`, hidden).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Fault {
+    /// Exit with status 1 at this simulated time, s.
+    ExitAt(f64),
+    /// Stop publishing (but keep running) from this simulated time, s.
+    StallAt(f64),
+}
+
+impl FromStr for Fault {
+    type Err = String;
+
+    /// ```
+    /// use teleop::process::Fault;
+    /// assert_eq!("exit@0.5".parse(), Ok(Fault::ExitAt(0.5)));
+    /// assert_eq!("stall@1".parse(), Ok(Fault::StallAt(1.0)));
+    /// assert!("crash".parse::<Fault>().is_err());
+    /// ```
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let bad = || format!("`{s}`: expected exit@SECONDS or stall@SECONDS");
+        let (kind, at) = s.split_once('@').ok_or_else(bad)?;
+        let at: f64 = at.parse().map_err(|_| bad())?;
+        if !(at.is_finite() && at >= 0.0) {
+            return Err(bad());
+        }
+        match kind {
+            "exit" => Ok(Self::ExitAt(at)),
+            "stall" => Ok(Self::StallAt(at)),
+            _ => Err(bad()),
+        }
+    }
+}
+
+impl Fault {
+    /// The fault as the first tick it applies to, at `period_ns`.
+    fn tick(self, period_ns: i64) -> (bool, u64) {
+        let (exit, at) = match self {
+            Self::ExitAt(at) => (true, at),
+            Self::StallAt(at) => (false, at),
+        };
+        (exit, (at * 1e9 / period_ns as f64).round() as u64)
+    }
+}
+
+/// What the cycle of a process does about an injected fault at tick `k`.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct FaultPlan {
+    exit_at: Option<u64>,
+    stall_at: Option<u64>,
+}
+
+impl FaultPlan {
+    fn new(fault: Option<Fault>, period_ns: i64) -> Self {
+        match fault.map(|f| f.tick(period_ns)) {
+            Some((true, k)) => Self {
+                exit_at: Some(k),
+                stall_at: None,
+            },
+            Some((false, k)) => Self {
+                exit_at: None,
+                stall_at: Some(k),
+            },
+            None => Self::default(),
+        }
+    }
+
+    /// Whether the process must fail at tick `k`.
+    pub(crate) fn exits(&self, k: u64) -> bool {
+        self.exit_at.is_some_and(|at| k >= at)
+    }
+
+    /// Whether the process must stop publishing at tick `k`.
+    pub(crate) fn stalls(&self, k: u64) -> bool {
+        self.stall_at.is_some_and(|at| k >= at)
+    }
+}
+
+/// Why a process stopped with exit status 1. Built on the cycle thread without
+/// allocating (except [`Failure::Bridge`], whose error already carries its text).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Failure {
+    /// A peer's stream brought nothing new for too long.
+    Stale {
+        /// The stream, e.g. `"slave_state"`.
+        stream: &'static str,
+        /// Who publishes it.
+        peer: &'static str,
+        /// The newest sequence number received, if any.
+        newest_seq: Option<u64>,
+        /// The tick at which staleness was declared.
+        tick: u64,
+        /// The limit, periods.
+        limit: u64,
+    },
+    /// A send or receive failed.
+    Bridge(BridgeError),
+    /// The simulated arm diverged.
+    Plant(plant_sim::PlantError),
+    /// `--fault exit@S`.
+    Injected {
+        /// The tick.
+        tick: u64,
+    },
+    /// The process was not ready before tick 0.
+    LateStart {
+        /// How late, ns.
+        late_ns: i64,
+    },
+}
+
+impl fmt::Display for Failure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Stale {
+                stream,
+                peer,
+                newest_seq,
+                tick,
+                limit,
+            } => {
+                write!(f, "{stream} stale at tick {tick}: ")?;
+                match newest_seq {
+                    Some(seq) => write!(f, "newest sample is seq {seq}")?,
+                    None => write!(f, "no sample received at all")?,
+                }
+                write!(
+                    f,
+                    ", more than {limit} periods old; the {peer} process is dead or stalled"
+                )
+            }
+            Self::Bridge(e) => write!(f, "shared-memory transport: {e}"),
+            Self::Plant(e) => write!(f, "plant: {e}"),
+            Self::Injected { tick } => write!(f, "injected fault (--fault exit) at tick {tick}"),
+            Self::LateStart { late_ns } => write!(
+                f,
+                "ready {:.1} ms after tick 0; start-up took longer than teleop run's \
+                 start-up margin (--startup-margin)",
+                *late_ns as f64 / 1e6
+            ),
+        }
+    }
+}
+
+/// Staleness of one input stream: the newest sequence number seen, checked against the
+/// tick the consumer is at.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Freshness {
+    stream: &'static str,
+    peer: &'static str,
+    newest: Option<u64>,
+    limit: u64,
+    /// The first tick whose sample the stream is expected to carry.
+    expected_from: u64,
+}
+
+impl Freshness {
+    pub(crate) fn new(stream: &'static str, peer: &'static str, limit: u64) -> Self {
+        Self {
+            stream,
+            peer,
+            newest: None,
+            limit,
+            expected_from: 0,
+        }
+    }
+
+    pub(crate) fn saw(&mut self, seq: u64) {
+        self.newest = Some(self.newest.map_or(seq, |n| n.max(seq)));
+    }
+
+    /// `Err` when, at tick `k`, the newest sample is more than `limit` ticks old.
+    pub(crate) fn check(&self, k: u64) -> Result<(), Failure> {
+        let reference = self.newest.unwrap_or(self.expected_from);
+        if k > reference + self.limit {
+            Err(Failure::Stale {
+                stream: self.stream,
+                peer: self.peer,
+                newest_seq: self.newest,
+                tick: k,
+                limit: self.limit,
+            })
+        } else {
+            Ok(())
+        }
+    }
+}
+
+/// What a process works from, prepared before its cycle starts.
+pub(crate) struct Setup {
+    pub role: Role,
+    pub scenario: Scenario,
+    pub instance: Instance,
+    pub t0_ns: i64,
+    pub period_ns: i64,
+    pub ticks: u64,
+    pub out_dir: PathBuf,
+    pub stale_periods: u64,
+    pub faults: FaultPlan,
+    priority: Option<u8>,
+}
+
+impl Setup {
+    /// Loads the scenario and checks the arguments; prints the reason and returns exit
+    /// code 2 when they are unusable.
+    pub(crate) fn load(role: Role, args: &ProcessArgs) -> Result<Self, ExitCode> {
+        let fail = |msg: String| {
+            eprintln!("teleop {}: {msg}", role.name());
+            ExitCode::from(2)
+        };
+        let scenario =
+            scenario::load(&args.scenario, &args.overrides()).map_err(|e| fail(e.to_string()))?;
+        let instance = Instance::new(&args.instance).map_err(|e| fail(e.to_string()))?;
+        let period_ns = scenario.run.period_ns;
+        check_rate(&scenario).map_err(fail)?;
+        if args.stale_periods == 0 {
+            return Err(fail("--stale-periods 0: allowed is 1 or more".into()));
+        }
+        if let Some(p) = args.priority
+            && p > 99
+        {
+            return Err(fail(format!(
+                "--priority {p}: allowed is 1..=99, or 0 for a normal thread"
+            )));
+        }
+        std::fs::create_dir_all(&args.out_dir).map_err(|e| {
+            fail(format!(
+                "cannot create --out-dir {}: {e}",
+                args.out_dir.display()
+            ))
+        })?;
+        Ok(Self {
+            role,
+            ticks: scenario.run.ticks,
+            scenario,
+            instance,
+            t0_ns: args.t0_ns,
+            period_ns,
+            out_dir: args.out_dir.clone(),
+            stale_periods: args.stale_periods,
+            faults: FaultPlan::new(args.fault, period_ns),
+            priority: match args.priority {
+                Some(0) => None,
+                Some(p) => Some(p),
+                None => Some(role.default_priority()),
+            },
+        })
+    }
+
+    /// The executor configuration of this process: its rate, its priority, the first
+    /// deadline `start_ns`, and `slots` periods from there.
+    pub(crate) fn executor_config(&self, start_ns: i64, slots: u64) -> ExecutorConfig {
+        let rate_hz = (1e9 / self.period_ns as f64).round() as u32;
+        ExecutorConfig {
+            priority: self.priority,
+            start_ns: Some(start_ns),
+            duration: Some(Duration::from_nanos(slots * self.period_ns as u64)),
+            // 10 s bounds cover a stalled peer or a start-up hiccup without clamping.
+            histogram_max_ns: 10_000_000_000,
+            ..ExecutorConfig::new(rate_hz)
+        }
+    }
+
+    /// `OUT_DIR/ROLE.EXT`.
+    pub(crate) fn out_file(&self, ext: &str) -> PathBuf {
+        self.out_dir.join(format!("{}.{ext}", self.role.name()))
+    }
+
+    /// Prints `msg` prefixed with the process name.
+    pub(crate) fn say(&self, msg: impl fmt::Display) {
+        eprintln!("teleop {}: {msg}", self.role.name());
+    }
+
+    /// `Err` if tick 0 has already passed (the start-up margin was too short).
+    pub(crate) fn check_not_late(&self) -> Result<(), Failure> {
+        let late_ns = crate::executor::clock::now_ns() - self.t0_ns;
+        if late_ns > 0 {
+            Err(Failure::LateStart { late_ns })
+        } else {
+            Ok(())
+        }
+    }
+}
+
+/// The executor's period must equal the scenario's, so the rate must be a whole number
+/// of Hz within the executor's range.
+pub(crate) fn check_rate(scenario: &Scenario) -> Result<(), String> {
+    let rate = scenario.run.rate_hz;
+    let whole = rate.round();
+    if (rate - whole).abs() > 1e-9
+        || !(1.0..=f64::from(crate::executor::MAX_RATE_HZ)).contains(&whole)
+    {
+        return Err(format!(
+            "run.rate_hz = {rate}: teleop run needs a whole number of Hz in 1..={} \
+             (the real-time executor's period is 1e9 / rate ns)",
+            crate::executor::MAX_RATE_HZ
+        ));
+    }
+    let period = ExecutorConfig::new(whole as u32).period_ns();
+    if period != scenario.run.period_ns {
+        return Err(format!(
+            "run.rate_hz = {rate}: the executor's period {period} ns differs from the \
+             scenario's {} ns",
+            scenario.run.period_ns
+        ));
+    }
+    let required = rt_core::DelayLine::<(), 1>::required_capacity(
+        scenario.delay.max_delay_ns(),
+        scenario.run.period_ns,
+    );
+    if required > LINK_CAPACITY {
+        return Err(format!(
+            "delay {} at {rate} Hz needs a delay line of {required} samples; teleop run holds \
+             at most {LINK_CAPACITY} (use a shorter delay or a lower rate, or teleop sim)",
+            scenario.delay_label
+        ));
+    }
+    Ok(())
+}
+
+/// Percentiles (µs) and the full histogram (`.hgrm` text, µs) of one latency.
+#[derive(Clone, Debug, Serialize)]
+pub struct LatencyRecord {
+    /// min / p50 / p99 / p99.9 / p99.99 / max, µs.
+    pub us: PercentileSummary,
+    /// Samples.
+    pub count: u64,
+    /// Samples above the histogram's bound (recorded at the bound).
+    pub clamped: u64,
+    /// The HdrHistogram percentile distribution (`.hgrm`, values in µs).
+    pub hgrm: String,
+}
+
+impl LatencyRecord {
+    /// The record of `h`.
+    pub fn of(h: &CycleHistogram) -> Self {
+        let mut text = Vec::new();
+        // Writing to a Vec cannot fail.
+        let _ = h.write_hgrm(&mut text);
+        Self {
+            us: h.summary_us(),
+            count: h.len(),
+            clamped: h.clamped_high() + h.clamped_low(),
+            hgrm: String::from_utf8_lossy(&text).into_owned(),
+        }
+    }
+}
+
+/// The executor's side of a process's results.
+#[derive(Clone, Debug, Serialize)]
+pub struct ExecutorRecord {
+    /// What the real-time setup was granted.
+    pub rt: String,
+    /// Cycles executed.
+    pub cycles: u64,
+    /// Cycles that ended after the next deadline.
+    pub overruns: u64,
+    /// Periods skipped after overruns: missed deadlines.
+    pub deadline_misses: u64,
+    /// Telemetry rows dropped because the queue was full.
+    pub telemetry_lost: u64,
+    /// Why the loop ended.
+    pub stop: String,
+    /// Wake-up lateness.
+    pub wakeup: LatencyRecord,
+    /// Step compute time.
+    pub compute: LatencyRecord,
+}
+
+impl ExecutorRecord {
+    /// The record of `report`.
+    pub fn of(report: &ExecutorReport) -> Self {
+        Self {
+            rt: report.rt.describe(),
+            cycles: report.cycles,
+            overruns: report.overruns,
+            deadline_misses: report.skipped_periods,
+            telemetry_lost: report.telemetry_lost,
+            stop: format!("{:?}", report.stop),
+            wakeup: LatencyRecord::of(&report.wakeup),
+            compute: LatencyRecord::of(&report.compute),
+        }
+    }
+}
+
+/// Writes `value` as pretty JSON to `path` atomically.
+pub(crate) fn write_json(path: &Path, value: &impl Serialize) -> std::io::Result<()> {
+    let text = serde_json::to_string_pretty(value).map_err(std::io::Error::other)?;
+    results::write_atomic(path, format!("{text}\n").as_bytes())
+}
+
+/// Joins numbers with commas in shortest round-trip form.
+pub(crate) fn csv_fields(out: &mut String, values: &[f64]) {
+    use std::fmt::Write as _;
+    for v in values {
+        let _ = write!(out, ",{v}");
+    }
+}
+
+/// The number of joints every process is built for.
+pub const PROCESS_JOINTS: usize = JOINTS;
+
+/// Moves a group of iceoryx2 objects (a node and its ports) onto the executor's cycle
+/// thread.
+///
+/// iceoryx2's `ipc::Service` objects share their state through `Rc`, so they are not
+/// `Send`: two threads must never touch clones of the same `Rc` at the same time. This
+/// wrapper holds *all* iceoryx2 objects of the process (nothing else keeps a clone), is
+/// created on the main thread before the cycle thread exists, used only by the cycle
+/// thread while it runs, and dropped after that thread was joined (the executor joins
+/// it before `run` returns). Exactly one thread touches the reference counts at any
+/// time, with the spawn and the join ordering the accesses, which is what `Rc` needs.
+pub(crate) struct CycleThreadOnly<T>(T);
+
+impl<T> CycleThreadOnly<T> {
+    pub(crate) fn new(value: T) -> Self {
+        Self(value)
+    }
+
+    /// The value. A method, not field access, so that closures capture the whole
+    /// wrapper (edition 2021+ closures capture disjoint fields).
+    pub(crate) fn get(&mut self) -> &mut T {
+        &mut self.0
+    }
+}
+
+// SAFETY: see the type's documentation: the value is moved, never shared, and the
+// thread hand-overs are ordered by spawn and join.
+unsafe impl<T> Send for CycleThreadOnly<T> {}
+
+/// The outcome of a process: exit code 0, or 1 with the failure printed.
+pub(crate) fn finish(
+    setup: &Setup,
+    failure: Option<&Failure>,
+    write_errors: &[String],
+) -> ExitCode {
+    for e in write_errors {
+        setup.say(format!("writing results: {e}"));
+    }
+    match failure {
+        Some(f) => {
+            setup.say(format!("FAILED: {f}"));
+            ExitCode::from(1)
+        }
+        None if !write_errors.is_empty() => ExitCode::from(1),
+        None => ExitCode::SUCCESS,
+    }
+}

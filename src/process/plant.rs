@@ -1,0 +1,347 @@
+//! `teleop plant`: the true arm, integrated in real time, with the torque held between
+//! commands (zero-order hold).
+//!
+//! Cycle `k` runs at `t0 + k * period` and mirrors `teleop sim`, one period behind wall
+//! time in simulated time:
+//!
+//! 1. take the newest `TorqueCommand`; if it answers state seq `k - 1` it is
+//!    `tau_{k-1}`, otherwise the newest one held is applied and the tick counts as a
+//!    **late torque**;
+//! 2. integrate the arm from `t_{k-1}` to `t_k` with it (RK4 sub-steps, the scenario's
+//!    disturbance inside the sub-steps), and record tick `k - 1`: the state at `t_{k-1}`,
+//!    the torque applied and the lumped disturbance `d` (as `teleop sim` does);
+//! 3. publish `SlaveState(seq = k)`;
+//! 4. poll (10 µs sleeps) until `t0 + k * period + 0.9 * period` for the torque answering
+//!    seq `k`, and record the **end-to-end latency** = its arrival − the state's send
+//!    time, with the resolution of the poll step.
+//!
+//! So `tau_k`, computed from the state at `t_k`, acts on `[t_k, t_{k+1}]`, exactly the
+//! simulator's semantics. The plant runs `ticks + 1` cycles: the last one only
+//! integrates the final tick.
+//!
+//! When no torque answering a recent state has arrived for `--stale-periods` periods,
+//! the controller is dead or stalled: the plant engages its brake (the arm is held where
+//! it is and no torque is applied) and exits 1.
+
+use std::fmt::Write as _;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use plant_sim::{Plant, lumped_disturbance};
+use rt_core::{JointState, Vector};
+use serde::Serialize;
+use shm_bridge::{Bridge, Message, Publisher, SlaveState, Subscriber, TorqueCommand, monotonic_ns};
+
+use super::results::AtomicFile;
+use super::{
+    CycleThreadOnly, ExecutorRecord, Failure, Freshness, LatencyRecord, ProcessArgs, Role, Setup,
+    csv_fields, finish, write_json,
+};
+use crate::executor::{CycleControl, CycleHistogram, Executor, TelemetryQueue};
+use crate::scenario::JOINTS;
+
+/// How long the plant sleeps between polls for the torque: the end-to-end latency's
+/// resolution.
+pub const POLL_STEP: Duration = Duration::from_micros(10);
+
+/// Arguments of `teleop plant`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct PlantArgs {
+    #[command(flatten)]
+    pub common: ProcessArgs,
+}
+
+/// Header of `plant.csv`: tick, state at `t_k`, torque applied on `[t_k, t_{k+1}]`,
+/// lumped disturbance at `t_k`, whether that torque answered state `k`, the contact
+/// force `F_e` and the force sensor's reading (joint space, N m).
+pub const CSV_HEADER: &str = "k,q_s_1,q_s_2,qd_s_1,qd_s_2,tau_1,tau_2,d_1,d_2,on_time,\
+                              f_e_1,f_e_2,f_meas_1,f_meas_2";
+
+#[derive(Clone, Copy, Debug)]
+struct Row {
+    k: u64,
+    state: JointState<JOINTS>,
+    tau: Vector<JOINTS>,
+    d: Vector<JOINTS>,
+    on_time: bool,
+    f_e: Vector<JOINTS>,
+    f_meas: Vector<JOINTS>,
+}
+
+fn write_row(out: &mut AtomicFile, line: &mut String, r: &Row) -> std::io::Result<()> {
+    line.clear();
+    let _ = write!(line, "{}", r.k);
+    csv_fields(line, r.state.q.as_slice());
+    csv_fields(line, r.state.qd.as_slice());
+    csv_fields(line, r.tau.as_slice());
+    csv_fields(line, r.d.as_slice());
+    let _ = write!(line, ",{}", u8::from(r.on_time));
+    csv_fields(line, r.f_e.as_slice());
+    csv_fields(line, r.f_meas.as_slice());
+    out.write_line(line)
+}
+
+#[derive(Debug, Serialize)]
+struct PlantResults {
+    role: &'static str,
+    ticks_planned: u64,
+    /// Ticks integrated.
+    ticks_integrated: u64,
+    /// Ticks whose torque did not answer the tick's own state (ZOH of an older one).
+    late_torques: u64,
+    /// Torques that answered a state but arrived after the poll window.
+    torques_after_window: u64,
+    /// Whether (and at which tick) the brake was engaged.
+    brake_engaged_at_tick: Option<u64>,
+    csv_rows: u64,
+    end_to_end: LatencyRecord,
+    /// The poll step, µs: the resolution of `end_to_end`.
+    end_to_end_resolution_us: f64,
+    executor: ExecutorRecord,
+    failure: Option<String>,
+}
+
+/// The torques received so far, and the one being waited for.
+struct Inbox {
+    torques: Freshness,
+    newest: Option<TorqueCommand<JOINTS>>,
+    /// The state (seq, send time) whose torque is awaited.
+    awaited: Option<(u64, i64)>,
+    end_to_end: CycleHistogram,
+}
+
+impl Inbox {
+    /// Takes every pending torque, keeps the newest and times the awaited one; `true` if
+    /// the awaited one came.
+    fn receive(&mut self, rx: &Subscriber<TorqueCommand<JOINTS>>) -> Result<bool, Failure> {
+        let mut answered = false;
+        while let Some(t) = rx.receive().map_err(Failure::Bridge)? {
+            self.torques.saw(t.answers_seq);
+            if let Some((seq, sent_ns)) = self.awaited
+                && t.answers_seq == seq
+            {
+                self.end_to_end.record(monotonic_ns() - sent_ns);
+                self.awaited = None;
+                answered = true;
+            }
+            if self.newest.is_none_or(|n| t.answers_seq > n.answers_seq) {
+                self.newest = Some(t);
+            }
+        }
+        Ok(answered)
+    }
+}
+
+struct Ports {
+    state_tx: Publisher<SlaveState<JOINTS>>,
+    torque_rx: Subscriber<TorqueCommand<JOINTS>>,
+    /// Last: dropped after its ports.
+    _bridge: Bridge,
+}
+
+fn open_ports(setup: &Setup) -> Result<Ports, shm_bridge::BridgeError> {
+    let bridge = Bridge::open(&setup.instance, Role::Plant.name())?;
+    Ok(Ports {
+        state_tx: bridge.publisher()?,
+        torque_rx: bridge.subscriber()?,
+        _bridge: bridge,
+    })
+}
+
+/// `teleop plant`.
+pub fn main(args: &PlantArgs) -> ExitCode {
+    let _ = crate::executor::shutdown::install();
+    let setup = match Setup::load(Role::Plant, &args.common) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    let sc = &setup.scenario;
+    let mut plant = match Plant::new(
+        sc.arm_true,
+        sc.disturbance.clone(),
+        sc.initial,
+        sc.run.rk4_substeps,
+    ) {
+        Ok(p) => p,
+        Err(e) => {
+            setup.say(format!("plant: {e}"));
+            return ExitCode::from(2);
+        }
+    };
+    let nominal = sc.arm_nominal;
+    let end_to_end = match CycleHistogram::new(10_000_000_000) {
+        Ok(h) => h,
+        Err(e) => {
+            setup.say(e);
+            return ExitCode::from(2);
+        }
+    };
+    let ports = match open_ports(&setup) {
+        Ok(p) => CycleThreadOnly::new(p),
+        Err(e) => {
+            setup.say(e);
+            return ExitCode::from(1);
+        }
+    };
+    let csv_path = setup.out_file("csv");
+    let mut csv = match AtomicFile::create(&csv_path) {
+        Ok(f) => f,
+        Err(e) => {
+            setup.say(format!("cannot create {}: {e}", csv_path.display()));
+            return ExitCode::from(1);
+        }
+    };
+    let mut write_errors = Vec::new();
+    if let Err(e) = csv.write_line(CSV_HEADER) {
+        write_errors.push(format!("{}: {e}", csv_path.display()));
+    }
+    if let Err(f) = setup.check_not_late() {
+        return finish(&setup, Some(&f), &write_errors);
+    }
+
+    let period_ns = setup.period_ns;
+    let dt_s = period_ns as f64 * 1e-9;
+    let t0_ns = setup.t0_ns;
+    let ticks = setup.ticks;
+    let window_ns = period_ns * 9 / 10;
+    let faults = setup.faults;
+    let mut inbox = Inbox {
+        torques: Freshness::new("torque_cmd", "controller", setup.stale_periods),
+        newest: None,
+        awaited: None,
+        end_to_end,
+    };
+    let mut integrated = 0u64; // the tick the plant's state belongs to
+    let mut late_torques = 0u64;
+    let mut after_window = 0u64;
+    let mut brake_at: Option<u64> = None;
+    let mut failure: Option<Failure> = None;
+    let mut queue: Box<TelemetryQueue<Row, 8192>> = Box::new(TelemetryQueue::new());
+    let mut rows = 0u64;
+    let mut line = String::with_capacity(512);
+    let mut row_error: Option<String> = None;
+    let zero = Vector::<JOINTS>::zeros();
+
+    let executor = match Executor::new(setup.executor_config(t0_ns, ticks + 1)) {
+        Ok(e) => e,
+        Err(e) => {
+            setup.say(e);
+            return ExitCode::from(2);
+        }
+    };
+    let mut ports = ports;
+    let result = executor.run_with_telemetry(
+        &mut queue,
+        |row: Row| {
+            if row_error.is_none() {
+                match write_row(&mut csv, &mut line, &row) {
+                    Ok(()) => rows += 1,
+                    Err(e) => row_error = Some(e.to_string()),
+                }
+            }
+        },
+        |cycle, tx| {
+            let k = cycle.slot;
+            let p = ports.get();
+            let step = (|| -> Result<(), Failure> {
+                if faults.exits(k) {
+                    return Err(Failure::Injected { tick: k });
+                }
+                if inbox.receive(&p.torque_rx)? {
+                    after_window += 1;
+                }
+                // A state whose torque never came is no longer awaited.
+                inbox.awaited = None;
+                while integrated < k.min(ticks) {
+                    let s = integrated;
+                    let (tau, on_time) = match inbox.newest {
+                        Some(t) => (t.tau(), t.answers_seq == s),
+                        None => (zero, false),
+                    };
+                    if !on_time {
+                        late_torques += 1;
+                    }
+                    let before = *plant.state();
+                    let qdd = plant
+                        .advance(s as f64 * dt_s, &tau, dt_s)
+                        .map_err(Failure::Plant)?;
+                    let d = lumped_disturbance(&nominal, &before, &qdd, &tau);
+                    let _ = tx.push(Row {
+                        k: s,
+                        state: before,
+                        tau,
+                        d,
+                        on_time,
+                        f_e: zero,
+                        f_meas: zero,
+                    });
+                    integrated += 1;
+                }
+                if k >= ticks {
+                    return Ok(());
+                }
+                if let Err(stale) = inbox.torques.check(k) {
+                    // The controller is gone: hold the arm, apply nothing, stop.
+                    brake_at = Some(k);
+                    return Err(stale);
+                }
+                if faults.stalls(k) {
+                    return Ok(());
+                }
+                let mut state = SlaveState::from_state(plant.state(), &zero);
+                let sent_ns = monotonic_ns();
+                state.set_stamp(k, sent_ns);
+                p.state_tx.send_as_is(state).map_err(Failure::Bridge)?;
+                inbox.awaited = Some((k, sent_ns));
+                let window_end = t0_ns + k as i64 * period_ns + window_ns;
+                while !inbox.receive(&p.torque_rx)? && monotonic_ns() < window_end {
+                    std::thread::sleep(POLL_STEP);
+                }
+                Ok(())
+            })();
+            match step {
+                Ok(()) => CycleControl::Continue,
+                Err(f) => {
+                    failure = Some(f);
+                    CycleControl::Stop
+                }
+            }
+        },
+    );
+    let report = match result {
+        Ok(r) => r,
+        Err(e) => {
+            setup.say(format!("executor: {e}"));
+            return ExitCode::from(e.exit_code());
+        }
+    };
+    drop(ports);
+    if let Some(k) = brake_at {
+        setup.say(format!(
+            "brake engaged at tick {k}: no fresh torque command, arm held"
+        ));
+    }
+    if let Some(e) = row_error {
+        write_errors.push(format!("{}: {e}", csv_path.display()));
+    }
+    if let Err(e) = csv.finish() {
+        write_errors.push(format!("{}: {e}", csv_path.display()));
+    }
+    let results = PlantResults {
+        role: Role::Plant.name(),
+        ticks_planned: ticks,
+        ticks_integrated: integrated,
+        late_torques,
+        torques_after_window: after_window,
+        brake_engaged_at_tick: brake_at,
+        csv_rows: rows,
+        end_to_end: LatencyRecord::of(&inbox.end_to_end),
+        end_to_end_resolution_us: POLL_STEP.as_secs_f64() * 1e6,
+        executor: ExecutorRecord::of(&report),
+        failure: failure.as_ref().map(ToString::to_string),
+    };
+    if let Err(e) = write_json(&setup.out_file("json"), &results) {
+        write_errors.push(format!("plant.json: {e}"));
+    }
+    finish(&setup, failure.as_ref(), &write_errors)
+}

@@ -1,0 +1,88 @@
+//! Result files that are either complete or absent: written to `NAME.tmp`, flushed,
+//! `fsync`ed, then renamed to `NAME` (and the directory `fsync`ed), so a process killed
+//! mid-write leaves only a `.tmp` and the orchestrator never reads half a file.
+//!
+//! ```
+//! use teleop::process::results::{AtomicFile, write_atomic};
+//! let dir = std::env::temp_dir().join(format!("results-doc-{}", std::process::id()));
+//! std::fs::create_dir_all(&dir).expect("temp dir");
+//! write_atomic(&dir.join("a.json"), b"{}\n").expect("write");
+//! let mut csv = AtomicFile::create(&dir.join("b.csv")).expect("create");
+//! csv.write_line("k,x").expect("write");
+//! assert!(!dir.join("b.csv").exists()); // only b.csv.tmp so far
+//! csv.finish().expect("rename");
+//! assert_eq!(std::fs::read_to_string(dir.join("b.csv")).expect("read"), "k,x\n");
+//! std::fs::remove_dir_all(&dir).expect("cleanup");
+//! ```
+use std::fs::File;
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// `path` with `.tmp` appended to its file name.
+pub fn tmp_path(path: &Path) -> PathBuf {
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(".tmp");
+    path.with_file_name(name)
+}
+
+/// Writes `bytes` to `path` atomically (tmp, fsync, rename, fsync of the directory).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
+    let mut f = AtomicFile::create(path)?;
+    f.write_all(bytes)?;
+    f.finish().map(|_| ())
+}
+
+/// A file being written under `NAME.tmp`; [`AtomicFile::finish`] publishes it as `NAME`.
+#[derive(Debug)]
+pub struct AtomicFile {
+    out: BufWriter<File>,
+    tmp: PathBuf,
+    path: PathBuf,
+}
+
+impl AtomicFile {
+    /// Creates (truncates) `path.tmp`.
+    pub fn create(path: &Path) -> io::Result<Self> {
+        let tmp = tmp_path(path);
+        let file = File::create(&tmp)?;
+        Ok(Self {
+            out: BufWriter::with_capacity(1 << 16, file),
+            tmp,
+            path: path.to_path_buf(),
+        })
+    }
+
+    /// Writes `line` and a newline.
+    pub fn write_line(&mut self, line: &str) -> io::Result<()> {
+        self.out.write_all(line.as_bytes())?;
+        self.out.write_all(b"\n")
+    }
+
+    /// Flushes, `fsync`s and renames to the final name; returns it.
+    pub fn finish(self) -> io::Result<PathBuf> {
+        let file = self.out.into_inner().map_err(|e| e.into_error())?;
+        file.sync_all()?;
+        drop(file);
+        std::fs::rename(&self.tmp, &self.path)?;
+        if let Some(dir) = self.path.parent()
+            && let Ok(d) = File::open(if dir.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                dir
+            })
+        {
+            // Best effort: the rename is durable once the directory is synced.
+            let _ = d.sync_all();
+        }
+        Ok(self.path)
+    }
+}
+
+impl Write for AtomicFile {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        self.out.write(buf)
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        self.out.flush()
+    }
+}

@@ -1,0 +1,239 @@
+//! Joining the processes' result files into one run: the standard trace, the
+//! `teleop sim` metrics (computed by the same code, [`crate::sim::summarize`]) and the
+//! latency and loss figures.
+//!
+//! `controller.csv` and `plant.csv` are joined on the tick index `k`: the trace row of
+//! tick `k` takes `q_s` (the true state at `t_k`), the torque applied on
+//! `[t_k, t_{k+1}]` and the lumped disturbance `d` from the plant, and `q_ref` and
+//! `d_hat` from the controller; `e = q_s - q_ref`. When every torque arrived in time
+//! (and no state was stale) these are exactly the values `teleop sim` computes.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use serde_json::{Value, json};
+
+use crate::scenario::{JOINTS, Scenario};
+use crate::sim::{self, Record, Run, SimError, Summary};
+use crate::trace::TraceWriter;
+
+/// A CSV file as columns by name.
+struct Table {
+    columns: HashMap<String, usize>,
+    rows: Vec<Vec<f64>>,
+}
+
+impl Table {
+    fn read(path: &Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let mut lines = text.lines();
+        let header = lines
+            .next()
+            .ok_or_else(|| format!("{} is empty", path.display()))?;
+        let columns = header
+            .split(',')
+            .enumerate()
+            .map(|(i, c)| (c.to_string(), i))
+            .collect();
+        let mut rows = Vec::new();
+        for (n, line) in lines.enumerate() {
+            let row = line
+                .split(',')
+                .map(|f| {
+                    if f.is_empty() {
+                        Ok(f64::NAN)
+                    } else {
+                        f.parse::<f64>()
+                    }
+                })
+                .collect::<Result<Vec<f64>, _>>()
+                .map_err(|e| format!("{} line {}: {e}", path.display(), n + 2))?;
+            rows.push(row);
+        }
+        Ok(Self { columns, rows })
+    }
+
+    fn col(&self, name: &str) -> Result<usize, String> {
+        self.columns
+            .get(name)
+            .copied()
+            .ok_or_else(|| format!("column {name} missing"))
+    }
+
+    fn cols<const M: usize>(&self, prefix: &str) -> Result<[usize; M], String> {
+        let mut out = [0; M];
+        for (j, c) in out.iter_mut().enumerate() {
+            *c = self.col(&format!("{prefix}_{}", j + 1))?;
+        }
+        Ok(out)
+    }
+
+    /// Rows by tick index `k`.
+    fn by_tick(&self) -> Result<HashMap<u64, &Vec<f64>>, String> {
+        let k = self.col("k")?;
+        Ok(self.rows.iter().map(|r| (r[k] as u64, r)).collect())
+    }
+}
+
+/// The joined run.
+pub struct Gathered {
+    /// The `teleop sim` summary of the joined ticks.
+    pub summary: Summary,
+    /// Ticks of `plant.csv` joined, from tick 0 without a gap.
+    pub joined_ticks: u64,
+    /// Joined ticks without a controller row (skipped controller cycles).
+    pub controller_rows_missing: u64,
+    /// Ticks whose torque did not answer the tick's own state, within the joined ones.
+    pub late_torques_joined: u64,
+    /// Ticks where the controller used an older state, within the joined ones.
+    pub stale_states_joined: u64,
+}
+
+/// Joins `dir/controller.csv` and `dir/plant.csv`, writes the trace if asked, and computes
+/// the metrics. `stopped` is why the run ended early, if it did. A tick without a
+/// controller row (the controller skipped that cycle after an overrun) carries the
+/// previous row's `q_ref` and `d_hat` forward; the plant rows are complete by
+/// construction (the plant integrates every tick, also after a skipped cycle).
+pub fn join(
+    dir: &Path,
+    sc: &Scenario,
+    counters: (u64, u64),
+    stopped: Option<String>,
+    trace: Option<&Path>,
+) -> Result<Gathered, String> {
+    let ctl = Table::read(&dir.join("controller.csv"))?;
+    let plant = Table::read(&dir.join("plant.csv"))?;
+    let c_rows = ctl.by_tick()?;
+    let p_rows = plant.by_tick()?;
+    let [c_ref1, c_ref2] = ctl.cols::<JOINTS>("q_ref")?;
+    let c_dhat = ctl.cols::<JOINTS>("d_hat")?;
+    let c_state_seq = ctl.col("state_seq")?;
+    let p_q = plant.cols::<JOINTS>("q_s")?;
+    let p_tau = plant.cols::<JOINTS>("tau")?;
+    let p_d = plant.cols::<JOINTS>("d")?;
+    let p_on_time = plant.col("on_time")?;
+    let observer = sc.controller.observer_x.is_some();
+    let c_ref = [c_ref1, c_ref2];
+
+    let mut trace_writer = match trace {
+        Some(path) => Some(
+            TraceWriter::create(path, JOINTS, observer)
+                .map_err(|e| format!("cannot create the trace {}.tmp: {e}", path.display()))?,
+        ),
+        None => None,
+    };
+    let mut record = Record::default();
+    let mut late = 0;
+    let mut stale = 0;
+    let dt_s = sc.run.period_ns as f64 * 1e-9;
+    // Before the controller's first row: the master at rest, no estimate.
+    let mut q_ref: [f64; JOINTS] = sc.master_rest.q.into();
+    let mut d_hat = [0.0; JOINTS];
+    let mut missing = 0;
+    let mut k = 0u64;
+    while k < sc.run.ticks {
+        let Some(p) = p_rows.get(&k) else {
+            break;
+        };
+        match c_rows.get(&k) {
+            Some(c) => {
+                q_ref = std::array::from_fn(|j| c[c_ref[j]]);
+                d_hat = std::array::from_fn(|j| c[c_dhat[j]]);
+                if c[c_state_seq] as u64 != k {
+                    stale += 1;
+                }
+            }
+            // A skipped controller cycle: the plant held the last torque, and the
+            // controller's last reference and estimate stand.
+            None => missing += 1,
+        }
+        let q_s: [f64; JOINTS] = std::array::from_fn(|j| p[p_q[j]]);
+        let tau: [f64; JOINTS] = std::array::from_fn(|j| p[p_tau[j]]);
+        let d: [f64; JOINTS] = std::array::from_fn(|j| p[p_d[j]]);
+        if p[p_on_time] == 0.0 {
+            late += 1;
+        }
+        for j in 0..JOINTS {
+            record.e_rad[j].push(q_s[j] - q_ref[j]);
+            record.tau_nm[j].push(tau[j]);
+            record.d_nm[j].push(d[j]);
+            if observer {
+                record.d_hat_nm[j].push(d_hat[j]);
+            }
+        }
+        if let Some(w) = trace_writer.as_mut() {
+            w.write_row(
+                k as f64 * dt_s,
+                &q_s,
+                &q_ref,
+                &tau,
+                &d,
+                observer.then_some(&d_hat[..]),
+            )
+            .map_err(|e| format!("writing the trace: {e}"))?;
+        }
+        k += 1;
+    }
+    if let Some(w) = trace_writer {
+        w.finish()
+            .map_err(|e| format!("finishing the trace: {e}"))?;
+    }
+    let failure = match stopped {
+        Some(why) => Some(SimError::Setup(why)),
+        None if k < sc.run.ticks => Some(SimError::Setup(format!(
+            "tick {k} is missing from plant.csv"
+        ))),
+        None => None,
+    };
+    let run = Run {
+        record,
+        torque_limit_hits: counters.0,
+        controller_faults: counters.1,
+        failure,
+    };
+    Ok(Gathered {
+        summary: sim::summarize(sc, &run),
+        joined_ticks: k,
+        controller_rows_missing: missing,
+        late_torques_joined: late,
+        stale_states_joined: stale,
+    })
+}
+
+/// Reads `dir/ROLE.json`.
+pub fn read_results(dir: &Path, role: &str) -> Result<Value, String> {
+    let path = dir.join(format!("{role}.json"));
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// `{p50, p99, p999, max}` of a latency record in a process's results.
+pub fn percentiles(record: &Value) -> Value {
+    let us = &record["us"];
+    json!({
+        "p50": us["p50"],
+        "p99": us["p99"],
+        "p999": us["p999"],
+        "max": us["max"],
+    })
+}
+
+/// A number from the results, 0 when absent.
+pub fn count(v: &Value) -> u64 {
+    v.as_u64().unwrap_or(0)
+}
+
+/// `v` without the bulky `.hgrm` texts (they are in the per-process files).
+pub fn without_hgrm(v: &Value) -> Value {
+    match v {
+        Value::Object(map) => Value::Object(
+            map.iter()
+                .filter(|(k, _)| k.as_str() != "hgrm")
+                .map(|(k, v)| (k.clone(), without_hgrm(v)))
+                .collect(),
+        ),
+        other => other.clone(),
+    }
+}
