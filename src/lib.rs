@@ -9,6 +9,7 @@ pub mod latency;
 pub mod metrics;
 pub mod plot;
 pub mod process;
+pub mod progress;
 pub mod run;
 pub mod scenario;
 pub mod sim;

@@ -3,7 +3,8 @@
 //! The world around the controller: the "true" arm integrated between controller ticks
 //! ([`Plant`]), the disturbance profiles that act on it ([`DisturbanceSum`] and its
 //! terms) and the master trajectories the operator's hand would produce
-//! ([`MasterTrajectory`]). Tissue contact comes with a later issue.
+//! ([`MasterTrajectory`]). Tissue contact, the force sensor and the simulated master arm are in
+//! [`contact`], [`force_sensor`] and [`master_arm`] (docs/world-models.md).
 //!
 //! Everything here is allocation-free per step, so a real-time plant process can use it
 //! as well as the in-process simulator. Only loading a trajectory table allocates, once,
@@ -34,3 +35,27 @@ pub use disturbance::{
 pub use error::PlantError;
 pub use plant::{Plant, lumped_disturbance};
 pub use trajectory::{MasterTrajectory, SineTrajectory, TableTrajectory, Trajectory};
+
+/// The plant's holding brake, engaged when the torque command goes stale.
+pub mod brake;
+
+// World models around the arms: tissue contact, force sensor, simulated master arm
+// (docs/world-models.md).
+pub mod contact;
+pub mod force_sensor;
+pub mod kinematics;
+pub mod master_arm;
+pub mod rng;
+pub mod surgeon;
+pub mod world_error;
+
+pub use contact::{
+    Contact, ContactOutput, NeedleInsertion, NeedleParams, NeedlePhase, Surface, TipState,
+    TissueContact, Wall, WallLaw, contact_on_arm,
+};
+pub use force_sensor::{ForceSensor, ForceSensorParams};
+pub use kinematics::{Jacobian, Kinematics};
+pub use master_arm::{MAX_MASTER_SUBSTEPS, MasterArm};
+pub use rng::Xoshiro256StarStar;
+pub use surgeon::{Surgeon, SurgeonGains, SurgeonTorque};
+pub use world_error::WorldError;
