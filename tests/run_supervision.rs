@@ -1,0 +1,119 @@
+//! `teleop run` as a supervisor: a failing, killed or stalled process makes the run exit
+//! non-zero naming it, an interrupt stops everything, and no process or shared-memory
+//! file of the run survives in any case.
+
+mod run_support;
+
+use std::time::Duration;
+
+use run_support::{TestRun, assert_gone, finish, wait_for_children};
+
+#[test]
+fn a_process_that_exits_1_fails_the_run_and_is_named() {
+    let t = TestRun::new("exit1");
+    let child = t
+        .command(&["--duration", "3", "--fault", "controller:exit@0.3"])
+        .spawn()
+        .expect("spawn");
+    let kids = wait_for_children(&child);
+    let (out, _stdout, stderr) = finish(child);
+    assert_eq!(out.status.code(), Some(1), "stderr:\n{stderr}");
+    assert!(
+        stderr.contains("FAILED: the controller process"),
+        "stderr:\n{stderr}"
+    );
+    assert!(stderr.contains("exited with status 1"), "stderr:\n{stderr}");
+    // Its own last words are part of the report.
+    assert!(stderr.contains("injected fault"), "stderr:\n{stderr}");
+    assert_gone(&kids, &t.instance);
+    t.assert_no_shm_left();
+}
+
+#[test]
+fn a_child_killed_with_sigkill_fails_the_run_and_leaves_nothing() {
+    let t = TestRun::new("sigkill");
+    let child = t
+        .command(&["--duration", "4", "--stale-periods", "200"])
+        .spawn()
+        .expect("spawn");
+    let kids = wait_for_children(&child);
+    // Mid-run: after the 1 s start-up margin and some ticks.
+    std::thread::sleep(Duration::from_millis(1800));
+    let (pid, _) = kids
+        .iter()
+        .find(|(_, r)| r == "controller")
+        .expect("a controller");
+    // SAFETY: kill(2) on a pid that is our grandchild and still running.
+    assert_eq!(unsafe { libc::kill(*pid as libc::pid_t, libc::SIGKILL) }, 0);
+    let (out, _stdout, stderr) = finish(child);
+    assert_eq!(out.status.code(), Some(1), "stderr:\n{stderr}");
+    assert!(
+        stderr.contains("FAILED: the controller process"),
+        "stderr:\n{stderr}"
+    );
+    assert!(
+        stderr.contains("killed by signal 9 (SIGKILL)"),
+        "stderr:\n{stderr}"
+    );
+    assert_gone(&kids, &t.instance);
+    t.assert_no_shm_left();
+}
+
+#[test]
+fn a_stalled_controller_is_detected_by_staleness_and_the_plant_brakes() {
+    let t = TestRun::new("stall");
+    let child = t
+        .command(&["--duration", "3", "--fault", "controller:stall@0.3"])
+        .spawn()
+        .expect("spawn");
+    let kids = wait_for_children(&child);
+    let (out, _stdout, stderr) = finish(child);
+    assert_eq!(out.status.code(), Some(1), "stderr:\n{stderr}");
+    assert!(
+        stderr.contains("stale") && stderr.contains("the controller process is dead or stalled"),
+        "stderr:\n{stderr}"
+    );
+    assert!(stderr.contains("brake engaged"), "stderr:\n{stderr}");
+    assert_gone(&kids, &t.instance);
+    t.assert_no_shm_left();
+}
+
+#[test]
+fn sigterm_to_teleop_run_stops_all_processes() {
+    let t = TestRun::new("sigterm");
+    let child = t.command(&["--duration", "20"]).spawn().expect("spawn");
+    let kids = wait_for_children(&child);
+    std::thread::sleep(Duration::from_millis(1500));
+    // SAFETY: kill(2) on our own child.
+    assert_eq!(
+        unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) },
+        0
+    );
+    let (out, stdout, stderr) = finish(child);
+    assert_eq!(out.status.code(), Some(130), "stderr:\n{stderr}");
+    assert!(stderr.contains("interrupted"), "stderr:\n{stderr}");
+    // The processes stopped cleanly (exit 0 after SIGTERM) and wrote their results,
+    // so the partial run is still summarised.
+    assert!(
+        stderr.contains("plant: exited with status 0 after SIGTERM"),
+        "stderr:\n{stderr}"
+    );
+    assert!(stdout.contains("latency (µs)"), "stdout:\n{stdout}");
+    assert_gone(&kids, &t.instance);
+    t.assert_no_shm_left();
+}
+
+#[test]
+fn bad_input_exits_2_before_starting_anything() {
+    let t = TestRun::new("bad");
+    let out = t
+        .command(&["--scenario", "no-such-scenario"])
+        .output()
+        .expect("ran");
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("unknown scenario"), "stderr:\n{stderr}");
+    let out = t.command(&["--rate-hz", "999.5"]).output().expect("ran");
+    assert_eq!(out.status.code(), Some(2));
+    t.assert_no_shm_left();
+}
