@@ -1,0 +1,174 @@
+//! End to end: `teleop run` of a short scenario starts the three processes, they exchange
+//! samples over shared memory, stop cleanly and leave nothing behind; the run tells the
+//! same story as `teleop sim` of the same scenario (docs/architecture.md, "Agreement with
+//! teleop sim", gives the tolerance and why); two runs with different instances in
+//! parallel do not interfere.
+
+mod run_support;
+
+use std::process::Command;
+
+use run_support::{BIN, TestRun, assert_gone, finish, read_json, wait_for_children};
+use serde_json::Value;
+
+const SCENARIO: &str = "paper-sim-smc-dob";
+const DURATION: &str = "3";
+
+fn sim_summary(t: &TestRun) -> Value {
+    let json = t.path("sim.json");
+    let out = Command::new(BIN)
+        .args([
+            "sim",
+            "--scenario",
+            SCENARIO,
+            "--duration",
+            DURATION,
+            "--json",
+        ])
+        .arg(&json)
+        .output()
+        .expect("teleop sim ran");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    read_json(&json)
+}
+
+fn per_joint(v: &Value, key: &str) -> Vec<f64> {
+    v[key]
+        .as_array()
+        .unwrap_or_else(|| panic!("{key} is not an array: {v}"))
+        .iter()
+        .map(|x| x.as_f64().expect("number"))
+        .collect()
+}
+
+/// Whether the run's metrics agree with the simulator's: exactly when no torque was late,
+/// no state stale and no controller cycle skipped; else within the documented tolerance.
+fn assert_agrees(run: &Value, sim: &Value) {
+    let late = run["late_torques"].as_u64().expect("late_torques");
+    let stale = run["stale_states"].as_u64().expect("stale_states");
+    let missing = run["controller_rows_missing"]
+        .as_u64()
+        .expect("rows missing");
+    let exact = late == 0 && stale == 0 && missing == 0;
+    // (key, relative, absolute) tolerance when some torques were late.
+    let checks = [
+        ("tracking_rms_rad", 0.05, 1e-4),
+        ("tracking_mean_abs_rad", 0.05, 1e-4),
+        ("tracking_max_rad", 0.05, 5e-4),
+        ("disturbance_rms_nm", 0.01, 1e-3),
+        ("dob_error_rms", 0.10, 0.05),
+        ("torque_peak_nm", 0.10, 0.5),
+    ];
+    for (key, rel, abs) in checks {
+        let (r, s) = (per_joint(run, key), per_joint(sim, key));
+        for j in 0..2 {
+            let tol = if exact {
+                1e-12 * s[j].abs().max(1.0)
+            } else {
+                rel * s[j].abs() + abs
+            };
+            assert!(
+                (r[j] - s[j]).abs() <= tol,
+                "{key}[{j}]: run {} vs sim {} (tolerance {tol}; late torques {late}, stale \
+                 states {stale}, skipped controller cycles {missing})",
+                r[j],
+                s[j]
+            );
+        }
+    }
+    assert_eq!(run["ticks"], sim["ticks"]);
+    assert_eq!(run["window_samples"], sim["window_samples"]);
+}
+
+#[test]
+fn a_short_run_completes_leaves_nothing_and_agrees_with_sim() {
+    let t = TestRun::new("e2e");
+    let json = t.path("run.json");
+    let trace = t.path("run.csv");
+    let child = t
+        .command(&["--scenario", SCENARIO, "--duration", DURATION, "--json"])
+        .arg(&json)
+        .arg("--trace")
+        .arg(&trace)
+        .spawn()
+        .expect("spawn");
+    let kids = wait_for_children(&child);
+    let (out, stdout, stderr) = finish(child);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "stderr:\n{stderr}\nstdout:\n{stdout}"
+    );
+    assert!(stdout.contains("tracking error RMS") && stdout.contains("end-to-end (plant)"));
+    assert_gone(&kids, &t.instance);
+    t.assert_no_shm_left();
+
+    let run = read_json(&json);
+    let sim = sim_summary(&t);
+    // Every `teleop sim` key is there, plus the latency and loss figures.
+    for key in sim.as_object().expect("object").keys() {
+        assert!(run.get(key).is_some(), "run JSON lacks the sim key {key}");
+    }
+    for which in ["wakeup", "compute", "end_to_end"] {
+        for p in ["p50", "p99", "p999", "max"] {
+            let v = run["latency_us"][which][p].as_f64();
+            assert!(v.is_some_and(|v| v > 0.0), "latency_us.{which}.{p} = {v:?}");
+        }
+    }
+    assert!(run["deadline_misses"].is_u64() && run["samples_lost"].is_u64());
+    assert_eq!(run["completed"], Value::Bool(true));
+    assert_eq!(run["outcome"]["ok"], Value::Bool(true));
+    // The samples really went through shared memory: the controller received the
+    // master's stream, the plant got its torques back.
+    let ctl = &run["processes"]["controller"]["results"];
+    assert!(ctl["master_link"]["received"].as_u64() > Some(2900));
+    let e2e = &run["processes"]["plant"]["results"]["end_to_end"];
+    assert!(e2e["count"].as_u64() > Some(2900), "{e2e}");
+    assert_agrees(&run, &sim);
+
+    let text = std::fs::read_to_string(&trace).expect("trace written");
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("t,q_s_1,q_s_2,q_ref_1,q_ref_2,tau_1,tau_2,d_1,d_2,d_hat_1,d_hat_2")
+    );
+    assert_eq!(lines.count(), 3000);
+}
+
+#[test]
+fn two_runs_in_parallel_with_different_instances_do_not_interfere() {
+    let runs = [TestRun::new("par-a"), TestRun::new("par-b")];
+    let children: Vec<_> = runs
+        .iter()
+        .map(|t| {
+            t.command(&["--scenario", SCENARIO, "--duration", DURATION, "--json"])
+                .arg(t.path("run.json"))
+                .spawn()
+                .expect("spawn")
+        })
+        .collect();
+    let kids: Vec<_> = children.iter().map(wait_for_children).collect();
+    let outputs: Vec<_> = children.into_iter().map(finish).collect();
+    let sim = sim_summary(&runs[0]);
+    for (i, t) in runs.iter().enumerate() {
+        let (out, _, stderr) = &outputs[i];
+        assert_eq!(out.status.code(), Some(0), "run {i} stderr:\n{stderr}");
+        assert_gone(&kids[i], &t.instance);
+        t.assert_no_shm_left();
+        let run = read_json(&t.path("run.json"));
+        // A sample of the other run would show up as a duplicate or out-of-order sequence
+        // number, or as far more samples than ticks.
+        let link = &run["processes"]["controller"]["results"]["master_link"];
+        assert_eq!(link["duplicates"], 0, "run {i}: {link}");
+        assert_eq!(link["out_of_order"], 0, "run {i}: {link}");
+        assert!(link["received"].as_u64() <= Some(3000), "run {i}: {link}");
+        let fb = &run["processes"]["master"]["results"]["feedback_link"];
+        assert_eq!(fb["duplicates"], 0, "run {i}: {fb}");
+        assert_eq!(fb["out_of_order"], 0, "run {i}: {fb}");
+        assert_agrees(&run, &sim);
+    }
+}
