@@ -220,7 +220,7 @@ pub fn run(scenario: &Scenario, trace: Option<&mut TraceWriter>) -> Result<Run, 
 
 fn dispatch(sc: &Scenario, trace: Option<&mut TraceWriter>, small: bool) -> Result<Run, SimError> {
     let c = &sc.controller;
-    let dt_s = sc.run.period_ns as f64 * 1e-9;
+    let dt_s = sc.run.period_ns as f64 / 1e9;
     let setup = |e: rt_core::CoreError| SimError::Setup(format!("controller: {e}"));
     match (c.kind, c.observer_x) {
         (ControllerKind::Smc, _) => {
@@ -253,7 +253,7 @@ fn simulate<C: Controller<JOINTS>, const CAP: usize>(
     mut trace: Option<&mut TraceWriter>,
 ) -> Result<Run, SimError> {
     let period_ns = sc.run.period_ns;
-    let dt_s = period_ns as f64 * 1e-9;
+    let dt_s = period_ns as f64 / 1e9;
     let observer = sc.controller.observer_x.is_some();
     let mut plant = Plant::new(
         sc.arm_true,
@@ -274,7 +274,7 @@ fn simulate<C: Controller<JOINTS>, const CAP: usize>(
     let mut failure = None;
     for k in 0..sc.run.ticks {
         let t_ns = k as i64 * period_ns;
-        let t_s = t_ns as f64 * 1e-9;
+        let t_s = t_ns as f64 / 1e9;
         let state: JointState<JOINTS> = *plant.state();
         // Stamps are k * period, strictly increasing: push cannot refuse them.
         let _ = line.push(t_ns, sc.master.sample(t_s));
@@ -594,17 +594,24 @@ pub fn main(args: &SimArgs) -> ExitCode {
     let started = Instant::now();
     let result = run(&sc, trace.as_mut());
     let wall_s = started.elapsed().as_secs_f64();
-    // Finish the trace whatever happened, so that what was simulated is on disk.
+    // Finish the trace whatever happened in the run, so that what was simulated is on
+    // disk; a run that could not start leaves no trace.
     let mut code = 0u8;
-    if let Some(w) = trace {
-        let rows = w.rows();
-        match w.finish() {
-            Ok(path) => eprintln!("teleop sim: trace {} ({rows} rows)", path.display()),
-            Err(e) => {
-                eprintln!("teleop sim: finishing the trace failed: {e}");
-                code = 1;
+    match (trace, &result) {
+        (Some(w), Err(_)) => {
+            let _ = w.discard();
+        }
+        (Some(w), Ok(_)) => {
+            let rows = w.rows();
+            match w.finish() {
+                Ok(path) => eprintln!("teleop sim: trace {} ({rows} rows)", path.display()),
+                Err(e) => {
+                    eprintln!("teleop sim: finishing the trace failed: {e}");
+                    code = 1;
+                }
             }
         }
+        (None, _) => {}
     }
     let run = match result {
         Ok(run) => run,
@@ -615,16 +622,19 @@ pub fn main(args: &SimArgs) -> ExitCode {
     };
     let summary = summarize(&sc, &run);
     print!("{}", render_table(&summary));
-    let simulated_s = summary.ticks as f64 * sc.run.period_ns as f64 * 1e-9;
+    let simulated_s = summary.ticks as f64 * sc.run.period_ns as f64 / 1e9;
     println!(
         "  simulated {simulated_s} s in {:.1} ms of wall time ({:.0}x real time)",
         wall_s * 1e3,
         simulated_s / wall_s.max(1e-9)
     );
     if let Some(path) = &args.json {
+        let mut tmp = path.as_os_str().to_owned();
+        tmp.push(".tmp");
         let written = serde_json::to_string_pretty(&summary)
             .map_err(|e| e.to_string())
-            .and_then(|text| std::fs::write(path, text + "\n").map_err(|e| e.to_string()));
+            .and_then(|text| std::fs::write(&tmp, text + "\n").map_err(|e| e.to_string()))
+            .and_then(|()| std::fs::rename(&tmp, path).map_err(|e| e.to_string()));
         if let Err(e) = written {
             eprintln!("teleop sim: cannot write {}: {e}", path.display());
             code = 1;
