@@ -32,10 +32,7 @@ fn a_process_that_exits_1_fails_the_run_and_is_named() {
 #[test]
 fn a_child_killed_with_sigkill_fails_the_run_and_leaves_nothing() {
     let t = TestRun::new("sigkill");
-    let child = t
-        .command(&["--duration", "4", "--stale-periods", "200"])
-        .spawn()
-        .expect("spawn");
+    let child = t.command(&["--duration", "4"]).spawn().expect("spawn");
     let kids = wait_for_children(&child);
     // Mid-run: after the 1 s start-up margin and some ticks.
     std::thread::sleep(Duration::from_millis(1800));

@@ -91,6 +91,8 @@ struct ControllerResults {
     csv_rows: u64,
     executor: ExecutorRecord,
     failure: Option<String>,
+    /// The tick at which the failure was detected.
+    failed_at_tick: Option<u64>,
 }
 
 #[derive(Debug, Serialize)]
@@ -223,6 +225,7 @@ pub fn main(args: &ControllerArgs) -> ExitCode {
     let mut stale_states = 0u64;
     let mut ticks_run = 0u64;
     let mut failure: Option<Failure> = None;
+    let mut failed_at: Option<u64> = None;
     let mut queue: Box<TelemetryQueue<Row, 8192>> = Box::new(TelemetryQueue::new());
     let mut rows = 0u64;
     let mut line = String::with_capacity(512);
@@ -305,6 +308,7 @@ pub fn main(args: &ControllerArgs) -> ExitCode {
                 Ok(()) => CycleControl::Continue,
                 Err(f) => {
                     failure = Some(f);
+                    failed_at = Some(k);
                     CycleControl::Stop
                 }
             }
@@ -335,6 +339,7 @@ pub fn main(args: &ControllerArgs) -> ExitCode {
         csv_rows: rows,
         executor: ExecutorRecord::of(&report),
         failure: failure.as_ref().map(ToString::to_string),
+        failed_at_tick: failed_at,
     };
     if let Err(e) = write_json(&setup.out_file("json"), &results) {
         write_errors.push(format!("controller.json: {e}"));

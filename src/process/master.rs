@@ -70,6 +70,8 @@ struct MasterResults {
     csv_rows: u64,
     executor: ExecutorRecord,
     failure: Option<String>,
+    /// The tick at which the failure was detected.
+    failed_at_tick: Option<u64>,
 }
 
 struct Ports {
@@ -145,6 +147,7 @@ pub fn main(args: &MasterArgs) -> ExitCode {
     let mut feedback = Freshness::new("force_feedback", "controller", setup.stale_periods);
     let mut ticks_run = 0u64;
     let mut failure: Option<Failure> = None;
+    let mut failed_at: Option<u64> = None;
     let mut queue: Box<TelemetryQueue<Row, 8192>> = Box::new(TelemetryQueue::new());
     let mut rows = 0u64;
     let mut line = String::with_capacity(256);
@@ -201,6 +204,7 @@ pub fn main(args: &MasterArgs) -> ExitCode {
                 Ok(()) => CycleControl::Continue,
                 Err(f) => {
                     failure = Some(f);
+                    failed_at = Some(k);
                     CycleControl::Stop
                 }
             }
@@ -229,6 +233,7 @@ pub fn main(args: &MasterArgs) -> ExitCode {
         csv_rows: rows,
         executor: ExecutorRecord::of(&report),
         failure: failure.as_ref().map(ToString::to_string),
+        failed_at_tick: failed_at,
     };
     if let Err(e) = write_json(&setup.out_file("json"), &results) {
         write_errors.push(format!("master.json: {e}"));

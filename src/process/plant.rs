@@ -99,6 +99,8 @@ struct PlantResults {
     end_to_end_resolution_us: f64,
     executor: ExecutorRecord,
     failure: Option<String>,
+    /// The tick at which the failure was detected.
+    failed_at_tick: Option<u64>,
 }
 
 /// The torques received so far, and the one being waited for.
@@ -216,6 +218,7 @@ pub fn main(args: &PlantArgs) -> ExitCode {
     let mut after_window = 0u64;
     let mut brake_at: Option<u64> = None;
     let mut failure: Option<Failure> = None;
+    let mut failed_at: Option<u64> = None;
     let mut queue: Box<TelemetryQueue<Row, 8192>> = Box::new(TelemetryQueue::new());
     let mut rows = 0u64;
     let mut line = String::with_capacity(512);
@@ -303,6 +306,7 @@ pub fn main(args: &PlantArgs) -> ExitCode {
                 Ok(()) => CycleControl::Continue,
                 Err(f) => {
                     failure = Some(f);
+                    failed_at = Some(k);
                     CycleControl::Stop
                 }
             }
@@ -339,6 +343,7 @@ pub fn main(args: &PlantArgs) -> ExitCode {
         end_to_end_resolution_us: POLL_STEP.as_secs_f64() * 1e6,
         executor: ExecutorRecord::of(&report),
         failure: failure.as_ref().map(ToString::to_string),
+        failed_at_tick: failed_at,
     };
     if let Err(e) = write_json(&setup.out_file("json"), &results) {
         write_errors.push(format!("plant.json: {e}"));

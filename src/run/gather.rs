@@ -92,8 +92,8 @@ pub struct Gathered {
 
 /// Joins `dir/controller.csv` and `dir/plant.csv`, writes the trace if asked, and computes
 /// the metrics. `stopped` is why the run ended early, if it did. A tick without a
-/// controller row (the controller skipped that cycle after an overrun) carries the
-/// previous row's `q_ref` and `d_hat` forward; the plant rows are complete by
+/// controller row (the controller skipped that cycle after an overrun) takes `q_ref`
+/// from `master.csv` through the delay and carries `d_hat` forward; the plant rows are complete by
 /// construction (the plant integrates every tick, also after a skipped cycle).
 pub fn join(
     dir: &Path,
@@ -103,6 +103,9 @@ pub fn join(
     trace: Option<&Path>,
 ) -> Result<Gathered, String> {
     let ctl = Table::read(&dir.join("controller.csv"))?;
+    let master = Table::read(&dir.join("master.csv"))?;
+    let m_rows = master.by_tick()?;
+    let m_q = master.cols::<JOINTS>("q_m")?;
     let plant = Table::read(&dir.join("plant.csv"))?;
     let c_rows = ctl.by_tick()?;
     let p_rows = plant.by_tick()?;
@@ -127,8 +130,8 @@ pub fn join(
     let mut late = 0;
     let mut stale = 0;
     let dt_s = sc.run.period_ns as f64 * 1e-9;
-    // Before the controller's first row: the master at rest, no estimate.
-    let mut q_ref: [f64; JOINTS] = sc.master_rest.q.into();
+    let mut q_ref: [f64; JOINTS];
+    // Before the controller's first row: no estimate.
     let mut d_hat = [0.0; JOINTS];
     let mut missing = 0;
     let mut k = 0u64;
@@ -144,9 +147,20 @@ pub fn join(
                     stale += 1;
                 }
             }
-            // A skipped controller cycle: the plant held the last torque, and the
-            // controller's last reference and estimate stand.
-            None => missing += 1,
+            // A skipped controller cycle: the plant held the last torque and the last
+            // estimate stands; the reference is what the controller would have read,
+            // q_m(t_k - T(t_k)) from the master's own record (the latest tick sent by then).
+            None => {
+                missing += 1;
+                let t_ns = k as i64 * sc.run.period_ns;
+                let newest = (t_ns - sc.delay.delay_ns(t_ns)).div_euclid(sc.run.period_ns);
+                q_ref = (0..=newest)
+                    .rev()
+                    .find_map(|j| m_rows.get(&(j as u64)))
+                    .map_or(sc.master_rest.q.into(), |m| {
+                        std::array::from_fn(|i| m[m_q[i]])
+                    });
+            }
         }
         let q_s: [f64; JOINTS] = std::array::from_fn(|j| p[p_q[j]]);
         let tau: [f64; JOINTS] = std::array::from_fn(|j| p[p_tau[j]]);

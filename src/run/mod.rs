@@ -216,7 +216,7 @@ pub fn main(args: &RunArgs) -> ExitCode {
         ));
     }
 
-    let failure_text = describe_ending(&supervision);
+    let failure_text = describe_ending(&supervision, &out_dir);
     if let Some(text) = &failure_text {
         eprint!("{text}");
     }
@@ -299,26 +299,82 @@ fn child_args(
     v
 }
 
-/// The failure report: who failed first and why, with its last lines; `None` if all
-/// three completed.
-fn describe_ending(s: &Supervision) -> Option<String> {
+/// The process to blame for a failed run, and why: a child that was killed by a signal
+/// or left no results is blamed itself (its peers only saw its silence); otherwise the
+/// child that detected a failure at the earliest tick (a stalled process exits last, but
+/// its peers name it in their staleness messages).
+fn culprit(s: &Supervision, out_dir: &Path) -> Option<(usize, Option<String>)> {
+    let Ending::ChildFailed(first) = s.ending else {
+        return None;
+    };
+    let c = &s.children[first];
+    let by_signal = c.status.is_some_and(|st| st.code().is_none());
+    let results = |role: &str| gather::read_results(out_dir, role).ok();
+    if by_signal || c.spawn_error.is_some() || results(c.role).is_none() {
+        return Some((first, None));
+    }
+    let earliest = s
+        .children
+        .iter()
+        .enumerate()
+        .filter_map(|(i, c)| {
+            let r = results(c.role)?;
+            Some((
+                r["failed_at_tick"].as_u64()?,
+                i,
+                r["failure"].as_str()?.to_string(),
+            ))
+        })
+        .min();
+    match earliest {
+        Some((_, i, why)) => Some((i, Some(why))),
+        None => Some((first, None)),
+    }
+}
+
+/// The failure report: who failed and why, with its last lines; `None` if all three
+/// completed.
+fn describe_ending(s: &Supervision, out_dir: &Path) -> Option<String> {
     let mut out = String::new();
+    let mut named = None;
     match s.ending {
         Ending::Completed => return None,
-        Ending::ChildFailed(i) => {
+        Ending::ChildFailed(first) => {
+            let (i, why) = culprit(s, out_dir).unwrap_or((first, None));
+            named = Some(i);
             let c = &s.children[i];
-            let _ = writeln!(
-                out,
-                "teleop run: FAILED: the {} process (pid {}) {}",
-                c.role,
-                c.pid,
-                c.describe()
-            );
+            match why {
+                Some(why) => {
+                    let _ = writeln!(
+                        out,
+                        "teleop run: FAILED: the {} process (pid {}) {}: {why}",
+                        c.role,
+                        c.pid,
+                        c.describe()
+                    );
+                }
+                None => {
+                    let _ = writeln!(
+                        out,
+                        "teleop run: FAILED: the {} process (pid {}) {}",
+                        c.role,
+                        c.pid,
+                        c.describe()
+                    );
+                }
+            }
             if !c.tail.is_empty() {
                 let _ = writeln!(out, "  its last output lines:");
                 for l in &c.tail {
                     let _ = writeln!(out, "    {l}");
                 }
+            }
+            if i != first {
+                let _ = writeln!(
+                    out,
+                    "  (the first to exit was the {})",
+                    s.children[first].role
+                );
             }
         }
         Ending::Interrupted => {
@@ -332,7 +388,7 @@ fn describe_ending(s: &Supervision) -> Option<String> {
         }
     }
     for (i, c) in s.children.iter().enumerate() {
-        if s.ending == Ending::ChildFailed(i) {
+        if named == Some(i) {
             continue;
         }
         let how = match (c.sent_sigkill, c.sent_sigterm) {
@@ -375,7 +431,7 @@ fn report(
     let stopped = match s.ending {
         Ending::Completed => None,
         _ => Some(
-            describe_ending(s)
+            describe_ending(s, out_dir)
                 .unwrap_or_default()
                 .lines()
                 .next()
@@ -530,10 +586,7 @@ fn report(
             json!({
                 "ok": s.ending == Ending::Completed && problems.is_empty(),
                 "ending": format!("{:?}", s.ending),
-                "failed_process": match s.ending {
-                    Ending::ChildFailed(i) => Value::from(s.children[i].role),
-                    _ => Value::Null,
-                },
+                "failed_process": culprit(s, out_dir).map(|(i, _)| s.children[i].role),
                 "reason": stopped,
             }),
         );

@@ -36,6 +36,9 @@ impl TestRun {
             .arg("--out")
             .arg(self.dir.join("out"))
             .args(["--startup-margin", "1.0"])
+            // 200 ms: tolerant of the scheduling stalls of a shared test machine
+            // (docs/architecture.md); the stall test still sees a stall within it.
+            .args(["--stale-periods", "200"])
             .args(extra)
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
