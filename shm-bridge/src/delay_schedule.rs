@@ -6,9 +6,11 @@
 //! use rt_core::DelayProfile;
 //! let paper = DelaySchedule::Profile(DelayProfile::PaperPiecewise);
 //! assert_eq!(paper.delay_ns(12_000_000_000), 1_000_000_000);
+//! assert_eq!((paper.min_delay_ns(), paper.max_delay_ns()), (600_000_000, 1_200_000_000));
 //! let table = DelayTable::from_csv("t_s,delay_s\n0,0.1\n2.5,0.3\n", "inline").expect("valid");
 //! let csv = DelaySchedule::Table(Box::new(table));
 //! assert_eq!((csv.delay_ns(2_499_999_999), csv.delay_ns(2_500_000_000)), (100_000_000, 300_000_000));
+//! assert_eq!(csv.min_delay_ns(), 100_000_000);
 //! ```
 use rt_core::DelayProfile;
 
@@ -22,6 +24,8 @@ pub const MAX_TABLE_DELAY_S: f64 = 60.0;
 const NS_PER_S: f64 = 1e9;
 
 /// A delay as a function of time since the run's epoch, ns.
+// Built once at startup; the profile's inline segments (~270 bytes) are not worth a box.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum DelaySchedule {
     /// Constant, the paper's piecewise profile, or steps (rt-core).
@@ -47,6 +51,19 @@ impl DelaySchedule {
         }
     }
 
+    /// The smallest delay the schedule ever gives, ns (a bound the jitter emulation uses to
+    /// skip samples that cannot have arrived yet).
+    pub fn min_delay_ns(&self) -> i64 {
+        match self {
+            Self::Profile(DelayProfile::Constant { delay_ns }) => *delay_ns,
+            Self::Profile(DelayProfile::PaperPiecewise) => 600_000_000,
+            Self::Profile(DelayProfile::Steps(segments)) => {
+                segments.iter().map(|s| s.delay_ns).min().unwrap_or(0)
+            }
+            Self::Table(t) => t.min_delay_ns(),
+        }
+    }
+
     /// Checks the schedule's values (rt-core profile validation; a table is checked when
     /// loaded).
     pub fn validate(&self) -> Result<(), BridgeError> {
@@ -63,6 +80,7 @@ impl DelaySchedule {
 pub struct DelayTable {
     rows: heapless::Vec<(i64, i64), MAX_DELAY_TABLE_ROWS>,
     max_delay_ns: i64,
+    min_delay_ns: i64,
 }
 
 impl DelayTable {
@@ -89,6 +107,7 @@ impl DelayTable {
         let mut rows = heapless::Vec::new();
         let mut count = 0usize;
         let mut max_delay_ns = 0;
+        let mut min_delay_ns = i64::MAX;
         let mut first_data_line = true;
         for (index, raw) in text.lines().enumerate() {
             let line_no = index + 1;
@@ -116,12 +135,17 @@ impl DelayTable {
             };
             first_data_line = false;
             if !t_s.is_finite() || t_s.abs() > 1e9 {
-                return Err(err(line_no, format!("t = {t_s} s is not a finite time (|t| <= 1e9 s)")));
+                return Err(err(
+                    line_no,
+                    format!("t = {t_s} s is not a finite time (|t| <= 1e9 s)"),
+                ));
             }
             if !(0.0..=MAX_TABLE_DELAY_S).contains(&delay_s) {
                 return Err(err(
                     line_no,
-                    format!("delay = {delay_s} s is out of range (allowed: 0 to {MAX_TABLE_DELAY_S} s)"),
+                    format!(
+                        "delay = {delay_s} s is out of range (allowed: 0 to {MAX_TABLE_DELAY_S} s)"
+                    ),
                 ));
             }
             let t_ns = (t_s * NS_PER_S).round() as i64;
@@ -131,7 +155,10 @@ impl DelayTable {
             {
                 return Err(err(
                     line_no,
-                    format!("t = {t_s} s does not increase (previous row: {} s)", prev as f64 / NS_PER_S),
+                    format!(
+                        "t = {t_s} s does not increase (previous row: {} s)",
+                        prev as f64 / NS_PER_S
+                    ),
                 ));
             }
             count += 1;
@@ -139,17 +166,24 @@ impl DelayTable {
                 continue; // counted; reported below with the total
             }
             max_delay_ns = max_delay_ns.max(delay_ns);
+            min_delay_ns = min_delay_ns.min(delay_ns);
         }
         if count > MAX_DELAY_TABLE_ROWS {
             return Err(err(
                 0,
-                format!("{count} rows, at most {MAX_DELAY_TABLE_ROWS} are supported; resample the profile"),
+                format!(
+                    "{count} rows, at most {MAX_DELAY_TABLE_ROWS} are supported; resample the profile"
+                ),
             ));
         }
         if rows.is_empty() {
             return Err(err(0, "no `t_s,delay_s` rows".to_owned()));
         }
-        Ok(Self { rows, max_delay_ns })
+        Ok(Self {
+            rows,
+            max_delay_ns,
+            min_delay_ns,
+        })
     }
 
     /// The delay at `t_ns`, ns. `O(log rows)`, no allocation.
@@ -162,6 +196,11 @@ impl DelayTable {
     /// The largest delay in the table, ns.
     pub fn max_delay_ns(&self) -> i64 {
         self.max_delay_ns
+    }
+
+    /// The smallest delay in the table, ns.
+    pub fn min_delay_ns(&self) -> i64 {
+        self.min_delay_ns
     }
 
     /// Number of rows.

@@ -7,7 +7,6 @@
 //! Run `cargo test -p shm-bridge --test hot_path_alloc -- --nocapture` to see the counts.
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use iceoryx2::prelude::*;
 use rt_core::{DelayProfile, MasterSample, Vector};
@@ -16,29 +15,32 @@ use shm_bridge::{
     MasterCommand, Message, SlaveState, TorqueCommand,
 };
 
-/// Counts allocations made by the thread that switched counting on (the test harness runs
-/// tests on parallel threads; their allocations must not be counted).
+/// Counts allocations per thread, while the thread has switched counting on (the test
+/// harness runs tests on parallel threads; their allocations must not be counted, and the
+/// count must not be shared between tests counting at the same time).
 struct Counting;
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
-thread_local! { static COUNTING: Cell<bool> = const { Cell::new(false) }; }
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+fn count_one() {
+    if COUNTING.with(Cell::get) {
+        ALLOCATIONS.with(|n| n.set(n.get() + 1));
+    }
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.with(Cell::get) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
+        count_one();
         unsafe { System.alloc(layout) }
     }
     unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.with(Cell::get) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
+        count_one();
         unsafe { System.alloc_zeroed(layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if COUNTING.with(Cell::get) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
+        count_one();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -51,11 +53,11 @@ static GLOBAL: Counting = Counting;
 
 /// Allocations made by `f` on this thread.
 fn allocations_in(f: impl FnOnce()) -> u64 {
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = ALLOCATIONS.with(Cell::get);
     COUNTING.with(|c| c.set(true));
     f();
     COUNTING.with(|c| c.set(false));
-    ALLOCATIONS.load(Ordering::Relaxed) - before
+    ALLOCATIONS.with(Cell::get) - before
 }
 
 const ITERATIONS: i64 = 2_000;
@@ -137,7 +139,10 @@ fn bare_iceoryx2_loan_write_send_receive_allocates_nothing() {
              send_copy+receive {per_send_copy}, empty receive {per_empty_receive} allocations",
             shm_bridge::ICEORYX2_VERSION
         );
-        assert_eq!(per_round_trip, 0, "loan_uninit/write_payload/send/receive allocated");
+        assert_eq!(
+            per_round_trip, 0,
+            "loan_uninit/write_payload/send/receive allocated"
+        );
         assert_eq!(per_send_copy, 0, "send_copy/receive allocated");
         assert_eq!(per_empty_receive, 0, "an empty receive allocated");
     }
@@ -151,8 +156,12 @@ fn wrapper_send_and_receive_allocate_nothing() {
         let plant = Bridge::open(&run, "plant").expect("node");
         let controller = Bridge::open(&run, "controller").expect("node");
         let mut state_tx = plant.publisher::<SlaveState<2>>().expect("publisher");
-        let state_rx = controller.subscriber::<SlaveState<2>>().expect("subscriber");
-        let mut torque_tx = controller.publisher::<TorqueCommand<2>>().expect("publisher");
+        let state_rx = controller
+            .subscriber::<SlaveState<2>>()
+            .expect("subscriber");
+        let mut torque_tx = controller
+            .publisher::<TorqueCommand<2>>()
+            .expect("publisher");
         let torque_rx = plant.subscriber::<TorqueCommand<2>>().expect("subscriber");
         let state = SlaveState::from_state(
             &rt_core::JointState::at_rest(Vector::<2>::new(0.1, 0.2)),
@@ -169,13 +178,17 @@ fn wrapper_send_and_receive_allocate_nothing() {
         };
         (0..WARMUP).for_each(|_| round_trip());
         let count = allocations_in(|| (0..ITERATIONS).for_each(|_| round_trip()));
-        println!("wrappers over {ITERATIONS} round trips (send, latest, send, receive): {count} allocations");
+        println!(
+            "wrappers over {ITERATIONS} round trips (send, latest, send, receive): {count} allocations"
+        );
         assert_eq!(count, 0, "the wrappers' send/receive allocated");
 
         // receive_into a delayed link, as the controller does with the master stream.
         let master = Bridge::open(&run, "master").expect("node");
         let mut cmd_tx = master.publisher::<MasterCommand<2>>().expect("publisher");
-        let cmd_rx = controller.subscriber::<MasterCommand<2>>().expect("subscriber");
+        let cmd_rx = controller
+            .subscriber::<MasterCommand<2>>()
+            .expect("subscriber");
         let mut link = Box::new(
             DelayedLink::<MasterCommand<2>, 64>::new(
                 command(0),
@@ -195,7 +208,9 @@ fn wrapper_send_and_receive_allocate_nothing() {
         };
         (1..WARMUP).for_each(&mut cycle);
         let count = allocations_in(|| (WARMUP..WARMUP + ITERATIONS).for_each(&mut cycle));
-        println!("send_as_is + receive_into + output_at over {ITERATIONS} cycles: {count} allocations");
+        println!(
+            "send_as_is + receive_into + output_at over {ITERATIONS} cycles: {count} allocations"
+        );
         assert_eq!(count, 0, "receive_into/output_at allocated");
         cmd_tx.send(command(0)).expect("stamped send");
     }
@@ -242,8 +257,22 @@ fn delay_emulation_allocates_nothing() {
                     let _ = link.delay_ns_at(k * MS);
                 }
             });
-            println!("DelayedLink ({schedule:?} / jitter {} ns): {count} allocations", impairment.jitter_max_ns);
+            println!(
+                "DelayedLink ({schedule:?} / jitter {} ns): {count} allocations",
+                impairment.jitter_max_ns
+            );
             assert_eq!(count, 0, "delay emulation allocated");
         }
     }
+}
+
+#[test]
+fn the_counter_sees_an_allocation() {
+    let count = allocations_in(|| {
+        std::hint::black_box(Box::new(std::hint::black_box(1u64)));
+    });
+    assert_eq!(
+        count, 1,
+        "the counting allocator must catch a heap allocation"
+    );
 }

@@ -4,8 +4,7 @@ use std::path::PathBuf;
 
 use rt_core::{JointState, MasterSample, Vector};
 use shm_bridge::{
-    Bridge, BridgeError, ForceFeedback, Instance, MasterCommand, Message, SlaveState,
-    TorqueCommand,
+    Bridge, BridgeError, ForceFeedback, Instance, MasterCommand, Message, SlaveState, TorqueCommand,
 };
 
 fn instance(test: &str) -> Instance {
@@ -14,7 +13,12 @@ fn instance(test: &str) -> Instance {
 
 fn finish(run: &Instance) {
     run.remove().expect("cleanup");
-    assert_eq!(run.leftover_files(), Vec::<PathBuf>::new(), "files left under {}", run.file_prefix());
+    assert_eq!(
+        run.leftover_files(),
+        Vec::<PathBuf>::new(),
+        "files left under {}",
+        run.file_prefix()
+    );
 }
 
 /// Sends three samples made by `make(k)` from one node to another and checks they come back
@@ -64,11 +68,14 @@ fn every_wire_type_round_trips_intact() {
         )
     });
     round_trip(&run, |x| {
-        let mut state = SlaveState::<2>::from_state(&JointState::at_rest(Vector::zeros()), &Vector::zeros());
+        let mut state =
+            SlaveState::<2>::from_state(&JointState::at_rest(Vector::zeros()), &Vector::zeros());
         state.set_stamp(41, 1_234_567);
         TorqueCommand::answering(&state, &Vector::<2>::new(x, -x))
     });
-    round_trip(&run, |x| ForceFeedback::from_force(&Vector::<2>::new(x, 3.0)));
+    round_trip(&run, |x| {
+        ForceFeedback::from_force(&Vector::<2>::new(x, 3.0))
+    });
     // Six joints: a different type name, its own services.
     round_trip(&run, |x| ForceFeedback::from_force(&Vector::<6>::repeat(x)));
     finish(&run);
@@ -82,20 +89,34 @@ fn torque_command_carries_the_state_it_answers() {
         let controller = Bridge::open(&run, "controller").expect("node");
         let mut state_tx = plant.publisher::<SlaveState<2>>().expect("publisher");
         let torque_rx = plant.subscriber::<TorqueCommand<2>>().expect("subscriber");
-        let state_rx = controller.subscriber::<SlaveState<2>>().expect("subscriber");
-        let mut torque_tx = controller.publisher::<TorqueCommand<2>>().expect("publisher");
-        let rest = SlaveState::from_state(&JointState::at_rest(Vector::<2>::zeros()), &Vector::zeros());
+        let state_rx = controller
+            .subscriber::<SlaveState<2>>()
+            .expect("subscriber");
+        let mut torque_tx = controller
+            .publisher::<TorqueCommand<2>>()
+            .expect("publisher");
+        let rest =
+            SlaveState::from_state(&JointState::at_rest(Vector::<2>::zeros()), &Vector::zeros());
         for _ in 0..5 {
             state_tx.send(rest).expect("send");
         }
         let newest = state_rx.latest().expect("receive").expect("states");
-        assert_eq!(newest.seq, 4, "latest() returns the newest of the pending samples");
+        assert_eq!(
+            newest.seq, 4,
+            "latest() returns the newest of the pending samples"
+        );
         assert!(state_rx.receive().expect("receive").is_none());
         torque_tx
-            .send(TorqueCommand::answering(&newest, &Vector::<2>::new(1.0, 2.0)))
+            .send(TorqueCommand::answering(
+                &newest,
+                &Vector::<2>::new(1.0, 2.0),
+            ))
             .expect("send");
         let tau = torque_rx.receive().expect("receive").expect("torque");
-        assert_eq!((tau.answers_seq, tau.answers_t_send_ns), (newest.seq, newest.t_send_ns));
+        assert_eq!(
+            (tau.answers_seq, tau.answers_t_send_ns),
+            (newest.seq, newest.t_send_ns)
+        );
         assert!(tau.t_send_ns >= newest.t_send_ns);
         assert_eq!(tau.tau(), Vector::<2>::new(1.0, 2.0));
     }
@@ -118,7 +139,9 @@ fn two_instances_in_parallel_do_not_interfere() {
                     let marker = i as f64 + 1.0;
                     let mut received = 0;
                     for _ in 0..200 {
-                        let cmd = MasterCommand::from_sample(&MasterSample::at_rest(Vector::<2>::repeat(marker)));
+                        let cmd = MasterCommand::from_sample(&MasterSample::at_rest(
+                            Vector::<2>::repeat(marker),
+                        ));
                         tx.send(cmd).expect("send");
                         while let Some(m) = rx.receive().expect("receive") {
                             assert_eq!(m.q, [marker; 2], "a sample of the other instance arrived");
@@ -148,9 +171,21 @@ fn a_second_publisher_of_a_stream_is_refused_with_the_service_named() {
         let Err(err) = two.publisher::<SlaveState<2>>() else {
             panic!("a second publisher was accepted");
         };
-        assert!(matches!(err, BridgeError::Port { port: "publisher", .. }), "{err:?}");
+        assert!(
+            matches!(
+                err,
+                BridgeError::Port {
+                    port: "publisher",
+                    ..
+                }
+            ),
+            "{err:?}"
+        );
         let message = err.to_string();
-        assert!(message.contains(&run.service_name("slave_state")), "{message}");
+        assert!(
+            message.contains(&run.service_name("slave_state")),
+            "{message}"
+        );
         assert!(message.contains("exactly one publisher"), "{message}");
     }
     finish(&run);
@@ -208,8 +243,100 @@ fn files_exist_while_running_and_are_gone_after() {
             "the check must see the live shared memory: {files:?}"
         );
         let report = run.remove().expect("remove");
-        assert_eq!(report.files_removed, 0, "remove() must not touch a live instance");
+        assert_eq!(
+            report.files_removed, 0,
+            "remove() must not touch a live instance"
+        );
         assert!(!run.leftover_files().is_empty());
+    }
+    finish(&run);
+}
+
+const CHILD_ENV: &str = "SHM_BRIDGE_PUBLISHER_CHILD_INSTANCE";
+const CHILD_SAMPLES: u64 = 300;
+
+/// In the child process: publish `CHILD_SAMPLES` master commands once the parent's
+/// subscriber is connected, then exit normally. Nothing to do in a normal test run.
+#[test]
+fn publishing_child() {
+    let Ok(name) = std::env::var(CHILD_ENV) else {
+        return;
+    };
+    let run = Instance::new(&name).expect("valid name");
+    let master = Bridge::open(&run, "master").expect("node");
+    let mut tx = master.publisher::<MasterCommand<2>>().expect("publisher");
+    let ack = master.subscriber::<ForceFeedback<2>>().expect("subscriber");
+    // The parent answers every sample with a feedback; wait for the first answer so that
+    // no sample is sent before the parent's subscriber is connected.
+    let first = MasterCommand::from_sample(&MasterSample::at_rest(Vector::<2>::repeat(-1.0)));
+    loop {
+        tx.send_as_is(first).expect("send");
+        std::thread::sleep(std::time::Duration::from_millis(1));
+        if ack.receive().expect("receive").is_some() {
+            break;
+        }
+    }
+    for k in 0..CHILD_SAMPLES {
+        let cmd = MasterCommand::from_sample(&MasterSample::at_rest(Vector::<2>::repeat(k as f64)));
+        tx.send(cmd).expect("send");
+        // Pace the child so the parent's 256-sample queue never overflows.
+        while ack.receive().expect("receive").is_none() {
+            std::thread::yield_now();
+        }
+    }
+}
+
+#[test]
+fn two_processes_exchange_samples() {
+    let run = instance("procs");
+    {
+        let controller = Bridge::open(&run, "controller").expect("node");
+        let rx = controller
+            .subscriber::<MasterCommand<2>>()
+            .expect("subscriber");
+        let mut feedback = controller
+            .publisher::<ForceFeedback<2>>()
+            .expect("publisher");
+        let mut child = std::process::Command::new(std::env::current_exe().expect("test binary"))
+            .args([
+                "--exact",
+                "publishing_child",
+                "--nocapture",
+                "--test-threads=1",
+            ])
+            .env(CHILD_ENV, run.name())
+            .stdout(std::process::Stdio::null())
+            .spawn()
+            .expect("spawn child");
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
+        let mut next = 0;
+        while next < CHILD_SAMPLES {
+            assert!(
+                std::time::Instant::now() < deadline,
+                "child stalled at sample {next}"
+            );
+            match rx.receive().expect("receive") {
+                Some(m) if m.q == [-1.0; 2] => {
+                    feedback
+                        .send(ForceFeedback::from_force(&Vector::zeros()))
+                        .expect("ack");
+                }
+                Some(m) => {
+                    assert_eq!(
+                        (m.seq, m.q),
+                        (next, [next as f64; 2]),
+                        "samples arrive intact and in order"
+                    );
+                    assert!(m.t_send_ns > 0);
+                    next += 1;
+                    feedback
+                        .send(ForceFeedback::from_force(&Vector::zeros()))
+                        .expect("ack");
+                }
+                None => std::thread::yield_now(),
+            }
+        }
+        assert!(child.wait().expect("child exit").success());
     }
     finish(&run);
 }
