@@ -226,7 +226,7 @@ pub fn main(args: &ControllerArgs) -> ExitCode {
     let mut ticks_run = 0u64;
     let mut failure: Option<Failure> = None;
     let mut failed_at: Option<u64> = None;
-    let mut queue: Box<TelemetryQueue<Row, 8192>> = Box::new(TelemetryQueue::new());
+    let mut queue: Box<TelemetryQueue<Row, 8192>> = Box::default();
     let mut rows = 0u64;
     let mut line = String::with_capacity(512);
     let mut row_error: Option<String> = None;
