@@ -30,11 +30,13 @@ use shm_bridge::{
 
 use super::results::AtomicFile;
 use super::{
-    CycleThreadOnly, ExecutorRecord, Failure, Freshness, LINK_CAPACITY, ProcessArgs, Role, Setup,
-    csv_fields, finish, write_json,
+    CycleThreadOnly, ExecutorRecord, Failure, FaultPlan, Freshness, LINK_CAPACITY, ProcessArgs,
+    Role, Setup, csv_fields, finish, write_json,
 };
 use crate::executor::{CycleControl, Executor, TelemetryQueue};
+use crate::scenario::Scenario;
 use crate::scenario::{ControllerKind, JOINTS};
+use shm_bridge::Instance;
 
 /// Arguments of `teleop controller`.
 #[derive(Debug, Clone, clap::Args)]
@@ -47,15 +49,22 @@ pub struct ControllerArgs {
 }
 
 /// One tick as the controller saw it: a row of `controller.csv`.
-#[derive(Clone, Copy, Debug)]
-struct Row {
-    k: u64,
-    state_seq: u64,
-    q_s: [f64; JOINTS],
-    q_ref: [f64; JOINTS],
-    e: [f64; JOINTS],
-    tau: [f64; JOINTS],
-    d_hat: Option<[f64; JOINTS]>,
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Row {
+    /// Tick index.
+    pub k: u64,
+    /// Sequence number of the plant state used (`k` unless the state was stale).
+    pub state_seq: u64,
+    /// The measured slave position, rad.
+    pub q_s: [f64; JOINTS],
+    /// The delayed master position `q_m(t_k - T_m(t_k))`, rad.
+    pub q_ref: [f64; JOINTS],
+    /// The tracking error the controller computed, rad.
+    pub e: [f64; JOINTS],
+    /// The torque sent, N m.
+    pub tau: [f64; JOINTS],
+    /// The observer's estimate, N m (SMC-DOB only).
+    pub d_hat: Option<[f64; JOINTS]>,
 }
 
 /// Header of `controller.csv`.
@@ -125,8 +134,8 @@ struct Ports {
     _bridge: Bridge,
 }
 
-fn open_ports(setup: &Setup) -> Result<Ports, shm_bridge::BridgeError> {
-    let bridge = Bridge::open(&setup.instance, Role::Controller.name())?;
+fn open_ports(instance: &Instance) -> Result<Ports, shm_bridge::BridgeError> {
+    let bridge = Bridge::open(instance, Role::Controller.name())?;
     Ok(Ports {
         master_rx: bridge.subscriber()?,
         state_rx: bridge.subscriber()?,
@@ -134,6 +143,167 @@ fn open_ports(setup: &Setup) -> Result<Ports, shm_bridge::BridgeError> {
         feedback_tx: bridge.publisher()?,
         _bridge: bridge,
     })
+}
+
+/// The controller's work for one tick, with everything it touches allocated up front:
+/// the ports, the delay emulation of the master stream (a fixed-capacity ring), the
+/// control law, the staleness checks. [`ControllerCycle::step`] allocates nothing
+/// (`tests/run_controller_alloc.rs` counts).
+pub struct ControllerCycle {
+    ports: Ports,
+    link: Box<DelayedLink<MasterCommand<JOINTS>, LINK_CAPACITY>>,
+    controller: Box<dyn Controller<JOINTS> + Send>,
+    t0_ns: i64,
+    period_ns: i64,
+    faults: FaultPlan,
+    states: Freshness,
+    masters: Freshness,
+    latest: Option<SlaveState<JOINTS>>,
+    stale_states: u64,
+}
+
+impl ControllerCycle {
+    /// The cycle of `scenario`'s controller in `instance`, with tick 0 at `t0_ns` and peers
+    /// declared dead after `stale_periods` periods without a fresh sample. Opens the
+    /// iceoryx2 node `controller` and its four ports.
+    pub fn new(
+        scenario: &Scenario,
+        instance: &Instance,
+        t0_ns: i64,
+        stale_periods: u64,
+    ) -> Result<Self, String> {
+        Self::with_faults(
+            scenario,
+            instance,
+            t0_ns,
+            stale_periods,
+            FaultPlan::default(),
+        )
+    }
+
+    fn with_faults(
+        sc: &Scenario,
+        instance: &Instance,
+        t0_ns: i64,
+        stale_periods: u64,
+        faults: FaultPlan,
+    ) -> Result<Self, String> {
+        let c = &sc.controller;
+        let dt_s = sc.run.period_ns as f64 * 1e-9;
+        let mut controller: Box<dyn Controller<JOINTS> + Send> = match (c.kind, c.observer_x) {
+            (ControllerKind::Smc, _) => Box::new(
+                Smc::new(sc.arm_nominal, c.gains, c.torque_limit)
+                    .map_err(|e| format!("controller: {e}"))?,
+            ),
+            (ControllerKind::SmcDob, Some(x)) => Box::new(
+                SmcDob::new(sc.arm_nominal, c.gains, x, dt_s, c.torque_limit)
+                    .map_err(|e| format!("controller: {e}"))?,
+            ),
+            (ControllerKind::SmcDob, None) => {
+                return Err("controller.observer: required for smc-dob".into());
+            }
+        };
+        controller.reset(&sc.initial);
+        let link = DelayedLink::new(
+            MasterCommand::from_sample(&sc.master_rest),
+            LinkConfig {
+                schedule: DelaySchedule::Profile(sc.delay.clone()),
+                impairment: Impairment::NONE,
+                period_ns: sc.run.period_ns,
+                epoch_ns: t0_ns,
+            },
+        )
+        .map_err(|e| format!("delay emulation: {e}"))?;
+        let ports = open_ports(instance).map_err(|e| e.to_string())?;
+        Ok(Self {
+            ports,
+            link: Box::new(link),
+            controller,
+            t0_ns,
+            period_ns: sc.run.period_ns,
+            faults,
+            states: Freshness::new("slave_state", "plant", stale_periods),
+            masters: Freshness::new("master_cmd", "master", stale_periods),
+            latest: None,
+            stale_states: 0,
+        })
+    }
+
+    /// Tick `k`: receive, step, publish (see the module docs). `Ok(None)` when there is
+    /// no plant state yet (within the staleness limit of tick 0).
+    pub fn step(&mut self, k: u64) -> Result<Option<Row>, Failure> {
+        if self.faults.exits(k) {
+            return Err(Failure::Injected { tick: k });
+        }
+        let p = &mut self.ports;
+        while let Some(mut m) = p.master_rx.receive().map_err(Failure::Bridge)? {
+            self.masters.saw(m.seq);
+            // Key the delay on the tick the sample represents (see the module docs).
+            let seq = m.seq;
+            m.set_stamp(seq, self.t0_ns + seq as i64 * self.period_ns);
+            self.link.arrive(m);
+        }
+        if let Some(s) = p.state_rx.latest().map_err(Failure::Bridge)? {
+            self.states.saw(s.seq);
+            if self.latest.is_none_or(|l| s.seq > l.seq) {
+                self.latest = Some(s);
+            }
+        }
+        self.states.check(k)?;
+        self.masters.check(k)?;
+        let Some(state_msg) = self.latest else {
+            self.stale_states += 1;
+            return Ok(None);
+        };
+        if state_msg.seq != k {
+            self.stale_states += 1;
+        }
+        let state: JointState<JOINTS> = state_msg.state();
+        let reference = self
+            .link
+            .output_at(self.t0_ns + k as i64 * self.period_ns)
+            .sample();
+        let out = self.controller.step(&state, &reference);
+        if !self.faults.stalls(k) {
+            let mut torque = TorqueCommand::answering(&state_msg, &out.tau);
+            torque.set_stamp(k, monotonic_ns());
+            p.torque_tx.send_as_is(torque).map_err(Failure::Bridge)?;
+            let mut feedback = ForceFeedback::from_force(&state_msg.force());
+            feedback.set_stamp(k, monotonic_ns());
+            p.feedback_tx
+                .send_as_is(feedback)
+                .map_err(Failure::Bridge)?;
+        }
+        Ok(Some(Row {
+            k,
+            state_seq: state_msg.seq,
+            q_s: state.q.into(),
+            q_ref: reference.q.into(),
+            e: out.e.into(),
+            tau: out.tau.into(),
+            d_hat: out.d_hat.map(Vector::into),
+        }))
+    }
+
+    /// Cycles whose newest plant state was not the tick's own.
+    pub fn stale_states(&self) -> u64 {
+        self.stale_states
+    }
+
+    /// The master link's counters (sequence gaps, duplicates, ...).
+    pub fn master_link(&self) -> LinkCounters {
+        self.link.counters()
+    }
+
+    /// Steps in which the torque limit clamped.
+    pub fn torque_limit_hits(&self) -> u64 {
+        self.controller.torque_limit_hits()
+    }
+
+    /// Steps the control law faulted on.
+    pub fn controller_faults(&self) -> u64 {
+        self.controller.fault_count()
+    }
 }
 
 /// `teleop controller`.
@@ -150,52 +320,18 @@ pub fn main(args: &ControllerArgs) -> ExitCode {
         ));
         return ExitCode::from(2);
     }
-    let sc = &setup.scenario;
-    let c = &sc.controller;
-    let dt_s = sc.run.period_ns as f64 * 1e-9;
-    let built: Result<Box<dyn Controller<JOINTS> + Send>, String> = match (c.kind, c.observer_x) {
-        (ControllerKind::Smc, _) => Smc::new(sc.arm_nominal, c.gains, c.torque_limit)
-            .map(|x| Box::new(x) as Box<dyn Controller<JOINTS> + Send>)
-            .map_err(|e| e.to_string()),
-        (ControllerKind::SmcDob, Some(x)) => {
-            SmcDob::new(sc.arm_nominal, c.gains, x, dt_s, c.torque_limit)
-                .map(|x| Box::new(x) as Box<dyn Controller<JOINTS> + Send>)
-                .map_err(|e| e.to_string())
-        }
-        (ControllerKind::SmcDob, None) => Err("controller.observer: required for smc-dob".into()),
-    };
-    let mut controller = match built {
-        Ok(c) => c,
-        Err(e) => {
-            setup.say(format!("controller: {e}"));
-            return ExitCode::from(2);
-        }
-    };
-    controller.reset(&sc.initial);
-    let observer = c.observer_x.is_some();
-
-    let initial = MasterCommand::from_sample(&sc.master_rest);
-    let link = DelayedLink::<MasterCommand<JOINTS>, LINK_CAPACITY>::new(
-        initial,
-        LinkConfig {
-            schedule: DelaySchedule::Profile(sc.delay.clone()),
-            impairment: Impairment::NONE,
-            period_ns: setup.period_ns,
-            epoch_ns: setup.t0_ns,
-        },
+    let cycle = ControllerCycle::with_faults(
+        &setup.scenario,
+        &setup.instance,
+        setup.t0_ns,
+        setup.stale_periods,
+        setup.faults,
     );
-    let mut link = match link {
-        Ok(l) => Box::new(l),
-        Err(e) => {
-            setup.say(format!("delay emulation: {e}"));
-            return ExitCode::from(2);
-        }
-    };
-    let ports = match open_ports(&setup) {
-        Ok(p) => CycleThreadOnly::new(p),
+    let mut cycle = match cycle {
+        Ok(c) => CycleThreadOnly::new(c),
         Err(e) => {
             setup.say(e);
-            return ExitCode::from(1);
+            return ExitCode::from(2);
         }
     };
     let csv_path = setup.out_file("csv");
@@ -214,15 +350,9 @@ pub fn main(args: &ControllerArgs) -> ExitCode {
         return finish(&setup, Some(&f), &write_errors);
     }
 
-    let period_ns = setup.period_ns;
-    let t0_ns = setup.t0_ns;
     let ticks = setup.ticks;
-    let offset_ns = (args.offset * period_ns as f64).round() as i64;
-    let faults = setup.faults;
-    let mut states = Freshness::new("slave_state", "plant", setup.stale_periods);
-    let mut masters = Freshness::new("master_cmd", "master", setup.stale_periods);
-    let mut latest: Option<SlaveState<JOINTS>> = None;
-    let mut stale_states = 0u64;
+    let offset_ns = (args.offset * setup.period_ns as f64).round() as i64;
+    let t0_ns = setup.t0_ns;
     let mut ticks_run = 0u64;
     let mut failure: Option<Failure> = None;
     let mut failed_at: Option<u64> = None;
@@ -238,7 +368,6 @@ pub fn main(args: &ControllerArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let mut ports = ports;
     let result = executor.run_with_telemetry(
         &mut queue,
         |row: Row| {
@@ -249,60 +378,13 @@ pub fn main(args: &ControllerArgs) -> ExitCode {
                 }
             }
         },
-        |cycle, tx| {
-            let k = cycle.slot;
-            let p = ports.get();
-            let step = (|| -> Result<(), Failure> {
-                if faults.exits(k) {
-                    return Err(Failure::Injected { tick: k });
+        |info, tx| {
+            let k = info.slot;
+            let step = cycle.get().step(k).map(|row| {
+                if let Some(row) = row {
+                    let _ = tx.push(row);
                 }
-                while let Some(mut m) = p.master_rx.receive().map_err(Failure::Bridge)? {
-                    masters.saw(m.seq);
-                    // Key the delay on the tick the sample represents (see module docs).
-                    let seq = m.seq;
-                    m.set_stamp(seq, t0_ns + seq as i64 * period_ns);
-                    link.arrive(m);
-                }
-                if let Some(s) = p.state_rx.latest().map_err(Failure::Bridge)? {
-                    states.saw(s.seq);
-                    if latest.is_none_or(|l| s.seq > l.seq) {
-                        latest = Some(s);
-                    }
-                }
-                states.check(k)?;
-                masters.check(k)?;
-                let Some(state_msg) = latest else {
-                    // Only possible within the staleness limit of tick 0.
-                    stale_states += 1;
-                    return Ok(());
-                };
-                if state_msg.seq != k {
-                    stale_states += 1;
-                }
-                let state: JointState<JOINTS> = state_msg.state();
-                let reference = link.output_at(t0_ns + k as i64 * period_ns).sample();
-                let out = controller.step(&state, &reference);
-                if !faults.stalls(k) {
-                    let mut torque = TorqueCommand::answering(&state_msg, &out.tau);
-                    torque.set_stamp(k, monotonic_ns());
-                    p.torque_tx.send_as_is(torque).map_err(Failure::Bridge)?;
-                    let mut feedback = ForceFeedback::from_force(&state_msg.force());
-                    feedback.set_stamp(k, monotonic_ns());
-                    p.feedback_tx
-                        .send_as_is(feedback)
-                        .map_err(Failure::Bridge)?;
-                }
-                let _ = tx.push(Row {
-                    k,
-                    state_seq: state_msg.seq,
-                    q_s: state.q.into(),
-                    q_ref: reference.q.into(),
-                    e: out.e.into(),
-                    tau: out.tau.into(),
-                    d_hat: out.d_hat.map(Vector::into),
-                });
-                Ok(())
-            })();
+            });
             ticks_run = k + 1;
             match step {
                 Ok(()) => CycleControl::Continue,
@@ -321,7 +403,6 @@ pub fn main(args: &ControllerArgs) -> ExitCode {
             return ExitCode::from(e.exit_code());
         }
     };
-    drop(ports);
     if let Some(e) = row_error {
         write_errors.push(format!("{}: {e}", csv_path.display()));
     }
@@ -332,18 +413,19 @@ pub fn main(args: &ControllerArgs) -> ExitCode {
         role: Role::Controller.name(),
         ticks_planned: ticks,
         ticks_run,
-        stale_states,
-        master_link: link.counters().into(),
-        torque_limit_hits: controller.torque_limit_hits(),
-        controller_faults: controller.fault_count(),
+        stale_states: cycle.get().stale_states(),
+        master_link: cycle.get().master_link().into(),
+        torque_limit_hits: cycle.get().torque_limit_hits(),
+        controller_faults: cycle.get().controller_faults(),
         csv_rows: rows,
         executor: ExecutorRecord::of(&report),
         failure: failure.as_ref().map(ToString::to_string),
         failed_at_tick: failed_at,
     };
+    // The node and ports go before the results are written: peers see us leave.
+    drop(cycle);
     if let Err(e) = write_json(&setup.out_file("json"), &results) {
         write_errors.push(format!("controller.json: {e}"));
     }
-    let _ = observer;
     finish(&setup, failure.as_ref(), &write_errors)
 }
