@@ -4,11 +4,18 @@
 //! represents) and records the feedback delayed by `T_s(t_k)` in `master.csv`.
 //!
 //! Mode `scripted` (the paper's simulation): `q_m = q_d`, the scenario's trajectory.
+//! Mode `surgeon`: a simulated master arm (`plant_sim::MasterArm`, the paper's arm, eq. 1)
+//! held by the surgeon model of eq. 17 that wants to follow the scenario's trajectory,
+//! with the delayed measured force (task frame, N) acting on it through `J_m^T`. Tick `k`
+//! publishes the arm's state at `t_k`, then integrates it to `t_{k+1}` with the feedback
+//! force of tick `k` held.
 
 use std::fmt::Write as _;
 use std::process::ExitCode;
 
-use plant_sim::MasterTrajectory;
+use plant_sim::surgeon::{Surgeon, SurgeonGains};
+use plant_sim::{MasterArm, MasterTrajectory, Trajectory};
+use rt_core::{MasterSample, TwoLinkArm};
 use serde::Serialize;
 use shm_bridge::{
     Bridge, DelaySchedule, DelayedLink, ForceFeedback, Impairment, LinkConfig, MasterCommand,
@@ -29,6 +36,26 @@ use crate::scenario::JOINTS;
 pub enum MasterMode {
     /// `q_m = q_d`: the scenario's trajectory, as in the paper's simulation.
     Scripted,
+    /// A simulated master arm held by the surgeon model (eq. 17), with force feedback.
+    Surgeon,
+}
+
+impl MasterMode {
+    /// `"scripted"` or `"surgeon"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Scripted => "scripted",
+            Self::Surgeon => "surgeon",
+        }
+    }
+}
+
+type Desired = Box<dyn Fn(f64) -> MasterSample<JOINTS> + Send>;
+
+/// The master's motion source.
+enum Motion {
+    Scripted(Trajectory<JOINTS>),
+    Surgeon(Box<MasterArm<TwoLinkArm, Desired, JOINTS, 2>>),
 }
 
 /// Arguments of `teleop master`.
@@ -98,7 +125,26 @@ pub fn main(args: &MasterArgs) -> ExitCode {
         Err(code) => return code,
     };
     let sc = &setup.scenario;
-    let trajectory = sc.master.clone();
+    let mut motion = match args.mode {
+        MasterMode::Scripted => Motion::Scripted(sc.master.clone()),
+        MasterMode::Surgeon => {
+            let trajectory = sc.master.clone();
+            let desired: Desired = Box::new(move |t| trajectory.sample(t));
+            let arm = Surgeon::new(SurgeonGains::DEFAULT, desired)
+                .and_then(|surgeon| MasterArm::new(sc.arm_true, surgeon, sc.master_rest.q));
+            match arm {
+                Ok(a) => Motion::Surgeon(Box::new(a)),
+                Err(e) => {
+                    setup.say(format!("master arm: {e}"));
+                    return ExitCode::from(2);
+                }
+            }
+        }
+    };
+    let mut current = match &motion {
+        Motion::Scripted(t) => t.sample(0.0),
+        Motion::Surgeon(a) => MasterSample::at_rest(a.state().q),
+    };
     let initial = ForceFeedback::from_force(&rt_core::Vector::<JOINTS>::zeros());
     let link = DelayedLink::<ForceFeedback<JOINTS>, LINK_CAPACITY>::new(
         initial,
@@ -178,7 +224,11 @@ pub fn main(args: &MasterArgs) -> ExitCode {
                 if faults.exits(k) {
                     return Err(Failure::Injected { tick: k });
                 }
-                let sample = trajectory.sample(k as f64 * dt_s);
+                let t_s = k as f64 * dt_s;
+                if let Motion::Scripted(t) = &motion {
+                    current = t.sample(t_s);
+                }
+                let sample = current;
                 if !faults.stalls(k) {
                     let mut cmd = MasterCommand::from_sample(&sample);
                     cmd.set_stamp(k, monotonic_ns());
@@ -192,6 +242,11 @@ pub fn main(args: &MasterArgs) -> ExitCode {
                 }
                 feedback.check(k)?;
                 let delayed = link.output_at(t0_ns + k as i64 * period_ns);
+                if let Motion::Surgeon(arm) = &mut motion {
+                    current = arm
+                        .step(t_s, dt_s, &delayed.force())
+                        .map_err(Failure::Master)?;
+                }
                 let _ = tx.push(Row {
                     k,
                     q_m: sample.q.into(),
@@ -226,7 +281,7 @@ pub fn main(args: &MasterArgs) -> ExitCode {
     }
     let results = MasterResults {
         role: Role::Master.name(),
-        mode: "scripted",
+        mode: args.mode.as_str(),
         ticks_planned: ticks,
         ticks_run,
         feedback_link: link.counters().into(),

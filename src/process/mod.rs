@@ -218,6 +218,8 @@ pub enum Failure {
     Bridge(BridgeError),
     /// The simulated arm diverged.
     Plant(plant_sim::PlantError),
+    /// The simulated master arm diverged (mode `surgeon`).
+    Master(plant_sim::WorldError),
     /// `--fault exit@S`.
     Injected {
         /// The tick.
@@ -252,6 +254,7 @@ impl fmt::Display for Failure {
             }
             Self::Bridge(e) => write!(f, "shared-memory transport: {e}"),
             Self::Plant(e) => write!(f, "plant: {e}"),
+            Self::Master(e) => write!(f, "master arm: {e}"),
             Self::Injected { tick } => write!(f, "injected fault (--fault exit) at tick {tick}"),
             Self::LateStart { late_ns } => write!(
                 f,

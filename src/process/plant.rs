@@ -19,6 +19,14 @@
 //! simulator's semantics. The plant runs `ticks + 1` cycles: the last one only
 //! integrates the final tick.
 //!
+//! With `--contact wall|needle` the instrument tip meets tissue at the documented site on
+//! the paper's trajectory (docs/world-models.md, "A site for the paper's trajectory"):
+//! the contact force `F_e` acts through `J(q)^T` inside the RK4 sub-steps (so it is part
+//! of the lumped disturbance `d`), and a force sensor (`ForceSensorParams::NANO17_LIKE`,
+//! seed 1) measures it once per tick. The measured force, in the task frame (N), is
+//! published in `SlaveState::force` and fed back to the master. `teleop sim` has no
+//! contact model yet, so only `--contact none` (the default) is comparable with it.
+//!
 //! When no torque answering a recent state has arrived for `--stale-periods` periods,
 //! the controller is dead or stalled: the plant engages its brake (the arm is held where
 //! it is and no torque is applied) and exits 1.
@@ -27,8 +35,14 @@ use std::fmt::Write as _;
 use std::process::ExitCode;
 use std::time::Duration;
 
-use plant_sim::{Plant, lumped_disturbance};
-use rt_core::{JointState, Vector};
+use std::cell::RefCell;
+
+use plant_sim::contact::TipState;
+use plant_sim::{
+    Contact, Disturbance, DisturbanceSum, ForceSensor, ForceSensorParams, NeedleInsertion,
+    NeedleParams, Plant, Surface, TissueContact, Wall, WallLaw, contact_on_arm, lumped_disturbance,
+};
+use rt_core::{JointState, TwoLinkArm, Vector};
 use serde::Serialize;
 use shm_bridge::{Bridge, Message, Publisher, SlaveState, Subscriber, TorqueCommand, monotonic_ns};
 
@@ -49,13 +63,83 @@ pub const POLL_STEP: Duration = Duration::from_micros(10);
 pub struct PlantArgs {
     #[command(flatten)]
     pub common: ProcessArgs,
+    /// Tissue at the instrument tip.
+    #[arg(long, value_enum, default_value_t = ContactKind::None)]
+    pub contact: ContactKind,
+}
+
+/// The tissue the instrument tip can meet.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ContactKind {
+    /// Free space: `F_e = 0` (as in `teleop sim`).
+    None,
+    /// A soft-tissue Kelvin-Voigt wall 1 cm before the deepest point of the paper's
+    /// trajectory (about 5 N there).
+    Wall,
+    /// A needle insertion 1.5 cm before that point (punctures once at 1 cm, 2 N).
+    Needle,
+}
+
+impl ContactKind {
+    /// The tissue model at the documented site (docs/world-models.md).
+    pub fn model(self) -> Result<TissueContact<2>, String> {
+        let normal = Vector::<2>::new(0.714, 0.700).normalize();
+        let surface = |x: f64, y: f64| {
+            Surface::new(Vector::<2>::new(x, y), normal).map_err(|e| e.to_string())
+        };
+        Ok(match self {
+            Self::None => TissueContact::Free,
+            Self::Wall => TissueContact::Wall(
+                Wall::new(surface(0.8916, -0.7493)?, WallLaw::SOFT_TISSUE_KELVIN_VOIGT)
+                    .map_err(|e| e.to_string())?,
+            ),
+            Self::Needle => TissueContact::Needle(
+                NeedleInsertion::new(surface(0.8952, -0.7458)?, NeedleParams::SOFT_TISSUE)
+                    .map_err(|e| e.to_string())?,
+            ),
+        })
+    }
+}
+
+/// The scenario's disturbance plus the tissue contact `J(q)^T F_e(q, q')`, evaluated in
+/// every RK4 stage. The contact sits in a `RefCell` because the needle model moves its
+/// state on (`commit`) once per tick while the plant holds the world by shared reference;
+/// single-threaded, no lock, no allocation.
+struct World {
+    base: DisturbanceSum<2>,
+    arm: TwoLinkArm,
+    contact: RefCell<TissueContact<2>>,
+}
+
+impl Disturbance<2> for World {
+    fn torque(&self, t_s: f64, q: &Vector<2>, qd: &Vector<2>) -> Vector<2> {
+        let base = self.base.torque(t_s, q, qd);
+        match &*self.contact.borrow() {
+            // Bit for bit the simulator's plant without contact.
+            TissueContact::Free => base,
+            contact => base + contact_on_arm(&self.arm, contact, q, qd).joint_torque_nm,
+        }
+    }
+}
+
+impl World {
+    /// Moves the contact model on to `state` and returns `F_e` there, N (task frame).
+    fn commit(&self, state: &JointState<2>) -> Vector<2> {
+        let mut contact = self.contact.borrow_mut();
+        if let TissueContact::Free = &*contact {
+            return Vector::zeros();
+        }
+        let tip = TipState::of_arm(&self.arm, &state.q, &state.qd);
+        contact.commit(&tip);
+        contact.force(&tip)
+    }
 }
 
 /// Header of `plant.csv`: tick, state at `t_k`, torque applied on `[t_k, t_{k+1}]`,
 /// lumped disturbance at `t_k`, whether that torque answered state `k`, the contact
-/// force `F_e` and the force sensor's reading (joint space, N m).
+/// force `F_e` at `t_k` and the force sensor's reading (task frame, N).
 pub const CSV_HEADER: &str = "k,q_s_1,q_s_2,qd_s_1,qd_s_2,tau_1,tau_2,d_1,d_2,on_time,\
-                              f_e_1,f_e_2,f_meas_1,f_meas_2";
+                              f_e_x,f_e_y,f_meas_x,f_meas_y";
 
 #[derive(Clone, Copy, Debug)]
 struct Row {
@@ -158,12 +242,31 @@ pub fn main(args: &PlantArgs) -> ExitCode {
         Err(code) => return code,
     };
     let sc = &setup.scenario;
-    let mut plant = match Plant::new(
-        sc.arm_true,
-        sc.disturbance.clone(),
-        sc.initial,
-        sc.run.rk4_substeps,
+    let contact = match args.contact.model() {
+        Ok(c) => c,
+        Err(e) => {
+            setup.say(format!("--contact: {e}"));
+            return ExitCode::from(2);
+        }
+    };
+    let world = World {
+        base: sc.disturbance.clone(),
+        arm: sc.arm_true,
+        contact: RefCell::new(contact),
+    };
+    let mut sensor = match ForceSensor::new(
+        ForceSensorParams::<2>::NANO17_LIKE,
+        sc.run.period_ns as f64 * 1e-9,
+        1,
     ) {
+        Ok(s) => s,
+        Err(e) => {
+            setup.say(format!("force sensor: {e}"));
+            return ExitCode::from(2);
+        }
+    };
+    let with_contact = args.contact != ContactKind::None;
+    let mut plant = match Plant::new(sc.arm_true, world, sc.initial, sc.run.rk4_substeps) {
         Ok(p) => p,
         Err(e) => {
             setup.say(format!("plant: {e}"));
@@ -224,6 +327,16 @@ pub fn main(args: &PlantArgs) -> ExitCode {
     let mut line = String::with_capacity(512);
     let mut row_error: Option<String> = None;
     let zero = Vector::<JOINTS>::zeros();
+    // F_e and its measurement at the plant's current state.
+    let f_e0 = plant.disturbance().commit(plant.state());
+    let mut force = (
+        f_e0,
+        if with_contact {
+            sensor.measure(&f_e0)
+        } else {
+            zero
+        },
+    );
 
     let executor = match Executor::new(setup.executor_config(t0_ns, ticks + 1)) {
         Ok(e) => e,
@@ -275,9 +388,18 @@ pub fn main(args: &PlantArgs) -> ExitCode {
                         tau,
                         d,
                         on_time,
-                        f_e: zero,
-                        f_meas: zero,
+                        f_e: force.0,
+                        f_meas: force.1,
                     });
+                    let f_e = plant.disturbance().commit(plant.state());
+                    force = (
+                        f_e,
+                        if with_contact {
+                            sensor.measure(&f_e)
+                        } else {
+                            zero
+                        },
+                    );
                     integrated += 1;
                 }
                 if k >= ticks {
@@ -291,7 +413,7 @@ pub fn main(args: &PlantArgs) -> ExitCode {
                 if faults.stalls(k) {
                     return Ok(());
                 }
-                let mut state = SlaveState::from_state(plant.state(), &zero);
+                let mut state = SlaveState::from_state(plant.state(), &force.1);
                 let sent_ns = monotonic_ns();
                 state.set_stamp(k, sent_ns);
                 p.state_tx.send_as_is(state).map_err(Failure::Bridge)?;

@@ -21,6 +21,8 @@ use std::time::{Duration, Instant};
 use serde_json::{Value, json};
 use shm_bridge::Instance;
 
+use crate::process::master::MasterMode;
+use crate::process::plant::ContactKind;
 use crate::scenario::{self, DelayOverride, Overrides};
 use crate::sim::DEFAULT_SCENARIO;
 use supervisor::{ChildSpec, Ending, Supervision};
@@ -59,6 +61,14 @@ pub struct RunArgs {
     /// Time the processes get to stop after SIGTERM before SIGKILL, s.
     #[arg(long, value_name = "S", default_value_t = 2.0)]
     pub grace: f64,
+    /// How the master moves: the scripted trajectory, or a simulated master arm held by
+    /// the surgeon model (eq. 17) with force feedback.
+    #[arg(long, value_enum, default_value_t = MasterMode::Scripted)]
+    pub master_mode: MasterMode,
+    /// Tissue at the slave's instrument tip (not modelled by `teleop sim`: only `none`
+    /// is comparable with it).
+    #[arg(long, value_enum, default_value_t = ContactKind::None)]
+    pub contact: ContactKind,
     /// Run the processes as normal threads instead of SCHED_FIFO.
     #[arg(long)]
     pub no_rt: bool,
@@ -84,6 +94,8 @@ impl RunArgs {
             instance: None,
             startup_margin: 1.5,
             grace: 2.0,
+            master_mode: MasterMode::Scripted,
+            contact: ContactKind::None,
             no_rt: false,
             stale_periods: crate::process::DEFAULT_STALE_PERIODS,
             fault: None,
@@ -290,6 +302,17 @@ fn child_args(
     }
     if args.no_rt {
         v.extend(["--priority".into(), "0".into()]);
+    }
+    if role == "master" {
+        v.extend(["--mode".into(), args.master_mode.as_str().into()]);
+    }
+    if role == "plant" {
+        let contact = match args.contact {
+            ContactKind::None => "none",
+            ContactKind::Wall => "wall",
+            ContactKind::Needle => "needle",
+        };
+        v.extend(["--contact".into(), contact.into()]);
     }
     if let Some((r, f)) = fault
         && r == role
