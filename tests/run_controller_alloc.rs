@@ -69,8 +69,8 @@ fn the_controller_cycle_allocates_nothing_in_steady_state() {
         // The plant's and the master's ends of the streams, in this process.
         let peers = Bridge::open(&instance, "peers").expect("node");
         let mut cycle = ControllerCycle::new(&sc, &instance, 0, 20).expect("controller cycle");
-        let mut state_tx = peers.publisher::<SlaveState<2>>().expect("service");
-        let mut master_tx = peers.publisher::<MasterCommand<2>>().expect("service");
+        let state_tx = peers.publisher::<SlaveState<2>>().expect("service");
+        let master_tx = peers.publisher::<MasterCommand<2>>().expect("service");
         let torque_rx = peers.subscriber::<TorqueCommand<2>>().expect("service");
 
         let mut run = |k: u64| {
