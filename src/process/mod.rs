@@ -219,7 +219,7 @@ pub enum Failure {
     /// The simulated arm diverged.
     Plant(plant_sim::PlantError),
     /// The simulated master arm diverged (mode `surgeon`).
-    Master(plant_sim::WorldError),
+    Master(plant_sim::PlantError),
     /// `--fault exit@S`.
     Injected {
         /// The tick.

@@ -204,6 +204,7 @@ pub fn join(
         record,
         torque_limit_hits: counters.0,
         controller_faults: counters.1,
+        safety: Default::default(),
         failure,
     };
     Ok(Gathered {
