@@ -105,7 +105,7 @@ fn the_controller_cycle_allocates_nothing_in_steady_state() {
             "the controller cycle allocated {total} times in 2900 ticks"
         );
         assert_eq!(cycle.stale_states(), 0);
-        assert_eq!(cycle.master_link().lost, 0);
+        assert_eq!(cycle.master_link().1, 0);
     }
     instance.remove().expect("cleanup");
     assert!(instance.leftover_files().is_empty());

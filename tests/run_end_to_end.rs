@@ -11,20 +11,14 @@ use std::process::Command;
 use run_support::{BIN, TestRun, assert_gone, finish, read_json, wait_for_children};
 use serde_json::Value;
 
-const SCENARIO: &str = "paper-sim-smc-dob";
 const DURATION: &str = "3";
 
-fn sim_summary(t: &TestRun) -> Value {
+fn sim_summary(t: &TestRun, scenario: &std::path::Path) -> Value {
     let json = t.path("sim.json");
     let out = Command::new(BIN)
-        .args([
-            "sim",
-            "--scenario",
-            SCENARIO,
-            "--duration",
-            DURATION,
-            "--json",
-        ])
+        .args(["sim", "--scenario"])
+        .arg(scenario)
+        .args(["--duration", DURATION, "--json"])
         .arg(&json)
         .output()
         .expect("teleop sim ran");
@@ -104,10 +98,12 @@ fn assert_agrees(run: &Value, sim: &Value, streak: u64) {
 #[test]
 fn a_short_run_completes_leaves_nothing_and_agrees_with_sim() {
     let t = TestRun::new("e2e");
+    let scenario = t.relaxed_scenario();
     let json = t.path("run.json");
     let trace = t.path("run.csv");
     let child = t
-        .command(&["--scenario", SCENARIO, "--duration", DURATION, "--json"])
+        .command(&["--scenario", scenario.to_str().expect("utf-8 path")])
+        .args(["--duration", DURATION, "--json"])
         .arg(&json)
         .arg("--trace")
         .arg(&trace)
@@ -125,7 +121,7 @@ fn a_short_run_completes_leaves_nothing_and_agrees_with_sim() {
     t.assert_no_shm_left();
 
     let run = read_json(&json);
-    let sim = sim_summary(&t);
+    let sim = sim_summary(&t, &scenario);
     // Every `teleop sim` key is there, plus the latency and loss figures.
     for key in sim.as_object().expect("object").keys() {
         assert!(run.get(key).is_some(), "run JSON lacks the sim key {key}");
@@ -155,7 +151,7 @@ fn a_short_run_completes_leaves_nothing_and_agrees_with_sim() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next(),
-        Some("t,q_s_1,q_s_2,q_ref_1,q_ref_2,tau_1,tau_2,d_1,d_2,d_hat_1,d_hat_2")
+        Some("t,q_s_1,q_s_2,q_ref_1,q_ref_2,tau_1,tau_2,d_1,d_2,d_hat_1,d_hat_2,mode,brake")
     );
     assert_eq!(lines.count(), 3000);
 }
@@ -163,10 +159,12 @@ fn a_short_run_completes_leaves_nothing_and_agrees_with_sim() {
 #[test]
 fn two_runs_in_parallel_with_different_instances_do_not_interfere() {
     let runs = [TestRun::new("par-a"), TestRun::new("par-b")];
+    let scenario = runs[0].relaxed_scenario();
     let children: Vec<_> = runs
         .iter()
         .map(|t| {
-            t.command(&["--scenario", SCENARIO, "--duration", DURATION, "--json"])
+            t.command(&["--scenario", scenario.to_str().expect("utf-8 path")])
+                .args(["--duration", DURATION, "--json"])
                 .arg(t.path("run.json"))
                 .spawn()
                 .expect("spawn")
@@ -174,7 +172,7 @@ fn two_runs_in_parallel_with_different_instances_do_not_interfere() {
         .collect();
     let kids: Vec<_> = children.iter().map(wait_for_children).collect();
     let outputs: Vec<_> = children.into_iter().map(finish).collect();
-    let sim = sim_summary(&runs[0]);
+    let sim = sim_summary(&runs[0], &scenario);
     for (i, t) in runs.iter().enumerate() {
         let (out, _, stderr) = &outputs[i];
         assert_eq!(out.status.code(), Some(0), "run {i} stderr:\n{stderr}");
@@ -224,8 +222,10 @@ fn argmax(v: &[f64]) -> usize {
 #[test]
 fn wall_contact_is_measured_and_fed_back_to_the_surgeon_master_after_the_delay() {
     let t = TestRun::new("wall");
+    let scenario = t.relaxed_scenario();
     let child = t
-        .command(&[
+        .command(&["--scenario", scenario.to_str().expect("utf-8 path")])
+        .args([
             "--duration",
             "6",
             "--delay",

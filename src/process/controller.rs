@@ -3,15 +3,21 @@
 //! Cycle `k` runs at `t0 + k * period + offset` (offset a quarter period by default, so
 //! the plant's state of tick `k` has arrived), and mirrors one tick of `teleop sim`:
 //!
-//! 1. receive every new `MasterCommand` into the delay emulation, keyed by the tick time
-//!    it represents (`t0 + seq * period`), so the emulated delay is exact;
-//! 2. take the newest `SlaveState` (it should be seq `k`; an older one is used and
-//!    counted as a stale state);
-//! 3. reference `q_m(t_k - T_m(t_k))` from the delay emulation (eq. 7);
-//! 4. step the controller (eq. 14 with the observer of eqs. 11-13, or eq. 10);
-//! 5. publish `TorqueCommand(seq = k)` answering the state, and `ForceFeedback(seq = k)`
-//!    with the state's measured force, to the master;
-//! 6. push the tick's row to the telemetry queue, which the executor's non-real-time
+//! 1. offer every new `MasterCommand` to the slave-side safety pipeline
+//!    (`rt_core::pipeline::SlavePipeline`, built as `teleop sim` builds it), whose delay
+//!    line keys it by the tick time it represents (`t0 + seq * period`), so the emulated
+//!    delay is exact;
+//! 2. offer the newest `SlaveState` if it is new (it should be seq `k`; if it is not, the
+//!    tick counts as a stale state and the pipeline's plant watchdog extrapolates, then
+//!    stops commanding after `safety.plant_missed_periods`);
+//! 3. step the pipeline at the tick time: reference `q_m(t_k - T_m(t_k))` (eq. 7) through
+//!    the master watchdog, the tracking law (eq. 14 with the observer of eqs. 11-13, or
+//!    eq. 10) or the safe stop, the torque sanitizer;
+//! 4. publish `TorqueCommand(seq = k)` answering the newest state when the pipeline
+//!    commands a torque (nothing before the first state, and nothing once it brakes:
+//!    `TorqueCommand` has no brake flag, so the plant's brake engages on the stale torque
+//!    stream), and `ForceFeedback(seq = k)` with the state's measured force, to the master;
+//! 5. push the tick's row to the telemetry queue, which the executor's non-real-time
 //!    monitor thread writes to `controller.csv`.
 //!
 //! The cycle allocates nothing: the ports poll `receive()` (no WaitSet), the delay line
@@ -21,11 +27,14 @@
 use std::fmt::Write as _;
 use std::process::ExitCode;
 
-use rt_core::{Controller, JointState, Smc, SmcDob, Vector};
+use rt_core::pipeline::{
+    MasterArrival, PipelineCounters, Publish, SlavePipeline, StateArrival, TrackingController,
+};
+use rt_core::{Controller, TwoLinkArm, Vector};
 use serde::Serialize;
 use shm_bridge::{
-    Bridge, DelaySchedule, DelayedLink, ForceFeedback, Impairment, LinkConfig, LinkCounters,
-    MasterCommand, Message, Publisher, SlaveState, Subscriber, TorqueCommand, monotonic_ns,
+    Bridge, ForceFeedback, LinkCounters, MasterCommand, Message, Publisher, SlaveState, Subscriber,
+    TorqueCommand, monotonic_ns,
 };
 
 use super::results::AtomicFile;
@@ -34,8 +43,8 @@ use super::{
     Role, Setup, csv_fields, finish, write_json,
 };
 use crate::executor::{CycleControl, Executor, TelemetryQueue};
+use crate::scenario::JOINTS;
 use crate::scenario::Scenario;
-use crate::scenario::{ControllerKind, JOINTS};
 use shm_bridge::Instance;
 
 /// Arguments of `teleop controller`.
@@ -65,11 +74,15 @@ pub struct Row {
     pub tau: [f64; JOINTS],
     /// The observer's estimate, N m (SMC-DOB only).
     pub d_hat: Option<[f64; JOINTS]>,
+    /// The pipeline's mode (`rt_core::pipeline::SlaveMode::code`).
+    pub mode: u8,
+    /// Whether the brake was requested (plant state lost).
+    pub brake: bool,
 }
 
 /// Header of `controller.csv`.
 pub const CSV_HEADER: &str =
-    "k,state_seq,q_s_1,q_s_2,q_ref_1,q_ref_2,e_1,e_2,tau_1,tau_2,d_hat_1,d_hat_2";
+    "k,state_seq,q_s_1,q_s_2,q_ref_1,q_ref_2,e_1,e_2,tau_1,tau_2,d_hat_1,d_hat_2,mode,brake";
 
 fn write_row(out: &mut AtomicFile, line: &mut String, row: &Row) -> std::io::Result<()> {
     line.clear();
@@ -82,6 +95,7 @@ fn write_row(out: &mut AtomicFile, line: &mut String, row: &Row) -> std::io::Res
         Some(d) => csv_fields(line, &d),
         None => line.push_str(",,"),
     }
+    let _ = write!(line, ",{},{}", row.mode, u8::from(row.brake));
     out.write_line(line)
 }
 
@@ -95,6 +109,8 @@ struct ControllerResults {
     stale_states: u64,
     /// Master commands: sequence gaps (samples never seen) and other link counts.
     master_link: LinkCountersJson,
+    /// The safety pipeline's counters, with the names of `teleop sim`'s `safety` object.
+    safety: SafetyJson,
     torque_limit_hits: u64,
     controller_faults: u64,
     csv_rows: u64,
@@ -106,11 +122,48 @@ struct ControllerResults {
 
 #[derive(Debug, Serialize)]
 pub(crate) struct LinkCountersJson {
-    received: u64,
-    lost: u64,
-    duplicates: u64,
-    out_of_order: u64,
-    overflows: u64,
+    pub(crate) received: u64,
+    pub(crate) lost: u64,
+    pub(crate) duplicates: u64,
+    pub(crate) out_of_order: u64,
+    pub(crate) overflows: u64,
+}
+
+/// The pipeline's counters under the keys of `sim::SafetySummary`.
+#[derive(Debug, Serialize)]
+struct SafetyJson {
+    master_accepted: u64,
+    master_rejected: u64,
+    master_rejected_by_reason: std::collections::BTreeMap<&'static str, u64>,
+    states_rejected: u64,
+    states_missed: u64,
+    states_extrapolated: u64,
+    safe_stop_ticks: u64,
+    brake_ticks: u64,
+    torque_clamped: u64,
+    torque_replaced: u64,
+}
+
+impl SafetyJson {
+    fn of(c: &PipelineCounters) -> Self {
+        Self {
+            master_accepted: c.master_accepted,
+            master_rejected: c.master_rejected.total(),
+            master_rejected_by_reason: c
+                .master_rejected
+                .iter()
+                .filter(|(_, n)| *n > 0)
+                .map(|(r, n)| (r.name(), n))
+                .collect(),
+            states_rejected: c.states_rejected.total(),
+            states_missed: c.states_missed,
+            states_extrapolated: c.states_extrapolated,
+            safe_stop_ticks: c.safe_stop_ticks,
+            brake_ticks: c.brake_ticks,
+            torque_clamped: c.torque_clamped,
+            torque_replaced: c.torque_replaced,
+        }
+    }
 }
 
 impl From<LinkCounters> for LinkCountersJson {
@@ -145,20 +198,62 @@ fn open_ports(instance: &Instance) -> Result<Ports, shm_bridge::BridgeError> {
     })
 }
 
+/// Sequence bookkeeping of the master stream: gaps are samples never seen (e.g. a
+/// skipped master cycle), repeats and older numbers are counted and not offered.
+#[derive(Clone, Copy, Debug, Default)]
+struct SeqCounters {
+    newest: Option<u64>,
+    received: u64,
+    lost: u64,
+    duplicates: u64,
+    out_of_order: u64,
+}
+
+impl SeqCounters {
+    /// Counts `seq`; `false` if it is not newer than the newest seen.
+    fn accept(&mut self, seq: u64) -> bool {
+        self.received += 1;
+        match self.newest {
+            Some(n) if seq == n => {
+                self.duplicates += 1;
+                false
+            }
+            Some(n) if seq < n => {
+                self.out_of_order += 1;
+                false
+            }
+            Some(n) => {
+                self.lost += seq - n - 1;
+                self.newest = Some(seq);
+                true
+            }
+            None => {
+                self.newest = Some(seq);
+                true
+            }
+        }
+    }
+}
+
+type Pipeline =
+    SlavePipeline<TrackingController<TwoLinkArm, JOINTS>, TwoLinkArm, JOINTS, LINK_CAPACITY>;
+
 /// The controller's work for one tick, with everything it touches allocated up front:
-/// the ports, the delay emulation of the master stream (a fixed-capacity ring), the
-/// control law, the staleness checks. [`ControllerCycle::step`] allocates nothing
+/// the ports and the slave-side safety pipeline of `rt_core::pipeline` (sample guards,
+/// delay line keyed by tick time, plant and master watchdogs, the tracking law, safe
+/// stop, torque sanitizer), built exactly as `teleop sim` builds it
+/// (`sim::pipeline_config`). [`ControllerCycle::step`] allocates nothing
 /// (`tests/run_controller_alloc.rs` counts).
 pub struct ControllerCycle {
     ports: Ports,
-    link: Box<DelayedLink<MasterCommand<JOINTS>, LINK_CAPACITY>>,
-    controller: Box<dyn Controller<JOINTS> + Send>,
+    pipeline: Box<Pipeline>,
     t0_ns: i64,
     period_ns: i64,
     faults: FaultPlan,
     states: Freshness,
     masters: Freshness,
-    latest: Option<SlaveState<JOINTS>>,
+    master_seq: SeqCounters,
+    newest_state: Option<SlaveState<JOINTS>>,
     stale_states: u64,
 }
 
@@ -188,100 +283,98 @@ impl ControllerCycle {
         stale_periods: u64,
         faults: FaultPlan,
     ) -> Result<Self, String> {
-        let c = &sc.controller;
-        let dt_s = sc.run.period_ns as f64 * 1e-9;
-        let mut controller: Box<dyn Controller<JOINTS> + Send> = match (c.kind, c.observer_x) {
-            (ControllerKind::Smc, _) => Box::new(
-                Smc::new(sc.arm_nominal, c.gains, c.torque_limit)
-                    .map_err(|e| format!("controller: {e}"))?,
-            ),
-            (ControllerKind::SmcDob, Some(x)) => Box::new(
-                SmcDob::new(sc.arm_nominal, c.gains, x, dt_s, c.torque_limit)
-                    .map_err(|e| format!("controller: {e}"))?,
-            ),
-            (ControllerKind::SmcDob, None) => {
-                return Err("controller.observer: required for smc-dob".into());
-            }
-        };
-        controller.reset(&sc.initial);
-        let link = DelayedLink::new(
-            MasterCommand::from_sample(&sc.master_rest),
-            LinkConfig {
-                schedule: DelaySchedule::Profile(sc.delay.clone()),
-                impairment: Impairment::NONE,
-                period_ns: sc.run.period_ns,
-                epoch_ns: t0_ns,
-            },
+        let controller = crate::sim::build_controller(sc).map_err(|e| e.to_string())?;
+        let pipeline = Pipeline::new(
+            crate::sim::pipeline_config(sc, t0_ns),
+            controller,
+            sc.arm_nominal,
         )
-        .map_err(|e| format!("delay emulation: {e}"))?;
+        .map_err(|e| format!("safety pipeline: {e}"))?;
         let ports = open_ports(instance).map_err(|e| e.to_string())?;
         Ok(Self {
             ports,
-            link: Box::new(link),
-            controller,
+            pipeline: Box::new(pipeline),
             t0_ns,
             period_ns: sc.run.period_ns,
             faults,
             states: Freshness::new("slave_state", "plant", stale_periods),
             masters: Freshness::new("master_cmd", "master", stale_periods),
-            latest: None,
+            master_seq: SeqCounters::default(),
+            newest_state: None,
             stale_states: 0,
         })
     }
 
-    /// Tick `k`: receive, step, publish (see the module docs). `Ok(None)` when there is
-    /// no plant state yet (within the staleness limit of tick 0).
+    /// Tick `k`: receive, step the pipeline, publish (see the module docs). `Ok(None)`
+    /// while the pipeline waits for its first plant state (nothing is published).
     pub fn step(&mut self, k: u64) -> Result<Option<Row>, Failure> {
         if self.faults.exits(k) {
             return Err(Failure::Injected { tick: k });
         }
+        let tick_ns = |seq: u64| self.t0_ns + seq as i64 * self.period_ns;
         let p = &mut self.ports;
-        while let Some(mut m) = p.master_rx.receive().map_err(Failure::Bridge)? {
+        while let Some(m) = p.master_rx.receive().map_err(Failure::Bridge)? {
             self.masters.saw(m.seq);
-            // Key the delay on the tick the sample represents (see the module docs).
-            let seq = m.seq;
-            m.set_stamp(seq, self.t0_ns + seq as i64 * self.period_ns);
-            self.link.arrive(m);
+            if self.master_seq.accept(m.seq) {
+                let arrival = MasterArrival {
+                    seq: m.seq,
+                    t_send_ns: m.t_send_ns,
+                    t_tick_ns: tick_ns(m.seq),
+                    sample: m.sample(),
+                };
+                // Rejections are counted by the pipeline.
+                let _ = self.pipeline.offer_master(monotonic_ns(), &arrival);
+            }
         }
         if let Some(s) = p.state_rx.latest().map_err(Failure::Bridge)? {
             self.states.saw(s.seq);
-            if self.latest.is_none_or(|l| s.seq > l.seq) {
-                self.latest = Some(s);
+            if self.newest_state.is_none_or(|n| s.seq > n.seq) {
+                self.newest_state = Some(s);
+                let arrival = StateArrival {
+                    seq: s.seq,
+                    t_send_ns: s.t_send_ns,
+                    t_tick_ns: tick_ns(s.seq),
+                    state: s.state(),
+                    force_n: s.force().norm(),
+                };
+                let _ = self.pipeline.offer_state(monotonic_ns(), &arrival);
             }
         }
         self.states.check(k)?;
         self.masters.check(k)?;
-        let Some(state_msg) = self.latest else {
-            self.stale_states += 1;
-            return Ok(None);
-        };
-        if state_msg.seq != k {
+        if self.newest_state.is_none_or(|s| s.seq != k) {
             self.stale_states += 1;
         }
-        let state: JointState<JOINTS> = state_msg.state();
-        let reference = self
-            .link
-            .output_at(self.t0_ns + k as i64 * self.period_ns)
-            .sample();
-        let out = self.controller.step(&state, &reference);
-        if !self.faults.stalls(k) {
+        let out = self.pipeline.step(tick_ns(k));
+        while self.pipeline.pop_event().is_some() {}
+        let Some(state_msg) = self.newest_state else {
+            return Ok(None);
+        };
+        // Brake: the wire has no brake flag, so the controller stops commanding and the
+        // plant's brake engages when its torque stream goes stale (plant.rs).
+        if !self.faults.stalls(k) && out.publish == Publish::Torque {
             let mut torque = TorqueCommand::answering(&state_msg, &out.tau);
             torque.set_stamp(k, monotonic_ns());
             p.torque_tx.send_as_is(torque).map_err(Failure::Bridge)?;
+        }
+        if !self.faults.stalls(k) {
             let mut feedback = ForceFeedback::from_force(&state_msg.force());
             feedback.set_stamp(k, monotonic_ns());
             p.feedback_tx
                 .send_as_is(feedback)
                 .map_err(Failure::Bridge)?;
         }
+        let q_s = out.state.map_or(state_msg.state().q, |s| s.q);
         Ok(Some(Row {
             k,
             state_seq: state_msg.seq,
-            q_s: state.q.into(),
-            q_ref: reference.q.into(),
+            q_s: q_s.into(),
+            q_ref: out.reference.q.into(),
             e: out.e.into(),
             tau: out.tau.into(),
             d_hat: out.d_hat.map(Vector::into),
+            mode: out.mode.code(),
+            brake: out.brake_request,
         }))
     }
 
@@ -290,19 +383,25 @@ impl ControllerCycle {
         self.stale_states
     }
 
-    /// The master link's counters (sequence gaps, duplicates, ...).
-    pub fn master_link(&self) -> LinkCounters {
-        self.link.counters()
+    /// The master stream's counters: `(received, lost, duplicates, out_of_order)`.
+    pub fn master_link(&self) -> (u64, u64, u64, u64) {
+        let c = self.master_seq;
+        (c.received, c.lost, c.duplicates, c.out_of_order)
+    }
+
+    /// The safety pipeline's counters.
+    pub fn pipeline_counters(&self) -> PipelineCounters {
+        self.pipeline.counters()
     }
 
     /// Steps in which the torque limit clamped.
     pub fn torque_limit_hits(&self) -> u64 {
-        self.controller.torque_limit_hits()
+        self.pipeline.controller().torque_limit_hits()
     }
 
     /// Steps the control law faulted on.
     pub fn controller_faults(&self) -> u64 {
-        self.controller.fault_count()
+        self.pipeline.controller().fault_count()
     }
 }
 
@@ -414,7 +513,17 @@ pub fn main(args: &ControllerArgs) -> ExitCode {
         ticks_planned: ticks,
         ticks_run,
         stale_states: cycle.get().stale_states(),
-        master_link: cycle.get().master_link().into(),
+        master_link: {
+            let (received, lost, duplicates, out_of_order) = cycle.get().master_link();
+            LinkCountersJson {
+                received,
+                lost,
+                duplicates,
+                out_of_order,
+                overflows: 0,
+            }
+        },
+        safety: SafetyJson::of(&cycle.get().pipeline_counters()),
         torque_limit_hits: cycle.get().torque_limit_hits(),
         controller_faults: cycle.get().controller_faults(),
         csv_rows: rows,

@@ -14,7 +14,7 @@ use std::path::Path;
 use serde_json::{Value, json};
 
 use crate::scenario::{JOINTS, Scenario};
-use crate::sim::{self, Record, Run, SimError, Summary};
+use crate::sim::{self, Record, Run, SafetySummary, SimError, Summary};
 use crate::trace::TraceWriter;
 
 /// A CSV file as columns by name.
@@ -88,6 +88,10 @@ pub struct Gathered {
     pub late_torques_joined: u64,
     /// Ticks where the controller used an older state, within the joined ones.
     pub stale_states_joined: u64,
+    /// The first tick with the brake request (the pipeline lost the plant state).
+    pub first_brake_tick: Option<u64>,
+    /// The first tick of the safe stop (the pipeline lost the master).
+    pub first_safe_stop_tick: Option<u64>,
 }
 
 /// Joins `dir/controller.csv` and `dir/plant.csv`, writes the trace if asked, and computes
@@ -99,6 +103,7 @@ pub fn join(
     dir: &Path,
     sc: &Scenario,
     counters: (u64, u64),
+    safety: SafetySummary,
     stopped: Option<String>,
     trace: Option<&Path>,
 ) -> Result<Gathered, String> {
@@ -112,6 +117,8 @@ pub fn join(
     let [c_ref1, c_ref2] = ctl.cols::<JOINTS>("q_ref")?;
     let c_dhat = ctl.cols::<JOINTS>("d_hat")?;
     let c_state_seq = ctl.col("state_seq")?;
+    let c_mode = ctl.col("mode")?;
+    let c_brake = ctl.col("brake")?;
     let p_q = plant.cols::<JOINTS>("q_s")?;
     let p_tau = plant.cols::<JOINTS>("tau")?;
     let p_d = plant.cols::<JOINTS>("d")?;
@@ -121,7 +128,7 @@ pub fn join(
 
     let mut trace_writer = match trace {
         Some(path) => Some(
-            TraceWriter::create(path, JOINTS, observer)
+            TraceWriter::create_with_mode(path, JOINTS, observer, true)
                 .map_err(|e| format!("cannot create the trace {}.tmp: {e}", path.display()))?,
         ),
         None => None,
@@ -131,8 +138,10 @@ pub fn join(
     let mut stale = 0;
     let dt_s = sc.run.period_ns as f64 * 1e-9;
     let mut q_ref: [f64; JOINTS];
-    // Before the controller's first row: no estimate.
+    // Before the controller's first row: no estimate, waiting.
     let mut d_hat = [0.0; JOINTS];
+    let mut mode = 0u8;
+    let mut brake = false;
     let mut missing = 0;
     let mut k = 0u64;
     while k < sc.run.ticks {
@@ -143,6 +152,8 @@ pub fn join(
             Some(c) => {
                 q_ref = std::array::from_fn(|j| c[c_ref[j]]);
                 d_hat = std::array::from_fn(|j| c[c_dhat[j]]);
+                mode = c[c_mode] as u8;
+                brake = c[c_brake] != 0.0;
                 if c[c_state_seq] as u64 != k {
                     stale += 1;
                 }
@@ -176,14 +187,18 @@ pub fn join(
                 record.d_hat_nm[j].push(d_hat[j]);
             }
         }
+        record.mode.push(mode);
+        record.brake.push(brake);
         if let Some(w) = trace_writer.as_mut() {
-            w.write_row(
+            w.write_row_with_mode(
                 k as f64 * dt_s,
                 &q_s,
                 &q_ref,
                 &tau,
                 &d,
                 observer.then_some(&d_hat[..]),
+                mode,
+                brake,
             )
             .map_err(|e| format!("writing the trace: {e}"))?;
         }
@@ -200,11 +215,18 @@ pub fn join(
         ))),
         None => None,
     };
+    let first_brake_tick = record.brake.iter().position(|b| *b).map(|k| k as u64);
+    // Modes 4-6 are the safe stop (rt_core::pipeline::SlaveMode::code).
+    let first_safe_stop_tick = record
+        .mode
+        .iter()
+        .position(|m| (4..=6).contains(m))
+        .map(|k| k as u64);
     let run = Run {
         record,
         torque_limit_hits: counters.0,
         controller_faults: counters.1,
-        safety: Default::default(),
+        safety,
         failure,
     };
     Ok(Gathered {
@@ -213,6 +235,8 @@ pub fn join(
         controller_rows_missing: missing,
         late_torques_joined: late,
         stale_states_joined: stale,
+        first_brake_tick,
+        first_safe_stop_tick,
     })
 }
 
@@ -250,5 +274,29 @@ pub fn without_hgrm(v: &Value) -> Value {
                 .collect(),
         ),
         other => other.clone(),
+    }
+}
+
+/// The `teleop sim` safety summary from the controller's results (`safety` object).
+pub fn safety_summary(ctl: &Value) -> SafetySummary {
+    let s = &ctl["safety"];
+    let n = |key: &str| count(&s[key]);
+    SafetySummary {
+        master_accepted: n("master_accepted"),
+        master_rejected: n("master_rejected"),
+        master_rejected_by_reason: rt_core::safety::RejectReason::ALL
+            .iter()
+            .filter_map(|r| {
+                let v = count(&s["master_rejected_by_reason"][r.name()]);
+                (v > 0).then_some((r.name(), v))
+            })
+            .collect(),
+        states_rejected: n("states_rejected"),
+        states_missed: n("states_missed"),
+        states_extrapolated: n("states_extrapolated"),
+        safe_stop_ticks: n("safe_stop_ticks"),
+        brake_ticks: n("brake_ticks"),
+        torque_clamped: n("torque_clamped"),
+        torque_replaced: n("torque_replaced"),
     }
 }

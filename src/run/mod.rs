@@ -463,10 +463,12 @@ fn report(
                 .to_string(),
         ),
     };
+    let safety = gather::safety_summary(ctl);
     let gathered = match gather::join(
         out_dir,
         sc,
         counters,
+        safety,
         stopped.clone(),
         args.trace.as_deref(),
     ) {
@@ -477,6 +479,23 @@ fn report(
         }
     };
 
+    if let Some(g) = &gathered {
+        if let Some(k) = g.first_brake_tick {
+            problems.push(format!(
+                "the controller's safety pipeline lost the plant state at tick {k} (no fresh \
+                 state for safety.plant_missed_periods = {} periods) and stopped commanding: \
+                 tau = 0 with the brake request for {} ticks",
+                sc.safety.plant_missed_periods, g.summary.safety.brake_ticks
+            ));
+        }
+        if let Some(k) = g.first_safe_stop_tick {
+            say(format!(
+                "warning: the controller's safety pipeline lost the master and ran the safe \
+                 stop from tick {k} ({} ticks)",
+                g.summary.safety.safe_stop_ticks
+            ));
+        }
+    }
     let deadline_misses = gather::count(&ctl["executor"]["deadline_misses"]);
     let misses_by = json!({
         "controller": ctl["executor"]["deadline_misses"],

@@ -46,6 +46,21 @@ impl TestRun {
         cmd
     }
 
+    /// The default scenario with the plant watchdog relaxed to 200 periods: on a shared
+    /// VM a scheduling stall of 3 ms (the default `safety.plant_missed_periods`) happens
+    /// often enough to turn a test run into a (correct) safety stop; the stop itself is
+    /// the subject of other tests.
+    pub fn relaxed_scenario(&self) -> PathBuf {
+        let path = self.dir.join("scenario.toml");
+        let text = teleop::scenario::builtin_text("paper-sim-smc-dob").expect("built-in");
+        std::fs::write(
+            &path,
+            format!("{text}\n[safety]\nplant_missed_periods = 200\n"),
+        )
+        .expect("scenario written");
+        path
+    }
+
     pub fn path(&self, name: &str) -> PathBuf {
         self.dir.join(name)
     }
