@@ -11,8 +11,9 @@
 //!    disturbance inside the sub-steps), and record tick `k - 1`: the state at `t_{k-1}`,
 //!    the torque applied and the lumped disturbance `d` (as `teleop sim` does);
 //! 3. publish `SlaveState(seq = k)`;
-//! 4. poll (10 µs sleeps) until `t0 + k * period + 0.9 * period` for the torque answering
-//!    seq `k`, and record the **end-to-end latency** = its arrival − the state's send
+//! 4. sleep until `0.2 * period` after the tick (the controller answers at `0.25 *
+//!    period`), then poll (10 µs sleeps) until `t0 + k * period + 0.9 * period` for the
+//!    torque answering seq `k`, and record the **end-to-end latency** = its arrival − the state's send
 //!    time, with the resolution of the poll step.
 //!
 //! So `tau_k`, computed from the state at `t_k`, acts on `[t_k, t_{k+1}]`, exactly the
@@ -66,6 +67,10 @@ pub struct PlantArgs {
     /// Tissue at the instrument tip.
     #[arg(long, value_enum, default_value_t = ContactKind::None)]
     pub contact: ContactKind,
+    /// When to start polling for the torque, as a fraction of the period after the tick:
+    /// just before the controller's cycle (its `--offset`, 0.25 by default).
+    #[arg(long, value_name = "FRACTION", default_value_t = 0.2)]
+    pub poll_from: f64,
 }
 
 /// The tissue the instrument tip can meet.
@@ -241,6 +246,13 @@ pub fn main(args: &PlantArgs) -> ExitCode {
         Ok(s) => s,
         Err(code) => return code,
     };
+    if !(0.0..0.9).contains(&args.poll_from) {
+        setup.say(format!(
+            "--poll-from {}: allowed is 0 <= fraction < 0.9",
+            args.poll_from
+        ));
+        return ExitCode::from(2);
+    }
     let sc = &setup.scenario;
     let contact = match args.contact.model() {
         Ok(c) => c,
@@ -309,6 +321,7 @@ pub fn main(args: &PlantArgs) -> ExitCode {
     let t0_ns = setup.t0_ns;
     let ticks = setup.ticks;
     let window_ns = period_ns * 9 / 10;
+    let poll_from_ns = (args.poll_from * period_ns as f64).round() as i64;
     let faults = setup.faults;
     let mut inbox = Inbox {
         torques: Freshness::new("torque_cmd", "controller", setup.stale_periods),
@@ -418,7 +431,11 @@ pub fn main(args: &PlantArgs) -> ExitCode {
                 state.set_stamp(k, sent_ns);
                 p.state_tx.send_as_is(state).map_err(Failure::Bridge)?;
                 inbox.awaited = Some((k, sent_ns));
-                let window_end = t0_ns + k as i64 * period_ns + window_ns;
+                let tick_ns = t0_ns + k as i64 * period_ns;
+                // The controller cannot answer before its own cycle (a quarter period
+                // after the tick by default): sleep until shortly before, then poll.
+                crate::executor::clock::sleep_until_ns(tick_ns + poll_from_ns);
+                let window_end = tick_ns + window_ns;
                 while !inbox.receive(&p.torque_rx)? && monotonic_ns() < window_end {
                     std::thread::sleep(POLL_STEP);
                 }
