@@ -114,3 +114,35 @@ fn bad_input_exits_2_before_starting_anything() {
     assert_eq!(out.status.code(), Some(2));
     t.assert_no_shm_left();
 }
+
+#[test]
+fn children_stop_by_themselves_when_teleop_run_is_killed() {
+    let t = TestRun::new("orphan");
+    let mut child = t.command(&["--duration", "20"]).spawn().expect("spawn");
+    let kids = wait_for_children(&child);
+    std::thread::sleep(Duration::from_millis(1500));
+    // SIGKILL: teleop run gets no chance to stop anything; PR_SET_PDEATHSIG does.
+    child.kill().expect("SIGKILL");
+    let _ = child.wait();
+    let start = std::time::Instant::now();
+    while kids
+        .iter()
+        .any(|(pid, _)| run_support::alive_in_run(*pid, &t.instance))
+    {
+        assert!(
+            start.elapsed() < Duration::from_secs(10),
+            "children still running 10 s after teleop run was killed: {kids:?}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // They stopped cleanly (SIGTERM) and removed their nodes; what iceoryx2 keeps by
+    // design (the node-counter segment) is what the next run's stale-run cleanup (or
+    // Instance::remove, as here) takes away.
+    let instance = shm_bridge::Instance::new(&t.instance).expect("valid name");
+    let report = instance.remove().expect("cleanup");
+    assert_eq!(
+        report.dead_nodes_removed, 0,
+        "a child died without cleaning up: {report}"
+    );
+    t.assert_no_shm_left();
+}
