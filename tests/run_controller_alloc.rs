@@ -61,6 +61,17 @@ fn the_counter_sees_an_allocation() {
 
 #[test]
 fn the_controller_cycle_allocates_nothing_in_steady_state() {
+    // The pipeline's delay line (16384 slots, about 1 MB) is built on the stack before it
+    // is boxed; unoptimised builds copy it more than once, more than a test thread's 2 MB.
+    std::thread::Builder::new()
+        .stack_size(32 << 20)
+        .spawn(steady_state)
+        .expect("test thread")
+        .join()
+        .expect("no panic");
+}
+
+fn steady_state() {
     let sc = scenario::load("paper-sim-smc-dob", &Overrides::default()).expect("built-in");
     let name = format!("t-ctl-alloc-{}", std::process::id());
     let instance = Instance::new(&name).expect("valid name");
