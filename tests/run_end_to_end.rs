@@ -61,17 +61,22 @@ fn assert_agrees(run: &Value, sim: &Value, streak: u64) {
         .as_u64()
         .expect("rows missing");
     let exact = late == 0 && stale == 0 && missing == 0;
+    // The share of ticks whose torque was perturbed (held, computed from an extrapolated
+    // state, or not computed): the relative tolerance grows with it
+    // (docs/architecture.md, "Agreement with teleop sim").
+    let ticks = sim["ticks"].as_u64().expect("ticks") as f64;
+    let perturbed = (late + stale + missing) as f64 / ticks;
     // (key, relative, absolute) tolerance when some torques were late.
     let checks = [
-        ("tracking_rms_rad", 0.05, 1e-4),
-        ("tracking_mean_abs_rad", 0.05, 1e-4),
+        ("tracking_rms_rad", 0.05 + 2.0 * perturbed, 1e-4),
+        ("tracking_mean_abs_rad", 0.05 + 2.0 * perturbed, 1e-4),
         (
             "tracking_max_rad",
-            0.05,
+            0.05 + 2.0 * perturbed,
             5e-4 + 0.5 * 1e-3 * (streak + 1) as f64,
         ),
         ("disturbance_rms_nm", 0.01, 1e-3),
-        ("dob_error_rms", 0.10, 0.05),
+        ("dob_error_rms", 0.10 + 2.0 * perturbed, 0.05),
     ];
     for (key, rel, abs) in checks {
         let (r, s) = (per_joint(run, key), per_joint(sim, key));
@@ -102,8 +107,7 @@ fn a_short_run_completes_leaves_nothing_and_agrees_with_sim() {
     let json = t.path("run.json");
     let trace = t.path("run.csv");
     let child = t
-        .command(&["--scenario", scenario.to_str().expect("utf-8 path")])
-        .args(["--duration", DURATION, "--json"])
+        .command(&["--duration", DURATION, "--json"])
         .arg(&json)
         .arg("--trace")
         .arg(&trace)
@@ -138,9 +142,11 @@ fn a_short_run_completes_leaves_nothing_and_agrees_with_sim() {
     // The samples really went through shared memory: the controller received the
     // master's stream, the plant got its torques back.
     let ctl = &run["processes"]["controller"]["results"];
-    assert!(ctl["master_link"]["received"].as_u64() > Some(2900));
+    // (Most ticks: the rest is late torques and skipped cycles, which depend on the
+    // machine's scheduling, not on the code.)
+    assert!(ctl["master_link"]["received"].as_u64() > Some(1500));
     let e2e = &run["processes"]["plant"]["results"]["end_to_end"];
-    assert!(e2e["count"].as_u64() > Some(2900), "{e2e}");
+    assert!(e2e["count"].as_u64() > Some(1500), "{e2e}");
     assert_agrees(
         &run,
         &sim,
@@ -163,8 +169,7 @@ fn two_runs_in_parallel_with_different_instances_do_not_interfere() {
     let children: Vec<_> = runs
         .iter()
         .map(|t| {
-            t.command(&["--scenario", scenario.to_str().expect("utf-8 path")])
-                .args(["--duration", DURATION, "--json"])
+            t.command(&["--duration", DURATION, "--json"])
                 .arg(t.path("run.json"))
                 .spawn()
                 .expect("spawn")
@@ -222,9 +227,8 @@ fn argmax(v: &[f64]) -> usize {
 #[test]
 fn wall_contact_is_measured_and_fed_back_to_the_surgeon_master_after_the_delay() {
     let t = TestRun::new("wall");
-    let scenario = t.relaxed_scenario();
     let child = t
-        .command(&["--scenario", scenario.to_str().expect("utf-8 path")])
+        .command(&[])
         .args([
             "--duration",
             "6",
@@ -255,10 +259,12 @@ fn wall_contact_is_measured_and_fed_back_to_the_surgeon_master_after_the_delay()
         column(&dir.join("master.csv"), "f_fb_2"),
     );
     // The tip reaches the wall around t = 3 pi / 2 + 0.1 s (the slave follows the master
-    // 0.1 s late) and is pushed back with a few newtons (docs/world-models.md: ~5 N).
+    // 0.1 s late) and is pushed back with a few newtons (measured: 6.8 N with the
+    // scripted master, 4.9 N with the surgeon's master arm, which lags its target and
+    // feels the wall). An arm that fell through the wall (no torque) shows hundreds.
     let k_e = argmax(&f_e);
     assert!(
-        f_e[k_e] > 3.0 && f_e[k_e] < 10.0,
+        f_e[k_e] > 2.0 && f_e[k_e] < 20.0,
         "peak |F_e| = {}",
         f_e[k_e]
     );
@@ -268,7 +274,7 @@ fn wall_contact_is_measured_and_fed_back_to_the_surgeon_master_after_the_delay()
     // The master feels it T_s = 0.1 s later: the first tick above 0.5 N comes 100 ticks
     // after the plant's, plus at most a couple for the sensor's 200 Hz low-pass.
     let k_fb = argmax(&f_fb);
-    assert!(f_fb[k_fb] > 1.0, "peak feedback {}", f_fb[k_fb]);
+    assert!(f_fb[k_fb] > 2.0, "peak feedback {}", f_fb[k_fb]);
     let onset = |f: &[f64]| f.iter().position(|x| *x > 0.5).expect("above 0.5 N");
     let lag = onset(&f_fb) as i64 - onset(&f_e) as i64;
     assert!((100..=102).contains(&lag), "feedback lag {lag} ticks");

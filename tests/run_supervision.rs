@@ -103,8 +103,14 @@ fn sigterm_to_teleop_run_stops_all_processes() {
 #[test]
 fn bad_input_exits_2_before_starting_anything() {
     let t = TestRun::new("bad");
-    let out = t
-        .command(&["--scenario", "no-such-scenario"])
+    let out = std::process::Command::new(run_support::BIN)
+        .args([
+            "run",
+            "--scenario",
+            "no-such-scenario",
+            "--instance",
+            &t.instance,
+        ])
         .output()
         .expect("ran");
     assert_eq!(out.status.code(), Some(2));

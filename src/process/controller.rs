@@ -407,6 +407,10 @@ impl ControllerCycle {
 
 /// `teleop controller`.
 pub fn main(args: &ControllerArgs) -> ExitCode {
+    super::on_big_stack(Role::Controller, || run(args))
+}
+
+fn run(args: &ControllerArgs) -> ExitCode {
     let _ = crate::executor::shutdown::install();
     let setup = match Setup::load(Role::Controller, &args.common) {
         Ok(s) => s,

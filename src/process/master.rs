@@ -7,8 +7,8 @@
 //! Mode `surgeon`: a simulated master arm (`plant_sim::MasterArm`, the paper's arm, eq. 1)
 //! held by the surgeon model of eq. 17 that wants to follow the scenario's trajectory,
 //! with the delayed measured force (task frame, N) acting on it through `J_m^T`. Tick `k`
-//! publishes the arm's state at `t_k`, then integrates it to `t_{k+1}` with the feedback
-//! force of tick `k` held.
+//! integrates the arm from `t_{k-1}` to `t_k` with the feedback read at tick `k - 1` held
+//! (every tick, also after a skipped cycle), then publishes its state at `t_k`.
 
 use std::fmt::Write as _;
 use std::process::ExitCode;
@@ -119,6 +119,10 @@ fn open_ports(setup: &Setup) -> Result<Ports, shm_bridge::BridgeError> {
 
 /// `teleop master`.
 pub fn main(args: &MasterArgs) -> ExitCode {
+    super::on_big_stack(Role::Master, || run(args))
+}
+
+fn run(args: &MasterArgs) -> ExitCode {
     let _ = crate::executor::shutdown::install();
     let setup = match Setup::load(Role::Master, &args.common) {
         Ok(s) => s,
@@ -141,6 +145,9 @@ pub fn main(args: &MasterArgs) -> ExitCode {
             }
         }
     };
+    // The tick the master arm's state belongs to, and the feedback acting on it.
+    let mut arm_tick = 0u64;
+    let mut feedback_held = rt_core::Vector::<JOINTS>::zeros();
     let mut current = match &motion {
         Motion::Scripted(t) => t.sample(0.0),
         Motion::Surgeon(a) => MasterSample::at_rest(a.state().q),
@@ -225,8 +232,18 @@ pub fn main(args: &MasterArgs) -> ExitCode {
                     return Err(Failure::Injected { tick: k });
                 }
                 let t_s = k as f64 * dt_s;
-                if let Motion::Scripted(t) = &motion {
-                    current = t.sample(t_s);
+                match &mut motion {
+                    Motion::Scripted(t) => current = t.sample(t_s),
+                    // Integrate every tick up to this one, also ticks whose cycle was
+                    // skipped, with the feedback of the last tick held.
+                    Motion::Surgeon(arm) => {
+                        while arm_tick < k {
+                            current = arm
+                                .step(arm_tick as f64 * dt_s, dt_s, &feedback_held)
+                                .map_err(Failure::Master)?;
+                            arm_tick += 1;
+                        }
+                    }
                 }
                 let sample = current;
                 if !faults.stalls(k) {
@@ -242,11 +259,7 @@ pub fn main(args: &MasterArgs) -> ExitCode {
                 }
                 feedback.check(k)?;
                 let delayed = link.output_at(t0_ns + k as i64 * period_ns);
-                if let Motion::Surgeon(arm) = &mut motion {
-                    current = arm
-                        .step(t_s, dt_s, &delayed.force())
-                        .map_err(Failure::Master)?;
-                }
+                feedback_held = delayed.force();
                 let _ = tx.push(Row {
                     k,
                     q_m: sample.q.into(),

@@ -552,6 +552,31 @@ impl<T> CycleThreadOnly<T> {
 // thread hand-overs are ordered by spawn and join.
 unsafe impl<T> Send for CycleThreadOnly<T> {}
 
+/// Stack of the thread each process's `main` runs on. The delay lines and telemetry
+/// queues (about 1 MB each) are built on the stack before they are boxed, and an
+/// unoptimised build copies them more than once: more than the 8 MB of a main thread.
+const MAIN_STACK_BYTES: usize = 32 << 20;
+
+/// Runs a process's `main` on a thread with a [`MAIN_STACK_BYTES`] stack.
+pub(crate) fn on_big_stack<F>(role: Role, body: F) -> ExitCode
+where
+    F: FnOnce() -> ExitCode + Send,
+{
+    std::thread::scope(|scope| {
+        let spawned = std::thread::Builder::new()
+            .name(format!("teleop-{}", role.name()))
+            .stack_size(MAIN_STACK_BYTES)
+            .spawn_scoped(scope, body);
+        match spawned {
+            Ok(handle) => handle.join().unwrap_or(ExitCode::from(1)),
+            Err(e) => {
+                eprintln!("teleop {}: cannot start its main thread: {e}", role.name());
+                ExitCode::from(1)
+            }
+        }
+    })
+}
+
 /// The outcome of a process: exit code 0, or 1 with the failure printed.
 pub(crate) fn finish(
     setup: &Setup,

@@ -241,6 +241,10 @@ fn open_ports(setup: &Setup) -> Result<Ports, shm_bridge::BridgeError> {
 
 /// `teleop plant`.
 pub fn main(args: &PlantArgs) -> ExitCode {
+    super::on_big_stack(Role::Plant, || run(args))
+}
+
+fn run(args: &PlantArgs) -> ExitCode {
     let _ = crate::executor::shutdown::install();
     let setup = match Setup::load(Role::Plant, &args.common) {
         Ok(s) => s,

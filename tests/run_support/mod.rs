@@ -28,10 +28,13 @@ impl TestRun {
         Self { instance, dir }
     }
 
-    /// `teleop run` with this instance and directory, plus `extra` arguments.
+    /// `teleop run` of [`TestRun::relaxed_scenario`] with this instance and directory,
+    /// plus `extra` arguments.
     pub fn command(&self, extra: &[&str]) -> Command {
         let mut cmd = Command::new(BIN);
         cmd.arg("run")
+            .arg("--scenario")
+            .arg(self.relaxed_scenario())
             .args(["--instance", &self.instance])
             .arg("--out")
             .arg(self.dir.join("out"))
