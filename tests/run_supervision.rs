@@ -146,7 +146,16 @@ fn children_stop_by_themselves_when_teleop_run_is_killed() {
     // without removing their iceoryx2 nodes (an open issue, see docs/architecture.md).
     // Either way, what is left is what the next run's stale-run cleanup takes away, as
     // Instance::remove does here.
+    // A process whose memory is gone (empty /proc cmdline) may still hold its node's
+    // monitor lock for a moment while it exits: retry until iceoryx2 sees it dead.
     let instance = shm_bridge::Instance::new(&t.instance).expect("valid name");
-    instance.remove().expect("cleanup");
+    let start = std::time::Instant::now();
+    loop {
+        instance.remove().expect("cleanup");
+        if instance.leftover_files().is_empty() || start.elapsed() > Duration::from_secs(5) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
     t.assert_no_shm_left();
 }

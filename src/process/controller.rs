@@ -255,6 +255,7 @@ pub struct ControllerCycle {
     master_seq: SeqCounters,
     newest_state: Option<SlaveState<JOINTS>>,
     stale_states: u64,
+    plant_missed_periods: u32,
 }
 
 impl ControllerCycle {
@@ -302,6 +303,7 @@ impl ControllerCycle {
             master_seq: SeqCounters::default(),
             newest_state: None,
             stale_states: 0,
+            plant_missed_periods: sc.safety.plant_missed_periods,
         })
     }
 
@@ -347,6 +349,13 @@ impl ControllerCycle {
         }
         let out = self.pipeline.step(tick_ns(k));
         while self.pipeline.pop_event().is_some() {}
+        if out.publish == Publish::Brake {
+            // Latched in the pipeline: this run cannot go on commanding the plant.
+            return Err(Failure::PlantLost {
+                tick: k,
+                limit: self.plant_missed_periods,
+            });
+        }
         let Some(state_msg) = self.newest_state else {
             return Ok(None);
         };

@@ -220,6 +220,13 @@ pub enum Failure {
     Plant(plant_sim::PlantError),
     /// The simulated master arm diverged (mode `surgeon`).
     Master(plant_sim::PlantError),
+    /// The controller's safety pipeline lost the plant state and stopped commanding.
+    PlantLost {
+        /// The tick.
+        tick: u64,
+        /// `safety.plant_missed_periods`.
+        limit: u32,
+    },
     /// `--fault exit@S`.
     Injected {
         /// The tick.
@@ -256,6 +263,12 @@ impl fmt::Display for Failure {
             Self::Plant(e) => write!(f, "plant: {e}"),
             Self::Master(e) => write!(f, "master arm: {e}"),
             Self::Injected { tick } => write!(f, "injected fault (--fault exit) at tick {tick}"),
+            Self::PlantLost { tick, limit } => write!(
+                f,
+                "safety pipeline: no fresh plant state for {limit} periods at tick {tick} \
+                 (safety.plant_missed_periods); stopped commanding, the plant brakes; the \
+                 plant process is late or stalled"
+            ),
             Self::LateStart { late_ns } => write!(
                 f,
                 "ready {:.1} ms after tick 0; start-up took longer than teleop run's \
