@@ -4,6 +4,7 @@ use clap::Parser;
 use teleop::cli::{Cli, Command};
 
 fn main() -> ExitCode {
+    shm_bridge::quiet_iceoryx2_logs();
     let cli = Cli::parse();
     match cli.command {
         Some(Command::Sim(args)) => teleop::sim::main(&args),

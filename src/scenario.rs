@@ -82,7 +82,8 @@
 //! blend_s = 0.2                # resume: shortest blend back to the live master, (0, 10] s
 //! blend_speed_rad_s = 0.5      # resume: most velocity the blend adds, (0, 1000] rad/s
 //! blend_accel_rad_s2 = 1.0     # resume: most acceleration the blend adds, (0, 1e5] rad/s^2
-//! plant_missed_periods = 3     # stop commanding (tau = 0 + brake) after this many periods without a state, [1, 10000]
+//! plant_missed_periods = 50    # stop commanding (tau = 0 + brake) after this many periods without a state, [1, 10000];
+//!                              # default: the periods in 50 ms at run.rate_hz (at least 3), see DEFAULT_PLANT_STATE_TIMEOUT_S
 //! future_tolerance_s = 0.0     # how far a send stamp may be ahead of the receiver, [0, 1] s
 //! safe_stop_kp_nm_per_rad = [400.0, 400.0]  # safe stop tau = G_o + Kp (q_hold - q) - Kd q', [0, 1e6]
 //! safe_stop_kd_nm_s_per_rad = [150.0, 150.0] # (0, 1e6]
@@ -941,7 +942,7 @@ impl ScenarioFile {
         let disturbance =
             DisturbanceSum::from_terms(terms).map_err(|e| invalid("disturbance", e.to_string()))?;
         let limits = self.limits.check(labels)?;
-        let safety = self.safety.check(labels)?;
+        let safety = self.safety.check(labels, run.rate_hz)?;
         let faults = self.faults.as_ref().map(|f| f.check(labels)).transpose()?;
         Ok(Scenario {
             name: self.name.unwrap_or(default_name),
@@ -1035,6 +1036,21 @@ fn seconds_field(
     }
 }
 
+/// How long the controller tolerates a silent plant before it stops commanding, when
+/// `safety.plant_missed_periods` is not given.
+///
+/// 50 ms: long enough for the multi-millisecond scheduling stalls a non-RT kernel or a
+/// virtual machine shows (cyclictest measured 6-8 ms worst cases on the 2-vCPU VM this was
+/// developed on, see docs/realtime.md), short enough that an arm at 0.5 rad/s moves
+/// 25 mrad at most on extrapolated states before the brake is requested. On a tuned
+/// PREEMPT_RT controller PC whose measured worst case is tens of microseconds, set
+/// `plant_missed_periods` to a few periods (docs/safety.md).
+pub const DEFAULT_PLANT_STATE_TIMEOUT_S: f64 = 0.05;
+
+fn default_plant_missed_periods(rate_hz: f64) -> u32 {
+    ((DEFAULT_PLANT_STATE_TIMEOUT_S * rate_hz).ceil() as u32).clamp(3, 10_000)
+}
+
 fn count_field(
     labels: &Labels,
     field: &str,
@@ -1053,7 +1069,7 @@ fn count_field(
 }
 
 impl SafetyFile {
-    fn check(&self, labels: &Labels) -> Result<SafetySettings, ScenarioError> {
+    fn check(&self, labels: &Labels, rate_hz: f64) -> Result<SafetySettings, ScenarioError> {
         let d = MasterWatchdogConfig::DEFAULT;
         let master_watchdog = MasterWatchdogConfig {
             hold_timeout_ns: seconds_field(
@@ -1147,7 +1163,7 @@ impl SafetyFile {
                 labels,
                 "safety.plant_missed_periods",
                 self.plant_missed_periods,
-                3,
+                default_plant_missed_periods(rate_hz),
             )?,
             future_tolerance_ns,
             safe_stop,

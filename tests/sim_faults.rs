@@ -3,8 +3,9 @@
 //! behaviour of docs/safety.md within its deadline.
 //!
 //! All runs: the built-in Exp. 3 (SMC-DOB, 1 kHz, constant T = 1 s), 8 s, the default
-//! `[safety]` (hold 50 ms, stop 500 ms, ramp 200 ms, blend >= 200 ms, 3 missed plant
-//! periods), `torque_nm = 2000` (above the one-tick ~1.3 kN m start-up spike).
+//! `[safety]` (hold 50 ms, stop 500 ms, ramp 200 ms, blend >= 200 ms) but with
+//! `plant_missed_periods = 3` (what a tuned PREEMPT_RT PC would use; the default is 50 ms
+//! worth of periods), `torque_nm = 2000` (above the one-tick ~1.3 kN m start-up spike).
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -18,8 +19,8 @@ const DELAY_S: f64 = 1.0;
 const HOLD_S: f64 = 0.05;
 const STOP_S: f64 = 0.5;
 const TORQUE_LIMIT_NM: f64 = 2000.0;
-const LIMITS: &str =
-    "\n[limits]\nq_min_rad = [-3.2, -3.2]\nq_max_rad = [3.2, 3.2]\ntorque_nm = [2000.0, 2000.0]\n";
+const LIMITS: &str = "\n[limits]\nq_min_rad = [-3.2, -3.2]\nq_max_rad = [3.2, 3.2]\ntorque_nm = [2000.0, 2000.0]\n\
+                      [safety]\nplant_missed_periods = 3\n";
 
 /// The mode codes of `rt_core::pipeline::SlaveMode::code`.
 const LIVE: u8 = 1;

@@ -59,3 +59,12 @@ pub use wire::{ForceFeedback, MasterCommand, Message, SlaveState, TorqueCommand}
 
 /// The iceoryx2 release this crate is built and measured against (pinned `=0.9.3`).
 pub const ICEORYX2_VERSION: &str = "0.9.3";
+
+/// Quiets iceoryx2's own logger to errors only, unless `IOX2_LOG_LEVEL` says otherwise.
+///
+/// iceoryx2 logs at info level by default, which prints a warning that no config file
+/// was loaded (this crate builds its configuration in code, per instance) into every
+/// process's stderr. Call once at process start-up, before the first [`Bridge`].
+pub fn quiet_iceoryx2_logs() {
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
+}

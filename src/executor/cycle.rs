@@ -141,6 +141,11 @@ impl CycleLoop<'_, '_> {
                 // Skip every period whose deadline has already passed: 1 if we are inside
                 // the next period, 2 if inside the one after, ...
                 missed = ((end_ns - deadline_ns) / period_ns + 1) as u64;
+                // Periods past the end of a duration-limited run are not the run's: an
+                // overrun of the last cycle ends it, it does not skip beyond it.
+                if let Some(limit) = self.slot_limit {
+                    missed = missed.min(limit.saturating_sub(slot));
+                }
                 slot += missed;
                 deadline_ns += missed as i64 * period_ns;
                 overruns += 1;

@@ -34,8 +34,18 @@ use shm_bridge::{BridgeError, Instance};
 use crate::executor::{CycleHistogram, ExecutorConfig, ExecutorReport, PercentileSummary};
 use crate::scenario::{self, DelayOverride, JOINTS, Overrides, Scenario};
 
-/// Samples per stream that may be missed in a row before a peer counts as dead or stalled.
-pub const DEFAULT_STALE_PERIODS: u64 = 20;
+/// How long a stream may stay silent before its peer counts as dead or stalled, when
+/// `--stale-periods` is not given: 100 ms, twice the controller's default plant-state
+/// timeout (`scenario::DEFAULT_PLANT_STATE_TIMEOUT_S`), so that the safety pipeline acts
+/// first and a multi-millisecond scheduling stall of a non-RT host is not taken for a
+/// dead process.
+pub const DEFAULT_STALE_TIMEOUT_S: f64 = 0.1;
+
+/// The default `--stale-periods` at `rate_hz`: the periods in [`DEFAULT_STALE_TIMEOUT_S`],
+/// at least 20.
+pub fn default_stale_periods(rate_hz: f64) -> u64 {
+    ((DEFAULT_STALE_TIMEOUT_S * rate_hz).ceil() as u64).max(20)
+}
 
 /// The largest delay line (samples) a process keeps: `max_delay * rate + 5` must fit.
 /// 16384 holds 16 s at 1 kHz, 4 s at 4 kHz.
@@ -69,9 +79,10 @@ pub struct ProcessArgs {
     /// [default: plant 70, controller 80, master 60].
     #[arg(long, value_name = "P")]
     pub priority: Option<u8>,
-    /// Missed samples in a row after which a peer counts as dead or stalled.
-    #[arg(long, value_name = "N", default_value_t = DEFAULT_STALE_PERIODS)]
-    pub stale_periods: u64,
+    /// Missed samples in a row after which a peer counts as dead or stalled
+    /// [default: the periods in 100 ms, at least 20].
+    #[arg(long, value_name = "N")]
+    pub stale_periods: Option<u64>,
     /// Test hook: `exit@SECONDS` (exit 1 at that tick) or `stall@SECONDS` (stop publishing).
     #[arg(long, value_name = "exit@S|stall@S", hide = true)]
     pub fault: Option<Fault>,
@@ -350,7 +361,10 @@ impl Setup {
         let instance = Instance::new(&args.instance).map_err(|e| fail(e.to_string()))?;
         let period_ns = scenario.run.period_ns;
         check_rate(&scenario).map_err(fail)?;
-        if args.stale_periods == 0 {
+        let stale_periods = args
+            .stale_periods
+            .unwrap_or_else(|| default_stale_periods(scenario.run.rate_hz));
+        if stale_periods == 0 {
             return Err(fail("--stale-periods 0: allowed is 1 or more".into()));
         }
         if let Some(p) = args.priority
@@ -374,7 +388,7 @@ impl Setup {
             t0_ns: args.t0_ns,
             period_ns,
             out_dir: args.out_dir.clone(),
-            stale_periods: args.stale_periods,
+            stale_periods,
             faults: FaultPlan::new(args.fault, period_ns),
             priority: match args.priority {
                 Some(0) => None,

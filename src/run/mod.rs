@@ -72,9 +72,10 @@ pub struct RunArgs {
     /// Run the processes as normal threads instead of SCHED_FIFO.
     #[arg(long)]
     pub no_rt: bool,
-    /// Missed samples in a row after which a peer counts as dead or stalled.
-    #[arg(long, value_name = "N", default_value_t = crate::process::DEFAULT_STALE_PERIODS)]
-    pub stale_periods: u64,
+    /// Missed samples in a row after which a peer counts as dead or stalled
+    /// [default: the periods in 100 ms, at least 20].
+    #[arg(long, value_name = "N")]
+    pub stale_periods: Option<u64>,
     /// Test hook: `ROLE:exit@S` or `ROLE:stall@S` for one process.
     #[arg(long, value_name = "ROLE:exit@S", hide = true)]
     pub fault: Option<String>,
@@ -97,7 +98,7 @@ impl RunArgs {
             master_mode: MasterMode::Scripted,
             contact: ContactKind::None,
             no_rt: false,
-            stale_periods: crate::process::DEFAULT_STALE_PERIODS,
+            stale_periods: None,
             fault: None,
         }
     }
@@ -284,9 +285,10 @@ fn child_args(
         format!("--t0-ns={t0_ns}").into(),
         "--out-dir".into(),
         out_dir.into(),
-        "--stale-periods".into(),
-        args.stale_periods.to_string().into(),
     ];
+    if let Some(n) = args.stale_periods {
+        v.extend(["--stale-periods".into(), n.to_string().into()]);
+    }
     if let Some(d) = args.duration {
         v.extend(["--duration".into(), d.to_string().into()]);
     }
