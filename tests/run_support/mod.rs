@@ -10,13 +10,51 @@ use std::time::{Duration, Instant};
 pub const BIN: &str = env!("CARGO_BIN_EXE_teleop");
 
 /// A unique instance name and a fresh output directory for one test.
+///
+/// While a test holds a `TestRun`, no other test of the same binary starts one: each run
+/// is three SCHED_FIFO processes, and two tests' runs on a 2-core machine would starve
+/// each other into (correct, but unwanted) safety stops. One test may hold several
+/// (`two_runs_in_parallel...` does); the lock is taken per thread.
 pub struct TestRun {
     pub instance: String,
     pub dir: PathBuf,
+    _serial: SerialGuard,
+}
+
+/// Serializes the tests that start real-time processes (see [`TestRun`]).
+struct SerialGuard;
+
+static SERIAL: std::sync::Mutex<(Option<std::thread::ThreadId>, usize)> =
+    std::sync::Mutex::new((None, 0));
+static SERIAL_FREE: std::sync::Condvar = std::sync::Condvar::new();
+
+impl SerialGuard {
+    fn acquire() -> Self {
+        let me = std::thread::current().id();
+        let mut held = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+        while held.0.is_some_and(|owner| owner != me) {
+            held = SERIAL_FREE.wait(held).unwrap_or_else(|e| e.into_inner());
+        }
+        held.0 = Some(me);
+        held.1 += 1;
+        SerialGuard
+    }
+}
+
+impl Drop for SerialGuard {
+    fn drop(&mut self) {
+        let mut held = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+        held.1 -= 1;
+        if held.1 == 0 {
+            held.0 = None;
+            SERIAL_FREE.notify_all();
+        }
+    }
 }
 
 impl TestRun {
     pub fn new(tag: &str) -> Self {
+        let serial = SerialGuard::acquire();
         let nanos = std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
             .map(|d| d.subsec_nanos())
@@ -25,7 +63,11 @@ impl TestRun {
         let dir = std::env::temp_dir().join(format!("teleop-test-{instance}"));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).expect("temp dir");
-        Self { instance, dir }
+        Self {
+            instance,
+            dir,
+            _serial: serial,
+        }
     }
 
     /// `teleop run` of [`TestRun::relaxed_scenario`] with this instance and directory,
