@@ -729,8 +729,13 @@ pub fn render_table(s: &Summary) -> String {
         s.window_start_s, s.window_samples
     );
     let _ = writeln!(out, "  {:<34}{:>14}{:>14}", "", "joint 1", "joint 2");
+    // A run that stopped before the window began has no window metrics: say so rather
+    // than print the zeros of an empty window as if the tracking were perfect.
+    let no_window = s.window_samples == 0;
     let row = |out: &mut String, label: &str, unit: &str, v: Option<&Vec<f64>>, none: &str| {
+        let windowed = label != "torque peak (whole run)";
         let cells = match v {
+            Some(_) if no_window && windowed => format!("{:>14}{:>14}", "n/a", "n/a"),
             Some(v) => v
                 .iter()
                 .map(|x| format!("{:>14}", num(*x)))
