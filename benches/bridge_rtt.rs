@@ -272,6 +272,7 @@ fn us(ns: u64) -> f64 {
 }
 
 fn main() {
+    shm_bridge::quiet_iceoryx2_logs();
     let mut args = std::env::args().skip(1).filter(|a| a != "--bench");
     let blocks: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(20);
     let per_block: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(2_000);
