@@ -289,3 +289,53 @@ fn wall_contact_is_measured_and_fed_back_to_the_surgeon_master_after_the_delay()
         "master follows q_d exactly: not the surgeon model"
     );
 }
+
+#[test]
+fn run_plot_writes_the_section_iv_figures_and_the_latency_figure() {
+    let t = TestRun::new("plot");
+    let dir = t.path("figs");
+    let child = t
+        .command(&["--duration", "2", "--plot"])
+        .arg(&dir)
+        .spawn()
+        .expect("spawn");
+    let kids = wait_for_children(&child);
+    let (out, _, stderr) = finish(child);
+    assert_eq!(out.status.code(), Some(0), "stderr:\n{stderr}");
+    assert_gone(&kids, &t.instance);
+    t.assert_no_shm_left();
+    for joint in 1..=2 {
+        for name in [
+            "tracking",
+            "error",
+            "torque",
+            "torque_zoom",
+            "disturbance",
+            "dob_error",
+        ] {
+            let path = dir.join(format!("joint{joint}_{name}.svg"));
+            let text = std::fs::read_to_string(&path)
+                .unwrap_or_else(|e| panic!("{}: {e}\nstderr:\n{stderr}", path.display()));
+            roxmltree::Document::parse(&text)
+                .unwrap_or_else(|e| panic!("{} is not well-formed: {e}", path.display()));
+        }
+    }
+    let latency = std::fs::read_to_string(dir.join("latency.svg")).expect("latency figure");
+    let doc = roxmltree::Document::parse(&latency).expect("well-formed latency SVG");
+    let texts: Vec<&str> = doc
+        .descendants()
+        .filter(|n| n.is_text())
+        .filter_map(|n| n.text())
+        .collect();
+    for label in [
+        "wake-up (controller)",
+        "compute (controller)",
+        "end-to-end (plant)",
+        "deadline: control period 1000",
+    ] {
+        assert!(
+            texts.iter().any(|s| s.contains(label)),
+            "latency figure lacks {label:?}: {texts:?}"
+        );
+    }
+}

@@ -48,6 +48,14 @@ pub struct RunArgs {
     /// Write the joined per-tick trace CSV here (the `teleop sim` trace format).
     #[arg(long, value_name = "FILE.csv")]
     pub trace: Option<PathBuf>,
+    /// Write figures of the run into DIR: the paper's Section IV figures per joint (as
+    /// `teleop sim --plot`), and `latency` — the controller's wake-up and compute time and
+    /// the plant's end-to-end latency on HdrHistogram's percentile axis, against the period.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+    /// Image format of --plot.
+    #[arg(long, value_enum, default_value_t = crate::plot::ImageFormat::Svg, requires = "plot")]
+    pub format: crate::plot::ImageFormat,
     /// Directory for the processes' result files [default:
     /// target/teleop-runs/INSTANCE if ./target exists, else $TMPDIR/teleop-runs/INSTANCE].
     #[arg(long, value_name = "DIR")]
@@ -91,6 +99,8 @@ impl RunArgs {
             delay: None,
             json: None,
             trace: None,
+            plot: None,
+            format: crate::plot::ImageFormat::Svg,
             out: None,
             instance: None,
             startup_margin: 1.5,
@@ -466,13 +476,19 @@ fn report(
         ),
     };
     let safety = gather::safety_summary(ctl);
+    // --plot draws from the joined trace: write it into the run directory when no
+    // --trace was asked for.
+    let trace_path = args
+        .trace
+        .clone()
+        .or_else(|| args.plot.as_ref().map(|_| out_dir.join("trace.csv")));
     let gathered = match gather::join(
         out_dir,
         sc,
         counters,
         safety,
         stopped.clone(),
-        args.trace.as_deref(),
+        trace_path.as_deref(),
     ) {
         Ok(g) => Some(g),
         Err(e) => {
@@ -640,5 +656,71 @@ fn report(
             problems.push(format!("cannot write {}: {e}", path.display()));
         }
     }
+    if let Some(dir) = &args.plot {
+        let period_us = sc.run.period_ns as f64 * 1e-3;
+        let latencies = [
+            ("wake-up (controller)", &ctl["executor"]["wakeup"]),
+            ("compute (controller)", &ctl["executor"]["compute"]),
+            ("end-to-end (plant)", &plant["end_to_end"]),
+        ];
+        let figures = write_run_figures(
+            dir,
+            args.format,
+            &sc.name,
+            trace_path.as_deref().filter(|_| gathered.is_some()),
+            &latencies,
+            period_us,
+        );
+        match figures {
+            Ok(paths) => {
+                for p in paths {
+                    say(format!("figure {}", p.display()));
+                }
+            }
+            Err(e) => problems.push(format!("cannot write --plot {}: {e}", dir.display())),
+        }
+    }
     complete && gathered.is_some_and(|g| g.summary.completed)
+}
+
+/// The figures of `teleop run --plot`: the trace's Section IV figures (when the run's
+/// trace could be joined) and the latency percentile figure from the processes' `.hgrm`
+/// histograms (values in µs).
+fn write_run_figures(
+    dir: &Path,
+    format: crate::plot::ImageFormat,
+    title: &str,
+    trace: Option<&Path>,
+    latencies: &[(&str, &Value)],
+    period_us: f64,
+) -> Result<Vec<PathBuf>, crate::plot::PlotError> {
+    use crate::plot::{self, FigureOptions};
+    let mut written = Vec::new();
+    if let Some(path) = trace {
+        let trace = plot::read_trace(path)?;
+        written.extend(plot::write_trace_figures(
+            &trace,
+            dir,
+            &FigureOptions::new(title).format(format),
+        )?);
+    }
+    let curves = latencies
+        .iter()
+        .filter_map(|(label, record)| {
+            let text = record["hgrm"].as_str()?;
+            Some(plot::hgrm::parse_hgrm(text, label, label, 1.0))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    if !curves.is_empty() {
+        let path = dir.join(format!("latency.{}", format.extension()));
+        plot::latency::write_curves_plot(
+            &curves,
+            Some(period_us),
+            &format!("{title}: latency of teleop run"),
+            &path,
+            format,
+        )?;
+        written.push(path);
+    }
+    Ok(written)
 }
