@@ -218,8 +218,17 @@ pub fn main(args: &RunArgs) -> ExitCode {
         sc.run.rate_hz,
         out_dir.display()
     ));
-    let supervision =
-        supervisor::supervise(&exe, &specs, deadline, Duration::from_secs_f64(args.grace));
+    let clock = supervisor::RunClock {
+        t0: Instant::now() + Duration::from_nanos(margin_ns.max(0) as u64),
+        duration_s: run_ns as f64 * 1e-9,
+    };
+    let supervision = supervisor::supervise(
+        &exe,
+        &specs,
+        deadline,
+        Duration::from_secs_f64(args.grace),
+        &clock,
+    );
 
     let mut problems: Vec<String> = Vec::new();
     match instance.remove() {

@@ -18,7 +18,7 @@ use std::io::{BufRead, BufReader, Read};
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::Path;
 use std::process::{Child, Command, ExitStatus, Stdio};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -199,6 +199,29 @@ impl Running {
     }
 }
 
+/// Periods the children reported skipped so far (from their executors' throttled overrun
+/// lines), for the live miss count of the progress line.
+static MISSED_PERIODS: AtomicU64 = AtomicU64::new(0);
+/// Whether a progress line is on the terminal (relayed lines then clear it first).
+static PROGRESS_VISIBLE: AtomicBool = AtomicBool::new(false);
+
+/// The `M` of an executor's "teleop executor: N overrun(s), M period(s) skipped, ..." line.
+fn skipped_periods_in(line: &str) -> u64 {
+    let Some(rest) = line.split_once("teleop executor: ").map(|(_, r)| r) else {
+        return 0;
+    };
+    rest.split_once(" period(s) skipped")
+        .and_then(|(head, _)| head.rsplit(' ').next())
+        .and_then(|m| m.parse().ok())
+        .unwrap_or(0)
+}
+
+/// Where the run is, for the progress line: tick 0's wall-clock time and the run's length.
+pub struct RunClock {
+    pub t0: Instant,
+    pub duration_s: f64,
+}
+
 fn relay(
     role: &'static str,
     stream: impl Read + Send + 'static,
@@ -209,6 +232,11 @@ fn relay(
         .spawn(move || {
             for line in BufReader::new(stream).lines() {
                 let Ok(line) = line else { break };
+                MISSED_PERIODS.fetch_add(skipped_periods_in(&line), Ordering::Relaxed);
+                // Clear a progress line first, so the relayed line does not run into it.
+                if PROGRESS_VISIBLE.load(Ordering::Relaxed) {
+                    eprint!("\r\x1b[2K");
+                }
                 eprintln!("[{role}] {line}");
                 if let Ok(mut t) = tail.lock() {
                     if t.len() == TAIL_LINES {
@@ -292,7 +320,10 @@ pub fn supervise(
     specs: &[ChildSpec],
     deadline: Instant,
     grace: Duration,
+    clock: &RunClock,
 ) -> Supervision {
+    let mut progress = crate::progress::Progress::new("run", clock.duration_s);
+    PROGRESS_VISIBLE.store(progress.is_visible(), Ordering::Relaxed);
     let mut ending = Ending::Completed;
     let mut kill_at: Option<Instant> = None;
     let mut running: Vec<Running> = Vec::with_capacity(specs.len());
@@ -357,8 +388,15 @@ pub fn supervise(
                 r.signal(libc::SIGKILL);
             }
         }
+        // Progress throttles its own redraws.
+        let elapsed_s = now
+            .checked_duration_since(clock.t0)
+            .map_or(0.0, |d| d.as_secs_f64().min(clock.duration_s));
+        progress.update(elapsed_s, MISSED_PERIODS.load(Ordering::Relaxed));
         std::thread::sleep(POLL);
     }
+    progress.finish();
+    PROGRESS_VISIBLE.store(false, Ordering::Relaxed);
 
     let children = running
         .into_iter()
@@ -384,4 +422,25 @@ pub fn supervise(
         })
         .collect();
     Supervision { children, ending }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::skipped_periods_in;
+
+    #[test]
+    fn skipped_periods_are_read_from_the_executor_overrun_line() {
+        assert_eq!(
+            skipped_periods_in(
+                "teleop executor: 3 overrun(s), 7 period(s) skipped, up to cycle 558; worst \
+                 wake-up lateness 4322.5 us, worst compute 40.1 us"
+            ),
+            7
+        );
+        assert_eq!(
+            skipped_periods_in("teleop plant: brake engaged at tick 582"),
+            0
+        );
+        assert_eq!(skipped_periods_in("period(s) skipped"), 0);
+    }
 }
