@@ -5,50 +5,16 @@
 //!
 //! Its own test binary: the global allocator below counts for this file only.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use rt_core::{JointState, MasterSample, Vector};
 use shm_bridge::{Bridge, Instance, MasterCommand, Message, SlaveState, TorqueCommand};
 use teleop::process::controller::ControllerCycle;
 use teleop::scenario::{self, Overrides};
 
-struct CountingAllocator;
-
-thread_local! {
-    // const-initialised, no destructor: touching it from inside the allocator is safe.
-    static ALLOCATIONS_ON_THIS_THREAD: Cell<u64> = const { Cell::new(0) };
-}
-
-fn count_one() {
-    let _ = ALLOCATIONS_ON_THIS_THREAD.try_with(|c| c.set(c.get() + 1));
-}
-
-// SAFETY: forwards to the system allocator; counting has no effect on the memory.
-unsafe impl GlobalAlloc for CountingAllocator {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count_one();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count_one();
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count_one();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        count_one();
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: CountingAllocator = CountingAllocator;
+static ALLOC: alloc_probe::CountingAllocator = alloc_probe::CountingAllocator::new();
 
 fn allocations_on_this_thread() -> u64 {
-    ALLOCATIONS_ON_THIS_THREAD.with(Cell::get)
+    alloc_probe::allocations_on_this_thread()
 }
 
 #[test]

@@ -3,8 +3,6 @@
 //! stop, plant-state loss with the brake request), counted by a per-thread global
 //! allocator. (Its own test binary: the allocator is process-wide.)
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::hint::black_box;
 
 use rt_core::pipeline::{
@@ -16,49 +14,12 @@ use rt_core::{
     TorqueLimit, TwoLinkArm, Vector,
 };
 
-struct CountingAllocator;
-
-thread_local! {
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-}
-
-fn count() {
-    let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
-}
+#[global_allocator]
+static ALLOC: alloc_probe::CountingAllocator = alloc_probe::CountingAllocator::new();
 
 fn allocations() -> u64 {
-    ALLOCATIONS.with(Cell::get)
+    alloc_probe::allocations_on_this_thread()
 }
-
-// SAFETY: forwards every call unchanged to the system allocator; the counting touches only
-// a const-initialised thread-local `Cell`, which does not allocate.
-unsafe impl GlobalAlloc for CountingAllocator {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc_zeroed(layout) }
-    }
-
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: CountingAllocator = CountingAllocator;
 
 const P: i64 = 1_000_000;
 
