@@ -20,4 +20,6 @@ pub enum Command {
     Plot(crate::plot::PlotArgs),
     /// Overlay the same quantity from several traces on one figure.
     Compare(crate::plot::CompareArgs),
+    /// Soak the deployed system (`teleop run`) at 4 kHz, optionally under CPU load: PASS/FAIL.
+    Soak(crate::soak::SoakArgs),
 }

@@ -11,4 +11,5 @@ pub mod plot;
 pub mod progress;
 pub mod scenario;
 pub mod sim;
+pub mod soak;
 pub mod trace;

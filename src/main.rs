@@ -10,6 +10,7 @@ fn main() -> ExitCode {
         Some(Command::Latency(args)) => teleop::latency::main(&args),
         Some(Command::Plot(args)) => teleop::plot::main(&args),
         Some(Command::Compare(args)) => teleop::plot::compare_main(&args),
+        Some(Command::Soak(args)) => teleop::soak::main(&args),
         None => teleop::sim::main(&teleop::sim::SimArgs::default_run()),
     }
 }

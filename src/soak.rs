@@ -1,0 +1,444 @@
+//! `teleop soak`: the deployed system (`teleop run`, three processes over shared memory)
+//! for a long time at a high rate, optionally with a CPU load competing for both cores,
+//! and a PASS/FAIL verdict on what a surgical deployment must not show.
+//!
+//! The run itself is a child `teleop run` started from this binary (the same code path
+//! as a user's run, with its supervision and shared-memory cleanup); the soak adds:
+//!
+//! - the load: `--load-threads` busy threads (default: one per online CPU) at normal
+//!   priority (SCHED_OTHER), floating-point work touching a 4 MiB buffer each so that
+//!   caches and the memory bus are contended too. They live in this process, are stopped
+//!   and joined before the verdict, and die with it if it is killed.
+//! - a progress line on a terminal (wall-clock seconds of the run);
+//! - the verdict against [`Criteria`] (printed, in `--json`, exit 1 on FAIL).
+//!
+//! Exit status: 0 PASS; 1 FAIL (or the run could not be started or gathered); 2 bad input.
+
+use std::path::PathBuf;
+use std::process::{Command, ExitCode, Stdio};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use serde_json::{Value, json};
+
+use crate::progress::Progress;
+use crate::sim::DEFAULT_SCENARIO;
+
+/// Arguments of `teleop soak`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct SoakArgs {
+    /// Length of the run, s.
+    #[arg(long, value_name = "S")]
+    pub duration: f64,
+    /// Control rate of all three processes, Hz.
+    #[arg(long, value_name = "R", default_value_t = 4000.0)]
+    pub rate_hz: f64,
+    /// Run a CPU-load generator (busy threads at normal priority) during the run.
+    #[arg(long)]
+    pub load: bool,
+    /// Busy threads of the load generator [default: one per online CPU].
+    #[arg(long, value_name = "N")]
+    pub load_threads: Option<usize>,
+    /// Built-in scenario name, or path to a scenario TOML file.
+    #[arg(long, value_name = "NAME|FILE.toml", default_value = DEFAULT_SCENARIO)]
+    pub scenario: String,
+    /// Write the run's summary plus the soak verdict as JSON here.
+    #[arg(long, value_name = "FILE.json")]
+    pub json: Option<PathBuf>,
+    /// Directory for the processes' result files (passed to `teleop run --out`).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Largest tolerated fraction of deadline misses (and of late torques) per process.
+    #[arg(long, value_name = "FRACTION", default_value_t = Criteria::DEFAULT.max_miss_fraction)]
+    pub max_miss_fraction: f64,
+}
+
+/// What a soak must show to PASS. See `docs/reliability.md` for why these numbers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Criteria {
+    /// Largest tolerated `deadline misses / ticks` of each process, and of `late torques /
+    /// ticks` at the plant. One miss costs one period of zero-order hold on the previous
+    /// torque; 1e-3 (one in a thousand, 4 per second at 4 kHz) is far below the executor
+    /// escalation's rate and keeps the extra hold a small fraction of the 0.6-1.2 s
+    /// emulated delay the controller already tolerates.
+    pub max_miss_fraction: f64,
+}
+
+impl Criteria {
+    /// The defaults: at most one miss in a thousand ticks per process.
+    pub const DEFAULT: Criteria = Criteria {
+        max_miss_fraction: 1e-3,
+    };
+}
+
+/// One criterion and how the run fared on it.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Check {
+    /// What is checked, in words.
+    pub name: String,
+    /// The measured value, in words.
+    pub measured: String,
+    /// Whether it passed.
+    pub pass: bool,
+}
+
+fn check(name: impl Into<String>, measured: impl Into<String>, pass: bool) -> Check {
+    Check {
+        name: name.into(),
+        measured: measured.into(),
+        pass,
+    }
+}
+
+fn count(v: &Value) -> u64 {
+    v.as_u64().unwrap_or(0)
+}
+
+/// The verdict on a `teleop run --json` summary (`summary`) whose process exited with
+/// `run_exit` (`None`: killed by a signal), for `ticks` planned ticks.
+///
+/// ```
+/// use serde_json::json;
+/// use teleop::soak::{Criteria, verdict};
+///
+/// let ok = json!({
+///     "outcome": {"ok": true}, "samples_lost": 0, "late_torques": 2,
+///     "deadline_misses_by_process": {"controller": 1, "plant": 0, "master": 0},
+///     "processes": {}
+/// });
+/// assert!(verdict(&ok, Some(0), 10_000, &Criteria::DEFAULT).iter().all(|c| c.pass));
+/// let lossy = json!({"outcome": {"ok": true}, "samples_lost": 1, "processes": {}});
+/// assert!(!verdict(&lossy, Some(0), 10_000, &Criteria::DEFAULT).iter().all(|c| c.pass));
+/// ```
+pub fn verdict(summary: &Value, run_exit: Option<i32>, ticks: u64, c: &Criteria) -> Vec<Check> {
+    let mut checks = Vec::new();
+    let ok = summary["outcome"]["ok"].as_bool().unwrap_or(false);
+    checks.push(check(
+        "the run completed (all three processes exited 0)",
+        match run_exit {
+            Some(code) => format!(
+                "teleop run exit {code}, outcome {}",
+                if ok { "ok" } else { "failed" }
+            ),
+            None => "teleop run killed by a signal".into(),
+        },
+        run_exit == Some(0) && ok,
+    ));
+    let lost = count(&summary["samples_lost"]);
+    checks.push(check(
+        "no sample lost (master commands, force feedback, telemetry)",
+        format!("{lost} lost {}", summary["samples_lost_by_stream"]),
+        lost == 0 && summary["samples_lost"].is_u64(),
+    ));
+    let limit = (c.max_miss_fraction * ticks as f64).floor() as u64;
+    for role in ["controller", "plant", "master"] {
+        let misses = count(&summary["deadline_misses_by_process"][role]);
+        checks.push(check(
+            format!(
+                "{role} deadline misses <= {} of {ticks} ticks ({limit})",
+                c.max_miss_fraction
+            ),
+            misses.to_string(),
+            misses <= limit,
+        ));
+    }
+    let late = count(&summary["late_torques"]);
+    checks.push(check(
+        format!("late torques at the plant <= {limit}"),
+        late.to_string(),
+        late <= limit,
+    ));
+    let ctl = &summary["processes"]["controller"]["results"];
+    let plant = &summary["processes"]["plant"]["results"];
+    let safe_stop = count(&ctl["safety"]["safe_stop_ticks"]) + count(&ctl["safety"]["brake_ticks"]);
+    let escalated = !ctl["executor"]["escalation"].is_null();
+    checks.push(check(
+        "no safe stop, no brake request, no overrun escalation at the controller",
+        format!(
+            "{safe_stop} safe-stop/brake ticks, escalation {}",
+            if escalated { "yes" } else { "no" }
+        ),
+        safe_stop == 0 && !escalated,
+    ));
+    let brakes = count(&plant["brake"]["engagements"]);
+    checks.push(check(
+        "the plant's brake never engaged after start-up",
+        brakes.to_string(),
+        brakes == 0,
+    ));
+    let rejected = count(&ctl["safety"]["master_rejected"])
+        + count(&ctl["safety"]["state_rejected"])
+        + count(&plant["torque_rejected"]["total"]);
+    checks.push(check(
+        "no sample rejected by a guard",
+        rejected.to_string(),
+        rejected == 0,
+    ));
+    checks
+}
+
+/// The CPU-load generator: busy threads at normal priority until dropped.
+pub struct Load {
+    stop: Arc<AtomicBool>,
+    threads: Vec<JoinHandle<u64>>,
+}
+
+impl Load {
+    /// Starts `n` busy threads.
+    ///
+    /// # Errors
+    /// The OS error if a thread cannot be started (the ones already started are stopped).
+    pub fn start(n: usize) -> std::io::Result<Self> {
+        let stop = Arc::new(AtomicBool::new(false));
+        let mut load = Load {
+            stop: stop.clone(),
+            threads: Vec::with_capacity(n),
+        };
+        for i in 0..n {
+            let stop = stop.clone();
+            let t = std::thread::Builder::new()
+                .name(format!("soak-load-{i}"))
+                .spawn(move || burn(&stop))?;
+            load.threads.push(t);
+        }
+        Ok(load)
+    }
+
+    /// Stops and joins the threads; returns the work units they did.
+    pub fn stop(mut self) -> u64 {
+        self.join()
+    }
+
+    fn join(&mut self) -> u64 {
+        self.stop.store(true, Ordering::SeqCst);
+        self.threads
+            .drain(..)
+            .map(|t| t.join().unwrap_or(0))
+            .sum()
+    }
+}
+
+impl Drop for Load {
+    fn drop(&mut self) {
+        self.join();
+    }
+}
+
+/// Floating-point work over a 4 MiB buffer until `stop`.
+fn burn(stop: &AtomicBool) -> u64 {
+    let mut buf = vec![1.0f64; 512 * 1024];
+    let mut units = 0u64;
+    let mut x = 1.000_001f64;
+    while !stop.load(Ordering::Relaxed) {
+        for v in buf.iter_mut() {
+            x = (x * 1.000_000_1).sin().abs() + 1.0;
+            *v = *v * 0.5 + x;
+        }
+        units += 1;
+    }
+    std::hint::black_box(&buf);
+    units
+}
+
+fn say(msg: impl std::fmt::Display) {
+    eprintln!("teleop soak: {msg}");
+}
+
+/// `teleop soak`.
+pub fn main(args: &SoakArgs) -> ExitCode {
+    if !(args.duration.is_finite() && args.duration > 0.0 && args.duration <= 86_400.0) {
+        say(format!(
+            "--duration {}: allowed is 0 < S <= 86400",
+            args.duration
+        ));
+        return ExitCode::from(2);
+    }
+    if !(args.max_miss_fraction.is_finite() && (0.0..=1.0).contains(&args.max_miss_fraction)) {
+        say(format!(
+            "--max-miss-fraction {}: allowed is 0 to 1",
+            args.max_miss_fraction
+        ));
+        return ExitCode::from(2);
+    }
+    let threads = match args.load_threads {
+        Some(0) | Some(257..) => {
+            say(format!(
+                "--load-threads {}: allowed is 1 to 256",
+                args.load_threads.unwrap_or(0)
+            ));
+            return ExitCode::from(2);
+        }
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(2, |n| n.get()),
+    };
+    let exe = match std::env::current_exe() {
+        Ok(e) => e,
+        Err(e) => {
+            say(format!("cannot find my own executable: {e}"));
+            return ExitCode::from(1);
+        }
+    };
+    let json_path = match &args.json {
+        Some(p) => p.clone(),
+        None => std::env::temp_dir().join(format!("teleop-soak-{}.json", std::process::id())),
+    };
+    let _ = std::fs::remove_file(&json_path);
+    // The flag lets this process outlive a Ctrl-C long enough to reap its `teleop run`
+    // (which gets the terminal's SIGINT itself and stops its three processes).
+    let _ = crate::executor::shutdown::install();
+
+    let mut cmd = Command::new(&exe);
+    cmd.arg("run")
+        .arg("--scenario")
+        .arg(&args.scenario)
+        .arg("--duration")
+        .arg(args.duration.to_string())
+        .arg("--rate-hz")
+        .arg(args.rate_hz.to_string())
+        .arg("--json")
+        .arg(&json_path)
+        .stdin(Stdio::null());
+    if let Some(out) = &args.out {
+        cmd.arg("--out").arg(out);
+    }
+    say(format!(
+        "{} s at {} Hz, scenario {}, load {}",
+        args.duration,
+        args.rate_hz,
+        args.scenario,
+        if args.load {
+            format!("{threads} busy thread(s)")
+        } else {
+            "off".into()
+        }
+    ));
+    let load = if args.load {
+        match Load::start(threads) {
+            Ok(l) => Some(l),
+            Err(e) => {
+                say(format!("cannot start the load threads: {e}"));
+                return ExitCode::from(1);
+            }
+        }
+    } else {
+        None
+    };
+    let mut child = match cmd.spawn() {
+        Ok(c) => c,
+        Err(e) => {
+            say(format!("cannot start `teleop run`: {e}"));
+            return ExitCode::from(1);
+        }
+    };
+    let started = Instant::now();
+    let mut progress = Progress::new("soak", args.duration);
+    let mut forwarded = false;
+    let status = loop {
+        match child.try_wait() {
+            Ok(Some(s)) => break Some(s),
+            Ok(None) => {}
+            Err(e) => {
+                say(format!("waiting for `teleop run`: {e}"));
+                break None;
+            }
+        }
+        if crate::executor::shutdown::requested() && !forwarded {
+            // SAFETY: kill(2) on our own child's pid; it is not reaped yet.
+            unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) };
+            forwarded = true;
+        }
+        progress.update(started.elapsed().as_secs_f64().min(args.duration), 0);
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    progress.finish();
+    let work = load.map(Load::stop);
+    let status = match status {
+        Some(s) => s,
+        None => {
+            let _ = child.kill();
+            match child.wait() {
+                Ok(s) => s,
+                Err(_) => return ExitCode::from(1),
+            }
+        }
+    };
+    if status.code() == Some(2) {
+        say("`teleop run` refused the input (exit 2)");
+        return ExitCode::from(2);
+    }
+    let summary: Value = match std::fs::read_to_string(&json_path)
+        .map_err(|e| e.to_string())
+        .and_then(|t| serde_json::from_str(&t).map_err(|e| e.to_string()))
+    {
+        Ok(v) => v,
+        Err(e) => {
+            say(format!(
+                "no summary from `teleop run` ({}): {e}; FAIL",
+                json_path.display()
+            ));
+            return ExitCode::from(1);
+        }
+    };
+    let ticks = (args.duration * args.rate_hz).round() as u64;
+    let criteria = Criteria {
+        max_miss_fraction: args.max_miss_fraction,
+    };
+    let checks = verdict(&summary, status.code(), ticks, &criteria);
+    let pass = checks.iter().all(|c| c.pass);
+
+    println!(
+        "\n  soak: {} s at {} Hz, load {}",
+        args.duration,
+        args.rate_hz,
+        match work {
+            Some(units) => format!("{threads} thread(s), {units} work units"),
+            None => "off".into(),
+        }
+    );
+    for c in &checks {
+        println!(
+            "  [{}] {}: {}",
+            if c.pass { "ok" } else { "FAIL" },
+            c.name,
+            c.measured
+        );
+    }
+    println!("  verdict: {}", if pass { "PASS" } else { "FAIL" });
+
+    let mut out = match summary {
+        Value::Object(m) => m,
+        _ => serde_json::Map::new(),
+    };
+    out.insert(
+        "soak".into(),
+        json!({
+            "duration_s": args.duration,
+            "rate_hz": args.rate_hz,
+            "ticks": ticks,
+            "load_threads": if args.load { threads } else { 0 },
+            "load_work_units": work,
+            "criteria": {"max_miss_fraction": criteria.max_miss_fraction},
+            "checks": checks,
+            "verdict": if pass { "PASS" } else { "FAIL" },
+        }),
+    );
+    if args.json.is_some() {
+        let text = serde_json::to_string_pretty(&Value::Object(out)).unwrap_or_default();
+        let tmp = json_path.with_extension("json.tmp");
+        if let Err(e) = std::fs::write(&tmp, format!("{text}\n"))
+            .and_then(|()| std::fs::rename(&tmp, &json_path))
+        {
+            say(format!("cannot write {}: {e}", json_path.display()));
+            return ExitCode::from(1);
+        }
+    } else {
+        let _ = std::fs::remove_file(&json_path);
+    }
+    if pass {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    }
+}
