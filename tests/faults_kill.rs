@@ -1,0 +1,100 @@
+//! `kill -9` of each of the three processes mid-run: `teleop run` exits 1 naming the
+//! killed process and its signal, the survivors stop (the arm is braked or held), every
+//! torque in the traces is finite and within its limit, no process and no shared-memory
+//! file of the run is left, and a new run under the *same* instance name right after
+//! works without manual cleanup (iceoryx2's dead-node cleanup at start-up).
+
+mod faults_support;
+mod run_support;
+
+use std::time::Duration;
+
+use faults_support::{
+    assert_no_panic, assert_torques_finite_and_limited, assert_torques_in, scenario_file,
+};
+use run_support::{TestRun, assert_gone, finish, read_json, wait_for_children};
+
+fn kill_mid_run_then_restart(role: &str) {
+    let t = TestRun::new(&format!("kill-{role}"));
+    let sc = scenario_file(&t, "");
+    let sc = sc.to_str().expect("utf-8 path");
+    let child = t
+        .command(&["--scenario", sc, "--duration", "4"])
+        .spawn()
+        .expect("spawn");
+    let kids = wait_for_children(&child);
+    // Mid-run: 1 s start-up margin plus about 0.8 s of ticks.
+    std::thread::sleep(Duration::from_millis(1800));
+    let (pid, _) = kids.iter().find(|(_, r)| r == role).expect("the role");
+    // SAFETY: kill(2) on our grandchild, still running (it has 2 s of run left).
+    assert_eq!(unsafe { libc::kill(*pid as libc::pid_t, libc::SIGKILL) }, 0);
+    let (out, _stdout, stderr) = finish(child);
+    assert_eq!(out.status.code(), Some(1), "stderr:\n{stderr}");
+    assert!(
+        stderr.contains(&format!("FAILED: the {role} process (pid {pid})")),
+        "stderr:\n{stderr}"
+    );
+    assert!(
+        stderr.contains("killed by signal 9 (SIGKILL)"),
+        "stderr:\n{stderr}"
+    );
+    assert_no_panic(&stderr);
+    assert_gone(&kids, &t.instance);
+    t.assert_no_shm_left();
+
+    // The survivors' results: written (atomically) and saying why they stopped.
+    let out_dir = t.path("out");
+    for survivor in ["plant", "controller", "master"] {
+        if survivor == role {
+            continue;
+        }
+        let r = read_json(&out_dir.join(format!("{survivor}.json")));
+        assert_eq!(r["role"], survivor);
+    }
+    // A killed process leaves no CSV (only complete files are renamed into place).
+    for file in ["controller", "plant"] {
+        if file != role {
+            assert!(assert_torques_in(&out_dir.join(format!("{file}.csv"))) > 0);
+        }
+    }
+    if role == "controller" {
+        // The controller's silence brakes the plant.
+        let plant = read_json(&out_dir.join("plant.json"));
+        assert!(
+            plant["brake_engaged_at_tick"].is_u64(),
+            "the plant braked: {plant}"
+        );
+    }
+
+    // Restart under the same instance name: no manual cleanup needed.
+    let again = t
+        .command(&["--scenario", sc, "--duration", "1"])
+        .spawn()
+        .expect("spawn");
+    let kids = wait_for_children(&again);
+    let (out, _stdout, stderr) = finish(again);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "the restarted run failed:\n{stderr}"
+    );
+    assert_no_panic(&stderr);
+    assert_gone(&kids, &t.instance);
+    t.assert_no_shm_left();
+    assert_torques_finite_and_limited(&out_dir);
+}
+
+#[test]
+fn kill_9_of_the_plant_fails_the_run_naming_it_and_a_restart_works() {
+    kill_mid_run_then_restart("plant");
+}
+
+#[test]
+fn kill_9_of_the_controller_brakes_the_plant_and_a_restart_works() {
+    kill_mid_run_then_restart("controller");
+}
+
+#[test]
+fn kill_9_of_the_master_fails_the_run_naming_it_and_a_restart_works() {
+    kill_mid_run_then_restart("master");
+}
