@@ -248,8 +248,11 @@ pub struct TorqueCommand<const N: usize> {
     pub answers_t_send_ns: i64,
     /// Joint torques as applied by the controller (after its limit), N·m.
     pub tau: [f64; N],
+    /// Bit 0: brake request ([`TorqueCommand::BRAKE_REQUEST`]): the controller asks the
+    /// plant to engage its brake (it has lost the plant state); `tau` is then zero.
+    pub flags: u64,
 }
-wire_type!(TorqueCommand, "torque_cmd", "teleop.TorqueCommand.v1");
+wire_type!(TorqueCommand, "torque_cmd", "teleop.TorqueCommand.v2");
 
 impl<const N: usize> TorqueCommand<N> {
     /// A torque command answering `state`, with `seq = 0`, `t_send_ns = 0` (stamped on send).
@@ -260,7 +263,34 @@ impl<const N: usize> TorqueCommand<N> {
             answers_seq: state.seq,
             answers_t_send_ns: state.t_send_ns,
             tau: (*tau).into(),
+            flags: 0,
         }
+    }
+
+    /// The `flags` bit of a brake request.
+    pub const BRAKE_REQUEST: u64 = 1;
+
+    /// A brake request answering `state`: `tau = 0` and [`TorqueCommand::BRAKE_REQUEST`].
+    ///
+    /// ```
+    /// use shm_bridge::{SlaveState, TorqueCommand};
+    /// use rt_core::Vector;
+    /// let state = SlaveState::<2>::from_state(&rt_core::JointState::at_rest(Vector::zeros()), &Vector::zeros());
+    /// let cmd = TorqueCommand::brake_request(&state);
+    /// assert!(cmd.requests_brake());
+    /// assert_eq!(cmd.tau(), Vector::<2>::zeros());
+    /// assert!(!TorqueCommand::answering(&state, &Vector::zeros()).requests_brake());
+    /// ```
+    pub fn brake_request(state: &SlaveState<N>) -> Self {
+        Self {
+            flags: Self::BRAKE_REQUEST,
+            ..Self::answering(state, &Vector::zeros())
+        }
+    }
+
+    /// Whether this command asks the plant to brake.
+    pub fn requests_brake(&self) -> bool {
+        self.flags & Self::BRAKE_REQUEST != 0
     }
 
     /// The torque, N·m.
@@ -315,7 +345,7 @@ mod tests {
         assert_eq!(SlaveState::<6>::wire_type_name(), "teleop.SlaveState.v1.N6");
         assert_eq!(
             TorqueCommand::<12>::wire_type_name(),
-            "teleop.TorqueCommand.v1.N12"
+            "teleop.TorqueCommand.v2.N12"
         );
         assert_eq!(
             ForceFeedback::<2>::wire_type_name(),
@@ -326,6 +356,6 @@ mod tests {
     #[test]
     fn layouts_have_no_padding() {
         assert_eq!(core::mem::size_of::<MasterCommand<2>>(), 16 + 3 * 16);
-        assert_eq!(core::mem::size_of::<TorqueCommand<2>>(), 32 + 16);
+        assert_eq!(core::mem::size_of::<TorqueCommand<2>>(), 32 + 16 + 8);
     }
 }
