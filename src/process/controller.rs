@@ -1,0 +1,431 @@
+//! `teleop controller`: the SMC-DOB (or SMC) of the scenario in the real-time executor.
+//!
+//! Cycle `k` runs at `t0 + k * period + offset` (offset a quarter period by default, so
+//! the plant's state of tick `k` has arrived), and mirrors one tick of `teleop sim`:
+//!
+//! 1. receive every new `MasterCommand` into the delay emulation, keyed by the tick time
+//!    it represents (`t0 + seq * period`), so the emulated delay is exact;
+//! 2. take the newest `SlaveState` (it should be seq `k`; an older one is used and
+//!    counted as a stale state);
+//! 3. reference `q_m(t_k - T_m(t_k))` from the delay emulation (eq. 7);
+//! 4. step the controller (eq. 14 with the observer of eqs. 11-13, or eq. 10);
+//! 5. publish `TorqueCommand(seq = k)` answering the state, and `ForceFeedback(seq = k)`
+//!    with the state's measured force, to the master;
+//! 6. push the tick's row to the telemetry queue, which the executor's non-real-time
+//!    monitor thread writes to `controller.csv`.
+//!
+//! The cycle allocates nothing: the ports poll `receive()` (no WaitSet), the delay line
+//! is a fixed-capacity ring allocated before the loop, the controller is plain math, and
+//! a telemetry row that does not fit the queue is counted, not waited for.
+
+use std::fmt::Write as _;
+use std::process::ExitCode;
+
+use rt_core::{Controller, JointState, Smc, SmcDob, Vector};
+use serde::Serialize;
+use shm_bridge::{
+    Bridge, DelaySchedule, DelayedLink, ForceFeedback, Impairment, LinkConfig, LinkCounters,
+    MasterCommand, Message, Publisher, SlaveState, Subscriber, TorqueCommand, monotonic_ns,
+};
+
+use super::results::AtomicFile;
+use super::{
+    CycleThreadOnly, ExecutorRecord, Failure, FaultPlan, Freshness, LINK_CAPACITY, ProcessArgs,
+    Role, Setup, csv_fields, finish, write_json,
+};
+use crate::executor::{CycleControl, Executor, TelemetryQueue};
+use crate::scenario::Scenario;
+use crate::scenario::{ControllerKind, JOINTS};
+use shm_bridge::Instance;
+
+/// Arguments of `teleop controller`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ControllerArgs {
+    #[command(flatten)]
+    pub common: ProcessArgs,
+    /// Phase of the controller's cycle after the tick, as a fraction of the period.
+    #[arg(long, value_name = "FRACTION", default_value_t = 0.25)]
+    pub offset: f64,
+}
+
+/// One tick as the controller saw it: a row of `controller.csv`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Row {
+    /// Tick index.
+    pub k: u64,
+    /// Sequence number of the plant state used (`k` unless the state was stale).
+    pub state_seq: u64,
+    /// The measured slave position, rad.
+    pub q_s: [f64; JOINTS],
+    /// The delayed master position `q_m(t_k - T_m(t_k))`, rad.
+    pub q_ref: [f64; JOINTS],
+    /// The tracking error the controller computed, rad.
+    pub e: [f64; JOINTS],
+    /// The torque sent, N m.
+    pub tau: [f64; JOINTS],
+    /// The observer's estimate, N m (SMC-DOB only).
+    pub d_hat: Option<[f64; JOINTS]>,
+}
+
+/// Header of `controller.csv`.
+pub const CSV_HEADER: &str =
+    "k,state_seq,q_s_1,q_s_2,q_ref_1,q_ref_2,e_1,e_2,tau_1,tau_2,d_hat_1,d_hat_2";
+
+fn write_row(out: &mut AtomicFile, line: &mut String, row: &Row) -> std::io::Result<()> {
+    line.clear();
+    let _ = write!(line, "{},{}", row.k, row.state_seq);
+    csv_fields(line, &row.q_s);
+    csv_fields(line, &row.q_ref);
+    csv_fields(line, &row.e);
+    csv_fields(line, &row.tau);
+    match row.d_hat {
+        Some(d) => csv_fields(line, &d),
+        None => line.push_str(",,"),
+    }
+    out.write_line(line)
+}
+
+/// What `controller.json` holds.
+#[derive(Debug, Serialize)]
+struct ControllerResults {
+    role: &'static str,
+    ticks_planned: u64,
+    ticks_run: u64,
+    /// Cycles whose newest plant state was not the tick's own.
+    stale_states: u64,
+    /// Master commands: sequence gaps (samples never seen) and other link counts.
+    master_link: LinkCountersJson,
+    torque_limit_hits: u64,
+    controller_faults: u64,
+    csv_rows: u64,
+    executor: ExecutorRecord,
+    failure: Option<String>,
+    /// The tick at which the failure was detected.
+    failed_at_tick: Option<u64>,
+}
+
+#[derive(Debug, Serialize)]
+pub(crate) struct LinkCountersJson {
+    received: u64,
+    lost: u64,
+    duplicates: u64,
+    out_of_order: u64,
+    overflows: u64,
+}
+
+impl From<LinkCounters> for LinkCountersJson {
+    fn from(c: LinkCounters) -> Self {
+        Self {
+            received: c.received,
+            lost: c.lost + c.dropped_by_emulation,
+            duplicates: c.duplicates,
+            out_of_order: c.out_of_order,
+            overflows: c.overflows,
+        }
+    }
+}
+
+struct Ports {
+    master_rx: Subscriber<MasterCommand<JOINTS>>,
+    state_rx: Subscriber<SlaveState<JOINTS>>,
+    torque_tx: Publisher<TorqueCommand<JOINTS>>,
+    feedback_tx: Publisher<ForceFeedback<JOINTS>>,
+    /// Last: dropped after its ports.
+    _bridge: Bridge,
+}
+
+fn open_ports(instance: &Instance) -> Result<Ports, shm_bridge::BridgeError> {
+    let bridge = Bridge::open(instance, Role::Controller.name())?;
+    Ok(Ports {
+        master_rx: bridge.subscriber()?,
+        state_rx: bridge.subscriber()?,
+        torque_tx: bridge.publisher()?,
+        feedback_tx: bridge.publisher()?,
+        _bridge: bridge,
+    })
+}
+
+/// The controller's work for one tick, with everything it touches allocated up front:
+/// the ports, the delay emulation of the master stream (a fixed-capacity ring), the
+/// control law, the staleness checks. [`ControllerCycle::step`] allocates nothing
+/// (`tests/run_controller_alloc.rs` counts).
+pub struct ControllerCycle {
+    ports: Ports,
+    link: Box<DelayedLink<MasterCommand<JOINTS>, LINK_CAPACITY>>,
+    controller: Box<dyn Controller<JOINTS> + Send>,
+    t0_ns: i64,
+    period_ns: i64,
+    faults: FaultPlan,
+    states: Freshness,
+    masters: Freshness,
+    latest: Option<SlaveState<JOINTS>>,
+    stale_states: u64,
+}
+
+impl ControllerCycle {
+    /// The cycle of `scenario`'s controller in `instance`, with tick 0 at `t0_ns` and peers
+    /// declared dead after `stale_periods` periods without a fresh sample. Opens the
+    /// iceoryx2 node `controller` and its four ports.
+    pub fn new(
+        scenario: &Scenario,
+        instance: &Instance,
+        t0_ns: i64,
+        stale_periods: u64,
+    ) -> Result<Self, String> {
+        Self::with_faults(
+            scenario,
+            instance,
+            t0_ns,
+            stale_periods,
+            FaultPlan::default(),
+        )
+    }
+
+    fn with_faults(
+        sc: &Scenario,
+        instance: &Instance,
+        t0_ns: i64,
+        stale_periods: u64,
+        faults: FaultPlan,
+    ) -> Result<Self, String> {
+        let c = &sc.controller;
+        let dt_s = sc.run.period_ns as f64 * 1e-9;
+        let mut controller: Box<dyn Controller<JOINTS> + Send> = match (c.kind, c.observer_x) {
+            (ControllerKind::Smc, _) => Box::new(
+                Smc::new(sc.arm_nominal, c.gains, c.torque_limit)
+                    .map_err(|e| format!("controller: {e}"))?,
+            ),
+            (ControllerKind::SmcDob, Some(x)) => Box::new(
+                SmcDob::new(sc.arm_nominal, c.gains, x, dt_s, c.torque_limit)
+                    .map_err(|e| format!("controller: {e}"))?,
+            ),
+            (ControllerKind::SmcDob, None) => {
+                return Err("controller.observer: required for smc-dob".into());
+            }
+        };
+        controller.reset(&sc.initial);
+        let link = DelayedLink::new(
+            MasterCommand::from_sample(&sc.master_rest),
+            LinkConfig {
+                schedule: DelaySchedule::Profile(sc.delay.clone()),
+                impairment: Impairment::NONE,
+                period_ns: sc.run.period_ns,
+                epoch_ns: t0_ns,
+            },
+        )
+        .map_err(|e| format!("delay emulation: {e}"))?;
+        let ports = open_ports(instance).map_err(|e| e.to_string())?;
+        Ok(Self {
+            ports,
+            link: Box::new(link),
+            controller,
+            t0_ns,
+            period_ns: sc.run.period_ns,
+            faults,
+            states: Freshness::new("slave_state", "plant", stale_periods),
+            masters: Freshness::new("master_cmd", "master", stale_periods),
+            latest: None,
+            stale_states: 0,
+        })
+    }
+
+    /// Tick `k`: receive, step, publish (see the module docs). `Ok(None)` when there is
+    /// no plant state yet (within the staleness limit of tick 0).
+    pub fn step(&mut self, k: u64) -> Result<Option<Row>, Failure> {
+        if self.faults.exits(k) {
+            return Err(Failure::Injected { tick: k });
+        }
+        let p = &mut self.ports;
+        while let Some(mut m) = p.master_rx.receive().map_err(Failure::Bridge)? {
+            self.masters.saw(m.seq);
+            // Key the delay on the tick the sample represents (see the module docs).
+            let seq = m.seq;
+            m.set_stamp(seq, self.t0_ns + seq as i64 * self.period_ns);
+            self.link.arrive(m);
+        }
+        if let Some(s) = p.state_rx.latest().map_err(Failure::Bridge)? {
+            self.states.saw(s.seq);
+            if self.latest.is_none_or(|l| s.seq > l.seq) {
+                self.latest = Some(s);
+            }
+        }
+        self.states.check(k)?;
+        self.masters.check(k)?;
+        let Some(state_msg) = self.latest else {
+            self.stale_states += 1;
+            return Ok(None);
+        };
+        if state_msg.seq != k {
+            self.stale_states += 1;
+        }
+        let state: JointState<JOINTS> = state_msg.state();
+        let reference = self
+            .link
+            .output_at(self.t0_ns + k as i64 * self.period_ns)
+            .sample();
+        let out = self.controller.step(&state, &reference);
+        if !self.faults.stalls(k) {
+            let mut torque = TorqueCommand::answering(&state_msg, &out.tau);
+            torque.set_stamp(k, monotonic_ns());
+            p.torque_tx.send_as_is(torque).map_err(Failure::Bridge)?;
+            let mut feedback = ForceFeedback::from_force(&state_msg.force());
+            feedback.set_stamp(k, monotonic_ns());
+            p.feedback_tx
+                .send_as_is(feedback)
+                .map_err(Failure::Bridge)?;
+        }
+        Ok(Some(Row {
+            k,
+            state_seq: state_msg.seq,
+            q_s: state.q.into(),
+            q_ref: reference.q.into(),
+            e: out.e.into(),
+            tau: out.tau.into(),
+            d_hat: out.d_hat.map(Vector::into),
+        }))
+    }
+
+    /// Cycles whose newest plant state was not the tick's own.
+    pub fn stale_states(&self) -> u64 {
+        self.stale_states
+    }
+
+    /// The master link's counters (sequence gaps, duplicates, ...).
+    pub fn master_link(&self) -> LinkCounters {
+        self.link.counters()
+    }
+
+    /// Steps in which the torque limit clamped.
+    pub fn torque_limit_hits(&self) -> u64 {
+        self.controller.torque_limit_hits()
+    }
+
+    /// Steps the control law faulted on.
+    pub fn controller_faults(&self) -> u64 {
+        self.controller.fault_count()
+    }
+}
+
+/// `teleop controller`.
+pub fn main(args: &ControllerArgs) -> ExitCode {
+    let _ = crate::executor::shutdown::install();
+    let setup = match Setup::load(Role::Controller, &args.common) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    if !(0.0..0.9).contains(&args.offset) {
+        setup.say(format!(
+            "--offset {}: allowed is 0 <= offset < 0.9 (fraction of the period)",
+            args.offset
+        ));
+        return ExitCode::from(2);
+    }
+    let cycle = ControllerCycle::with_faults(
+        &setup.scenario,
+        &setup.instance,
+        setup.t0_ns,
+        setup.stale_periods,
+        setup.faults,
+    );
+    let mut cycle = match cycle {
+        Ok(c) => CycleThreadOnly::new(c),
+        Err(e) => {
+            setup.say(e);
+            return ExitCode::from(2);
+        }
+    };
+    let csv_path = setup.out_file("csv");
+    let mut csv = match AtomicFile::create(&csv_path) {
+        Ok(f) => f,
+        Err(e) => {
+            setup.say(format!("cannot create {}: {e}", csv_path.display()));
+            return ExitCode::from(1);
+        }
+    };
+    let mut write_errors = Vec::new();
+    if let Err(e) = csv.write_line(CSV_HEADER) {
+        write_errors.push(format!("{}: {e}", csv_path.display()));
+    }
+    if let Err(f) = setup.check_not_late() {
+        return finish(&setup, Some(&f), &write_errors);
+    }
+
+    let ticks = setup.ticks;
+    let offset_ns = (args.offset * setup.period_ns as f64).round() as i64;
+    let t0_ns = setup.t0_ns;
+    let mut ticks_run = 0u64;
+    let mut failure: Option<Failure> = None;
+    let mut failed_at: Option<u64> = None;
+    let mut queue: Box<TelemetryQueue<Row, 8192>> = Box::default();
+    let mut rows = 0u64;
+    let mut line = String::with_capacity(512);
+    let mut row_error: Option<String> = None;
+
+    let executor = match Executor::new(setup.executor_config(t0_ns + offset_ns, ticks)) {
+        Ok(e) => e,
+        Err(e) => {
+            setup.say(e);
+            return ExitCode::from(2);
+        }
+    };
+    let result = executor.run_with_telemetry(
+        &mut queue,
+        |row: Row| {
+            if row_error.is_none() {
+                match write_row(&mut csv, &mut line, &row) {
+                    Ok(()) => rows += 1,
+                    Err(e) => row_error = Some(e.to_string()),
+                }
+            }
+        },
+        |info, tx| {
+            let k = info.slot;
+            let step = cycle.get().step(k).map(|row| {
+                if let Some(row) = row {
+                    let _ = tx.push(row);
+                }
+            });
+            ticks_run = k + 1;
+            match step {
+                Ok(()) => CycleControl::Continue,
+                Err(f) => {
+                    failure = Some(f);
+                    failed_at = Some(k);
+                    CycleControl::Stop
+                }
+            }
+        },
+    );
+    let report = match result {
+        Ok(r) => r,
+        Err(e) => {
+            setup.say(format!("executor: {e}"));
+            return ExitCode::from(e.exit_code());
+        }
+    };
+    if let Some(e) = row_error {
+        write_errors.push(format!("{}: {e}", csv_path.display()));
+    }
+    if let Err(e) = csv.finish() {
+        write_errors.push(format!("{}: {e}", csv_path.display()));
+    }
+    let results = ControllerResults {
+        role: Role::Controller.name(),
+        ticks_planned: ticks,
+        ticks_run,
+        stale_states: cycle.get().stale_states(),
+        master_link: cycle.get().master_link().into(),
+        torque_limit_hits: cycle.get().torque_limit_hits(),
+        controller_faults: cycle.get().controller_faults(),
+        csv_rows: rows,
+        executor: ExecutorRecord::of(&report),
+        failure: failure.as_ref().map(ToString::to_string),
+        failed_at_tick: failed_at,
+    };
+    // The node and ports go before the results are written: peers see us leave.
+    drop(cycle);
+    if let Err(e) = write_json(&setup.out_file("json"), &results) {
+        write_errors.push(format!("controller.json: {e}"));
+    }
+    finish(&setup, failure.as_ref(), &write_errors)
+}
