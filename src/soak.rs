@@ -50,6 +50,11 @@ pub struct SoakArgs {
     /// Directory for the processes' result files (passed to `teleop run --out`).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Staleness limit of every stream, ms (passed to `teleop run --stale-periods` as
+    /// `rate * ms / 1000` periods): a peer silent for longer counts as dead and fails the
+    /// run. 50 ms tolerates the multi-millisecond scheduling hiccups of a shared machine.
+    #[arg(long, value_name = "MS", default_value_t = 50.0)]
+    pub stale_ms: f64,
     /// Largest tolerated fraction of deadline misses (and of late torques) per process.
     #[arg(long, value_name = "FRACTION", default_value_t = Criteria::DEFAULT.max_miss_fraction)]
     pub max_miss_fraction: f64,
@@ -60,16 +65,16 @@ pub struct SoakArgs {
 pub struct Criteria {
     /// Largest tolerated `deadline misses / ticks` of each process, and of `late torques /
     /// ticks` at the plant. One miss costs one period of zero-order hold on the previous
-    /// torque; 1e-3 (one in a thousand, 4 per second at 4 kHz) is far below the executor
-    /// escalation's rate and keeps the extra hold a small fraction of the 0.6-1.2 s
-    /// emulated delay the controller already tolerates.
+    /// torque (or one master sample never sent). The default, 1e-2, is a tenth of the
+    /// sustained miss rate at which the controller's overrun escalation puts the arm into
+    /// its safe stop (10 %, `docs/reliability.md`): a PASS keeps a factor of ten from it.
     pub max_miss_fraction: f64,
 }
 
 impl Criteria {
-    /// The defaults: at most one miss in a thousand ticks per process.
+    /// The defaults: at most one miss in a hundred ticks per process.
     pub const DEFAULT: Criteria = Criteria {
-        max_miss_fraction: 1e-3,
+        max_miss_fraction: 1e-2,
     };
 }
 
@@ -104,12 +109,16 @@ fn count(v: &Value) -> u64 {
 /// use teleop::soak::{Criteria, verdict};
 ///
 /// let ok = json!({
-///     "outcome": {"ok": true}, "samples_lost": 0, "late_torques": 2,
-///     "deadline_misses_by_process": {"controller": 1, "plant": 0, "master": 0},
+///     "outcome": {"ok": true}, "samples_lost": 1, "late_torques": 2,
+///     "samples_lost_by_stream": {"master_cmd": 1, "force_feedback": 0, "telemetry": 0},
+///     "deadline_misses_by_process": {"controller": 1, "plant": 0, "master": 1},
 ///     "processes": {}
 /// });
 /// assert!(verdict(&ok, Some(0), 10_000, &Criteria::DEFAULT).iter().all(|c| c.pass));
-/// let lossy = json!({"outcome": {"ok": true}, "samples_lost": 1, "processes": {}});
+/// let lossy = json!({
+///     "outcome": {"ok": true}, "samples_lost": 1, "processes": {},
+///     "samples_lost_by_stream": {"master_cmd": 1, "force_feedback": 0, "telemetry": 0}
+/// });
 /// assert!(!verdict(&lossy, Some(0), 10_000, &Criteria::DEFAULT).iter().all(|c| c.pass));
 /// ```
 pub fn verdict(summary: &Value, run_exit: Option<i32>, ticks: u64, c: &Criteria) -> Vec<Check> {
@@ -126,11 +135,20 @@ pub fn verdict(summary: &Value, run_exit: Option<i32>, ticks: u64, c: &Criteria)
         },
         run_exit == Some(0) && ok,
     ));
-    let lost = count(&summary["samples_lost"]);
+    // A sender that skipped a period (a deadline miss) never sent that sample, and the
+    // receiver counts the gap as lost; what is lost *in transport* is the rest.
+    let misses = |role: &str| count(&summary["deadline_misses_by_process"][role]);
+    let by_stream = &summary["samples_lost_by_stream"];
+    let transport = count(&by_stream["master_cmd"]).saturating_sub(misses("master"))
+        + count(&by_stream["force_feedback"]).saturating_sub(misses("controller"));
+    let telemetry = count(&by_stream["telemetry"]);
     checks.push(check(
-        "no sample lost (master commands, force feedback, telemetry)",
-        format!("{lost} lost {}", summary["samples_lost_by_stream"]),
-        lost == 0 && summary["samples_lost"].is_u64(),
+        "no sample lost in transport or telemetry (gaps beyond the senders' skipped periods)",
+        format!(
+            "{transport} in transport, {telemetry} telemetry rows; all gaps {}",
+            count(&summary["samples_lost"])
+        ),
+        transport == 0 && telemetry == 0 && summary["samples_lost"].is_u64(),
     ));
     let limit = (c.max_miss_fraction * ticks as f64).floor() as u64;
     for role in ["controller", "plant", "master"] {
@@ -262,6 +280,14 @@ pub fn main(args: &SoakArgs) -> ExitCode {
         ));
         return ExitCode::from(2);
     }
+    let stale_periods = (args.stale_ms * 1e-3 * args.rate_hz).round();
+    if !(args.stale_ms.is_finite() && stale_periods >= 1.0 && stale_periods <= 1e9) {
+        say(format!(
+            "--stale-ms {}: allowed is at least one period and at most 1e9 periods",
+            args.stale_ms
+        ));
+        return ExitCode::from(2);
+    }
     let threads = match args.load_threads {
         Some(0) | Some(257..) => {
             say(format!(
@@ -297,6 +323,8 @@ pub fn main(args: &SoakArgs) -> ExitCode {
         .arg(args.duration.to_string())
         .arg("--rate-hz")
         .arg(args.rate_hz.to_string())
+        .arg("--stale-periods")
+        .arg(format!("{stale_periods}"))
         .arg("--json")
         .arg(&json_path)
         .stdin(Stdio::null());
@@ -304,10 +332,11 @@ pub fn main(args: &SoakArgs) -> ExitCode {
         cmd.arg("--out").arg(out);
     }
     say(format!(
-        "{} s at {} Hz, scenario {}, load {}",
+        "{} s at {} Hz, scenario {}, staleness limit {} ms ({stale_periods} periods), load {}",
         args.duration,
         args.rate_hz,
         args.scenario,
+        args.stale_ms,
         if args.load {
             format!("{threads} busy thread(s)")
         } else {
@@ -419,6 +448,7 @@ pub fn main(args: &SoakArgs) -> ExitCode {
             "ticks": ticks,
             "load_threads": if args.load { threads } else { 0 },
             "load_work_units": work,
+            "stale_ms": args.stale_ms,
             "criteria": {"max_miss_fraction": criteria.max_miss_fraction},
             "checks": checks,
             "verdict": if pass { "PASS" } else { "FAIL" },
