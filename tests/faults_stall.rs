@@ -61,7 +61,7 @@ fn a_master_stalled_for_200_ms_is_held_and_resumed_and_the_run_completes() {
 #[test]
 fn a_controller_stalled_beyond_the_brake_deadline_makes_the_plant_brake_in_time() {
     let t = TestRun::new("stall-ctl");
-    let sc = scenario_file(&t, "[safety]\nbrake_after_periods = 5\n");
+    let sc = scenario_file(&t, "[safety]\nbrake_after_periods = 20\n");
     let child = t
         .command(&["--scenario", sc.to_str().expect("utf-8"), "--duration", "4"])
         .spawn()
@@ -91,17 +91,86 @@ fn a_controller_stalled_beyond_the_brake_deadline_makes_the_plant_brake_in_time(
     let engaged = brake["engaged_at_tick"].as_u64().expect("the brake engaged");
     let last = brake["last_command_tick"].as_u64().expect("a last command");
     assert!(
-        engaged > last && engaged - last <= 5,
+        engaged > last && engaged - last <= 20,
         "brake at tick {engaged}, last command at {last}: {brake}"
     );
     assert_eq!(brake["cause"], "stale_command", "{brake}");
-    // The plant's trace: from the brake on, no motor torque is applied.
+    // The plant's trace: from the brake on, the motor torque is off and the joints see
+    // only the brake's viscous torque -B q' (B = [50, 10] N m s/rad, the default).
     let p = Csv::read(&dir.join("plant.csv"));
-    let (k, tau1, tau2) = (p.column("k"), p.column("tau_1"), p.column("tau_2"));
+    let (k, brake_col) = (p.column("k"), p.column("brake"));
+    let tau = [p.column("tau_1"), p.column("tau_2")];
+    let qd = [p.column("qd_s_1"), p.column("qd_s_2")];
+    let mut braked_rows = 0;
     for i in 0..k.len() {
-        if k[i] >= engaged as f64 {
-            assert_eq!((tau1[i], tau2[i]), (0.0, 0.0), "motor torque at tick {}", k[i]);
+        // Tick k - 1 is integrated in plant cycle k.
+        if k[i] + 1.0 >= engaged as f64 {
+            braked_rows += 1;
+            assert_eq!(brake_col[i], 1.0, "brake column at tick {}", k[i]);
+            for (j, b) in [50.0_f64, 10.0].iter().enumerate() {
+                let want: f64 = -b * qd[j][i];
+                assert!(
+                    (tau[j][i] - want).abs() <= 1e-9 * want.abs().max(1.0),
+                    "tick {}: tau_{} = {} but -B q' = {want}",
+                    k[i],
+                    j + 1,
+                    tau[j][i]
+                );
+            }
         }
     }
+    assert!(braked_rows > 0, "no braked tick in the trace");
     assert!(faults_support::assert_torques_in(&dir.join("plant.csv")) > 0);
+}
+
+#[test]
+fn a_controller_stalled_past_its_overrun_limit_escalates_to_the_safe_stop() {
+    let t = TestRun::new("stall-esc");
+    let sc = scenario_file(&t, "[safety]\nbrake_after_periods = 20\n");
+    // Staleness limit (and overrun burst limit) 100 periods: a 300 ms stall exceeds it.
+    let child = std::process::Command::new(run_support::BIN)
+        .arg("run")
+        .args(["--instance", &t.instance])
+        .arg("--out")
+        .arg(t.path("out"))
+        .args(["--startup-margin", "1.0", "--stale-periods", "100", "--grace", "3"])
+        .arg("--scenario")
+        .arg(&sc)
+        .args(["--duration", "4"])
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let kids = wait_for_children(&child);
+    let (controller, _) = kids
+        .iter()
+        .find(|(_, r)| r == "controller")
+        .expect("controller");
+    std::thread::sleep(Duration::from_millis(1800));
+    signal(*controller, libc::SIGSTOP);
+    std::thread::sleep(Duration::from_millis(300));
+    signal(*controller, libc::SIGCONT);
+    let (out, _stdout, stderr) = finish(child);
+    assert_eq!(out.status.code(), Some(1), "stderr:\n{stderr}");
+    assert_no_panic(&stderr);
+    assert_gone(&kids, &t.instance);
+    t.assert_no_shm_left();
+    let dir = t.path("out");
+    let c = read_json(&dir.join("controller.json"));
+    assert!(c["escalation"].is_object(), "no escalation: {}", c["failure"]);
+    assert!(
+        c["failure"]
+            .as_str()
+            .is_some_and(|f| f.contains("deadline overruns escalated")),
+        "{}",
+        c["failure"]
+    );
+    // Its last published torque is the safe stop's (mode 5: safe stop, deadline overruns).
+    let ctl = Csv::read(&dir.join("controller.csv"));
+    assert_eq!(ctl.column("mode").last().copied(), Some(5.0));
+    faults_support::assert_torques_in(&dir.join("controller.csv"));
+    // And the plant braked.
+    let plant = read_json(&dir.join("plant.json"));
+    assert!(plant["brake"]["engaged_at_tick"].is_u64(), "{}", plant["brake"]);
 }

@@ -13,11 +13,32 @@ pub const TORQUE_LIMIT_NM: f64 = 2000.0;
 
 /// `[limits]` of the fault scenarios.
 pub const LIMITS: &str = "\n[limits]\nq_min_rad = [-3.2, -3.2]\nq_max_rad = [3.2, 3.2]\n\
-                          torque_nm = [2000.0, 2000.0]\n";
+                          torque_nm = [2000.0, 2000.0]\nforce_n = 50.0\n";
 
-/// Writes the built-in Exp. 3 scenario (SMC-DOB, 1 kHz, T = 1 s) plus [`LIMITS`] and
-/// `extra` (e.g. a `[faults]` section) into the test's directory; returns its path.
+/// `[safety]` of the fault scenarios unless a test sets them: 50 periods (50 ms) before
+/// the controller stops commanding for want of plant states and before the plant brakes
+/// for want of torque commands. The defaults (3 and 5 periods) latch a stop on the
+/// multi-millisecond scheduling hiccups of a shared test machine, which is right for a
+/// deployment but would make these tests depend on the machine's load.
+pub const SAFETY_DEFAULTS: [(&str, &str); 2] = [
+    ("plant_missed_periods", "50"),
+    ("brake_after_periods", "50"),
+];
+
+/// Writes the built-in Exp. 3 scenario (SMC-DOB, 1 kHz, T = 1 s) plus [`LIMITS`],
+/// [`SAFETY_DEFAULTS`] and `extra` (e.g. a `[faults]` section; a `[safety]` section in it
+/// gets the defaults it does not set) into the test's directory; returns its path.
 pub fn scenario_file(t: &TestRun, extra: &str) -> PathBuf {
+    let defaults: String = SAFETY_DEFAULTS
+        .iter()
+        .filter(|(k, _)| !extra.contains(k))
+        .map(|(k, v)| format!("{k} = {v}\n"))
+        .collect();
+    let extra = if extra.contains("[safety]\n") {
+        extra.replacen("[safety]\n", &format!("[safety]\n{defaults}"), 1)
+    } else {
+        format!("[safety]\n{defaults}\n{extra}")
+    };
     let text = format!(
         "{}{LIMITS}\n{extra}\n",
         teleop::scenario::builtin_text("paper-sim-smc-dob").expect("built-in")

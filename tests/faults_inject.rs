@@ -1,0 +1,168 @@
+//! Faults injected inside the real streams of `teleop run` (the processes honour the
+//! scenario's `[faults]` section and the hidden `--fault ROLE:nan@S|range@S`): NaN and
+//! out-of-range samples in the master commands, the slave states, the torque commands and
+//! the force feedback are rejected and counted by the receiving side; a delay spike beyond
+//! the hold timeout is held and resumed; 10 % sample loss is tolerated. Each asserts,
+//! from the traces: torque finite and within its limit at every tick, no panic, the run's
+//! exit code, and nothing left behind.
+
+mod faults_support;
+mod run_support;
+
+use faults_support::{Csv, assert_no_panic, assert_torques_finite_and_limited, scenario_file};
+use run_support::{TestRun, assert_gone, finish, read_json, wait_for_children};
+
+/// `rt_core::pipeline::SlaveMode::code`.
+const LIVE: f64 = 1.0;
+const HOLDING: f64 = 2.0;
+const RESUMING: f64 = 3.0;
+const SAFE_STOP_MASTER: f64 = 4.0;
+
+/// Runs `teleop run` for `duration` s with `extra` scenario text and arguments; asserts
+/// it exits `code`, nothing panicked, nothing is left; returns the results directory.
+fn run(t: &TestRun, extra_toml: &str, args: &[&str], duration: &str, code: i32) -> String {
+    let sc = scenario_file(t, extra_toml);
+    let mut all = vec!["--scenario", sc.to_str().expect("utf-8"), "--duration", duration];
+    all.extend_from_slice(args);
+    let child = t.command(&all).spawn().expect("spawn");
+    let kids = wait_for_children(&child);
+    let (out, _stdout, stderr) = finish(child);
+    assert_eq!(out.status.code(), Some(code), "stderr:\n{stderr}");
+    assert_no_panic(&stderr);
+    assert_gone(&kids, &t.instance);
+    t.assert_no_shm_left();
+    stderr
+}
+
+#[test]
+fn nan_and_out_of_range_master_commands_are_rejected_by_the_controller() {
+    let t = TestRun::new("inj-master");
+    // Scenario faults: 2 NaN and 2 out-of-range master samples; plus the hidden flag: 2
+    // (`CORRUPT_TICKS`) NaN samples at 1.5 s.
+    run(
+        &t,
+        "[faults]\nnan_master_ticks = [500, 501]\nout_of_range_master_ticks = [700, 701]\n",
+        &["--fault", "master:nan@1.5"],
+        "2.5",
+        0,
+    );
+    let dir = t.path("out");
+    assert_torques_finite_and_limited(&dir);
+    let m = read_json(&dir.join("master.json"));
+    assert_eq!(m["injected_corrupted"], 4, "{m}");
+    let c = read_json(&dir.join("controller.json"));
+    let s = &c["safety"];
+    assert_eq!(s["master_rejected_by_reason"]["non_finite"], 4, "{s}");
+    assert_eq!(s["master_rejected_by_reason"]["position_out_of_range"], 2, "{s}");
+    assert_eq!(s["safe_stop_ticks"], 0, "{s}");
+}
+
+#[test]
+fn nan_and_out_of_range_slave_states_are_rejected_by_the_controller() {
+    let t = TestRun::new("inj-state");
+    run(&t, "", &["--fault", "plant:nan@1.0"], "2", 0);
+    let dir = t.path("out");
+    assert_torques_finite_and_limited(&dir);
+    let c = read_json(&dir.join("controller.json"));
+    let s = &c["safety"];
+    assert_eq!(s["state_rejected_by_reason"]["non_finite"], 2, "{s}");
+    // Two states missing in a row are bridged by extrapolation (the plant watchdog
+    // stops commanding at the third, `[safety] plant_missed_periods`): no brake.
+    assert_eq!(s["brake_ticks"], 0, "{s}");
+    let t2 = TestRun::new("inj-state-range");
+    run(&t2, "", &["--fault", "plant:range@1.0"], "2", 0);
+    let c = read_json(&t2.path("out").join("controller.json"));
+    assert_eq!(
+        c["safety"]["state_rejected_by_reason"]["position_out_of_range"], 2,
+        "{}",
+        c["safety"]
+    );
+    assert_torques_finite_and_limited(&t2.path("out"));
+}
+
+#[test]
+fn nan_and_out_of_range_torques_and_feedback_are_rejected_by_plant_and_master() {
+    for (tag, fault, reason) in [
+        ("inj-tau-nan", "controller:nan@1.0", "non_finite"),
+        ("inj-tau-range", "controller:range@1.0", "torque_out_of_range"),
+    ] {
+        let t = TestRun::new(tag);
+        run(&t, "", &["--fault", fault], "2", 0);
+        let dir = t.path("out");
+        // The plant applied only guarded torques (its trace), the controller's CSV holds
+        // the sanitized ones; the corrupted ones existed only on the wire.
+        assert_torques_finite_and_limited(&dir);
+        let p = read_json(&dir.join("plant.json"));
+        assert_eq!(p["torque_rejected"]["by_reason"][reason], 2, "{tag}: {p}");
+        assert!(p["brake"]["engaged_at_tick"].is_null(), "{tag}: braked: {}", p["brake"]);
+        let m = read_json(&dir.join("master.json"));
+        let want = if reason == "non_finite" { "non_finite" } else { "force_out_of_range" };
+        assert_eq!(m["feedback_rejected_by_reason"][want], 2, "{tag}: {m}");
+    }
+}
+
+#[test]
+fn a_delay_spike_beyond_the_hold_timeout_is_held_and_resumed() {
+    let t = TestRun::new("inj-spike");
+    // Samples sent in [0.5, 0.6) s take 1.3 s to arrive (T = 1 s, hold timeout 50 ms).
+    run(
+        &t,
+        "[faults]\ndelay_spike = { start_s = 0.5, duration_s = 0.1, delay_s = 1.3 }\n",
+        &[],
+        "3.5",
+        0,
+    );
+    let dir = t.path("out");
+    assert_torques_finite_and_limited(&dir);
+    let ctl = Csv::read(&dir.join("controller.csv"));
+    let (k, mode) = (ctl.column("k"), ctl.column("mode"));
+    let hold = mode
+        .iter()
+        .position(|m| *m == HOLDING)
+        .expect("the spike is held");
+    // The view reaches the spike at 0.5 s + T = 1.5 s; Holding 50 ms later.
+    assert!(
+        (1540.0..=1600.0).contains(&k[hold]),
+        "Holding at tick {}",
+        k[hold]
+    );
+    // Resuming once the backlog is through (Live about 3.6 s after the spike's start in
+    // `teleop sim`, after this run's end).
+    let resumed = mode[hold..].iter().position(|m| *m == RESUMING);
+    assert!(resumed.is_some(), "never resumed");
+    assert!(
+        [LIVE, RESUMING].contains(&mode[mode.len() - 1]),
+        "ends in mode {}",
+        mode[mode.len() - 1]
+    );
+    // The backlog (1.3 s of samples) arrives as one burst, larger than the subscriber's
+    // buffer: the oldest are dropped (counted as lost), so the view may stay stale past
+    // the stop timeout. Then, and only then, the safe stop engages.
+    if let Some(stop) = mode.iter().position(|m| *m == SAFE_STOP_MASTER) {
+        assert!(
+            k[stop] - k[hold] >= 500.0,
+            "safe stop {} ticks after Holding, before the 500 ms stop timeout",
+            k[stop] - k[hold]
+        );
+    }
+}
+
+#[test]
+fn ten_percent_master_sample_loss_is_tolerated() {
+    let t = TestRun::new("inj-loss");
+    run(&t, "[faults]\nmaster_loss_rate = 0.1\nseed = 7\n", &[], "2", 0);
+    let dir = t.path("out");
+    assert_torques_finite_and_limited(&dir);
+    let m = read_json(&dir.join("master.json"));
+    let not_sent = m["injected_not_sent"].as_u64().expect("count");
+    // 10 % of 2000 samples, within 4.5 standard deviations (sqrt(2000 * 0.09) = 13.4).
+    assert!((140..=260).contains(&not_sent), "not sent {not_sent}");
+    let c = read_json(&dir.join("controller.json"));
+    assert!(c["master_link"]["lost"].as_u64().expect("count") >= not_sent);
+    let s = &c["safety"];
+    assert_eq!(s["safe_stop_ticks"], 0, "{s}");
+    assert_eq!(s["master_rejected"], 0, "{s}");
+    // One sample missing is carried forward one period, not held.
+    let mode = Csv::read(&dir.join("controller.csv")).column("mode");
+    assert!(!mode.contains(&HOLDING), "a 10 % loss made the controller hold");
+}
