@@ -28,10 +28,13 @@ impl TestRun {
         Self { instance, dir }
     }
 
-    /// `teleop run` with this instance and directory, plus `extra` arguments.
+    /// `teleop run` of [`TestRun::relaxed_scenario`] with this instance and directory,
+    /// plus `extra` arguments.
     pub fn command(&self, extra: &[&str]) -> Command {
         let mut cmd = Command::new(BIN);
         cmd.arg("run")
+            .arg("--scenario")
+            .arg(self.relaxed_scenario())
             .args(["--instance", &self.instance])
             .arg("--out")
             .arg(self.dir.join("out"))
@@ -44,6 +47,21 @@ impl TestRun {
             .stdout(Stdio::piped())
             .stderr(Stdio::piped());
         cmd
+    }
+
+    /// The default scenario with the plant watchdog relaxed to 200 periods: on a shared
+    /// VM a scheduling stall of 3 ms (the default `safety.plant_missed_periods`) happens
+    /// often enough to turn a test run into a (correct) safety stop; the stop itself is
+    /// the subject of other tests.
+    pub fn relaxed_scenario(&self) -> PathBuf {
+        let path = self.dir.join("scenario.toml");
+        let text = teleop::scenario::builtin_text("paper-sim-smc-dob").expect("built-in");
+        std::fs::write(
+            &path,
+            format!("{text}\n[safety]\nplant_missed_periods = 200\n"),
+        )
+        .expect("scenario written");
+        path
     }
 
     pub fn path(&self, name: &str) -> PathBuf {
