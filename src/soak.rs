@@ -55,6 +55,14 @@ pub struct SoakArgs {
     /// run. 50 ms tolerates the multi-millisecond scheduling hiccups of a shared machine.
     #[arg(long, value_name = "MS", default_value_t = 50.0)]
     pub stale_ms: f64,
+    /// Raise the scenario's `[safety] plant_missed_periods` (controller: stop commanding,
+    /// brake request) and `brake_after_periods` (plant: brake, latched) to this many ms
+    /// (`rate * ms / 1000` periods) for the soak; 0 keeps the scenario's own. On a shared,
+    /// non-real-time machine the defaults (3 and 5 periods, under 1.3 ms at 4 kHz) latch a
+    /// stop on a single scheduling stall; the soak measures the data path, the stops are
+    /// the fault tests' subject (docs/reliability.md).
+    #[arg(long, value_name = "MS", default_value_t = 50.0)]
+    pub safety_ms: f64,
     /// Largest tolerated fraction of deadline misses (and of late torques) per process.
     #[arg(long, value_name = "FRACTION", default_value_t = Criteria::DEFAULT.max_miss_fraction)]
     pub max_miss_fraction: f64,
@@ -187,7 +195,7 @@ pub fn verdict(summary: &Value, run_exit: Option<i32>, ticks: u64, c: &Criteria)
         brakes == 0,
     ));
     let rejected = count(&ctl["safety"]["master_rejected"])
-        + count(&ctl["safety"]["state_rejected"])
+        + count(&ctl["safety"]["states_rejected"])
         + count(&plant["torque_rejected"]["total"]);
     checks.push(check(
         "no sample rejected by a guard",
@@ -231,10 +239,7 @@ impl Load {
 
     fn join(&mut self) -> u64 {
         self.stop.store(true, Ordering::SeqCst);
-        self.threads
-            .drain(..)
-            .map(|t| t.join().unwrap_or(0))
-            .sum()
+        self.threads.drain(..).map(|t| t.join().unwrap_or(0)).sum()
     }
 }
 
@@ -258,6 +263,41 @@ fn burn(stop: &AtomicBool) -> u64 {
     }
     std::hint::black_box(&buf);
     units
+}
+
+/// Writes `scenario` (built-in name or file) with `[safety] plant_missed_periods` and
+/// `brake_after_periods` raised to at least `periods` into a temporary file; its path.
+fn relaxed_scenario(scenario: &str, periods: u64) -> Result<PathBuf, String> {
+    let text = match crate::scenario::builtin_text(scenario) {
+        Some(t) => t.to_string(),
+        None => std::fs::read_to_string(scenario)
+            .map_err(|e| format!("--scenario {scenario}: cannot read it: {e}"))?,
+    };
+    let mut table: toml::Table = text
+        .parse()
+        .map_err(|e| format!("--scenario {scenario}: {e}"))?;
+    let safety = table
+        .entry("safety")
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    let toml::Value::Table(safety) = safety else {
+        return Err(format!("--scenario {scenario}: [safety] is not a table"));
+    };
+    for key in ["plant_missed_periods", "brake_after_periods"] {
+        let own = safety
+            .get(key)
+            .and_then(toml::Value::as_integer)
+            .unwrap_or(0);
+        let raised = i64::try_from(periods).unwrap_or(i64::MAX).max(own);
+        safety.insert(key.into(), toml::Value::Integer(raised));
+    }
+    let stem = std::path::Path::new(scenario)
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("scenario");
+    let path = std::env::temp_dir().join(format!("teleop-soak-{}-{stem}.toml", std::process::id()));
+    std::fs::write(&path, table.to_string())
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    Ok(path)
 }
 
 fn say(msg: impl std::fmt::Display) {
@@ -288,6 +328,25 @@ pub fn main(args: &SoakArgs) -> ExitCode {
         ));
         return ExitCode::from(2);
     }
+    let safety_periods = (args.safety_ms * 1e-3 * args.rate_hz).round();
+    if !(args.safety_ms.is_finite() && (0.0..=10_000.0).contains(&safety_periods)) {
+        say(format!(
+            "--safety-ms {}: allowed is 0 (keep the scenario's) up to 10000 periods",
+            args.safety_ms
+        ));
+        return ExitCode::from(2);
+    }
+    let scenario_arg = if safety_periods >= 1.0 {
+        match relaxed_scenario(&args.scenario, safety_periods as u64) {
+            Ok(path) => path.display().to_string(),
+            Err(e) => {
+                say(e);
+                return ExitCode::from(2);
+            }
+        }
+    } else {
+        args.scenario.clone()
+    };
     let threads = match args.load_threads {
         Some(0) | Some(257..) => {
             say(format!(
@@ -318,7 +377,7 @@ pub fn main(args: &SoakArgs) -> ExitCode {
     let mut cmd = Command::new(&exe);
     cmd.arg("run")
         .arg("--scenario")
-        .arg(&args.scenario)
+        .arg(&scenario_arg)
         .arg("--duration")
         .arg(args.duration.to_string())
         .arg("--rate-hz")
@@ -332,11 +391,13 @@ pub fn main(args: &SoakArgs) -> ExitCode {
         cmd.arg("--out").arg(out);
     }
     say(format!(
-        "{} s at {} Hz, scenario {}, staleness limit {} ms ({stale_periods} periods), load {}",
+        "{} s at {} Hz, scenario {}, staleness limit {} ms ({stale_periods} periods), \
+         safety periods {} ms ({safety_periods}), load {}",
         args.duration,
         args.rate_hz,
         args.scenario,
         args.stale_ms,
+        args.safety_ms,
         if args.load {
             format!("{threads} busy thread(s)")
         } else {
@@ -383,6 +444,9 @@ pub fn main(args: &SoakArgs) -> ExitCode {
     };
     progress.finish();
     let work = load.map(Load::stop);
+    if scenario_arg != args.scenario {
+        let _ = std::fs::remove_file(&scenario_arg);
+    }
     let status = match status {
         Some(s) => s,
         None => {
@@ -449,6 +513,7 @@ pub fn main(args: &SoakArgs) -> ExitCode {
             "load_threads": if args.load { threads } else { 0 },
             "load_work_units": work,
             "stale_ms": args.stale_ms,
+            "safety_ms": args.safety_ms,
             "criteria": {"max_miss_fraction": criteria.max_miss_fraction},
             "checks": checks,
             "verdict": if pass { "PASS" } else { "FAIL" },

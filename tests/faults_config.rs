@@ -4,7 +4,7 @@
 mod faults_support;
 mod run_support;
 
-use faults_support::assert_no_panic;
+use faults_support::{assert_no_panic, command};
 use run_support::{BIN, TestRun, children_of};
 
 /// Writes `text` as the scenario file `name`; returns its path.
@@ -24,7 +24,11 @@ fn a_corrupted_scenario_file_exits_2_naming_the_problem_and_starts_nothing() {
     let full = exp3();
     let cases: Vec<(&str, String, &str)> = vec![
         // Cut in the middle of a table: a TOML syntax error.
-        ("truncated.toml", full[..full.len() / 2].to_string() + "\n[run\n", "TOML"),
+        (
+            "truncated.toml",
+            full[..full.len() / 2].to_string() + "\n[run\n",
+            "TOML",
+        ),
         // Binary garbage.
         (
             "garbage.toml",
@@ -46,8 +50,7 @@ fn a_corrupted_scenario_file_exits_2_naming_the_problem_and_starts_nothing() {
     ];
     for (name, text, mention) in &cases {
         let path = corrupted(&t, name, text);
-        let child = t
-            .command(&["--scenario", &path, "--duration", "1"])
+        let child = command(&t, std::path::Path::new(&path), &["--duration", "1"])
             .spawn()
             .expect("spawn");
         let pid = child.id();
@@ -55,7 +58,10 @@ fn a_corrupted_scenario_file_exits_2_naming_the_problem_and_starts_nothing() {
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{name}: stderr:\n{stderr}");
         assert!(stderr.contains(mention), "{name}: stderr:\n{stderr}");
-        assert!(!stderr.contains("instance "), "{name}: a run was started:\n{stderr}");
+        assert!(
+            !stderr.contains("instance "),
+            "{name}: a run was started:\n{stderr}"
+        );
         assert_no_panic(&stderr);
         assert!(children_of(pid).is_empty());
         t.assert_no_shm_left();
@@ -75,10 +81,14 @@ fn a_corrupted_scenario_file_exits_2_naming_the_problem_and_starts_nothing() {
 fn a_delay_longer_than_the_delay_line_is_refused_at_start_up() {
     let t = TestRun::new("bigdelay");
     // 16384 samples hold 4 s at 4 kHz: 5 s does not fit.
-    let out = t
-        .command(&["--rate-hz", "4000", "--delay", "const:5", "--duration", "1"])
-        .output()
-        .expect("ran");
+    let sc = faults_support::scenario_file(&t, "");
+    let out = command(
+        &t,
+        &sc,
+        &["--rate-hz", "4000", "--delay", "const:5", "--duration", "1"],
+    )
+    .output()
+    .expect("ran");
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "stderr:\n{stderr}");
     assert!(stderr.contains("delay line"), "stderr:\n{stderr}");

@@ -9,7 +9,9 @@
 mod faults_support;
 mod run_support;
 
-use faults_support::{Csv, assert_no_panic, assert_torques_finite_and_limited, scenario_file};
+use faults_support::{
+    Csv, assert_no_panic, assert_torques_finite_and_limited, command, scenario_file,
+};
 use run_support::{TestRun, assert_gone, finish, read_json, wait_for_children};
 
 /// `rt_core::pipeline::SlaveMode::code`.
@@ -22,9 +24,9 @@ const SAFE_STOP_MASTER: f64 = 4.0;
 /// it exits `code`, nothing panicked, nothing is left; returns the results directory.
 fn run(t: &TestRun, extra_toml: &str, args: &[&str], duration: &str, code: i32) -> String {
     let sc = scenario_file(t, extra_toml);
-    let mut all = vec!["--scenario", sc.to_str().expect("utf-8"), "--duration", duration];
+    let mut all = vec!["--duration", duration];
     all.extend_from_slice(args);
-    let child = t.command(&all).spawn().expect("spawn");
+    let child = command(t, &sc, &all).spawn().expect("spawn");
     let kids = wait_for_children(&child);
     let (out, _stdout, stderr) = finish(child);
     assert_eq!(out.status.code(), Some(code), "stderr:\n{stderr}");
@@ -53,7 +55,10 @@ fn nan_and_out_of_range_master_commands_are_rejected_by_the_controller() {
     let c = read_json(&dir.join("controller.json"));
     let s = &c["safety"];
     assert_eq!(s["master_rejected_by_reason"]["non_finite"], 4, "{s}");
-    assert_eq!(s["master_rejected_by_reason"]["position_out_of_range"], 2, "{s}");
+    assert_eq!(
+        s["master_rejected_by_reason"]["position_out_of_range"], 2,
+        "{s}"
+    );
     assert_eq!(s["safe_stop_ticks"], 0, "{s}");
 }
 
@@ -65,7 +70,7 @@ fn nan_and_out_of_range_slave_states_are_rejected_by_the_controller() {
     assert_torques_finite_and_limited(&dir);
     let c = read_json(&dir.join("controller.json"));
     let s = &c["safety"];
-    assert_eq!(s["state_rejected_by_reason"]["non_finite"], 2, "{s}");
+    assert_eq!(s["states_rejected_by_reason"]["non_finite"], 2, "{s}");
     // Two states missing in a row are bridged by extrapolation (the plant watchdog
     // stops commanding at the third, `[safety] plant_missed_periods`): no brake.
     assert_eq!(s["brake_ticks"], 0, "{s}");
@@ -73,7 +78,7 @@ fn nan_and_out_of_range_slave_states_are_rejected_by_the_controller() {
     run(&t2, "", &["--fault", "plant:range@1.0"], "2", 0);
     let c = read_json(&t2.path("out").join("controller.json"));
     assert_eq!(
-        c["safety"]["state_rejected_by_reason"]["position_out_of_range"], 2,
+        c["safety"]["states_rejected_by_reason"]["position_out_of_range"], 2,
         "{}",
         c["safety"]
     );
@@ -84,7 +89,11 @@ fn nan_and_out_of_range_slave_states_are_rejected_by_the_controller() {
 fn nan_and_out_of_range_torques_and_feedback_are_rejected_by_plant_and_master() {
     for (tag, fault, reason) in [
         ("inj-tau-nan", "controller:nan@1.0", "non_finite"),
-        ("inj-tau-range", "controller:range@1.0", "torque_out_of_range"),
+        (
+            "inj-tau-range",
+            "controller:range@1.0",
+            "torque_out_of_range",
+        ),
     ] {
         let t = TestRun::new(tag);
         run(&t, "", &["--fault", fault], "2", 0);
@@ -94,9 +103,17 @@ fn nan_and_out_of_range_torques_and_feedback_are_rejected_by_plant_and_master() 
         assert_torques_finite_and_limited(&dir);
         let p = read_json(&dir.join("plant.json"));
         assert_eq!(p["torque_rejected"]["by_reason"][reason], 2, "{tag}: {p}");
-        assert!(p["brake"]["engaged_at_tick"].is_null(), "{tag}: braked: {}", p["brake"]);
+        assert!(
+            p["brake"]["engaged_at_tick"].is_null(),
+            "{tag}: braked: {}",
+            p["brake"]
+        );
         let m = read_json(&dir.join("master.json"));
-        let want = if reason == "non_finite" { "non_finite" } else { "force_out_of_range" };
+        let want = if reason == "non_finite" {
+            "non_finite"
+        } else {
+            "force_out_of_range"
+        };
         assert_eq!(m["feedback_rejected_by_reason"][want], 2, "{tag}: {m}");
     }
 }
@@ -150,7 +167,13 @@ fn a_delay_spike_beyond_the_hold_timeout_is_held_and_resumed() {
 #[test]
 fn ten_percent_master_sample_loss_is_tolerated() {
     let t = TestRun::new("inj-loss");
-    run(&t, "[faults]\nmaster_loss_rate = 0.1\nseed = 7\n", &[], "2", 0);
+    run(
+        &t,
+        "[faults]\nmaster_loss_rate = 0.1\nseed = 7\n",
+        &[],
+        "2",
+        0,
+    );
     let dir = t.path("out");
     assert_torques_finite_and_limited(&dir);
     let m = read_json(&dir.join("master.json"));
@@ -164,5 +187,8 @@ fn ten_percent_master_sample_loss_is_tolerated() {
     assert_eq!(s["master_rejected"], 0, "{s}");
     // One sample missing is carried forward one period, not held.
     let mode = Csv::read(&dir.join("controller.csv")).column("mode");
-    assert!(!mode.contains(&HOLDING), "a 10 % loss made the controller hold");
+    assert!(
+        !mode.contains(&HOLDING),
+        "a 10 % loss made the controller hold"
+    );
 }

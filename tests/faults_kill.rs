@@ -10,16 +10,14 @@ mod run_support;
 use std::time::Duration;
 
 use faults_support::{
-    assert_no_panic, assert_torques_finite_and_limited, assert_torques_in, scenario_file,
+    assert_no_panic, assert_torques_finite_and_limited, assert_torques_in, command, scenario_file,
 };
 use run_support::{TestRun, assert_gone, finish, read_json, wait_for_children};
 
 fn kill_mid_run_then_restart(role: &str) {
     let t = TestRun::new(&format!("kill-{role}"));
     let sc = scenario_file(&t, "");
-    let sc = sc.to_str().expect("utf-8 path");
-    let child = t
-        .command(&["--scenario", sc, "--duration", "4"])
+    let child = command(&t, &sc, &["--duration", "4"])
         .spawn()
         .expect("spawn");
     let kids = wait_for_children(&child);
@@ -67,8 +65,7 @@ fn kill_mid_run_then_restart(role: &str) {
     }
 
     // Restart under the same instance name: no manual cleanup needed.
-    let again = t
-        .command(&["--scenario", sc, "--duration", "1"])
+    let again = command(&t, &sc, &["--duration", "1"])
         .spawn()
         .expect("spawn");
     let kids = wait_for_children(&again);

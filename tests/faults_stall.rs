@@ -8,7 +8,9 @@ mod run_support;
 
 use std::time::Duration;
 
-use faults_support::{Csv, assert_no_panic, assert_torques_finite_and_limited, scenario_file};
+use faults_support::{
+    Csv, assert_no_panic, assert_torques_finite_and_limited, command, scenario_file,
+};
 use run_support::{TestRun, assert_gone, finish, read_json, wait_for_children};
 
 /// `rt_core::pipeline::SlaveMode::code`.
@@ -24,8 +26,7 @@ fn signal(pid: u32, sig: libc::c_int) {
 fn a_master_stalled_for_200_ms_is_held_and_resumed_and_the_run_completes() {
     let t = TestRun::new("stall-master");
     let sc = scenario_file(&t, "");
-    let child = t
-        .command(&["--scenario", sc.to_str().expect("utf-8"), "--duration", "4"])
+    let child = command(&t, &sc, &["--duration", "4"])
         .spawn()
         .expect("spawn");
     let kids = wait_for_children(&child);
@@ -53,17 +54,25 @@ fn a_master_stalled_for_200_ms_is_held_and_resumed_and_the_run_completes() {
     // T + 50 ms = 1.05 s after the stall began (~0.8 s): not before 1.8 s.
     assert!(k[first_hold] >= 1800.0, "Holding at tick {}", k[first_hold]);
     // And back to Live before the end.
-    assert_eq!(mode.last().copied(), Some(LIVE), "the run ended in mode {:?}", mode.last());
+    assert_eq!(
+        mode.last().copied(),
+        Some(LIVE),
+        "the run ended in mode {:?}",
+        mode.last()
+    );
     let report = read_json(&dir.join("controller.json"));
-    assert_eq!(report["safety"]["safe_stop_ticks"], 0, "{}", report["safety"]);
+    assert_eq!(
+        report["safety"]["safe_stop_ticks"], 0,
+        "{}",
+        report["safety"]
+    );
 }
 
 #[test]
 fn a_controller_stalled_beyond_the_brake_deadline_makes_the_plant_brake_in_time() {
     let t = TestRun::new("stall-ctl");
     let sc = scenario_file(&t, "[safety]\nbrake_after_periods = 20\n");
-    let child = t
-        .command(&["--scenario", sc.to_str().expect("utf-8"), "--duration", "4"])
+    let child = command(&t, &sc, &["--duration", "4"])
         .spawn()
         .expect("spawn");
     let kids = wait_for_children(&child);
@@ -88,7 +97,9 @@ fn a_controller_stalled_beyond_the_brake_deadline_makes_the_plant_brake_in_time(
     let dir = t.path("out");
     let plant = read_json(&dir.join("plant.json"));
     let brake = &plant["brake"];
-    let engaged = brake["engaged_at_tick"].as_u64().expect("the brake engaged");
+    let engaged = brake["engaged_at_tick"]
+        .as_u64()
+        .expect("the brake engaged");
     let last = brake["last_command_tick"].as_u64().expect("a last command");
     assert!(
         engaged > last && engaged - last <= 20,
@@ -128,20 +139,13 @@ fn a_controller_stalled_past_its_overrun_limit_escalates_to_the_safe_stop() {
     let t = TestRun::new("stall-esc");
     let sc = scenario_file(&t, "[safety]\nbrake_after_periods = 20\n");
     // Staleness limit (and overrun burst limit) 100 periods: a 300 ms stall exceeds it.
-    let child = std::process::Command::new(run_support::BIN)
-        .arg("run")
-        .args(["--instance", &t.instance])
-        .arg("--out")
-        .arg(t.path("out"))
-        .args(["--startup-margin", "1.0", "--stale-periods", "100", "--grace", "3"])
-        .arg("--scenario")
-        .arg(&sc)
-        .args(["--duration", "4"])
-        .stdin(std::process::Stdio::null())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .expect("spawn");
+    let child = command(
+        &t,
+        &sc,
+        &["--duration", "4", "--stale-periods", "100", "--grace", "3"],
+    )
+    .spawn()
+    .expect("spawn");
     let kids = wait_for_children(&child);
     let (controller, _) = kids
         .iter()
@@ -158,7 +162,11 @@ fn a_controller_stalled_past_its_overrun_limit_escalates_to_the_safe_stop() {
     t.assert_no_shm_left();
     let dir = t.path("out");
     let c = read_json(&dir.join("controller.json"));
-    assert!(c["escalation"].is_object(), "no escalation: {}", c["failure"]);
+    assert!(
+        c["escalation"].is_object(),
+        "no escalation: {}",
+        c["failure"]
+    );
     assert!(
         c["failure"]
             .as_str()
@@ -172,5 +180,9 @@ fn a_controller_stalled_past_its_overrun_limit_escalates_to_the_safe_stop() {
     faults_support::assert_torques_in(&dir.join("controller.csv"));
     // And the plant braked.
     let plant = read_json(&dir.join("plant.json"));
-    assert!(plant["brake"]["engaged_at_tick"].is_u64(), "{}", plant["brake"]);
+    assert!(
+        plant["brake"]["engaged_at_tick"].is_u64(),
+        "{}",
+        plant["brake"]
+    );
 }

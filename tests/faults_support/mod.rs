@@ -4,8 +4,31 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
 
-use crate::run_support::TestRun;
+use crate::run_support::{BIN, TestRun};
+
+/// `teleop run` of `scenario` with the test's instance and directory, a 1 s start-up
+/// margin, `--stale-periods 200` (200 ms at 1 kHz: tolerant of a shared machine's
+/// scheduling stalls, as in the run tests), plus `extra` arguments.
+pub fn command(t: &TestRun, scenario: &Path, extra: &[&str]) -> Command {
+    let mut cmd = Command::new(BIN);
+    cmd.arg("run")
+        .arg("--scenario")
+        .arg(scenario)
+        .args(["--instance", &t.instance])
+        .arg("--out")
+        .arg(t.path("out"))
+        .args(["--startup-margin", "1.0"]);
+    if !extra.contains(&"--stale-periods") {
+        cmd.args(["--stale-periods", "200"]);
+    }
+    cmd.args(extra)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    cmd
+}
 
 /// The torque limit of the fault scenarios, N m (above the paper scenario's one-tick
 /// ~1.3 kN m start-up spike, as in tests/sim_faults.rs).
@@ -43,7 +66,7 @@ pub fn scenario_file(t: &TestRun, extra: &str) -> PathBuf {
         "{}{LIMITS}\n{extra}\n",
         teleop::scenario::builtin_text("paper-sim-smc-dob").expect("built-in")
     );
-    let path = t.path("scenario.toml");
+    let path = t.path("fault-scenario.toml");
     std::fs::write(&path, text).expect("scenario written");
     path
 }

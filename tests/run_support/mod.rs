@@ -49,7 +49,8 @@ impl TestRun {
         cmd
     }
 
-    /// The default scenario with the plant watchdog relaxed to 200 periods: on a shared
+    /// The default scenario with the plant watchdog and the plant's brake (its
+    /// stale-command watchdog, which latches) relaxed to 200 periods: on a shared
     /// VM a scheduling stall of 3 ms (the default `safety.plant_missed_periods`) happens
     /// often enough to turn a test run into a (correct) safety stop; the stop itself is
     /// the subject of other tests.
@@ -58,7 +59,7 @@ impl TestRun {
         let text = teleop::scenario::builtin_text("paper-sim-smc-dob").expect("built-in");
         std::fs::write(
             &path,
-            format!("{text}\n[safety]\nplant_missed_periods = 200\n"),
+            format!("{text}\n[safety]\nplant_missed_periods = 200\nbrake_after_periods = 200\n"),
         )
         .expect("scenario written");
         path
