@@ -36,7 +36,7 @@
 //! ```
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -49,6 +49,7 @@ use rt_core::{Controller, DelayLine, JointState, MasterSample, Smc, SmcDob, Stam
 use serde::Serialize;
 
 use crate::metrics::{JointMetrics, JointSignals, max_abs};
+use crate::plot::{FigureOptions, ImageFormat, TraceBuilder, write_trace_figures};
 use crate::scenario::{
     self, ControllerKind, DelayOverride, FaultSettings, JOINTS, Overrides, Scenario,
 };
@@ -80,6 +81,13 @@ pub struct SimArgs {
     /// Write the summary as JSON here.
     #[arg(long, value_name = "FILE.json")]
     pub json: Option<PathBuf>,
+    /// Write the paper's Section IV figures of the run into DIR, per joint (tracking,
+    /// error, torque and its zoom; disturbance and DOB error with an observer).
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+    /// Image format of --plot.
+    #[arg(long, value_enum, default_value_t = ImageFormat::Svg, requires = "plot")]
+    pub format: ImageFormat,
 }
 
 fn builtin_help() -> String {
@@ -108,6 +116,8 @@ impl SimArgs {
             delay: None,
             trace: None,
             json: None,
+            plot: None,
+            format: ImageFormat::Svg,
         }
     }
 
@@ -269,6 +279,36 @@ type LineSlot = Stamped<Stamped<MasterSample<JOINTS>>>;
 /// Runs `scenario` to the end (or until the plant diverges), writing trace rows to
 /// `trace` if given. `Err` only when the run cannot start.
 pub fn run(scenario: &Scenario, trace: Option<&mut TraceWriter>) -> Result<Run, SimError> {
+    run_recording(scenario, trace, None)
+}
+
+/// The in-memory trace [`run_recording`] fills: the trace CSV's columns for this scenario
+/// (the standard ones, and `mode,brake` for a scenario with faults).
+pub fn figure_builder(sc: &Scenario) -> TraceBuilder {
+    let builder = TraceBuilder::new(JOINTS, sc.controller.observer_x.is_some());
+    if sc.faults.is_some() {
+        builder.extra_columns(&["mode", "brake"])
+    } else {
+        builder
+    }
+}
+
+/// Like [`run`], and also appends every tick to `figures` (made by [`figure_builder`]),
+/// so the run can be plotted without writing and re-reading a CSV.
+///
+/// ```
+/// use teleop::scenario::{self, Overrides};
+/// let short = Overrides { duration_s: Some(0.5), ..Overrides::default() };
+/// let s = scenario::load("paper-sim-smc-dob", &short).expect("built-in");
+/// let mut figures = teleop::sim::figure_builder(&s);
+/// teleop::sim::run_recording(&s, None, Some(&mut figures)).expect("valid setup");
+/// assert_eq!(figures.build().expect("a valid trace").len(), 500);
+/// ```
+pub fn run_recording(
+    scenario: &Scenario,
+    trace: Option<&mut TraceWriter>,
+    figures: Option<&mut TraceBuilder>,
+) -> Result<Run, SimError> {
     let required = DelayLine::<MasterSample<JOINTS>, 1>::required_capacity(
         scenario.delay.max_delay_ns(),
         scenario.run.period_ns,
@@ -283,7 +323,7 @@ pub fn run(scenario: &Scenario, trace: Option<&mut TraceWriter>) -> Result<Run, 
         let handle = std::thread::Builder::new()
             .name("teleop-sim".into())
             .stack_size(stack)
-            .spawn_scoped(s, move || dispatch(scenario, trace, small))
+            .spawn_scoped(s, move || dispatch(scenario, trace, figures, small))
             .map_err(|e| SimError::Setup(format!("cannot start the simulation thread: {e}")))?;
         handle
             .join()
@@ -328,12 +368,17 @@ pub fn pipeline_config(sc: &Scenario, start_ns: i64) -> PipelineConfig<JOINTS> {
     }
 }
 
-fn dispatch(sc: &Scenario, trace: Option<&mut TraceWriter>, small: bool) -> Result<Run, SimError> {
+fn dispatch(
+    sc: &Scenario,
+    trace: Option<&mut TraceWriter>,
+    figures: Option<&mut TraceBuilder>,
+    small: bool,
+) -> Result<Run, SimError> {
     let ctl = build_controller(sc)?;
     if small {
-        simulate::<SMALL_LINE>(sc, ctl, trace)
+        simulate::<SMALL_LINE>(sc, ctl, trace, figures)
     } else {
-        simulate::<LARGE_LINE>(sc, ctl, trace)
+        simulate::<LARGE_LINE>(sc, ctl, trace, figures)
     }
 }
 
@@ -402,6 +447,7 @@ fn simulate<const CAP: usize>(
     sc: &Scenario,
     controller: TrackingController<rt_core::TwoLinkArm, JOINTS>,
     mut trace: Option<&mut TraceWriter>,
+    mut figures: Option<&mut TraceBuilder>,
 ) -> Result<Run, SimError> {
     let period_ns = sc.run.period_ns;
     let dt_s = period_ns as f64 / 1e9;
@@ -418,6 +464,12 @@ fn simulate<const CAP: usize>(
             .map_err(|e| SimError::Setup(format!("pipeline: {e}")))?;
     let ticks = usize::try_from(sc.run.ticks).unwrap_or(usize::MAX);
     let mut record = Record::with_capacity(ticks, observer);
+    let with_mode = sc.faults.is_some();
+    let mut row = Vec::new();
+    if let Some(b) = figures.as_deref_mut() {
+        b.reserve(ticks);
+        row.reserve(1 + 5 * JOINTS + 2);
+    }
     let mut link = MasterLink::new(sc.faults.as_ref(), 1024);
     let state_stall = sc.faults.as_ref().and_then(|f| f.plant_state_stall);
     let mut failure = None;
@@ -492,6 +544,27 @@ fn simulate<const CAP: usize>(
         {
             failure = Some(SimError::Trace(e));
             break;
+        }
+        if let Some(b) = figures.as_deref_mut() {
+            // The trace CSV's row, values and column order (see `figure_builder`).
+            row.clear();
+            row.push(t_s);
+            for v in [&state.q, &out.reference.q, &applied, &d] {
+                row.extend(v.iter());
+            }
+            if let Some(d_hat) = &d_hat {
+                row.extend(d_hat.iter());
+            }
+            if with_mode {
+                row.extend([
+                    f64::from(out.mode.code()),
+                    f64::from(u8::from(out.brake_request)),
+                ]);
+            }
+            if let Err(e) = b.push_row(&row) {
+                failure = Some(SimError::Setup(format!("figure trace: {e}")));
+                break;
+            }
         }
         while pipeline.pop_event().is_some() {}
     }
@@ -755,6 +828,31 @@ pub fn render_table(s: &Summary) -> String {
     out
 }
 
+/// Draws the run's figures into `dir`, listing them on stderr; returns the exit code (0
+/// when written, 1 when not: the trace is the run's own, so a failure is not bad input).
+fn write_figures(sc: &Scenario, builder: TraceBuilder, dir: &Path, format: ImageFormat) -> u8 {
+    let mut options = FigureOptions::new(&sc.name).format(format);
+    if sc.faults.is_some() {
+        // The safety pipeline's mode and the brake request over time, beside the rest.
+        options = options.extra_column("mode").extra_column("brake");
+    }
+    let written = builder
+        .build()
+        .and_then(|trace| write_trace_figures(&trace, dir, &options));
+    match written {
+        Ok(paths) => {
+            for p in paths {
+                eprintln!("teleop sim: figure {}", p.display());
+            }
+            0
+        }
+        Err(e) => {
+            eprintln!("teleop sim: cannot write --plot {}: {e}", dir.display());
+            1
+        }
+    }
+}
+
 /// `teleop sim`.
 pub fn main(args: &SimArgs) -> ExitCode {
     let sc = match scenario::load(&args.scenario, &args.overrides()) {
@@ -785,8 +883,9 @@ pub fn main(args: &SimArgs) -> ExitCode {
         },
         None => None,
     };
+    let mut figures = args.plot.as_ref().map(|_| figure_builder(&sc));
     let started = Instant::now();
-    let result = run(&sc, trace.as_mut());
+    let result = run_recording(&sc, trace.as_mut(), figures.as_mut());
     let wall_s = started.elapsed().as_secs_f64();
     // Finish the trace whatever happened in the run, so that what was simulated is on
     // disk; a run that could not start leaves no trace.
@@ -833,6 +932,9 @@ pub fn main(args: &SimArgs) -> ExitCode {
             eprintln!("teleop sim: cannot write {}: {e}", path.display());
             code = 1;
         }
+    }
+    if let (Some(dir), Some(builder)) = (&args.plot, figures) {
+        code = code.max(write_figures(&sc, builder, dir, args.format));
     }
     if let Some(e) = &run.failure {
         eprintln!("teleop sim: the run stopped early: {e}");

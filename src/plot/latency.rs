@@ -20,6 +20,7 @@ use super::chart::{Chart, DEADLINE, Line, PALETTE, render_svg};
 use super::hgrm::PercentileCurve;
 use super::image_file::{self, ImageFormat};
 use super::time_chart::significant;
+use crate::executor::CycleHistogram;
 
 /// Plots histograms of nanosecond values, each with its label, into `path`.
 pub fn write_percentile_plot(
@@ -32,6 +33,32 @@ pub fn write_percentile_plot(
     let curves: Vec<PercentileCurve> = series
         .iter()
         .map(|(label, h)| PercentileCurve::from_histogram(*label, h))
+        .collect();
+    write_curves_plot(&curves, deadline_us, title, path, format)
+}
+
+/// Plots the executor's histograms (nanoseconds), each with its label, into `path`; samples
+/// a histogram clamped at its bound are counted in the legend with their exact maximum.
+///
+/// ```no_run
+/// use teleop::executor::CycleHistogram;
+/// use teleop::plot::{ImageFormat, latency::write_cycle_histogram_plot};
+///
+/// let mut wake = CycleHistogram::new(100_000_000).expect("valid bound");
+/// wake.record(12_345);
+/// write_cycle_histogram_plot(&[("wake-up", &wake)], Some(1000.0), "latency, 1 kHz", "latency.svg".as_ref(), ImageFormat::Svg)?;
+/// # Ok::<(), teleop::plot::PlotError>(())
+/// ```
+pub fn write_cycle_histogram_plot(
+    series: &[(&str, &CycleHistogram)],
+    deadline_us: Option<f64>,
+    title: &str,
+    path: &Path,
+    format: ImageFormat,
+) -> Result<(), PlotError> {
+    let curves: Vec<PercentileCurve> = series
+        .iter()
+        .map(|(label, h)| PercentileCurve::from_cycle_histogram(*label, h))
         .collect();
     write_curves_plot(&curves, deadline_us, title, path, format)
 }
@@ -108,25 +135,39 @@ fn percentile_chart(curves: &[PercentileCurve], deadline_us: Option<f64>, title:
             .collect();
         x_max = x_max.max(previous);
         y_max = y_max.max(c.max_us());
+        let max = match c.above_range {
+            Some(a) => format!(
+                "max {} µs ({} above the {} µs range, drawn at it)",
+                significant(c.largest_us(), 3),
+                a.count,
+                a.bound_us
+            ),
+            None => format!("max {} µs", significant(c.max_us(), 3)),
+        };
         let label = format!(
-            "{}: median {} µs, p99.9 {} µs, max {} µs (n = {})",
+            "{}: median {} µs, p99.9 {} µs, {max} (n = {})",
             c.label,
             significant(c.value_at(0.5), 3),
             significant(c.value_at(0.999), 3),
-            significant(c.max_us(), 3),
             c.total_count
         );
-        if let Some(d) = deadline_us.filter(|d| c.max_us() > *d) {
+        if let Some(d) = deadline_us.filter(|d| c.largest_us() > *d) {
             let on_time = c
                 .points
                 .iter()
                 .filter(|p| p.1 <= d)
                 .map(|p| p.0)
                 .fold(0.0, f64::max);
+            // Samples clamped below the deadline could each be late or not: only their
+            // count bounds the late fraction.
+            let late = match c.above_range {
+                Some(a) if a.bound_us <= d => a.count as f64 / c.total_count.max(1) as f64,
+                _ => 1.0 - on_time,
+            };
             notes.push(format!(
                 "{}: over the deadline; at most {}% of the samples are late (resolution of the distribution)",
                 c.label,
-                significant((1.0 - on_time) * 100.0, 3)
+                significant(late * 100.0, 3)
             ));
         }
         lines.push(Line::new(label, points, PALETTE[i % PALETTE.len()]).width(2));
@@ -173,5 +214,38 @@ mod tests {
         assert_eq!(l, ["0%", "90%", "99%", "99.9%", "99.99%", "99.999%"]);
         assert!((x_of(0.999, 10, 0.0) - 3.0).abs() < 1e-9);
         assert_eq!(x_of(1.0, 10_000, 2.0), 4.0);
+    }
+
+    #[test]
+    fn clamped_samples_bound_the_late_fraction_and_give_the_exact_max() {
+        use crate::plot::hgrm::AboveRange;
+        // 8 of 300 samples clamped at a 200 µs bound, below the 1000 µs deadline: they may
+        // or may not be late, so at most 8/300 are.
+        let mut points: Vec<(f64, f64)> = (0..=20).map(|i| (i as f64 / 25.0, 100.0)).collect();
+        points.push((1.0, 200.0));
+        let curve = PercentileCurve {
+            label: "wake-up".into(),
+            points,
+            total_count: 300,
+            above_range: Some(AboveRange {
+                count: 8,
+                bound_us: 200.0,
+                exact_max_us: 3855.0,
+            }),
+        };
+        let chart = percentile_chart(&[curve], Some(1000.0), "t");
+        assert!(
+            chart.lines[0]
+                .label
+                .contains("max 3855 µs (8 above the 200 µs range, drawn at it)"),
+            "{}",
+            chart.lines[0].label
+        );
+        assert_eq!(chart.notes.len(), 1);
+        assert!(
+            chart.notes[0].contains("at most 2.67% of the samples are late"),
+            "{}",
+            chart.notes[0]
+        );
     }
 }
