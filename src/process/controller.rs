@@ -14,11 +14,17 @@
 //!    the master watchdog, the tracking law (eq. 14 with the observer of eqs. 11-13, or
 //!    eq. 10) or the safe stop, the torque sanitizer;
 //! 4. publish `TorqueCommand(seq = k)` answering the newest state when the pipeline
-//!    commands a torque (nothing before the first state, and nothing once it brakes:
-//!    `TorqueCommand` has no brake flag, so the plant's brake engages on the stale torque
-//!    stream), and `ForceFeedback(seq = k)` with the state's measured force, to the master;
+//!    commands a torque, or a brake request (`tau = 0`, `TorqueCommand::BRAKE_REQUEST`)
+//!    once it has lost the plant state (nothing before the first state), and
+//!    `ForceFeedback(seq = k)` with the state's measured force, to the master;
 //! 5. push the tick's row to the telemetry queue, which the executor's non-real-time
 //!    monitor thread writes to `controller.csv`.
+//!
+//! The executor's overrun escalation (a burst of more missed deadlines than
+//! `--stale-periods`, or more than 10 % sustained) requests the pipeline's safe stop
+//! (`StopCause::DeadlineOverruns`), publishes its torque once more and exits 1. A dead
+//! master is declared only after the emulated delay plus the master watchdog's hold and
+//! stop timeouts, so that the arm is first held and brought into the safe stop.
 //!
 //! The cycle allocates nothing: the ports poll `receive()` (no WaitSet), the delay line
 //! is a fixed-capacity ring allocated before the loop, the controller is plain math, and
@@ -30,6 +36,7 @@ use std::process::ExitCode;
 use rt_core::pipeline::{
     MasterArrival, PipelineCounters, Publish, SlavePipeline, StateArrival, TrackingController,
 };
+use rt_core::safety::{SafetyEvent, StopCause};
 use rt_core::{Controller, TwoLinkArm, Vector};
 use serde::Serialize;
 use shm_bridge::{
@@ -114,6 +121,8 @@ struct ControllerResults {
     torque_limit_hits: u64,
     controller_faults: u64,
     csv_rows: u64,
+    /// The executor's overrun escalation, if it happened: `{tick, missed_total}`.
+    escalation: Option<serde_json::Value>,
     executor: ExecutorRecord,
     failure: Option<String>,
     /// The tick at which the failure was detected.
@@ -136,16 +145,55 @@ struct SafetyJson {
     master_rejected: u64,
     master_rejected_by_reason: std::collections::BTreeMap<&'static str, u64>,
     states_rejected: u64,
+    states_rejected_by_reason: std::collections::BTreeMap<&'static str, u64>,
     states_missed: u64,
     states_extrapolated: u64,
     safe_stop_ticks: u64,
     brake_ticks: u64,
     torque_clamped: u64,
     torque_replaced: u64,
+    /// Safety events (master watchdog modes, plant state lost, safe stops), oldest first.
+    events: Vec<EventJson>,
+    events_dropped: u64,
+}
+
+/// One safety event at simulated time `t_s` (tick `tick`).
+#[derive(Clone, Debug, Serialize)]
+struct EventJson {
+    tick: i64,
+    t_s: f64,
+    event: String,
+}
+
+/// A safety event in words, with its time on the tick grid.
+fn describe_event(e: &SafetyEvent, t0_ns: i64, period_ns: i64) -> EventJson {
+    use rt_core::safety::PlantTransition;
+    let (t_ns, event) = match e {
+        SafetyEvent::Master(m) => (m.t_ns, format!("master {:?} -> {:?}", m.from, m.to)),
+        SafetyEvent::PlantState(p) => match p {
+            PlantTransition::Started { t_ns } => (*t_ns, "plant state started".to_string()),
+            PlantTransition::Lost {
+                t_ns,
+                missed_periods,
+                ..
+            } => (
+                *t_ns,
+                format!("plant state lost ({missed_periods} periods): brake requested"),
+            ),
+        },
+        SafetyEvent::SafeStopEngaged { t_ns, cause } => {
+            (*t_ns, format!("safe stop engaged ({cause:?})"))
+        }
+    };
+    EventJson {
+        tick: (t_ns - t0_ns).div_euclid(period_ns.max(1)),
+        t_s: (t_ns - t0_ns) as f64 * 1e-9,
+        event,
+    }
 }
 
 impl SafetyJson {
-    fn of(c: &PipelineCounters) -> Self {
+    fn of(c: &PipelineCounters, events: Vec<EventJson>, events_dropped: u64) -> Self {
         Self {
             master_accepted: c.master_accepted,
             master_rejected: c.master_rejected.total(),
@@ -156,12 +204,20 @@ impl SafetyJson {
                 .map(|(r, n)| (r.name(), n))
                 .collect(),
             states_rejected: c.states_rejected.total(),
+            states_rejected_by_reason: c
+                .states_rejected
+                .iter()
+                .filter(|(_, n)| *n > 0)
+                .map(|(r, n)| (r.name(), n))
+                .collect(),
             states_missed: c.states_missed,
             states_extrapolated: c.states_extrapolated,
             safe_stop_ticks: c.safe_stop_ticks,
             brake_ticks: c.brake_ticks,
             torque_clamped: c.torque_clamped,
             torque_replaced: c.torque_replaced,
+            events,
+            events_dropped,
         }
     }
 }
@@ -291,6 +347,11 @@ impl ControllerCycle {
             sc.arm_nominal,
         )
         .map_err(|e| format!("safety pipeline: {e}"))?;
+        // A silent master is held, then safe-stopped by the pipeline; only after that (the
+        // emulated delay plus the hold and stop timeouts) is it declared dead.
+        let wd = sc.safety.master_watchdog;
+        let grace_ns = sc.delay.max_delay_ns() + wd.hold_timeout_ns + wd.stop_timeout_ns;
+        let master_periods = stale_periods + (grace_ns / sc.run.period_ns.max(1)) as u64;
         let ports = open_ports(instance).map_err(|e| e.to_string())?;
         Ok(Self {
             ports,
@@ -299,7 +360,7 @@ impl ControllerCycle {
             period_ns: sc.run.period_ns,
             faults,
             states: Freshness::new("slave_state", "plant", stale_periods),
-            masters: Freshness::new("master_cmd", "master", stale_periods),
+            masters: Freshness::new("master_cmd", "master", master_periods),
             master_seq: SeqCounters::default(),
             newest_state: None,
             stale_states: 0,
@@ -348,30 +409,42 @@ impl ControllerCycle {
             self.stale_states += 1;
         }
         let out = self.pipeline.step(tick_ns(k));
-        while self.pipeline.pop_event().is_some() {}
-        if out.publish == Publish::Brake {
-            // Latched in the pipeline: this run cannot go on commanding the plant.
-            return Err(Failure::PlantLost {
-                tick: k,
-                limit: self.plant_missed_periods,
-            });
-        }
         let Some(state_msg) = self.newest_state else {
             return Ok(None);
         };
-        // Brake: the wire has no brake flag, so the controller stops commanding and the
-        // plant's brake engages when its torque stream goes stale (plant.rs).
-        if !self.faults.stalls(k) && out.publish == Publish::Torque {
-            let mut torque = TorqueCommand::answering(&state_msg, &out.tau);
+        let torque = match out.publish {
+            Publish::Torque => Some(TorqueCommand::answering(&state_msg, &out.tau)),
+            Publish::Brake => Some(TorqueCommand::brake_request(&state_msg)),
+            Publish::Nothing => None,
+        };
+        if !self.faults.stalls(k)
+            && let Some(mut torque) = torque
+        {
+            // An injected corruption of the torque stream (after the sanitizer, as a
+            // corrupted link would do it): the plant's guard must reject it.
+            if let Some(bad) = self.faults.corrupts(k) {
+                torque.tau[0] = bad;
+            }
             torque.set_stamp(k, monotonic_ns());
             p.torque_tx.send_as_is(torque).map_err(Failure::Bridge)?;
         }
         if !self.faults.stalls(k) {
             let mut feedback = ForceFeedback::from_force(&state_msg.force());
+            if let Some(bad) = self.faults.corrupts(k) {
+                feedback.force[0] = bad;
+            }
             feedback.set_stamp(k, monotonic_ns());
             p.feedback_tx
                 .send_as_is(feedback)
                 .map_err(Failure::Bridge)?;
+        }
+        if out.publish == Publish::Brake {
+            // Latched in the pipeline: the brake request went out; this run cannot go on
+            // commanding the plant.
+            return Err(Failure::PlantLost {
+                tick: k,
+                limit: self.plant_missed_periods,
+            });
         }
         let q_s = out.state.map_or(state_msg.state().q, |s| s.q);
         Ok(Some(Row {
@@ -401,6 +474,21 @@ impl ControllerCycle {
     /// The safety pipeline's counters.
     pub fn pipeline_counters(&self) -> PipelineCounters {
         self.pipeline.counters()
+    }
+
+    /// Puts the arm into the safe stop from the next step on.
+    pub fn request_safe_stop(&mut self, cause: StopCause) {
+        self.pipeline.request_safe_stop(cause);
+    }
+
+    /// The next safety event, oldest first (the log keeps the first 64).
+    pub fn pop_event(&mut self) -> Option<SafetyEvent> {
+        self.pipeline.pop_event()
+    }
+
+    /// Safety events the log had to drop.
+    pub fn events_dropped(&self) -> u64 {
+        self.pipeline.events_dropped()
     }
 
     /// Steps in which the torque limit clamped.
@@ -473,8 +561,20 @@ fn run(args: &ControllerArgs) -> ExitCode {
     let mut line = String::with_capacity(512);
     let mut row_error: Option<String> = None;
 
-    let executor = match Executor::new(setup.executor_config(t0_ns + offset_ns, ticks)) {
-        Ok(e) => e,
+    // Overrun escalation: more missed deadlines in a burst than a peer may be silent
+    // (`--stale-periods`), or a sustained rate above 10 %, puts the arm into the safe stop.
+    let max_misses = u32::try_from(setup.stale_periods)
+        .unwrap_or(u32::MAX)
+        .max(1);
+    let mut config = setup.executor_config(t0_ns + offset_ns, ticks);
+    config.overrun = crate::executor::OverrunPolicy::Escalate {
+        max_misses,
+        window_cycles: max_misses.saturating_mul(10),
+    };
+    // The handler runs on the cycle thread, which then stops; the safe stop is requested
+    // and published below, once the executor has returned the cycle.
+    let executor = match Executor::new(config) {
+        Ok(e) => e.on_safe_state(|_| {}),
         Err(e) => {
             setup.say(e);
             return ExitCode::from(2);
@@ -515,6 +615,26 @@ fn run(args: &ControllerArgs) -> ExitCode {
             return ExitCode::from(e.exit_code());
         }
     };
+    let escalation = report.escalation();
+    if let Some(esc) = escalation {
+        let c = cycle.get();
+        c.request_safe_stop(StopCause::DeadlineOverruns);
+        if let Ok(Some(row)) = c.step(esc.slot + 1)
+            && row_error.is_none()
+        {
+            match write_row(&mut csv, &mut line, &row) {
+                Ok(()) => rows += 1,
+                Err(e) => row_error = Some(e.to_string()),
+            }
+        }
+        if failure.is_none() {
+            failure = Some(Failure::DeadlineOverruns {
+                tick: esc.slot,
+                missed: esc.missed_total,
+            });
+            failed_at = Some(esc.slot);
+        }
+    }
     if let Some(e) = row_error {
         write_errors.push(format!("{}: {e}", csv_path.display()));
     }
@@ -536,10 +656,19 @@ fn run(args: &ControllerArgs) -> ExitCode {
                 overflows: 0,
             }
         },
-        safety: SafetyJson::of(&cycle.get().pipeline_counters()),
+        safety: {
+            let c = cycle.get();
+            let mut events = Vec::new();
+            while let Some(e) = c.pop_event() {
+                events.push(describe_event(&e, t0_ns, setup.period_ns));
+            }
+            SafetyJson::of(&c.pipeline_counters(), events, c.events_dropped())
+        },
         torque_limit_hits: cycle.get().torque_limit_hits(),
         controller_faults: cycle.get().controller_faults(),
         csv_rows: rows,
+        escalation: escalation
+            .map(|e| serde_json::json!({"tick": e.slot, "missed_total": e.missed_total})),
         executor: ExecutorRecord::of(&report),
         failure: failure.as_ref().map(ToString::to_string),
         failed_at_tick: failed_at,

@@ -13,8 +13,10 @@
 use std::fmt::Write as _;
 use std::process::ExitCode;
 
+use plant_sim::Xoshiro256StarStar;
 use plant_sim::surgeon::{Surgeon, SurgeonGains};
 use plant_sim::{MasterArm, MasterTrajectory, Trajectory};
+use rt_core::safety::{RejectCounters, RejectReason};
 use rt_core::{MasterSample, TwoLinkArm};
 use serde::Serialize;
 use shm_bridge::{
@@ -94,11 +96,124 @@ struct MasterResults {
     ticks_planned: u64,
     ticks_run: u64,
     feedback_link: LinkCountersJson,
+    /// Force-feedback samples rejected (non-finite, beyond `[limits] force_n`, duplicate
+    /// or out of order), per reason; they never reach the delay line.
+    feedback_rejected: u64,
+    feedback_rejected_by_reason: serde_json::Map<String, serde_json::Value>,
+    /// Master samples the scenario's `[faults]` kept from being sent (stall, loss).
+    injected_not_sent: u64,
+    /// Master samples the scenario's `[faults]` corrupted (NaN, out of range).
+    injected_corrupted: u64,
     csv_rows: u64,
     executor: ExecutorRecord,
     failure: Option<String>,
     /// The tick at which the failure was detected.
     failed_at_tick: Option<u64>,
+}
+
+/// The master stream's faults of the scenario's `[faults]` section, applied to the real
+/// stream as `teleop sim` applies them: stalls and losses are not sent, NaN and
+/// out-of-range samples are sent corrupted, and a delay spike holds the samples sent in
+/// its window back by its delay (FIFO: later samples queue behind them).
+struct InjectedLink {
+    faults: crate::scenario::FaultSettings,
+    rng: Xoshiro256StarStar,
+    queue: Box<heapless::Deque<(i64, MasterCommand<JOINTS>), 16_384>>,
+    last_release_ns: i64,
+    not_sent: u64,
+    corrupted: u64,
+}
+
+impl InjectedLink {
+    fn new(faults: Option<&crate::scenario::FaultSettings>) -> Self {
+        let faults = faults.cloned().unwrap_or_default();
+        Self {
+            rng: Xoshiro256StarStar::seed_from_u64(faults.seed),
+            faults,
+            queue: Box::default(),
+            last_release_ns: i64::MIN,
+            not_sent: 0,
+            corrupted: 0,
+        }
+    }
+
+    /// Queues the sample of tick `k` (simulated time `t_ns`, wall clock `now_ns`);
+    /// returns the commands to send now, oldest first, through `send`.
+    fn offer(
+        &mut self,
+        k: u64,
+        t_ns: i64,
+        now_ns: i64,
+        mut cmd: MasterCommand<JOINTS>,
+        mut send: impl FnMut(MasterCommand<JOINTS>) -> Result<(), Failure>,
+    ) -> Result<(), Failure> {
+        let f = &self.faults;
+        let lost = f.master_loss_rate > 0.0 && self.rng.next_f64() < f.master_loss_rate;
+        if lost || f.master_stall.is_some_and(|w| w.contains(t_ns)) {
+            self.not_sent += 1;
+        } else {
+            if f.nan_master_ticks.binary_search(&k).is_ok() {
+                cmd.q[0] = f64::NAN;
+                self.corrupted += 1;
+            }
+            if f.out_of_range_master_ticks.binary_search(&k).is_ok() {
+                cmd.q[0] = crate::scenario::OUT_OF_RANGE_Q_RAD;
+                self.corrupted += 1;
+            }
+            let transport_ns = match f.delay_spike {
+                Some((w, delay_ns)) if w.contains(t_ns) => delay_ns,
+                _ => 0,
+            };
+            let release_ns = (now_ns + transport_ns).max(self.last_release_ns);
+            self.last_release_ns = release_ns;
+            if self.queue.push_back((release_ns, cmd)).is_err() {
+                self.not_sent += 1;
+            }
+        }
+        while let Some((release_ns, _)) = self.queue.front() {
+            if *release_ns > now_ns {
+                break;
+            }
+            if let Some((_, c)) = self.queue.pop_front() {
+                send(c)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The master's check of the force feedback: finite, within `[limits] force_n`, and in
+/// sequence; rejections counted per reason.
+struct FeedbackGuard {
+    force_max_n: f64,
+    last_seq: Option<u64>,
+    rejected: RejectCounters,
+}
+
+impl FeedbackGuard {
+    fn check(&mut self, f: &ForceFeedback<JOINTS>) -> bool {
+        let reason = if f.force.iter().any(|v| !v.is_finite()) {
+            Some(RejectReason::NonFinite)
+        } else if f.force().norm() > self.force_max_n {
+            Some(RejectReason::ForceOutOfRange)
+        } else {
+            match self.last_seq {
+                Some(l) if f.seq == l => Some(RejectReason::DuplicateSequence),
+                Some(l) if f.seq < l => Some(RejectReason::OutOfOrderSequence),
+                _ => None,
+            }
+        };
+        match reason {
+            Some(r) => {
+                self.rejected.record(r);
+                false
+            }
+            None => {
+                self.last_seq = Some(f.seq);
+                true
+            }
+        }
+    }
 }
 
 struct Ports {
@@ -198,6 +313,12 @@ fn run(args: &MasterArgs) -> ExitCode {
     let ticks = setup.ticks;
     let faults = setup.faults;
     let mut feedback = Freshness::new("force_feedback", "controller", setup.stale_periods);
+    let mut injected = InjectedLink::new(sc.faults.as_ref());
+    let mut guard = FeedbackGuard {
+        force_max_n: sc.limits.force_max_n,
+        last_seq: None,
+        rejected: RejectCounters::new(),
+    };
     let mut ticks_run = 0u64;
     let mut failure: Option<Failure> = None;
     let mut failed_at: Option<u64> = None;
@@ -248,11 +369,22 @@ fn run(args: &MasterArgs) -> ExitCode {
                 let sample = current;
                 if !faults.stalls(k) {
                     let mut cmd = MasterCommand::from_sample(&sample);
-                    cmd.set_stamp(k, monotonic_ns());
-                    p.command_tx.send_as_is(cmd).map_err(Failure::Bridge)?;
+                    if let Some(bad) = faults.corrupts(k) {
+                        cmd.q[0] = bad;
+                    }
+                    cmd.set_stamp(k, 0);
+                    let tx = &p.command_tx;
+                    injected.offer(k, k as i64 * period_ns, monotonic_ns(), cmd, |mut c| {
+                        let seq = c.seq;
+                        c.set_stamp(seq, monotonic_ns());
+                        tx.send_as_is(c).map_err(Failure::Bridge)
+                    })?;
                 }
                 while let Some(mut f) = p.feedback_rx.receive().map_err(Failure::Bridge)? {
                     feedback.saw(f.seq);
+                    if !guard.check(&f) {
+                        continue;
+                    }
                     let seq = f.seq;
                     f.set_stamp(seq, t0_ns + seq as i64 * period_ns);
                     link.arrive(f);
@@ -298,6 +430,15 @@ fn run(args: &MasterArgs) -> ExitCode {
         ticks_planned: ticks,
         ticks_run,
         feedback_link: link.counters().into(),
+        feedback_rejected: guard.rejected.total(),
+        feedback_rejected_by_reason: guard
+            .rejected
+            .iter()
+            .filter(|(_, n)| *n > 0)
+            .map(|(r, n)| (r.name().to_string(), n.into()))
+            .collect(),
+        injected_not_sent: injected.not_sent,
+        injected_corrupted: injected.corrupted,
         csv_rows: rows,
         executor: ExecutorRecord::of(&report),
         failure: failure.as_ref().map(ToString::to_string),

@@ -72,8 +72,10 @@ pub struct ProcessArgs {
     /// Missed samples in a row after which a peer counts as dead or stalled.
     #[arg(long, value_name = "N", default_value_t = DEFAULT_STALE_PERIODS)]
     pub stale_periods: u64,
-    /// Test hook: `exit@SECONDS` (exit 1 at that tick) or `stall@SECONDS` (stop publishing).
-    #[arg(long, value_name = "exit@S|stall@S", hide = true)]
+    /// Test hook: `exit@SECONDS` (exit 1 at that tick), `stall@SECONDS` (stop
+    /// publishing), `nan@SECONDS` / `range@SECONDS` (a NaN / out-of-range value in the
+    /// process's output stream for [`CORRUPT_TICKS`] ticks from then).
+    #[arg(long, value_name = "exit@S|stall@S|nan@S|range@S", hide = true)]
     pub fault: Option<Fault>,
 }
 
@@ -120,13 +122,24 @@ impl Role {
     }
 }
 
-/// A fault injected for tests of the supervision (`--fault`, hidden).
+/// Ticks a `nan@S` or `range@S` fault corrupts, from the first one at `S`.
+pub const CORRUPT_TICKS: u64 = 2;
+
+/// The value a `range@S` fault writes into the first joint of the stream (rad, rad/s or
+/// N m: far outside any limit), as `teleop sim`'s `out_of_range_master_ticks` does.
+pub const OUT_OF_RANGE_VALUE: f64 = crate::scenario::OUT_OF_RANGE_Q_RAD;
+
+/// A fault injected for tests of the supervision and the guards (`--fault`, hidden).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Fault {
     /// Exit with status 1 at this simulated time, s.
     ExitAt(f64),
     /// Stop publishing (but keep running) from this simulated time, s.
     StallAt(f64),
+    /// Publish [`CORRUPT_TICKS`] samples with a NaN in joint 1 from this time, s.
+    NanAt(f64),
+    /// Publish [`CORRUPT_TICKS`] samples with [`OUT_OF_RANGE_VALUE`] in joint 1, s.
+    OutOfRangeAt(f64),
 }
 
 impl FromStr for Fault {
@@ -139,7 +152,8 @@ impl FromStr for Fault {
     /// assert!("crash".parse::<Fault>().is_err());
     /// ```
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        let bad = || format!("`{s}`: expected exit@SECONDS or stall@SECONDS");
+        let bad =
+            || format!("`{s}`: expected exit@SECONDS, stall@SECONDS, nan@SECONDS or range@SECONDS");
         let (kind, at) = s.split_once('@').ok_or_else(bad)?;
         let at: f64 = at.parse().map_err(|_| bad())?;
         if !(at.is_finite() && at >= 0.0) {
@@ -148,19 +162,20 @@ impl FromStr for Fault {
         match kind {
             "exit" => Ok(Self::ExitAt(at)),
             "stall" => Ok(Self::StallAt(at)),
+            "nan" => Ok(Self::NanAt(at)),
+            "range" => Ok(Self::OutOfRangeAt(at)),
             _ => Err(bad()),
         }
     }
 }
 
 impl Fault {
-    /// The fault as the first tick it applies to, at `period_ns`.
-    fn tick(self, period_ns: i64) -> (bool, u64) {
-        let (exit, at) = match self {
-            Self::ExitAt(at) => (true, at),
-            Self::StallAt(at) => (false, at),
+    /// The first tick the fault applies to, at `period_ns`.
+    fn tick(self, period_ns: i64) -> u64 {
+        let at = match self {
+            Self::ExitAt(at) | Self::StallAt(at) | Self::NanAt(at) | Self::OutOfRangeAt(at) => at,
         };
-        (exit, (at * 1e9 / period_ns as f64).round() as u64)
+        (at * 1e9 / period_ns as f64).round() as u64
     }
 }
 
@@ -169,20 +184,33 @@ impl Fault {
 pub(crate) struct FaultPlan {
     exit_at: Option<u64>,
     stall_at: Option<u64>,
+    /// First corrupted tick and the value written.
+    corrupt: Option<(u64, f64)>,
 }
 
 impl FaultPlan {
     fn new(fault: Option<Fault>, period_ns: i64) -> Self {
-        match fault.map(|f| f.tick(period_ns)) {
-            Some((true, k)) => Self {
+        let Some(f) = fault else {
+            return Self::default();
+        };
+        let k = f.tick(period_ns);
+        match f {
+            Fault::ExitAt(_) => Self {
                 exit_at: Some(k),
-                stall_at: None,
+                ..Self::default()
             },
-            Some((false, k)) => Self {
-                exit_at: None,
+            Fault::StallAt(_) => Self {
                 stall_at: Some(k),
+                ..Self::default()
             },
-            None => Self::default(),
+            Fault::NanAt(_) => Self {
+                corrupt: Some((k, f64::NAN)),
+                ..Self::default()
+            },
+            Fault::OutOfRangeAt(_) => Self {
+                corrupt: Some((k, OUT_OF_RANGE_VALUE)),
+                ..Self::default()
+            },
         }
     }
 
@@ -194,6 +222,13 @@ impl FaultPlan {
     /// Whether the process must stop publishing at tick `k`.
     pub(crate) fn stalls(&self, k: u64) -> bool {
         self.stall_at.is_some_and(|at| k >= at)
+    }
+
+    /// The value to write into joint 1 of the sample published at tick `k`, if any.
+    pub(crate) fn corrupts(&self, k: u64) -> Option<f64> {
+        self.corrupt
+            .filter(|(at, _)| (*at..at + CORRUPT_TICKS).contains(&k))
+            .map(|(_, v)| v)
     }
 }
 
@@ -232,6 +267,14 @@ pub enum Failure {
         /// The tick.
         tick: u64,
     },
+    /// The executor's overrun escalation: too many deadlines missed; the safe stop was
+    /// requested and published.
+    DeadlineOverruns {
+        /// The grid slot of the overrun that escalated.
+        tick: u64,
+        /// Deadlines missed since the start.
+        missed: u64,
+    },
     /// The process was not ready before tick 0.
     LateStart {
         /// How late, ns.
@@ -268,6 +311,11 @@ impl fmt::Display for Failure {
                 "safety pipeline: no fresh plant state for {limit} periods at tick {tick} \
                  (safety.plant_missed_periods); stopped commanding, the plant brakes; the \
                  plant process is late or stalled"
+            ),
+            Self::DeadlineOverruns { tick, missed } => write!(
+                f,
+                "deadline overruns escalated at tick {tick} ({missed} deadlines missed): \
+                 safe stop requested"
             ),
             Self::LateStart { late_ns } => write!(
                 f,

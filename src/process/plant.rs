@@ -38,11 +38,13 @@ use std::time::Duration;
 
 use std::cell::RefCell;
 
+use plant_sim::brake::{Brake, BrakeCause, BrakeConfig, BrakeEvent, CommandArrival};
 use plant_sim::contact::TipState;
 use plant_sim::{
     Contact, Disturbance, DisturbanceSum, ForceSensor, ForceSensorParams, NeedleInsertion,
     NeedleParams, Plant, Surface, TissueContact, Wall, WallLaw, contact_on_arm, lumped_disturbance,
 };
+use rt_core::safety::{RejectCounters, TorqueCommandGuard};
 use rt_core::{JointState, TwoLinkArm, Vector};
 use serde::Serialize;
 use shm_bridge::{Bridge, Message, Publisher, SlaveState, Subscriber, TorqueCommand, monotonic_ns};
@@ -143,8 +145,9 @@ impl World {
 /// Header of `plant.csv`: tick, state at `t_k`, torque applied on `[t_k, t_{k+1}]`,
 /// lumped disturbance at `t_k`, whether that torque answered state `k`, the contact
 /// force `F_e` at `t_k` and the force sensor's reading (task frame, N).
+/// `tau` is the torque at the joints: the command, or the brake's torque (`brake` = 1).
 pub const CSV_HEADER: &str = "k,q_s_1,q_s_2,qd_s_1,qd_s_2,tau_1,tau_2,d_1,d_2,on_time,\
-                              f_e_x,f_e_y,f_meas_x,f_meas_y";
+                              f_e_x,f_e_y,f_meas_x,f_meas_y,brake";
 
 #[derive(Clone, Copy, Debug)]
 struct Row {
@@ -155,6 +158,7 @@ struct Row {
     on_time: bool,
     f_e: Vector<JOINTS>,
     f_meas: Vector<JOINTS>,
+    brake: bool,
 }
 
 fn write_row(out: &mut AtomicFile, line: &mut String, r: &Row) -> std::io::Result<()> {
@@ -167,6 +171,7 @@ fn write_row(out: &mut AtomicFile, line: &mut String, r: &Row) -> std::io::Resul
     let _ = write!(line, ",{}", u8::from(r.on_time));
     csv_fields(line, r.f_e.as_slice());
     csv_fields(line, r.f_meas.as_slice());
+    let _ = write!(line, ",{}", u8::from(r.brake));
     out.write_line(line)
 }
 
@@ -180,8 +185,13 @@ struct PlantResults {
     late_torques: u64,
     /// Torques that answered a state but arrived after the poll window.
     torques_after_window: u64,
-    /// Whether (and at which tick) the brake was engaged.
+    /// Whether (and at which tick) the brake was engaged after start-up.
     brake_engaged_at_tick: Option<u64>,
+    /// The brake (`plant_sim::brake`): when and why it engaged.
+    brake: BrakeJson,
+    /// Torque commands the guard (`TorqueCommandGuard`: finite, within `[limits]
+    /// torque_nm`, ordered) rejected; the previous torque is held instead.
+    torque_rejected: RejectJson,
     csv_rows: u64,
     end_to_end: LatencyRecord,
     /// The poll step, µs: the resolution of `end_to_end`.
@@ -192,8 +202,38 @@ struct PlantResults {
     failed_at_tick: Option<u64>,
 }
 
+#[derive(Debug, Default, Serialize)]
+struct BrakeJson {
+    /// The plant tick at which it engaged (after the power-on release).
+    engaged_at_tick: Option<u64>,
+    /// `stale_command`, `requested` or `shutdown` (the plant stopped: SIGTERM or a
+    /// peer's failure).
+    cause: Option<&'static str>,
+    /// The tick of the last fresh torque command before it engaged.
+    last_command_tick: Option<u64>,
+    /// Engagements after the power-on release.
+    engagements: u64,
+    /// Brake requests received from the controller.
+    requests: u64,
+    /// Ticks integrated with the brake engaged (after the power-on release).
+    braked_ticks: u64,
+    /// The configured `[safety] brake_after_periods`.
+    brake_after_periods: u32,
+}
+
+#[derive(Debug, Default, Serialize)]
+struct RejectJson {
+    total: u64,
+    by_reason: serde_json::Map<String, serde_json::Value>,
+}
+
 /// The torques received so far, and the one being waited for.
 struct Inbox {
+    guard: TorqueCommandGuard<JOINTS>,
+    rejected: RejectCounters,
+    /// A fresh, accepted command (or brake request) arrived since the last tick.
+    fresh: Option<CommandArrival>,
+    brake_requests: u64,
     torques: Freshness,
     newest: Option<TorqueCommand<JOINTS>>,
     /// The state (seq, send time) whose torque is awaited.
@@ -208,6 +248,22 @@ impl Inbox {
         let mut answered = false;
         while let Some(t) = rx.receive().map_err(Failure::Bridge)? {
             self.torques.saw(t.answers_seq);
+            // A corrupted command (NaN, beyond the limit, out of order) is counted and
+            // dropped: the previous torque stays held, and the brake's stale-command
+            // watchdog keeps counting.
+            if let Err(r) = self
+                .guard
+                .check(t.seq, t.t_send_ns, monotonic_ns(), &t.tau())
+            {
+                self.rejected.record(r.reason);
+                continue;
+            }
+            if t.requests_brake() {
+                self.brake_requests += 1;
+                self.fresh = Some(CommandArrival::BrakeRequest);
+            } else if self.fresh.is_none() {
+                self.fresh = Some(CommandArrival::Torque);
+            }
             if let Some((seq, sent_ns)) = self.awaited
                 && t.answers_seq == seq
             {
@@ -327,7 +383,35 @@ fn run(args: &PlantArgs) -> ExitCode {
     let window_ns = period_ns * 9 / 10;
     let poll_from_ns = (args.poll_from * period_ns as f64).round() as i64;
     let faults = setup.faults;
+    let brake_config = BrakeConfig::viscous(
+        sc.safety.brake_after_periods,
+        sc.safety.brake_damping_nm_s_per_rad,
+    );
+    let mut brake = match Brake::new(brake_config) {
+        Ok(b) => b,
+        Err(e) => {
+            setup.say(format!("brake: {e}"));
+            return ExitCode::from(2);
+        }
+    };
+    let guard = match TorqueCommandGuard::new(sc.limits, sc.safety.future_tolerance_ns) {
+        Ok(g) => g,
+        Err(e) => {
+            setup.say(format!("torque guard: {e}"));
+            return ExitCode::from(2);
+        }
+    };
+    let mut brake_info = BrakeJson {
+        brake_after_periods: sc.safety.brake_after_periods,
+        ..BrakeJson::default()
+    };
+    let mut last_command_tick: Option<u64> = None;
+    let state_stall = sc.faults.as_ref().and_then(|f| f.plant_state_stall);
     let mut inbox = Inbox {
+        guard,
+        rejected: RejectCounters::new(),
+        fresh: None,
+        brake_requests: 0,
         torques: Freshness::new("torque_cmd", "controller", setup.stale_periods),
         newest: None,
         awaited: None,
@@ -385,9 +469,27 @@ fn run(args: &PlantArgs) -> ExitCode {
                 }
                 // A state whose torque never came is no longer awaited.
                 inbox.awaited = None;
+                let arrival = inbox.fresh.take().unwrap_or(CommandArrival::Nothing);
+                if arrival != CommandArrival::Nothing {
+                    last_command_tick = Some(k);
+                }
+                match brake.on_tick(k, arrival) {
+                    Some(BrakeEvent::Engaged { tick, cause }) if cause != BrakeCause::PowerOn => {
+                        brake_info.engagements += 1;
+                        if brake_info.engaged_at_tick.is_none() {
+                            brake_info.engaged_at_tick = Some(tick);
+                            brake_info.last_command_tick = last_command_tick;
+                            brake_info.cause = Some(match cause {
+                                BrakeCause::Requested => "requested",
+                                _ => "stale_command",
+                            });
+                        }
+                    }
+                    _ => {}
+                }
                 while integrated < k.min(ticks) {
                     let s = integrated;
-                    let (tau, on_time) = match inbox.newest {
+                    let (commanded, on_time) = match inbox.newest {
                         Some(t) => (t.tau(), t.answers_seq == s),
                         None => (zero, false),
                     };
@@ -395,6 +497,17 @@ fn run(args: &PlantArgs) -> ExitCode {
                         late_torques += 1;
                     }
                     let before = *plant.state();
+                    // Engaged, the drive's torque is off and the brake's acts, evaluated
+                    // at the start of the tick (docs/reliability.md).
+                    let braked = brake.is_engaged();
+                    let tau = if braked {
+                        if brake_info.engaged_at_tick.is_some() {
+                            brake_info.braked_ticks += 1;
+                        }
+                        brake.joint_torque(&commanded, &before.qd)
+                    } else {
+                        commanded
+                    };
                     let qdd = plant
                         .advance(s as f64 * dt_s, &tau, dt_s)
                         .map_err(Failure::Plant)?;
@@ -407,6 +520,7 @@ fn run(args: &PlantArgs) -> ExitCode {
                         on_time,
                         f_e: force.0,
                         f_meas: force.1,
+                        brake: braked,
                     });
                     let f_e = plant.disturbance().commit(plant.state());
                     force = (
@@ -427,10 +541,14 @@ fn run(args: &PlantArgs) -> ExitCode {
                     brake_at = Some(k);
                     return Err(stale);
                 }
-                if faults.stalls(k) {
+                if faults.stalls(k) || state_stall.is_some_and(|w| w.contains(k as i64 * period_ns))
+                {
                     return Ok(());
                 }
                 let mut state = SlaveState::from_state(plant.state(), &force.1);
+                if let Some(bad) = faults.corrupts(k) {
+                    state.q[0] = bad;
+                }
                 let sent_ns = monotonic_ns();
                 state.set_stamp(k, sent_ns);
                 p.state_tx.send_as_is(state).map_err(Failure::Bridge)?;
@@ -463,11 +581,22 @@ fn run(args: &PlantArgs) -> ExitCode {
         }
     };
     drop(ports);
-    if let Some(k) = brake_at {
+    // Stopped before the end (SIGTERM, a peer's failure): a drive whose process ends
+    // drops its brake.
+    if integrated < ticks && brake_info.engaged_at_tick.is_none() {
+        brake_info.engaged_at_tick = Some(integrated);
+        brake_info.last_command_tick = last_command_tick;
+        brake_info.cause = Some("shutdown");
+        brake_info.engagements += 1;
+    }
+    brake_info.requests = inbox.brake_requests;
+    if let (Some(k), Some(cause)) = (brake_info.engaged_at_tick, brake_info.cause) {
         setup.say(format!(
-            "brake engaged at tick {k}: no fresh torque command, arm held"
+            "brake engaged at tick {k} ({cause}; last torque command at tick {}), arm held",
+            last_command_tick.map_or("none".to_string(), |t| t.to_string())
         ));
     }
+    let _ = brake_at;
     if let Some(e) = row_error {
         write_errors.push(format!("{}: {e}", csv_path.display()));
     }
@@ -480,7 +609,17 @@ fn run(args: &PlantArgs) -> ExitCode {
         ticks_integrated: integrated,
         late_torques,
         torques_after_window: after_window,
-        brake_engaged_at_tick: brake_at,
+        brake_engaged_at_tick: brake_info.engaged_at_tick,
+        brake: brake_info,
+        torque_rejected: RejectJson {
+            total: inbox.rejected.total(),
+            by_reason: inbox
+                .rejected
+                .iter()
+                .filter(|(_, n)| *n > 0)
+                .map(|(r, n)| (r.name().to_string(), n.into()))
+                .collect(),
+        },
         csv_rows: rows,
         end_to_end: LatencyRecord::of(&inbox.end_to_end),
         end_to_end_resolution_us: POLL_STEP.as_secs_f64() * 1e6,

@@ -75,7 +75,8 @@ pub struct RunArgs {
     /// Missed samples in a row after which a peer counts as dead or stalled.
     #[arg(long, value_name = "N", default_value_t = crate::process::DEFAULT_STALE_PERIODS)]
     pub stale_periods: u64,
-    /// Test hook: `ROLE:exit@S` or `ROLE:stall@S` for one process.
+    /// Test hook: `ROLE:exit@S`, `ROLE:stall@S`, `ROLE:nan@S` or `ROLE:range@S` for one
+    /// process (nan/range corrupt its output stream for two ticks).
     #[arg(long, value_name = "ROLE:exit@S", hide = true)]
     pub fault: Option<String>,
 }
@@ -254,9 +255,9 @@ fn default_out_dir(instance: &str) -> PathBuf {
 }
 
 fn parse_fault(s: &str) -> Result<(String, String), String> {
-    let (role, fault) = s
-        .split_once(':')
-        .ok_or_else(|| format!("--fault {s}: expected ROLE:exit@S or ROLE:stall@S"))?;
+    let (role, fault) = s.split_once(':').ok_or_else(|| {
+        format!("--fault {s}: expected ROLE:exit@S, ROLE:stall@S, ROLE:nan@S or ROLE:range@S")
+    })?;
     if !ROLES.contains(&role) {
         return Err(format!(
             "--fault {s}: ROLE must be plant, controller or master"
