@@ -50,6 +50,7 @@ struct BareTorque {
     answers_seq: u64,
     answers_t_send_ns: i64,
     tau: [f64; 2],
+    flags: u64,
 }
 
 const _: () = assert!(size_of::<BareState>() == size_of::<SlaveState<2>>());
@@ -140,6 +141,7 @@ fn controller(mode: Mode, run: Instance, ready: Arc<AtomicBool>, stop: Arc<Atomi
                             answers_seq: state.seq,
                             answers_t_send_ns: state.t_send_ns,
                             tau: pd(state.q, state.qd),
+                            flags: 0,
                         };
                         seq += 1;
                         tx.loan_uninit()

@@ -321,7 +321,7 @@ pub fn main(args: &SoakArgs) -> ExitCode {
         return ExitCode::from(2);
     }
     let stale_periods = (args.stale_ms * 1e-3 * args.rate_hz).round();
-    if !(args.stale_ms.is_finite() && stale_periods >= 1.0 && stale_periods <= 1e9) {
+    if !(args.stale_ms.is_finite() && (1.0..=1e9).contains(&stale_periods)) {
         say(format!(
             "--stale-ms {}: allowed is at least one period and at most 1e9 periods",
             args.stale_ms
