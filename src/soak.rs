@@ -179,7 +179,7 @@ pub fn verdict(summary: &Value, run_exit: Option<i32>, ticks: u64, c: &Criteria)
     let ctl = &summary["processes"]["controller"]["results"];
     let plant = &summary["processes"]["plant"]["results"];
     let safe_stop = count(&ctl["safety"]["safe_stop_ticks"]) + count(&ctl["safety"]["brake_ticks"]);
-    let escalated = !ctl["executor"]["escalation"].is_null();
+    let escalated = !ctl["escalation"].is_null();
     checks.push(check(
         "no safe stop, no brake request, no overrun escalation at the controller",
         format!(
