@@ -110,7 +110,8 @@ fn count(v: &Value) -> u64 {
 }
 
 /// The verdict on a `teleop run --json` summary (`summary`) whose process exited with
-/// `run_exit` (`None`: killed by a signal), for `ticks` planned ticks.
+/// `run_exit` (`None`: killed by a signal), for `ticks` planned ticks (the miss fractions
+/// are taken of the ticks the controller ran, if fewer).
 ///
 /// ```
 /// use serde_json::json;
@@ -158,6 +159,13 @@ pub fn verdict(summary: &Value, run_exit: Option<i32>, ticks: u64, c: &Criteria)
         ),
         transport == 0 && telemetry == 0 && summary["samples_lost"].is_u64(),
     ));
+    // A run that stopped early is judged on the ticks it ran (it fails check 1 anyway).
+    let ran = summary["processes"]["controller"]["results"]["ticks_run"]
+        .as_u64()
+        .filter(|&r| r > 0)
+        .unwrap_or(ticks)
+        .min(ticks);
+    let ticks = ran;
     let limit = (c.max_miss_fraction * ticks as f64).floor() as u64;
     for role in ["controller", "plant", "master"] {
         let misses = count(&summary["deadline_misses_by_process"][role]);
