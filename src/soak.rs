@@ -398,6 +398,26 @@ pub fn main(args: &SoakArgs) -> ExitCode {
     if let Some(out) = &args.out {
         cmd.arg("--out").arg(out);
     }
+    // If this process dies (even by SIGKILL), its `teleop run` gets SIGTERM and stops its
+    // three processes: a soak never leaves a run behind.
+    let parent = std::process::id() as libc::pid_t;
+    // SAFETY: between fork and exec only async-signal-safe calls (prctl, getppid, _exit).
+    unsafe {
+        use std::os::unix::process::CommandExt;
+        cmd.pre_exec(move || {
+            libc::prctl(
+                libc::PR_SET_PDEATHSIG,
+                libc::SIGTERM as libc::c_ulong,
+                0,
+                0,
+                0,
+            );
+            if libc::getppid() != parent {
+                libc::_exit(1);
+            }
+            Ok(())
+        });
+    }
     say(format!(
         "{} s at {} Hz, scenario {}, staleness limit {} ms ({stale_periods} periods), \
          safety periods {} ms ({safety_periods}), load {}",
