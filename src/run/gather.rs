@@ -92,6 +92,8 @@ pub struct Gathered {
     pub first_brake_tick: Option<u64>,
     /// The first tick of the safe stop (the pipeline lost the master).
     pub first_safe_stop_tick: Option<u64>,
+    /// Its mode code (4 master lost, 5 deadline overruns, 6 requested).
+    pub first_safe_stop_mode: Option<u8>,
 }
 
 /// Joins `dir/controller.csv` and `dir/plant.csv`, writes the trace if asked, and computes
@@ -222,6 +224,7 @@ pub fn join(
         .iter()
         .position(|m| (4..=6).contains(m))
         .map(|k| k as u64);
+    let first_safe_stop_mode = first_safe_stop_tick.map(|k| record.mode[k as usize]);
     let run = Run {
         record,
         torque_limit_hits: counters.0,
@@ -237,6 +240,7 @@ pub fn join(
         stale_states_joined: stale,
         first_brake_tick,
         first_safe_stop_tick,
+        first_safe_stop_mode,
     })
 }
 

@@ -491,9 +491,14 @@ fn report(
         }
         if let Some(k) = g.first_safe_stop_tick {
             say(format!(
-                "warning: the controller's safety pipeline lost the master and ran the safe \
-                 stop from tick {k} ({} ticks)",
-                g.summary.safety.safe_stop_ticks
+                "warning: the controller's safety pipeline ran the safe stop from tick {k} \
+                 ({} ticks; {})",
+                g.summary.safety.safe_stop_ticks,
+                match g.first_safe_stop_mode {
+                    Some(5) => "deadline overruns: the executor's escalation",
+                    Some(6) => "requested",
+                    _ => "the master was lost",
+                }
             ));
         }
     }
