@@ -31,4 +31,6 @@ pub enum Command {
     /// One process of `teleop run`: the plant (started by `teleop run`).
     #[command(hide = true)]
     Plant(crate::process::plant::PlantArgs),
+    /// Soak the deployed system (`teleop run`) at 4 kHz, optionally under CPU load: PASS/FAIL.
+    Soak(crate::soak::SoakArgs),
 }

@@ -13,4 +13,5 @@ pub mod progress;
 pub mod run;
 pub mod scenario;
 pub mod sim;
+pub mod soak;
 pub mod trace;

@@ -15,6 +15,7 @@ fn main() -> ExitCode {
         Some(Command::Master(args)) => teleop::process::master::main(&args),
         Some(Command::Controller(args)) => teleop::process::controller::main(&args),
         Some(Command::Plant(args)) => teleop::process::plant::main(&args),
+        Some(Command::Soak(args)) => teleop::soak::main(&args),
         None => teleop::run::main(&teleop::run::RunArgs::default_run()),
     }
 }

@@ -84,7 +84,8 @@ pub struct RunArgs {
     /// [default: the periods in 100 ms, at least 20].
     #[arg(long, value_name = "N")]
     pub stale_periods: Option<u64>,
-    /// Test hook: `ROLE:exit@S` or `ROLE:stall@S` for one process.
+    /// Test hook: `ROLE:exit@S`, `ROLE:stall@S`, `ROLE:nan@S` or `ROLE:range@S` for one
+    /// process (nan/range corrupt its output stream for two ticks).
     #[arg(long, value_name = "ROLE:exit@S", hide = true)]
     pub fault: Option<String>,
 }
@@ -274,9 +275,9 @@ fn default_out_dir(instance: &str) -> PathBuf {
 }
 
 fn parse_fault(s: &str) -> Result<(String, String), String> {
-    let (role, fault) = s
-        .split_once(':')
-        .ok_or_else(|| format!("--fault {s}: expected ROLE:exit@S or ROLE:stall@S"))?;
+    let (role, fault) = s.split_once(':').ok_or_else(|| {
+        format!("--fault {s}: expected ROLE:exit@S, ROLE:stall@S, ROLE:nan@S or ROLE:range@S")
+    })?;
     if !ROLES.contains(&role) {
         return Err(format!(
             "--fault {s}: ROLE must be plant, controller or master"
@@ -517,9 +518,14 @@ fn report(
         }
         if let Some(k) = g.first_safe_stop_tick {
             say(format!(
-                "warning: the controller's safety pipeline lost the master and ran the safe \
-                 stop from tick {k} ({} ticks)",
-                g.summary.safety.safe_stop_ticks
+                "warning: the controller's safety pipeline ran the safe stop from tick {k} \
+                 ({} ticks; {})",
+                g.summary.safety.safe_stop_ticks,
+                match g.first_safe_stop_mode {
+                    Some(5) => "deadline overruns: the executor's escalation",
+                    Some(6) => "requested",
+                    _ => "the master was lost",
+                }
             ));
         }
     }
