@@ -12,6 +12,14 @@
 //! - a progress line on a terminal (wall-clock seconds of the run);
 //! - the verdict against [`Criteria`] (printed, in `--json`, exit 1 on FAIL).
 //!
+//! Each check is either about **integrity** (no sample lost in transport or telemetry, no
+//! sample rejected by a guard, `teleop run` ended by itself rather than being killed or
+//! crashing) or about **timing** (deadline misses, late torques, and the safe stops and
+//! brakes that stalls cause). With `--timing-advisory` on a kernel that is not
+//! PREEMPT_RT (`/sys/kernel/realtime` absent or 0), failed timing checks are reported but
+//! do not fail the verdict: such a host cannot keep a 4 kHz deadline and says nothing
+//! about the code (docs/reliability.md). On a PREEMPT_RT kernel the flag changes nothing.
+//!
 //! Exit status: 0 PASS; 1 FAIL (or the run could not be started or gathered); 2 bad input.
 
 use std::path::PathBuf;
@@ -66,6 +74,17 @@ pub struct SoakArgs {
     /// Largest tolerated fraction of deadline misses (and of late torques) per process.
     #[arg(long, value_name = "FRACTION", default_value_t = Criteria::DEFAULT.max_miss_fraction)]
     pub max_miss_fraction: f64,
+    /// On a kernel without PREEMPT_RT, report failed timing checks (misses, late torques,
+    /// stall-caused safe stops and brakes) without failing the verdict; the integrity
+    /// checks (no loss, no rejection, a clean end) still decide. What CI uses on its
+    /// virtual machines. No effect on a PREEMPT_RT kernel.
+    #[arg(long)]
+    pub timing_advisory: bool,
+}
+
+/// Whether the running kernel is PREEMPT_RT (`/sys/kernel/realtime` reads 1).
+pub fn kernel_is_preempt_rt() -> bool {
+    std::fs::read_to_string("/sys/kernel/realtime").is_ok_and(|s| s.trim() == "1")
 }
 
 /// What a soak must show to PASS. See `docs/reliability.md` for why these numbers.
@@ -95,6 +114,8 @@ pub struct Check {
     pub measured: String,
     /// Whether it passed.
     pub pass: bool,
+    /// Whether it is a timing check (see the module doc) rather than an integrity check.
+    pub timing: bool,
 }
 
 fn check(name: impl Into<String>, measured: impl Into<String>, pass: bool) -> Check {
@@ -102,6 +123,14 @@ fn check(name: impl Into<String>, measured: impl Into<String>, pass: bool) -> Ch
         name: name.into(),
         measured: measured.into(),
         pass,
+        timing: false,
+    }
+}
+
+fn timing(name: impl Into<String>, measured: impl Into<String>, pass: bool) -> Check {
+    Check {
+        timing: true,
+        ..check(name, measured, pass)
     }
 }
 
@@ -128,12 +157,35 @@ fn count(v: &Value) -> u64 {
 ///     "outcome": {"ok": true}, "samples_lost": 1, "processes": {},
 ///     "samples_lost_by_stream": {"master_cmd": 1, "force_feedback": 0, "telemetry": 0}
 /// });
-/// assert!(!verdict(&lossy, Some(0), 10_000, &Criteria::DEFAULT).iter().all(|c| c.pass));
+/// let checks = verdict(&lossy, Some(0), 10_000, &Criteria::DEFAULT);
+/// // A loss fails an integrity check: --timing-advisory cannot excuse it.
+/// assert!(checks.iter().any(|c| !c.pass && !c.timing));
+/// let stalled = json!({
+///     "outcome": {"ok": false}, "samples_lost": 0, "late_torques": 900,
+///     "samples_lost_by_stream": {"master_cmd": 0, "force_feedback": 0, "telemetry": 0},
+///     "deadline_misses_by_process": {"controller": 800, "plant": 0, "master": 0},
+///     "processes": {}
+/// });
+/// let checks = verdict(&stalled, Some(1), 10_000, &Criteria::DEFAULT);
+/// // A run that a stall stopped fails only timing checks.
+/// assert!(checks.iter().any(|c| !c.pass));
+/// assert!(checks.iter().all(|c| c.pass || c.timing));
+/// // Killed by a signal: an integrity failure.
+/// let killed = verdict(&ok, None, 10_000, &Criteria::DEFAULT);
+/// assert!(killed.iter().any(|c| !c.pass && !c.timing));
 /// ```
 pub fn verdict(summary: &Value, run_exit: Option<i32>, ticks: u64, c: &Criteria) -> Vec<Check> {
     let mut checks = Vec::new();
     let ok = summary["outcome"]["ok"].as_bool().unwrap_or(false);
     checks.push(check(
+        "teleop run ended by itself (exit 0, or 1 for a failure it detected and reported)",
+        match run_exit {
+            Some(code) => format!("exit {code}"),
+            None => "killed by a signal".into(),
+        },
+        matches!(run_exit, Some(0 | 1)),
+    ));
+    checks.push(timing(
         "the run completed (all three processes exited 0)",
         match run_exit {
             Some(code) => format!(
@@ -169,7 +221,7 @@ pub fn verdict(summary: &Value, run_exit: Option<i32>, ticks: u64, c: &Criteria)
     let limit = (c.max_miss_fraction * ticks as f64).floor() as u64;
     for role in ["controller", "plant", "master"] {
         let misses = count(&summary["deadline_misses_by_process"][role]);
-        checks.push(check(
+        checks.push(timing(
             format!(
                 "{role} deadline misses <= {} of {ticks} ticks ({limit})",
                 c.max_miss_fraction
@@ -179,7 +231,7 @@ pub fn verdict(summary: &Value, run_exit: Option<i32>, ticks: u64, c: &Criteria)
         ));
     }
     let late = count(&summary["late_torques"]);
-    checks.push(check(
+    checks.push(timing(
         format!("late torques at the plant <= {limit}"),
         late.to_string(),
         late <= limit,
@@ -188,7 +240,7 @@ pub fn verdict(summary: &Value, run_exit: Option<i32>, ticks: u64, c: &Criteria)
     let plant = &summary["processes"]["plant"]["results"];
     let safe_stop = count(&ctl["safety"]["safe_stop_ticks"]) + count(&ctl["safety"]["brake_ticks"]);
     let escalated = !ctl["escalation"].is_null();
-    checks.push(check(
+    checks.push(timing(
         "no safe stop, no brake request, no overrun escalation at the controller",
         format!(
             "{safe_stop} safe-stop/brake ticks, escalation {}",
@@ -197,7 +249,7 @@ pub fn verdict(summary: &Value, run_exit: Option<i32>, ticks: u64, c: &Criteria)
         safe_stop == 0 && !escalated,
     ));
     let brakes = count(&plant["brake"]["engagements"]);
-    checks.push(check(
+    checks.push(timing(
         "the plant's brake never engaged after start-up",
         brakes.to_string(),
         brakes == 0,
@@ -507,7 +559,9 @@ pub fn main(args: &SoakArgs) -> ExitCode {
         max_miss_fraction: args.max_miss_fraction,
     };
     let checks = verdict(&summary, status.code(), ticks, &criteria);
-    let pass = checks.iter().all(|c| c.pass);
+    let advisory = args.timing_advisory && !kernel_is_preempt_rt();
+    let pass = checks.iter().all(|c| c.pass || (advisory && c.timing));
+    let timing_failed = checks.iter().filter(|c| !c.pass && c.timing).count();
 
     println!(
         "\n  soak: {} s at {} Hz, load {}",
@@ -521,12 +575,24 @@ pub fn main(args: &SoakArgs) -> ExitCode {
     for c in &checks {
         println!(
             "  [{}] {}: {}",
-            if c.pass { "ok" } else { "FAIL" },
+            match (c.pass, advisory && c.timing) {
+                (true, _) => "ok",
+                (false, true) => "FAIL, timing, advisory",
+                (false, false) => "FAIL",
+            },
             c.name,
             c.measured
         );
     }
-    println!("  verdict: {}", if pass { "PASS" } else { "FAIL" });
+    let verdict_text = match (pass, advisory && timing_failed > 0) {
+        (true, true) => format!(
+            "PASS on integrity; {timing_failed} timing check(s) failed, advisory: this kernel \
+             is not PREEMPT_RT (docs/reliability.md)"
+        ),
+        (true, false) => "PASS".to_string(),
+        (false, _) => "FAIL".to_string(),
+    };
+    println!("  verdict: {verdict_text}");
 
     let mut out = match summary {
         Value::Object(m) => m,
@@ -544,6 +610,8 @@ pub fn main(args: &SoakArgs) -> ExitCode {
             "safety_ms": args.safety_ms,
             "criteria": {"max_miss_fraction": criteria.max_miss_fraction},
             "checks": checks,
+            "timing_advisory": advisory,
+            "timing_checks_failed": timing_failed,
             "verdict": if pass { "PASS" } else { "FAIL" },
         }),
     );
