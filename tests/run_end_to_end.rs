@@ -66,10 +66,14 @@ fn assert_agrees(run: &Value, sim: &Value, streak: u64) {
     // (docs/architecture.md, "Agreement with teleop sim").
     let ticks = sim["ticks"].as_u64().expect("ticks") as f64;
     let perturbed = (late + stale + missing) as f64 / ticks;
-    // (key, relative, absolute) tolerance when some torques were late.
+    // (key, relative, absolute) tolerance when some torques were late. The absolute floor
+    // of the tracking error grows with the perturbed share too: on joint 2, whose error in
+    // the sim is ~1e-6 rad, held torques across the SMC term's sign switches left up to
+    // 2.0e-4 rad RMS at a perturbed share of 0.26 (measured: two runs sharing 2 cores).
+    let track_abs = 1e-4 + 1e-3 * perturbed;
     let checks = [
-        ("tracking_rms_rad", 0.05 + 2.0 * perturbed, 1e-4),
-        ("tracking_mean_abs_rad", 0.05 + 2.0 * perturbed, 1e-4),
+        ("tracking_rms_rad", 0.05 + 2.0 * perturbed, track_abs),
+        ("tracking_mean_abs_rad", 0.05 + 2.0 * perturbed, track_abs),
         (
             "tracking_max_rad",
             0.05 + 2.0 * perturbed,

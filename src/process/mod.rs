@@ -470,6 +470,28 @@ impl Setup {
         eprintln!("teleop {}: {msg}", self.role.name());
     }
 
+    /// The process's `ROLE.csv` (written as `.tmp` until finished) with `header` written,
+    /// its path, and the write errors so far; checked last, before the first cycle, that
+    /// tick 0 has not passed. `Err` is the exit code, the reason already printed.
+    pub(crate) fn open_csv(
+        &self,
+        header: &str,
+    ) -> Result<(results::AtomicFile, PathBuf, Vec<String>), ExitCode> {
+        let path = self.out_file("csv");
+        let mut csv = results::AtomicFile::create(&path).map_err(|e| {
+            self.say(format!("cannot create {}: {e}", path.display()));
+            ExitCode::from(1)
+        })?;
+        let mut write_errors = Vec::new();
+        if let Err(e) = csv.write_line(header) {
+            write_errors.push(format!("{}: {e}", path.display()));
+        }
+        if let Err(f) = self.check_not_late() {
+            return Err(finish(self, Some(&f), &write_errors));
+        }
+        Ok((csv, path, write_errors))
+    }
+
     /// `Err` if tick 0 has already passed (the start-up margin was too short).
     pub(crate) fn check_not_late(&self) -> Result<(), Failure> {
         let late_ns = crate::executor::clock::now_ns() - self.t0_ns;

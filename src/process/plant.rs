@@ -360,21 +360,10 @@ fn run(args: &PlantArgs) -> ExitCode {
             return ExitCode::from(1);
         }
     };
-    let csv_path = setup.out_file("csv");
-    let mut csv = match AtomicFile::create(&csv_path) {
-        Ok(f) => f,
-        Err(e) => {
-            setup.say(format!("cannot create {}: {e}", csv_path.display()));
-            return ExitCode::from(1);
-        }
+    let (mut csv, csv_path, mut write_errors) = match setup.open_csv(CSV_HEADER) {
+        Ok(opened) => opened,
+        Err(code) => return code,
     };
-    let mut write_errors = Vec::new();
-    if let Err(e) = csv.write_line(CSV_HEADER) {
-        write_errors.push(format!("{}: {e}", csv_path.display()));
-    }
-    if let Err(f) = setup.check_not_late() {
-        return finish(&setup, Some(&f), &write_errors);
-    }
 
     let period_ns = setup.period_ns;
     let dt_s = period_ns as f64 * 1e-9;
