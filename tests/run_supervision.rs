@@ -147,12 +147,13 @@ fn children_stop_by_themselves_when_teleop_run_is_killed() {
     // Either way, what is left is what the next run's stale-run cleanup takes away, as
     // Instance::remove does here.
     // A process whose memory is gone (empty /proc cmdline) may still hold its node's
-    // monitor lock for a moment while it exits: retry until iceoryx2 sees it dead.
+    // monitor lock for a moment while it exits: retry until iceoryx2 sees it dead (up to
+    // 20 s: on a loaded 2-core CI machine 5 s was once not enough).
     let instance = shm_bridge::Instance::new(&t.instance).expect("valid name");
     let start = std::time::Instant::now();
     loop {
         instance.remove().expect("cleanup");
-        if instance.leftover_files().is_empty() || start.elapsed() > Duration::from_secs(5) {
+        if instance.leftover_files().is_empty() || start.elapsed() > Duration::from_secs(20) {
             break;
         }
         std::thread::sleep(Duration::from_millis(50));

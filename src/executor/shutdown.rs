@@ -6,6 +6,12 @@
 //! cycles that ran are still reported. A *second* signal while the first is pending
 //! exits at once (`_exit(128 + signal)`), for a loop that does not come back.
 //!
+//! If the process's parent has died by the time the signal arrives (a child of
+//! `teleop run` gets SIGTERM through `PR_SET_PDEATHSIG` when `teleop run` is killed), its
+//! stdout and stderr are pipes nobody reads: the handler points them at `/dev/null`
+//! (`open` and `dup2` are async-signal-safe), so that the clean shutdown that follows is
+//! not cut short by `eprintln!` panicking on EPIPE.
+//!
 //! ```no_run
 //! use teleop::executor::shutdown;
 //!
@@ -17,11 +23,26 @@
 //! ```
 
 use std::io;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
 
 static REQUESTED: AtomicBool = AtomicBool::new(false);
+/// The parent's pid when [`install`] ran.
+static PARENT: AtomicI32 = AtomicI32::new(0);
 
 extern "C" fn on_signal(signal: libc::c_int) {
+    let parent = PARENT.load(Ordering::Relaxed);
+    // SAFETY: getppid, open and dup2 are async-signal-safe; the path is a NUL-terminated
+    // static string; a failure leaves the descriptors as they were.
+    unsafe {
+        if parent != 0 && libc::getppid() != parent {
+            let null = libc::open(c"/dev/null".as_ptr(), libc::O_WRONLY);
+            if null >= 0 {
+                libc::dup2(null, libc::STDOUT_FILENO);
+                libc::dup2(null, libc::STDERR_FILENO);
+                libc::close(null);
+            }
+        }
+    }
     if REQUESTED.swap(true, Ordering::SeqCst) {
         // SAFETY: _exit is async-signal-safe.
         unsafe { libc::_exit(128 + signal) };
@@ -33,6 +54,8 @@ extern "C" fn on_signal(signal: libc::c_int) {
 /// # Errors
 /// The OS error of `sigaction` (it does not fail for these two signals on Linux).
 pub fn install() -> io::Result<()> {
+    // SAFETY: getppid has no preconditions.
+    PARENT.store(unsafe { libc::getppid() }, Ordering::Relaxed);
     for signal in [libc::SIGINT, libc::SIGTERM] {
         // SAFETY: a zeroed sigaction is a valid "no flags, empty mask" value; the handler
         // is an `extern "C" fn(c_int)` that only touches an atomic.
