@@ -624,12 +624,7 @@ fn run(args: &ControllerArgs) -> ExitCode {
             failed_at = Some(esc.slot);
         }
     }
-    if let Some(e) = row_error {
-        write_errors.push(format!("{}: {e}", csv_path.display()));
-    }
-    if let Err(e) = csv.finish() {
-        write_errors.push(format!("{}: {e}", csv_path.display()));
-    }
+    Setup::close_csv(csv, &csv_path, row_error, &mut write_errors);
     let results = ControllerResults {
         role: Role::Controller.name(),
         ticks_planned: ticks,

@@ -407,12 +407,7 @@ fn run(args: &MasterArgs) -> ExitCode {
         }
     };
     drop(ports);
-    if let Some(e) = row_error {
-        write_errors.push(format!("{}: {e}", csv_path.display()));
-    }
-    if let Err(e) = csv.finish() {
-        write_errors.push(format!("{}: {e}", csv_path.display()));
-    }
+    Setup::close_csv(csv, &csv_path, row_error, &mut write_errors);
     let results = MasterResults {
         role: Role::Master.name(),
         mode: args.mode.as_str(),

@@ -492,6 +492,22 @@ impl Setup {
         Ok((csv, path, write_errors))
     }
 
+    /// Finishes what [`Setup::open_csv`] opened: a row that could not be written
+    /// (`row_error`) and a failed rename are added to `write_errors`.
+    pub(crate) fn close_csv(
+        csv: results::AtomicFile,
+        path: &Path,
+        row_error: Option<String>,
+        write_errors: &mut Vec<String>,
+    ) {
+        if let Some(e) = row_error {
+            write_errors.push(format!("{}: {e}", path.display()));
+        }
+        if let Err(e) = csv.finish() {
+            write_errors.push(format!("{}: {e}", path.display()));
+        }
+    }
+
     /// `Err` if tick 0 has already passed (the start-up margin was too short).
     pub(crate) fn check_not_late(&self) -> Result<(), Failure> {
         let late_ns = crate::executor::clock::now_ns() - self.t0_ns;

@@ -409,7 +409,6 @@ fn run(args: &PlantArgs) -> ExitCode {
     let mut integrated = 0u64; // the tick the plant's state belongs to
     let mut late_torques = 0u64;
     let mut after_window = 0u64;
-    let mut brake_at: Option<u64> = None;
     let mut failure: Option<Failure> = None;
     let mut failed_at: Option<u64> = None;
     let mut queue: Box<TelemetryQueue<Row, 8192>> = Box::default();
@@ -525,11 +524,8 @@ fn run(args: &PlantArgs) -> ExitCode {
                 if k >= ticks {
                     return Ok(());
                 }
-                if let Err(stale) = inbox.torques.check(k) {
-                    // The controller is gone: hold the arm, apply nothing, stop.
-                    brake_at = Some(k);
-                    return Err(stale);
-                }
+                // The controller is gone: hold the arm, apply nothing, stop.
+                inbox.torques.check(k)?;
                 if faults.stalls(k) || state_stall.is_some_and(|w| w.contains(k as i64 * period_ns))
                 {
                     return Ok(());
@@ -585,13 +581,7 @@ fn run(args: &PlantArgs) -> ExitCode {
             last_command_tick.map_or("none".to_string(), |t| t.to_string())
         ));
     }
-    let _ = brake_at;
-    if let Some(e) = row_error {
-        write_errors.push(format!("{}: {e}", csv_path.display()));
-    }
-    if let Err(e) = csv.finish() {
-        write_errors.push(format!("{}: {e}", csv_path.display()));
-    }
+    Setup::close_csv(csv, &csv_path, row_error, &mut write_errors);
     let results = PlantResults {
         role: Role::Plant.name(),
         ticks_planned: ticks,
