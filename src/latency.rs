@@ -280,7 +280,6 @@ fn stop_text(stop: StopReason) -> &'static str {
         StopReason::StepStopped => "step stopped",
         StopReason::StopFlag => "stop requested",
         StopReason::Signal => "interrupted by signal (statistics of the cycles that ran)",
-        StopReason::Escalated(_) => "overrun policy escalated",
     }
 }
 

@@ -11,6 +11,7 @@ pub mod plot;
 pub mod process;
 pub mod progress;
 pub mod run;
+pub mod safety_profile;
 pub mod scenario;
 pub mod sim;
 pub mod soak;

@@ -82,12 +82,20 @@
 //! blend_s = 0.2                # resume: shortest blend back to the live master, (0, 10] s
 //! blend_speed_rad_s = 0.5      # resume: most velocity the blend adds, (0, 1000] rad/s
 //! blend_accel_rad_s2 = 1.0     # resume: most acceleration the blend adds, (0, 1e5] rad/s^2
-//! plant_missed_periods = 50    # stop commanding (tau = 0 + brake) after this many periods without a state, [1, 10000];
-//!                              # default: the periods in 50 ms at run.rate_hz (at least 3), see DEFAULT_PLANT_STATE_TIMEOUT_S
+//! profile = "auto"             # "auto" | "rt" | "non-rt": the defaults of the four thresholds below
+//!                              # (teleop::safety_profile; auto = rt on a PREEMPT_RT kernel); --safety-profile overrides
+//! plant_missed_periods = 3     # stop commanding (tau = 0 + brake) after this many periods without a state, [1, 10000]
+//!                              # (default: the profile's; rt 3 periods, non-rt 120 ms)
 //! future_tolerance_s = 0.0     # how far a send stamp may be ahead of the receiver, [0, 1] s
 //! safe_stop_kp_nm_per_rad = [400.0, 400.0]  # safe stop tau = G_o + Kp (q_hold - q) - Kd q', [0, 1e6]
 //! safe_stop_kd_nm_s_per_rad = [150.0, 150.0] # (0, 1e6]
 //! brake_after_periods = 5      # plant: brake after this many periods without a torque command, [1, 10000]
+//!                              # (default: the profile's; rt 5 periods, non-rt 150 ms)
+//! peer_stale_periods = 20      # a peer whose stream is silent this many periods is dead, [1, 100000]
+//!                              # (default: the profile's; rt 20 periods, non-rt 250 ms)
+//! escalation_periods = 10      # controller: this many deadlines missed in a burst (or 10 times as many
+//!                              # at over 10 % sustained) -> safe stop, [1, 100000] (default: the profile's;
+//!                              # rt 10 periods, non-rt 150 ms)
 //! brake_damping_nm_s_per_rad = [50.0, 10.0] # plant: brake's viscous damping, (0, 1e6]
 //!
 //! [faults]                     # optional: deterministic fault injection (teleop sim); every key optional
@@ -123,6 +131,8 @@ use plant_sim::{
     TableTrajectory, Trajectory,
 };
 use rt_core::pipeline::unchecked_limits;
+
+pub use crate::safety_profile::{ProfileChoice, SafetyProfile};
 use rt_core::safety::{MasterWatchdogConfig, SafeStopGains, SampleLimits};
 use rt_core::{
     DelayLine, DelayProfile, DelaySegment, JointState, MAX_DELAY_SEGMENTS, MasterSample, Matrix,
@@ -220,6 +230,13 @@ pub struct Scenario {
 /// The `[safety]` section, in the units the core takes.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SafetySettings {
+    /// The profile the thresholds default from (resolved: `auto` is gone).
+    pub profile: SafetyProfile,
+    /// Periods a peer's stream may be silent before the peer counts as dead.
+    pub peer_stale_periods: u32,
+    /// Deadlines missed in a burst before the controller's safe stop (the sustained
+    /// limit is this many per ten times as many cycles).
+    pub escalation_periods: u32,
     /// The master watchdog's timeouts and shaping.
     pub master_watchdog: MasterWatchdogConfig,
     /// Periods without a plant state before the controller stops commanding.
@@ -232,6 +249,28 @@ pub struct SafetySettings {
     pub brake_after_periods: u32,
     /// The plant's brake: viscous damping, N m s/rad.
     pub brake_damping_nm_s_per_rad: Vector<JOINTS>,
+}
+
+impl SafetySettings {
+    /// The four thresholds in force (the profile's, or the file's where it sets them).
+    pub fn thresholds(&self) -> crate::safety_profile::Thresholds {
+        crate::safety_profile::Thresholds {
+            plant_missed_periods: self.plant_missed_periods,
+            brake_after_periods: self.brake_after_periods,
+            peer_stale_periods: self.peer_stale_periods,
+            escalation_periods: self.escalation_periods,
+        }
+    }
+
+    /// `profile non-rt: plant state lost after ... ms, ...` at `rate_hz`: the line
+    /// `teleop run` and `teleop soak` open with.
+    pub fn describe(&self, rate_hz: f64) -> String {
+        format!(
+            "safety profile {}: {}",
+            self.profile,
+            self.thresholds().describe(rate_hz)
+        )
+    }
 }
 
 /// A time window `[start_ns, start_ns + duration_ns)`.
@@ -340,6 +379,23 @@ pub struct Overrides {
     pub duration_s: Option<f64>,
     /// `--delay`.
     pub delay: Option<DelayOverride>,
+    /// `--safety-profile`.
+    pub safety_profile: Option<ProfileChoice>,
+    /// What `auto` resolves to; `None`: from the running kernel
+    /// ([`ProfileChoice::resolve`]). `teleop sim` runs in simulated time, where no host
+    /// stalls, and sets `rt`.
+    pub auto_profile: Option<SafetyProfile>,
+}
+
+impl Overrides {
+    /// No override, and `auto` meaning `rt`: for runs in simulated time (`teleop sim`),
+    /// which no host stall reaches, so their results do not depend on the host's kernel.
+    pub fn simulated() -> Self {
+        Self {
+            auto_profile: Some(SafetyProfile::Rt),
+            ..Self::default()
+        }
+    }
 }
 
 /// `--delay const:SECONDS | paper-piecewise`.
@@ -492,7 +548,7 @@ pub fn parse(
     let default_name = Path::new(origin)
         .file_stem()
         .map_or_else(|| origin.to_string(), |s| s.to_string_lossy().into_owned());
-    file.check(default_name, base_dir, &labels)
+    file.check(default_name, base_dir, &labels, overrides)
 }
 
 // ---------------------------------------------------------------------------------------
@@ -536,6 +592,9 @@ struct LimitsFile {
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct SafetyFile {
+    profile: Option<String>,
+    peer_stale_periods: Option<i64>,
+    escalation_periods: Option<i64>,
     hold_timeout_s: Option<f64>,
     stop_timeout_s: Option<f64>,
     ramp_s: Option<f64>,
@@ -860,6 +919,7 @@ impl ScenarioFile {
         default_name: String,
         base_dir: Option<&Path>,
         labels: &Labels,
+        overrides: &Overrides,
     ) -> Result<Scenario, ScenarioError> {
         let mut warnings = Vec::new();
         let run = self.run.check(labels, &mut warnings)?;
@@ -942,7 +1002,7 @@ impl ScenarioFile {
         let disturbance =
             DisturbanceSum::from_terms(terms).map_err(|e| invalid("disturbance", e.to_string()))?;
         let limits = self.limits.check(labels)?;
-        let safety = self.safety.check(labels, run.rate_hz)?;
+        let safety = self.safety.check(labels, run.rate_hz, overrides)?;
         let faults = self.faults.as_ref().map(|f| f.check(labels)).transpose()?;
         Ok(Scenario {
             name: self.name.unwrap_or(default_name),
@@ -1036,40 +1096,50 @@ fn seconds_field(
     }
 }
 
-/// How long the controller tolerates a silent plant before it stops commanding, when
-/// `safety.plant_missed_periods` is not given.
-///
-/// 50 ms: long enough for the multi-millisecond scheduling stalls a non-RT kernel or a
-/// virtual machine shows (cyclictest measured 6-8 ms worst cases on the 2-vCPU VM this was
-/// developed on, see docs/realtime.md), short enough that an arm at 0.5 rad/s moves
-/// 25 mrad at most on extrapolated states before the brake is requested. On a tuned
-/// PREEMPT_RT controller PC whose measured worst case is tens of microseconds, set
-/// `plant_missed_periods` to a few periods (docs/safety.md).
-pub const DEFAULT_PLANT_STATE_TIMEOUT_S: f64 = 0.05;
-
-fn default_plant_missed_periods(rate_hz: f64) -> u32 {
-    ((DEFAULT_PLANT_STATE_TIMEOUT_S * rate_hz).ceil() as u32).clamp(3, 10_000)
-}
-
 fn count_field(
     labels: &Labels,
     field: &str,
     value: Option<i64>,
     default: u32,
+    max: u32,
 ) -> Result<u32, ScenarioError> {
     match value {
-        Some(v) if (1..=10_000).contains(&v) => Ok(v as u32),
+        Some(v) if (1..=i64::from(max)).contains(&v) => Ok(v as u32),
         Some(v) => Err(ScenarioError::OutOfRange {
             field: labels.name(field),
             value: v.to_string(),
-            allowed: "[1, 10000] periods".into(),
+            allowed: format!("[1, {max}] periods"),
         }),
         None => Ok(default),
     }
 }
 
 impl SafetyFile {
-    fn check(&self, labels: &Labels, rate_hz: f64) -> Result<SafetySettings, ScenarioError> {
+    fn check(
+        &self,
+        labels: &Labels,
+        rate_hz: f64,
+        overrides: &Overrides,
+    ) -> Result<SafetySettings, ScenarioError> {
+        let choice = match (overrides.safety_profile, &self.profile) {
+            (Some(c), _) => c,
+            (None, Some(text)) => {
+                text.parse::<ProfileChoice>()
+                    .map_err(|e| ScenarioError::OutOfRange {
+                        field: labels.name("safety.profile"),
+                        value: format!("{text:?}"),
+                        allowed: e
+                            .split_once(": ")
+                            .map_or(e.clone(), |(_, allowed)| allowed.to_string()),
+                    })?
+            }
+            (None, None) => ProfileChoice::Auto,
+        };
+        let profile = match (choice, overrides.auto_profile) {
+            (ProfileChoice::Auto, Some(p)) => p,
+            (c, _) => c.resolve(),
+        };
+        let defaults = profile.thresholds(rate_hz);
         let d = MasterWatchdogConfig::DEFAULT;
         let master_watchdog = MasterWatchdogConfig {
             hold_timeout_ns: seconds_field(
@@ -1158,12 +1228,28 @@ impl SafetyFile {
             None => Vector::<JOINTS>::new(50.0, 10.0),
         };
         Ok(SafetySettings {
+            profile,
+            peer_stale_periods: count_field(
+                labels,
+                "safety.peer_stale_periods",
+                self.peer_stale_periods,
+                defaults.peer_stale_periods,
+                100_000,
+            )?,
+            escalation_periods: count_field(
+                labels,
+                "safety.escalation_periods",
+                self.escalation_periods,
+                defaults.escalation_periods,
+                100_000,
+            )?,
             master_watchdog,
             plant_missed_periods: count_field(
                 labels,
                 "safety.plant_missed_periods",
                 self.plant_missed_periods,
-                default_plant_missed_periods(rate_hz),
+                defaults.plant_missed_periods,
+                10_000,
             )?,
             future_tolerance_ns,
             safe_stop,
@@ -1171,7 +1257,8 @@ impl SafetyFile {
                 labels,
                 "safety.brake_after_periods",
                 self.brake_after_periods,
-                5,
+                defaults.brake_after_periods,
+                10_000,
             )?,
             brake_damping_nm_s_per_rad,
         })

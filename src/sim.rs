@@ -93,7 +93,7 @@ pub struct SimArgs {
 fn builtin_help() -> String {
     let mut help = String::from("Built-in scenarios (also shipped as scenarios/NAME.toml):\n");
     for name in scenario::builtin_names() {
-        let s = scenario::load(name, &Overrides::default());
+        let s = scenario::load(name, &Overrides::simulated());
         let description = s.map(|s| s.description).unwrap_or_default();
         let _ = writeln!(help, "  {name:<20} {description}");
     }
@@ -126,6 +126,7 @@ impl SimArgs {
             rate_hz: self.rate_hz,
             duration_s: self.duration,
             delay: self.delay,
+            ..Overrides::simulated()
         }
     }
 }

@@ -128,16 +128,17 @@ fn the_step_and_the_stop_flag_end_the_run() {
 }
 
 #[test]
-fn too_many_misses_escalate_to_the_safe_state_handler_once_and_stop() {
+fn too_many_misses_escalate_to_the_safe_state_handler_once_and_every_later_step_is_told() {
     let handler_calls = Arc::new(AtomicU64::new(0));
     let calls = Arc::clone(&handler_calls);
     let mut steps = 0u64;
+    let mut told = Vec::new();
     let report = Executor::new(ExecutorConfig {
         overrun: OverrunPolicy::Escalate {
             max_misses: 2,
             window_cycles: 50,
         },
-        cycles: Some(100),
+        cycles: Some(30),
         ..quiet(200)
     })
     .expect("valid config")
@@ -146,8 +147,9 @@ fn too_many_misses_escalate_to_the_safe_state_handler_once_and_stop() {
     })
     .run(|c| {
         steps += 1;
-        if c.cycle >= 5 {
-            // Every cycle from 5 on misses at least one deadline.
+        told.push(c.escalated.map(|e| e.cycle));
+        if (5..10).contains(&c.cycle) {
+            // Cycles 5 to 9 each miss at least one deadline.
             clock::sleep_until_ns(c.deadline_ns + 3 * c.period_ns / 2);
         }
         CycleControl::Continue
@@ -155,38 +157,19 @@ fn too_many_misses_escalate_to_the_safe_state_handler_once_and_stop() {
     .expect("the run completes");
 
     let escalation = report.escalation().expect("the run escalated");
-    assert_eq!(handler_calls.load(Ordering::SeqCst), 1);
+    assert_eq!(handler_calls.load(Ordering::SeqCst), 1, "the handler runs once");
     assert!(
         (5..=7).contains(&escalation.cycle),
         "escalated at cycle {}",
         escalation.cycle
     );
-    assert_eq!(report.cycles, escalation.cycle + 1);
-    assert_eq!(steps, report.cycles, "no step runs after the escalation");
     assert!(escalation.missed_total >= 3);
-}
-
-#[test]
-fn escalation_without_a_safe_state_handler_is_a_config_error() {
-    let err = Executor::new(ExecutorConfig {
-        overrun: OverrunPolicy::Escalate {
-            max_misses: 1,
-            window_cycles: 10,
-        },
-        cycles: Some(1),
-        ..quiet(100)
-    })
-    .expect("valid config")
-    .run(|_| CycleControl::Continue)
-    .expect_err("no handler");
-    assert!(matches!(
-        err,
-        ExecutorError::Config {
-            field: "overrun",
-            ..
-        }
-    ));
-    assert_eq!(err.exit_code(), 2);
+    // The loop goes on to its limit; the escalating cycle's successors all see it.
+    assert_eq!(report.cycles, 30);
+    assert_eq!(steps, 30);
+    let at = escalation.cycle as usize;
+    assert!(told[..=at].iter().all(Option::is_none));
+    assert!(told[at + 1..].iter().all(|t| *t == Some(escalation.cycle)));
 }
 
 #[test]

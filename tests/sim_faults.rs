@@ -44,7 +44,7 @@ fn scenario_with(faults: &str, duration_s: f64) -> Scenario {
     );
     let o = Overrides {
         duration_s: Some(duration_s),
-        ..Overrides::default()
+        ..Overrides::simulated()
     };
     scenario::parse(&text, "fault-test", None, &o).expect("valid fault scenario")
 }

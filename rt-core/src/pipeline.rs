@@ -208,12 +208,15 @@ pub enum SlaveMode {
     SafeStop(StopCause),
     /// The plant state was lost: `tau = 0` with the brake request (latched).
     PlantLost,
+    /// The plant reported its brake engaged: nothing is published, the observer is
+    /// frozen (latched; [`SlavePipeline::plant_braked`]).
+    PlantBraked,
 }
 
 impl SlaveMode {
     /// The trace's numeric code: 0 waiting, 1 live, 2 holding, 3 resuming, 4 safe stop
     /// (master lost), 5 safe stop (deadline overruns), 6 safe stop (requested), 7 plant
-    /// lost (brake).
+    /// lost (brake requested), 8 plant braked (reported by the plant).
     pub const fn code(self) -> u8 {
         match self {
             Self::Waiting => 0,
@@ -224,6 +227,7 @@ impl SlaveMode {
             Self::SafeStop(StopCause::DeadlineOverruns) => 5,
             Self::SafeStop(StopCause::Requested) => 6,
             Self::PlantLost => 7,
+            Self::PlantBraked => 8,
         }
     }
 
@@ -238,6 +242,7 @@ impl SlaveMode {
             Self::SafeStop(StopCause::DeadlineOverruns) => "safe_stop_overruns",
             Self::SafeStop(StopCause::Requested) => "safe_stop_requested",
             Self::PlantLost => "plant_lost",
+            Self::PlantBraked => "plant_braked",
         }
     }
 }
@@ -313,6 +318,8 @@ pub struct PipelineCounters {
     pub safe_stop_ticks: u64,
     /// Ticks with the brake request.
     pub brake_ticks: u64,
+    /// Ticks after the plant reported its brake engaged (nothing commanded).
+    pub plant_braked_ticks: u64,
     /// Published torques the sanitizer clamped.
     pub torque_clamped: u64,
     /// Published torques the sanitizer replaced (non-finite).
@@ -374,6 +381,7 @@ pub struct SlavePipeline<C, D, const N: usize, const CAP: usize> {
     sanitizer: TorqueSanitizer<N>,
     fresh_state: Option<Stamped<JointState<N>>>,
     requested_stop: Option<StopCause>,
+    plant_braked: bool,
     stop_law: Option<StopCause>,
     needs_reset: bool,
     last_d_hat: Option<Vector<N>>,
@@ -425,6 +433,7 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
             sanitizer,
             fresh_state: None,
             requested_stop: None,
+            plant_braked: false,
             stop_law: None,
             needs_reset: true,
             last_d_hat: None,
@@ -487,6 +496,24 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
         }
     }
 
+    /// The plant reports its brake engaged since its tick `plant_tick`, seen at the tick
+    /// time `t_ns`: from the next [`step`](Self::step) on nothing is published (the
+    /// brake holds the arm), the observer is frozen at its last estimate (it would wind
+    /// up against a torque that never acts) and the mode is [`SlaveMode::PlantBraked`].
+    /// Latched; the first report is logged as [`SafetyEvent::PlantBraked`].
+    pub fn plant_braked(&mut self, t_ns: i64, plant_tick: u64) {
+        if !self.plant_braked {
+            self.plant_braked = true;
+            self.events
+                .push(SafetyEvent::PlantBraked { t_ns, plant_tick });
+        }
+    }
+
+    /// Whether the plant reported its brake engaged (latched).
+    pub fn is_plant_braked(&self) -> bool {
+        self.plant_braked
+    }
+
     /// Withdraws a [`request_safe_stop`](Self::request_safe_stop) (an operator's
     /// decision). The tracking law resumes, reset, once the master watchdog allows it.
     pub fn release_safe_stop(&mut self) {
@@ -540,6 +567,13 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
             plant_transition: plant.transition,
             safe_stop_engaged: None,
         };
+        if self.plant_braked {
+            let c = &mut self.counters;
+            c.plant_braked_ticks = c.plant_braked_ticks.saturating_add(1);
+            out.mode = SlaveMode::PlantBraked;
+            self.needs_reset = true;
+            return out;
+        }
         let state = match plant.command {
             PlantCommand::Wait => return out,
             PlantCommand::Stop => {

@@ -53,9 +53,9 @@ pub use delayed_link::{DelayedLink, LinkConfig, LinkCounters};
 pub use error::BridgeError;
 pub use impairment::Impairment;
 pub use instance::{CleanupReport, Instance, MAX_INSTANCE_NAME_LEN, cleanup_stale_runs};
-pub use port::{Bridge, Publisher, Sent, Subscriber};
+pub use port::{Bridge, Port, Publisher, Sent, StreamStats, Subscriber, connect_all};
 pub use settings::{SERVICE_SETTINGS, ServiceSettings};
-pub use wire::{ForceFeedback, MasterCommand, Message, SlaveState, TorqueCommand};
+pub use wire::{BrakeStatus, ForceFeedback, MasterCommand, Message, SlaveState, TorqueCommand};
 
 /// The iceoryx2 release this crate is built and measured against (pinned `=0.9.3`).
 pub const ICEORYX2_VERSION: &str = "0.9.3";

@@ -19,8 +19,11 @@
 //! The hot path ([`Publisher::send`], [`Subscriber::receive`]) allocates nothing with the
 //! pinned iceoryx2 release (checked by `tests/hot_path_alloc.rs`), takes no lock shared
 //! with another process, and makes no syscall but the clock read (vDSO).
+use core::cell::Cell;
+
 use iceoryx2::port::publisher::Publisher as IoxPublisher;
 use iceoryx2::port::subscriber::Subscriber as IoxSubscriber;
+use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 use iceoryx2::service::builder::publish_subscribe::{
     PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
@@ -100,8 +103,10 @@ impl Bridge {
             })?;
         Ok(Publisher {
             inner,
+            factory,
             service,
             next_seq: 0,
+            sent: Cell::new(0),
         })
     }
 
@@ -118,7 +123,12 @@ impl Bridge {
                 cause: format!("{e:?}"),
                 hint: "at most SERVICE_SETTINGS.max_subscribers subscribers per stream",
             })?;
-        Ok(Subscriber { inner, service })
+        Ok(Subscriber {
+            inner,
+            factory,
+            service,
+            stats: Cell::new(StreamStats::default()),
+        })
     }
 
     fn service<M: Message>(
@@ -209,11 +219,14 @@ impl Sent {
 
 /// The writer of one stream. Stamps each sample with the next sequence number and the send
 /// time, then loans a shared-memory chunk, writes and sends it (one copy of a few dozen
-/// bytes into shared memory, no allocation).
+/// bytes into shared memory, no allocation). Every sample it sends carries its
+/// [`Message::sent_index`], so receivers can count what the transport lost.
 pub struct Publisher<M: Message> {
     inner: IoxPublisher<ipc::Service, M, ()>,
+    factory: IoxPortFactory<ipc::Service, M, ()>,
     service: String,
     next_seq: u64,
+    sent: Cell<u64>,
 }
 
 impl<M: Message> Publisher<M> {
@@ -229,9 +242,11 @@ impl<M: Message> Publisher<M> {
         Ok(stamp)
     }
 
-    /// Sends `msg` exactly as given, without stamping (replay, simulated clocks, tests).
-    /// Does not advance this publisher's sequence counter.
-    pub fn send_as_is(&self, msg: M) -> Result<(), BridgeError> {
+    /// Sends `msg` with its `seq` and `t_send_ns` as given, without stamping (the
+    /// processes number samples by tick; replay, simulated clocks, tests). Does not
+    /// advance this publisher's sequence counter; sets [`Message::sent_index`].
+    pub fn send_as_is(&self, mut msg: M) -> Result<(), BridgeError> {
+        msg.set_sent_index(self.sent.get());
         let sample = self
             .inner
             .loan_uninit()
@@ -248,7 +263,32 @@ impl<M: Message> Publisher<M> {
                 operation: "send",
                 cause: format!("{e:?}"),
             })?;
+        self.sent.set(self.sent.get() + 1);
         Ok(())
+    }
+
+    /// Samples sent so far.
+    pub fn sent(&self) -> u64 {
+        self.sent.get()
+    }
+
+    /// Subscribers of the stream that exist now (in any process).
+    pub fn peers(&self) -> usize {
+        self.factory.dynamic_config().number_of_subscribers()
+    }
+
+    /// Builds the connections to the subscribers that exist now. iceoryx2 does this
+    /// lazily on the first send after a subscriber appears (formatting a name and
+    /// opening shared memory: allocations and system calls); call it before the real-time
+    /// loop, once [`Publisher::peers`] shows every subscriber.
+    pub fn connect(&self) -> Result<(), BridgeError> {
+        self.inner
+            .update_connections()
+            .map_err(|e| BridgeError::Transfer {
+                service: self.service.clone(),
+                operation: "connect",
+                cause: format!("{e:?}"),
+            })
     }
 
     /// The sequence number the next [`Publisher::send`] will use.
@@ -262,11 +302,55 @@ impl<M: Message> Publisher<M> {
     }
 }
 
+/// What a [`Subscriber`] counted of its stream, from the samples'
+/// [`Message::sent_index`]: a gap there is a sample the transport lost (e.g. overwritten
+/// in a full subscriber buffer), whatever the sender did with its `seq`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct StreamStats {
+    /// Samples received.
+    pub received: u64,
+    /// Samples the publisher sent between the first and the newest one received that
+    /// never arrived.
+    pub lost: u64,
+    /// Samples that arrived with a `sent_index` not above the newest one seen (repeated
+    /// or reordered; shared memory delivers neither, so a count here is a defect or a
+    /// restarted publisher).
+    pub reordered: u64,
+    /// The newest `sent_index` received, if any.
+    pub newest_index: Option<u64>,
+}
+
+impl StreamStats {
+    /// Counts a sample with `index`.
+    ///
+    /// ```
+    /// use shm_bridge::StreamStats;
+    /// let mut s = StreamStats::default();
+    /// for i in [0, 1, 4, 3, 5] {
+    ///     s.count(i);
+    /// }
+    /// assert_eq!((s.received, s.lost, s.reordered, s.newest_index), (5, 2, 1, Some(5)));
+    /// ```
+    pub fn count(&mut self, index: u64) {
+        self.received += 1;
+        match self.newest_index {
+            Some(n) if index <= n => self.reordered += 1,
+            Some(n) => {
+                self.lost += index - n - 1;
+                self.newest_index = Some(index);
+            }
+            None => self.newest_index = Some(index),
+        }
+    }
+}
+
 /// The reader of one stream. Poll [`Subscriber::receive`] every cycle (no WaitSet on the RT
 /// path: it was measured to allocate per wake-up).
 pub struct Subscriber<M: Message> {
     inner: IoxSubscriber<ipc::Service, M, ()>,
+    factory: IoxPortFactory<ipc::Service, M, ()>,
     service: String,
+    stats: Cell<StreamStats>,
 }
 
 impl<M: Message> Subscriber<M> {
@@ -274,7 +358,12 @@ impl<M: Message> Subscriber<M> {
     /// at once), or `None` if there is none.
     pub fn receive(&self) -> Result<Option<M>, BridgeError> {
         match self.inner.receive() {
-            Ok(Some(sample)) => Ok(Some(*sample)),
+            Ok(Some(sample)) => {
+                let mut stats = self.stats.get();
+                stats.count(sample.sent_index());
+                self.stats.set(stats);
+                Ok(Some(*sample))
+            }
             Ok(None) => Ok(None),
             Err(e) => Err(BridgeError::Transfer {
                 service: self.service.clone(),
@@ -282,6 +371,28 @@ impl<M: Message> Subscriber<M> {
                 cause: format!("{e:?}"),
             }),
         }
+    }
+
+    /// Publishers of the stream that exist now (in any process).
+    pub fn peers(&self) -> usize {
+        self.factory.dynamic_config().number_of_publishers()
+    }
+
+    /// Builds the connection to the publisher that exists now (see
+    /// [`Publisher::connect`]).
+    pub fn connect(&self) -> Result<(), BridgeError> {
+        self.inner
+            .update_connections()
+            .map_err(|e| BridgeError::Transfer {
+                service: self.service.clone(),
+                operation: "connect",
+                cause: format!("{e:?}"),
+            })
+    }
+
+    /// What this subscriber counted of its stream so far.
+    pub fn stats(&self) -> StreamStats {
+        self.stats.get()
     }
 
     /// Receives everything pending and returns the newest sample, if any. For streams where
@@ -312,4 +423,57 @@ impl<M: Message> Subscriber<M> {
     pub fn service(&self) -> &str {
         &self.service
     }
+}
+
+/// A port whose peers can be counted and connected before a real-time loop starts.
+pub trait Port {
+    /// Peers of the stream that exist now (subscribers of a publisher, publishers of a
+    /// subscriber).
+    fn peers(&self) -> usize;
+    /// Builds the connections to the peers that exist now.
+    fn connect(&self) -> Result<(), BridgeError>;
+    /// The full service name.
+    fn service(&self) -> &str;
+}
+
+impl<M: Message> Port for Publisher<M> {
+    fn peers(&self) -> usize {
+        Publisher::peers(self)
+    }
+    fn connect(&self) -> Result<(), BridgeError> {
+        Publisher::connect(self)
+    }
+    fn service(&self) -> &str {
+        Publisher::service(self)
+    }
+}
+
+impl<M: Message> Port for Subscriber<M> {
+    fn peers(&self) -> usize {
+        Subscriber::peers(self)
+    }
+    fn connect(&self) -> Result<(), BridgeError> {
+        Subscriber::connect(self)
+    }
+    fn service(&self) -> &str {
+        Subscriber::service(self)
+    }
+}
+
+/// Waits (polling every millisecond) until every port in `ports` has a peer, or until
+/// CLOCK_MONOTONIC `deadline_ns`, then connects every port to the peers it has. Returns
+/// the services that had no peer by the deadline (empty: all connected), so that the
+/// first sends and receives of the loop find their connections built.
+pub fn connect_all(ports: &[&dyn Port], deadline_ns: i64) -> Result<Vec<String>, BridgeError> {
+    while ports.iter().any(|p| p.peers() == 0) && monotonic_ns() < deadline_ns {
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    for p in ports {
+        p.connect()?;
+    }
+    Ok(ports
+        .iter()
+        .filter(|p| p.peers() == 0)
+        .map(|p| p.service().to_string())
+        .collect())
 }

@@ -3,7 +3,7 @@
 //! Each type is `#[repr(C)]`, made of `u64`/`i64`/`[f64; N]` only (no padding, no
 //! pointers), and carries a per-stream sequence number `seq` and the CLOCK_MONOTONIC send
 //! time `t_send_ns` that the delay emulation keys on. The iceoryx2 type name includes the
-//! joint count (`teleop.MasterCommand.v1.N2`), so a process built for another `N` (or an
+//! joint count (`teleop.MasterCommand.v2.N2`), so a process built for another `N` (or an
 //! older layout) fails to open the service with an explicit type mismatch instead of
 //! reading garbage.
 //!
@@ -13,7 +13,7 @@
 //! let sample = MasterSample::at_rest(Vector::<2>::new(0.1, 0.2));
 //! let cmd = MasterCommand::from_sample(&sample);
 //! assert_eq!(cmd.sample(), sample);
-//! assert_eq!(MasterCommand::<2>::wire_type_name(), "teleop.MasterCommand.v1.N2");
+//! assert_eq!(MasterCommand::<2>::wire_type_name(), "teleop.MasterCommand.v2.N2");
 //! ```
 //!
 //! Why not `#[derive(ZeroCopySend)] #[type_name("...")]`: the derive accepts a string
@@ -37,6 +37,13 @@ pub trait Message: Copy + Debug + ZeroCopySend + 'static {
     fn t_send_ns(&self) -> i64;
     /// Sets `seq` and `t_send_ns` (done by [`Publisher::send`](crate::Publisher::send)).
     fn set_stamp(&mut self, seq: u64, t_send_ns: i64);
+    /// The publisher's count of samples it sent on this stream before this one: 0, 1, 2,
+    /// ... without gaps, whatever `seq` does (a sender that skips a tick leaves a gap in
+    /// `seq`, not here). A gap here is a sample lost in transport.
+    fn sent_index(&self) -> u64;
+    /// Sets [`Message::sent_index`] (done by the [`Publisher`](crate::Publisher) on every
+    /// send).
+    fn set_sent_index(&mut self, index: u64);
     /// The iceoryx2 type name, including the joint count.
     fn wire_type_name() -> &'static str {
         // SAFETY: `type_name` only reads a constant; the layout guarantee it asks for is
@@ -130,6 +137,12 @@ macro_rules! wire_type {
                 self.seq = seq;
                 self.t_send_ns = t_send_ns;
             }
+            fn sent_index(&self) -> u64 {
+                self.sent_index
+            }
+            fn set_sent_index(&mut self, index: u64) {
+                self.sent_index = index;
+            }
         }
     };
 }
@@ -142,6 +155,8 @@ pub struct MasterCommand<const N: usize> {
     pub seq: u64,
     /// CLOCK_MONOTONIC send time, ns.
     pub t_send_ns: i64,
+    /// The publisher's running count of samples sent ([`Message::sent_index`]).
+    pub sent_index: u64,
     /// Master joint positions, rad.
     pub q: [f64; N],
     /// Master joint velocities, rad/s.
@@ -149,7 +164,7 @@ pub struct MasterCommand<const N: usize> {
     /// Master joint accelerations, rad/s².
     pub qdd: [f64; N],
 }
-wire_type!(MasterCommand, "master_cmd", "teleop.MasterCommand.v1");
+wire_type!(MasterCommand, "master_cmd", "teleop.MasterCommand.v2");
 
 impl<const N: usize> MasterCommand<N> {
     /// A command carrying `sample`, with `seq = 0`, `t_send_ns = 0` (stamped on send).
@@ -157,6 +172,7 @@ impl<const N: usize> MasterCommand<N> {
         Self {
             seq: 0,
             t_send_ns: 0,
+            sent_index: 0,
             q: sample.q.into(),
             qd: sample.qd.into(),
             qdd: sample.qdd.into(),
@@ -188,14 +204,21 @@ pub struct SlaveState<const N: usize> {
     pub seq: u64,
     /// CLOCK_MONOTONIC send time, ns.
     pub t_send_ns: i64,
+    /// The publisher's running count of samples sent ([`Message::sent_index`]).
+    pub sent_index: u64,
     /// Slave joint positions, rad.
     pub q: [f64; N],
     /// Slave joint velocities, rad/s.
     pub qd: [f64; N],
     /// Measured interaction force, mapped to the joints (`J^T F`), N·m.
     pub force: [f64; N],
+    /// The plant's brake: [`BrakeStatus::NONE`] while released, otherwise engaged with a
+    /// cause code ([`BrakeStatus`]); latched, so every later state carries it too.
+    pub brake: u64,
+    /// The plant tick at which the brake engaged (0 while released).
+    pub brake_tick: u64,
 }
-wire_type!(SlaveState, "slave_state", "teleop.SlaveState.v1");
+wire_type!(SlaveState, "slave_state", "teleop.SlaveState.v2");
 
 impl<const N: usize> SlaveState<N> {
     /// A state message with `seq = 0`, `t_send_ns = 0` (stamped on send).
@@ -203,10 +226,33 @@ impl<const N: usize> SlaveState<N> {
         Self {
             seq: 0,
             t_send_ns: 0,
+            sent_index: 0,
             q: state.q.into(),
             qd: state.qd.into(),
             force: (*force).into(),
+            brake: BrakeStatus::NONE.0,
+            brake_tick: 0,
         }
+    }
+
+    /// The plant's brake as this state reports it, with the tick it engaged at.
+    ///
+    /// ```
+    /// use shm_bridge::{BrakeStatus, SlaveState};
+    /// use rt_core::{JointState, Vector};
+    /// let mut s = SlaveState::<2>::from_state(&JointState::at_rest(Vector::zeros()), &Vector::zeros());
+    /// assert_eq!(s.brake_status(), None);
+    /// s.set_brake(BrakeStatus::STALE_COMMAND, 5086);
+    /// assert_eq!(s.brake_status(), Some((BrakeStatus::STALE_COMMAND, 5086)));
+    /// ```
+    pub fn brake_status(&self) -> Option<(BrakeStatus, u64)> {
+        (self.brake != BrakeStatus::NONE.0).then_some((BrakeStatus(self.brake), self.brake_tick))
+    }
+
+    /// Marks the plant's brake engaged since plant tick `tick`, for `cause`.
+    pub fn set_brake(&mut self, cause: BrakeStatus, tick: u64) {
+        self.brake = cause.0;
+        self.brake_tick = tick;
     }
 
     /// The joint state it carries.
@@ -220,6 +266,34 @@ impl<const N: usize> SlaveState<N> {
     /// The measured interaction force, N·m.
     pub fn force(&self) -> Vector<N> {
         Vector::from(self.force)
+    }
+}
+
+/// The plant's brake state on the wire ([`SlaveState::brake`]): released, or engaged for
+/// one of the causes the plant knows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BrakeStatus(pub u64);
+
+impl BrakeStatus {
+    /// Released.
+    pub const NONE: Self = Self(0);
+    /// Engaged by the plant's watchdog: no fresh torque command for
+    /// `[safety] brake_after` (the controller is dead or stalled).
+    pub const STALE_COMMAND: Self = Self(1);
+    /// Engaged because the controller asked for it (it lost the plant state).
+    pub const REQUESTED: Self = Self(2);
+    /// Engaged because the plant is stopping (SIGTERM, a peer's failure).
+    pub const SHUTDOWN: Self = Self(3);
+
+    /// `stale_command`, `requested`, `shutdown`, `none`, or `unknown`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::NONE => "none",
+            Self::STALE_COMMAND => "stale_command",
+            Self::REQUESTED => "requested",
+            Self::SHUTDOWN => "shutdown",
+            _ => "unknown",
+        }
     }
 }
 
@@ -242,6 +316,8 @@ pub struct TorqueCommand<const N: usize> {
     pub seq: u64,
     /// CLOCK_MONOTONIC send time, ns.
     pub t_send_ns: i64,
+    /// The publisher's running count of samples sent ([`Message::sent_index`]).
+    pub sent_index: u64,
     /// `seq` of the [`SlaveState`] this torque was computed from.
     pub answers_seq: u64,
     /// `t_send_ns` of that [`SlaveState`], ns.
@@ -252,7 +328,7 @@ pub struct TorqueCommand<const N: usize> {
     /// plant to engage its brake (it has lost the plant state); `tau` is then zero.
     pub flags: u64,
 }
-wire_type!(TorqueCommand, "torque_cmd", "teleop.TorqueCommand.v2");
+wire_type!(TorqueCommand, "torque_cmd", "teleop.TorqueCommand.v3");
 
 impl<const N: usize> TorqueCommand<N> {
     /// A torque command answering `state`, with `seq = 0`, `t_send_ns = 0` (stamped on send).
@@ -260,6 +336,7 @@ impl<const N: usize> TorqueCommand<N> {
         Self {
             seq: 0,
             t_send_ns: 0,
+            sent_index: 0,
             answers_seq: state.seq,
             answers_t_send_ns: state.t_send_ns,
             tau: (*tau).into(),
@@ -315,10 +392,12 @@ pub struct ForceFeedback<const N: usize> {
     pub seq: u64,
     /// CLOCK_MONOTONIC send time, ns.
     pub t_send_ns: i64,
+    /// The publisher's running count of samples sent ([`Message::sent_index`]).
+    pub sent_index: u64,
     /// Interaction force in the master's joint space, N·m.
     pub force: [f64; N],
 }
-wire_type!(ForceFeedback, "force_feedback", "teleop.ForceFeedback.v1");
+wire_type!(ForceFeedback, "force_feedback", "teleop.ForceFeedback.v2");
 
 impl<const N: usize> ForceFeedback<N> {
     /// A feedback message with `seq = 0`, `t_send_ns = 0` (stamped on send).
@@ -326,6 +405,7 @@ impl<const N: usize> ForceFeedback<N> {
         Self {
             seq: 0,
             t_send_ns: 0,
+            sent_index: 0,
             force: (*force).into(),
         }
     }
@@ -342,20 +422,22 @@ mod tests {
 
     #[test]
     fn names_carry_the_joint_count() {
-        assert_eq!(SlaveState::<6>::wire_type_name(), "teleop.SlaveState.v1.N6");
+        assert_eq!(SlaveState::<6>::wire_type_name(), "teleop.SlaveState.v2.N6");
         assert_eq!(
             TorqueCommand::<12>::wire_type_name(),
-            "teleop.TorqueCommand.v2.N12"
+            "teleop.TorqueCommand.v3.N12"
         );
         assert_eq!(
             ForceFeedback::<2>::wire_type_name(),
-            "teleop.ForceFeedback.v1.N2"
+            "teleop.ForceFeedback.v2.N2"
         );
     }
 
     #[test]
     fn layouts_have_no_padding() {
-        assert_eq!(core::mem::size_of::<MasterCommand<2>>(), 16 + 3 * 16);
-        assert_eq!(core::mem::size_of::<TorqueCommand<2>>(), 32 + 16 + 8);
+        assert_eq!(core::mem::size_of::<MasterCommand<2>>(), 24 + 3 * 16);
+        assert_eq!(core::mem::size_of::<SlaveState<2>>(), 24 + 3 * 16 + 16);
+        assert_eq!(core::mem::size_of::<TorqueCommand<2>>(), 40 + 16 + 8);
+        assert_eq!(core::mem::size_of::<ForceFeedback<2>>(), 24 + 16);
     }
 }

@@ -30,6 +30,9 @@ pub struct CycleInfo {
     pub deadline_ns: i64,
     /// When the thread actually woke, `CLOCK_MONOTONIC` ns.
     pub now_ns: i64,
+    /// The overrun policy's escalation, once it happened (then on every later cycle):
+    /// the step must keep the system in its safe state.
+    pub escalated: Option<Escalation>,
 }
 
 impl CycleInfo {
@@ -83,12 +86,14 @@ pub(crate) struct LoopOutcome {
     pub cycles: u64,
     pub overruns: u64,
     pub skipped_periods: u64,
+    pub escalation: Option<Escalation>,
     pub stop: StopReason,
 }
 
 impl CycleLoop<'_, '_> {
-    /// Runs cycles until a limit, a stop request, the step's `Stop` or an escalation.
-    /// Allocates nothing; the only system call is the sleep.
+    /// Runs cycles until a limit, a stop request or the step's `Stop`. An escalation calls
+    /// the safe-state handler once and is handed to every later step
+    /// ([`CycleInfo::escalated`]). Allocates nothing; the only system call is the sleep.
     pub(crate) fn run(mut self, step: &mut dyn FnMut(&CycleInfo) -> CycleControl) -> LoopOutcome {
         let period_ns = self.period_ns;
         let start_ns = self.start_ns.unwrap_or_else(|| clock::now_ns() + period_ns);
@@ -98,6 +103,7 @@ impl CycleLoop<'_, '_> {
         let mut overruns = 0u64;
         let mut skipped_periods = 0u64;
         let mut previous_wake_ns: Option<i64> = None;
+        let mut escalated: Option<Escalation> = None;
 
         let stop = loop {
             if self.stop.load(Ordering::Relaxed) {
@@ -128,6 +134,7 @@ impl CycleLoop<'_, '_> {
                 period_ns,
                 deadline_ns,
                 now_ns,
+                escalated,
             };
             let control = step(&info);
             let end_ns = clock::now_ns();
@@ -159,7 +166,8 @@ impl CycleLoop<'_, '_> {
                     missed,
                 });
             }
-            if let Some(bucket) = self.bucket.as_mut()
+            if escalated.is_none()
+                && let Some(bucket) = self.bucket.as_mut()
                 && bucket.on_cycle(missed)
             {
                 let escalation = Escalation {
@@ -172,7 +180,7 @@ impl CycleLoop<'_, '_> {
                     handler(&escalation);
                 }
                 let _ = self.events.push(ExecutorEvent::Escalated(escalation));
-                break StopReason::Escalated(escalation);
+                escalated = Some(escalation);
             }
             if control == CycleControl::Stop {
                 break StopReason::StepStopped;
@@ -185,6 +193,7 @@ impl CycleLoop<'_, '_> {
             cycles,
             overruns,
             skipped_periods,
+            escalation: escalated,
             stop,
         }
     }

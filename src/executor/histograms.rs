@@ -43,7 +43,7 @@ pub struct CycleHistogram {
 }
 
 /// Percentiles of a histogram in microseconds: the keys of `wakeup_us` in the JSON output.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct PercentileSummary {
     /// Exact smallest value seen.
     pub min: f64,

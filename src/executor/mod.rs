@@ -19,9 +19,11 @@
 //!    [`Executor::run_with_telemetry`], the step's own telemetry through a lock-free SPSC
 //!    queue ([`telemetry`]).
 //! 5. The run ends on a cycle/duration limit, the step's [`CycleControl::Stop`], the
-//!    [`stop flag`](Executor::stop_flag), SIGINT/SIGTERM ([`shutdown`]) or an overrun
-//!    escalation, and returns an [`ExecutorReport`] with the statistics of the cycles
-//!    that ran.
+//!    [`stop flag`](Executor::stop_flag) or SIGINT/SIGTERM ([`shutdown`]), and returns an
+//!    [`ExecutorReport`] with the statistics of the cycles that ran. An overrun
+//!    escalation does not end it: the safe-state handler runs once on the real-time
+//!    thread and every later cycle sees [`CycleInfo::escalated`], so the step keeps the
+//!    system in its safe state for as long as the run lasts.
 //!
 //! ```
 //! use teleop::executor::{CycleControl, Executor, ExecutorConfig, StopReason};
@@ -125,9 +127,10 @@ impl Executor {
         self
     }
 
-    /// The handler [`OverrunPolicy::Escalate`] calls, on the real-time thread, right
-    /// before the run stops. It must put the system into its safe state (e.g. command
-    /// zero torque and engage the brakes) and, like the step, must not allocate or block.
+    /// The handler [`OverrunPolicy::Escalate`] calls once, on the real-time thread, right
+    /// after the cycle that escalated. It must put the system into its safe state (e.g.
+    /// switch the control law to the safe stop) and, like the step, must not allocate or
+    /// block; the loop goes on, and each later step sees [`CycleInfo::escalated`].
     pub fn on_safe_state(mut self, handler: impl FnMut(&Escalation) + Send + 'static) -> Self {
         self.safe_state = Some(Box::new(handler));
         self
@@ -147,9 +150,8 @@ impl Executor {
     /// `step` must not allocate, lock or make system calls.
     ///
     /// # Errors
-    /// [`ExecutorError::RtRefused`] (with `require_rt`), [`ExecutorError::Config`] for an
-    /// escalation policy without [`on_safe_state`](Self::on_safe_state),
-    /// [`ExecutorError::Spawn`], [`ExecutorError::StepPanicked`].
+    /// [`ExecutorError::RtRefused`] (with `require_rt`), [`ExecutorError::Spawn`],
+    /// [`ExecutorError::StepPanicked`].
     pub fn run<S>(self, mut step: S) -> Result<ExecutorReport, ExecutorError>
     where
         S: FnMut(&CycleInfo) -> CycleControl + Send,
@@ -250,15 +252,6 @@ impl Executor {
                 max_misses,
                 window_cycles,
             } => {
-                if safe_state.is_none() {
-                    return Err(ExecutorError::Config {
-                        field: "overrun",
-                        value: format!("{:?}", cfg.overrun),
-                        allowed: "Escalate only with a safe-state handler \
-                                  (Executor::on_safe_state)"
-                            .to_string(),
-                    });
-                }
                 Some(LeakyBucket::new(max_misses, window_cycles))
             }
         };
@@ -373,6 +366,7 @@ impl Executor {
             cycles: outcome.cycles,
             overruns: outcome.overruns,
             skipped_periods: outcome.skipped_periods,
+            escalation: outcome.escalation,
             wakeup,
             compute,
             period,
@@ -467,7 +461,7 @@ impl Monitor {
                     warn_line(&format!(
                         "teleop executor: ESCALATED at cycle {} (slot {}): {} deadlines missed \
                          so far, over the overrun policy's limit; safe-state handler called, \
-                         loop stopped",
+                         the step keeps the safe state from now on",
                         e.cycle, e.slot, e.missed_total
                     ));
                 }

@@ -36,8 +36,9 @@ pub enum OverrunPolicy {
         /// Minimum time between two warning lines.
         interval: Duration,
     },
-    /// Warn as above, and put the system into its safe state and stop when more than
-    /// `max_misses` deadlines are missed within about `window_cycles` cycles.
+    /// Warn as above, and put the system into its safe state when more than `max_misses`
+    /// deadlines are missed within about `window_cycles` cycles: the safe-state handler
+    /// runs once and every later cycle is told ([`CycleInfo::escalated`](super::CycleInfo::escalated)).
     Escalate {
         /// Misses tolerated per window (>= 1).
         max_misses: u32,

@@ -15,8 +15,6 @@ pub enum StopReason {
     StopFlag,
     /// SIGINT or SIGTERM (see [`shutdown`](super::shutdown)).
     Signal,
-    /// The overrun policy escalated; the safe-state handler was called.
-    Escalated(Escalation),
 }
 
 /// The statistics of one run, complete also when it was interrupted.
@@ -49,6 +47,8 @@ pub struct ExecutorReport {
     pub events_lost: u64,
     /// What the real-time setup was granted.
     pub rt: RtStatus,
+    /// The overrun policy's escalation, if it happened (the loop went on after it).
+    pub escalation: Option<Escalation>,
     /// Why the loop ended.
     pub stop: StopReason,
 }
@@ -67,11 +67,8 @@ impl ExecutorReport {
         (self.end_ns - self.start_ns).max(0) as f64 / 1e9
     }
 
-    /// The escalation, if the run ended in one.
+    /// The escalation, if the run had one.
     pub fn escalation(&self) -> Option<Escalation> {
-        match self.stop {
-            StopReason::Escalated(e) => Some(e),
-            _ => None,
-        }
+        self.escalation
     }
 }

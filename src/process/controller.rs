@@ -21,10 +21,17 @@
 //!    monitor thread writes to `controller.csv`.
 //!
 //! The executor's overrun escalation (a burst of more missed deadlines than
-//! `--stale-periods`, or more than 10 % sustained) requests the pipeline's safe stop
-//! (`StopCause::DeadlineOverruns`), publishes its torque once more and exits 1. A dead
+//! `[safety] escalation_periods`, or more than 10 % sustained) switches the cycle to the
+//! pipeline's safe stop (`StopCause::DeadlineOverruns`) at the next cycle, on the
+//! real-time thread; the cycle keeps publishing the safe-stop torque (or the brake
+//! request) every period until the run ends, and the process exits 1. When a
+//! `SlaveState` reports the plant's brake engaged, the pipeline stops commanding and
+//! freezes the observer, the event is logged, and the process ends with exit 1. A dead
 //! master is declared only after the emulated delay plus the master watchdog's hold and
 //! stop timeouts, so that the arm is first held and brought into the safe stop.
+//!
+//! Before tick 0 every port waits for its peer and builds its iceoryx2 connections
+//! ([`ControllerCycle::connect`]), so that even the first cycles allocate nothing.
 //!
 //! The cycle allocates nothing: the ports poll `receive()` (no WaitSet), the delay line
 //! is a fixed-capacity ring allocated before the loop, the controller is plain math, and
@@ -38,13 +45,16 @@ use rt_core::pipeline::{
 };
 use rt_core::safety::{SafetyEvent, StopCause};
 use rt_core::{Controller, TwoLinkArm, Vector};
-use serde::Serialize;
 use shm_bridge::{
-    Bridge, ForceFeedback, LinkCounters, MasterCommand, Message, Publisher, SlaveState, Subscriber,
+    Bridge, ForceFeedback, MasterCommand, Message, Port, Publisher, SlaveState, Subscriber,
     TorqueCommand, monotonic_ns,
 };
 
 use super::results::AtomicFile;
+use super::report::{
+    BrakeSeen, ControllerResults, EscalationRecord, EventRecord, SafetyRecord, SeqRecord,
+    StreamIn, StreamOut, by_reason,
+};
 use super::{
     CycleThreadOnly, ExecutorRecord, Failure, FaultPlan, Freshness, LINK_CAPACITY, ProcessArgs,
     Role, Setup, csv_fields, finish, write_json,
@@ -106,67 +116,8 @@ fn write_row(out: &mut AtomicFile, line: &mut String, row: &Row) -> std::io::Res
     out.write_line(line)
 }
 
-/// What `controller.json` holds.
-#[derive(Debug, Serialize)]
-struct ControllerResults {
-    role: &'static str,
-    ticks_planned: u64,
-    ticks_run: u64,
-    /// Cycles whose newest plant state was not the tick's own.
-    stale_states: u64,
-    /// Master commands: sequence gaps (samples never seen) and other link counts.
-    master_link: LinkCountersJson,
-    /// The safety pipeline's counters, with the names of `teleop sim`'s `safety` object.
-    safety: SafetyJson,
-    torque_limit_hits: u64,
-    controller_faults: u64,
-    csv_rows: u64,
-    /// The executor's overrun escalation, if it happened: `{tick, missed_total}`.
-    escalation: Option<serde_json::Value>,
-    executor: ExecutorRecord,
-    failure: Option<String>,
-    /// The tick at which the failure was detected.
-    failed_at_tick: Option<u64>,
-}
-
-#[derive(Debug, Serialize)]
-pub(crate) struct LinkCountersJson {
-    pub(crate) received: u64,
-    pub(crate) lost: u64,
-    pub(crate) duplicates: u64,
-    pub(crate) out_of_order: u64,
-    pub(crate) overflows: u64,
-}
-
-/// The pipeline's counters under the keys of `sim::SafetySummary`.
-#[derive(Debug, Serialize)]
-struct SafetyJson {
-    master_accepted: u64,
-    master_rejected: u64,
-    master_rejected_by_reason: std::collections::BTreeMap<&'static str, u64>,
-    states_rejected: u64,
-    states_rejected_by_reason: std::collections::BTreeMap<&'static str, u64>,
-    states_missed: u64,
-    states_extrapolated: u64,
-    safe_stop_ticks: u64,
-    brake_ticks: u64,
-    torque_clamped: u64,
-    torque_replaced: u64,
-    /// Safety events (master watchdog modes, plant state lost, safe stops), oldest first.
-    events: Vec<EventJson>,
-    events_dropped: u64,
-}
-
-/// One safety event at simulated time `t_s` (tick `tick`).
-#[derive(Clone, Debug, Serialize)]
-struct EventJson {
-    tick: i64,
-    t_s: f64,
-    event: String,
-}
-
 /// A safety event in words, with its time on the tick grid.
-fn describe_event(e: &SafetyEvent, t0_ns: i64, period_ns: i64) -> EventJson {
+fn describe_event(e: &SafetyEvent, t0_ns: i64, period_ns: i64) -> EventRecord {
     use rt_core::safety::PlantTransition;
     let (t_ns, event) = match e {
         SafetyEvent::Master(m) => (m.t_ns, format!("master {:?} -> {:?}", m.from, m.to)),
@@ -184,53 +135,37 @@ fn describe_event(e: &SafetyEvent, t0_ns: i64, period_ns: i64) -> EventJson {
         SafetyEvent::SafeStopEngaged { t_ns, cause } => {
             (*t_ns, format!("safe stop engaged ({cause:?})"))
         }
+        SafetyEvent::PlantBraked { t_ns, plant_tick } => (
+            *t_ns,
+            format!(
+                "the plant reported its brake engaged at its tick {plant_tick}: stopped \
+                 commanding, observer frozen"
+            ),
+        ),
     };
-    EventJson {
+    EventRecord {
         tick: (t_ns - t0_ns).div_euclid(period_ns.max(1)),
         t_s: (t_ns - t0_ns) as f64 * 1e-9,
         event,
     }
 }
 
-impl SafetyJson {
-    fn of(c: &PipelineCounters, events: Vec<EventJson>, events_dropped: u64) -> Self {
-        Self {
-            master_accepted: c.master_accepted,
-            master_rejected: c.master_rejected.total(),
-            master_rejected_by_reason: c
-                .master_rejected
-                .iter()
-                .filter(|(_, n)| *n > 0)
-                .map(|(r, n)| (r.name(), n))
-                .collect(),
-            states_rejected: c.states_rejected.total(),
-            states_rejected_by_reason: c
-                .states_rejected
-                .iter()
-                .filter(|(_, n)| *n > 0)
-                .map(|(r, n)| (r.name(), n))
-                .collect(),
-            states_missed: c.states_missed,
-            states_extrapolated: c.states_extrapolated,
-            safe_stop_ticks: c.safe_stop_ticks,
-            brake_ticks: c.brake_ticks,
-            torque_clamped: c.torque_clamped,
-            torque_replaced: c.torque_replaced,
-            events,
-            events_dropped,
-        }
-    }
-}
-
-impl From<LinkCounters> for LinkCountersJson {
-    fn from(c: LinkCounters) -> Self {
-        Self {
-            received: c.received,
-            lost: c.lost + c.dropped_by_emulation,
-            duplicates: c.duplicates,
-            out_of_order: c.out_of_order,
-            overflows: c.overflows,
-        }
+fn safety_record(c: &PipelineCounters, events: Vec<EventRecord>, events_dropped: u64) -> SafetyRecord {
+    SafetyRecord {
+        master_accepted: c.master_accepted,
+        master_rejected: c.master_rejected.total(),
+        master_rejected_by_reason: by_reason(&c.master_rejected),
+        states_rejected: c.states_rejected.total(),
+        states_rejected_by_reason: by_reason(&c.states_rejected),
+        states_missed: c.states_missed,
+        states_extrapolated: c.states_extrapolated,
+        safe_stop_ticks: c.safe_stop_ticks,
+        brake_ticks: c.brake_ticks,
+        plant_braked_ticks: c.plant_braked_ticks,
+        torque_clamped: c.torque_clamped,
+        torque_replaced: c.torque_replaced,
+        events,
+        events_dropped,
     }
 }
 
@@ -311,7 +246,14 @@ pub struct ControllerCycle {
     master_seq: SeqCounters,
     newest_state: Option<SlaveState<JOINTS>>,
     stale_states: u64,
+    /// Periods without a new plant state, and the longest such run.
+    states_silent: u64,
+    longest_state_silence: u64,
+    masters_silent: u64,
+    longest_master_silence: u64,
     plant_missed_periods: u32,
+    brake_seen: Option<BrakeSeen>,
+    brake_cause: &'static str,
 }
 
 impl ControllerCycle {
@@ -364,8 +306,23 @@ impl ControllerCycle {
             master_seq: SeqCounters::default(),
             newest_state: None,
             stale_states: 0,
+            states_silent: 0,
+            longest_state_silence: 0,
+            masters_silent: 0,
+            longest_master_silence: 0,
             plant_missed_periods: sc.safety.plant_missed_periods,
+            brake_seen: None,
+            brake_cause: "none",
         })
+    }
+
+    /// Waits until every port has its peer (or CLOCK_MONOTONIC `deadline_ns`) and builds
+    /// the iceoryx2 connections, so the first [`step`](Self::step) allocates nothing.
+    /// Returns the services that had no peer by the deadline.
+    pub fn connect(&self, deadline_ns: i64) -> Result<Vec<String>, Failure> {
+        let p = &self.ports;
+        let ports: [&dyn Port; 4] = [&p.master_rx, &p.state_rx, &p.torque_tx, &p.feedback_tx];
+        shm_bridge::connect_all(&ports, deadline_ns).map_err(Failure::Bridge)
     }
 
     /// Tick `k`: receive, step the pipeline, publish (see the module docs). `Ok(None)`
@@ -376,7 +333,9 @@ impl ControllerCycle {
         }
         let tick_ns = |seq: u64| self.t0_ns + seq as i64 * self.period_ns;
         let p = &mut self.ports;
+        self.masters_silent += 1;
         while let Some(m) = p.master_rx.receive().map_err(Failure::Bridge)? {
+            self.masters_silent = 0;
             self.masters.saw(m.seq);
             if self.master_seq.accept(m.seq) {
                 let arrival = MasterArrival {
@@ -389,9 +348,22 @@ impl ControllerCycle {
                 let _ = self.pipeline.offer_master(monotonic_ns(), &arrival);
             }
         }
+        self.states_silent += 1;
         if let Some(s) = p.state_rx.latest().map_err(Failure::Bridge)? {
             self.states.saw(s.seq);
             if self.newest_state.is_none_or(|n| s.seq > n.seq) {
+                self.states_silent = 0;
+                if let Some((cause, plant_tick)) = s.brake_status()
+                    && self.brake_seen.is_none()
+                {
+                    self.pipeline.plant_braked(tick_ns(k), plant_tick);
+                    self.brake_cause = cause.name();
+                    self.brake_seen = Some(BrakeSeen {
+                        tick: k,
+                        plant_tick,
+                        cause: cause.name().into(),
+                    });
+                }
                 self.newest_state = Some(s);
                 let arrival = StateArrival {
                     seq: s.seq,
@@ -402,6 +374,12 @@ impl ControllerCycle {
                 };
                 let _ = self.pipeline.offer_state(monotonic_ns(), &arrival);
             }
+        }
+        if self.newest_state.is_some() {
+            self.longest_state_silence = self.longest_state_silence.max(self.states_silent);
+        }
+        if self.master_seq.newest.is_some() {
+            self.longest_master_silence = self.longest_master_silence.max(self.masters_silent);
         }
         self.states.check(k)?;
         self.masters.check(k)?;
@@ -438,6 +416,14 @@ impl ControllerCycle {
                 .send_as_is(feedback)
                 .map_err(Failure::Bridge)?;
         }
+        if let Some(b) = &self.brake_seen {
+            // Logged and latched in the pipeline, which publishes nothing from now on.
+            return Err(Failure::PlantBraked {
+                tick: b.tick,
+                plant_tick: b.plant_tick,
+                cause: self.brake_cause,
+            });
+        }
         if out.publish == Publish::Brake {
             // Latched in the pipeline: the brake request went out; this run cannot go on
             // commanding the plant.
@@ -465,10 +451,59 @@ impl ControllerCycle {
         self.stale_states
     }
 
-    /// The master stream's counters: `(received, lost, duplicates, out_of_order)`.
-    pub fn master_link(&self) -> (u64, u64, u64, u64) {
+    /// The master stream's sequence counters.
+    pub fn master_seq(&self) -> SeqRecord {
         let c = self.master_seq;
-        (c.received, c.lost, c.duplicates, c.out_of_order)
+        SeqRecord {
+            received: c.received,
+            gaps: c.lost,
+            duplicates: c.duplicates,
+            out_of_order: c.out_of_order,
+        }
+    }
+
+    /// The streams as this process's ports counted them.
+    pub fn streams(&self) -> (Vec<StreamIn>, Vec<StreamOut>) {
+        let p = &self.ports;
+        let input = |stream: &str, from: Role, s: shm_bridge::StreamStats, silence: u64| StreamIn {
+            stream: stream.into(),
+            from: from.name().into(),
+            received: s.received,
+            lost: s.lost,
+            reordered: s.reordered,
+            longest_silence_periods: silence,
+        };
+        (
+            vec![
+                input(
+                    MasterCommand::<JOINTS>::STREAM,
+                    Role::Master,
+                    p.master_rx.stats(),
+                    self.longest_master_silence,
+                ),
+                input(
+                    SlaveState::<JOINTS>::STREAM,
+                    Role::Plant,
+                    p.state_rx.stats(),
+                    self.longest_state_silence,
+                ),
+            ],
+            vec![
+                StreamOut {
+                    stream: TorqueCommand::<JOINTS>::STREAM.into(),
+                    sent: p.torque_tx.sent(),
+                },
+                StreamOut {
+                    stream: ForceFeedback::<JOINTS>::STREAM.into(),
+                    sent: p.feedback_tx.sent(),
+                },
+            ],
+        )
+    }
+
+    /// The plant's brake, if a state reported it.
+    pub fn brake_seen(&self) -> Option<&BrakeSeen> {
+        self.brake_seen.as_ref()
     }
 
     /// The safety pipeline's counters.
@@ -534,6 +569,18 @@ fn run(args: &ControllerArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    // Every port connected before tick 0 (a peer not up by then is caught by staleness).
+    match cycle.get().connect(setup.t0_ns - setup.period_ns) {
+        Ok(missing) if !missing.is_empty() => setup.say(format!(
+            "warning: no peer by tick 0 on {}; its first cycles connect lazily",
+            missing.join(", ")
+        )),
+        Ok(_) => {}
+        Err(e) => {
+            setup.say(e);
+            return ExitCode::from(1);
+        }
+    }
     let (mut csv, csv_path, mut write_errors) = match setup.open_csv(CSV_HEADER) {
         Ok(opened) => opened,
         Err(code) => return code,
@@ -550,25 +597,24 @@ fn run(args: &ControllerArgs) -> ExitCode {
     let mut line = String::with_capacity(512);
     let mut row_error: Option<String> = None;
 
-    // Overrun escalation: more missed deadlines in a burst than a peer may be silent
-    // (`--stale-periods`), or a sustained rate above 10 %, puts the arm into the safe stop.
-    let max_misses = u32::try_from(setup.stale_periods)
-        .unwrap_or(u32::MAX)
-        .max(1);
+    // Overrun escalation: more missed deadlines in a burst than `[safety]
+    // escalation_periods`, or a sustained rate above 10 %, puts the arm into the safe stop.
+    let max_misses = setup.scenario.safety.escalation_periods.max(1);
     let mut config = setup.executor_config(t0_ns + offset_ns, ticks);
     config.overrun = crate::executor::OverrunPolicy::Escalate {
         max_misses,
         window_cycles: max_misses.saturating_mul(10),
     };
-    // The handler runs on the cycle thread, which then stops; the safe stop is requested
-    // and published below, once the executor has returned the cycle.
+    // The cycle itself reacts to the escalation (`CycleInfo::escalated`): from the next
+    // cycle on it runs and publishes the safe stop until the run ends.
     let executor = match Executor::new(config) {
-        Ok(e) => e.on_safe_state(|_| {}),
+        Ok(e) => e,
         Err(e) => {
             setup.say(e);
             return ExitCode::from(2);
         }
     };
+    let mut escalated_at: Option<u64> = None;
     let result = executor.run_with_telemetry(
         &mut queue,
         |row: Row| {
@@ -581,6 +627,19 @@ fn run(args: &ControllerArgs) -> ExitCode {
         },
         |info, tx| {
             let k = info.slot;
+            if let Some(esc) = info.escalated
+                && escalated_at.is_none()
+            {
+                escalated_at = Some(esc.slot);
+                cycle.get().request_safe_stop(StopCause::DeadlineOverruns);
+                if failure.is_none() {
+                    failure = Some(Failure::DeadlineOverruns {
+                        tick: esc.slot,
+                        missed: esc.missed_total,
+                    });
+                    failed_at = Some(esc.slot);
+                }
+            }
             let step = cycle.get().step(k).map(|row| {
                 if let Some(row) = row {
                     let _ = tx.push(row);
@@ -590,8 +649,10 @@ fn run(args: &ControllerArgs) -> ExitCode {
             match step {
                 Ok(()) => CycleControl::Continue,
                 Err(f) => {
-                    failure = Some(f);
-                    failed_at = Some(k);
+                    if failure.is_none() {
+                        failure = Some(f);
+                        failed_at = Some(k);
+                    }
                     CycleControl::Stop
                 }
             }
@@ -604,55 +665,31 @@ fn run(args: &ControllerArgs) -> ExitCode {
             return ExitCode::from(e.exit_code());
         }
     };
-    let escalation = report.escalation();
-    if let Some(esc) = escalation {
-        let c = cycle.get();
-        c.request_safe_stop(StopCause::DeadlineOverruns);
-        if let Ok(Some(row)) = c.step(esc.slot + 1)
-            && row_error.is_none()
-        {
-            match write_row(&mut csv, &mut line, &row) {
-                Ok(()) => rows += 1,
-                Err(e) => row_error = Some(e.to_string()),
-            }
-        }
-        if failure.is_none() {
-            failure = Some(Failure::DeadlineOverruns {
-                tick: esc.slot,
-                missed: esc.missed_total,
-            });
-            failed_at = Some(esc.slot);
-        }
-    }
     Setup::close_csv(csv, &csv_path, row_error, &mut write_errors);
+    let c = cycle.get();
+    let mut events = Vec::new();
+    while let Some(e) = c.pop_event() {
+        events.push(describe_event(&e, t0_ns, setup.period_ns));
+    }
+    let (streams_in, streams_out) = c.streams();
     let results = ControllerResults {
-        role: Role::Controller.name(),
+        role: Role::Controller.name().into(),
+        safety_profile: setup.scenario.safety.describe(setup.scenario.run.rate_hz),
         ticks_planned: ticks,
         ticks_run,
-        stale_states: cycle.get().stale_states(),
-        master_link: {
-            let (received, lost, duplicates, out_of_order) = cycle.get().master_link();
-            LinkCountersJson {
-                received,
-                lost,
-                duplicates,
-                out_of_order,
-                overflows: 0,
-            }
-        },
-        safety: {
-            let c = cycle.get();
-            let mut events = Vec::new();
-            while let Some(e) = c.pop_event() {
-                events.push(describe_event(&e, t0_ns, setup.period_ns));
-            }
-            SafetyJson::of(&c.pipeline_counters(), events, c.events_dropped())
-        },
-        torque_limit_hits: cycle.get().torque_limit_hits(),
-        controller_faults: cycle.get().controller_faults(),
+        stale_states: c.stale_states(),
+        master_seq: c.master_seq(),
+        safety: safety_record(&c.pipeline_counters(), events, c.events_dropped()),
+        torque_limit_hits: c.torque_limit_hits(),
+        controller_faults: c.controller_faults(),
         csv_rows: rows,
-        escalation: escalation
-            .map(|e| serde_json::json!({"tick": e.slot, "missed_total": e.missed_total})),
+        escalation: report.escalation().map(|e| EscalationRecord {
+            tick: e.slot,
+            missed_total: e.missed_total,
+        }),
+        plant_brake: c.brake_seen().cloned(),
+        streams_in,
+        streams_out,
         executor: ExecutorRecord::of(&report),
         failure: failure.as_ref().map(ToString::to_string),
         failed_at_tick: failed_at,

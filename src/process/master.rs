@@ -18,13 +18,12 @@ use plant_sim::surgeon::{Surgeon, SurgeonGains};
 use plant_sim::{MasterArm, MasterTrajectory, Trajectory};
 use rt_core::safety::{RejectCounters, RejectReason};
 use rt_core::{MasterSample, TwoLinkArm};
-use serde::Serialize;
 use shm_bridge::{
     Bridge, DelaySchedule, DelayedLink, ForceFeedback, Impairment, LinkConfig, MasterCommand,
-    Message, Publisher, Subscriber, monotonic_ns,
+    Message, Port, Publisher, Subscriber, monotonic_ns,
 };
 
-use super::controller::LinkCountersJson;
+use super::report::{MasterResults, RejectRecord, StreamIn, StreamOut, by_reason};
 use super::results::AtomicFile;
 use super::{
     CycleThreadOnly, ExecutorRecord, Failure, Freshness, LINK_CAPACITY, ProcessArgs, Role, Setup,
@@ -87,28 +86,6 @@ fn write_row(out: &mut AtomicFile, line: &mut String, r: &Row) -> std::io::Resul
     csv_fields(line, &r.q_m);
     csv_fields(line, &r.f_fb);
     out.write_line(line)
-}
-
-#[derive(Debug, Serialize)]
-struct MasterResults {
-    role: &'static str,
-    mode: &'static str,
-    ticks_planned: u64,
-    ticks_run: u64,
-    feedback_link: LinkCountersJson,
-    /// Force-feedback samples rejected (non-finite, beyond `[limits] force_n`, duplicate
-    /// or out of order), per reason; they never reach the delay line.
-    feedback_rejected: u64,
-    feedback_rejected_by_reason: serde_json::Map<String, serde_json::Value>,
-    /// Master samples the scenario's `[faults]` kept from being sent (stall, loss).
-    injected_not_sent: u64,
-    /// Master samples the scenario's `[faults]` corrupted (NaN, out of range).
-    injected_corrupted: u64,
-    csv_rows: u64,
-    executor: ExecutorRecord,
-    failure: Option<String>,
-    /// The tick at which the failure was detected.
-    failed_at_tick: Option<u64>,
 }
 
 /// The master stream's faults of the scenario's `[faults]` section, applied to the real
@@ -291,6 +268,21 @@ fn run(args: &MasterArgs) -> ExitCode {
             return ExitCode::from(1);
         }
     };
+    {
+        let p = &ports.0;
+        let all: [&dyn Port; 2] = [&p.command_tx, &p.feedback_rx];
+        match shm_bridge::connect_all(&all, setup.t0_ns - setup.period_ns) {
+            Ok(missing) if !missing.is_empty() => setup.say(format!(
+                "warning: no peer by tick 0 on {}; its first cycles connect lazily",
+                missing.join(", ")
+            )),
+            Ok(_) => {}
+            Err(e) => {
+                setup.say(e);
+                return ExitCode::from(1);
+            }
+        }
+    }
     let (mut csv, csv_path, mut write_errors) = match setup.open_csv(CSV_HEADER) {
         Ok(opened) => opened,
         Err(code) => return code,
@@ -298,6 +290,9 @@ fn run(args: &MasterArgs) -> ExitCode {
 
     let period_ns = setup.period_ns;
     let dt_s = period_ns as f64 * 1e-9;
+    let mut silent = 0u64;
+    let mut longest_silence = 0u64;
+    let mut heard = false;
     let t0_ns = setup.t0_ns;
     let ticks = setup.ticks;
     let faults = setup.faults;
@@ -369,7 +364,10 @@ fn run(args: &MasterArgs) -> ExitCode {
                         tx.send_as_is(c).map_err(Failure::Bridge)
                     })?;
                 }
+                silent += 1;
                 while let Some(mut f) = p.feedback_rx.receive().map_err(Failure::Bridge)? {
+                    silent = 0;
+                    heard = true;
                     feedback.saw(f.seq);
                     if !guard.check(&f) {
                         continue;
@@ -377,6 +375,9 @@ fn run(args: &MasterArgs) -> ExitCode {
                     let seq = f.seq;
                     f.set_stamp(seq, t0_ns + seq as i64 * period_ns);
                     link.arrive(f);
+                }
+                if heard {
+                    longest_silence = longest_silence.max(silent);
                 }
                 feedback.check(k)?;
                 let delayed = link.output_at(t0_ns + k as i64 * period_ns);
@@ -406,21 +407,31 @@ fn run(args: &MasterArgs) -> ExitCode {
             return ExitCode::from(e.exit_code());
         }
     };
+    let feedback_stats = ports.get().feedback_rx.stats();
+    let commands_sent = ports.get().command_tx.sent();
     drop(ports);
     Setup::close_csv(csv, &csv_path, row_error, &mut write_errors);
     let results = MasterResults {
-        role: Role::Master.name(),
-        mode: args.mode.as_str(),
+        role: Role::Master.name().into(),
+        mode: args.mode.as_str().into(),
         ticks_planned: ticks,
         ticks_run,
-        feedback_link: link.counters().into(),
-        feedback_rejected: guard.rejected.total(),
-        feedback_rejected_by_reason: guard
-            .rejected
-            .iter()
-            .filter(|(_, n)| *n > 0)
-            .map(|(r, n)| (r.name().to_string(), n.into()))
-            .collect(),
+        feedback_rejected: RejectRecord {
+            total: guard.rejected.total(),
+            by_reason: by_reason(&guard.rejected),
+        },
+        streams_in: vec![StreamIn {
+            stream: ForceFeedback::<JOINTS>::STREAM.into(),
+            from: Role::Controller.name().into(),
+            received: feedback_stats.received,
+            lost: feedback_stats.lost,
+            reordered: feedback_stats.reordered,
+            longest_silence_periods: longest_silence,
+        }],
+        streams_out: vec![StreamOut {
+            stream: MasterCommand::<JOINTS>::STREAM.into(),
+            sent: commands_sent,
+        }],
         injected_not_sent: injected.not_sent,
         injected_corrupted: injected.corrupted,
         csv_rows: rows,

@@ -11,8 +11,11 @@
 //!    at `--t0-ns + k * period` (the controller a quarter period later);
 //! 4. stop after the scenario's duration, on SIGTERM/SIGINT (exit 0), or when a peer's
 //!    samples go stale or the transport fails (exit 1, with a message naming the cause);
-//! 5. write `ROLE.json` (counters, latency percentiles and histograms) and `ROLE.csv`
-//!    into `--out-dir`, each through a `.tmp` file renamed when complete.
+//! 5. write `ROLE.json` (counters, latency percentiles and histograms, typed:
+//!    [`report`]) and `ROLE.csv` into `--out-dir`. The CSV is written as `ROLE.csv.tmp`
+//!    while the run goes, flushed from the non-real-time side at least every
+//!    [`results::FLUSH_INTERVAL`], and renamed when complete: a killed process leaves its
+//!    rows up to the last flush in the `.tmp`, which `teleop run` joins too.
 //!
 //! `teleop run` starts the three and gathers their files; the subcommands are hidden
 //! from the top-level help but each has its own `--help`.
@@ -20,6 +23,7 @@
 pub mod controller;
 pub mod master;
 pub mod plant;
+pub mod report;
 pub mod results;
 
 use std::fmt;
@@ -31,21 +35,8 @@ use std::time::Duration;
 use serde::Serialize;
 use shm_bridge::{BridgeError, Instance};
 
-use crate::executor::{CycleHistogram, ExecutorConfig, ExecutorReport, PercentileSummary};
+use crate::executor::ExecutorConfig;
 use crate::scenario::{self, DelayOverride, JOINTS, Overrides, Scenario};
-
-/// How long a stream may stay silent before its peer counts as dead or stalled, when
-/// `--stale-periods` is not given: 100 ms, twice the controller's default plant-state
-/// timeout (`scenario::DEFAULT_PLANT_STATE_TIMEOUT_S`), so that the safety pipeline acts
-/// first and a multi-millisecond scheduling stall of a non-RT host is not taken for a
-/// dead process.
-pub const DEFAULT_STALE_TIMEOUT_S: f64 = 0.1;
-
-/// The default `--stale-periods` at `rate_hz`: the periods in [`DEFAULT_STALE_TIMEOUT_S`],
-/// at least 20.
-pub fn default_stale_periods(rate_hz: f64) -> u64 {
-    ((DEFAULT_STALE_TIMEOUT_S * rate_hz).ceil() as u64).max(20)
-}
 
 /// The largest delay line (samples) a process keeps: `max_delay * rate + 5` must fit.
 /// 16384 holds 16 s at 1 kHz, 4 s at 4 kHz.
@@ -80,9 +71,13 @@ pub struct ProcessArgs {
     #[arg(long, value_name = "P")]
     pub priority: Option<u8>,
     /// Missed samples in a row after which a peer counts as dead or stalled
-    /// [default: the periods in 100 ms, at least 20].
+    /// [default: the scenario's `[safety] peer_stale_periods`, from its safety profile].
     #[arg(long, value_name = "N")]
     pub stale_periods: Option<u64>,
+    /// Safety profile whose thresholds the scenario's `[safety]` defaults to
+    /// [default: the scenario's `[safety] profile`, else auto].
+    #[arg(long, value_enum, value_name = "PROFILE")]
+    pub safety_profile: Option<crate::safety_profile::ProfileChoice>,
     /// Test hook: `exit@SECONDS` (exit 1 at that tick), `stall@SECONDS` (stop
     /// publishing), `nan@SECONDS` / `range@SECONDS` (a NaN / out-of-range value in the
     /// process's output stream for [`CORRUPT_TICKS`] ticks from then).
@@ -97,6 +92,8 @@ impl ProcessArgs {
             rate_hz: self.rate_hz,
             duration_s: self.duration,
             delay: self.delay,
+            safety_profile: self.safety_profile,
+            auto_profile: None,
         }
     }
 }
@@ -286,6 +283,26 @@ pub enum Failure {
         /// Deadlines missed since the start.
         missed: u64,
     },
+    /// The plant reported its brake engaged (seen by the controller).
+    PlantBraked {
+        /// The controller's tick at which it saw the report.
+        tick: u64,
+        /// The plant's tick at which the brake engaged.
+        plant_tick: u64,
+        /// The brake's cause as the plant reported it (`shm_bridge::BrakeStatus::name`).
+        cause: &'static str,
+    },
+    /// The plant's own brake engaged (the plant's account).
+    Braked {
+        /// The plant tick at which it engaged.
+        tick: u64,
+        /// `stale_command`, `requested` or `shutdown`.
+        cause: &'static str,
+        /// The tick of the last fresh torque command before it, if any.
+        last_command_tick: Option<u64>,
+        /// The period, ns (for the times in the message).
+        period_ns: i64,
+    },
     /// The process was not ready before tick 0.
     LateStart {
         /// How late, ns.
@@ -328,6 +345,38 @@ impl fmt::Display for Failure {
                 "deadline overruns escalated at tick {tick} ({missed} deadlines missed): \
                  safe stop requested"
             ),
+            Self::PlantBraked {
+                tick,
+                plant_tick,
+                cause,
+            } => write!(
+                f,
+                "the plant reported its brake engaged at its tick {plant_tick} ({cause}); seen at \
+                 tick {tick}: stopped commanding, observer frozen"
+            ),
+            Self::Braked {
+                tick,
+                cause,
+                last_command_tick,
+                period_ns,
+            } => {
+                let t_s = *tick as f64 * *period_ns as f64 * 1e-9;
+                write!(f, "plant brake at t = {t_s:.3} s (tick {tick}): ")?;
+                match (*cause, last_command_tick) {
+                    ("stale_command", Some(last)) => write!(
+                        f,
+                        "no torque command for {:.1} ms (last at tick {last}; \
+                         safety.brake_after_periods); the controller is dead or stalled",
+                        (tick - last) as f64 * *period_ns as f64 * 1e-6
+                    ),
+                    ("stale_command", None) => write!(f, "no torque command ever arrived"),
+                    ("requested", _) => write!(
+                        f,
+                        "the controller requested it (it lost the plant state)"
+                    ),
+                    (cause, _) => write!(f, "{cause} (the plant was stopped)"),
+                }
+            }
             Self::LateStart { late_ns } => write!(
                 f,
                 "ready {:.1} ms after tick 0; start-up took longer than teleop run's \
@@ -411,7 +460,7 @@ impl Setup {
         check_rate(&scenario).map_err(fail)?;
         let stale_periods = args
             .stale_periods
-            .unwrap_or_else(|| default_stale_periods(scenario.run.rate_hz));
+            .unwrap_or(u64::from(scenario.safety.peer_stale_periods));
         if stale_periods == 0 {
             return Err(fail("--stale-periods 0: allowed is 1 or more".into()));
         }
@@ -555,70 +604,7 @@ pub(crate) fn check_rate(scenario: &Scenario) -> Result<(), String> {
     Ok(())
 }
 
-/// Percentiles (µs) and the full histogram (`.hgrm` text, µs) of one latency.
-#[derive(Clone, Debug, Serialize)]
-pub struct LatencyRecord {
-    /// min / p50 / p99 / p99.9 / p99.99 / max, µs.
-    pub us: PercentileSummary,
-    /// Samples.
-    pub count: u64,
-    /// Samples above the histogram's bound (recorded at the bound).
-    pub clamped: u64,
-    /// The HdrHistogram percentile distribution (`.hgrm`, values in µs).
-    pub hgrm: String,
-}
-
-impl LatencyRecord {
-    /// The record of `h`.
-    pub fn of(h: &CycleHistogram) -> Self {
-        let mut text = Vec::new();
-        // Writing to a Vec cannot fail.
-        let _ = h.write_hgrm(&mut text);
-        Self {
-            us: h.summary_us(),
-            count: h.len(),
-            clamped: h.clamped_high() + h.clamped_low(),
-            hgrm: String::from_utf8_lossy(&text).into_owned(),
-        }
-    }
-}
-
-/// The executor's side of a process's results.
-#[derive(Clone, Debug, Serialize)]
-pub struct ExecutorRecord {
-    /// What the real-time setup was granted.
-    pub rt: String,
-    /// Cycles executed.
-    pub cycles: u64,
-    /// Cycles that ended after the next deadline.
-    pub overruns: u64,
-    /// Periods skipped after overruns: missed deadlines.
-    pub deadline_misses: u64,
-    /// Telemetry rows dropped because the queue was full.
-    pub telemetry_lost: u64,
-    /// Why the loop ended.
-    pub stop: String,
-    /// Wake-up lateness.
-    pub wakeup: LatencyRecord,
-    /// Step compute time.
-    pub compute: LatencyRecord,
-}
-
-impl ExecutorRecord {
-    /// The record of `report`.
-    pub fn of(report: &ExecutorReport) -> Self {
-        Self {
-            rt: report.rt.describe(),
-            cycles: report.cycles,
-            overruns: report.overruns,
-            deadline_misses: report.skipped_periods,
-            telemetry_lost: report.telemetry_lost,
-            stop: format!("{:?}", report.stop),
-            wakeup: LatencyRecord::of(&report.wakeup),
-            compute: LatencyRecord::of(&report.compute),
-        }
-    }
-}
+pub use report::{ExecutorRecord, LatencyRecord};
 
 /// Writes `value` as pretty JSON to `path` atomically.
 pub(crate) fn write_json(path: &Path, value: &impl Serialize) -> std::io::Result<()> {

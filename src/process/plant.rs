@@ -12,9 +12,12 @@
 //!    the torque applied and the lumped disturbance `d` (as `teleop sim` does);
 //! 3. publish `SlaveState(seq = k)`;
 //! 4. sleep until `0.2 * period` after the tick (the controller answers at `0.25 *
-//!    period`), then poll (10 µs sleeps) until `t0 + k * period + 0.9 * period` for the
-//!    torque answering seq `k`, and record the **end-to-end latency** = its arrival − the state's send
-//!    time, with the resolution of the poll step.
+//!    period`), then wait for the torque answering seq `k` until `t0 + k * period + 0.9 *
+//!    period`: a bounded spin on `receive()` for at most [`SPIN_LIMIT`] (no system call;
+//!    the answer normally comes within it), then, for a late answer, sleeps of
+//!    [`POLL_STEP`] between polls; and record the **end-to-end latency** = its arrival −
+//!    the state's send time (sub-microsecond resolution inside the spin, [`POLL_STEP`]
+//!    after it).
 //!
 //! So `tau_k`, computed from the state at `t_k`, acts on `[t_k, t_{k+1}]`, exactly the
 //! simulator's semantics. The plant runs `ticks + 1` cycles: the last one only
@@ -28,9 +31,12 @@
 //! published in `SlaveState::force` and fed back to the master. `teleop sim` has no
 //! contact model yet, so only `--contact none` (the default) is comparable with it.
 //!
-//! When no torque answering a recent state has arrived for `--stale-periods` periods,
-//! the controller is dead or stalled: the plant engages its brake (the arm is held where
-//! it is and no torque is applied) and exits 1.
+//! When no fresh torque command has arrived for `[safety] brake_after_periods`, the
+//! controller is dead or stalled: the plant engages its brake (latched: the arm is held
+//! where it is and no torque is applied), reports it in every later `SlaveState`
+//! (`brake`, `brake_tick`) so the controller stops commanding, and the run has failed
+//! (exit 1 with the brake's cause and time). The plant goes on holding the arm until
+//! the controller's stream is stale (`--stale-periods`), the run ends, or SIGTERM.
 
 use std::fmt::Write as _;
 use std::process::ExitCode;
@@ -39,6 +45,7 @@ use std::time::Duration;
 use std::cell::RefCell;
 
 use plant_sim::brake::{Brake, BrakeCause, BrakeConfig, BrakeEvent, CommandArrival};
+use shm_bridge::BrakeStatus;
 use plant_sim::contact::TipState;
 use plant_sim::{
     Contact, Disturbance, DisturbanceSum, ForceSensor, ForceSensorParams, NeedleInsertion,
@@ -46,10 +53,10 @@ use plant_sim::{
 };
 use rt_core::safety::{RejectCounters, TorqueCommandGuard};
 use rt_core::{JointState, TwoLinkArm, Vector};
-use serde::Serialize;
 use shm_bridge::{Bridge, Message, Publisher, SlaveState, Subscriber, TorqueCommand, monotonic_ns};
 
 use super::results::AtomicFile;
+use super::report::{BrakeRecord, PlantResults, RejectRecord, StreamIn, StreamOut, by_reason};
 use super::{
     CycleThreadOnly, ExecutorRecord, Failure, Freshness, LatencyRecord, ProcessArgs, Role, Setup,
     csv_fields, finish, write_json,
@@ -57,9 +64,13 @@ use super::{
 use crate::executor::{CycleControl, CycleHistogram, Executor, TelemetryQueue};
 use crate::scenario::JOINTS;
 
-/// How long the plant sleeps between polls for the torque: the end-to-end latency's
-/// resolution.
-pub const POLL_STEP: Duration = Duration::from_micros(10);
+/// How long the plant spins on `receive()` for the awaited torque before it sleeps
+/// between polls.
+pub const SPIN_LIMIT: Duration = Duration::from_micros(150);
+
+/// How long the plant sleeps between polls for a torque later than [`SPIN_LIMIT`]: the
+/// end-to-end latency's resolution for those.
+pub const POLL_STEP: Duration = Duration::from_micros(50);
 
 /// Arguments of `teleop plant`.
 #[derive(Debug, Clone, clap::Args)]
@@ -145,7 +156,9 @@ impl World {
 /// Header of `plant.csv`: tick, state at `t_k`, torque applied on `[t_k, t_{k+1}]`,
 /// lumped disturbance at `t_k`, whether that torque answered state `k`, the contact
 /// force `F_e` at `t_k` and the force sensor's reading (task frame, N).
-/// `tau` is the torque at the joints: the command, or the brake's torque (`brake` = 1).
+/// `tau` is the torque at the joints: the command, or the brake's torque; `brake` = 1
+/// from the tick a fault engaged the brake (not the power-on hold before the first
+/// command, during which `tau` is the brake's too).
 pub const CSV_HEADER: &str = "k,q_s_1,q_s_2,qd_s_1,qd_s_2,tau_1,tau_2,d_1,d_2,on_time,\
                               f_e_x,f_e_y,f_meas_x,f_meas_y,brake";
 
@@ -173,58 +186,6 @@ fn write_row(out: &mut AtomicFile, line: &mut String, r: &Row) -> std::io::Resul
     csv_fields(line, r.f_meas.as_slice());
     let _ = write!(line, ",{}", u8::from(r.brake));
     out.write_line(line)
-}
-
-#[derive(Debug, Serialize)]
-struct PlantResults {
-    role: &'static str,
-    ticks_planned: u64,
-    /// Ticks integrated.
-    ticks_integrated: u64,
-    /// Ticks whose torque did not answer the tick's own state (ZOH of an older one).
-    late_torques: u64,
-    /// Torques that answered a state but arrived after the poll window.
-    torques_after_window: u64,
-    /// Whether (and at which tick) the brake was engaged after start-up.
-    brake_engaged_at_tick: Option<u64>,
-    /// The brake (`plant_sim::brake`): when and why it engaged.
-    brake: BrakeJson,
-    /// Torque commands the guard (`TorqueCommandGuard`: finite, within `[limits]
-    /// torque_nm`, ordered) rejected; the previous torque is held instead.
-    torque_rejected: RejectJson,
-    csv_rows: u64,
-    end_to_end: LatencyRecord,
-    /// The poll step, µs: the resolution of `end_to_end`.
-    end_to_end_resolution_us: f64,
-    executor: ExecutorRecord,
-    failure: Option<String>,
-    /// The tick at which the failure was detected.
-    failed_at_tick: Option<u64>,
-}
-
-#[derive(Debug, Default, Serialize)]
-struct BrakeJson {
-    /// The plant tick at which it engaged (after the power-on release).
-    engaged_at_tick: Option<u64>,
-    /// `stale_command`, `requested` or `shutdown` (the plant stopped: SIGTERM or a
-    /// peer's failure).
-    cause: Option<&'static str>,
-    /// The tick of the last fresh torque command before it engaged.
-    last_command_tick: Option<u64>,
-    /// Engagements after the power-on release.
-    engagements: u64,
-    /// Brake requests received from the controller.
-    requests: u64,
-    /// Ticks integrated with the brake engaged (after the power-on release).
-    braked_ticks: u64,
-    /// The configured `[safety] brake_after_periods`.
-    brake_after_periods: u32,
-}
-
-#[derive(Debug, Default, Serialize)]
-struct RejectJson {
-    total: u64,
-    by_reason: serde_json::Map<String, serde_json::Value>,
 }
 
 /// The torques received so far, and the one being waited for.
@@ -371,6 +332,7 @@ fn run(args: &PlantArgs) -> ExitCode {
     let ticks = setup.ticks;
     let window_ns = period_ns * 9 / 10;
     let poll_from_ns = (args.poll_from * period_ns as f64).round() as i64;
+    let spin_ns = SPIN_LIMIT.as_nanos() as i64;
     let faults = setup.faults;
     let brake_config = BrakeConfig::viscous(
         sc.safety.brake_after_periods,
@@ -390,10 +352,15 @@ fn run(args: &PlantArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let mut brake_info = BrakeJson {
+    let mut brake_info = BrakeRecord {
         brake_after_periods: sc.safety.brake_after_periods,
-        ..BrakeJson::default()
+        ..BrakeRecord::default()
     };
+    // The plant's own account of its brake, on the wire and as its failure.
+    let mut brake_status: Option<(BrakeStatus, u64)> = None;
+    let mut braked: Option<Failure> = None;
+    let mut silent = 0u64;
+    let mut longest_silence = 0u64;
     let mut last_command_tick: Option<u64> = None;
     let state_stall = sc.faults.as_ref().and_then(|f| f.plant_state_stall);
     let mut inbox = Inbox {
@@ -460,16 +427,28 @@ fn run(args: &PlantArgs) -> ExitCode {
                 let arrival = inbox.fresh.take().unwrap_or(CommandArrival::Nothing);
                 if arrival != CommandArrival::Nothing {
                     last_command_tick = Some(k);
+                    silent = 0;
+                } else if last_command_tick.is_some() {
+                    // Periods without a fresh command, counted from the first one.
+                    silent += 1;
+                    longest_silence = longest_silence.max(silent);
                 }
                 match brake.on_tick(k, arrival) {
                     Some(BrakeEvent::Engaged { tick, cause }) if cause != BrakeCause::PowerOn => {
                         brake_info.engagements += 1;
                         if brake_info.engaged_at_tick.is_none() {
+                            let status = match cause {
+                                BrakeCause::Requested => BrakeStatus::REQUESTED,
+                                _ => BrakeStatus::STALE_COMMAND,
+                            };
                             brake_info.engaged_at_tick = Some(tick);
                             brake_info.last_command_tick = last_command_tick;
-                            brake_info.cause = Some(match cause {
-                                BrakeCause::Requested => "requested",
-                                _ => "stale_command",
+                            brake_status = Some((status, tick));
+                            braked = Some(Failure::Braked {
+                                tick,
+                                cause: status.name(),
+                                last_command_tick,
+                                period_ns,
                             });
                         }
                     }
@@ -488,10 +467,12 @@ fn run(args: &PlantArgs) -> ExitCode {
                     // Engaged, the drive's torque is off and the brake's acts, evaluated
                     // at the start of the tick (docs/reliability.md).
                     let braked = brake.is_engaged();
+                    // After the power-on release: the brake a fault engaged.
+                    let fault_braked = braked && brake_info.engaged_at_tick.is_some();
+                    if fault_braked {
+                        brake_info.braked_ticks += 1;
+                    }
                     let tau = if braked {
-                        if brake_info.engaged_at_tick.is_some() {
-                            brake_info.braked_ticks += 1;
-                        }
                         brake.joint_torque(&commanded, &before.qd)
                     } else {
                         commanded
@@ -508,7 +489,7 @@ fn run(args: &PlantArgs) -> ExitCode {
                         on_time,
                         f_e: force.0,
                         f_meas: force.1,
-                        brake: braked,
+                        brake: fault_braked,
                     });
                     let f_e = plant.disturbance().commit(plant.state());
                     force = (
@@ -534,6 +515,9 @@ fn run(args: &PlantArgs) -> ExitCode {
                 if let Some(bad) = faults.corrupts(k) {
                     state.q[0] = bad;
                 }
+                if let Some((cause, at)) = brake_status {
+                    state.set_brake(cause, at);
+                }
                 let sent_ns = monotonic_ns();
                 state.set_stamp(k, sent_ns);
                 p.state_tx.send_as_is(state).map_err(Failure::Bridge)?;
@@ -543,8 +527,21 @@ fn run(args: &PlantArgs) -> ExitCode {
                 // after the tick by default): sleep until shortly before, then poll.
                 crate::executor::clock::sleep_until_ns(tick_ns + poll_from_ns);
                 let window_end = tick_ns + window_ns;
-                while !inbox.receive(&p.torque_rx)? && monotonic_ns() < window_end {
-                    std::thread::sleep(POLL_STEP);
+                let spin_end = (monotonic_ns() + spin_ns).min(window_end);
+                // A bounded spin (no system call), then sleeps for a late answer.
+                loop {
+                    if inbox.receive(&p.torque_rx)? {
+                        break;
+                    }
+                    let now = monotonic_ns();
+                    if now >= window_end {
+                        break;
+                    }
+                    if now < spin_end {
+                        core::hint::spin_loop();
+                    } else {
+                        std::thread::sleep(POLL_STEP);
+                    }
                 }
                 Ok(())
             })();
@@ -565,43 +562,60 @@ fn run(args: &PlantArgs) -> ExitCode {
             return ExitCode::from(e.exit_code());
         }
     };
+    let torque_stats = ports.get().torque_rx.stats();
+    let states_sent = ports.get().state_tx.sent();
     drop(ports);
     // Stopped before the end (SIGTERM, a peer's failure): a drive whose process ends
     // drops its brake.
-    if integrated < ticks && brake_info.engaged_at_tick.is_none() {
+    if integrated < ticks && brake_status.is_none() {
+        brake_status = Some((BrakeStatus::SHUTDOWN, integrated));
         brake_info.engaged_at_tick = Some(integrated);
         brake_info.last_command_tick = last_command_tick;
-        brake_info.cause = Some("shutdown");
         brake_info.engagements += 1;
     }
+    brake_info.cause = brake_status.map(|(c, _)| c.name().to_string());
     brake_info.requests = inbox.brake_requests;
-    if let (Some(k), Some(cause)) = (brake_info.engaged_at_tick, brake_info.cause) {
+    if let Some((cause, k)) = brake_status {
         setup.say(format!(
-            "brake engaged at tick {k} ({cause}; last torque command at tick {}), arm held",
+            "brake engaged at tick {k} ({}; last torque command at tick {}), arm held",
+            cause.name(),
             last_command_tick.map_or("none".to_string(), |t| t.to_string())
         ));
     }
+    // The brake is the plant's first failure: whatever ended the loop came after it.
+    if let Some(b) = braked {
+        if let Some(later) = failure.replace(b) {
+            setup.say(format!("then: {later}"));
+        }
+        failed_at = brake_info.engaged_at_tick;
+    }
     Setup::close_csv(csv, &csv_path, row_error, &mut write_errors);
     let results = PlantResults {
-        role: Role::Plant.name(),
+        role: Role::Plant.name().into(),
         ticks_planned: ticks,
         ticks_integrated: integrated,
         late_torques,
         torques_after_window: after_window,
-        brake_engaged_at_tick: brake_info.engaged_at_tick,
         brake: brake_info,
-        torque_rejected: RejectJson {
+        torque_rejected: RejectRecord {
             total: inbox.rejected.total(),
-            by_reason: inbox
-                .rejected
-                .iter()
-                .filter(|(_, n)| *n > 0)
-                .map(|(r, n)| (r.name().to_string(), n.into()))
-                .collect(),
+            by_reason: by_reason(&inbox.rejected),
         },
         csv_rows: rows,
         end_to_end: LatencyRecord::of(&inbox.end_to_end),
         end_to_end_resolution_us: POLL_STEP.as_secs_f64() * 1e6,
+        streams_in: vec![StreamIn {
+            stream: "torque_cmd".into(),
+            from: Role::Controller.name().into(),
+            received: torque_stats.received,
+            lost: torque_stats.lost,
+            reordered: torque_stats.reordered,
+            longest_silence_periods: longest_silence,
+        }],
+        streams_out: vec![StreamOut {
+            stream: "slave_state".into(),
+            sent: states_sent,
+        }],
         executor: ExecutorRecord::of(&report),
         failure: failure.as_ref().map(ToString::to_string),
         failed_at_tick: failed_at,

@@ -1,6 +1,9 @@
 //! Result files that are either complete or absent: written to `NAME.tmp`, flushed,
 //! `fsync`ed, then renamed to `NAME` (and the directory `fsync`ed), so a process killed
-//! mid-write leaves only a `.tmp` and the orchestrator never reads half a file.
+//! mid-write leaves only a `.tmp` and the orchestrator never mistakes half a file for a
+//! whole one. A long-running writer calls [`AtomicFile::flush_if_due`] so that the
+//! `.tmp` holds everything up to [`FLUSH_INTERVAL`] ago: what a killed process recorded
+//! is kept, and read as such ([`read_partial`]).
 //!
 //! ```
 //! use teleop::process::results::{AtomicFile, write_atomic};
@@ -17,6 +20,28 @@
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// How often a CSV being written reaches the file, at most.
+pub const FLUSH_INTERVAL: Duration = Duration::from_millis(100);
+
+/// The text of `path`, or else of `path.tmp` (a writer that did not finish, e.g. was
+/// killed) with a partial last line dropped; `true` when it came from the `.tmp`.
+pub fn read_partial(path: &Path) -> io::Result<(String, bool)> {
+    match std::fs::read_to_string(path) {
+        Ok(text) => Ok((text, false)),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => {
+            let mut text = std::fs::read_to_string(tmp_path(path))?;
+            if !text.ends_with('\n')
+                && let Some(end) = text.rfind('\n')
+            {
+                text.truncate(end + 1);
+            }
+            Ok((text, true))
+        }
+        Err(e) => Err(e),
+    }
+}
 
 /// `path` with `.tmp` appended to its file name.
 pub fn tmp_path(path: &Path) -> PathBuf {
@@ -38,6 +63,7 @@ pub struct AtomicFile {
     out: BufWriter<File>,
     tmp: PathBuf,
     path: PathBuf,
+    flushed: Instant,
 }
 
 impl AtomicFile {
@@ -49,13 +75,26 @@ impl AtomicFile {
             out: BufWriter::with_capacity(1 << 16, file),
             tmp,
             path: path.to_path_buf(),
+            flushed: Instant::now(),
         })
     }
 
-    /// Writes `line` and a newline.
+    /// Flushes the buffer to the `.tmp` if the last flush is [`FLUSH_INTERVAL`] ago.
+    pub fn flush_if_due(&mut self) -> io::Result<()> {
+        if self.flushed.elapsed() >= FLUSH_INTERVAL {
+            self.flushed = Instant::now();
+            self.out.flush()?;
+        }
+        Ok(())
+    }
+
+    /// Writes `line` and a newline; flushes to the `.tmp` when the last flush is
+    /// [`FLUSH_INTERVAL`] ago, so that a writer fed every period keeps its file at most
+    /// that far behind.
     pub fn write_line(&mut self, line: &str) -> io::Result<()> {
         self.out.write_all(line.as_bytes())?;
-        self.out.write_all(b"\n")
+        self.out.write_all(b"\n")?;
+        self.flush_if_due()
     }
 
     /// Flushes, `fsync`s and renames to the final name; returns it.

@@ -4,14 +4,18 @@
 //!
 //! `controller.csv` and `plant.csv` are joined on the tick index `k`: the trace row of
 //! tick `k` takes `q_s` (the true state at `t_k`), the torque applied on
-//! `[t_k, t_{k+1}]` and the lumped disturbance `d` from the plant, and `q_ref` and
-//! `d_hat` from the controller; `e = q_s - q_ref`. When every torque arrived in time
-//! (and no state was stale) these are exactly the values `teleop sim` computes.
+//! `[t_k, t_{k+1}]`, the lumped disturbance `d` and the brake from the plant (which owns
+//! the brake), and `q_ref`, `d_hat` and the mode from the controller (which owns the
+//! mode); `e = q_s - q_ref`. When every torque arrived in time (and no state was stale)
+//! these are exactly the values `teleop sim` computes.
+//!
+//! A process that did not finish (killed) left its rows in `ROLE.csv.tmp`
+//! ([`crate::process::results::read_partial`]): they are joined all the same, and
+//! [`Gathered::ended_early`] says which streams end before the run's last tick.
 
 use std::collections::HashMap;
 use std::path::Path;
 
-use serde_json::{Value, json};
 
 use crate::scenario::{JOINTS, Scenario};
 use crate::sim::{self, Record, Run, SafetySummary, SimError, Summary};
@@ -25,8 +29,8 @@ struct Table {
 
 impl Table {
     fn read(path: &Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let (text, _partial) = crate::process::results::read_partial(path)
+            .map_err(|e| format!("cannot read {} (nor its .tmp): {e}", path.display()))?;
         let mut lines = text.lines();
         let header = lines
             .next()
@@ -94,6 +98,9 @@ pub struct Gathered {
     pub first_safe_stop_tick: Option<u64>,
     /// Its mode code (4 master lost, 5 deadline overruns, 6 requested).
     pub first_safe_stop_mode: Option<u8>,
+    /// The processes whose rows end before the run's last tick, with their last tick
+    /// (`None`: no row at all).
+    pub ended_early: Vec<(&'static str, Option<u64>)>,
 }
 
 /// Joins `dir/controller.csv` and `dir/plant.csv`, writes the trace if asked, and computes
@@ -120,7 +127,7 @@ pub fn join(
     let c_dhat = ctl.cols::<JOINTS>("d_hat")?;
     let c_state_seq = ctl.col("state_seq")?;
     let c_mode = ctl.col("mode")?;
-    let c_brake = ctl.col("brake")?;
+    let p_brake = plant.col("brake")?;
     let p_q = plant.cols::<JOINTS>("q_s")?;
     let p_tau = plant.cols::<JOINTS>("tau")?;
     let p_d = plant.cols::<JOINTS>("d")?;
@@ -143,7 +150,6 @@ pub fn join(
     // Before the controller's first row: no estimate, waiting.
     let mut d_hat = [0.0; JOINTS];
     let mut mode = 0u8;
-    let mut brake = false;
     let mut missing = 0;
     let mut k = 0u64;
     while k < sc.run.ticks {
@@ -155,7 +161,6 @@ pub fn join(
                 q_ref = std::array::from_fn(|j| c[c_ref[j]]);
                 d_hat = std::array::from_fn(|j| c[c_dhat[j]]);
                 mode = c[c_mode] as u8;
-                brake = c[c_brake] != 0.0;
                 if c[c_state_seq] as u64 != k {
                     stale += 1;
                 }
@@ -181,6 +186,7 @@ pub fn join(
         if p[p_on_time] == 0.0 {
             late += 1;
         }
+        let brake = p[p_brake] != 0.0;
         for j in 0..JOINTS {
             record.e_rad[j].push(q_s[j] - q_ref[j]);
             record.tau_nm[j].push(tau[j]);
@@ -225,6 +231,18 @@ pub fn join(
         .position(|m| (4..=6).contains(m))
         .map(|k| k as u64);
     let first_safe_stop_mode = first_safe_stop_tick.map(|k| record.mode[k as usize]);
+    let last_tick = |t: &Table| -> Result<Option<u64>, String> {
+        let k = t.col("k")?;
+        Ok(t.rows.iter().map(|r| r[k] as u64).max())
+    };
+    // The plant integrates ticks 0..ticks, the controller and master run 0..ticks.
+    let mut ended_early = Vec::new();
+    for (role, table) in [("controller", &ctl), ("plant", &plant), ("master", &master)] {
+        let last = last_tick(table)?;
+        if last.is_none_or(|l| l + 1 < sc.run.ticks) {
+            ended_early.push((role, last));
+        }
+    }
     let run = Run {
         record,
         torque_limit_hits: counters.0,
@@ -241,35 +259,40 @@ pub fn join(
         first_brake_tick,
         first_safe_stop_tick,
         first_safe_stop_mode,
+        ended_early,
     })
 }
 
-/// Reads `dir/ROLE.json`.
-pub fn read_results(dir: &Path, role: &str) -> Result<Value, String> {
-    let path = dir.join(format!("{role}.json"));
-    let text = std::fs::read_to_string(&path)
-        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
-}
-
-/// `{p50, p99, p999, max}` of a latency record in a process's results.
-pub fn percentiles(record: &Value) -> Value {
-    let us = &record["us"];
-    json!({
-        "p50": us["p50"],
-        "p99": us["p99"],
-        "p999": us["p999"],
-        "max": us["max"],
-    })
-}
-
-/// A number from the results, 0 when absent.
-pub fn count(v: &Value) -> u64 {
-    v.as_u64().unwrap_or(0)
+/// The `teleop sim` safety summary from the controller's results, with the brake ticks
+/// the plant (which owns the brake) counted.
+pub fn safety_summary(
+    ctl: &crate::process::report::ControllerResults,
+    plant_braked_ticks: u64,
+) -> SafetySummary {
+    let s = &ctl.safety;
+    SafetySummary {
+        master_accepted: s.master_accepted,
+        master_rejected: s.master_rejected,
+        master_rejected_by_reason: rt_core::safety::RejectReason::ALL
+            .iter()
+            .filter_map(|r| {
+                let v = s.master_rejected_by_reason.get(r.name()).copied()?;
+                (v > 0).then_some((r.name(), v))
+            })
+            .collect(),
+        states_rejected: s.states_rejected,
+        states_missed: s.states_missed,
+        states_extrapolated: s.states_extrapolated,
+        safe_stop_ticks: s.safe_stop_ticks,
+        brake_ticks: plant_braked_ticks,
+        torque_clamped: s.torque_clamped,
+        torque_replaced: s.torque_replaced,
+    }
 }
 
 /// `v` without the bulky `.hgrm` texts (they are in the per-process files).
-pub fn without_hgrm(v: &Value) -> Value {
+pub fn without_hgrm(v: &serde_json::Value) -> serde_json::Value {
+    use serde_json::Value;
     match v {
         Value::Object(map) => Value::Object(
             map.iter()
@@ -278,29 +301,5 @@ pub fn without_hgrm(v: &Value) -> Value {
                 .collect(),
         ),
         other => other.clone(),
-    }
-}
-
-/// The `teleop sim` safety summary from the controller's results (`safety` object).
-pub fn safety_summary(ctl: &Value) -> SafetySummary {
-    let s = &ctl["safety"];
-    let n = |key: &str| count(&s[key]);
-    SafetySummary {
-        master_accepted: n("master_accepted"),
-        master_rejected: n("master_rejected"),
-        master_rejected_by_reason: rt_core::safety::RejectReason::ALL
-            .iter()
-            .filter_map(|r| {
-                let v = count(&s["master_rejected_by_reason"][r.name()]);
-                (v > 0).then_some((r.name(), v))
-            })
-            .collect(),
-        states_rejected: n("states_rejected"),
-        states_missed: n("states_missed"),
-        states_extrapolated: n("states_extrapolated"),
-        safe_stop_ticks: n("safe_stop_ticks"),
-        brake_ticks: n("brake_ticks"),
-        torque_clamped: n("torque_clamped"),
-        torque_replaced: n("torque_replaced"),
     }
 }

@@ -18,9 +18,13 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
+use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 use shm_bridge::Instance;
 
+use crate::process::report::{
+    self, ControllerResults, MasterResults, PlantResults, StreamIn, StreamOut,
+};
 use crate::process::master::MasterMode;
 use crate::process::plant::ContactKind;
 use crate::scenario::{self, DelayOverride, Overrides};
@@ -81,9 +85,15 @@ pub struct RunArgs {
     #[arg(long)]
     pub no_rt: bool,
     /// Missed samples in a row after which a peer counts as dead or stalled
-    /// [default: the periods in 100 ms, at least 20].
+    /// [default: the scenario's `[safety] peer_stale_periods`, from its safety profile].
     #[arg(long, value_name = "N")]
     pub stale_periods: Option<u64>,
+    /// Safety profile: `rt` (thresholds of a few periods, for a PREEMPT_RT controller
+    /// PC), `non-rt` (sized from the stalls of a normal kernel or VM, each at most 300
+    /// ms) or `auto` (rt on a PREEMPT_RT kernel) [default: the scenario's `[safety]
+    /// profile`, else auto]. The first line of the run names it and its thresholds.
+    #[arg(long, value_enum, value_name = "PROFILE")]
+    pub safety_profile: Option<crate::safety_profile::ProfileChoice>,
     /// Test hook: `ROLE:exit@S`, `ROLE:stall@S`, `ROLE:nan@S` or `ROLE:range@S` for one
     /// process (nan/range corrupt its output stream for two ticks).
     #[arg(long, value_name = "ROLE:exit@S", hide = true)]
@@ -110,6 +120,7 @@ impl RunArgs {
             contact: ContactKind::None,
             no_rt: false,
             stale_periods: None,
+            safety_profile: None,
             fault: None,
         }
     }
@@ -131,6 +142,8 @@ pub fn main(args: &RunArgs) -> ExitCode {
         rate_hz: args.rate_hz,
         duration_s: args.duration,
         delay: args.delay,
+        safety_profile: args.safety_profile,
+        auto_profile: None,
     };
     let sc = match scenario::load(&args.scenario, &overrides) {
         Ok(sc) => sc,
@@ -139,6 +152,7 @@ pub fn main(args: &RunArgs) -> ExitCode {
     if let Err(e) = crate::process::check_rate(&sc) {
         return bad(e);
     }
+    say(sc.safety.describe(sc.run.rate_hz));
     for w in &sc.warnings {
         say(format!("warning: {w}"));
     }
@@ -223,11 +237,24 @@ pub fn main(args: &RunArgs) -> ExitCode {
         t0: Instant::now() + Duration::from_nanos(margin_ns.max(0) as u64),
         duration_s: run_ns as f64 * 1e-9,
     };
+    // After a failure the others get this long to notice it on their own (a silent
+    // master is safe-stopped only after the delay plus the hold and stop timeouts).
+    let stale_ns = args
+        .stale_periods
+        .unwrap_or(u64::from(sc.safety.peer_stale_periods)) as i64
+        * sc.run.period_ns;
+    let wd = sc.safety.master_watchdog;
+    let react_ns = stale_ns
+        + sc.delay.max_delay_ns()
+        + wd.hold_timeout_ns
+        + wd.stop_timeout_ns
+        + 500_000_000;
     let supervision = supervisor::supervise(
         &exe,
         &specs,
-        deadline,
+        deadline + Duration::from_nanos(react_ns as u64),
         Duration::from_secs_f64(args.grace),
+        Duration::from_nanos(react_ns as u64),
         &clock,
     );
 
@@ -249,8 +276,7 @@ pub fn main(args: &RunArgs) -> ExitCode {
         ));
     }
 
-    let failure_text = describe_ending(&supervision, &out_dir);
-    if let Some(text) = &failure_text {
+    if let Some(text) = describe_ending(&supervision, &Results::read(&out_dir)) {
         eprint!("{text}");
     }
     let report = report(args, &sc, &instance, &out_dir, &supervision, &mut problems);
@@ -259,7 +285,7 @@ pub fn main(args: &RunArgs) -> ExitCode {
     }
     match supervision.ending {
         Ending::Interrupted => ExitCode::from(130),
-        Ending::Completed if problems.is_empty() && report => ExitCode::SUCCESS,
+        Ending::Completed if report => ExitCode::SUCCESS,
         _ => ExitCode::from(1),
     }
 }
@@ -309,6 +335,14 @@ fn child_args(
     if let Some(n) = args.stale_periods {
         v.extend(["--stale-periods".into(), n.to_string().into()]);
     }
+    if let Some(p) = args.safety_profile {
+        let name = match p {
+            crate::safety_profile::ProfileChoice::Auto => "auto",
+            crate::safety_profile::ProfileChoice::Rt => "rt",
+            crate::safety_profile::ProfileChoice::NonRt => "non-rt",
+        };
+        v.extend(["--safety-profile".into(), name.into()]);
+    }
     if let Some(d) = args.duration {
         v.extend(["--duration".into(), d.to_string().into()]);
     }
@@ -348,14 +382,13 @@ fn child_args(
 /// or left no results is blamed itself (its peers only saw its silence); otherwise the
 /// child that detected a failure at the earliest tick (a stalled process exits last, but
 /// its peers name it in their staleness messages).
-fn culprit(s: &Supervision, out_dir: &Path) -> Option<(usize, Option<String>)> {
+fn culprit(s: &Supervision, results: &Results) -> Option<(usize, Option<String>)> {
     let Ending::ChildFailed(first) = s.ending else {
         return None;
     };
     let c = &s.children[first];
     let by_signal = c.status.is_some_and(|st| st.code().is_none());
-    let results = |role: &str| gather::read_results(out_dir, role).ok();
-    if by_signal || c.spawn_error.is_some() || results(c.role).is_none() {
+    if by_signal || c.spawn_error.is_some() || !results.has(c.role) {
         return Some((first, None));
     }
     let earliest = s
@@ -363,12 +396,8 @@ fn culprit(s: &Supervision, out_dir: &Path) -> Option<(usize, Option<String>)> {
         .iter()
         .enumerate()
         .filter_map(|(i, c)| {
-            let r = results(c.role)?;
-            Some((
-                r["failed_at_tick"].as_u64()?,
-                i,
-                r["failure"].as_str()?.to_string(),
-            ))
+            let (tick, why) = results.failure(c.role)?;
+            Some((tick, i, why))
         })
         .min();
     match earliest {
@@ -379,13 +408,13 @@ fn culprit(s: &Supervision, out_dir: &Path) -> Option<(usize, Option<String>)> {
 
 /// The failure report: who failed and why, with its last lines; `None` if all three
 /// completed.
-fn describe_ending(s: &Supervision, out_dir: &Path) -> Option<String> {
+fn describe_ending(s: &Supervision, results: &Results) -> Option<String> {
     let mut out = String::new();
     let mut named = None;
     match s.ending {
         Ending::Completed => return None,
         Ending::ChildFailed(first) => {
-            let (i, why) = culprit(s, out_dir).unwrap_or((first, None));
+            let (i, why) = culprit(s, results).unwrap_or((first, None));
             named = Some(i);
             let c = &s.children[i];
             match why {
@@ -446,7 +475,141 @@ fn describe_ending(s: &Supervision, out_dir: &Path) -> Option<String> {
     Some(out)
 }
 
-/// Gathers, prints and writes the summary; `false` if the results are incomplete.
+/// The processes' typed results (each `Err` says why it is missing).
+struct Results {
+    controller: Result<ControllerResults, String>,
+    plant: Result<PlantResults, String>,
+    master: Result<MasterResults, String>,
+}
+
+impl Results {
+    fn read(dir: &Path) -> Self {
+        Self {
+            controller: report::read(dir, "controller"),
+            plant: report::read(dir, "plant"),
+            master: report::read(dir, "master"),
+        }
+    }
+
+    /// `(failed_at_tick, failure)` of `role`, if it reported one.
+    fn failure(&self, role: &str) -> Option<(u64, String)> {
+        let (tick, text) = match role {
+            "controller" => self
+                .controller
+                .as_ref()
+                .ok()
+                .map(|r| (r.failed_at_tick, r.failure.clone()))?,
+            "plant" => self
+                .plant
+                .as_ref()
+                .ok()
+                .map(|r| (r.failed_at_tick, r.failure.clone()))?,
+            _ => self
+                .master
+                .as_ref()
+                .ok()
+                .map(|r| (r.failed_at_tick, r.failure.clone()))?,
+        };
+        Some((tick?, text?))
+    }
+
+    fn executor(&self, role: &str) -> Option<&report::ExecutorRecord> {
+        match role {
+            "controller" => self.controller.as_ref().ok().map(|r| &r.executor),
+            "plant" => self.plant.as_ref().ok().map(|r| &r.executor),
+            _ => self.master.as_ref().ok().map(|r| &r.executor),
+        }
+    }
+
+    fn has(&self, role: &str) -> bool {
+        self.executor(role).is_some()
+    }
+
+    /// Every stream with what its sender sent and its receiver counted.
+    fn streams(&self) -> Vec<StreamRecord> {
+        let outs: Vec<&StreamOut> = [
+            self.controller.as_ref().ok().map(|r| &r.streams_out),
+            self.plant.as_ref().ok().map(|r| &r.streams_out),
+            self.master.as_ref().ok().map(|r| &r.streams_out),
+        ]
+        .into_iter()
+        .flatten()
+        .flatten()
+        .collect();
+        let ins: Vec<(&str, &StreamIn)> = [
+            ("controller", self.controller.as_ref().ok().map(|r| &r.streams_in)),
+            ("plant", self.plant.as_ref().ok().map(|r| &r.streams_in)),
+            ("master", self.master.as_ref().ok().map(|r| &r.streams_in)),
+        ]
+        .into_iter()
+        .filter_map(|(role, v)| v.map(|v| (role, v)))
+        .flat_map(|(role, v)| v.iter().map(move |s| (role, s)))
+        .collect();
+        STREAMS
+            .iter()
+            .map(|&(stream, from, to)| {
+                let input = ins.iter().find(|(_, s)| s.stream == stream).map(|(_, s)| *s);
+                StreamRecord {
+                    stream: stream.into(),
+                    from: from.into(),
+                    to: to.into(),
+                    sent: outs.iter().find(|s| s.stream == stream).map(|s| s.sent),
+                    received: input.map(|s| s.received),
+                    lost: input.map(|s| s.lost),
+                    reordered: input.map(|s| s.reordered),
+                    longest_silence_periods: input.map(|s| s.longest_silence_periods),
+                }
+            })
+            .collect()
+    }
+}
+
+/// The four streams of a run: name, publisher, subscriber.
+const STREAMS: [(&str, &str, &str); 4] = [
+    ("master_cmd", "master", "controller"),
+    ("slave_state", "plant", "controller"),
+    ("torque_cmd", "controller", "plant"),
+    ("force_feedback", "controller", "master"),
+];
+
+/// One stream of the run, as its sender and receiver counted it (`None`: that process
+/// left no results).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StreamRecord {
+    pub stream: String,
+    pub from: String,
+    pub to: String,
+    pub sent: Option<u64>,
+    pub received: Option<u64>,
+    /// Lost in transport (gaps in the publisher's sent index).
+    pub lost: Option<u64>,
+    pub reordered: Option<u64>,
+    /// The receiver's longest run of periods without a new sample.
+    pub longest_silence_periods: Option<u64>,
+}
+
+/// What the run's verdict rests on: `ok` only when nothing unsafe happened and nothing is
+/// missing. `findings` lists, first cause first, what did happen.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Outcome {
+    pub ok: bool,
+    pub ending: String,
+    pub failed_process: Option<String>,
+    pub reason: Option<String>,
+    pub findings: Vec<String>,
+    /// The processes whose rows end before the last tick: `{role, last_tick}`.
+    pub ended_early: Vec<EndedEarly>,
+}
+
+/// A process's rows ending before the run's last tick.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EndedEarly {
+    pub process: String,
+    pub last_tick: Option<u64>,
+}
+
+/// Gathers, prints and writes the summary; `true` if nothing unsafe happened and
+/// nothing is missing.
 fn report(
     args: &RunArgs,
     sc: &scenario::Scenario,
@@ -455,102 +618,190 @@ fn report(
     s: &Supervision,
     problems: &mut Vec<String>,
 ) -> bool {
-    let mut results = serde_json::Map::new();
-    for role in ROLES {
-        match gather::read_results(out_dir, role) {
-            Ok(v) => {
-                results.insert(role.into(), v);
-            }
-            Err(e) => problems.push(e),
+    let results = Results::read(out_dir);
+    let period_s = sc.run.period_ns as f64 * 1e-9;
+    let at = |tick: u64| format!("t = {:.3} s (tick {tick})", tick as f64 * period_s);
+    let mut findings: Vec<String> = Vec::new();
+    let failure_text = describe_ending(s, &results);
+    if let Some(text) = failure_text.as_ref().and_then(|t| t.lines().next()) {
+        findings.push(text.trim_start_matches("teleop run: ").to_string());
+    }
+    for (role, e) in [
+        ("controller", results.controller.as_ref().err()),
+        ("plant", results.plant.as_ref().err()),
+        ("master", results.master.as_ref().err()),
+    ] {
+        if let Some(e) = e {
+            findings.push(format!("the {role} left no results: {e}"));
         }
     }
-    let complete = results.len() == ROLES.len();
-    let null = Value::Null;
-    let ctl = results.get("controller").unwrap_or(&null);
-    let plant = results.get("plant").unwrap_or(&null);
-    let master = results.get("master").unwrap_or(&null);
-    let counters = (
-        gather::count(&ctl["torque_limit_hits"]),
-        gather::count(&ctl["controller_faults"]),
-    );
-    let stopped = match s.ending {
-        Ending::Completed => None,
-        _ => Some(
-            describe_ending(s, out_dir)
-                .unwrap_or_default()
-                .lines()
-                .next()
-                .unwrap_or("stopped")
-                .trim_start_matches("teleop run: ")
-                .to_string(),
-        ),
-    };
-    let safety = gather::safety_summary(ctl);
-    // --plot draws from the joined trace: write it into the run directory when no
-    // --trace was asked for.
+    let mut plant_braked_ticks = 0;
+    if let Ok(p) = &results.plant {
+        plant_braked_ticks = p.brake.braked_ticks;
+        if let (Some(k), Some(cause)) = (p.brake.engaged_at_tick, p.brake.cause.as_deref()) {
+            let why = match (cause, p.failure.as_deref()) {
+                ("shutdown", _) => "the plant was stopped".to_string(),
+                (_, Some(f)) if f.starts_with("plant brake") => {
+                    f.split_once(": ").map_or(f, |(_, why)| why).to_string()
+                }
+                (cause, _) => cause.to_string(),
+            };
+            findings.push(format!(
+                "plant brake at {}: {why}; {} braked ticks",
+                at(k),
+                p.brake.braked_ticks
+            ));
+        }
+        if p.torque_rejected.total > 0 {
+            findings.push(format!(
+                "{} torque commands rejected by the plant's guard",
+                p.torque_rejected.total
+            ));
+        }
+    }
+    if let Ok(c) = &results.controller {
+        if let Some(e) = &c.escalation {
+            findings.push(format!(
+                "safe stop at {}: deadline overruns ({} deadlines missed; \
+                 safety.escalation_periods = {})",
+                at(e.tick),
+                e.missed_total,
+                sc.safety.escalation_periods
+            ));
+        }
+        for e in &c.safety.events {
+            if e.event.starts_with("safe stop engaged (MasterLost")
+                || e.event.starts_with("safe stop engaged (Requested")
+                || e.event.starts_with("plant state lost")
+            {
+                findings.push(format!(
+                    "controller at {}: {}",
+                    at(e.tick.max(0) as u64),
+                    e.event
+                ));
+            }
+        }
+        let rejected = c.safety.master_rejected + c.safety.states_rejected;
+        if rejected > 0 {
+            findings.push(format!(
+                "{rejected} samples rejected by the controller's guards"
+            ));
+        }
+    }
+    if let Ok(m) = &results.master
+        && m.feedback_rejected.total > 0
+    {
+        findings.push(format!(
+            "{} force-feedback samples rejected by the master's guard",
+            m.feedback_rejected.total
+        ));
+    }
+    let streams = results.streams();
+    for st in &streams {
+        if let Some(lost) = st.lost.filter(|l| *l > 0) {
+            findings.push(format!(
+                "{lost} {} samples lost in transport ({} -> {})",
+                st.stream, st.from, st.to
+            ));
+        }
+    }
+    let telemetry_lost: u64 = ROLES
+        .iter()
+        .filter_map(|r| results.executor(r))
+        .map(|e| e.telemetry_lost)
+        .sum();
+    if telemetry_lost > 0 {
+        findings.push(format!("{telemetry_lost} telemetry rows lost"));
+    }
+
+    let counters = results
+        .controller
+        .as_ref()
+        .map_or((0, 0), |c| (c.torque_limit_hits, c.controller_faults));
+    let safety = results
+        .controller
+        .as_ref()
+        .map(|c| gather::safety_summary(c, plant_braked_ticks))
+        .unwrap_or_default();
+    let stopped = failure_text
+        .as_ref()
+        .and_then(|t| t.lines().next())
+        .map(|l| l.trim_start_matches("teleop run: ").to_string());
+    // The joined trace is written on every ending; --plot draws from it.
     let trace_path = args
         .trace
         .clone()
-        .or_else(|| args.plot.as_ref().map(|_| out_dir.join("trace.csv")));
+        .unwrap_or_else(|| out_dir.join("trace.csv"));
     let gathered = match gather::join(
         out_dir,
         sc,
         counters,
         safety,
         stopped.clone(),
-        trace_path.as_deref(),
+        Some(&trace_path),
     ) {
         Ok(g) => Some(g),
         Err(e) => {
-            problems.push(format!("cannot join the results: {e}"));
+            findings.push(format!("cannot join the results: {e}"));
             None
         }
     };
-
-    if let Some(g) = &gathered {
-        if let Some(k) = g.first_brake_tick {
-            problems.push(format!(
-                "the controller's safety pipeline lost the plant state at tick {k} (no fresh \
-                 state for safety.plant_missed_periods = {} periods) and stopped commanding: \
-                 tau = 0 with the brake request for {} ticks",
-                sc.safety.plant_missed_periods, g.summary.safety.brake_ticks
-            ));
-        }
-        if let Some(k) = g.first_safe_stop_tick {
-            say(format!(
-                "warning: the controller's safety pipeline ran the safe stop from tick {k} \
-                 ({} ticks; {})",
-                g.summary.safety.safe_stop_ticks,
-                match g.first_safe_stop_mode {
-                    Some(5) => "deadline overruns: the executor's escalation",
-                    Some(6) => "requested",
-                    _ => "the master was lost",
-                }
-            ));
-        }
+    let ended_early: Vec<EndedEarly> = gathered.as_ref().map_or_else(Vec::new, |g| {
+        g.ended_early
+            .iter()
+            .map(|(role, last)| EndedEarly {
+                process: (*role).into(),
+                last_tick: *last,
+            })
+            .collect()
+    });
+    if !ended_early.is_empty() && s.ending == Ending::Completed {
+        findings.push(format!(
+            "rows end early: {}",
+            ended_early
+                .iter()
+                .map(|e| format!(
+                    "{} at tick {}",
+                    e.process,
+                    e.last_tick.map_or("none".into(), |t| t.to_string())
+                ))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
     }
-    let deadline_misses = gather::count(&ctl["executor"]["deadline_misses"]);
-    let misses_by = json!({
-        "controller": ctl["executor"]["deadline_misses"],
-        "plant": plant["executor"]["deadline_misses"],
-        "master": master["executor"]["deadline_misses"],
-    });
-    let master_lost = gather::count(&ctl["master_link"]["lost"]);
-    let feedback_lost = gather::count(&master["feedback_link"]["lost"]);
-    let telemetry_lost: u64 = [ctl, plant, master]
-        .iter()
-        .map(|v| gather::count(&v["executor"]["telemetry_lost"]))
-        .sum();
-    let samples_lost = master_lost + feedback_lost + telemetry_lost;
-    let late_torques = gather::count(&plant["late_torques"]);
-    let stale_states = gather::count(&ctl["stale_states"]);
+    findings.extend(problems.iter().cloned());
+    let ok = s.ending == Ending::Completed && findings.is_empty();
+
+    let exec = |role: &str| results.executor(role);
+    let misses = |role: &str| exec(role).map(|e| e.deadline_misses);
+    let pct = |r: Option<&report::LatencyRecord>| {
+        r.map(|r| json!({"p50": r.us.p50, "p99": r.us.p99, "p999": r.us.p999, "max": r.us.max}))
+            .unwrap_or(Value::Null)
+    };
+    let plant = results.plant.as_ref().ok();
+    let ctl = results.controller.as_ref().ok();
     let latency = json!({
-        "wakeup": gather::percentiles(&ctl["executor"]["wakeup"]),
-        "compute": gather::percentiles(&ctl["executor"]["compute"]),
-        "end_to_end": gather::percentiles(&plant["end_to_end"]),
+        "wakeup": pct(exec("controller").map(|e| &e.wakeup)),
+        "compute": pct(exec("controller").map(|e| &e.compute)),
+        "end_to_end": pct(plant.map(|p| &p.end_to_end)),
     });
+    let samples_lost: u64 = streams.iter().filter_map(|s| s.lost).sum::<u64>() + telemetry_lost;
 
     let mut table = String::new();
+    let _ = writeln!(
+        table,
+        "teleop run: {}",
+        if ok {
+            "ok: completed, no brake, no safe stop, no sample lost".to_string()
+        } else {
+            format!("FAILED ({} finding(s)):", findings.len())
+        }
+    );
+    for f in &findings {
+        let _ = writeln!(table, "  - {f}");
+    }
+    let _ = writeln!(table, "  {}", sc.safety.describe(sc.run.rate_hz));
+    table.push('\n');
     if let Some(g) = &gathered {
         table.push_str(&crate::sim::render_table(&g.summary));
     }
@@ -578,23 +829,31 @@ fn report(
             cell(&l["max"])
         );
     }
-    let _ = writeln!(
-        table,
-        "  end-to-end = torque arrival at the plant - state send time (resolution {} µs)",
-        plant["end_to_end_resolution_us"]
-            .as_f64()
-            .unwrap_or(f64::NAN)
-    );
+    let show = |v: Option<u64>| v.map_or("-".to_string(), |v| v.to_string());
     let _ = writeln!(
         table,
         "\n  deadline misses: controller {}, plant {}, master {}",
-        misses_by["controller"], misses_by["plant"], misses_by["master"]
+        show(misses("controller")),
+        show(misses("plant")),
+        show(misses("master"))
     );
     let _ = writeln!(
         table,
-        "  late torques {late_torques}, stale states {stale_states}, samples lost {samples_lost} \
-         (master_cmd {master_lost}, force_feedback {feedback_lost}, telemetry {telemetry_lost})"
+        "  late torques {}, stale states {}, samples lost {samples_lost} (telemetry {telemetry_lost})",
+        show(plant.map(|p| p.late_torques)),
+        show(ctl.map(|c| c.stale_states)),
     );
+    for st in &streams {
+        let _ = writeln!(
+            table,
+            "    {:<15} sent {:>8} received {:>8} lost {:>3}  longest silence {} periods",
+            st.stream,
+            show(st.sent),
+            show(st.received),
+            show(st.lost),
+            show(st.longest_silence_periods)
+        );
+    }
     if let Some(g) = &gathered {
         let _ = writeln!(
             table,
@@ -603,18 +862,18 @@ fn report(
         );
     }
     for role in ROLES {
-        let v = results.get(role).unwrap_or(&null);
         let _ = writeln!(
             table,
             "  {role:<11} {}",
-            v["executor"]["rt"].as_str().unwrap_or("(no results)")
+            exec(role).map_or("(no results)", |e| e.rt.as_str())
         );
     }
     let _ = writeln!(
         table,
-        "  instance {}, results in {}",
+        "  instance {}, results in {}, trace {}",
         instance.name(),
-        out_dir.display()
+        out_dir.display(),
+        trace_path.display()
     );
     print!("{table}");
 
@@ -623,48 +882,63 @@ fn report(
             Some(Ok(Value::Object(m))) => m,
             _ => serde_json::Map::new(),
         };
+        let outcome = Outcome {
+            ok,
+            ending: format!("{:?}", s.ending),
+            failed_process: culprit(s, &results).map(|(i, _)| s.children[i].role.to_string()),
+            reason: stopped,
+            findings: findings.clone(),
+            ended_early: ended_early.clone(),
+        };
+        out.insert("safety_profile".into(), sc.safety.describe(sc.run.rate_hz).into());
         out.insert("latency_us".into(), latency);
-        out.insert("deadline_misses".into(), deadline_misses.into());
-        out.insert("deadline_misses_by_process".into(), misses_by);
-        out.insert("samples_lost".into(), samples_lost.into());
+        out.insert("deadline_misses".into(), json!(misses("controller")));
         out.insert(
-            "samples_lost_by_stream".into(),
-            json!({"master_cmd": master_lost, "force_feedback": feedback_lost, "telemetry": telemetry_lost}),
+            "deadline_misses_by_process".into(),
+            json!({"controller": misses("controller"), "plant": misses("plant"), "master": misses("master")}),
         );
-        out.insert("late_torques".into(), late_torques.into());
+        out.insert("samples_lost".into(), samples_lost.into());
+        out.insert("telemetry_lost".into(), telemetry_lost.into());
+        out.insert("streams".into(), json!(streams));
+        out.insert("late_torques".into(), json!(plant.map(|p| p.late_torques)));
+        out.insert("plant_brake".into(), json!(plant.map(|p| &p.brake)));
+        out.insert(
+            "escalation".into(),
+            json!(ctl.and_then(|c| c.escalation.as_ref())),
+        );
         if let Some(g) = &gathered {
             out.insert(
                 "controller_rows_missing".into(),
                 g.controller_rows_missing.into(),
             );
+            out.insert("joined_ticks".into(), g.joined_ticks.into());
         }
-        out.insert("stale_states".into(), stale_states.into());
+        out.insert("stale_states".into(), json!(ctl.map(|c| c.stale_states)));
         out.insert("instance".into(), instance.name().into());
         out.insert("results_dir".into(), out_dir.display().to_string().into());
+        out.insert("trace".into(), trace_path.display().to_string().into());
         let processes: serde_json::Map<String, Value> = s
             .children
             .iter()
             .map(|c| {
+                let results = match c.role {
+                    "controller" => json!(results.controller.as_ref().ok()),
+                    "plant" => json!(results.plant.as_ref().ok()),
+                    _ => json!(results.master.as_ref().ok()),
+                };
                 (
                     c.role.to_string(),
                     json!({
                         "pid": c.pid,
                         "status": c.describe(),
-                        "results": gather::without_hgrm(results.get(c.role).unwrap_or(&null)),
+                        "exit_code": c.status.and_then(|s| s.code()),
+                        "results": gather::without_hgrm(&results),
                     }),
                 )
             })
             .collect();
         out.insert("processes".into(), Value::Object(processes));
-        out.insert(
-            "outcome".into(),
-            json!({
-                "ok": s.ending == Ending::Completed && problems.is_empty(),
-                "ending": format!("{:?}", s.ending),
-                "failed_process": culprit(s, out_dir).map(|(i, _)| s.children[i].role),
-                "reason": stopped,
-            }),
-        );
+        out.insert("outcome".into(), json!(outcome));
         let text = serde_json::to_string_pretty(&Value::Object(out)).unwrap_or_default();
         if let Err(e) = crate::process::results::write_atomic(path, format!("{text}\n").as_bytes())
         {
@@ -673,16 +947,22 @@ fn report(
     }
     if let Some(dir) = &args.plot {
         let period_us = sc.run.period_ns as f64 * 1e-3;
+        let hgrm = |r: Option<&report::LatencyRecord>| {
+            r.map_or(Value::Null, |r| json!({"hgrm": r.hgrm}))
+        };
+        let wake = hgrm(exec("controller").map(|e| &e.wakeup));
+        let comp = hgrm(exec("controller").map(|e| &e.compute));
+        let e2e = hgrm(plant.map(|p| &p.end_to_end));
         let latencies = [
-            ("wake-up (controller)", &ctl["executor"]["wakeup"]),
-            ("compute (controller)", &ctl["executor"]["compute"]),
-            ("end-to-end (plant)", &plant["end_to_end"]),
+            ("wake-up (controller)", &wake),
+            ("compute (controller)", &comp),
+            ("end-to-end (plant)", &e2e),
         ];
         let figures = write_run_figures(
             dir,
             args.format,
             &sc.name,
-            trace_path.as_deref().filter(|_| gathered.is_some()),
+            Some(trace_path.as_path()).filter(|_| gathered.is_some()),
             &latencies,
             period_us,
         );
@@ -695,7 +975,7 @@ fn report(
             Err(e) => problems.push(format!("cannot write --plot {}: {e}", dir.display())),
         }
     }
-    complete && gathered.is_some_and(|g| g.summary.completed)
+    ok && problems.is_empty()
 }
 
 /// The figures of `teleop run --plot`: the trace's Section IV figures (when the run's

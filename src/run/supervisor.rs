@@ -7,8 +7,10 @@
 //! with a `[role]` prefix, and the last lines kept to explain a failure.
 //!
 //! [`supervise`] polls the children every 10 ms. The first child that exits with a
-//! non-zero status or by a signal is *the* failure: the others get SIGTERM, and whatever
-//! is still alive after the grace period gets SIGKILL. A SIGINT/SIGTERM to `teleop run`
+//! non-zero status or by a signal is *the* failure. The others are first given `react`
+//! to notice it themselves (their staleness watchdogs: the plant brakes, the controller
+//! holds and safe-stops, each exits 1 with its own account); whatever is still running
+//! then gets SIGTERM, and after the grace period SIGKILL. A SIGINT/SIGTERM to `teleop run`
 //! is forwarded the same way (a second one sends SIGKILL at once). Every child is reaped
 //! before [`supervise`] returns, so no process outlives the run.
 
@@ -320,12 +322,14 @@ pub fn supervise(
     specs: &[ChildSpec],
     deadline: Instant,
     grace: Duration,
+    react: Duration,
     clock: &RunClock,
 ) -> Supervision {
     let mut progress = crate::progress::Progress::new("run", clock.duration_s);
     PROGRESS_VISIBLE.store(progress.is_visible(), Ordering::Relaxed);
     let mut ending = Ending::Completed;
     let mut kill_at: Option<Instant> = None;
+    let mut react_until: Option<Instant> = None;
     let mut running: Vec<Running> = Vec::with_capacity(specs.len());
     let signals_at_start = SIGNALS.load(Ordering::SeqCst);
     let mut signals_seen = signals_at_start;
@@ -370,8 +374,11 @@ pub fn supervise(
                 && kill_at.is_none()
             {
                 ending = Ending::ChildFailed(index);
-                stop_all(&mut running, &mut kill_at);
+                react_until = Some(Instant::now() + react);
             }
+        }
+        if react_until.is_some_and(|t| Instant::now() >= t) && kill_at.is_none() {
+            stop_all(&mut running, &mut kill_at);
         }
         if running.iter().all(|r| !r.alive()) {
             break;

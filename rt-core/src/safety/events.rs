@@ -43,6 +43,13 @@ pub enum SafetyEvent {
         /// Why.
         cause: StopCause,
     },
+    /// The plant reported its brake engaged: the controller stopped commanding.
+    PlantBraked {
+        /// The tick time at which the controller saw it, ns.
+        t_ns: i64,
+        /// The plant's tick at which the brake engaged.
+        plant_tick: u64,
+    },
 }
 
 /// A first-in first-out log of at most `CAP` events that never allocates.

@@ -1,0 +1,293 @@
+//! The processes' results as typed data: what `ROLE.json` holds, written by each process
+//! with serde and read back with serde by `teleop run` (and through it `teleop soak`).
+//! A missing or malformed field is an error when read, never a silent 0.
+//!
+//! ```
+//! use teleop::process::report::StreamIn;
+//! let s = StreamIn { stream: "torque_cmd".into(), from: "controller".into(), received: 10,
+//!                    lost: 0, reordered: 0, longest_silence_periods: 1 };
+//! let text = serde_json::to_string(&s).expect("serializes");
+//! let back: StreamIn = serde_json::from_str(&text).expect("reads back");
+//! assert_eq!(back, s);
+//! assert!(serde_json::from_str::<StreamIn>(r#"{"stream": "x"}"#).is_err());
+//! ```
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::executor::{CycleHistogram, ExecutorReport, PercentileSummary};
+
+/// Percentiles (µs) and the full histogram (`.hgrm` text, µs) of one latency.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LatencyRecord {
+    /// min / p50 / p99 / p99.9 / p99.99 / max, µs.
+    pub us: PercentileSummary,
+    /// Samples.
+    pub count: u64,
+    /// Samples above the histogram's bound (recorded at the bound).
+    pub clamped: u64,
+    /// The HdrHistogram percentile distribution (`.hgrm`, values in µs).
+    pub hgrm: String,
+}
+
+impl LatencyRecord {
+    /// The record of `h`.
+    pub fn of(h: &CycleHistogram) -> Self {
+        let mut text = Vec::new();
+        // Writing to a Vec cannot fail.
+        let _ = h.write_hgrm(&mut text);
+        Self {
+            us: h.summary_us(),
+            count: h.len(),
+            clamped: h.clamped_high() + h.clamped_low(),
+            hgrm: String::from_utf8_lossy(&text).into_owned(),
+        }
+    }
+}
+
+/// The executor's side of a process's results.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ExecutorRecord {
+    /// What the real-time setup was granted.
+    pub rt: String,
+    /// Cycles executed.
+    pub cycles: u64,
+    /// Cycles that ended after the next deadline.
+    pub overruns: u64,
+    /// Periods skipped after overruns: missed deadlines.
+    pub deadline_misses: u64,
+    /// Telemetry rows dropped because the queue was full.
+    pub telemetry_lost: u64,
+    /// Why the loop ended.
+    pub stop: String,
+    /// Wake-up lateness.
+    pub wakeup: LatencyRecord,
+    /// Step compute time.
+    pub compute: LatencyRecord,
+}
+
+impl ExecutorRecord {
+    /// The record of `report`.
+    pub fn of(report: &ExecutorReport) -> Self {
+        Self {
+            rt: report.rt.describe(),
+            cycles: report.cycles,
+            overruns: report.overruns,
+            deadline_misses: report.skipped_periods,
+            telemetry_lost: report.telemetry_lost,
+            stop: format!("{:?}", report.stop),
+            wakeup: LatencyRecord::of(&report.wakeup),
+            compute: LatencyRecord::of(&report.compute),
+        }
+    }
+}
+
+/// One stream as its receiver counted it (`shm_bridge::StreamStats`).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct StreamIn {
+    /// The stream, e.g. `torque_cmd`.
+    pub stream: String,
+    /// Who publishes it.
+    pub from: String,
+    /// Samples received.
+    pub received: u64,
+    /// Samples the publisher sent (between the first and the newest received) that never
+    /// arrived: lost in transport.
+    pub lost: u64,
+    /// Samples that arrived repeated or out of order.
+    pub reordered: u64,
+    /// The longest run of consecutive periods in which nothing new arrived.
+    pub longest_silence_periods: u64,
+}
+
+/// One stream as its publisher counted it.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct StreamOut {
+    /// The stream.
+    pub stream: String,
+    /// Samples published.
+    pub sent: u64,
+}
+
+/// Counts per reason (rejections), by name.
+pub type ByReason = BTreeMap<String, u64>;
+
+/// `rejected.iter()` of a guard's counters, as names.
+pub fn by_reason(c: &rt_core::safety::RejectCounters) -> ByReason {
+    c.iter()
+        .filter(|(_, n)| *n > 0)
+        .map(|(r, n)| (r.name().to_string(), n))
+        .collect()
+}
+
+/// One safety event at simulated time `t_s` (tick `tick`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EventRecord {
+    /// Tick on the shared grid.
+    pub tick: i64,
+    /// Simulated time, s.
+    pub t_s: f64,
+    /// What happened, in words.
+    pub event: String,
+}
+
+/// The controller's safety pipeline counters, with the names of `teleop sim`'s `safety`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SafetyRecord {
+    pub master_accepted: u64,
+    pub master_rejected: u64,
+    pub master_rejected_by_reason: ByReason,
+    pub states_rejected: u64,
+    pub states_rejected_by_reason: ByReason,
+    pub states_missed: u64,
+    pub states_extrapolated: u64,
+    pub safe_stop_ticks: u64,
+    pub brake_ticks: u64,
+    /// Ticks after the plant reported its brake (nothing commanded, observer frozen).
+    pub plant_braked_ticks: u64,
+    pub torque_clamped: u64,
+    pub torque_replaced: u64,
+    /// Safety events (master watchdog modes, plant state lost, safe stops, the plant's
+    /// brake), oldest first.
+    pub events: Vec<EventRecord>,
+    pub events_dropped: u64,
+}
+
+/// The executor's overrun escalation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct EscalationRecord {
+    /// The grid slot of the overrun that escalated.
+    pub tick: u64,
+    /// Deadlines missed by then.
+    pub missed_total: u64,
+}
+
+/// The plant's brake as the controller saw it reported on the wire.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct BrakeSeen {
+    /// The controller tick at which it saw the report.
+    pub tick: u64,
+    /// The plant tick at which the brake engaged.
+    pub plant_tick: u64,
+    /// The cause the plant reported.
+    pub cause: String,
+}
+
+/// What `controller.json` holds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ControllerResults {
+    pub role: String,
+    /// The safety profile in force, and its thresholds in words.
+    pub safety_profile: String,
+    pub ticks_planned: u64,
+    pub ticks_run: u64,
+    /// Cycles whose newest plant state was not the tick's own.
+    pub stale_states: u64,
+    /// Master commands: sequence gaps (the master's skipped ticks plus losses) and repeats.
+    pub master_seq: SeqRecord,
+    pub safety: SafetyRecord,
+    pub torque_limit_hits: u64,
+    pub controller_faults: u64,
+    pub csv_rows: u64,
+    pub escalation: Option<EscalationRecord>,
+    pub plant_brake: Option<BrakeSeen>,
+    pub streams_in: Vec<StreamIn>,
+    pub streams_out: Vec<StreamOut>,
+    pub executor: ExecutorRecord,
+    pub failure: Option<String>,
+    /// The tick at which the failure was detected.
+    pub failed_at_tick: Option<u64>,
+}
+
+/// Sequence-number bookkeeping of the master stream at the controller.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SeqRecord {
+    pub received: u64,
+    /// Sequence numbers never seen: ticks the master did not send plus transport losses.
+    pub gaps: u64,
+    pub duplicates: u64,
+    pub out_of_order: u64,
+}
+
+/// The plant's brake: when and why it engaged.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct BrakeRecord {
+    /// The plant tick at which it engaged (after the power-on release).
+    pub engaged_at_tick: Option<u64>,
+    /// `stale_command`, `requested` or `shutdown` (the plant stopped: SIGTERM or a
+    /// peer's failure).
+    pub cause: Option<String>,
+    /// The tick of the last fresh torque command before it engaged.
+    pub last_command_tick: Option<u64>,
+    /// Engagements after the power-on release.
+    pub engagements: u64,
+    /// Brake requests received from the controller.
+    pub requests: u64,
+    /// Ticks integrated with the brake engaged (after the power-on release).
+    pub braked_ticks: u64,
+    /// The configured `[safety] brake_after_periods`.
+    pub brake_after_periods: u32,
+}
+
+/// Rejections of a guard.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RejectRecord {
+    pub total: u64,
+    pub by_reason: ByReason,
+}
+
+/// What `plant.json` holds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlantResults {
+    pub role: String,
+    pub ticks_planned: u64,
+    /// Ticks integrated.
+    pub ticks_integrated: u64,
+    /// Ticks whose torque did not answer the tick's own state (ZOH of an older one).
+    pub late_torques: u64,
+    /// Torques that answered a state but arrived after the poll window.
+    pub torques_after_window: u64,
+    pub brake: BrakeRecord,
+    /// Torque commands the guard rejected; the previous torque is held instead.
+    pub torque_rejected: RejectRecord,
+    pub csv_rows: u64,
+    pub end_to_end: LatencyRecord,
+    /// The resolution of `end_to_end`, µs.
+    pub end_to_end_resolution_us: f64,
+    pub streams_in: Vec<StreamIn>,
+    pub streams_out: Vec<StreamOut>,
+    pub executor: ExecutorRecord,
+    pub failure: Option<String>,
+    pub failed_at_tick: Option<u64>,
+}
+
+/// What `master.json` holds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MasterResults {
+    pub role: String,
+    pub mode: String,
+    pub ticks_planned: u64,
+    pub ticks_run: u64,
+    /// Force-feedback samples rejected (non-finite, beyond `[limits] force_n`, repeated).
+    pub feedback_rejected: RejectRecord,
+    /// Master samples the scenario's `[faults]` kept from being sent (stall, loss).
+    pub injected_not_sent: u64,
+    /// Master samples the scenario's `[faults]` corrupted (NaN, out of range).
+    pub injected_corrupted: u64,
+    pub csv_rows: u64,
+    pub streams_in: Vec<StreamIn>,
+    pub streams_out: Vec<StreamOut>,
+    pub executor: ExecutorRecord,
+    pub failure: Option<String>,
+    pub failed_at_tick: Option<u64>,
+}
+
+/// Reads `dir/ROLE.json` as `T`; the error names the file and what was wrong.
+pub fn read<T: for<'de> Deserialize<'de>>(dir: &Path, role: &str) -> Result<T, String> {
+    let path = dir.join(format!("{role}.json"));
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+}
