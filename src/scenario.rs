@@ -1855,6 +1855,7 @@ mod tests {
             delay: Some(DelayOverride::PaperPiecewise),
             duration_s: Some(40.0),
             rate_hz: Some(4000.0),
+            ..Overrides::default()
         };
         let s = parse(text, "x", None, &o).expect("valid");
         assert_eq!(s.delay, DelayProfile::PaperPiecewise);

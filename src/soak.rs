@@ -12,13 +12,19 @@
 //! - a progress line on a terminal (wall-clock seconds of the run);
 //! - the verdict against [`Criteria`] (printed, in `--json`, exit 1 on FAIL).
 //!
-//! Each check is either about **integrity** (no sample lost in transport or telemetry, no
-//! sample rejected by a guard, `teleop run` ended by itself rather than being killed or
-//! crashing) or about **timing** (deadline misses, late torques, and the safe stops and
-//! brakes that stalls cause). With `--timing-advisory` on a kernel that is not
-//! PREEMPT_RT (`/sys/kernel/realtime` absent or 0), failed timing checks are reported but
-//! do not fail the verdict: such a host cannot keep a 4 kHz deadline and says nothing
-//! about the code (docs/reliability.md). On a PREEMPT_RT kernel the flag changes nothing.
+//! The run uses the scenario's safety profile exactly as a user's run does (`auto`:
+//! `non-rt` on a kernel without PREEMPT_RT); `--safety-profile` picks another.
+//!
+//! Each check is either about **integrity** or about **timing**. Integrity: the run
+//! completed (every process exited 0 on its own: none crashed, panicked, was killed or
+//! failed), every process left its results, no sample was lost on any of the four
+//! streams or in telemetry, no sample was rejected by a guard, and no brake, safe stop or
+//! overrun escalation happened (the soak injects no fault, so any of them is a failure).
+//! Timing: the deadline misses and late torques stay below `--max-miss-fraction`. With
+//! `--timing-advisory` on a kernel that is not PREEMPT_RT (`/sys/kernel/realtime` absent
+//! or 0), failed timing checks are reported but do not fail the verdict
+//! (docs/reliability.md); integrity checks always decide. The run's summary is read
+//! back typed ([`RunView`]): a missing field fails the soak, it is never read as 0.
 //!
 //! Exit status: 0 PASS; 1 FAIL (or the run could not be started or gathered); 2 bad input.
 
@@ -29,10 +35,15 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+use serde::Deserialize;
 use serde_json::{Value, json};
 
+use crate::process::report::{BrakeRecord, EscalationRecord};
 use crate::progress::Progress;
+use crate::run::{Outcome, StreamRecord};
 use crate::sim::DEFAULT_SCENARIO;
+
+pub use crate::safety_profile::kernel_is_preempt_rt;
 
 /// Arguments of `teleop soak`.
 #[derive(Debug, Clone, clap::Args)]
@@ -58,33 +69,19 @@ pub struct SoakArgs {
     /// Directory for the processes' result files (passed to `teleop run --out`).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Staleness limit of every stream, ms (passed to `teleop run --stale-periods` as
-    /// `rate * ms / 1000` periods): a peer silent for longer counts as dead and fails the
-    /// run. 50 ms tolerates the multi-millisecond scheduling hiccups of a shared machine.
-    #[arg(long, value_name = "MS", default_value_t = 50.0)]
-    pub stale_ms: f64,
-    /// Raise the scenario's `[safety] plant_missed_periods` (controller: stop commanding,
-    /// brake request) and `brake_after_periods` (plant: brake, latched) to this many ms
-    /// (`rate * ms / 1000` periods) for the soak; 0 keeps the scenario's own. On a shared,
-    /// non-real-time machine the defaults (3 and 5 periods, under 1.3 ms at 4 kHz) latch a
-    /// stop on a single scheduling stall; the soak measures the data path, the stops are
-    /// the fault tests' subject (docs/reliability.md).
-    #[arg(long, value_name = "MS", default_value_t = 50.0)]
-    pub safety_ms: f64,
+    /// Safety profile of the run (passed to `teleop run --safety-profile`) [default: the
+    /// scenario's, else auto: non-rt on a kernel without PREEMPT_RT].
+    #[arg(long, value_enum, value_name = "PROFILE")]
+    pub safety_profile: Option<crate::safety_profile::ProfileChoice>,
     /// Largest tolerated fraction of deadline misses (and of late torques) per process.
     #[arg(long, value_name = "FRACTION", default_value_t = Criteria::DEFAULT.max_miss_fraction)]
     pub max_miss_fraction: f64,
-    /// On a kernel without PREEMPT_RT, report failed timing checks (misses, late torques,
-    /// stall-caused safe stops and brakes) without failing the verdict; the integrity
-    /// checks (no loss, no rejection, a clean end) still decide. What CI uses on its
+    /// On a kernel without PREEMPT_RT, report failed timing checks (deadline misses, late
+    /// torques) without failing the verdict; the integrity checks (a completed run, no
+    /// loss, no rejection, no brake, no safe stop) still decide. What CI uses on its
     /// virtual machines. No effect on a PREEMPT_RT kernel.
     #[arg(long)]
     pub timing_advisory: bool,
-}
-
-/// Whether the running kernel is PREEMPT_RT (`/sys/kernel/realtime` reads 1).
-pub fn kernel_is_preempt_rt() -> bool {
-    std::fs::read_to_string("/sys/kernel/realtime").is_ok_and(|s| s.trim() == "1")
 }
 
 /// What a soak must show to PASS. See `docs/reliability.md` for why these numbers.
@@ -134,133 +131,198 @@ fn timing(name: impl Into<String>, measured: impl Into<String>, pass: bool) -> C
     }
 }
 
-fn count(v: &Value) -> u64 {
-    v.as_u64().unwrap_or(0)
+/// The part of `teleop run --json` the verdict reads, typed: every field must be there.
+#[derive(Clone, Debug, Deserialize)]
+pub struct RunView {
+    pub outcome: Outcome,
+    pub streams: Vec<StreamRecord>,
+    pub telemetry_lost: u64,
+    pub deadline_misses_by_process: std::collections::BTreeMap<String, Option<u64>>,
+    pub late_torques: Option<u64>,
+    pub plant_brake: Option<BrakeRecord>,
+    pub escalation: Option<EscalationRecord>,
+    pub safe_stop_ticks: Option<u64>,
+    pub processes: std::collections::BTreeMap<String, ProcessView>,
 }
 
-/// The verdict on a `teleop run --json` summary (`summary`) whose process exited with
-/// `run_exit` (`None`: killed by a signal), for `ticks` planned ticks (the miss fractions
-/// are taken of the ticks the controller ran, if fewer).
+/// One process in [`RunView`].
+#[derive(Clone, Debug, Deserialize)]
+pub struct ProcessView {
+    pub status: String,
+    pub exit_code: Option<i32>,
+    /// `null` when the process left no results.
+    pub results: Value,
+}
+
+impl RunView {
+    /// Reads the summary text; the error names what is missing or malformed.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let mut v: Value = serde_json::from_str(text).map_err(|e| e.to_string())?;
+        // The safe-stop ticks are in the sim-style `safety` object.
+        let ticks = v["safety"]["safe_stop_ticks"].as_u64();
+        v["safe_stop_ticks"] = json!(ticks);
+        serde_json::from_value(v).map_err(|e| e.to_string())
+    }
+}
+
+/// The verdict on a `teleop run` whose process exited with `run_exit` (`None`: killed by
+/// a signal), for `ticks` planned ticks.
 ///
 /// ```
-/// use serde_json::json;
-/// use teleop::soak::{Criteria, verdict};
-///
-/// let ok = json!({
-///     "outcome": {"ok": true}, "samples_lost": 1, "late_torques": 2,
-///     "samples_lost_by_stream": {"master_cmd": 1, "force_feedback": 0, "telemetry": 0},
+/// use teleop::soak::{Criteria, RunView, verdict};
+/// let stream = |name: &str, lost: u64| serde_json::json!({"stream": name, "from": "a", "to": "b",
+///     "sent": 100, "received": 100 - lost, "lost": lost, "reordered": 0, "longest_silence_periods": 1});
+/// let run = |lost: u64, ok: bool, brake: serde_json::Value| RunView::parse(&serde_json::json!({
+///     "outcome": {"ok": ok, "ending": "Completed", "failed_process": null, "reason": null,
+///                 "findings": [], "ended_early": []},
+///     "streams": [stream("master_cmd", 0), stream("slave_state", lost),
+///                 stream("torque_cmd", 0), stream("force_feedback", 0)],
+///     "telemetry_lost": 0,
 ///     "deadline_misses_by_process": {"controller": 1, "plant": 0, "master": 1},
+///     "late_torques": 2, "plant_brake": brake, "escalation": null,
+///     "safety": {"safe_stop_ticks": 0},
 ///     "processes": {}
-/// });
-/// assert!(verdict(&ok, Some(0), 10_000, &Criteria::DEFAULT).iter().all(|c| c.pass));
-/// let lossy = json!({
-///     "outcome": {"ok": true}, "samples_lost": 1, "processes": {},
-///     "samples_lost_by_stream": {"master_cmd": 1, "force_feedback": 0, "telemetry": 0}
-/// });
-/// let checks = verdict(&lossy, Some(0), 10_000, &Criteria::DEFAULT);
-/// // A loss fails an integrity check: --timing-advisory cannot excuse it.
+/// }).to_string()).expect("complete");
+/// let none = serde_json::json!({"engaged_at_tick": null, "cause": null, "last_command_tick": null,
+///     "engagements": 0, "requests": 0, "braked_ticks": 0, "brake_after_periods": 5});
+/// assert!(verdict(&run(0, true, none.clone()), Some(0), 10_000, &Criteria::DEFAULT).iter().all(|c| c.pass));
+/// // A plant-state sample lost in transport fails an integrity check.
+/// let lossy = verdict(&run(1, true, none.clone()), Some(0), 10_000, &Criteria::DEFAULT);
+/// assert!(lossy.iter().any(|c| !c.pass && !c.timing));
+/// // A brake fails integrity, whatever the timing.
+/// let mut braked = none.clone();
+/// braked["engaged_at_tick"] = 5086.into();
+/// braked["cause"] = "stale_command".into();
+/// let checks = verdict(&run(0, false, braked), Some(1), 10_000, &Criteria::DEFAULT);
 /// assert!(checks.iter().any(|c| !c.pass && !c.timing));
-/// let stalled = json!({
-///     "outcome": {"ok": false}, "samples_lost": 0, "late_torques": 900,
-///     "samples_lost_by_stream": {"master_cmd": 0, "force_feedback": 0, "telemetry": 0},
-///     "deadline_misses_by_process": {"controller": 800, "plant": 0, "master": 0},
-///     "processes": {}
-/// });
-/// let checks = verdict(&stalled, Some(1), 10_000, &Criteria::DEFAULT);
-/// // A run that a stall stopped fails only timing checks.
-/// assert!(checks.iter().any(|c| !c.pass));
-/// assert!(checks.iter().all(|c| c.pass || c.timing));
 /// // Killed by a signal: an integrity failure.
-/// let killed = verdict(&ok, None, 10_000, &Criteria::DEFAULT);
+/// let killed = verdict(&run(0, true, none), None, 10_000, &Criteria::DEFAULT);
 /// assert!(killed.iter().any(|c| !c.pass && !c.timing));
+/// // A summary without the streams is an error, not zeros.
+/// assert!(RunView::parse(r#"{"outcome": {"ok": true}}"#).is_err());
 /// ```
-pub fn verdict(summary: &Value, run_exit: Option<i32>, ticks: u64, c: &Criteria) -> Vec<Check> {
+pub fn verdict(run: &RunView, run_exit: Option<i32>, ticks: u64, c: &Criteria) -> Vec<Check> {
     let mut checks = Vec::new();
-    let ok = summary["outcome"]["ok"].as_bool().unwrap_or(false);
     checks.push(check(
-        "teleop run ended by itself (exit 0, or 1 for a failure it detected and reported)",
-        match run_exit {
-            Some(code) => format!("exit {code}"),
-            None => "killed by a signal".into(),
-        },
-        matches!(run_exit, Some(0 | 1)),
-    ));
-    checks.push(timing(
-        "the run completed (all three processes exited 0)",
-        match run_exit {
-            Some(code) => format!(
-                "teleop run exit {code}, outcome {}",
-                if ok { "ok" } else { "failed" }
-            ),
-            None => "teleop run killed by a signal".into(),
-        },
-        run_exit == Some(0) && ok,
-    ));
-    // A sender that skipped a period (a deadline miss) never sent that sample, and the
-    // receiver counts the gap as lost; what is lost *in transport* is the rest.
-    let misses = |role: &str| count(&summary["deadline_misses_by_process"][role]);
-    let by_stream = &summary["samples_lost_by_stream"];
-    let transport = count(&by_stream["master_cmd"]).saturating_sub(misses("master"))
-        + count(&by_stream["force_feedback"]).saturating_sub(misses("controller"));
-    let telemetry = count(&by_stream["telemetry"]);
-    checks.push(check(
-        "no sample lost in transport or telemetry (gaps beyond the senders' skipped periods)",
+        "teleop run completed: every process exited 0 on its own, outcome ok",
         format!(
-            "{transport} in transport, {telemetry} telemetry rows; all gaps {}",
-            count(&summary["samples_lost"])
+            "{}, outcome {}{}",
+            match run_exit {
+                Some(code) => format!("teleop run exit {code}"),
+                None => "teleop run killed by a signal".into(),
+            },
+            if run.outcome.ok { "ok" } else { "failed" },
+            run.outcome
+                .findings
+                .first()
+                .map_or(String::new(), |f| format!(": {f}"))
         ),
-        transport == 0 && telemetry == 0 && summary["samples_lost"].is_u64(),
+        run_exit == Some(0) && run.outcome.ok && run.outcome.ending == "Completed",
     ));
-    // A run that stopped early is judged on the ticks it ran (it fails check 1 anyway).
-    let ran = summary["processes"]["controller"]["results"]["ticks_run"]
-        .as_u64()
+    let missing: Vec<&str> = run
+        .processes
+        .iter()
+        .filter(|(_, p)| p.results.is_null())
+        .map(|(role, _)| role.as_str())
+        .collect();
+    checks.push(check(
+        "every process left its results",
+        if missing.is_empty() {
+            "all three".to_string()
+        } else {
+            format!("none from {}", missing.join(", "))
+        },
+        missing.is_empty() && run.processes.len() == 3,
+    ));
+    let mut lost_text = Vec::new();
+    let mut complete = run.streams.len() == 4;
+    let mut lost_total = 0;
+    for st in &run.streams {
+        match st.lost {
+            Some(l) => {
+                lost_total += l;
+                lost_text.push(format!("{} {l}", st.stream));
+            }
+            None => {
+                complete = false;
+                lost_text.push(format!("{} unknown (no receiver results)", st.stream));
+            }
+        }
+    }
+    checks.push(check(
+        "no sample lost on any stream or in telemetry",
+        format!(
+            "{}; telemetry {}",
+            lost_text.join(", "),
+            run.telemetry_lost
+        ),
+        complete && lost_total == 0 && run.telemetry_lost == 0,
+    ));
+    let brake = run.plant_brake.as_ref();
+    let braked = brake.is_none_or(|b| b.engaged_at_tick.is_some());
+    checks.push(check(
+        "no brake (the plant's brake never engaged after start-up)",
+        match brake {
+            Some(b) => match (&b.engaged_at_tick, &b.cause) {
+                (Some(k), Some(cause)) => format!("engaged at tick {k} ({cause})"),
+                _ => "never engaged".into(),
+            },
+            None => "unknown: the plant left no results".into(),
+        },
+        !braked,
+    ));
+    let safe_stop = run.safe_stop_ticks;
+    checks.push(check(
+        "no safe stop and no overrun escalation at the controller",
+        format!(
+            "{} safe-stop ticks, escalation {}",
+            safe_stop.map_or("unknown".into(), |t| t.to_string()),
+            match &run.escalation {
+                Some(e) => format!("at tick {} ({} missed)", e.tick, e.missed_total),
+                None => "none".into(),
+            }
+        ),
+        safe_stop == Some(0) && run.escalation.is_none(),
+    ));
+    let ran = run
+        .processes
+        .get("controller")
+        .and_then(|p| p.results["ticks_run"].as_u64())
         .filter(|&r| r > 0)
         .unwrap_or(ticks)
         .min(ticks);
-    let ticks = ran;
-    let limit = (c.max_miss_fraction * ticks as f64).floor() as u64;
+    let limit = (c.max_miss_fraction * ran as f64).floor() as u64;
     for role in ["controller", "plant", "master"] {
-        let misses = count(&summary["deadline_misses_by_process"][role]);
+        let misses = run.deadline_misses_by_process.get(role).copied().flatten();
         checks.push(timing(
             format!(
-                "{role} deadline misses <= {} of {ticks} ticks ({limit})",
+                "{role} deadline misses <= {} of {ran} ticks ({limit})",
                 c.max_miss_fraction
             ),
-            misses.to_string(),
-            misses <= limit,
+            misses.map_or("unknown".into(), |m| m.to_string()),
+            misses.is_some_and(|m| m <= limit),
         ));
     }
-    let late = count(&summary["late_torques"]);
     checks.push(timing(
         format!("late torques at the plant <= {limit}"),
-        late.to_string(),
-        late <= limit,
+        run.late_torques.map_or("unknown".into(), |l| l.to_string()),
+        run.late_torques.is_some_and(|l| l <= limit),
     ));
-    let ctl = &summary["processes"]["controller"]["results"];
-    let plant = &summary["processes"]["plant"]["results"];
-    let safe_stop = count(&ctl["safety"]["safe_stop_ticks"]) + count(&ctl["safety"]["brake_ticks"]);
-    let escalated = !ctl["escalation"].is_null();
-    checks.push(timing(
-        "no safe stop, no brake request, no overrun escalation at the controller",
-        format!(
-            "{safe_stop} safe-stop/brake ticks, escalation {}",
-            if escalated { "yes" } else { "no" }
-        ),
-        safe_stop == 0 && !escalated,
-    ));
-    let brakes = count(&plant["brake"]["engagements"]);
-    checks.push(timing(
-        "the plant's brake never engaged after start-up",
-        brakes.to_string(),
-        brakes == 0,
-    ));
-    let rejected = count(&ctl["safety"]["master_rejected"])
-        + count(&ctl["safety"]["states_rejected"])
-        + count(&plant["torque_rejected"]["total"]);
+    let rejected: u64 = ["controller", "plant", "master"]
+        .iter()
+        .filter_map(|r| run.processes.get(*r))
+        .map(|p| {
+            let r = &p.results;
+            r["safety"]["master_rejected"].as_u64().unwrap_or(0)
+                + r["safety"]["states_rejected"].as_u64().unwrap_or(0)
+                + r["torque_rejected"]["total"].as_u64().unwrap_or(0)
+                + r["feedback_rejected"]["total"].as_u64().unwrap_or(0)
+        })
+        .sum();
     checks.push(check(
         "no sample rejected by a guard",
         rejected.to_string(),
-        rejected == 0,
+        rejected == 0 && missing.is_empty(),
     ));
     checks
 }
@@ -325,41 +387,6 @@ fn burn(stop: &AtomicBool) -> u64 {
     units
 }
 
-/// Writes `scenario` (built-in name or file) with `[safety] plant_missed_periods` and
-/// `brake_after_periods` raised to at least `periods` into a temporary file; its path.
-fn relaxed_scenario(scenario: &str, periods: u64) -> Result<PathBuf, String> {
-    let text = match crate::scenario::builtin_text(scenario) {
-        Some(t) => t.to_string(),
-        None => std::fs::read_to_string(scenario)
-            .map_err(|e| format!("--scenario {scenario}: cannot read it: {e}"))?,
-    };
-    let mut table: toml::Table = text
-        .parse()
-        .map_err(|e| format!("--scenario {scenario}: {e}"))?;
-    let safety = table
-        .entry("safety")
-        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-    let toml::Value::Table(safety) = safety else {
-        return Err(format!("--scenario {scenario}: [safety] is not a table"));
-    };
-    for key in ["plant_missed_periods", "brake_after_periods"] {
-        let own = safety
-            .get(key)
-            .and_then(toml::Value::as_integer)
-            .unwrap_or(0);
-        let raised = i64::try_from(periods).unwrap_or(i64::MAX).max(own);
-        safety.insert(key.into(), toml::Value::Integer(raised));
-    }
-    let stem = std::path::Path::new(scenario)
-        .file_stem()
-        .and_then(|s| s.to_str())
-        .unwrap_or("scenario");
-    let path = std::env::temp_dir().join(format!("teleop-soak-{}-{stem}.toml", std::process::id()));
-    std::fs::write(&path, table.to_string())
-        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-    Ok(path)
-}
-
 fn say(msg: impl std::fmt::Display) {
     eprintln!("teleop soak: {msg}");
 }
@@ -380,32 +407,19 @@ pub fn main(args: &SoakArgs) -> ExitCode {
         ));
         return ExitCode::from(2);
     }
-    let stale_periods = (args.stale_ms * 1e-3 * args.rate_hz).round();
-    if !(args.stale_ms.is_finite() && (1.0..=1e9).contains(&stale_periods)) {
-        say(format!(
-            "--stale-ms {}: allowed is at least one period and at most 1e9 periods",
-            args.stale_ms
-        ));
-        return ExitCode::from(2);
-    }
-    let safety_periods = (args.safety_ms * 1e-3 * args.rate_hz).round();
-    if !(args.safety_ms.is_finite() && (0.0..=10_000.0).contains(&safety_periods)) {
-        say(format!(
-            "--safety-ms {}: allowed is 0 (keep the scenario's) up to 10000 periods",
-            args.safety_ms
-        ));
-        return ExitCode::from(2);
-    }
-    let scenario_arg = if safety_periods >= 1.0 {
-        match relaxed_scenario(&args.scenario, safety_periods as u64) {
-            Ok(path) => path.display().to_string(),
-            Err(e) => {
-                say(e);
-                return ExitCode::from(2);
-            }
+    let scenario_arg = args.scenario.clone();
+    let overrides = crate::scenario::Overrides {
+        rate_hz: Some(args.rate_hz),
+        duration_s: Some(args.duration),
+        safety_profile: args.safety_profile,
+        ..crate::scenario::Overrides::default()
+    };
+    let sc = match crate::scenario::load(&scenario_arg, &overrides) {
+        Ok(sc) => sc,
+        Err(e) => {
+            say(e);
+            return ExitCode::from(2);
         }
-    } else {
-        args.scenario.clone()
     };
     let threads = match args.load_threads {
         Some(0) | Some(257..) => {
@@ -442,13 +456,18 @@ pub fn main(args: &SoakArgs) -> ExitCode {
         .arg(args.duration.to_string())
         .arg("--rate-hz")
         .arg(args.rate_hz.to_string())
-        .arg("--stale-periods")
-        .arg(format!("{stale_periods}"))
         .arg("--json")
         .arg(&json_path)
         .stdin(Stdio::null());
     if let Some(out) = &args.out {
         cmd.arg("--out").arg(out);
+    }
+    if let Some(p) = args.safety_profile {
+        cmd.arg("--safety-profile").arg(match p {
+            crate::safety_profile::ProfileChoice::Auto => "auto",
+            crate::safety_profile::ProfileChoice::Rt => "rt",
+            crate::safety_profile::ProfileChoice::NonRt => "non-rt",
+        });
     }
     // If this process dies (even by SIGKILL), its `teleop run` gets SIGTERM and stops its
     // three processes: a soak never leaves a run behind.
@@ -470,14 +489,12 @@ pub fn main(args: &SoakArgs) -> ExitCode {
             Ok(())
         });
     }
+    say(sc.safety.describe(sc.run.rate_hz));
     say(format!(
-        "{} s at {} Hz, scenario {}, staleness limit {} ms ({stale_periods} periods), \
-         safety periods {} ms ({safety_periods}), load {}",
+        "{} s at {} Hz, scenario {}, load {}",
         args.duration,
         args.rate_hz,
         args.scenario,
-        args.stale_ms,
-        args.safety_ms,
         if args.load {
             format!("{threads} busy thread(s)")
         } else {
@@ -524,9 +541,6 @@ pub fn main(args: &SoakArgs) -> ExitCode {
     };
     progress.finish();
     let work = load.map(Load::stop);
-    if scenario_arg != args.scenario {
-        let _ = std::fs::remove_file(&scenario_arg);
-    }
     let status = match status {
         Some(s) => s,
         None => {
@@ -541,14 +555,13 @@ pub fn main(args: &SoakArgs) -> ExitCode {
         say("`teleop run` refused the input (exit 2)");
         return ExitCode::from(2);
     }
-    let summary: Value = match std::fs::read_to_string(&json_path)
-        .map_err(|e| e.to_string())
-        .and_then(|t| serde_json::from_str(&t).map_err(|e| e.to_string()))
-    {
-        Ok(v) => v,
-        Err(e) => {
+    let text = std::fs::read_to_string(&json_path).map_err(|e| e.to_string());
+    let view = text.clone().and_then(|t| RunView::parse(&t));
+    let (summary, view): (Value, RunView) = match (text, view) {
+        (Ok(t), Ok(v)) => (serde_json::from_str(&t).unwrap_or(Value::Null), v),
+        (Err(e), _) | (_, Err(e)) => {
             say(format!(
-                "no summary from `teleop run` ({}): {e}; FAIL",
+                "no usable summary from `teleop run` ({}): {e}; FAIL",
                 json_path.display()
             ));
             return ExitCode::from(1);
@@ -558,7 +571,7 @@ pub fn main(args: &SoakArgs) -> ExitCode {
     let criteria = Criteria {
         max_miss_fraction: args.max_miss_fraction,
     };
-    let checks = verdict(&summary, status.code(), ticks, &criteria);
+    let checks = verdict(&view, status.code(), ticks, &criteria);
     let advisory = args.timing_advisory && !kernel_is_preempt_rt();
     let pass = checks.iter().all(|c| c.pass || (advisory && c.timing));
     let timing_failed = checks.iter().filter(|c| !c.pass && c.timing).count();
@@ -606,8 +619,7 @@ pub fn main(args: &SoakArgs) -> ExitCode {
             "ticks": ticks,
             "load_threads": if args.load { threads } else { 0 },
             "load_work_units": work,
-            "stale_ms": args.stale_ms,
-            "safety_ms": args.safety_ms,
+            "safety_profile": sc.safety.describe(sc.run.rate_hz),
             "criteria": {"max_miss_fraction": criteria.max_miss_fraction},
             "checks": checks,
             "timing_advisory": advisory,

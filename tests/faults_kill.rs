@@ -21,8 +21,8 @@ fn kill_mid_run_then_restart(role: &str) {
         .spawn()
         .expect("spawn");
     let kids = wait_for_children(&child);
-    // Mid-run: 1 s start-up margin plus about 0.8 s of ticks.
-    std::thread::sleep(Duration::from_millis(1800));
+    // Mid-run: 1 s start-up margin plus about 1.8 s of ticks (of 4 s).
+    std::thread::sleep(Duration::from_millis(2800));
     let (pid, _) = kids.iter().find(|(_, r)| r == role).expect("the role");
     // SAFETY: kill(2) on our grandchild, still running (it has 2 s of run left).
     assert_eq!(unsafe { libc::kill(*pid as libc::pid_t, libc::SIGKILL) }, 0);
@@ -49,19 +49,34 @@ fn kill_mid_run_then_restart(role: &str) {
         let r = read_json(&out_dir.join(format!("{survivor}.json")));
         assert_eq!(r["role"], survivor);
     }
-    // A killed process leaves no CSV (only complete files are renamed into place).
+    // The survivors' CSVs are complete files.
     for file in ["controller", "plant"] {
         if file != role {
             assert!(assert_torques_in(&out_dir.join(format!("{file}.csv"))) > 0);
         }
     }
     if role == "controller" {
-        // The controller's silence brakes the plant.
+        // The controller's silence brakes the plant: its own watchdog, not the
+        // supervisor's SIGTERM (which would be cause `shutdown`).
         let plant = read_json(&out_dir.join("plant.json"));
         assert!(
-            plant["brake_engaged_at_tick"].is_u64(),
+            plant["brake"]["engaged_at_tick"].is_u64(),
             "the plant braked: {plant}"
         );
+        assert_eq!(plant["brake"]["cause"], "stale_command", "{plant}");
+    }
+    // Nothing recorded is lost: the joined trace covers the run up to the kill (about
+    // 1.8 s = 1800 ticks; the killed process's rows come from its flushed .tmp, at
+    // most 100 ms behind), with finite torques.
+    let trace = std::fs::read_to_string(out_dir.join("trace.csv")).expect("trace written");
+    let rows: Vec<&str> = trace.lines().skip(1).collect();
+    assert!(rows.len() >= 1000, "{} trace rows", rows.len());
+    for row in &rows {
+        let f: Vec<&str> = row.split(',').collect();
+        for tau in &f[5..7] {
+            let v: f64 = tau.parse().expect("a number");
+            assert!(v.is_finite(), "torque {v} in {row}");
+        }
     }
 
     // Restart under the same instance name: no manual cleanup needed.

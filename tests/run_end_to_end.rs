@@ -14,11 +14,15 @@ use serde_json::Value;
 const DURATION: &str = "3";
 
 fn sim_summary(t: &TestRun, scenario: &std::path::Path) -> Value {
+    sim_summary_for(t, scenario, DURATION)
+}
+
+fn sim_summary_for(t: &TestRun, scenario: &std::path::Path, duration: &str) -> Value {
     let json = t.path("sim.json");
     let out = Command::new(BIN)
         .args(["sim", "--scenario"])
         .arg(scenario)
-        .args(["--duration", DURATION, "--json"])
+        .args(["--duration", duration, "--json"])
         .arg(&json)
         .output()
         .expect("teleop sim ran");
@@ -107,7 +111,7 @@ fn assert_agrees(run: &Value, sim: &Value, streak: u64) {
 #[test]
 fn a_short_run_completes_leaves_nothing_and_agrees_with_sim() {
     let t = TestRun::new("e2e");
-    let scenario = t.relaxed_scenario();
+    let scenario = t.default_scenario();
     let json = t.path("run.json");
     let trace = t.path("run.csv");
     let child = t
@@ -148,7 +152,7 @@ fn a_short_run_completes_leaves_nothing_and_agrees_with_sim() {
     let ctl = &run["processes"]["controller"]["results"];
     // (Most ticks: the rest is late torques and skipped cycles, which depend on the
     // machine's scheduling, not on the code.)
-    assert!(ctl["master_link"]["received"].as_u64() > Some(1500));
+    assert!(ctl["master_seq"]["received"].as_u64() > Some(1500));
     let e2e = &run["processes"]["plant"]["results"]["end_to_end"];
     assert!(e2e["count"].as_u64() > Some(1500), "{e2e}");
     assert_agrees(
@@ -169,7 +173,7 @@ fn a_short_run_completes_leaves_nothing_and_agrees_with_sim() {
 #[test]
 fn two_runs_in_parallel_with_different_instances_do_not_interfere() {
     let runs = [TestRun::new("par-a"), TestRun::new("par-b")];
-    let scenario = runs[0].relaxed_scenario();
+    let scenario = runs[0].default_scenario();
     let children: Vec<_> = runs
         .iter()
         .map(|t| {
@@ -342,4 +346,44 @@ fn run_plot_writes_the_section_iv_figures_and_the_latency_figure() {
             "latency figure lacks {label:?}: {texts:?}"
         );
     }
+}
+
+/// `teleop run` exactly as a user's `cargo run --release` runs it: the default scenario
+/// on every default (safety profile, thresholds, duration, rate); the only arguments say
+/// where the output goes (instance, results directory, JSON). It must complete (exit 0)
+/// with no brake, no safe stop and no sample lost on any stream, and agree with
+/// `teleop sim` by the same criterion as the short run above.
+#[test]
+fn the_default_run_exactly_as_a_user_gets_it_completes_and_agrees_with_sim() {
+    let t = TestRun::new("default");
+    let json = t.path("run.json");
+    let child = t.command(&["--json"]).arg(&json).spawn().expect("spawn");
+    let kids = wait_for_children(&child);
+    let (out, stdout, stderr) = finish(child);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "stderr:\n{stderr}\nstdout:\n{stdout}"
+    );
+    assert!(
+        stdout.starts_with("teleop run: ok: completed, no brake, no safe stop, no sample lost"),
+        "stdout:\n{stdout}"
+    );
+    assert_gone(&kids, &t.instance);
+    t.assert_no_shm_left();
+    let run = read_json(&json);
+    assert_eq!(run["outcome"]["ok"], Value::Bool(true));
+    assert_eq!(run["plant_brake"]["engaged_at_tick"], Value::Null);
+    assert_eq!(run["safety"]["safe_stop_ticks"], 0);
+    assert_eq!(run["samples_lost"], 0);
+    for st in run["streams"].as_array().expect("streams") {
+        assert_eq!(st["lost"], 0, "{st}");
+    }
+    let sim = sim_summary_for(&t, &t.default_scenario(), "20");
+    assert_eq!(run["ticks"], 20_000, "the default duration and rate");
+    assert_agrees(
+        &run,
+        &sim,
+        longest_late_streak(&t.dir.join("out/plant.csv")),
+    );
 }

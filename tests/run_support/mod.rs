@@ -70,20 +70,14 @@ impl TestRun {
         }
     }
 
-    /// `teleop run` of [`TestRun::relaxed_scenario`] with this instance and directory,
-    /// plus `extra` arguments.
+    /// `teleop run` of the default scenario, on its defaults (safety profile included),
+    /// with this instance and directory, plus `extra` arguments.
     pub fn command(&self, extra: &[&str]) -> Command {
         let mut cmd = Command::new(BIN);
         cmd.arg("run")
-            .arg("--scenario")
-            .arg(self.relaxed_scenario())
             .args(["--instance", &self.instance])
             .arg("--out")
             .arg(self.dir.join("out"))
-            .args(["--startup-margin", "1.0"])
-            // 200 ms: tolerant of the scheduling stalls of a shared test machine
-            // (docs/architecture.md); the stall test still sees a stall within it.
-            .args(["--stale-periods", "200"])
             .args(extra)
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
@@ -91,19 +85,11 @@ impl TestRun {
         cmd
     }
 
-    /// The default scenario with the plant watchdog and the plant's brake (its
-    /// stale-command watchdog, which latches) relaxed to 200 periods: on a shared
-    /// VM a scheduling stall of 3 ms (the default `safety.plant_missed_periods`) happens
-    /// often enough to turn a test run into a (correct) safety stop; the stop itself is
-    /// the subject of other tests.
-    pub fn relaxed_scenario(&self) -> PathBuf {
+    /// The default scenario, as a file (for `teleop sim` runs to compare with).
+    pub fn default_scenario(&self) -> PathBuf {
         let path = self.dir.join("scenario.toml");
-        let text = teleop::scenario::builtin_text("paper-sim-smc-dob").expect("built-in");
-        std::fs::write(
-            &path,
-            format!("{text}\n[safety]\nplant_missed_periods = 200\nbrake_after_periods = 200\n"),
-        )
-        .expect("scenario written");
+        let text = teleop::scenario::builtin_text(teleop::sim::DEFAULT_SCENARIO).expect("built-in");
+        std::fs::write(&path, text).expect("scenario written");
         path
     }
 
