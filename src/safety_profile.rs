@@ -52,7 +52,9 @@ impl FromStr for ProfileChoice {
             "auto" => Ok(Self::Auto),
             "rt" => Ok(Self::Rt),
             "non-rt" => Ok(Self::NonRt),
-            _ => Err(format!("`{s}`: allowed are \"auto\", \"rt\" and \"non-rt\"")),
+            _ => Err(format!(
+                "`{s}`: allowed are \"auto\", \"rt\" and \"non-rt\""
+            )),
         }
     }
 }

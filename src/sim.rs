@@ -315,11 +315,14 @@ pub fn run_recording(
         scenario.run.period_ns,
     );
     let small = required <= SMALL_LINE;
-    let line_bytes = if small { SMALL_LINE } else { LARGE_LINE } * size_of::<LineSlot>();
     // The pipeline's delay line lives on the stack (it is a fixed-size heapless ring, the
     // same type the controller process uses), so give the loop a thread whose stack holds
-    // it a few times over, whatever the caller's stack is (test threads get 2 MiB).
-    let stack = (4 << 20) + 4 * line_bytes;
+    // it a few times over, whatever the caller's stack is (test threads get 2 MiB). The
+    // large line's size counts whichever line this scenario needs: when the optimiser
+    // inlines both arms of `dispatch` into one frame, that frame holds the large line
+    // too (measured: a 5 MiB stack overflowed on the small line after an unrelated
+    // change elsewhere in the crate). Only the pages touched are committed.
+    let stack = (8 << 20) + 4 * LARGE_LINE * size_of::<LineSlot>();
     std::thread::scope(|s| {
         let handle = std::thread::Builder::new()
             .name("teleop-sim".into())

@@ -174,14 +174,18 @@ impl RunView {
 ///     "sent": 100, "received": 100 - lost, "lost": lost, "reordered": 0, "longest_silence_periods": 1});
 /// let run = |lost: u64, ok: bool, brake: serde_json::Value| RunView::parse(&serde_json::json!({
 ///     "outcome": {"ok": ok, "ending": "Completed", "failed_process": null, "reason": null,
-///                 "findings": [], "ended_early": []},
+///                 "findings": [], "notices": [], "ended_early": []},
 ///     "streams": [stream("master_cmd", 0), stream("slave_state", lost),
 ///                 stream("torque_cmd", 0), stream("force_feedback", 0)],
 ///     "telemetry_lost": 0,
 ///     "deadline_misses_by_process": {"controller": 1, "plant": 0, "master": 1},
 ///     "late_torques": 2, "plant_brake": brake, "escalation": null,
 ///     "safety": {"safe_stop_ticks": 0},
-///     "processes": {}
+///     "processes": {
+///         "controller": {"status": "exited with status 0", "exit_code": 0, "results": {"ticks_run": 10000}},
+///         "plant": {"status": "exited with status 0", "exit_code": 0, "results": {}},
+///         "master": {"status": "exited with status 0", "exit_code": 0, "results": {}}
+///     }
 /// }).to_string()).expect("complete");
 /// let none = serde_json::json!({"engaged_at_tick": null, "cause": null, "last_command_tick": null,
 ///     "engagements": 0, "requests": 0, "braked_ticks": 0, "brake_after_periods": 5});
@@ -251,11 +255,7 @@ pub fn verdict(run: &RunView, run_exit: Option<i32>, ticks: u64, c: &Criteria) -
     }
     checks.push(check(
         "no sample lost on any stream or in telemetry",
-        format!(
-            "{}; telemetry {}",
-            lost_text.join(", "),
-            run.telemetry_lost
-        ),
+        format!("{}; telemetry {}", lost_text.join(", "), run.telemetry_lost),
         complete && lost_total == 0 && run.telemetry_lost == 0,
     ));
     let brake = run.plant_brake.as_ref();

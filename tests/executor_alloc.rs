@@ -1,6 +1,8 @@
-//! The steady-state cycle allocates nothing: the loop's own bookkeeping (three histogram
-//! records, the overrun event push), a telemetry push, out-of-range histogram records
-//! and an overrun with skipped periods, all counted by a per-thread counting allocator.
+//! The cycle allocates nothing from its first step on: the loop's own bookkeeping (three
+//! histogram records, the overrun event push), a telemetry push, out-of-range histogram
+//! records, an overrun with skipped periods and the overrun escalation it causes (the
+//! safe-state handler and every later cycle), all counted by a per-thread counting
+//! allocator.
 //!
 //! Its own test binary: the global allocator below counts for this file only.
 
@@ -27,9 +29,9 @@ struct Sample {
 }
 
 #[test]
-fn steady_state_cycles_allocate_nothing_on_the_rt_thread() {
+fn cycles_allocate_nothing_on_the_rt_thread_from_the_first_on() {
     const CYCLES: u64 = 1_000;
-    const FIRST_COUNTED: u64 = 100;
+    const FIRST_COUNTED: u64 = 0;
     const SLOW_CYCLE: u64 = 300;
 
     let mut queue: Box<TelemetryQueue<Sample, 64>> = Box::new(TelemetryQueue::new());
@@ -43,10 +45,17 @@ fn steady_state_cycles_allocate_nothing_on_the_rt_thread() {
     let cfg = ExecutorConfig {
         cycles: Some(CYCLES),
         print_warnings: false,
+        // The slow cycle's two missed deadlines escalate.
+        overrun: teleop::executor::OverrunPolicy::Escalate {
+            max_misses: 1,
+            window_cycles: 10,
+        },
         ..ExecutorConfig::new(2_000)
     };
+    let escalated_seen = AtomicU64::new(0);
     let report = Executor::new(cfg)
         .expect("valid config")
+        .on_safe_state(|_| {})
         .run_with_telemetry(
             &mut queue,
             |s: Sample| {
@@ -55,12 +64,15 @@ fn steady_state_cycles_allocate_nothing_on_the_rt_thread() {
             },
             |cycle, tx| {
                 if cycle.cycle == 0 {
-                    // Before counting starts: allowed to allocate.
+                    // The test's own check, before counting starts.
                     *rt_thread_name.lock().expect("not poisoned") =
                         std::thread::current().name().unwrap_or("").to_string();
                 }
                 if cycle.cycle == FIRST_COUNTED {
                     before = Some(heap_operations_on_this_thread());
+                }
+                if cycle.escalated.is_some() {
+                    escalated_seen.fetch_add(1, Ordering::Relaxed);
                 }
                 if cycle.cycle == CYCLES - 1 {
                     after = Some(heap_operations_on_this_thread());
@@ -106,6 +118,12 @@ fn steady_state_cycles_allocate_nothing_on_the_rt_thread() {
     );
     assert_eq!(report.cycles, CYCLES);
     assert!(report.overruns >= 1, "the slow cycle overran");
+    let escalation = report.escalation().expect("the slow cycle escalated");
+    assert_eq!(
+        escalated_seen.load(Ordering::Relaxed),
+        CYCLES - 1 - escalation.cycle,
+        "every cycle after the escalation is told"
+    );
     assert_eq!(extra.clamped_low(), CYCLES);
     assert_eq!(extra.clamped_high(), CYCLES);
     assert_eq!(

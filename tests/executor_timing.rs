@@ -157,7 +157,11 @@ fn too_many_misses_escalate_to_the_safe_state_handler_once_and_every_later_step_
     .expect("the run completes");
 
     let escalation = report.escalation().expect("the run escalated");
-    assert_eq!(handler_calls.load(Ordering::SeqCst), 1, "the handler runs once");
+    assert_eq!(
+        handler_calls.load(Ordering::SeqCst),
+        1,
+        "the handler runs once"
+    );
     assert!(
         (5..=7).contains(&escalation.cycle),
         "escalated at cycle {}",

@@ -4,7 +4,9 @@
 //! the force feedback are rejected and counted by the receiving side; a delay spike beyond
 //! the hold timeout is held and resumed; 10 % sample loss is tolerated. Each asserts,
 //! from the traces: torque finite and within its limit at every tick, no panic, the run's
-//! exit code, and nothing left behind.
+//! exit code, and nothing left behind. Rejections are compared with what the sender
+//! reports it injected (`injected` in its results: corrupted samples actually sent), not
+//! with a fixed number that a skipped period can change.
 
 mod faults_support;
 mod run_support;
@@ -28,12 +30,36 @@ fn run(t: &TestRun, extra_toml: &str, args: &[&str], duration: &str, code: i32) 
     all.extend_from_slice(args);
     let child = command(t, &sc, &all).spawn().expect("spawn");
     let kids = wait_for_children(&child);
-    let (out, _stdout, stderr) = finish(child);
-    assert_eq!(out.status.code(), Some(code), "stderr:\n{stderr}");
+    let (out, stdout, stderr) = finish(child);
+    assert_eq!(
+        out.status.code(),
+        Some(code),
+        "stdout:\n{stdout}\nstderr:\n{stderr}"
+    );
     assert_no_panic(&stderr);
     assert_gone(&kids, &t.instance);
     t.assert_no_shm_left();
-    stderr
+    format!("{stdout}{stderr}")
+}
+
+/// `(nan, out_of_range)` that `role` reports it injected into `stream`.
+fn injected(dir: &std::path::Path, role: &str, stream: &str) -> (u64, u64) {
+    let r = read_json(&dir.join(format!("{role}.json")));
+    let rec = r["injected"]
+        .as_array()
+        .expect("injected")
+        .iter()
+        .find(|i| i["stream"] == stream)
+        .unwrap_or_else(|| panic!("{role} reports no {stream}: {r}"))
+        .clone();
+    (
+        rec["nan"].as_u64().expect("count"),
+        rec["out_of_range"].as_u64().expect("count"),
+    )
+}
+
+fn count(v: &serde_json::Value) -> u64 {
+    v.as_u64().unwrap_or(0)
 }
 
 #[test]
@@ -50,13 +76,23 @@ fn nan_and_out_of_range_master_commands_are_rejected_by_the_controller() {
     );
     let dir = t.path("out");
     assert_torques_finite_and_limited(&dir);
-    let m = read_json(&dir.join("master.json"));
-    assert_eq!(m["injected_corrupted"], 4, "{m}");
+    let (nan, range) = injected(&dir, "master", "master_cmd");
+    // At most 4 NaN and 2 out of range were asked for; a tick the master skipped sends
+    // none. Most of them must have gone out, or the test shows nothing.
+    assert!(
+        (3..=4).contains(&nan) && (1..=2).contains(&range),
+        "{nan} {range}"
+    );
     let c = read_json(&dir.join("controller.json"));
     let s = &c["safety"];
-    assert_eq!(s["master_rejected_by_reason"]["non_finite"], 4, "{s}");
     assert_eq!(
-        s["master_rejected_by_reason"]["position_out_of_range"], 2,
+        count(&s["master_rejected_by_reason"]["non_finite"]),
+        nan,
+        "{s}"
+    );
+    assert_eq!(
+        count(&s["master_rejected_by_reason"]["position_out_of_range"]),
+        range,
         "{s}"
     );
     assert_eq!(s["safe_stop_ticks"], 0, "{s}");
@@ -70,16 +106,23 @@ fn nan_and_out_of_range_slave_states_are_rejected_by_the_controller() {
     assert_torques_finite_and_limited(&dir);
     let c = read_json(&dir.join("controller.json"));
     let s = &c["safety"];
-    assert_eq!(s["states_rejected_by_reason"]["non_finite"], 2, "{s}");
+    let (nan, _) = injected(&dir, "plant", "slave_state");
+    assert!((1..=2).contains(&nan), "{nan} NaN states sent");
+    // The controller reads only the newest state each tick: a NaN state that a newer
+    // one overtook (the controller's cycle was late) is never checked.
+    let rejected = count(&s["states_rejected_by_reason"]["non_finite"]);
+    assert!(rejected <= nan && rejected >= 1, "{rejected} of {nan}: {s}");
     // Two states missing in a row are bridged by extrapolation (the plant watchdog
-    // stops commanding at the third, `[safety] plant_missed_periods`): no brake.
+    // stops commanding only after `[safety] plant_missed_periods`): no brake.
     assert_eq!(s["brake_ticks"], 0, "{s}");
     let t2 = TestRun::new("inj-state-range");
     run(&t2, "", &["--fault", "plant:range@1.0"], "2", 0);
     let c = read_json(&t2.path("out").join("controller.json"));
-    assert_eq!(
-        c["safety"]["states_rejected_by_reason"]["position_out_of_range"], 2,
-        "{}",
+    let (_, range) = injected(&t2.path("out"), "plant", "slave_state");
+    let rejected = count(&c["safety"]["states_rejected_by_reason"]["position_out_of_range"]);
+    assert!(
+        (1..=range).contains(&rejected),
+        "{rejected} of {range}: {}",
         c["safety"]
     );
     assert_torques_finite_and_limited(&t2.path("out"));
@@ -102,7 +145,17 @@ fn nan_and_out_of_range_torques_and_feedback_are_rejected_by_plant_and_master() 
         // the sanitized ones; the corrupted ones existed only on the wire.
         assert_torques_finite_and_limited(&dir);
         let p = read_json(&dir.join("plant.json"));
-        assert_eq!(p["torque_rejected"]["by_reason"][reason], 2, "{tag}: {p}");
+        let (nan, range) = injected(&dir, "controller", "torque_cmd");
+        let sent = nan + range;
+        assert!(
+            (1..=2).contains(&sent),
+            "{tag}: {sent} corrupted torques sent"
+        );
+        assert_eq!(
+            count(&p["torque_rejected"]["by_reason"][reason]),
+            sent,
+            "{tag}: {p}"
+        );
         assert!(
             p["brake"]["engaged_at_tick"].is_null(),
             "{tag}: braked: {}",
@@ -114,7 +167,12 @@ fn nan_and_out_of_range_torques_and_feedback_are_rejected_by_plant_and_master() 
         } else {
             "force_out_of_range"
         };
-        assert_eq!(m["feedback_rejected_by_reason"][want], 2, "{tag}: {m}");
+        let (nan, range) = injected(&dir, "controller", "force_feedback");
+        assert_eq!(
+            count(&m["feedback_rejected"]["by_reason"][want]),
+            nan + range,
+            "{tag}: {m}"
+        );
     }
 }
 
@@ -122,12 +180,19 @@ fn nan_and_out_of_range_torques_and_feedback_are_rejected_by_plant_and_master() 
 fn a_delay_spike_beyond_the_hold_timeout_is_held_and_resumed() {
     let t = TestRun::new("inj-spike");
     // Samples sent in [0.5, 0.6) s take 1.3 s to arrive (T = 1 s, hold timeout 50 ms).
-    run(
+    // The backlog (1.3 s of samples) is released as one burst, larger than the
+    // subscriber's buffer of 256: the transport loses the oldest, and a run that lost
+    // samples has failed (exit 1), naming the stream.
+    let stderr = run(
         &t,
         "[faults]\ndelay_spike = { start_s = 0.5, duration_s = 0.1, delay_s = 1.3 }\n",
         &[],
         "3.5",
-        0,
+        1,
+    );
+    assert!(
+        stderr.contains("master_cmd samples lost in transport"),
+        "the loss is named: {stderr}"
     );
     let dir = t.path("out");
     assert_torques_finite_and_limited(&dir);
@@ -181,7 +246,12 @@ fn ten_percent_master_sample_loss_is_tolerated() {
     // 10 % of 2000 samples, within 4.5 standard deviations (sqrt(2000 * 0.09) = 13.4).
     assert!((140..=260).contains(&not_sent), "not sent {not_sent}");
     let c = read_json(&dir.join("controller.json"));
-    assert!(c["master_link"]["lost"].as_u64().expect("count") >= not_sent);
+    // Not sent is not lost in transport: the master's sequence has the gaps, the
+    // publisher's sent index does not.
+    assert!(c["master_seq"]["gaps"].as_u64().expect("count") >= not_sent);
+    let master_cmd = &c["streams_in"][0];
+    assert_eq!(master_cmd["stream"], "master_cmd");
+    assert_eq!(master_cmd["lost"], 0, "{master_cmd}");
     let s = &c["safety"];
     assert_eq!(s["safe_stop_ticks"], 0, "{s}");
     assert_eq!(s["master_rejected"], 0, "{s}");

@@ -71,6 +71,8 @@ fn a_master_stalled_for_200_ms_is_held_and_resumed_and_the_run_completes() {
 #[test]
 fn a_controller_stalled_beyond_the_brake_deadline_makes_the_plant_brake_in_time() {
     let t = TestRun::new("stall-ctl");
+    // Studies the brake's deadline, to the tick: a short `brake_after_periods` (20) that
+    // the 600 ms stall exceeds by far.
     let sc = scenario_file(&t, "[safety]\nbrake_after_periods = 20\n");
     let child = command(&t, &sc, &["--duration", "4"])
         .spawn()
@@ -82,7 +84,7 @@ fn a_controller_stalled_beyond_the_brake_deadline_makes_the_plant_brake_in_time(
         .expect("controller");
     std::thread::sleep(Duration::from_millis(1800));
     signal(*controller, libc::SIGSTOP);
-    // Long enough for the plant's staleness limit (200 periods) to end the run.
+    // Long enough for the plant's staleness limit (the profile's peer_stale) to end it.
     std::thread::sleep(Duration::from_millis(600));
     signal(*controller, libc::SIGCONT);
     let (out, _stdout, stderr) = finish(child);
@@ -135,14 +137,26 @@ fn a_controller_stalled_beyond_the_brake_deadline_makes_the_plant_brake_in_time(
 }
 
 #[test]
-fn a_controller_stalled_past_its_overrun_limit_escalates_to_the_safe_stop() {
-    let t = TestRun::new("stall-esc");
-    let sc = scenario_file(&t, "[safety]\nbrake_after_periods = 20\n");
-    // Staleness limit (and overrun burst limit) 100 periods: a 300 ms stall exceeds it.
+fn a_300_ms_sigstop_of_the_controller_brakes_the_plant_and_the_run_fails_naming_it() {
+    // The default profile (no threshold relaxed): the plant brakes after
+    // `brake_after_periods` without a command, well inside the 300 ms stall.
+    let t = TestRun::new("stall-300");
+    let sc = scenario_file(&t, "");
+    let json = t.path("run.json");
+    let trace = t.path("trace.csv");
+    let json_arg = json.to_str().expect("utf-8").to_string();
+    let trace_arg = trace.to_str().expect("utf-8").to_string();
     let child = command(
         &t,
         &sc,
-        &["--duration", "4", "--stale-periods", "100", "--grace", "3"],
+        &[
+            "--duration",
+            "4",
+            "--json",
+            &json_arg,
+            "--trace",
+            &trace_arg,
+        ],
     )
     .spawn()
     .expect("spawn");
@@ -155,18 +169,92 @@ fn a_controller_stalled_past_its_overrun_limit_escalates_to_the_safe_stop() {
     signal(*controller, libc::SIGSTOP);
     std::thread::sleep(Duration::from_millis(300));
     signal(*controller, libc::SIGCONT);
-    let (out, _stdout, stderr) = finish(child);
-    assert_eq!(out.status.code(), Some(1), "stderr:\n{stderr}");
+    let (out, stdout, stderr) = finish(child);
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "stdout:\n{stdout}\nstderr:\n{stderr}"
+    );
+    assert_no_panic(&stderr);
+    assert_gone(&kids, &t.instance);
+    t.assert_no_shm_left();
+    // The summary's first lines: FAILED, and the brake with its time and cause.
+    let head: Vec<&str> = stdout.lines().take(6).collect();
+    assert!(head[0].starts_with("teleop run: FAILED"), "{stdout}");
+    assert!(
+        head.iter().any(|l| l.contains("plant brake at t = ")
+            && l.contains("no torque command for")
+            && l.contains("braked ticks")),
+        "the brake and its cause in the first lines:\n{stdout}"
+    );
+    // Braked ticks > 0 in the summary table, the JSON and the trace.
+    let brake_ticks = stdout
+        .lines()
+        .find_map(|l| l.split_once("brake ticks ").map(|(_, r)| r))
+        .and_then(|r| r.split(';').next())
+        .and_then(|n| n.trim().parse::<u64>().ok())
+        .expect("the summary counts brake ticks");
+    assert!(brake_ticks > 0, "{stdout}");
+    let run = read_json(&json);
+    assert_eq!(run["outcome"]["ok"], false);
+    assert_eq!(
+        run["plant_brake"]["cause"], "stale_command",
+        "{}",
+        run["plant_brake"]
+    );
+    assert_eq!(run["plant_brake"]["braked_ticks"], brake_ticks);
+    assert_eq!(run["safety"]["brake_ticks"], brake_ticks);
+    let braked_rows = Csv::read(&trace)
+        .column("brake")
+        .iter()
+        .filter(|b| **b == 1.0)
+        .count() as u64;
+    assert!(
+        braked_rows > 0 && braked_rows <= brake_ticks + 1,
+        "{braked_rows} vs {brake_ticks}"
+    );
+    // The controller saw the plant's report and stopped commanding.
+    let c = read_json(&t.path("out").join("controller.json"));
+    assert!(c["plant_brake"].is_object(), "{}", c["failure"]);
+    assert!(
+        c["safety"]["plant_braked_ticks"].as_u64() >= Some(1),
+        "{}",
+        c["safety"]
+    );
+}
+
+#[test]
+fn a_controller_stalled_past_its_overrun_limit_escalates_to_the_safe_stop() {
+    // Studies the escalation, so the plant's brake is relaxed past the stall (400 ms
+    // instead of the profile's brake_after): a 200 ms stall then trips only the
+    // controller's burst limit (the profile's escalation_periods, 150 ms).
+    let t = TestRun::new("stall-esc");
+    let sc = scenario_file(&t, "[safety]\nbrake_after_periods = 400\n");
+    let child = command(&t, &sc, &["--duration", "4", "--grace", "3"])
+        .spawn()
+        .expect("spawn");
+    let kids = wait_for_children(&child);
+    let (controller, _) = kids
+        .iter()
+        .find(|(_, r)| r == "controller")
+        .expect("controller");
+    std::thread::sleep(Duration::from_millis(1800));
+    signal(*controller, libc::SIGSTOP);
+    std::thread::sleep(Duration::from_millis(200));
+    signal(*controller, libc::SIGCONT);
+    let (out, stdout, stderr) = finish(child);
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "stdout:\n{stdout}\nstderr:\n{stderr}"
+    );
+    assert!(stdout.contains("safe stop at t = "), "{stdout}");
     assert_no_panic(&stderr);
     assert_gone(&kids, &t.instance);
     t.assert_no_shm_left();
     let dir = t.path("out");
     let c = read_json(&dir.join("controller.json"));
-    assert!(
-        c["escalation"].is_object(),
-        "no escalation: {}",
-        c["failure"]
-    );
+    let esc = c["escalation"]["tick"].as_u64().expect("escalated");
     assert!(
         c["failure"]
             .as_str()
@@ -174,14 +262,27 @@ fn a_controller_stalled_past_its_overrun_limit_escalates_to_the_safe_stop() {
         "{}",
         c["failure"]
     );
-    // Its last published torque is the safe stop's (mode 5: safe stop, deadline overruns).
+    // From the escalation on, every row the controller wrote is the safe stop's (mode
+    // 5), to the end of the run: the cycle itself switched, at once, and kept it.
     let ctl = Csv::read(&dir.join("controller.csv"));
-    assert_eq!(ctl.column("mode").last().copied(), Some(5.0));
+    let (k, mode) = (ctl.column("k"), ctl.column("mode"));
+    let after: Vec<f64> = k
+        .iter()
+        .zip(&mode)
+        .filter(|(k, _)| **k > esc as f64)
+        .map(|(_, m)| *m)
+        .collect();
+    assert!(
+        after.len() > 1000,
+        "{} rows after the escalation",
+        after.len()
+    );
+    assert!(after.iter().all(|m| *m == 5.0), "modes after: {after:?}");
+    assert_eq!(k.last().copied(), Some(3999.0), "published to the end");
     faults_support::assert_torques_in(&dir.join("controller.csv"));
-    // And the plant braked.
     let plant = read_json(&dir.join("plant.json"));
     assert!(
-        plant["brake"]["engaged_at_tick"].is_u64(),
+        plant["brake"]["engaged_at_tick"].is_null(),
         "{}",
         plant["brake"]
     );

@@ -1,7 +1,9 @@
-//! The controller process's cycle allocates nothing in steady state: receiving the
-//! master and plant streams from shared memory, the delay emulation, the SMC-DOB step and
-//! publishing the torque and the force feedback, counted by a per-thread counting
-//! allocator over 3000 ticks with real iceoryx2 peers in the same process.
+//! The controller process's cycle allocates nothing, from its first cycle on: receiving
+//! the master and plant streams from shared memory, the delay emulation, the SMC-DOB
+//! step, publishing the torque and the force feedback, and the switch to the safe stop
+//! that the overrun escalation asks for, counted by a per-thread counting allocator over
+//! 3000 ticks with real iceoryx2 peers in the same process. The ports are connected
+//! before tick 0 ([`ControllerCycle::connect`]), as the process does.
 //!
 //! Its own test binary: the global allocator below counts for this file only.
 
@@ -26,7 +28,7 @@ fn the_counter_sees_an_allocation() {
 }
 
 #[test]
-fn the_controller_cycle_allocates_nothing_in_steady_state() {
+fn the_controller_cycle_allocates_nothing_from_its_first_cycle_on() {
     // The pipeline's delay line (16384 slots, about 1 MB) is built on the stack before it
     // is boxed; unoptimised builds copy it more than once, more than a test thread's 2 MB.
     std::thread::Builder::new()
@@ -49,6 +51,22 @@ fn steady_state() {
         let state_tx = peers.publisher::<SlaveState<2>>().expect("service");
         let master_tx = peers.publisher::<MasterCommand<2>>().expect("service");
         let torque_rx = peers.subscriber::<TorqueCommand<2>>().expect("service");
+        let feedback_rx = peers
+            .subscriber::<shm_bridge::ForceFeedback<2>>()
+            .expect("service");
+        // As the process does before tick 0: every port sees its peer and connects.
+        let missing = cycle
+            .connect(shm_bridge::monotonic_ns() + 1_000_000_000)
+            .expect("connect");
+        assert!(missing.is_empty(), "no peer on {missing:?}");
+        for p in [
+            &master_tx as &dyn shm_bridge::Port,
+            &state_tx,
+            &torque_rx,
+            &feedback_rx,
+        ] {
+            p.connect().expect("peer side connects");
+        }
 
         let mut run = |k: u64| {
             let t_s = k as f64 * period as f64 * 1e-9;
@@ -60,29 +78,38 @@ fn steady_state() {
             s.set_stamp(k, k as i64 * period);
             state_tx.send_as_is(s).expect("send");
             let before = allocations_on_this_thread();
+            if k == 2000 {
+                // What the controller does on the overrun escalation (in its cycle).
+                cycle.request_safe_stop(rt_core::safety::StopCause::DeadlineOverruns);
+            }
             let row = cycle.step(k).expect("fresh peers");
             let allocated = allocations_on_this_thread() - before;
+            while feedback_rx.receive().expect("receive").is_some() {}
             let tau = torque_rx.receive().expect("receive").expect("a torque");
             assert_eq!(tau.answers_seq, k);
-            (row.expect("a state").k, allocated)
+            (row.expect("a state"), allocated)
         };
-        // Warm-up: the first ticks may touch lazily initialised iceoryx2 state.
-        for k in 0..100 {
-            run(k);
-        }
-        // Past the 1 s delay, so the delay line wraps and evicts as in a long run.
+        // From tick 0, past the 1 s delay (the delay line wraps and evicts as in a long
+        // run), and through the safe stop from tick 2000 on.
         let mut total = 0;
-        for k in 100..3000 {
-            let (row_k, allocated) = run(k);
-            assert_eq!(row_k, k);
+        let mut modes = Vec::new();
+        for k in 0..3000 {
+            let (row, allocated) = run(k);
+            assert_eq!(row.k, k);
+            modes.push(row.mode);
             total += allocated;
         }
         assert_eq!(
             total, 0,
-            "the controller cycle allocated {total} times in 2900 ticks"
+            "the controller cycle allocated {total} times in 3000 ticks"
+        );
+        assert_eq!(modes[1999], 1, "live before the escalation");
+        assert!(
+            modes[2000..].iter().all(|&m| m == 5),
+            "safe stop (overruns) after it"
         );
         assert_eq!(cycle.stale_states(), 0);
-        assert_eq!(cycle.master_link().1, 0);
+        assert_eq!(cycle.master_seq().gaps, 0);
     }
     instance.remove().expect("cleanup");
     assert!(instance.leftover_files().is_empty());

@@ -194,13 +194,15 @@ fn two_runs_in_parallel_with_different_instances_do_not_interfere() {
         let run = read_json(&t.path("run.json"));
         // A sample of the other run would show up as a duplicate or out-of-order sequence
         // number, or as far more samples than ticks.
-        let link = &run["processes"]["controller"]["results"]["master_link"];
+        let link = &run["processes"]["controller"]["results"]["master_seq"];
         assert_eq!(link["duplicates"], 0, "run {i}: {link}");
         assert_eq!(link["out_of_order"], 0, "run {i}: {link}");
         assert!(link["received"].as_u64() <= Some(3000), "run {i}: {link}");
-        let fb = &run["processes"]["master"]["results"]["feedback_link"];
-        assert_eq!(fb["duplicates"], 0, "run {i}: {fb}");
-        assert_eq!(fb["out_of_order"], 0, "run {i}: {fb}");
+        for st in run["streams"].as_array().expect("streams") {
+            assert_eq!(st["reordered"], 0, "run {i}: {st}");
+            assert_eq!(st["lost"], 0, "run {i}: {st}");
+            assert!(st["received"].as_u64() <= Some(3001), "run {i}: {st}");
+        }
         assert_agrees(
             &run,
             &sim,

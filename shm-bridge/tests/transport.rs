@@ -33,10 +33,15 @@ fn round_trip<M: Message + PartialEq>(run: &Instance, make: impl Fn(f64) -> M) {
         last_t = got.t_send_ns();
         let mut expected = msg;
         expected.set_stamp(sent.seq(), sent.t_send_ns());
+        // The publisher's running count, 0, 1, 2: what receivers count losses by.
+        expected.set_sent_index(k);
         assert_eq!(got, expected);
     }
     assert!(rx.receive().expect("receive").is_none());
     assert_eq!(tx.next_seq(), 3);
+    assert_eq!(tx.sent(), 3);
+    let stats = rx.stats();
+    assert_eq!((stats.received, stats.lost, stats.reordered), (3, 0, 0));
     assert_eq!(tx.service(), run.service_name(M::STREAM));
 }
 

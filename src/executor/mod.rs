@@ -251,9 +251,7 @@ impl Executor {
             OverrunPolicy::Escalate {
                 max_misses,
                 window_cycles,
-            } => {
-                Some(LeakyBucket::new(max_misses, window_cycles))
-            }
+            } => Some(LeakyBucket::new(max_misses, window_cycles)),
         };
         let warn_interval = match cfg.overrun {
             OverrunPolicy::Warn { interval } => interval,

@@ -50,11 +50,11 @@ use shm_bridge::{
     TorqueCommand, monotonic_ns,
 };
 
-use super::results::AtomicFile;
 use super::report::{
-    BrakeSeen, ControllerResults, EscalationRecord, EventRecord, SafetyRecord, SeqRecord,
-    StreamIn, StreamOut, by_reason,
+    BrakeSeen, ControllerResults, EscalationRecord, EventRecord, InjectedRecord, SafetyRecord,
+    SeqRecord, StreamIn, StreamOut, by_reason,
 };
+use super::results::AtomicFile;
 use super::{
     CycleThreadOnly, ExecutorRecord, Failure, FaultPlan, Freshness, LINK_CAPACITY, ProcessArgs,
     Role, Setup, csv_fields, finish, write_json,
@@ -150,7 +150,11 @@ fn describe_event(e: &SafetyEvent, t0_ns: i64, period_ns: i64) -> EventRecord {
     }
 }
 
-fn safety_record(c: &PipelineCounters, events: Vec<EventRecord>, events_dropped: u64) -> SafetyRecord {
+fn safety_record(
+    c: &PipelineCounters,
+    events: Vec<EventRecord>,
+    events_dropped: u64,
+) -> SafetyRecord {
     SafetyRecord {
         master_accepted: c.master_accepted,
         master_rejected: c.master_rejected.total(),
@@ -254,6 +258,8 @@ pub struct ControllerCycle {
     plant_missed_periods: u32,
     brake_seen: Option<BrakeSeen>,
     brake_cause: &'static str,
+    /// Corrupted torque commands and force feedback sent (`--fault controller:...`).
+    injected: [InjectedRecord; 2],
 }
 
 impl ControllerCycle {
@@ -313,6 +319,10 @@ impl ControllerCycle {
             plant_missed_periods: sc.safety.plant_missed_periods,
             brake_seen: None,
             brake_cause: "none",
+            injected: [
+                InjectedRecord::new(TorqueCommand::<JOINTS>::STREAM),
+                InjectedRecord::new(ForceFeedback::<JOINTS>::STREAM),
+            ],
         })
     }
 
@@ -402,6 +412,7 @@ impl ControllerCycle {
             // corrupted link would do it): the plant's guard must reject it.
             if let Some(bad) = self.faults.corrupts(k) {
                 torque.tau[0] = bad;
+                self.injected[0].count(bad);
             }
             torque.set_stamp(k, monotonic_ns());
             p.torque_tx.send_as_is(torque).map_err(Failure::Bridge)?;
@@ -410,6 +421,7 @@ impl ControllerCycle {
             let mut feedback = ForceFeedback::from_force(&state_msg.force());
             if let Some(bad) = self.faults.corrupts(k) {
                 feedback.force[0] = bad;
+                self.injected[1].count(bad);
             }
             feedback.set_stamp(k, monotonic_ns());
             p.feedback_tx
@@ -499,6 +511,11 @@ impl ControllerCycle {
                 },
             ],
         )
+    }
+
+    /// The corrupted samples this cycle sent (`--fault controller:nan@S|range@S`).
+    pub fn injected(&self) -> Vec<InjectedRecord> {
+        self.injected.to_vec()
     }
 
     /// The plant's brake, if a state reported it.
@@ -690,6 +707,7 @@ fn run(args: &ControllerArgs) -> ExitCode {
         plant_brake: c.brake_seen().cloned(),
         streams_in,
         streams_out,
+        injected: c.injected(),
         executor: ExecutorRecord::of(&report),
         failure: failure.as_ref().map(ToString::to_string),
         failed_at_tick: failed_at,

@@ -23,7 +23,7 @@ use shm_bridge::{
     Message, Port, Publisher, Subscriber, monotonic_ns,
 };
 
-use super::report::{MasterResults, RejectRecord, StreamIn, StreamOut, by_reason};
+use super::report::{InjectedRecord, MasterResults, RejectRecord, StreamIn, StreamOut, by_reason};
 use super::results::AtomicFile;
 use super::{
     CycleThreadOnly, ExecutorRecord, Failure, Freshness, LINK_CAPACITY, ProcessArgs, Role, Setup,
@@ -99,6 +99,8 @@ struct InjectedLink {
     last_release_ns: i64,
     not_sent: u64,
     corrupted: u64,
+    /// Every corrupted sample queued for sending (scenario faults and `--fault`).
+    injected: InjectedRecord,
 }
 
 impl InjectedLink {
@@ -111,6 +113,7 @@ impl InjectedLink {
             last_release_ns: i64::MIN,
             not_sent: 0,
             corrupted: 0,
+            injected: InjectedRecord::new(MasterCommand::<JOINTS>::STREAM),
         }
     }
 
@@ -136,6 +139,11 @@ impl InjectedLink {
             if f.out_of_range_master_ticks.binary_search(&k).is_ok() {
                 cmd.q[0] = crate::scenario::OUT_OF_RANGE_Q_RAD;
                 self.corrupted += 1;
+            }
+            if cmd.q[0].is_nan() {
+                self.injected.count(f64::NAN);
+            } else if cmd.q[0] == crate::scenario::OUT_OF_RANGE_Q_RAD {
+                self.injected.count(cmd.q[0]);
             }
             let transport_ns = match f.delay_spike {
                 Some((w, delay_ns)) if w.contains(t_ns) => delay_ns,
@@ -432,6 +440,7 @@ fn run(args: &MasterArgs) -> ExitCode {
             stream: MasterCommand::<JOINTS>::STREAM.into(),
             sent: commands_sent,
         }],
+        injected: vec![injected.injected.clone()],
         injected_not_sent: injected.not_sent,
         injected_corrupted: injected.corrupted,
         csv_rows: rows,

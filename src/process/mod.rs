@@ -370,10 +370,9 @@ impl fmt::Display for Failure {
                         (tick - last) as f64 * *period_ns as f64 * 1e-6
                     ),
                     ("stale_command", None) => write!(f, "no torque command ever arrived"),
-                    ("requested", _) => write!(
-                        f,
-                        "the controller requested it (it lost the plant state)"
-                    ),
+                    ("requested", _) => {
+                        write!(f, "the controller requested it (it lost the plant state)")
+                    }
                     (cause, _) => write!(f, "{cause} (the plant was stopped)"),
                 }
             }

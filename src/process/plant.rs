@@ -45,7 +45,6 @@ use std::time::Duration;
 use std::cell::RefCell;
 
 use plant_sim::brake::{Brake, BrakeCause, BrakeConfig, BrakeEvent, CommandArrival};
-use shm_bridge::BrakeStatus;
 use plant_sim::contact::TipState;
 use plant_sim::{
     Contact, Disturbance, DisturbanceSum, ForceSensor, ForceSensorParams, NeedleInsertion,
@@ -53,10 +52,13 @@ use plant_sim::{
 };
 use rt_core::safety::{RejectCounters, TorqueCommandGuard};
 use rt_core::{JointState, TwoLinkArm, Vector};
+use shm_bridge::BrakeStatus;
 use shm_bridge::{Bridge, Message, Publisher, SlaveState, Subscriber, TorqueCommand, monotonic_ns};
 
+use super::report::{
+    BrakeRecord, InjectedRecord, PlantResults, RejectRecord, StreamIn, StreamOut, by_reason,
+};
 use super::results::AtomicFile;
-use super::report::{BrakeRecord, PlantResults, RejectRecord, StreamIn, StreamOut, by_reason};
 use super::{
     CycleThreadOnly, ExecutorRecord, Failure, Freshness, LatencyRecord, ProcessArgs, Role, Setup,
     csv_fields, finish, write_json,
@@ -361,6 +363,7 @@ fn run(args: &PlantArgs) -> ExitCode {
     let mut braked: Option<Failure> = None;
     let mut silent = 0u64;
     let mut longest_silence = 0u64;
+    let mut injected = InjectedRecord::new(SlaveState::<JOINTS>::STREAM);
     let mut last_command_tick: Option<u64> = None;
     let state_stall = sc.faults.as_ref().and_then(|f| f.plant_state_stall);
     let mut inbox = Inbox {
@@ -514,6 +517,7 @@ fn run(args: &PlantArgs) -> ExitCode {
                 let mut state = SlaveState::from_state(plant.state(), &force.1);
                 if let Some(bad) = faults.corrupts(k) {
                     state.q[0] = bad;
+                    injected.count(bad);
                 }
                 if let Some((cause, at)) = brake_status {
                     state.set_brake(cause, at);
@@ -616,6 +620,7 @@ fn run(args: &PlantArgs) -> ExitCode {
             stream: "slave_state".into(),
             sent: states_sent,
         }],
+        injected: vec![injected],
         executor: ExecutorRecord::of(&report),
         failure: failure.as_ref().map(ToString::to_string),
         failed_at_tick: failed_at,

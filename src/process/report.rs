@@ -111,6 +111,38 @@ pub struct StreamOut {
     pub sent: u64,
 }
 
+/// Corrupted samples a process injected into one of its output streams (test hooks:
+/// `--fault ROLE:nan@S|range@S`, the scenario's `[faults]`), counted as sent: what the
+/// receiver's guard must reject, exactly.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct InjectedRecord {
+    /// The stream.
+    pub stream: String,
+    /// Samples sent with a NaN.
+    pub nan: u64,
+    /// Samples sent with a value far out of range.
+    pub out_of_range: u64,
+}
+
+impl InjectedRecord {
+    /// An empty record of `stream`.
+    pub fn new(stream: &str) -> Self {
+        Self {
+            stream: stream.into(),
+            ..Self::default()
+        }
+    }
+
+    /// Counts one corrupted sample carrying `bad`.
+    pub fn count(&mut self, bad: f64) {
+        if bad.is_nan() {
+            self.nan += 1;
+        } else {
+            self.out_of_range += 1;
+        }
+    }
+}
+
 /// Counts per reason (rejections), by name.
 pub type ByReason = BTreeMap<String, u64>;
 
@@ -195,6 +227,8 @@ pub struct ControllerResults {
     pub plant_brake: Option<BrakeSeen>,
     pub streams_in: Vec<StreamIn>,
     pub streams_out: Vec<StreamOut>,
+    /// Corrupted samples this process sent (fault-injection test hooks).
+    pub injected: Vec<InjectedRecord>,
     pub executor: ExecutorRecord,
     pub failure: Option<String>,
     /// The tick at which the failure was detected.
@@ -258,6 +292,8 @@ pub struct PlantResults {
     pub end_to_end_resolution_us: f64,
     pub streams_in: Vec<StreamIn>,
     pub streams_out: Vec<StreamOut>,
+    /// Corrupted samples this process sent (fault-injection test hooks).
+    pub injected: Vec<InjectedRecord>,
     pub executor: ExecutorRecord,
     pub failure: Option<String>,
     pub failed_at_tick: Option<u64>,
@@ -279,6 +315,8 @@ pub struct MasterResults {
     pub csv_rows: u64,
     pub streams_in: Vec<StreamIn>,
     pub streams_out: Vec<StreamOut>,
+    /// Corrupted samples this process sent (fault-injection test hooks).
+    pub injected: Vec<InjectedRecord>,
     pub executor: ExecutorRecord,
     pub failure: Option<String>,
     pub failed_at_tick: Option<u64>,

@@ -16,7 +16,6 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-
 use crate::scenario::{JOINTS, Scenario};
 use crate::sim::{self, Record, Run, SafetySummary, SimError, Summary};
 use crate::trace::TraceWriter;

@@ -22,11 +22,11 @@ use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 use shm_bridge::Instance;
 
+use crate::process::master::MasterMode;
+use crate::process::plant::ContactKind;
 use crate::process::report::{
     self, ControllerResults, MasterResults, PlantResults, StreamIn, StreamOut,
 };
-use crate::process::master::MasterMode;
-use crate::process::plant::ContactKind;
 use crate::scenario::{self, DelayOverride, Overrides};
 use crate::sim::DEFAULT_SCENARIO;
 use supervisor::{ChildSpec, Ending, Supervision};
@@ -244,11 +244,8 @@ pub fn main(args: &RunArgs) -> ExitCode {
         .unwrap_or(u64::from(sc.safety.peer_stale_periods)) as i64
         * sc.run.period_ns;
     let wd = sc.safety.master_watchdog;
-    let react_ns = stale_ns
-        + sc.delay.max_delay_ns()
-        + wd.hold_timeout_ns
-        + wd.stop_timeout_ns
-        + 500_000_000;
+    let react_ns =
+        stale_ns + sc.delay.max_delay_ns() + wd.hold_timeout_ns + wd.stop_timeout_ns + 500_000_000;
     let supervision = supervisor::supervise(
         &exe,
         &specs,
@@ -537,7 +534,10 @@ impl Results {
         .flatten()
         .collect();
         let ins: Vec<(&str, &StreamIn)> = [
-            ("controller", self.controller.as_ref().ok().map(|r| &r.streams_in)),
+            (
+                "controller",
+                self.controller.as_ref().ok().map(|r| &r.streams_in),
+            ),
             ("plant", self.plant.as_ref().ok().map(|r| &r.streams_in)),
             ("master", self.master.as_ref().ok().map(|r| &r.streams_in)),
         ]
@@ -548,7 +548,10 @@ impl Results {
         STREAMS
             .iter()
             .map(|&(stream, from, to)| {
-                let input = ins.iter().find(|(_, s)| s.stream == stream).map(|(_, s)| *s);
+                let input = ins
+                    .iter()
+                    .find(|(_, s)| s.stream == stream)
+                    .map(|(_, s)| *s);
                 StreamRecord {
                     stream: stream.into(),
                     from: from.into(),
@@ -597,6 +600,8 @@ pub struct Outcome {
     pub failed_process: Option<String>,
     pub reason: Option<String>,
     pub findings: Vec<String>,
+    /// What the run handled safely but reports (samples its guards rejected).
+    pub notices: Vec<String>,
     /// The processes whose rows end before the last tick: `{role, last_tick}`.
     pub ended_early: Vec<EndedEarly>,
 }
@@ -621,7 +626,9 @@ fn report(
     let results = Results::read(out_dir);
     let period_s = sc.run.period_ns as f64 * 1e-9;
     let at = |tick: u64| format!("t = {:.3} s (tick {tick})", tick as f64 * period_s);
+    // What fails the run, first cause first; and what it handled safely but reports.
     let mut findings: Vec<String> = Vec::new();
+    let mut notices: Vec<String> = Vec::new();
     let failure_text = describe_ending(s, &results);
     if let Some(text) = failure_text.as_ref().and_then(|t| t.lines().next()) {
         findings.push(text.trim_start_matches("teleop run: ").to_string());
@@ -653,8 +660,8 @@ fn report(
             ));
         }
         if p.torque_rejected.total > 0 {
-            findings.push(format!(
-                "{} torque commands rejected by the plant's guard",
+            notices.push(format!(
+                "{} torque commands rejected by the plant's guard (the previous torque held)",
                 p.torque_rejected.total
             ));
         }
@@ -683,7 +690,7 @@ fn report(
         }
         let rejected = c.safety.master_rejected + c.safety.states_rejected;
         if rejected > 0 {
-            findings.push(format!(
+            notices.push(format!(
                 "{rejected} samples rejected by the controller's guards"
             ));
         }
@@ -691,7 +698,7 @@ fn report(
     if let Ok(m) = &results.master
         && m.feedback_rejected.total > 0
     {
-        findings.push(format!(
+        notices.push(format!(
             "{} force-feedback samples rejected by the master's guard",
             m.feedback_rejected.total
         ));
@@ -800,6 +807,9 @@ fn report(
     for f in &findings {
         let _ = writeln!(table, "  - {f}");
     }
+    for n in &notices {
+        let _ = writeln!(table, "  note: {n}");
+    }
     let _ = writeln!(table, "  {}", sc.safety.describe(sc.run.rate_hz));
     table.push('\n');
     if let Some(g) = &gathered {
@@ -888,9 +898,13 @@ fn report(
             failed_process: culprit(s, &results).map(|(i, _)| s.children[i].role.to_string()),
             reason: stopped,
             findings: findings.clone(),
+            notices: notices.clone(),
             ended_early: ended_early.clone(),
         };
-        out.insert("safety_profile".into(), sc.safety.describe(sc.run.rate_hz).into());
+        out.insert(
+            "safety_profile".into(),
+            sc.safety.describe(sc.run.rate_hz).into(),
+        );
         out.insert("latency_us".into(), latency);
         out.insert("deadline_misses".into(), json!(misses("controller")));
         out.insert(
@@ -947,9 +961,8 @@ fn report(
     }
     if let Some(dir) = &args.plot {
         let period_us = sc.run.period_ns as f64 * 1e-3;
-        let hgrm = |r: Option<&report::LatencyRecord>| {
-            r.map_or(Value::Null, |r| json!({"hgrm": r.hgrm}))
-        };
+        let hgrm =
+            |r: Option<&report::LatencyRecord>| r.map_or(Value::Null, |r| json!({"hgrm": r.hgrm}));
         let wake = hgrm(exec("controller").map(|e| &e.wakeup));
         let comp = hgrm(exec("controller").map(|e| &e.compute));
         let e2e = hgrm(plant.map(|p| &p.end_to_end));

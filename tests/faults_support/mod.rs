@@ -9,8 +9,7 @@ use std::process::{Command, Stdio};
 use crate::run_support::{BIN, TestRun};
 
 /// `teleop run` of `scenario` with the test's instance and directory, a 1 s start-up
-/// margin, `--stale-periods 200` (200 ms at 1 kHz: tolerant of a shared machine's
-/// scheduling stalls, as in the run tests), plus `extra` arguments.
+/// margin and the safety profile's thresholds, plus `extra` arguments.
 pub fn command(t: &TestRun, scenario: &Path, extra: &[&str]) -> Command {
     let mut cmd = Command::new(BIN);
     cmd.arg("run")
@@ -20,9 +19,6 @@ pub fn command(t: &TestRun, scenario: &Path, extra: &[&str]) -> Command {
         .arg("--out")
         .arg(t.path("out"))
         .args(["--startup-margin", "1.0"]);
-    if !extra.contains(&"--stale-periods") {
-        cmd.args(["--stale-periods", "200"]);
-    }
     cmd.args(extra)
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
