@@ -36,9 +36,12 @@ const D: f64 = 5.0;
 struct BareState {
     seq: u64,
     t_send_ns: i64,
+    sent_index: u64,
     q: [f64; 2],
     qd: [f64; 2],
     force: [f64; 2],
+    brake: u64,
+    brake_tick: u64,
 }
 
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
@@ -47,6 +50,7 @@ struct BareState {
 struct BareTorque {
     seq: u64,
     t_send_ns: i64,
+    sent_index: u64,
     answers_seq: u64,
     answers_t_send_ns: i64,
     tau: [f64; 2],
@@ -138,6 +142,7 @@ fn controller(mode: Mode, run: Instance, ready: Arc<AtomicBool>, stop: Arc<Atomi
                         let answer = BareTorque {
                             seq,
                             t_send_ns: monotonic_ns(),
+                            sent_index: seq,
                             answers_seq: state.seq,
                             answers_t_send_ns: state.t_send_ns,
                             tau: pd(state.q, state.qd),
@@ -236,9 +241,12 @@ fn block(mode: Mode, run: &Instance, n: usize, hist: &mut Histogram<u64>) {
                 let payload = BareState {
                     seq,
                     t_send_ns,
+                    sent_index: seq,
                     q: state.q,
                     qd: state.qd,
                     force: state.force,
+                    brake: state.brake,
+                    brake_tick: state.brake_tick,
                 };
                 tx.loan_uninit()
                     .expect("loan")

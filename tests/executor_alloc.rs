@@ -31,7 +31,6 @@ struct Sample {
 #[test]
 fn cycles_allocate_nothing_on_the_rt_thread_from_the_first_on() {
     const CYCLES: u64 = 1_000;
-    const FIRST_COUNTED: u64 = 0;
     const SLOW_CYCLE: u64 = 300;
 
     let mut queue: Box<TelemetryQueue<Sample, 64>> = Box::new(TelemetryQueue::new());
@@ -68,7 +67,7 @@ fn cycles_allocate_nothing_on_the_rt_thread_from_the_first_on() {
                     *rt_thread_name.lock().expect("not poisoned") =
                         std::thread::current().name().unwrap_or("").to_string();
                 }
-                if cycle.cycle == FIRST_COUNTED {
+                if cycle.cycle == 0 {
                     before = Some(heap_operations_on_this_thread());
                 }
                 if cycle.escalated.is_some() {
@@ -77,9 +76,7 @@ fn cycles_allocate_nothing_on_the_rt_thread_from_the_first_on() {
                 if cycle.cycle == CYCLES - 1 {
                     after = Some(heap_operations_on_this_thread());
                 }
-                if cycle.cycle >= FIRST_COUNTED
-                    && std::thread::current().name() != Some("teleop-rt")
-                {
+                if std::thread::current().name() != Some("teleop-rt") {
                     step_ran_on_rt_thread = false;
                 }
                 // Out-of-range values exercise the clamping path.
@@ -105,14 +102,11 @@ fn cycles_allocate_nothing_on_the_rt_thread_from_the_first_on() {
         "teleop-rt"
     );
     assert!(step_ran_on_rt_thread);
-    let (before, after) = (
-        before.expect("cycle 100 ran"),
-        after.expect("last cycle ran"),
-    );
+    let (before, after) = (before.expect("cycle 0 ran"), after.expect("last cycle ran"));
     assert_eq!(
         after - before,
         0,
-        "the RT thread allocated {} times between cycle {FIRST_COUNTED} and {}",
+        "the RT thread allocated {} times between cycle 0 and {}",
         after - before,
         CYCLES - 1
     );

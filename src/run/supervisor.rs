@@ -366,9 +366,8 @@ pub fn supervise(
             signals_seen = signals;
             stop_all(&mut running, &mut kill_at);
         }
-        for index in 0..running.len() {
-            running[index].poll();
-            let r = &running[index];
+        for (index, r) in running.iter_mut().enumerate() {
+            r.poll();
             if r.status.is_some_and(|s| !s.success())
                 && ending == Ending::Completed
                 && kill_at.is_none()
