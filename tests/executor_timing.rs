@@ -86,6 +86,32 @@ fn a_slow_cycle_is_one_overrun_that_skips_whole_periods_and_stays_on_the_grid() 
 }
 
 #[test]
+fn a_skip_near_the_end_stops_short_of_the_last_slot_which_always_runs() {
+    let mut slots = Vec::new();
+    let report = Executor::new(ExecutorConfig {
+        duration: Some(Duration::from_millis(100)),
+        ..quiet(200)
+    })
+    .expect("valid config")
+    .run(|c| {
+        slots.push(c.slot);
+        if c.slot == 15 {
+            // Six periods of work: a skip to slot 22, past the run's 20 slots.
+            clock::sleep_until_ns(c.deadline_ns + 6 * c.period_ns);
+        }
+        CycleControl::Continue
+    })
+    .expect("the run completes");
+    assert_eq!(report.stop, StopReason::Duration);
+    assert_eq!(
+        slots.last().copied(),
+        Some(19),
+        "the last slot ran: {slots:?}"
+    );
+    assert_eq!(report.cycles + report.skipped_periods, 20);
+}
+
+#[test]
 fn a_duration_covers_that_many_grid_slots() {
     let report = Executor::new(ExecutorConfig {
         duration: Some(Duration::from_millis(100)),

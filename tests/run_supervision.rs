@@ -126,7 +126,8 @@ fn children_stop_by_themselves_when_teleop_run_is_killed() {
     let t = TestRun::new("orphan");
     let mut child = t.command(&["--duration", "20"]).spawn().expect("spawn");
     let kids = wait_for_children(&child);
-    std::thread::sleep(Duration::from_millis(1500));
+    // 1.5 s start-up margin, then about 1.5 s of ticks.
+    std::thread::sleep(Duration::from_millis(3000));
     // SIGKILL: teleop run gets no chance to stop anything; PR_SET_PDEATHSIG does.
     child.kill().expect("SIGKILL");
     let _ = child.wait();
@@ -149,6 +150,15 @@ fn children_stop_by_themselves_when_teleop_run_is_killed() {
     // A process whose memory is gone (empty /proc cmdline) may still hold its node's
     // monitor lock for a moment while it exits: retry until iceoryx2 sees it dead (up to
     // 20 s: on a loaded 2-core CI machine 5 s was once not enough).
+    // Their results are readable: each CSV (complete, or the `.tmp` flushed every 100
+    // ms) holds the ticks run, about 1.5 s of them.
+    for role in ["plant", "controller", "master"] {
+        let (text, _) =
+            teleop::process::results::read_partial(&t.dir.join("out").join(format!("{role}.csv")))
+                .unwrap_or_else(|e| panic!("{role}.csv: {e}"));
+        let rows = text.lines().count().saturating_sub(1);
+        assert!(rows >= 1000, "{role}: {rows} rows");
+    }
     let instance = shm_bridge::Instance::new(&t.instance).expect("valid name");
     let start = std::time::Instant::now();
     loop {

@@ -7,7 +7,8 @@
 //! time), and advances the deadline by one period. If the step ended after that next
 //! deadline, the cycle *overran*: every period whose deadline has passed is skipped
 //! whole and counted, so the loop lands back on the original grid without a burst of
-//! catch-up cycles and without drift.
+//! catch-up cycles and without drift. The last slot of a duration-limited run is never
+//! skipped: it always runs, late if need be.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -149,9 +150,17 @@ impl CycleLoop<'_, '_> {
                 // the next period, 2 if inside the one after, ...
                 missed = ((end_ns - deadline_ns) / period_ns + 1) as u64;
                 // Periods past the end of a duration-limited run are not the run's: an
-                // overrun of the last cycle ends it, it does not skip beyond it.
+                // overrun of the last cycle ends it, it does not skip beyond it. And the
+                // last slot is never skipped: a skip that would reach it stops one short,
+                // so the run's final cycle runs (late), and a step that catches up on
+                // missed ticks (the plant's integration) does so to the end.
                 if let Some(limit) = self.slot_limit {
-                    missed = missed.min(limit.saturating_sub(slot));
+                    let last = limit.saturating_sub(1);
+                    missed = if slot <= last {
+                        missed.min(last - slot)
+                    } else {
+                        0
+                    };
                 }
                 slot += missed;
                 deadline_ns += missed as i64 * period_ns;

@@ -330,9 +330,13 @@ impl ControllerCycle {
     /// the iceoryx2 connections, so the first [`step`](Self::step) allocates nothing.
     /// Returns the services that had no peer by the deadline.
     pub fn connect(&self, deadline_ns: i64) -> Result<Vec<String>, Failure> {
+        shm_bridge::connect_all(&self.ports(), deadline_ns).map_err(Failure::Bridge)
+    }
+
+    /// Its four ports.
+    fn ports(&self) -> [&dyn Port; 4] {
         let p = &self.ports;
-        let ports: [&dyn Port; 4] = [&p.master_rx, &p.state_rx, &p.torque_tx, &p.feedback_tx];
-        shm_bridge::connect_all(&ports, deadline_ns).map_err(Failure::Bridge)
+        [&p.master_rx, &p.state_rx, &p.torque_tx, &p.feedback_tx]
     }
 
     /// Tick `k`: receive, step the pipeline, publish (see the module docs). `Ok(None)`
@@ -587,16 +591,8 @@ fn run(args: &ControllerArgs) -> ExitCode {
         }
     };
     // Every port connected before tick 0 (a peer not up by then is caught by staleness).
-    match cycle.get().connect(setup.t0_ns - setup.period_ns) {
-        Ok(missing) if !missing.is_empty() => setup.say(format!(
-            "warning: no peer by tick 0 on {}; its first cycles connect lazily",
-            missing.join(", ")
-        )),
-        Ok(_) => {}
-        Err(e) => {
-            setup.say(e);
-            return ExitCode::from(1);
-        }
+    if let Err(code) = setup.connect(&cycle.get().ports()) {
+        return code;
     }
     let (mut csv, csv_path, mut write_errors) = match setup.open_csv(CSV_HEADER) {
         Ok(opened) => opened,

@@ -20,7 +20,7 @@ use rt_core::safety::{RejectCounters, RejectReason};
 use rt_core::{MasterSample, TwoLinkArm};
 use shm_bridge::{
     Bridge, DelaySchedule, DelayedLink, ForceFeedback, Impairment, LinkConfig, MasterCommand,
-    Message, Port, Publisher, Subscriber, monotonic_ns,
+    Message, Publisher, Subscriber, monotonic_ns,
 };
 
 use super::report::{InjectedRecord, MasterResults, RejectRecord, StreamIn, StreamOut, by_reason};
@@ -276,20 +276,9 @@ fn run(args: &MasterArgs) -> ExitCode {
             return ExitCode::from(1);
         }
     };
-    {
-        let p = &ports.0;
-        let all: [&dyn Port; 2] = [&p.command_tx, &p.feedback_rx];
-        match shm_bridge::connect_all(&all, setup.t0_ns - setup.period_ns) {
-            Ok(missing) if !missing.is_empty() => setup.say(format!(
-                "warning: no peer by tick 0 on {}; its first cycles connect lazily",
-                missing.join(", ")
-            )),
-            Ok(_) => {}
-            Err(e) => {
-                setup.say(e);
-                return ExitCode::from(1);
-            }
-        }
+    // Every port connected before tick 0, so the first cycles allocate nothing.
+    if let Err(code) = setup.connect(&[&ports.0.command_tx, &ports.0.feedback_rx]) {
+        return code;
     }
     let (mut csv, csv_path, mut write_errors) = match setup.open_csv(CSV_HEADER) {
         Ok(opened) => opened,

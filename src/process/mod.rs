@@ -556,6 +556,28 @@ impl Setup {
         }
     }
 
+    /// Waits until every port in `ports` has its peer (up to one period before tick 0)
+    /// and builds their iceoryx2 connections, so that the first cycles allocate nothing
+    /// (`shm_bridge::connect_all`); a port still without a peer is named in a warning (the
+    /// peer's late start is caught by staleness). `Err` is the exit code, the reason
+    /// printed.
+    pub(crate) fn connect(&self, ports: &[&dyn shm_bridge::Port]) -> Result<(), ExitCode> {
+        match shm_bridge::connect_all(ports, self.t0_ns - self.period_ns) {
+            Ok(missing) if !missing.is_empty() => {
+                self.say(format!(
+                    "warning: no peer by tick 0 on {}; its first cycles connect lazily",
+                    missing.join(", ")
+                ));
+                Ok(())
+            }
+            Ok(_) => Ok(()),
+            Err(e) => {
+                self.say(e);
+                Err(ExitCode::from(1))
+            }
+        }
+    }
+
     /// `Err` if tick 0 has already passed (the start-up margin was too short).
     pub(crate) fn check_not_late(&self) -> Result<(), Failure> {
         let late_ns = crate::executor::clock::now_ns() - self.t0_ns;

@@ -13,7 +13,8 @@
 //! 3. publish `SlaveState(seq = k)`;
 //! 4. sleep until `0.2 * period` after the tick (the controller answers at `0.25 *
 //!    period`), then wait for the torque answering seq `k` until `t0 + k * period + 0.9 *
-//!    period`: a bounded spin on `receive()` for at most [`SPIN_LIMIT`] (no system call;
+//!    period`: a bounded spin on `receive()` for at most [`SPIN_LIMIT`] or a fifth of the
+//!    period (no system call;
 //!    the answer normally comes within it), then, for a late answer, sleeps of
 //!    [`POLL_STEP`] between polls; and record the **end-to-end latency** = its arrival −
 //!    the state's send time (sub-microsecond resolution inside the spin, [`POLL_STEP`]
@@ -67,7 +68,7 @@ use crate::executor::{CycleControl, CycleHistogram, Executor, TelemetryQueue};
 use crate::scenario::JOINTS;
 
 /// How long the plant spins on `receive()` for the awaited torque before it sleeps
-/// between polls.
+/// between polls, at most (and at most a fifth of the period).
 pub const SPIN_LIMIT: Duration = Duration::from_micros(150);
 
 /// How long the plant sleeps between polls for a torque later than [`SPIN_LIMIT`]: the
@@ -323,6 +324,10 @@ fn run(args: &PlantArgs) -> ExitCode {
             return ExitCode::from(1);
         }
     };
+    // Every port connected before tick 0, so the first cycles allocate nothing.
+    if let Err(code) = setup.connect(&[&ports.0.state_tx, &ports.0.torque_rx]) {
+        return code;
+    }
     let (mut csv, csv_path, mut write_errors) = match setup.open_csv(CSV_HEADER) {
         Ok(opened) => opened,
         Err(code) => return code,
@@ -334,7 +339,9 @@ fn run(args: &PlantArgs) -> ExitCode {
     let ticks = setup.ticks;
     let window_ns = period_ns * 9 / 10;
     let poll_from_ns = (args.poll_from * period_ns as f64).round() as i64;
-    let spin_ns = SPIN_LIMIT.as_nanos() as i64;
+    // At most a fifth of the period, so that at 4 kHz the spin (50 µs) leaves the CPU to
+    // the lower-priority master sharing it.
+    let spin_ns = (SPIN_LIMIT.as_nanos() as i64).min(period_ns / 5);
     let faults = setup.faults;
     let brake_config = BrakeConfig::viscous(
         sc.safety.brake_after_periods,
