@@ -25,14 +25,21 @@
 //! metrics_window_start_s = 2.0 # metrics over [start, duration), [0, duration_s)
 //!
 //! [controller]                 # required
-//! kind = "smc-dob"             # "smc" (eq. 10) | "smc-dob" (eq. 14)
+//! kind = "smc-dob"             # "smc" (eq. 10) | "smc-dob" (eq. 14) | "robust-smc-dob" (eq. 14 + -K S, smooth reference)
 //! lambda = [150.0, 150.0]      # diag of Lambda (eq. 8), (0, 10000] 1/s per joint
 //! switching_gain = 0.2         # beta (smc) or delta (smc-dob), [0, 10000] N m
 //! switching = "sign"           # "sign" | "saturation" (eq. 47) | "tanh"; default "sign"
 //! boundary = 0.2               # Delta of eq. 47 / tanh width, (0, 1000]; saturation and tanh only
 //! torque_limit_nm = [200.0, 100.0] # optional per-joint |tau| limit, (0, 1e6] N m; default off
+//! reaching_gain = [300.0, 100.0]   # robust-smc-dob only (required): diag of K, (0, 1e6] N m s/rad
 //!
-//! [controller.observer]        # required for smc-dob, not allowed for smc
+//! [controller.reference]       # robust-smc-dob only, optional; the values shown are the defaults
+//! max_accel_rad_s2 = 4.5       # bound on the correction's acceleration, (0, 1e4] rad/s^2
+//! min_transition_s = 0.4       # shortest transition, (0, 10] s
+//! jump_tolerance_rad = 1e-6    # position residual that counts as a jump, (0, 1] rad
+//! jump_tolerance_rad_s = 1e-6  # velocity residual that counts as a jump, (0, 100] rad/s
+//!
+//! [controller.observer]        # required for smc-dob and robust-smc-dob, not allowed for smc
 //! x = [0.02, 0.0, -0.02, 0.02] # X of eqs. 12-13, 4 entries, |x| <= 1e6, invertible
 //! x_layout = "row-major"       # "row-major" (default) | "column-major"
 //!
@@ -40,6 +47,10 @@
 //! kind = "constant"            # "constant" | "paper-piecewise" | "steps"
 //! delay_s = 1.0                # constant only, [0, 10] s
 //! # segments = [{ until_s = 10.0, delay_s = 0.6 }, { until_s = 20.0, delay_s = 1.0 }]  # steps only
+//! model = "paper"              # "paper" (q_m(t - T(t)), default) | "arrival" (FIFO: holds, then bursts)
+//!
+//! [metrics]                    # optional
+//! delay_change_settle_s = 0.5  # report e_paper = q_s - q_m(t - T(t)) outside [change, change + this), [0, 10] s
 //!
 //! [master.trajectory]          # optional; default: the paper's 0.5 sin t
 //! kind = "sine"                # q_m = initial.q_m_rad + amplitude_rad sin(omega_rad_s t)
@@ -125,8 +136,8 @@ use plant_sim::{
 use rt_core::pipeline::unchecked_limits;
 use rt_core::safety::{MasterWatchdogConfig, SafeStopGains, SampleLimits};
 use rt_core::{
-    DelayLine, DelayProfile, DelaySegment, JointState, MAX_DELAY_SEGMENTS, MasterSample, Matrix,
-    SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector,
+    DelayLine, DelayModel, DelayProfile, DelaySegment, JointState, MAX_DELAY_SEGMENTS,
+    MasterSample, Matrix, ReferenceShaping, SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector,
 };
 use serde::Deserialize;
 
@@ -140,7 +151,7 @@ pub const MAX_DELAY_LINE_SAMPLES: usize = 65_536;
 pub const MAX_TICKS: u64 = 4_000_000;
 
 /// The built-in scenarios: name and file text.
-const BUILTIN: [(&str, &str); 5] = [
+const BUILTIN: [(&str, &str); 12] = [
     (
         "paper-sim-smc-low",
         include_str!("../scenarios/paper-sim-smc-low.toml"),
@@ -161,12 +172,37 @@ const BUILTIN: [(&str, &str); 5] = [
         "paper-exp-smc-dob",
         include_str!("../scenarios/paper-exp-smc-dob.toml"),
     ),
+    (
+        "paper-sim-smc-low-tv",
+        include_str!("../scenarios/paper-sim-smc-low-tv.toml"),
+    ),
+    (
+        "paper-sim-smc-high-tv",
+        include_str!("../scenarios/paper-sim-smc-high-tv.toml"),
+    ),
+    (
+        "paper-sim-smc-dob-tv",
+        include_str!("../scenarios/paper-sim-smc-dob-tv.toml"),
+    ),
+    (
+        "paper-exp-smc-const",
+        include_str!("../scenarios/paper-exp-smc-const.toml"),
+    ),
+    (
+        "paper-exp-smc-dob-const",
+        include_str!("../scenarios/paper-exp-smc-dob-const.toml"),
+    ),
+    (
+        "robust-sim-tv",
+        include_str!("../scenarios/robust-sim-tv.toml"),
+    ),
+    ("robust-sim", include_str!("../scenarios/robust-sim.toml")),
 ];
 
 /// The names of the built-in scenarios.
 ///
 /// ```
-/// assert_eq!(teleop::scenario::builtin_names().count(), 5);
+/// assert_eq!(teleop::scenario::builtin_names().count(), 12);
 /// ```
 pub fn builtin_names() -> impl Iterator<Item = &'static str> {
     BUILTIN.iter().map(|(name, _)| *name)
@@ -193,8 +229,14 @@ pub struct Scenario {
     pub controller: ControllerSettings,
     /// The one-way delay `T(t)` (`T_m = T_s`).
     pub delay: DelayProfile,
-    /// How the delay was given, e.g. `const:1s` or `paper-piecewise`.
+    /// How the delay was given, e.g. `const:1s` or `paper-piecewise` (`,arrival` appended
+    /// for the arrival model).
     pub delay_label: String,
+    /// The paper's `q_m(t - T(t))` or a FIFO network's arrivals (`[delay] model`).
+    pub delay_model: DelayModel,
+    /// `[metrics] delay_change_settle_s`: when set, the summary reports the paper's
+    /// target `e_paper` outside this long after each delay change, s.
+    pub delay_change_settle_s: Option<f64>,
     /// The master's motion.
     pub master: Trajectory<JOINTS>,
     /// The master's position before its first sample reaches the slave (held at rest).
@@ -305,14 +347,17 @@ pub enum ControllerKind {
     Smc,
     /// Eq. 14 with the observer of eqs. 11-13.
     SmcDob,
+    /// Beyond the paper: eq. 14 with `-K S`, on a reference that never jumps.
+    RobustSmcDob,
 }
 
 impl ControllerKind {
-    /// `"smc"` or `"smc-dob"`.
+    /// `"smc"`, `"smc-dob"` or `"robust-smc-dob"`.
     pub fn as_str(self) -> &'static str {
         match self {
             Self::Smc => "smc",
             Self::SmcDob => "smc-dob",
+            Self::RobustSmcDob => "robust-smc-dob",
         }
     }
 }
@@ -328,6 +373,10 @@ pub struct ControllerSettings {
     pub observer_x: Option<Matrix<JOINTS>>,
     /// The torque limit (off unless the file sets one).
     pub torque_limit: TorqueLimit<JOINTS>,
+    /// The diagonal of `K` (robust SMC-DOB only), N m s/rad.
+    pub reaching_gain: Option<Vector<JOINTS>>,
+    /// The reference generator's bounds (robust SMC-DOB only).
+    pub shaping: Option<ReferenceShaping>,
 }
 
 /// Command-line overrides, applied to the file before it is checked (so a bad
@@ -483,9 +532,11 @@ pub fn parse(
         labels.0.push(("run.duration_s", "--duration"));
     }
     if let Some(delay) = overrides.delay {
+        // The override replaces the profile; the file's delay model stays.
+        let model = file.delay.model();
         file.delay = match delay {
-            DelayOverride::ConstantS(delay_s) => DelayFile::Constant { delay_s },
-            DelayOverride::PaperPiecewise => DelayFile::PaperPiecewise,
+            DelayOverride::ConstantS(delay_s) => DelayFile::Constant { delay_s, model },
+            DelayOverride::PaperPiecewise => DelayFile::PaperPiecewise { model },
         };
         labels.0.push(("delay.delay_s", "--delay"));
     }
@@ -520,6 +571,31 @@ struct ScenarioFile {
     #[serde(default)]
     safety: SafetyFile,
     faults: Option<FaultsFile>,
+    #[serde(default)]
+    metrics: MetricsFile,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MetricsFile {
+    delay_change_settle_s: Option<f64>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ReferenceFile {
+    max_accel_rad_s2: Option<f64>,
+    min_transition_s: Option<f64>,
+    jump_tolerance_rad: Option<f64>,
+    jump_tolerance_rad_s: Option<f64>,
+}
+
+#[derive(Debug, Default, Clone, Copy, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+enum DelayModelKind {
+    #[default]
+    Paper,
+    Arrival,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -627,6 +703,8 @@ struct ControllerFile {
     boundary: Option<f64>,
     torque_limit_nm: Option<Vec<f64>>,
     observer: Option<ObserverFile>,
+    reaching_gain: Option<Vec<f64>>,
+    reference: Option<ReferenceFile>,
 }
 
 #[derive(Debug, Default, Clone, Copy, Deserialize)]
@@ -657,9 +735,30 @@ enum XLayout {
 #[derive(Debug, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 enum DelayFile {
-    Constant { delay_s: f64 },
-    PaperPiecewise,
-    Steps { segments: Vec<SegmentFile> },
+    Constant {
+        delay_s: f64,
+        #[serde(default)]
+        model: DelayModelKind,
+    },
+    PaperPiecewise {
+        #[serde(default)]
+        model: DelayModelKind,
+    },
+    Steps {
+        segments: Vec<SegmentFile>,
+        #[serde(default)]
+        model: DelayModelKind,
+    },
+}
+
+impl DelayFile {
+    fn model(&self) -> DelayModelKind {
+        match self {
+            Self::Constant { model, .. }
+            | Self::PaperPiecewise { model }
+            | Self::Steps { model, .. } => *model,
+        }
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -874,7 +973,26 @@ impl ScenarioFile {
                 ));
             }
         }
-        let (delay, delay_label) = self.delay.check(labels)?;
+        let (delay, mut delay_label) = self.delay.check(labels)?;
+        let delay_model = match self.delay.model() {
+            DelayModelKind::Paper => DelayModel::Paper,
+            DelayModelKind::Arrival => {
+                delay_label.push_str(",arrival");
+                DelayModel::Arrival
+            }
+        };
+        let delay_change_settle_s = self
+            .metrics
+            .delay_change_settle_s
+            .map(|v| {
+                check(
+                    labels,
+                    "metrics.delay_change_settle_s",
+                    v,
+                    Range::closed(0.0, MAX_DELAY_S, "s"),
+                )
+            })
+            .transpose()?;
         let required = DelayLine::<MasterSample<JOINTS>, 1>::required_capacity(
             delay.max_delay_ns(),
             run.period_ns,
@@ -951,6 +1069,8 @@ impl ScenarioFile {
             controller,
             delay,
             delay_label,
+            delay_model,
+            delay_change_settle_s,
             master,
             master_rest,
             initial: JointState { q: q_s, qd: qd_s },
@@ -1417,17 +1537,59 @@ impl ControllerFile {
             (ControllerKind::Smc, Some(_)) => {
                 return Err(invalid(
                     "controller.observer",
-                    "only used with kind = \"smc-dob\"; remove the section or change controller.kind",
+                    "only used with kind = \"smc-dob\" or \"robust-smc-dob\"; remove the section or change controller.kind",
                 ));
             }
             (ControllerKind::Smc, None) => None,
-            (ControllerKind::SmcDob, None) => {
+            (ControllerKind::SmcDob | ControllerKind::RobustSmcDob, None) => {
                 return Err(invalid(
                     "controller.observer",
-                    "required with kind = \"smc-dob\": give x = [4 numbers] (X of eqs. 12-13)",
+                    format!(
+                        "required with kind = \"{}\": give x = [4 numbers] (X of eqs. 12-13)",
+                        self.kind.as_str()
+                    ),
                 ));
             }
-            (ControllerKind::SmcDob, Some(obs)) => Some(obs.check(labels)?),
+            (ControllerKind::SmcDob | ControllerKind::RobustSmcDob, Some(obs)) => {
+                Some(obs.check(labels)?)
+            }
+        };
+        let robust = self.kind == ControllerKind::RobustSmcDob;
+        let reaching_gain = if robust {
+            let k = self.reaching_gain.as_ref().ok_or_else(|| {
+                invalid(
+                    "controller.reaching_gain",
+                    "required with kind = \"robust-smc-dob\": give the diagonal of K, one entry per joint",
+                )
+            })?;
+            Some(check_vector(
+                labels,
+                "controller.reaching_gain",
+                k,
+                Range::left_open(0.0, 1e6, "N m s/rad"),
+            )?)
+        } else {
+            for (present, field) in [
+                (self.reaching_gain.is_some(), "controller.reaching_gain"),
+                (self.reference.is_some(), "controller.reference"),
+            ] {
+                if present {
+                    return Err(invalid(
+                        field,
+                        "only used with kind = \"robust-smc-dob\"; remove it or change controller.kind",
+                    ));
+                }
+            }
+            None
+        };
+        let shaping = if robust {
+            Some(
+                self.reference
+                    .as_ref()
+                    .map_or(Ok(ReferenceShaping::DEFAULT), |r| r.check(labels))?,
+            )
+        } else {
+            None
         };
         Ok(ControllerSettings {
             kind: self.kind,
@@ -1438,6 +1600,45 @@ impl ControllerFile {
             },
             observer_x,
             torque_limit,
+            reaching_gain,
+            shaping,
+        })
+    }
+}
+
+impl ReferenceFile {
+    fn check(&self, labels: &Labels) -> Result<ReferenceShaping, ScenarioError> {
+        let d = ReferenceShaping::DEFAULT;
+        let field = |name: &str, value: Option<f64>, default: f64, range: Range| {
+            value.map_or(Ok(default), |v| {
+                check(labels, &format!("controller.reference.{name}"), v, range)
+            })
+        };
+        Ok(ReferenceShaping {
+            max_accel_rad_s2: field(
+                "max_accel_rad_s2",
+                self.max_accel_rad_s2,
+                d.max_accel_rad_s2,
+                Range::left_open(0.0, 1e4, "rad/s^2"),
+            )?,
+            min_transition_s: field(
+                "min_transition_s",
+                self.min_transition_s,
+                d.min_transition_s,
+                Range::left_open(0.0, rt_core::smooth_reference::MAX_TRANSITION_S, "s"),
+            )?,
+            jump_tolerance_rad: field(
+                "jump_tolerance_rad",
+                self.jump_tolerance_rad,
+                d.jump_tolerance_rad,
+                Range::left_open(0.0, 1.0, "rad"),
+            )?,
+            jump_tolerance_rad_s: field(
+                "jump_tolerance_rad_s",
+                self.jump_tolerance_rad_s,
+                d.jump_tolerance_rad_s,
+                Range::left_open(0.0, 100.0, "rad/s"),
+            )?,
         })
     }
 }
@@ -1485,7 +1686,7 @@ impl DelayFile {
     fn check(&self, labels: &Labels) -> Result<(DelayProfile, String), ScenarioError> {
         let range = Range::closed(0.0, MAX_DELAY_S, "s");
         match self {
-            Self::Constant { delay_s } => {
+            Self::Constant { delay_s, .. } => {
                 let delay_s = check(labels, "delay.delay_s", *delay_s, range)?;
                 Ok((
                     DelayProfile::Constant {
@@ -1494,8 +1695,10 @@ impl DelayFile {
                     format!("const:{delay_s}s"),
                 ))
             }
-            Self::PaperPiecewise => Ok((DelayProfile::PaperPiecewise, "paper-piecewise".into())),
-            Self::Steps { segments } => {
+            Self::PaperPiecewise { .. } => {
+                Ok((DelayProfile::PaperPiecewise, "paper-piecewise".into()))
+            }
+            Self::Steps { segments, .. } => {
                 if segments.is_empty() || segments.len() > MAX_DELAY_SEGMENTS {
                     return Err(invalid(
                         "delay.segments",

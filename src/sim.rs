@@ -45,10 +45,13 @@ use rt_core::pipeline::{
     MasterArrival, PipelineConfig, PipelineCounters, Publish, SlavePipeline, StateArrival,
     TrackingController,
 };
-use rt_core::{Controller, DelayLine, JointState, MasterSample, Smc, SmcDob, Stamped, Vector};
+use rt_core::{
+    Controller, DelayLine, DelayModel, JointState, MasterSample, RobustSmcDob, Smc, SmcDob,
+    Stamped, Vector,
+};
 use serde::Serialize;
 
-use crate::metrics::{JointMetrics, JointSignals, max_abs};
+use crate::metrics::{self, JointMetrics, JointSignals, max_abs};
 use crate::plot::{FigureOptions, ImageFormat, TraceBuilder, write_trace_figures};
 use crate::scenario::{
     self, ControllerKind, DelayOverride, FaultSettings, JOINTS, Overrides, Scenario,
@@ -169,8 +172,17 @@ impl std::error::Error for SimError {}
 /// Per-tick signals kept for the metrics, one vector per joint.
 #[derive(Clone, Debug, Default)]
 pub struct Record {
-    /// Tracking error `e = q_s - q_ref` (eq. 7), rad.
+    /// Tracking error `e = q_s - q_ref` (eq. 7) against the reference the controller
+    /// tracked, rad.
     pub e_rad: [Vec<f64>; JOINTS],
+    /// `q_s - q_m(view)`, rad, with `view` the delay model's: `t - T(t)` for the paper's
+    /// (so this is the paper's `e_paper`), the newest delivered sample for the arrival
+    /// model. Equal to `e_rad` for the paper's laws; empty when the simulator did not
+    /// record it ([`gather`](crate::run) fills only `e_rad`).
+    pub e_target_rad: [Vec<f64>; JOINTS],
+    /// Ticks at which `T(t)` changed, and the tick at which the master's first sample
+    /// reached the slave (the master starting from rest); empty when not recorded.
+    pub delay_changes: Vec<u64>,
     /// Applied torque, N m.
     pub tau_nm: [Vec<f64>; JOINTS],
     /// Lumped disturbance `d = M_o q'' + C_o q' + G_o - tau` with the true `q''`, N m.
@@ -188,6 +200,8 @@ impl Record {
         let v = |n| [Vec::with_capacity(n), Vec::with_capacity(n)];
         Self {
             e_rad: v(ticks),
+            e_target_rad: v(ticks),
+            delay_changes: Vec::new(),
             tau_nm: v(ticks),
             d_nm: v(ticks),
             d_hat_nm: v(if observer { ticks } else { 0 }),
@@ -345,9 +359,23 @@ pub fn build_controller(
         (ControllerKind::SmcDob, Some(x)) => Ok(TrackingController::SmcDob(
             SmcDob::new(sc.arm_nominal, c.gains, x, dt_s, c.torque_limit).map_err(setup)?,
         )),
-        (ControllerKind::SmcDob, None) => Err(SimError::Setup(
-            "controller.observer: required with kind = \"smc-dob\"".into(),
-        )),
+        (ControllerKind::RobustSmcDob, Some(x)) => {
+            let (Some(k), Some(shaping)) = (c.reaching_gain, c.shaping) else {
+                return Err(SimError::Setup(
+                    "controller.reaching_gain: required with kind = \"robust-smc-dob\"".into(),
+                ));
+            };
+            Ok(TrackingController::RobustSmcDob(
+                RobustSmcDob::new(sc.arm_nominal, c.gains, k, x, shaping, dt_s, c.torque_limit)
+                    .map_err(setup)?,
+            ))
+        }
+        (ControllerKind::SmcDob | ControllerKind::RobustSmcDob, None) => {
+            Err(SimError::Setup(format!(
+                "controller.observer: required with kind = \"{}\"",
+                c.kind.as_str()
+            )))
+        }
     }
 }
 
@@ -359,6 +387,7 @@ pub fn pipeline_config(sc: &Scenario, start_ns: i64) -> PipelineConfig<JOINTS> {
         period_ns: sc.run.period_ns,
         start_ns,
         delay: sc.delay.clone(),
+        delay_model: sc.delay_model,
         master_rest: sc.master_rest,
         limits: sc.limits,
         future_tolerance_ns: s.future_tolerance_ns,
@@ -475,10 +504,27 @@ fn simulate<const CAP: usize>(
     let mut failure = None;
     // What the plant applies: the last published torque (ZOH), zero before the first.
     let mut applied = Vector::<JOINTS>::zeros();
+    // The delay model's view of the master (for e_target), independent of the pipeline:
+    // the latest master tick at or before it, or the master at rest before the first.
+    let mut view_ns = i64::MIN;
+    let mut last_delay_ns = None;
     for k in 0..sc.run.ticks {
         let t_ns = k as i64 * period_ns;
         let t_s = t_ns as f64 / 1e9;
         let state: JointState<JOINTS> = *plant.state();
+        let delay_ns = sc.delay.delay_ns(t_ns);
+        let previous_view_ns = view_ns;
+        view_ns = sc.delay_model.view(t_ns.saturating_sub(delay_ns), view_ns);
+        let first_arrival = view_ns >= 0 && previous_view_ns < 0;
+        if last_delay_ns.is_some_and(|d| d != delay_ns) || first_arrival {
+            record.delay_changes.push(k);
+        }
+        last_delay_ns = Some(delay_ns);
+        let view_tick = (view_ns >= 0).then(|| view_ns.div_euclid(period_ns));
+        let target_q = match view_tick {
+            Some(v) => sc.master.sample((v * period_ns) as f64 / 1e9).q,
+            None => sc.master_rest.q,
+        };
         link.send(k, t_ns, sc.master.sample(t_s));
         while let Some(arrival) = link.receive(t_ns) {
             // Rejections are counted by the pipeline.
@@ -522,6 +568,7 @@ fn simulate<const CAP: usize>(
         };
         for j in 0..JOINTS {
             record.e_rad[j].push(e[j]);
+            record.e_target_rad[j].push(state.q[j] - target_q[j]);
             record.tau_nm[j].push(applied[j]);
             record.d_nm[j].push(d[j]);
             if let Some(d_hat) = &d_hat {
@@ -635,6 +682,43 @@ pub struct Summary {
     pub completed: bool,
     /// Why the run stopped, if it did.
     pub error: Option<String>,
+    /// The paper's target and the transitions, when the scenario asks for them
+    /// (`[metrics] delay_change_settle_s`); absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub delay_transitions: Option<TransitionSummary>,
+}
+
+/// The paper's target and the transitions after each delay change (the `delay_transitions`
+/// object of the JSON). Per-joint arrays are `[joint 1, joint 2]`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TransitionSummary {
+    /// What `e_target` is measured against: `q_m(t - T(t))` (the paper's model, so
+    /// `e_target` is the paper's `e_paper`) or `q_m(newest delivered)` (arrival model).
+    pub target: &'static str,
+    /// The excluded settling window after each change, s.
+    pub settle_s: f64,
+    /// The changes: every `t` at which `T(t)` changed, and the first arrival of the
+    /// master's stream (the master starting from rest), s.
+    pub changes_s: Vec<f64>,
+    /// Samples of the metrics window outside the settling windows.
+    pub settled_samples: usize,
+    /// RMS of `e_target = q_s - target` over the metrics window outside the settling
+    /// windows, rad.
+    pub e_target_rms_rad: Vec<f64>,
+    /// Max `|e_target|` over the same samples, rad.
+    pub e_target_max_rad: Vec<f64>,
+    /// Largest `|q_ref - target|` over the whole run: how far the reference the
+    /// controller tracked ever was from the target (0 for the paper's laws), rad.
+    pub reference_deviation_max_rad: Vec<f64>,
+    /// Peak `|tau|` inside the settling windows (whole run), N m.
+    pub torque_peak_transition_nm: Vec<f64>,
+    /// Peak `|tau|` outside them (whole run), N m.
+    pub torque_peak_settled_nm: Vec<f64>,
+    /// The tolerance of `settling_s`, rad.
+    pub settling_tolerance_rad: f64,
+    /// Per change: how long after it `|e_target|` needs, on both joints, to stay within
+    /// the tolerance until the next change (or the end), s; null if it never does.
+    pub settling_s: Vec<Option<f64>>,
 }
 
 /// The metrics of `run` over the scenario's window.
@@ -693,7 +777,70 @@ pub fn summarize(sc: &Scenario, run: &Run) -> Summary {
         safety: run.safety.clone(),
         completed: run.failure.is_none() && rec.len() as u64 == sc.run.ticks,
         error: run.failure.as_ref().map(|e| e.to_string()),
+        delay_transitions: sc
+            .delay_change_settle_s
+            .and_then(|settle_s| transitions(sc, run, k0, settle_s)),
     }
+}
+
+/// The [`TransitionSummary`] of a run that recorded `e_target` (the simulator's).
+fn transitions(sc: &Scenario, run: &Run, k0: usize, settle_s: f64) -> Option<TransitionSummary> {
+    let rec = &run.record;
+    let n = rec.len();
+    if rec.e_target_rad.iter().any(|e| e.len() != n) {
+        return None;
+    }
+    let dt_s = sc.run.period_ns as f64 / 1e9;
+    let settle = (settle_s / dt_s).round() as usize;
+    let changes: Vec<usize> = rec.delay_changes.iter().map(|&k| k as usize).collect();
+    let inside = metrics::transition_mask(n, &changes, settle);
+    let settled = |j: usize| -> Vec<f64> {
+        (k0..n)
+            .filter(|&k| !inside[k])
+            .map(|k| rec.e_target_rad[j][k])
+            .collect()
+    };
+    let peak = |j: usize, want_inside: bool| {
+        (0..n)
+            .filter(|&k| inside[k] == want_inside)
+            .map(|k| rec.tau_nm[j][k].abs())
+            .fold(0.0, f64::max)
+    };
+    let settled_e: Vec<Vec<f64>> = (0..JOINTS).map(settled).collect();
+    let tol = metrics::SETTLING_TOLERANCE_RAD;
+    let settling_s = changes
+        .iter()
+        .enumerate()
+        .map(|(i, &c)| {
+            let end = changes.get(i + 1).copied().unwrap_or(n);
+            (0..JOINTS)
+                .map(|j| metrics::settling_samples(&rec.e_target_rad[j], c, end, tol))
+                .try_fold(0usize, |acc, s| s.map(|s| acc.max(s)))
+                .map(|s| s as f64 * dt_s)
+        })
+        .collect();
+    Some(TransitionSummary {
+        target: match sc.delay_model {
+            DelayModel::Paper => "q_m(t - T(t))",
+            DelayModel::Arrival => "q_m(newest delivered)",
+        },
+        settle_s,
+        changes_s: changes.iter().map(|&k| k as f64 * dt_s).collect(),
+        settled_samples: settled_e[0].len(),
+        e_target_rms_rad: settled_e.iter().map(|e| metrics::rms(e)).collect(),
+        e_target_max_rad: settled_e.iter().map(|e| max_abs(e)).collect(),
+        reference_deviation_max_rad: (0..JOINTS)
+            .map(|j| {
+                (0..n)
+                    .map(|k| (rec.e_target_rad[j][k] - rec.e_rad[j][k]).abs())
+                    .fold(0.0, f64::max)
+            })
+            .collect(),
+        torque_peak_transition_nm: (0..JOINTS).map(|j| peak(j, true)).collect(),
+        torque_peak_settled_nm: (0..JOINTS).map(|j| peak(j, false)).collect(),
+        settling_tolerance_rad: tol,
+        settling_s,
+    })
 }
 
 /// Four significant digits, in plain decimals where that stays short.
@@ -818,6 +965,58 @@ pub fn render_table(s: &Summary) -> String {
             ", RUN STOPPED EARLY"
         }
     );
+    if let Some(t) = &s.delay_transitions {
+        let _ = writeln!(
+            out,
+            "\n  target {} (e_target = q_s - target), changes at {:?} s, excluded {} s after each:",
+            t.target, t.changes_s, t.settle_s
+        );
+        row(
+            &mut out,
+            "e_target RMS (settled)",
+            "rad",
+            Some(&t.e_target_rms_rad),
+            "",
+        );
+        row(
+            &mut out,
+            "e_target max (settled)",
+            "rad",
+            Some(&t.e_target_max_rad),
+            "",
+        );
+        row(
+            &mut out,
+            "reference - target, max (run)",
+            "rad",
+            Some(&t.reference_deviation_max_rad),
+            "",
+        );
+        row(
+            &mut out,
+            "torque peak, transitions",
+            "N m",
+            Some(&t.torque_peak_transition_nm),
+            "",
+        );
+        row(
+            &mut out,
+            "torque peak, settled",
+            "N m",
+            Some(&t.torque_peak_settled_nm),
+            "",
+        );
+        let _ = writeln!(
+            out,
+            "  settling to {} rad after each change: {}",
+            t.settling_tolerance_rad,
+            t.settling_s
+                .iter()
+                .map(|s| s.map_or("never".to_string(), |s| format!("{s:.3} s")))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
     let f = &s.safety;
     let _ = writeln!(
         out,

@@ -37,6 +37,20 @@ pub trait Controller<const N: usize> {
     fn fault_count(&self) -> u64 {
         0
     }
+
+    /// The reference the last step tracked, for a law that shapes the delayed sample it
+    /// is given (the delay-robust SMC-DOB); `None` (the default) for the paper's laws,
+    /// which track the sample as given.
+    ///
+    /// ```
+    /// use rt_core::{Controller, Smc, SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector};
+    /// let gains = SmcGains { lambda: Vector::<2>::repeat(150.0), switching_gain: 7.0, switching: Switching::Sign };
+    /// let smc = Smc::new(TwoLinkArm::PAPER, gains, TorqueLimit::off()).expect("valid gains");
+    /// assert!(smc.shaped_reference().is_none());
+    /// ```
+    fn shaped_reference(&self) -> Option<MasterSample<N>> {
+        None
+    }
 }
 
 /// What one step produced.

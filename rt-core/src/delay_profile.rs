@@ -165,6 +165,49 @@ impl DelayProfile {
     }
 }
 
+/// How the delay `T(t)` turns the master stream into the slave's view of it.
+///
+/// ```
+/// use rt_core::DelayModel;
+/// // T steps up from 0.6 s to 1 s at t = 10 s: the paper's view jumps back by 0.4 s,
+/// // the arrival view holds until the stream catches up.
+/// let (t, before) = (10.1, 10.0 - 0.6);
+/// assert_eq!(DelayModel::Paper.view(t - 1.0, before), t - 1.0);
+/// assert_eq!(DelayModel::Arrival.view(t - 1.0, before), before);
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum DelayModel {
+    /// The paper's `q_m(t - T(t))`: the view is `t - T(t)`, which runs backwards when `T`
+    /// steps up (samples already shown are shown again) and jumps forward when it steps
+    /// down.
+    #[default]
+    Paper,
+    /// A FIFO network: a sample sent at `s` arrives at `s + T`, and nothing overtakes.
+    /// The view is the newest sample delivered so far, `max over t' <= t of (t' - T(t'))`:
+    /// when `T` steps up it holds (nothing arrives for `ΔT`), when it steps down it jumps
+    /// forward (the samples queued behind the longer delay arrive at once).
+    Arrival,
+}
+
+impl DelayModel {
+    /// The view time given the paper's `t - T(t)` and the previous view (any time unit;
+    /// the pipeline uses ns).
+    ///
+    /// ```
+    /// use rt_core::DelayModel;
+    /// assert_eq!(DelayModel::Arrival.view(5, 7), 7);
+    /// assert_eq!(DelayModel::Arrival.view(9, 7), 9);
+    /// assert_eq!(DelayModel::Paper.view(5, 7), 5);
+    /// ```
+    pub fn view<T: PartialOrd>(self, paper_view: T, previous_view: T) -> T {
+        match self {
+            Self::Paper => paper_view,
+            Self::Arrival if paper_view > previous_view => paper_view,
+            Self::Arrival => previous_view,
+        }
+    }
+}
+
 fn check_delay(delay_ns: i64) -> Result<(), CoreError> {
     if delay_ns < 0 {
         Err(CoreError::InvalidDuration {

@@ -95,6 +95,16 @@ pub enum CoreError {
         /// The maximum allowed.
         max: usize,
     },
+    /// A parameter of the delay-robust law (its reaching gain `K` or the reference
+    /// shaping) is out of range.
+    InvalidShaping {
+        /// Which parameter (`"reaching_gain"`, `"max_accel_rad_s2"`, ...).
+        parameter: &'static str,
+        /// The rejected value.
+        value: f64,
+        /// What is allowed, in words.
+        allowed: &'static str,
+    },
 }
 
 impl fmt::Display for CoreError {
@@ -147,6 +157,11 @@ impl fmt::Display for CoreError {
                 f,
                 "delay profile has {count} segments: allowed is 1 to {max}"
             ),
+            Self::InvalidShaping {
+                parameter,
+                value,
+                allowed,
+            } => write!(f, "{parameter} = {value}: allowed is {allowed}"),
         }
     }
 }

@@ -2,7 +2,8 @@
 //!
 //! The control core of the teleoperation stack: the arm dynamics, the sliding mode
 //! controller (SMC, eq. 10), the nonlinear disturbance observer (DOB, eqs. 11-13), their
-//! composite (SMC-DOB, eq. 14) and the delay line that turns a stream of timestamped
+//! composite (SMC-DOB, eq. 14), a delay-robust SMC-DOB beyond the paper (eq. 14 plus a
+//! reaching term `-K S`, tracking a reference that never jumps) and the delay line that turns a stream of timestamped
 //! master samples into the paper's `q_m(t - T(t))`.
 //!
 //! Plain math on fixed-size nalgebra types, const-generic in the number of joints `N`:
@@ -43,22 +44,26 @@ pub mod dynamics;
 pub mod error;
 pub mod joint_state;
 pub mod pipeline;
+pub mod robust_smc_dob;
 pub mod safety;
 mod sliding_surface;
 pub mod smc;
 pub mod smc_dob;
+pub mod smooth_reference;
 pub mod switching;
 pub mod torque_limit;
 
 pub use controller::{ControlOutput, Controller, StepFault};
 pub use delay_line::{DelayLine, Stamped};
-pub use delay_profile::{DelayProfile, DelaySegment, MAX_DELAY_SEGMENTS};
+pub use delay_profile::{DelayModel, DelayProfile, DelaySegment, MAX_DELAY_SEGMENTS};
 pub use dob::Dob;
 pub use dynamics::{Dynamics, TwoLinkArm};
 pub use error::CoreError;
 pub use joint_state::{JointState, MasterSample};
+pub use robust_smc_dob::RobustSmcDob;
 pub use smc::{Smc, SmcGains};
 pub use smc_dob::SmcDob;
+pub use smooth_reference::{ReferenceShaping, SmoothReference};
 pub use switching::Switching;
 pub use torque_limit::TorqueLimit;
 

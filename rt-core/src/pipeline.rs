@@ -58,8 +58,8 @@ use crate::safety::{
     StopCause, TorqueSanitizer,
 };
 use crate::{
-    ControlOutput, Controller, CoreError, DelayLine, DelayProfile, Dynamics, JointState,
-    MasterSample, Smc, SmcDob, Stamped, StepFault, Vector,
+    ControlOutput, Controller, CoreError, DelayLine, DelayModel, DelayProfile, Dynamics,
+    JointState, MasterSample, RobustSmcDob, Smc, SmcDob, Stamped, StepFault, Vector,
 };
 
 /// How many events the pipeline's log keeps between two drains.
@@ -75,6 +75,9 @@ pub struct PipelineConfig<const N: usize> {
     pub start_ns: i64,
     /// The (emulated) one-way delay `T(t)`, `t` counted from `start_ns`.
     pub delay: DelayProfile,
+    /// How `T(t)` makes the view of the master: the paper's `t - T(t)` or a FIFO
+    /// network's arrivals.
+    pub delay_model: DelayModel,
     /// What the slave tracks before the first delayed master sample (finite).
     pub master_rest: MasterSample<N>,
     /// Limits for the master samples, the slave states and the published torque.
@@ -90,7 +93,7 @@ pub struct PipelineConfig<const N: usize> {
 }
 
 impl<const N: usize> PipelineConfig<N> {
-    /// No delay, every limit off ([`unchecked_limits`]: only finiteness and
+    /// No delay (the paper's model), every limit off ([`unchecked_limits`]: only finiteness and
     /// ordering are checked), the default watchdogs, 3 missed plant periods, and a safe
     /// stop with `Kp = 400`, `Kd = 150` N m (s)/rad on every joint.
     pub fn new(period_ns: i64, start_ns: i64, master_rest: MasterSample<N>) -> Self {
@@ -98,6 +101,7 @@ impl<const N: usize> PipelineConfig<N> {
             period_ns,
             start_ns,
             delay: DelayProfile::Constant { delay_ns: 0 },
+            delay_model: DelayModel::Paper,
             master_rest,
             limits: unchecked_limits(),
             future_tolerance_ns: 0,
@@ -269,7 +273,9 @@ pub struct SlaveOutput<const N: usize> {
     pub mode: SlaveMode,
     /// The master watchdog's mode.
     pub master_mode: MasterMode,
-    /// The reference used (the watchdog's output).
+    /// The reference used: the watchdog's output, or, when the tracking law shapes it
+    /// (the delay-robust SMC-DOB, [`Controller::shaped_reference`]), the shaped reference
+    /// the law tracked this tick.
     pub reference: MasterSample<N>,
     /// The state the torque was computed from (`None` when Waiting or PlantLost).
     pub state: Option<JointState<N>>,
@@ -321,13 +327,15 @@ pub struct PipelineCounters {
     pub controller_faults: u64,
 }
 
-/// The two tracking laws, for a pipeline over either without a trait object.
+/// The tracking laws, for a pipeline over any of them without a trait object.
 #[derive(Clone, Debug)]
 pub enum TrackingController<D, const N: usize> {
     /// Eq. 10.
     Smc(Smc<D, N>),
     /// Eq. 14 with the observer of eqs. 11-13.
     SmcDob(SmcDob<D, N>),
+    /// Beyond the paper: eq. 14 with `-K S`, on a reference that never jumps.
+    RobustSmcDob(RobustSmcDob<D, N>),
 }
 
 impl<D: Dynamics<N>, const N: usize> Controller<N> for TrackingController<D, N> {
@@ -335,24 +343,35 @@ impl<D: Dynamics<N>, const N: usize> Controller<N> for TrackingController<D, N> 
         match self {
             Self::Smc(c) => c.step(state, reference),
             Self::SmcDob(c) => c.step(state, reference),
+            Self::RobustSmcDob(c) => c.step(state, reference),
         }
     }
     fn reset(&mut self, state: &JointState<N>) {
         match self {
             Self::Smc(c) => c.reset(state),
             Self::SmcDob(c) => c.reset(state),
+            Self::RobustSmcDob(c) => c.reset(state),
         }
     }
     fn torque_limit_hits(&self) -> u64 {
         match self {
             Self::Smc(c) => c.torque_limit_hits(),
             Self::SmcDob(c) => c.torque_limit_hits(),
+            Self::RobustSmcDob(c) => c.torque_limit_hits(),
         }
     }
     fn fault_count(&self) -> u64 {
         match self {
             Self::Smc(c) => c.fault_count(),
             Self::SmcDob(c) => c.fault_count(),
+            Self::RobustSmcDob(c) => c.fault_count(),
+        }
+    }
+    fn shaped_reference(&self) -> Option<MasterSample<N>> {
+        match self {
+            Self::Smc(c) => c.shaped_reference(),
+            Self::SmcDob(c) => c.shaped_reference(),
+            Self::RobustSmcDob(c) => c.shaped_reference(),
         }
     }
 }
@@ -364,6 +383,9 @@ pub struct SlavePipeline<C, D, const N: usize, const CAP: usize> {
     period_ns: i64,
     start_ns: i64,
     delay: DelayProfile,
+    delay_model: DelayModel,
+    /// The arrival model's view so far, ns (`i64::MIN` before the first tick).
+    delivered_ns: i64,
     master_guard: MasterGuard<N>,
     state_guard: SlaveStateGuard<N>,
     line: DelayLine<Stamped<MasterSample<N>>, CAP>,
@@ -415,6 +437,8 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
             period_ns: config.period_ns,
             start_ns: config.start_ns,
             delay: config.delay,
+            delay_model: config.delay_model,
+            delivered_ns: i64::MIN,
             master_guard,
             state_guard,
             line,
@@ -508,7 +532,18 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
             self.events.push(SafetyEvent::PlantState(tr));
         }
 
-        let delay_ns = self.delay.delay_ns(t_ns.saturating_sub(self.start_ns));
+        let paper_delay_ns = self.delay.delay_ns(t_ns.saturating_sub(self.start_ns));
+        // The arrival model's view is never behind the last one: the delay it emulates is
+        // how far behind `t` that view is.
+        let delay_ns = match self.delay_model {
+            DelayModel::Paper => paper_delay_ns,
+            DelayModel::Arrival => {
+                let view = DelayModel::Arrival
+                    .view(t_ns.saturating_sub(paper_delay_ns), self.delivered_ns);
+                self.delivered_ns = view;
+                t_ns.saturating_sub(view)
+            }
+        };
         let delayed = self.line.sample_at(t_ns.saturating_sub(delay_ns));
         let newest_ns = self.line.newest().map_or(self.start_ns, |s| s.t_ns);
         let state = match plant.command {
@@ -598,6 +633,9 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
                 }
                 out.e = ctl.e;
                 out.fault = ctl.fault;
+                if let Some(shaped) = self.controller.shaped_reference() {
+                    out.reference = shaped;
+                }
                 if ctl.d_hat.is_some() {
                     self.last_d_hat = ctl.d_hat;
                     out.d_hat = ctl.d_hat;

@@ -1,0 +1,217 @@
+//! Beyond the paper: a delay-robust SMC-DOB. The law of eq. 14 with a reaching term
+//! `-K S`, tracking a reference that never jumps.
+//!
+//! Per tick:
+//! - `r = SmoothReference(q_m(t - T(t)))`: the delayed sample, with every discontinuity
+//!   (a delay step, the master starting from rest) absorbed into a correction that decays
+//!   smoothly, with bounded acceleration (see [`SmoothReference`]);
+//! - `e = q_s - r`, `S = e' + Lambda e`, `q'_sr = r' - Lambda e`, `q''_sr = r'' - Lambda e'`
+//!   (eqs. 7-9 with `r` in place of `q_m(t - T)`);
+//! - `d_hat = z + X^-1 q'_s` (eqs. 11, 13);
+//! - `tau = M q''_sr + C q'_sr + G - K S - delta sw(S) - d_hat` (eq. 14 plus `-K S`);
+//! - the torque limit, then the observer's forward-Euler update (eqs. 11-12).
+//!
+//! The closed loop is `M S' + C S = -K S - delta sw(S) + e_dob` with `e_dob = d - d_hat`.
+//! With `V = S^T M S / 2` and `M' - 2C` skew-symmetric (Property 1),
+//! `V' = -S^T K S - delta S^T sw(S) + S^T e_dob`: `S` decays at a rate of at least
+//! `k_min / m_max` into the ball `|S| <= |e_dob| / k_min`, whether or not
+//! `delta > |e_dob|` (eq. 39) holds (the full argument is in docs/paper-reproduction.md).
+//!
+//! ```
+//! use rt_core::{Controller, JointState, MasterSample, Matrix, ReferenceShaping, RobustSmcDob, SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector};
+//! let gains = SmcGains { lambda: Vector::<2>::new(150.0, 150.0), switching_gain: 0.2, switching: Switching::Saturation { boundary: 0.2 } };
+//! let x = Matrix::<2>::new(0.02, 0.0, -0.02, 0.02);
+//! let k = Vector::<2>::new(300.0, 100.0);
+//! let mut ctl = RobustSmcDob::new(TwoLinkArm::PAPER, gains, k, x, ReferenceShaping::DEFAULT, 1e-3, TorqueLimit::off()).expect("valid");
+//! let state = JointState::at_rest(Vector::<2>::zeros());
+//! ctl.reset(&state);
+//! // The reference jumps by 0.1 rad: the law does not.
+//! let out = ctl.step(&state, &MasterSample::at_rest(Vector::<2>::new(0.1, 0.0)));
+//! assert_eq!(out.e, Vector::<2>::zeros()); // the reference starts where the slave is
+//! assert!(out.tau.norm() < 200.0);
+//! ```
+
+use crate::cholesky::Cholesky;
+use crate::joint_state::all_finite;
+use crate::sliding_surface::SlidingSurface;
+use crate::{
+    ControlOutput, Controller, CoreError, Dob, Dynamics, JointState, MasterSample, Matrix,
+    ReferenceShaping, SmcGains, SmoothReference, StepFault, TorqueLimit, Vector,
+};
+
+/// The delay-robust SMC-DOB on the nominal model `D`.
+#[derive(Clone, Debug)]
+pub struct RobustSmcDob<D, const N: usize> {
+    dob: Dob<D, N>,
+    gains: SmcGains<N>,
+    reaching_gain: Vector<N>,
+    reference: SmoothReference<N>,
+    limit: TorqueLimit<N>,
+    limit_hits: u64,
+    faults: u64,
+}
+
+impl<D: Dynamics<N>, const N: usize> RobustSmcDob<D, N> {
+    /// The law: `gains` as in eq. 14, `reaching_gain` the diagonal of `K` (N m s/rad,
+    /// each finite and > 0), `x` the observer matrix, `shaping` the reference generator's
+    /// bounds, `dt_s` the tick.
+    ///
+    /// ```
+    /// use rt_core::{Matrix, ReferenceShaping, RobustSmcDob, SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector};
+    /// let gains = SmcGains { lambda: Vector::<2>::repeat(150.0), switching_gain: 0.2, switching: Switching::Sign };
+    /// let x = Matrix::<2>::identity() * 0.02;
+    /// let ok = RobustSmcDob::new(TwoLinkArm::PAPER, gains, Vector::<2>::repeat(100.0), x, ReferenceShaping::DEFAULT, 1e-3, TorqueLimit::off());
+    /// assert!(ok.is_ok());
+    /// let no_k = RobustSmcDob::new(TwoLinkArm::PAPER, gains, Vector::<2>::new(100.0, 0.0), x, ReferenceShaping::DEFAULT, 1e-3, TorqueLimit::off());
+    /// assert!(no_k.is_err());
+    /// ```
+    pub fn new(
+        model: D,
+        gains: SmcGains<N>,
+        reaching_gain: Vector<N>,
+        x: Matrix<N>,
+        shaping: ReferenceShaping,
+        dt_s: f64,
+        limit: TorqueLimit<N>,
+    ) -> Result<Self, CoreError> {
+        gains.validate()?;
+        limit.validate()?;
+        if let Some(&value) = reaching_gain.iter().find(|k| !k.is_finite() || **k <= 0.0) {
+            return Err(CoreError::InvalidShaping {
+                parameter: "reaching_gain",
+                value,
+                allowed: "finite and > 0 on every joint",
+            });
+        }
+        Ok(Self {
+            dob: Dob::new(model, x, dt_s)?,
+            gains,
+            reaching_gain,
+            reference: SmoothReference::new(shaping, dt_s)?,
+            limit,
+            limit_hits: 0,
+            faults: 0,
+        })
+    }
+
+    /// The observer inside.
+    ///
+    /// ```
+    /// use rt_core::{Matrix, ReferenceShaping, RobustSmcDob, SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector};
+    /// let gains = SmcGains { lambda: Vector::<2>::repeat(150.0), switching_gain: 0.2, switching: Switching::Sign };
+    /// let ctl = RobustSmcDob::new(TwoLinkArm::PAPER, gains, Vector::<2>::repeat(100.0), Matrix::<2>::identity(), ReferenceShaping::DEFAULT, 1e-3, TorqueLimit::off()).expect("valid");
+    /// assert_eq!(ctl.observer().dt_s(), 1e-3);
+    /// ```
+    pub fn observer(&self) -> &Dob<D, N> {
+        &self.dob
+    }
+
+    /// The reference generator inside (its last output is the reference tracked).
+    ///
+    /// ```
+    /// use rt_core::{Matrix, ReferenceShaping, RobustSmcDob, SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector};
+    /// let gains = SmcGains { lambda: Vector::<2>::repeat(150.0), switching_gain: 0.2, switching: Switching::Sign };
+    /// let ctl = RobustSmcDob::new(TwoLinkArm::PAPER, gains, Vector::<2>::repeat(100.0), Matrix::<2>::identity(), ReferenceShaping::DEFAULT, 1e-3, TorqueLimit::off()).expect("valid");
+    /// assert_eq!(ctl.reference().transitions(), 0);
+    /// ```
+    pub fn reference(&self) -> &SmoothReference<N> {
+        &self.reference
+    }
+
+    /// The diagonal of `K`, N m s/rad.
+    ///
+    /// ```
+    /// use rt_core::{Matrix, ReferenceShaping, RobustSmcDob, SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector};
+    /// let gains = SmcGains { lambda: Vector::<2>::repeat(150.0), switching_gain: 0.2, switching: Switching::Sign };
+    /// let ctl = RobustSmcDob::new(TwoLinkArm::PAPER, gains, Vector::<2>::new(300.0, 100.0), Matrix::<2>::identity(), ReferenceShaping::DEFAULT, 1e-3, TorqueLimit::off()).expect("valid");
+    /// assert_eq!(ctl.reaching_gain()[0], 300.0);
+    /// ```
+    pub fn reaching_gain(&self) -> &Vector<N> {
+        &self.reaching_gain
+    }
+
+    fn faulted(
+        &mut self,
+        surface: &SlidingSurface<N>,
+        d_hat: Vector<N>,
+        fault: StepFault,
+    ) -> ControlOutput<N> {
+        self.faults = self.faults.saturating_add(1);
+        ControlOutput {
+            tau: Vector::zeros(),
+            e: surface.e,
+            s: surface.s,
+            d_hat: Some(d_hat),
+            limited: false,
+            fault: Some(fault),
+        }
+    }
+}
+
+impl<D: Dynamics<N>, const N: usize> Controller<N> for RobustSmcDob<D, N> {
+    /// The smoothed reference, eq. 14 with `-K S`, then the observer update (eqs. 11-13).
+    /// On a fault: zero torque, observer not advanced (except
+    /// [`StepFault::NonFiniteObserverState`]).
+    fn step(&mut self, state: &JointState<N>, reference: &MasterSample<N>) -> ControlOutput<N> {
+        let r = self.reference.update(reference);
+        let surface = SlidingSurface::new(&self.gains.lambda, state, &r);
+        let d_hat = self.dob.estimate(&state.qd);
+        if !state.is_finite() || !r.is_finite() {
+            return self.faulted(&surface, d_hat, StepFault::NonFiniteInput);
+        }
+        let model = self.dob.model();
+        let m = model.inertia(&state.q);
+        let c = model.coriolis(&state.q, &state.qd);
+        let g = model.gravity(&state.q);
+        let Some(inertia) = Cholesky::new(&m) else {
+            return self.faulted(&surface, d_hat, StepFault::InertiaNotPositiveDefinite);
+        };
+        // Eq. 14 with the reaching term:
+        // tau = M q''_sr + C q'_sr + G - K S - delta sw(S) - d_hat.
+        let tau = m * surface.qsr_dd + c * surface.qsr_d + g
+            - self.reaching_gain.component_mul(&surface.s)
+            - self.gains.switching_term(&surface.s)
+            - d_hat;
+        if !all_finite(&tau) {
+            return self.faulted(&surface, d_hat, StepFault::NonFiniteTorque);
+        }
+        let (tau, limited) = self.limit.apply(&tau);
+        if limited {
+            self.limit_hits = self.limit_hits.saturating_add(1);
+        }
+        let fault = self
+            .dob
+            .advance_with(&inertia, &c, &g, &state.qd, &tau)
+            .err();
+        if fault.is_some() {
+            self.faults = self.faults.saturating_add(1);
+        }
+        ControlOutput {
+            tau,
+            e: surface.e,
+            s: surface.s,
+            d_hat: Some(d_hat),
+            limited,
+            fault,
+        }
+    }
+
+    /// `z(0) = -X^-1 q'_s(0)` (so `d_hat(0) = 0`), and the reference restarts at the
+    /// slave's state.
+    fn reset(&mut self, state: &JointState<N>) {
+        self.dob.reset(&state.qd);
+        self.reference.reset(state);
+    }
+
+    fn torque_limit_hits(&self) -> u64 {
+        self.limit_hits
+    }
+
+    fn fault_count(&self) -> u64 {
+        self.faults
+    }
+
+    fn shaped_reference(&self) -> Option<MasterSample<N>> {
+        self.reference.last().copied()
+    }
+}
