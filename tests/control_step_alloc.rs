@@ -1,5 +1,7 @@
-//! The control step path allocates nothing: 100k ticks of SMC and SMC-DOB (N = 2) plus the
-//! delay line's push / sample_at, counted by a global allocator.
+//! The control step path allocates nothing: 100k ticks of SMC, SMC-DOB and the
+//! delay-robust SMC-DOB (N = 2; the paper's delay profile, so the robust law's reference
+//! goes through its transitions) plus the delay line's push / sample_at, counted by a
+//! global allocator.
 //!
 //! The counter is per thread, so allocations by the test harness's other threads cannot
 //! mask or fake a result.
@@ -9,8 +11,9 @@ use std::hint::black_box;
 use alloc_probe::allocations_on_this_thread;
 
 use rt_core::{
-    Controller, DelayLine, DelayProfile, Dynamics, JointState, MasterSample, Matrix, Smc, SmcDob,
-    SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector,
+    Controller, DelayLine, DelayProfile, Dynamics, JointState, MasterSample, Matrix,
+    ReferenceShaping, RobustSmcDob, Smc, SmcDob, SmcGains, Switching, TorqueLimit, TwoLinkArm,
+    Vector,
 };
 
 #[global_allocator]
@@ -44,6 +47,17 @@ fn control_step_and_delay_line_allocate_nothing() {
     let mut smc = Smc::new(arm, gains, limit).expect("valid SMC parameters");
     let x = Matrix::<2>::new(0.02, 0.0, -0.02, 0.02);
     let mut smc_dob = SmcDob::new(arm, gains, x, DT_S, limit).expect("valid SMC-DOB parameters");
+    let k_reach = Vector::<2>::new(300.0, 30.0);
+    let mut robust = RobustSmcDob::new(
+        arm,
+        gains,
+        k_reach,
+        x,
+        ReferenceShaping::DEFAULT,
+        DT_S,
+        limit,
+    )
+    .expect("valid robust SMC-DOB parameters");
     let profile = DelayProfile::PaperPiecewise;
     let mut line = DelayLine::<MasterSample<2>, 1300>::new(
         MasterSample::at_rest(Vector::<2>::zeros()),
@@ -54,6 +68,7 @@ fn control_step_and_delay_line_allocate_nothing() {
     let mut state = JointState::at_rest(Vector::<2>::zeros());
     smc.reset(&state);
     smc_dob.reset(&state);
+    robust.reset(&state);
     let nan_state = JointState::at_rest(Vector::<2>::new(f64::NAN, 0.0));
 
     let before = allocations_on_this_thread();
@@ -75,6 +90,7 @@ fn control_step_and_delay_line_allocate_nothing() {
         let out_smc = smc.step(black_box(input), black_box(&reference));
         let out = smc_dob.step(black_box(input), black_box(&reference));
         black_box(out_smc);
+        black_box(robust.step(black_box(input), black_box(&reference)));
         // A crude Euler plant keeps the state moving (the dynamics' Cholesky included).
         let qdd = arm
             .acceleration(&state.q, &state.qd, &out.tau)
@@ -87,5 +103,8 @@ fn control_step_and_delay_line_allocate_nothing() {
     assert_eq!(delta, 0, "{delta} allocations in {TICKS} control ticks");
     assert_eq!(faults, 0, "delay line rejected a sample");
     assert_eq!(smc_dob.fault_count(), (TICKS / 1000) as u64);
+    assert_eq!(robust.fault_count(), (TICKS / 1000) as u64);
+    // The master starting at t = T(0) = 0.6 s and the delay steps at 10, 15, 25 and 30 s.
+    assert_eq!(robust.reference().transitions(), 5);
     assert!(state.q.iter().all(|q| q.is_finite()));
 }

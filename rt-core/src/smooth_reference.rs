@@ -15,6 +15,11 @@
 //! [`ReferenceShaping::jump_tolerance_rad`] (position) or
 //! [`ReferenceShaping::jump_tolerance_rad_s`] (velocity) on any joint is a discontinuity.
 //!
+//! A sample given again means nothing new arrived (the arrival model's hold): the target
+//! is then the held sample advanced with its own velocity and acceleration (dead
+//! reckoning), consistent with the stream, so a hold starts no transition; when fresh
+//! samples arrive again, the difference is an ordinary discontinuity.
+//!
 //! **Absorbing it.** At a discontinuity the correction takes the whole mismatch between
 //! where the reference was going (the previous target advanced one tick, plus the running
 //! correction) and the new target, in position, velocity and acceleration, so `r`, `r'`
@@ -31,9 +36,12 @@
 //!
 //! **Choosing `D`.** The shortest `D` in [`ReferenceShaping::min_transition_s`,
 //! [`MAX_TRANSITION_S`]] for which `|c''| <= max_accel_rad_s2` on every joint, on a grid
-//! of [`GRID`] points of the transition (bisection in `1/D`). `c''(t0) = c2` whatever `D`
-//! is; when `|c2|` alone exceeds the bound, `D` is the longest allowed. The velocity of
-//! the correction is then bounded too (`|c'| <= |c1| + max_accel D`).
+//! of [`GRID`] points of the transition (bisection in `1/D`). The `c2` term of `c''`
+//! does not shrink with `D` (`c''(t0) = c2` whatever `D` is; it peaks at 2.275 `|c2|`),
+//! and a long `D` only lets `c2 x^2 / 2` grow, so when an acceleration mismatch is large
+//! (a discontinuity in the middle of a transition), the bound is raised to
+//! `2 x 2.275 max |c2|` for that transition, half of it left to the `c0` and `c1` terms. The
+//! velocity of the correction is bounded too (`|c'| <= |c1| + max_accel D`).
 //!
 //! ```
 //! use rt_core::{MasterSample, ReferenceShaping, SmoothReference, Vector};
@@ -62,6 +70,10 @@ pub const GRID: usize = 65;
 
 /// The longest transition, s.
 pub const MAX_TRANSITION_S: f64 = 10.0;
+
+/// `max |g2(u)|` on `[0, 1]` for `g2 = 1 - s - 2 u s' - u^2 s'' / 2`, the shape of the
+/// `c2` term of `c''` (rounded up; 2.2746 by a fine grid).
+const G2: f64 = 2.275;
 
 /// Bisection steps on `1/D` (the chosen `D` is within `2^-16` of the range of the
 /// shortest one).
@@ -155,8 +167,11 @@ struct Correction<const N: usize> {
 pub struct SmoothReference<const N: usize> {
     shaping: ReferenceShaping,
     dt_s: f64,
-    /// The previous target sample (`None` before the first).
+    /// The previous target sample as used (`None` before the first).
     last_target: Option<MasterSample<N>>,
+    /// The previous sample as given, and for how many ticks in a row it was given again.
+    last_raw: Option<MasterSample<N>>,
+    held_ticks: u32,
     /// Where the reference starts after a reset (the slave's state).
     start: Option<JointState<N>>,
     /// The running transition's `c0, c1, c2`, its age and length (`duration_s = 0`: none).
@@ -186,6 +201,8 @@ impl<const N: usize> SmoothReference<N> {
             shaping,
             dt_s,
             last_target: None,
+            last_raw: None,
+            held_ticks: 0,
             start: None,
             c0: Vector::zeros(),
             c1: Vector::zeros(),
@@ -210,6 +227,8 @@ impl<const N: usize> SmoothReference<N> {
     /// ```
     pub fn reset(&mut self, state: &JointState<N>) {
         self.last_target = None;
+        self.last_raw = None;
+        self.held_ticks = 0;
         self.duration_s = 0.0;
         self.elapsed_s = 0.0;
         self.last_output = None;
@@ -254,6 +273,26 @@ impl<const N: usize> SmoothReference<N> {
         if !(all_finite(&target.q) && all_finite(&target.qd) && all_finite(&target.qdd)) {
             return *target;
         }
+        // The same sample again means nothing new arrived (a FIFO network's hold): the
+        // target is the held sample advanced with its own velocity and acceleration
+        // (dead reckoning), which is consistent with the stream so far, so a hold starts
+        // no transition; the next fresh sample is then an ordinary discontinuity.
+        if self.last_raw == Some(*target) {
+            self.held_ticks = self.held_ticks.saturating_add(1);
+        } else {
+            self.held_ticks = 0;
+        }
+        self.last_raw = Some(*target);
+        let target = &if self.held_ticks > 0 {
+            let t = f64::from(self.held_ticks) * self.dt_s;
+            MasterSample {
+                q: target.q + target.qd * t + target.qdd * (0.5 * t * t),
+                qd: target.qd + target.qdd * t,
+                qdd: target.qdd,
+            }
+        } else {
+            *target
+        };
         if self.in_transition() {
             self.elapsed_s += self.dt_s;
         }
@@ -367,9 +406,12 @@ impl<const N: usize> SmoothReference<N> {
         self.transitions = self.transitions.saturating_add(1);
     }
 
-    /// The shortest `D` whose correction keeps `|c''| <= max_accel` on the grid.
+    /// The shortest `D` whose correction keeps `|c''| <= max_accel` on the grid (or
+    /// `2 G2 max|c2|`, if that is larger: the `c2` term alone reaches `G2 max|c2|` for any
+    /// `D`, and a long `D` only lets `c2 x^2 / 2` grow).
     fn shortest_duration(&self, c0: &Vector<N>, c1: &Vector<N>, c2: &Vector<N>) -> f64 {
-        let a = self.shaping.max_accel_rad_s2;
+        let c2_max = c2.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        let a = self.shaping.max_accel_rad_s2.max(2.0 * G2 * c2_max);
         let within = |d: f64| {
             (0..GRID).all(|i| {
                 let u = i as f64 / (GRID - 1) as f64;
