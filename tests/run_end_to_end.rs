@@ -167,6 +167,53 @@ fn a_short_run_completes_leaves_nothing_and_agrees_with_sim() {
 }
 
 #[test]
+fn the_robust_controller_through_teleop_run_agrees_with_sim() {
+    // robust-sim-tv's first 3 s: the master starting from rest at T(0) = 0.6 s, which the
+    // robust law's reference absorbs in a transition; relaxed like the paper's run above.
+    let t = TestRun::new("e2e-robust");
+    let scenario = t.path("robust.toml");
+    let text = teleop::scenario::builtin_text("robust-sim-tv").expect("built-in");
+    std::fs::write(
+        &scenario,
+        format!("{text}\n[safety]\nplant_missed_periods = 200\nbrake_after_periods = 200\n"),
+    )
+    .expect("scenario written");
+    let json = t.path("run.json");
+    let child = Command::new(BIN)
+        .arg("run")
+        .arg("--scenario")
+        .arg(&scenario)
+        .args(["--instance", &t.instance])
+        .arg("--out")
+        .arg(t.dir.join("out"))
+        .args(["--startup-margin", "1.0", "--stale-periods", "200"])
+        .args(["--duration", DURATION, "--json"])
+        .arg(&json)
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let kids = wait_for_children(&child);
+    let (out, stdout, stderr) = finish(child);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "stderr:\n{stderr}\nstdout:\n{stdout}"
+    );
+    assert_gone(&kids, &t.instance);
+    t.assert_no_shm_left();
+    let run = read_json(&json);
+    assert_eq!(run["controller"], "robust-smc-dob");
+    let sim = sim_summary(&t, &scenario);
+    assert_agrees(
+        &run,
+        &sim,
+        longest_late_streak(&t.dir.join("out/plant.csv")),
+    );
+}
+
+#[test]
 fn two_runs_in_parallel_with_different_instances_do_not_interfere() {
     let runs = [TestRun::new("par-a"), TestRun::new("par-b")];
     let scenario = runs[0].relaxed_scenario();

@@ -51,6 +51,19 @@ pub trait Controller<const N: usize> {
     fn shaped_reference(&self) -> Option<MasterSample<N>> {
         None
     }
+
+    /// Tells the law how many periods the coming step is after the previous one: 1
+    /// normally, more after the loop skipped cycles. The paper's laws ignore it (their
+    /// observer advances by one period per step, as in the paper); the delay-robust law's
+    /// reference generator uses it to tell a skipped cycle from a jump of the stream.
+    ///
+    /// ```
+    /// use rt_core::{Controller, Smc, SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector};
+    /// let gains = SmcGains { lambda: Vector::<2>::repeat(150.0), switching_gain: 7.0, switching: Switching::Sign };
+    /// let mut smc = Smc::new(TwoLinkArm::PAPER, gains, TorqueLimit::off()).expect("valid gains");
+    /// smc.set_elapsed_periods(3); // no effect on eq. 10
+    /// ```
+    fn set_elapsed_periods(&mut self, _periods: u32) {}
 }
 
 /// What one step produced.

@@ -374,6 +374,13 @@ impl<D: Dynamics<N>, const N: usize> Controller<N> for TrackingController<D, N> 
             Self::RobustSmcDob(c) => c.shaped_reference(),
         }
     }
+    fn set_elapsed_periods(&mut self, periods: u32) {
+        match self {
+            Self::Smc(c) => c.set_elapsed_periods(periods),
+            Self::SmcDob(c) => c.set_elapsed_periods(periods),
+            Self::RobustSmcDob(c) => c.set_elapsed_periods(periods),
+        }
+    }
 }
 
 /// The slave-side pipeline: guards, delay line (`CAP` samples), watchdogs, tracking law
@@ -398,6 +405,8 @@ pub struct SlavePipeline<C, D, const N: usize, const CAP: usize> {
     requested_stop: Option<StopCause>,
     stop_law: Option<StopCause>,
     needs_reset: bool,
+    /// The tick time of the last tracking step (to count skipped periods).
+    last_tracking_ns: Option<i64>,
     last_d_hat: Option<Vector<N>>,
     events: EventLog<EVENT_LOG_CAPACITY>,
     counters: PipelineCounters,
@@ -451,6 +460,7 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
             requested_stop: None,
             stop_law: None,
             needs_reset: true,
+            last_tracking_ns: None,
             last_d_hat: None,
             events: EventLog::new(),
             counters: PipelineCounters::default(),
@@ -624,7 +634,12 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
                 if self.needs_reset {
                     self.controller.reset(&state);
                     self.needs_reset = false;
+                } else if let Some(last) = self.last_tracking_ns {
+                    let periods = t_ns.saturating_sub(last) / self.period_ns.max(1);
+                    self.controller
+                        .set_elapsed_periods(u32::try_from(periods.max(1)).unwrap_or(u32::MAX));
                 }
+                self.last_tracking_ns = Some(t_ns);
                 let ctl = self.controller.step(&state, &reference);
                 let c = &mut self.counters;
                 c.tracking_ticks = c.tracking_ticks.saturating_add(1);

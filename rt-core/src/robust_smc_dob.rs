@@ -214,4 +214,8 @@ impl<D: Dynamics<N>, const N: usize> Controller<N> for RobustSmcDob<D, N> {
     fn shaped_reference(&self) -> Option<MasterSample<N>> {
         self.reference.last().copied()
     }
+
+    fn set_elapsed_periods(&mut self, periods: u32) {
+        self.reference.set_elapsed_periods(periods);
+    }
 }

@@ -182,6 +182,8 @@ pub struct SmoothReference<const N: usize> {
     duration_s: f64,
     last_output: Option<MasterSample<N>>,
     transitions: u64,
+    /// Periods the coming update is after the previous one (1 unless cycles were skipped).
+    elapsed_periods: u32,
 }
 
 impl<const N: usize> SmoothReference<N> {
@@ -211,6 +213,7 @@ impl<const N: usize> SmoothReference<N> {
             duration_s: 0.0,
             last_output: None,
             transitions: 0,
+            elapsed_periods: 1,
         })
     }
 
@@ -266,6 +269,24 @@ impl<const N: usize> SmoothReference<N> {
         &self.shaping
     }
 
+    /// Says that the next [`update`](Self::update) comes `periods` ticks after the previous
+    /// one (the loop skipped `periods - 1` cycles), so the stream's advance over them is not
+    /// taken for a jump. Applies to that update only; 0 counts as 1.
+    ///
+    /// ```
+    /// use rt_core::{MasterSample, ReferenceShaping, SmoothReference, Vector};
+    /// let h = 1e-3;
+    /// let mut shaper = SmoothReference::<1>::new(ReferenceShaping::DEFAULT, h).expect("valid");
+    /// let ramp = |k: u32| MasterSample { q: Vector::<1>::new(0.5 * h * f64::from(k)), qd: Vector::<1>::new(0.5), qdd: Vector::<1>::zeros() };
+    /// shaper.update(&ramp(0));
+    /// shaper.set_elapsed_periods(5);
+    /// assert_eq!(shaper.update(&ramp(5)), ramp(5)); // five ticks on: no jump
+    /// assert_eq!(shaper.transitions(), 0);
+    /// ```
+    pub fn set_elapsed_periods(&mut self, periods: u32) {
+        self.elapsed_periods = periods.max(1);
+    }
+
     /// One tick: the delayed sample `target` in, the reference to track out. A
     /// non-finite target is passed through unchanged (the controller faults on it) and
     /// leaves the generator's state as it was.
@@ -273,12 +294,14 @@ impl<const N: usize> SmoothReference<N> {
         if !(all_finite(&target.q) && all_finite(&target.qd) && all_finite(&target.qdd)) {
             return *target;
         }
+        let periods = core::mem::replace(&mut self.elapsed_periods, 1);
+        let h = f64::from(periods) * self.dt_s;
         // The same sample again means nothing new arrived (a FIFO network's hold): the
         // target is the held sample advanced with its own velocity and acceleration
         // (dead reckoning), which is consistent with the stream so far, so a hold starts
         // no transition; the next fresh sample is then an ordinary discontinuity.
         if self.last_raw == Some(*target) {
-            self.held_ticks = self.held_ticks.saturating_add(1);
+            self.held_ticks = self.held_ticks.saturating_add(periods);
         } else {
             self.held_ticks = 0;
         }
@@ -294,7 +317,7 @@ impl<const N: usize> SmoothReference<N> {
             *target
         };
         if self.in_transition() {
-            self.elapsed_s += self.dt_s;
+            self.elapsed_s += h;
         }
         let running = self.correction();
         // Where the reference was heading: the previous target one tick on (Taylor),
@@ -309,13 +332,12 @@ impl<const N: usize> SmoothReference<N> {
                 true,
             ),
             (None, Some(last)) => {
-                let h = self.dt_s;
                 let predicted = MasterSample {
                     q: last.q + last.qd * h + last.qdd * (0.5 * h * h) + running.c,
                     qd: last.qd + last.qdd * h + running.c_d,
                     qdd: last.qdd + running.c_dd,
                 };
-                (predicted, self.discontinuous(&last, target))
+                (predicted, self.discontinuous(&last, target, h))
             }
             (None, None) => (*target, false),
         };
@@ -362,8 +384,7 @@ impl<const N: usize> SmoothReference<N> {
         self.last_output.as_ref()
     }
 
-    fn discontinuous(&self, last: &MasterSample<N>, now: &MasterSample<N>) -> bool {
-        let h = self.dt_s;
+    fn discontinuous(&self, last: &MasterSample<N>, now: &MasterSample<N>, h: f64) -> bool {
         (0..N).any(|j| {
             let dq = now.q[j] - last.q[j];
             let q_res =
