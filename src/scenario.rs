@@ -2029,4 +2029,81 @@ mod tests {
             }
         );
     }
+
+    fn robust_with(replace: &str, by: &str) -> Result<Scenario, ScenarioError> {
+        let text = builtin_text("robust-sim-tv").expect("built-in");
+        assert!(
+            text.contains(replace),
+            "test setup: `{replace}` not in the file"
+        );
+        parse(
+            &text.replacen(replace, by, 1),
+            "test",
+            None,
+            &Overrides::default(),
+        )
+    }
+
+    #[test]
+    fn robust_fields_are_range_checked_and_only_allowed_where_used() {
+        let ok = robust_with("", "").expect("valid");
+        assert_eq!(ok.controller.kind, ControllerKind::RobustSmcDob);
+        assert_eq!(ok.controller.reaching_gain, Some(Vector::<JOINTS>::new(300.0, 30.0)));
+        assert_eq!(ok.controller.shaping, Some(ReferenceShaping::DEFAULT));
+        assert_eq!(ok.delay_change_settle_s, Some(0.5));
+        let cases = [
+            (
+                "reaching_gain = [300.0, 30.0]",
+                "reaching_gain = [300.0, 0.0]",
+                "controller.reaching_gain[1] = 0 is out of range: allowed is (0, 1000000] N m s/rad",
+            ),
+            (
+                "max_accel_rad_s2 = 4.5",
+                "max_accel_rad_s2 = -1.0",
+                "controller.reference.max_accel_rad_s2 = -1 is out of range: allowed is (0, 10000] rad/s^2",
+            ),
+            (
+                "min_transition_s = 0.4",
+                "min_transition_s = 20.0",
+                "controller.reference.min_transition_s = 20 is out of range: allowed is (0, 10] s",
+            ),
+            (
+                "delay_change_settle_s = 0.5",
+                "delay_change_settle_s = -0.5",
+                "metrics.delay_change_settle_s = -0.5 is out of range: allowed is [0, 10] s",
+            ),
+        ];
+        for (replace, by, message) in cases {
+            let err = robust_with(replace, by).unwrap_err().to_string();
+            assert_eq!(err, message);
+        }
+        let missing = robust_with("reaching_gain = [300.0, 30.0]", "").unwrap_err();
+        assert!(
+            missing.to_string().contains("controller.reaching_gain"),
+            "{missing}"
+        );
+        let bad_model = robust_with(
+            "kind = \"paper-piecewise\"",
+            "kind = \"paper-piecewise\"\nmodel = \"fifo\"",
+        );
+        assert!(bad_model.unwrap_err().to_string().contains("arrival"));
+        let arrival = robust_with(
+            "kind = \"paper-piecewise\"",
+            "kind = \"paper-piecewise\"\nmodel = \"arrival\"",
+        )
+        .expect("valid");
+        assert_eq!(arrival.delay_model, DelayModel::Arrival);
+        assert_eq!(arrival.delay_label, "paper-piecewise,arrival");
+        // The robust law's fields on a paper law are an error, not ignored.
+        let on_paper = with(
+            "switching = \"sign\"",
+            "switching = \"sign\"\nreaching_gain = [1.0, 1.0]",
+        );
+        assert!(
+            on_paper
+                .unwrap_err()
+                .to_string()
+                .contains("only used with kind = \"robust-smc-dob\"")
+        );
+    }
 }
