@@ -1,6 +1,12 @@
-//! Per-step time of the control laws: SMC (eq. 10) and SMC-DOB (eq. 14) for N = 2 on the
-//! paper's arm, SMC-DOB for N = 6 on a synthetic dense model, and the delay line's
-//! push + sample_at.
+//! Per-step time of the control laws: SMC (eq. 10), SMC-DOB (eq. 14) and the delay-robust
+//! SMC-DOB (eq. 14 - K S on a smooth reference) for N = 2 on the paper's arm, SMC-DOB for
+//! N = 6 on a synthetic dense model, and the delay line's push + sample_at.
+//!
+//! The robust law runs twice: on a smooth stream (a sine whose period is the 1024 cycled
+//! inputs, so it never jumps: the steady state, where its generator only checks the
+//! stream's consistency) and on the random references of the other laws, where every
+//! step is a jump and starts a transition (the bisection for its length each step: the
+//! worst case, which a real stream reaches only at a delay change).
 //!
 //! `cargo bench --bench control_step`. Each clock read times a batch of 64 steps; the
 //! histogram holds batch time / 64, so the percentiles are of 64-step means, not of single
@@ -11,8 +17,8 @@ use std::time::Instant;
 
 use hdrhistogram::Histogram;
 use rt_core::{
-    Controller, DelayLine, Dynamics, JointState, MasterSample, Matrix, Smc, SmcDob, SmcGains,
-    Switching, TorqueLimit, TwoLinkArm, Vector,
+    Controller, DelayLine, Dynamics, JointState, MasterSample, Matrix, ReferenceShaping,
+    RobustSmcDob, Smc, SmcDob, SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector,
 };
 
 const BATCH: usize = 64;
@@ -111,6 +117,60 @@ fn main() {
         black_box(smc_dob.step(black_box(s), black_box(r)));
     });
     assert_eq!(smc_dob.fault_count(), 0, "the benchmark ran the fault path");
+
+    let robust_gains = SmcGains {
+        switching: Switching::Saturation { boundary: 0.2 },
+        ..exp3_gains()
+    };
+    let k_reach = Vector::<2>::new(300.0, 30.0);
+    let new_robust = || {
+        RobustSmcDob::new(
+            arm,
+            robust_gains,
+            k_reach,
+            x2,
+            ReferenceShaping::DEFAULT,
+            1e-3,
+            TorqueLimit::off(),
+        )
+        .expect("valid")
+    };
+    // 0.1 sin(w t) with w = 2 pi / (INPUTS ticks of 1 ms): periodic over the cycled inputs.
+    let w = 2.0 * std::f64::consts::PI / (INPUTS as f64 * 1e-3);
+    let smooth: Vec<MasterSample<2>> = (0..INPUTS)
+        .map(|k| {
+            let t = k as f64 * 1e-3;
+            MasterSample {
+                q: Vector::<2>::repeat(0.1 * (w * t).sin()),
+                qd: Vector::<2>::repeat(0.1 * w * (w * t).cos()),
+                qdd: Vector::<2>::repeat(-0.1 * w * w * (w * t).sin()),
+            }
+        })
+        .collect();
+    let mut robust = new_robust();
+    // Starting on the stream (q, q' of its first sample, q'' = 0 there): no start-up
+    // transition either.
+    robust.reset(&JointState {
+        q: smooth[0].q,
+        qd: smooth[0].qd,
+    });
+    bench("RobustSmcDob N=2 smooth", |i| {
+        let (s, _) = &in2[i];
+        black_box(robust.step(black_box(s), black_box(&smooth[i])));
+    });
+    assert_eq!(robust.fault_count(), 0, "the benchmark ran the fault path");
+    assert_eq!(
+        robust.reference().transitions(),
+        0,
+        "the smooth stream jumped"
+    );
+    let mut robust = new_robust();
+    robust.reset(&in2[0].0);
+    bench("RobustSmcDob N=2 jump/step", |i| {
+        let (s, r) = &in2[i];
+        black_box(robust.step(black_box(s), black_box(r)));
+    });
+    assert_eq!(robust.fault_count(), 0, "the benchmark ran the fault path");
 
     let dense6 = Dense6::new();
     bench("Dense6 model M,C,G only", |i| {
