@@ -2048,7 +2048,10 @@ mod tests {
     fn robust_fields_are_range_checked_and_only_allowed_where_used() {
         let ok = robust_with("", "").expect("valid");
         assert_eq!(ok.controller.kind, ControllerKind::RobustSmcDob);
-        assert_eq!(ok.controller.reaching_gain, Some(Vector::<JOINTS>::new(300.0, 30.0)));
+        assert_eq!(
+            ok.controller.reaching_gain,
+            Some(Vector::<JOINTS>::new(300.0, 30.0))
+        );
         assert_eq!(ok.controller.shaping, Some(ReferenceShaping::DEFAULT));
         assert_eq!(ok.delay_change_settle_s, Some(0.5));
         let cases = [
