@@ -266,6 +266,49 @@ impl JointMetrics {
     }
 }
 
+/// The tolerance the transition summary's settling times settle to, rad.
+pub const SETTLING_TOLERANCE_RAD: f64 = 1e-3;
+
+/// Marks the samples inside a transition: `[c, c + settle)` for each change index `c`
+/// (sample indices), over `len` samples.
+///
+/// ```
+/// let inside = teleop::metrics::transition_mask(6, &[1, 4], 2);
+/// assert_eq!(inside, vec![false, true, true, false, true, true]);
+/// ```
+pub fn transition_mask(len: usize, changes: &[usize], settle_samples: usize) -> Vec<bool> {
+    let mut inside = vec![false; len];
+    for &c in changes {
+        let end = c.saturating_add(settle_samples).min(len);
+        if c < end {
+            inside[c..end].iter_mut().for_each(|m| *m = true);
+        }
+    }
+    inside
+}
+
+/// How long after `start` the signal needs until `|x|` stays within `tol` up to `end`
+/// (exclusive), in samples: the index after the last violation, minus `start`. `None` if
+/// it is still outside `tol` at the last sample before `end`.
+///
+/// ```
+/// let x = [0.5, 0.2, 0.0, 0.3, 0.0, 0.0];
+/// assert_eq!(teleop::metrics::settling_samples(&x, 0, 6, 0.1), Some(4));
+/// assert_eq!(teleop::metrics::settling_samples(&x, 0, 4, 0.1), None);
+/// ```
+pub fn settling_samples(x: &[f64], start: usize, end: usize, tol: f64) -> Option<usize> {
+    let end = end.min(x.len());
+    let start = start.min(end);
+    match x[start..end]
+        .iter()
+        .rposition(|v| v.is_nan() || v.abs() > tol)
+    {
+        None => Some(0),
+        Some(i) if start + i + 1 == end => None,
+        Some(i) => Some(i + 1),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -314,45 +357,5 @@ mod tests {
         assert_eq!(rms(&[]), 0.0);
         assert!(max_abs(&[1.0, f64::NAN]).is_nan());
         assert_eq!(total_variation_per_s(&[0.0, 1.0, 0.0, 1.0, 0.0], 4.0), 4.0);
-    }
-}
-
-/// The tolerance [`settling_s`] settles to, rad.
-pub const SETTLING_TOLERANCE_RAD: f64 = 1e-3;
-
-/// Marks the samples inside a transition: `[c, c + settle)` for each change index `c`
-/// (sample indices), over `len` samples.
-///
-/// ```
-/// let inside = teleop::metrics::transition_mask(6, &[1, 4], 2);
-/// assert_eq!(inside, vec![false, true, true, false, true, true]);
-/// ```
-pub fn transition_mask(len: usize, changes: &[usize], settle_samples: usize) -> Vec<bool> {
-    let mut inside = vec![false; len];
-    for &c in changes {
-        let end = c.saturating_add(settle_samples).min(len);
-        if c < end {
-            inside[c..end].iter_mut().for_each(|m| *m = true);
-        }
-    }
-    inside
-}
-
-/// How long after `start` the signal needs until `|x|` stays within `tol` up to `end`
-/// (exclusive), in samples: the index after the last violation, minus `start`. `None` if
-/// it is still outside `tol` at the last sample before `end`.
-///
-/// ```
-/// let x = [0.5, 0.2, 0.0, 0.3, 0.0, 0.0];
-/// assert_eq!(teleop::metrics::settling_samples(&x, 0, 6, 0.1), Some(4));
-/// assert_eq!(teleop::metrics::settling_samples(&x, 0, 4, 0.1), None);
-/// ```
-pub fn settling_samples(x: &[f64], start: usize, end: usize, tol: f64) -> Option<usize> {
-    let end = end.min(x.len());
-    let start = start.min(end);
-    match x[start..end].iter().rposition(|v| !(v.abs() <= tol)) {
-        None => Some(0),
-        Some(i) if start + i + 1 == end => None,
-        Some(i) => Some(i + 1),
     }
 }

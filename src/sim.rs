@@ -872,8 +872,14 @@ pub fn render_table(s: &Summary) -> String {
     );
     let _ = writeln!(
         out,
-        "window    {} s to the end ({} ticks); e = q_s - q_ref (delayed reference)\n",
-        s.window_start_s, s.window_samples
+        "window    {} s to the end ({} ticks); e = q_s - q_ref ({})\n",
+        s.window_start_s,
+        s.window_samples,
+        if s.controller == ControllerKind::RobustSmcDob.as_str() {
+            "the shaped reference the law tracked"
+        } else {
+            "delayed reference"
+        }
     );
     let _ = writeln!(out, "  {:<34}{:>14}{:>14}", "", "joint 1", "joint 2");
     // A run that stopped before the window began has no window metrics: say so rather

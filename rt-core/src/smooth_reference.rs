@@ -27,8 +27,9 @@
 //!
 //! `c(t0 + x) = (c0 + c1 x + c2 x^2 / 2) (1 - s(x / D))`,
 //!
-//! with `s` the C^5 smoothstep `s(u) = u^6 (462 - 1980 u + 3465 u^2 - 3080 u^3 + 1386 u^4
-//! - 252 u^5)` (`s(0) = 0`, `s(1) = 1`, its first five derivatives zero at both ends). So
+//! with `s` the C^5 smoothstep
+//! `s(u) = u^6 (462 - 1980 u + 3465 u^2 - 3080 u^3 + 1386 u^4 - 252 u^5)`
+//! (`s(0) = 0`, `s(1) = 1`, its first five derivatives zero at both ends). So
 //! `c`, `c'`, `c''` start at the mismatch, and after `D` the correction is exactly zero and
 //! the reference is the delayed master again. Its sixth derivative jumps at both ends;
 //! the torque inherits the reference's acceleration, so its fourth derivative jumps,
@@ -36,7 +37,8 @@
 //!
 //! **Choosing `D`.** The shortest `D` in [`ReferenceShaping::min_transition_s`,
 //! [`MAX_TRANSITION_S`]] for which `|c''| <= max_accel_rad_s2` on every joint, on a grid
-//! of [`GRID`] points of the transition (bisection in `1/D`). The `c2` term of `c''`
+//! of [`GRID`] points of the transition (bisection in `1/D`; the grid is held to 0.5 %
+//! below the bound, which covers what it misses between its points). The `c2` term of `c''`
 //! does not shrink with `D` (`c''(t0) = c2` whatever `D` is; it peaks at 2.275 `|c2|`),
 //! and a long `D` only lets `c2 x^2 / 2` grow, so when an acceleration mismatch is large
 //! (a discontinuity in the middle of a transition), the bound is raised to
@@ -67,6 +69,11 @@ use crate::{CoreError, JointState, MasterSample, Vector};
 
 /// Points on which a transition's acceleration is checked when its length is chosen.
 pub const GRID: usize = 65;
+
+/// The grid is checked against the bound times this: between grid points the correction's
+/// acceleration can be a little higher (for `s''`, the largest term, the 65-point grid's
+/// maximum is 0.11 % below the continuous one).
+const GRID_MARGIN: f64 = 0.995;
 
 /// The longest transition, s.
 pub const MAX_TRANSITION_S: f64 = 10.0;
@@ -432,7 +439,7 @@ impl<const N: usize> SmoothReference<N> {
     /// `D`, and a long `D` only lets `c2 x^2 / 2` grow).
     fn shortest_duration(&self, c0: &Vector<N>, c1: &Vector<N>, c2: &Vector<N>) -> f64 {
         let c2_max = c2.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-        let a = self.shaping.max_accel_rad_s2.max(2.0 * G2 * c2_max);
+        let a = GRID_MARGIN * self.shaping.max_accel_rad_s2.max(2.0 * G2 * c2_max);
         let within = |d: f64| {
             (0..GRID).all(|i| {
                 let u = i as f64 / (GRID - 1) as f64;
