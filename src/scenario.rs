@@ -2,9 +2,11 @@
 //!
 //! A scenario names the controller and its gains, the sample rate and duration, the
 //! network delay, the master's motion, the arm (nominal and true), the initial states and
-//! the disturbance. The five built-in scenarios reproduce the paper's Section IV
-//! simulations and its Section V settings; they are the files under `scenarios/`, compiled
-//! in with `include_str!`, so the built-ins *are* the files.
+//! the disturbance. The built-in scenarios reproduce the paper's Section IV simulations
+//! and its Section V settings (also under the Fig. 2 delay, `-tv`, and Table 1's constant
+//! delay, `-const`) and run the delay-robust SMC-DOB beyond the paper (`robust-sim-tv`,
+//! `robust-sim`); they are the files under `scenarios/`, compiled in with `include_str!`,
+//! so the built-ins *are* the files.
 //!
 //! Parsing is two-step: `serde` reads the file into a raw form that rejects unknown keys
 //! (`deny_unknown_fields`, so a typo is an error, not a silently ignored line), then

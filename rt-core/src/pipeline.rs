@@ -13,9 +13,11 @@
 //!    - [`PlantWatchdog`]: `Wait` before the first state, the (extrapolated) state for up
 //!      to `max_missed_periods - 1` missed periods, then a latched `Stop`;
 //!    - delayed reference `q_m(t - T(t))` (eq. 7) from the delay line and the
-//!      [`DelayProfile`], through the [`MasterWatchdog`] (Live / Holding / SafeStop /
-//!      Resuming);
-//!    - the tracking law (SMC eq. 10 or SMC-DOB eq. 14), or the [`SafeStop`] law when the
+//!      [`DelayProfile`] (or, with [`DelayModel::Arrival`], the newest sample a FIFO
+//!      network would have delivered), through the [`MasterWatchdog`] (Live / Holding /
+//!      SafeStop / Resuming);
+//!    - the tracking law (SMC eq. 10, SMC-DOB eq. 14, or the delay-robust SMC-DOB, told
+//!      how many periods passed since its last step), or the [`SafeStop`] law when the
 //!      master watchdog is in SafeStop or a safe stop was requested from outside
 //!      ([`SlavePipeline::request_safe_stop`], e.g. the executor's overrun escalation);
 //!    - [`TorqueSanitizer`]: the published torque is finite and within the limit.
