@@ -267,6 +267,10 @@ impl JointMetrics {
 }
 
 /// The tolerance the transition summary's settling times settle to, rad.
+///
+/// ```
+/// assert_eq!(teleop::metrics::SETTLING_TOLERANCE_RAD, 1e-3);
+/// ```
 pub const SETTLING_TOLERANCE_RAD: f64 = 1e-3;
 
 /// Marks the samples inside a transition: `[c, c + settle)` for each change index `c`

@@ -68,6 +68,10 @@ use crate::joint_state::all_finite;
 use crate::{CoreError, JointState, MasterSample, Vector};
 
 /// Points on which a transition's acceleration is checked when its length is chosen.
+///
+/// ```
+/// assert_eq!(rt_core::smooth_reference::GRID, 65);
+/// ```
 pub const GRID: usize = 65;
 
 /// The grid is checked against the bound times this: between grid points the correction's
@@ -76,6 +80,11 @@ pub const GRID: usize = 65;
 const GRID_MARGIN: f64 = 0.995;
 
 /// The longest transition, s.
+///
+/// ```
+/// use rt_core::{ReferenceShaping, smooth_reference::MAX_TRANSITION_S};
+/// assert!(ReferenceShaping::DEFAULT.min_transition_s < MAX_TRANSITION_S);
+/// ```
 pub const MAX_TRANSITION_S: f64 = 10.0;
 
 /// `max |g2(u)|` on `[0, 1]` for `g2 = 1 - s - 2 u s' - u^2 s'' / 2`, the shape of the
@@ -118,6 +127,10 @@ pub struct ReferenceShaping {
 
 impl ReferenceShaping {
     /// 4.5 rad/s^2, 0.4 s, 1e-6 rad, 1e-6 rad/s: see docs/paper-reproduction.md for why.
+    ///
+    /// ```
+    /// assert_eq!(rt_core::ReferenceShaping::DEFAULT.max_accel_rad_s2, 4.5);
+    /// ```
     pub const DEFAULT: Self = Self {
         max_accel_rad_s2: 4.5,
         min_transition_s: 0.4,
@@ -297,6 +310,16 @@ impl<const N: usize> SmoothReference<N> {
     /// One tick: the delayed sample `target` in, the reference to track out. A
     /// non-finite target is passed through unchanged (the controller faults on it) and
     /// leaves the generator's state as it was.
+    ///
+    /// ```
+    /// use rt_core::{MasterSample, ReferenceShaping, SmoothReference, Vector};
+    /// let mut shaper = SmoothReference::<1>::new(ReferenceShaping::DEFAULT, 1e-3).expect("valid");
+    /// let moving = MasterSample { q: Vector::<1>::new(0.0), qd: Vector::<1>::new(0.5), qdd: Vector::<1>::zeros() };
+    /// shaper.update(&MasterSample::at_rest(Vector::<1>::zeros()));
+    /// let r = shaper.update(&moving); // the velocity steps from 0 to 0.5 rad/s
+    /// assert_eq!(r.qd[0], 0.0); // the reference's does not
+    /// assert!(shaper.in_transition());
+    /// ```
     pub fn update(&mut self, target: &MasterSample<N>) -> MasterSample<N> {
         if !(all_finite(&target.q) && all_finite(&target.qd) && all_finite(&target.qdd)) {
             return *target;
