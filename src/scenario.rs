@@ -2055,6 +2055,26 @@ mod tests {
             Some(Vector::<JOINTS>::new(300.0, 30.0))
         );
         assert_eq!(ok.controller.shaping, Some(ReferenceShaping::DEFAULT));
+        // The schema above lists the defaults of [controller.reference]: they are these.
+        let d = ReferenceShaping::DEFAULT;
+        for (key, value) in [
+            ("max_accel_rad_s2", d.max_accel_rad_s2),
+            ("min_transition_s", d.min_transition_s),
+            ("jump_tolerance_rad", d.jump_tolerance_rad),
+            ("jump_tolerance_rad_s", d.jump_tolerance_rad_s),
+        ] {
+            let prefix = format!("//! {key} = ");
+            let line = include_str!("scenario.rs")
+                .lines()
+                .find(|l| l.starts_with(&prefix))
+                .unwrap_or_else(|| panic!("{key} is not in the schema"));
+            let listed: f64 = line[prefix.len()..]
+                .split_whitespace()
+                .next()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or_else(|| panic!("no number in `{line}`"));
+            assert_eq!(listed, value, "{key}");
+        }
         assert_eq!(ok.delay_change_settle_s, Some(0.5));
         let cases = [
             (
