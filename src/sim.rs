@@ -177,8 +177,9 @@ pub struct Record {
     pub e_rad: [Vec<f64>; JOINTS],
     /// `q_s - q_m(view)`, rad, with `view` the delay model's: `t - T(t)` for the paper's
     /// (so this is the paper's `e_paper`), the newest delivered sample for the arrival
-    /// model. Equal to `e_rad` for the paper's laws; empty when the simulator did not
-    /// record it ([`gather`](crate::run) fills only `e_rad`).
+    /// model. Equal to `e_rad` for the paper's laws. Recorded only when the scenario asks
+    /// for the transitions (`[metrics] delay_change_settle_s`); empty otherwise, and in
+    /// `teleop run`'s joined record.
     pub e_target_rad: [Vec<f64>; JOINTS],
     /// Ticks at which `T(t)` changed, and the tick at which the master's first sample
     /// reached the slave (the master starting from rest); empty when not recorded.
@@ -196,11 +197,11 @@ pub struct Record {
 }
 
 impl Record {
-    fn with_capacity(ticks: usize, observer: bool) -> Self {
+    fn with_capacity(ticks: usize, observer: bool, target: bool) -> Self {
         let v = |n| [Vec::with_capacity(n), Vec::with_capacity(n)];
         Self {
             e_rad: v(ticks),
-            e_target_rad: v(ticks),
+            e_target_rad: v(if target { ticks } else { 0 }),
             delay_changes: Vec::new(),
             tau_nm: v(ticks),
             d_nm: v(ticks),
@@ -492,7 +493,8 @@ fn simulate<const CAP: usize>(
         SlavePipeline::<_, _, JOINTS, CAP>::new(pipeline_config(sc, 0), controller, sc.arm_nominal)
             .map_err(|e| SimError::Setup(format!("pipeline: {e}")))?;
     let ticks = usize::try_from(sc.run.ticks).unwrap_or(usize::MAX);
-    let mut record = Record::with_capacity(ticks, observer);
+    let with_target = sc.delay_change_settle_s.is_some();
+    let mut record = Record::with_capacity(ticks, observer, with_target);
     let with_mode = sc.faults.is_some();
     let mut row = Vec::new();
     if let Some(b) = figures.as_deref_mut() {
@@ -522,6 +524,7 @@ fn simulate<const CAP: usize>(
         last_delay_ns = Some(delay_ns);
         let view_tick = (view_ns >= 0).then(|| view_ns.div_euclid(period_ns));
         let target_q = match view_tick {
+            _ if !with_target => Vector::zeros(),
             Some(v) => sc.master.sample((v * period_ns) as f64 / 1e9).q,
             None => sc.master_rest.q,
         };
@@ -568,7 +571,9 @@ fn simulate<const CAP: usize>(
         };
         for j in 0..JOINTS {
             record.e_rad[j].push(e[j]);
-            record.e_target_rad[j].push(state.q[j] - target_q[j]);
+            if with_target {
+                record.e_target_rad[j].push(state.q[j] - target_q[j]);
+            }
             record.tau_nm[j].push(applied[j]);
             record.d_nm[j].push(d[j]);
             if let Some(d_hat) = &d_hat {
