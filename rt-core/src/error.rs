@@ -95,6 +95,30 @@ pub enum CoreError {
         /// The maximum allowed.
         max: usize,
     },
+    /// A link's mass is negative or not finite.
+    InvalidMass {
+        /// Body index in the chain, 0-based.
+        body: usize,
+        /// The rejected value, kg.
+        value_kg: f64,
+    },
+    /// A link's centre of mass or inertia is not finite, or the inertia is not symmetric
+    /// positive semidefinite.
+    InvalidInertia {
+        /// Body index in the chain, 0-based.
+        body: usize,
+        /// What is wrong, in words.
+        reason: &'static str,
+    },
+    /// A joint's origin or axis is unusable.
+    InvalidJoint {
+        /// Joint index in the chain, 0-based.
+        joint: usize,
+        /// What is wrong, in words.
+        reason: &'static str,
+    },
+    /// The gravity vector of a serial chain has a non-finite component.
+    NonFiniteGravity,
 }
 
 impl fmt::Display for CoreError {
@@ -147,6 +171,19 @@ impl fmt::Display for CoreError {
                 f,
                 "delay profile has {count} segments: allowed is 1 to {max}"
             ),
+            Self::InvalidMass { body, value_kg } => write!(
+                f,
+                "body {body}: mass = {value_kg} kg: a link's mass must be finite and >= 0"
+            ),
+            Self::InvalidInertia { body, reason } => write!(
+                f,
+                "body {body}: {reason}: a link's inertia must be finite, symmetric and positive semidefinite"
+            ),
+            Self::InvalidJoint { joint, reason } => write!(
+                f,
+                "joint {joint}: {reason}: a joint needs a finite origin, a rotation matrix and a unit axis"
+            ),
+            Self::NonFiniteGravity => write!(f, "the gravity vector must be finite"),
         }
     }
 }

@@ -1,0 +1,393 @@
+//! Rigid-body dynamics of a serial chain of `N` revolute or prismatic joints: the model a
+//! URDF arm becomes, implementing [`Dynamics`] so that [`Smc`](crate::Smc),
+//! [`Dob`](crate::Dob) and [`SmcDob`](crate::SmcDob) run on it as they do on
+//! [`TwoLinkArm`](crate::TwoLinkArm).
+//!
+//! Every algorithm works in the base frame, in Featherstone's spatial notation (see
+//! `spatial.rs`), on the quantities of one forward pass over the chain: for body `k`, its
+//! joint's motion subspace `S_k` (`(z_k, p_k x z_k)` for a revolute joint with axis `z_k`
+//! through `p_k`, `(0, z_k)` for a prismatic one) and its spatial inertia `I_k`. With
+//! `v_k = sum_{j<=k} S_j q'_j` the body velocities and `a_0 = (0, -g)` the base
+//! acceleration that stands in for gravity:
+//!
+//! ```text
+//! M_ij   = S_i . Ic_max(i,j) S_j,    Ic_k = sum_{l>=k} I_l                  (CRBA)
+//! G_i    = S_i . Ic_i a_0
+//! w_k    = w_{k-1} + S_k q'_r,k                                           (modified RNEA,
+//! a_k    = a_{k-1} + S_k q''_r,k + v_k x S_k q'_r,k                        Slotine-Li /
+//! f_k    = I_k a_k + B_k(v_k) w_k                                          Niemeyer-Slotine)
+//! tau_i  = S_i . sum_{k>=i} f_k      = (M q''_r + C q'_r + G)_i
+//! C_ij   = S_i . sum_{k>=max(i,j)} [ I_k (v_j x S_j) + B_k(v_k) S_j ]
+//! ```
+//!
+//! `B_k(v) = (v x* I_k - I_k v x + (I_k v) xbar*) / 2` (Echeandia and Wensing 2021, eq. 13)
+//! makes `C` the Christoffel-consistent factorisation: `C(q, x) y = C(q, y) x` and
+//! `M' - 2C` is skew-symmetric (the paper's Property 1), because
+//! `M' - 2C = sum_k J_k'^T I_k J_k - J_k^T I_k J_k' - J_k^T ((I_k v_k) xbar*) J_k` and each
+//! of the three terms is skew. With `q'_r = q'` the modified RNEA is plain RNEA
+//! (`B(v) v = v x* I v`), i.e. the inverse dynamics.
+//!
+//! References: R. Featherstone, *Rigid Body Dynamics Algorithms*, Springer 2008, ch. 5-6;
+//! G. Niemeyer and J.-J. E. Slotine, "Performance in adaptive manipulator control", IJRR
+//! 10(2), 1991; S. Echeandia and P. M. Wensing, J. Comput. Nonlinear Dynam. 16(9), 2021.
+//!
+//! ```
+//! use rt_core::{Dynamics, Joint, JointKind, RigidBody, SerialChain, TwoLinkArm, Vector};
+//! // The paper's two-link arm: point masses at the link ends, axes along -y, gravity -z.
+//! let joint = |x| Joint::from_urdf_origin(JointKind::Revolute, [x, 0.0, 0.0], [0.0; 3], [0.0, -1.0, 0.0]);
+//! let arm = SerialChain::new(
+//!     [joint(0.0), joint(0.7)],
+//!     [RigidBody::point_mass(10.0, Vector::<3>::new(0.7, 0.0, 0.0)), RigidBody::point_mass(5.0, Vector::<3>::new(0.5, 0.0, 0.0))],
+//!     Vector::<3>::new(0.0, 0.0, -9.8),
+//! ).expect("valid chain");
+//! let q = Vector::<2>::new(0.3, -0.4);
+//! let paper = TwoLinkArm::PAPER;
+//! assert!((arm.inertia(&q) - paper.inertia(&q)).norm() < 1e-12);
+//! assert!((arm.gravity(&q) - paper.gravity(&q)).norm() < 1e-12);
+//! ```
+
+use crate::joint::rotation_about;
+use crate::spatial::{Force, Inertia, Motion};
+use crate::{CoreError, Dynamics, Joint, JointKind, Matrix, RigidBody, Vector};
+
+/// A serial chain of `N` revolute or prismatic joints, each carrying one rigid body.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SerialChain<const N: usize> {
+    joints: [Joint; N],
+    bodies: [RigidBody; N],
+    /// `bodies` as spatial inertias about each link frame's origin, computed once.
+    local: [Inertia; N],
+    gravity_mps2: Vector<3>,
+}
+
+/// Base-frame quantities at one configuration: joint motion subspaces and body inertias.
+struct Placement<const N: usize> {
+    s: [Motion; N],
+    inertia: [Inertia; N],
+}
+
+impl<const N: usize> SerialChain<N> {
+    /// A chain: joint `k` moves body `k` relative to body `k - 1` (body `-1` is the fixed
+    /// base). `gravity_mps2` is the gravitational acceleration in the base frame
+    /// (URDF's convention is `(0, 0, -9.81)`). Every joint and body is checked
+    /// ([`Joint::validate`], [`RigidBody::validate`]).
+    ///
+    /// ```
+    /// use rt_core::{CoreError, Joint, JointKind, RigidBody, SerialChain, Vector};
+    /// let j = Joint::from_urdf_origin(JointKind::Revolute, [0.0; 3], [0.0; 3], [0.0, 0.0, 1.0]);
+    /// let b = RigidBody::point_mass(-1.0, Vector::<3>::new(1.0, 0.0, 0.0));
+    /// let err = SerialChain::new([j], [b], Vector::<3>::new(0.0, 0.0, -9.81)).unwrap_err();
+    /// assert_eq!(err, CoreError::InvalidMass { body: 0, value_kg: -1.0 });
+    /// ```
+    pub fn new(
+        joints: [Joint; N],
+        bodies: [RigidBody; N],
+        gravity_mps2: Vector<3>,
+    ) -> Result<Self, CoreError> {
+        for (k, joint) in joints.iter().enumerate() {
+            joint.validate(k)?;
+        }
+        for (k, body) in bodies.iter().enumerate() {
+            body.validate(k)?;
+        }
+        if !gravity_mps2.iter().all(|g| g.is_finite()) {
+            return Err(CoreError::NonFiniteGravity);
+        }
+        let local = bodies.map(|b| Inertia::from_com(b.mass_kg, &b.com_m, &b.inertia_com_kgm2));
+        Ok(Self {
+            joints,
+            bodies,
+            local,
+            gravity_mps2,
+        })
+    }
+
+    /// The joints, base first.
+    ///
+    /// ```
+    /// # use rt_core::{Joint, JointKind, RigidBody, SerialChain, Vector};
+    /// # let j = Joint::from_urdf_origin(JointKind::Prismatic, [0.0; 3], [0.0; 3], [0.0, 0.0, 1.0]);
+    /// # let arm = SerialChain::new([j], [RigidBody::point_mass(1.0, Vector::<3>::zeros())], Vector::<3>::zeros()).expect("valid");
+    /// assert_eq!(arm.joints()[0].kind, JointKind::Prismatic);
+    /// ```
+    pub fn joints(&self) -> &[Joint; N] {
+        &self.joints
+    }
+
+    /// The bodies, base first.
+    ///
+    /// ```
+    /// # use rt_core::{Joint, JointKind, RigidBody, SerialChain, Vector};
+    /// # let j = Joint::from_urdf_origin(JointKind::Prismatic, [0.0; 3], [0.0; 3], [0.0, 0.0, 1.0]);
+    /// # let arm = SerialChain::new([j], [RigidBody::point_mass(1.5, Vector::<3>::zeros())], Vector::<3>::zeros()).expect("valid");
+    /// assert_eq!(arm.bodies()[0].mass_kg, 1.5);
+    /// ```
+    pub fn bodies(&self) -> &[RigidBody; N] {
+        &self.bodies
+    }
+
+    /// Gravitational acceleration in the base frame, m/s^2.
+    ///
+    /// ```
+    /// # use rt_core::{Joint, JointKind, RigidBody, SerialChain, Vector};
+    /// # let j = Joint::from_urdf_origin(JointKind::Prismatic, [0.0; 3], [0.0; 3], [0.0, 0.0, 1.0]);
+    /// let arm = SerialChain::new([j], [RigidBody::point_mass(1.0, Vector::<3>::zeros())], Vector::<3>::new(0.0, 0.0, -9.81)).expect("valid");
+    /// assert_eq!(arm.gravity_mps2().z, -9.81);
+    /// ```
+    pub fn gravity_mps2(&self) -> Vector<3> {
+        self.gravity_mps2
+    }
+
+    /// Inverse dynamics by RNEA: the joint forces `tau = M q'' + C q' + G` that produce
+    /// `qdd` at `(q, qd)`, N m (revolute) or N (prismatic).
+    ///
+    /// ```
+    /// # use rt_core::{Joint, JointKind, RigidBody, SerialChain, Vector};
+    /// // A 2 kg slider on a vertical axis: holding it still takes m g, accelerating it m (a + g).
+    /// let j = Joint::from_urdf_origin(JointKind::Prismatic, [0.0; 3], [0.0; 3], [0.0, 0.0, 1.0]);
+    /// let arm = SerialChain::new([j], [RigidBody::point_mass(2.0, Vector::<3>::zeros())], Vector::<3>::new(0.0, 0.0, -9.81)).expect("valid");
+    /// let tau = arm.inverse_dynamics(&Vector::<1>::new(0.3), &Vector::<1>::new(1.0), &Vector::<1>::new(0.5));
+    /// assert!((tau[0] - 2.0 * (0.5 + 9.81)).abs() < 1e-12);
+    /// ```
+    pub fn inverse_dynamics(&self, q: &Vector<N>, qd: &Vector<N>, qdd: &Vector<N>) -> Vector<N> {
+        self.newton_euler(&self.placement(q), qd, None, qdd)
+    }
+
+    /// `M(q) q''_r + C(q, q') q'_r + G(q)` in one pass (the modified RNEA above), with
+    /// the same Christoffel-consistent `C` as [`Dynamics::coriolis`]: the model part of
+    /// the sliding-mode laws (eqs. 10 and 14) with `q'_r = q'_sr`, `q''_r = q''_sr`.
+    ///
+    /// ```
+    /// use rt_core::{Dynamics, Joint, JointKind, RigidBody, SerialChain, Vector};
+    /// let j = |x| Joint::from_urdf_origin(JointKind::Revolute, [x, 0.0, 0.0], [0.0; 3], [0.0, 0.0, 1.0]);
+    /// let b = RigidBody::point_mass(1.0, Vector::<3>::new(0.5, 0.0, 0.0));
+    /// let arm = SerialChain::new([j(0.0), j(0.5)], [b, b], Vector::<3>::new(0.0, -9.81, 0.0)).expect("valid");
+    /// let (q, qd) = (Vector::<2>::new(0.1, 0.2), Vector::<2>::new(-1.0, 2.0));
+    /// let (qd_r, qdd_r) = (Vector::<2>::new(0.5, 0.3), Vector::<2>::new(1.0, -2.0));
+    /// let dense = arm.inertia(&q) * qdd_r + arm.coriolis(&q, &qd) * qd_r + arm.gravity(&q);
+    /// assert!((arm.slotine_li(&q, &qd, &qd_r, &qdd_r) - dense).norm() < 1e-12);
+    /// ```
+    pub fn slotine_li(
+        &self,
+        q: &Vector<N>,
+        qd: &Vector<N>,
+        qd_r: &Vector<N>,
+        qdd_r: &Vector<N>,
+    ) -> Vector<N> {
+        self.newton_euler(&self.placement(q), qd, Some(qd_r), qdd_r)
+    }
+
+    /// `M(q)`, `C(q, q')` and `G(q)` from one forward pass (what the three [`Dynamics`]
+    /// methods give one at a time).
+    ///
+    /// ```
+    /// # use rt_core::{Dynamics, Joint, JointKind, RigidBody, SerialChain, Vector};
+    /// # let j = Joint::from_urdf_origin(JointKind::Revolute, [0.0; 3], [0.0; 3], [0.0, 0.0, 1.0]);
+    /// # let arm = SerialChain::new([j], [RigidBody::point_mass(1.0, Vector::<3>::new(0.5, 0.0, 0.0))], Vector::<3>::new(0.0, -9.81, 0.0)).expect("valid");
+    /// let (q, qd) = (Vector::<1>::new(0.2), Vector::<1>::new(1.0));
+    /// let (m, c, g) = arm.terms(&q, &qd);
+    /// assert_eq!((m, c, g), (arm.inertia(&q), arm.coriolis(&q, &qd), arm.gravity(&q)));
+    /// ```
+    pub fn terms(&self, q: &Vector<N>, qd: &Vector<N>) -> (Matrix<N>, Matrix<N>, Vector<N>) {
+        let p = self.placement(q);
+        (
+            Self::mass_matrix(&p),
+            Self::coriolis_matrix(&p, qd),
+            self.gravity_vector(&p),
+        )
+    }
+
+    /// Kinetic energy `q'^T M(q) q' / 2`, J, as `sum_k v_k . I_k v_k / 2`.
+    ///
+    /// ```
+    /// # use rt_core::{Joint, JointKind, RigidBody, SerialChain, Vector};
+    /// let j = Joint::from_urdf_origin(JointKind::Prismatic, [0.0; 3], [0.0; 3], [1.0, 0.0, 0.0]);
+    /// let arm = SerialChain::new([j], [RigidBody::point_mass(2.0, Vector::<3>::zeros())], Vector::<3>::zeros()).expect("valid");
+    /// assert_eq!(arm.kinetic_energy_j(&Vector::<1>::new(0.0), &Vector::<1>::new(3.0)), 9.0);
+    /// ```
+    pub fn kinetic_energy_j(&self, q: &Vector<N>, qd: &Vector<N>) -> f64 {
+        let p = self.placement(q);
+        let mut v = Motion::ZERO;
+        let mut energy = 0.0;
+        for k in 0..N {
+            v = v.plus(&p.s[k].scaled(qd[k]));
+            energy += v.dot(&p.inertia[k].mul(&v));
+        }
+        0.5 * energy
+    }
+
+    /// Potential energy `-sum_k m_k g . c_k(q)`, J (zero with every centre of mass at the
+    /// base origin): `G = dV/dq`.
+    ///
+    /// ```
+    /// # use rt_core::{Joint, JointKind, RigidBody, SerialChain, Vector};
+    /// let j = Joint::from_urdf_origin(JointKind::Prismatic, [0.0; 3], [0.0; 3], [0.0, 0.0, 1.0]);
+    /// let arm = SerialChain::new([j], [RigidBody::point_mass(2.0, Vector::<3>::zeros())], Vector::<3>::new(0.0, 0.0, -10.0)).expect("valid");
+    /// assert_eq!(arm.potential_energy_j(&Vector::<1>::new(0.5)), 10.0);
+    /// ```
+    pub fn potential_energy_j(&self, q: &Vector<N>) -> f64 {
+        let p = self.placement(q);
+        -p.inertia
+            .iter()
+            .map(|i| self.gravity_mps2.dot(&i.h))
+            .sum::<f64>()
+    }
+
+    /// Forward kinematics: `S_k` and `I_k` in the base frame at `q`.
+    fn placement(&self, q: &Vector<N>) -> Placement<N> {
+        let mut s = [Motion::ZERO; N];
+        let mut inertia = self.local;
+        let mut rot = Matrix::<3>::identity();
+        let mut pos = Vector::<3>::zeros();
+        for k in 0..N {
+            let joint = &self.joints[k];
+            let joint_rot = rot * joint.origin_rotation;
+            let joint_pos = pos + rot * joint.origin_translation_m;
+            let axis = joint_rot * joint.axis;
+            match joint.kind {
+                JointKind::Revolute => {
+                    let (sin, cos) = libm::sincos(q[k]);
+                    rot = joint_rot * rotation_about(&joint.axis, sin, cos);
+                    pos = joint_pos;
+                    s[k] = Motion {
+                        ang: axis,
+                        lin: pos.cross(&axis),
+                    };
+                }
+                JointKind::Prismatic => {
+                    rot = joint_rot;
+                    pos = joint_pos + axis * q[k];
+                    s[k] = Motion {
+                        ang: Vector::<3>::zeros(),
+                        lin: axis,
+                    };
+                }
+            }
+            inertia[k] = self.local[k].to_parent(&rot, &pos);
+        }
+        Placement { s, inertia }
+    }
+
+    /// The modified RNEA of the module docs; `qd_r = None` means `q'_r = q'` (plain RNEA,
+    /// whose velocity-product force `v x* I v` is cheaper than `B(v) w`).
+    fn newton_euler(
+        &self,
+        p: &Placement<N>,
+        qd: &Vector<N>,
+        qd_r: Option<&Vector<N>>,
+        qdd_r: &Vector<N>,
+    ) -> Vector<N> {
+        let mut v = Motion::ZERO;
+        let mut w = Motion::ZERO;
+        let mut a = Motion {
+            ang: Vector::<3>::zeros(),
+            lin: -self.gravity_mps2,
+        };
+        let mut f = [Force::ZERO; N];
+        for k in 0..N {
+            let s = &p.s[k];
+            v = v.plus(&s.scaled(qd[k]));
+            let s_qd_r = s.scaled(qd_r.map_or(qd[k], |r| r[k]));
+            a = a.plus(&s.scaled(qdd_r[k])).plus(&v.cross_motion(&s_qd_r));
+            let inertia = &p.inertia[k];
+            let momentum = inertia.mul(&v);
+            let bias = match qd_r {
+                None => v.cross_force(&momentum),
+                Some(_) => {
+                    w = w.plus(&s_qd_r);
+                    inertia.coriolis_force(&v, &momentum, &w)
+                }
+            };
+            f[k] = inertia.mul(&a).plus(&bias);
+        }
+        let mut tau = Vector::<N>::zeros();
+        let mut total = Force::ZERO;
+        for k in (0..N).rev() {
+            total = total.plus(&f[k]);
+            tau[k] = p.s[k].dot(&total);
+        }
+        tau
+    }
+
+    /// CRBA: `M_ij = S_i . Ic_j S_j` for `i <= j`, mirrored.
+    fn mass_matrix(p: &Placement<N>) -> Matrix<N> {
+        let mut m = Matrix::<N>::zeros();
+        let mut composite = Inertia::ZERO;
+        for j in (0..N).rev() {
+            composite = composite.plus(&p.inertia[j]);
+            let f = composite.mul(&p.s[j]);
+            for i in 0..=j {
+                let m_ij = p.s[i].dot(&f);
+                m[(i, j)] = m_ij;
+                m[(j, i)] = m_ij;
+            }
+        }
+        m
+    }
+
+    /// `G_i = S_i . Ic_i a_0`.
+    fn gravity_vector(&self, p: &Placement<N>) -> Vector<N> {
+        let a0 = Motion {
+            ang: Vector::<3>::zeros(),
+            lin: -self.gravity_mps2,
+        };
+        let mut g = Vector::<N>::zeros();
+        let mut composite = Inertia::ZERO;
+        for i in (0..N).rev() {
+            composite = composite.plus(&p.inertia[i]);
+            g[i] = p.s[i].dot(&composite.mul(&a0));
+        }
+        g
+    }
+
+    /// Column `j` of `C` is the modified RNEA's output for `q'_r = e_j`, `q''_r = 0`, no
+    /// gravity: `w_k = S_j` and `a_k = v_j x S_j` for every `k >= j`, zero before.
+    fn coriolis_matrix(p: &Placement<N>, qd: &Vector<N>) -> Matrix<N> {
+        let mut v = [Motion::ZERO; N];
+        let mut momentum = [Force::ZERO; N];
+        let mut vel = Motion::ZERO;
+        for k in 0..N {
+            vel = vel.plus(&p.s[k].scaled(qd[k]));
+            v[k] = vel;
+            momentum[k] = p.inertia[k].mul(&vel);
+        }
+        let mut c = Matrix::<N>::zeros();
+        for j in 0..N {
+            let s_j = &p.s[j];
+            let s_dot = v[j].cross_motion(s_j);
+            let mut f = Force::ZERO;
+            for k in (j..N).rev() {
+                let inertia = &p.inertia[k];
+                f = f.plus(&inertia.mul(&s_dot)).plus(&inertia.coriolis_force(
+                    &v[k],
+                    &momentum[k],
+                    s_j,
+                ));
+                if k > j {
+                    c[(k, j)] = p.s[k].dot(&f);
+                }
+            }
+            for i in 0..=j {
+                c[(i, j)] = p.s[i].dot(&f);
+            }
+        }
+        c
+    }
+}
+
+impl<const N: usize> Dynamics<N> for SerialChain<N> {
+    /// CRBA in the base frame.
+    fn inertia(&self, q: &Vector<N>) -> Matrix<N> {
+        Self::mass_matrix(&self.placement(q))
+    }
+
+    /// The Christoffel-consistent `C` (module docs), `O(N^2)`.
+    fn coriolis(&self, q: &Vector<N>, qd: &Vector<N>) -> Matrix<N> {
+        Self::coriolis_matrix(&self.placement(q), qd)
+    }
+
+    /// `G_i = S_i . Ic_i a_0`.
+    fn gravity(&self, q: &Vector<N>) -> Vector<N> {
+        self.gravity_vector(&self.placement(q))
+    }
+}
