@@ -31,6 +31,8 @@ pub enum Command {
     /// One process of `teleop run`: the plant (started by `teleop run`).
     #[command(hide = true)]
     Plant(crate::process::plant::PlantArgs),
+    /// Print an arm's dynamics (M, C, C q', G, inverse dynamics) at one state, from URDF.
+    Arm(crate::arm::command::ArmArgs),
     /// Soak the deployed system (`teleop run`) at 4 kHz, optionally under CPU load: PASS/FAIL.
     Soak(crate::soak::SoakArgs),
 }

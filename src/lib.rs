@@ -3,6 +3,7 @@
 //! Each subcommand of the `teleop` binary lives in the module of the same name; the
 //! modules hold the time, threads, files and processes that the pure core must not.
 
+pub mod arm;
 pub mod cli;
 pub mod executor;
 pub mod latency;

@@ -16,6 +16,7 @@ fn main() -> ExitCode {
         Some(Command::Controller(args)) => teleop::process::controller::main(&args),
         Some(Command::Plant(args)) => teleop::process::plant::main(&args),
         Some(Command::Soak(args)) => teleop::soak::main(&args),
+        Some(Command::Arm(args)) => teleop::arm::command::main(&args),
         None => teleop::run::main(&teleop::run::RunArgs::default_run()),
     }
 }

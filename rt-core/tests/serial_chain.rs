@@ -37,10 +37,8 @@ fn puma560(g: f64) -> SerialChain<6> {
         [0.0, 0.0, 0.0],
         [0.0, 0.0, 0.032],
     ];
-    // Link 1 only turns about its DH y axis: Ixx, Izz (0 in the table) do not enter the
-    // dynamics; 0.35 makes the body physically consistent.
     let inertia = [
-        [0.35, 0.35, 0.35],
+        [0.0, 0.35, 0.0],
         [0.13, 0.524, 0.539],
         [0.066, 0.086, 0.0125],
         [1.8e-3, 1.3e-3, 1.8e-3],
