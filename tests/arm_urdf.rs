@@ -247,9 +247,18 @@ fn bad_urdf(tag: &str, replace: &str, by: &str, extra: &[&str]) -> (Option<i32>,
     (out.status.code(), stderr(&out))
 }
 
+/// (tag, text to replace in SKEWED, replacement, extra arguments, expected in stderr).
+type BadCase = (
+    &'static str,
+    &'static str,
+    &'static str,
+    &'static [&'static str],
+    &'static [&'static str],
+);
+
 #[test]
 fn bad_urdf_is_refused_naming_the_element() {
-    let cases: [(&str, &str, &str, &[&str], &[&str]); 9] = [
+    let cases: [BadCase; 9] = [
         (
             "xml",
             "</robot>",

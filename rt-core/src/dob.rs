@@ -125,10 +125,8 @@ impl<D: Dynamics<N>, const N: usize> Dob<D, N> {
         if !all_finite(q) || !all_finite(qd) || !all_finite(tau_applied) {
             return Err(StepFault::NonFiniteInput);
         }
-        let inertia =
-            Cholesky::new(&self.model.inertia(q)).ok_or(StepFault::InertiaNotPositiveDefinite)?;
-        let c = self.model.coriolis(q, qd);
-        let g = self.model.gravity(q);
+        let (m, c, g) = self.model.terms(q, qd);
+        let inertia = Cholesky::new(&m).ok_or(StepFault::InertiaNotPositiveDefinite)?;
         self.advance_with(&inertia, &c, &g, qd, tau_applied)
     }
 

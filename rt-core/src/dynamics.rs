@@ -27,6 +27,20 @@ pub trait Dynamics<const N: usize> {
     /// Gravity vector `G(q)`.
     fn gravity(&self, q: &Vector<N>) -> Vector<N>;
 
+    /// `(M(q), C(q, q'), G(q))` at once: what the laws evaluate every tick. The default
+    /// calls the three methods; a model whose three terms share work (the forward
+    /// kinematics of a [`SerialChain`](crate::SerialChain)) overrides it. Must equal the
+    /// three methods' results.
+    ///
+    /// ```
+    /// use rt_core::{Dynamics, TwoLinkArm, Vector};
+    /// let (arm, q, qd) = (TwoLinkArm::PAPER, Vector::<2>::new(0.1, 0.2), Vector::<2>::new(1.0, -1.0));
+    /// assert_eq!(arm.terms(&q, &qd), (arm.inertia(&q), arm.coriolis(&q, &qd), arm.gravity(&q)));
+    /// ```
+    fn terms(&self, q: &Vector<N>, qd: &Vector<N>) -> (Matrix<N>, Matrix<N>, Vector<N>) {
+        (self.inertia(q), self.coriolis(q, qd), self.gravity(q))
+    }
+
     /// Forward dynamics: `q'' = M^-1 (tau + d - C q' - G)`, with `generalized_force = tau + d`.
     ///
     /// Returns `None` when `M(q)` is not positive definite (a model that violates

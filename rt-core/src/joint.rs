@@ -123,10 +123,3 @@ pub fn rotation_from_rpy(rpy: [f64; 3]) -> Matrix<3> {
         cp * cr,
     )
 }
-
-/// `Rot(axis, angle)` by Rodrigues' formula, `1 + sin a [k]x + (1 - cos a) [k]x^2`, for a
-/// unit `axis`.
-pub(crate) fn rotation_about(axis: &Vector<3>, sin: f64, cos: f64) -> Matrix<3> {
-    let k = axis.cross_matrix();
-    Matrix::<3>::identity() + k * sin + k * k * (1.0 - cos)
-}

@@ -3,8 +3,8 @@
 //! [`Dob`](crate::Dob) and [`SmcDob`](crate::SmcDob) run on it as they do on
 //! [`TwoLinkArm`](crate::TwoLinkArm).
 //!
-//! Every algorithm works in the base frame, in Featherstone's spatial notation (see
-//! `spatial.rs`), on the quantities of one forward pass over the chain: for body `k`, its
+//! `M`, `C` and `G` are computed in the base frame, in Featherstone's spatial notation (see
+//! `spatial.rs`), from the quantities of one forward pass over the chain: for body `k`, its
 //! joint's motion subspace `S_k` (`(z_k, p_k x z_k)` for a revolute joint with axis `z_k`
 //! through `p_k`, `(0, z_k)` for a prismatic one) and its spatial inertia `I_k`. With
 //! `v_k = sum_{j<=k} S_j q'_j` the body velocities and `a_0 = (0, -g)` the base
@@ -25,7 +25,10 @@
 //! `M' - 2C` is skew-symmetric (the paper's Property 1), because
 //! `M' - 2C = sum_k J_k'^T I_k J_k - J_k^T I_k J_k' - J_k^T ((I_k v_k) xbar*) J_k` and each
 //! of the three terms is skew. With `q'_r = q'` the modified RNEA is plain RNEA
-//! (`B(v) v = v x* I v`), i.e. the inverse dynamics.
+//! (`B(v) v = v x* I v`), i.e. the inverse dynamics. The two RNEAs run the same
+//! recursion in link frames instead (each body's inertia is constant there, so only
+//! vectors are transformed, which is cheaper than moving six inertias to the base); the
+//! tests check both routes against each other and against Pinocchio.
 //!
 //! References: R. Featherstone, *Rigid Body Dynamics Algorithms*, Springer 2008, ch. 5-6;
 //! G. Niemeyer and J.-J. E. Slotine, "Performance in adaptive manipulator control", IJRR
@@ -46,7 +49,6 @@
 //! assert!((arm.gravity(&q) - paper.gravity(&q)).norm() < 1e-12);
 //! ```
 
-use crate::joint::rotation_about;
 use crate::spatial::{Force, Inertia, Motion};
 use crate::{CoreError, Dynamics, Joint, JointKind, Matrix, RigidBody, Vector};
 
@@ -55,9 +57,36 @@ use crate::{CoreError, Dynamics, Joint, JointKind, Matrix, RigidBody, Vector};
 pub struct SerialChain<const N: usize> {
     joints: [Joint; N],
     bodies: [RigidBody; N],
-    /// `bodies` as spatial inertias about each link frame's origin, computed once.
+    /// Per joint, what the forward pass needs, computed once.
+    frames: [JointFrame; N],
+    /// `bodies` as spatial inertias about their link frames' origins (for RNEA, which
+    /// works in link frames).
     local: [Inertia; N],
     gravity_mps2: Vector<3>,
+}
+
+/// A joint's constant matrices: `E Rot(a, q) = E + sin q (E K) + (1 - cos q) (E K^2)`
+/// (Rodrigues' formula) with `E` the origin rotation and `K = [a]x`, so the forward pass
+/// does one 3x3 product per joint; `E a` is the axis in the parent frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct JointFrame {
+    e: Matrix<3>,
+    ek: Matrix<3>,
+    ek2: Matrix<3>,
+    e_axis: Vector<3>,
+}
+
+impl JointFrame {
+    fn new(joint: &Joint) -> Self {
+        let k = joint.axis.cross_matrix();
+        let e = joint.origin_rotation;
+        Self {
+            e,
+            ek: e * k,
+            ek2: e * k * k,
+            e_axis: e * joint.axis,
+        }
+    }
 }
 
 /// Base-frame quantities at one configuration: joint motion subspaces and body inertias.
@@ -93,10 +122,12 @@ impl<const N: usize> SerialChain<N> {
         if !gravity_mps2.iter().all(|g| g.is_finite()) {
             return Err(CoreError::NonFiniteGravity);
         }
+        let frames = joints.map(|j| JointFrame::new(&j));
         let local = bodies.map(|b| Inertia::from_com(b.mass_kg, &b.com_m, &b.inertia_com_kgm2));
         Ok(Self {
             joints,
             bodies,
+            frames,
             local,
             gravity_mps2,
         })
@@ -150,7 +181,7 @@ impl<const N: usize> SerialChain<N> {
     /// assert!((tau[0] - 2.0 * (0.5 + 9.81)).abs() < 1e-12);
     /// ```
     pub fn inverse_dynamics(&self, q: &Vector<N>, qd: &Vector<N>, qdd: &Vector<N>) -> Vector<N> {
-        self.newton_euler(&self.placement(q), qd, None, qdd)
+        self.newton_euler(q, qd, None, qdd)
     }
 
     /// `M(q) q''_r + C(q, q') q'_r + G(q)` in one pass (the modified RNEA above), with
@@ -174,27 +205,7 @@ impl<const N: usize> SerialChain<N> {
         qd_r: &Vector<N>,
         qdd_r: &Vector<N>,
     ) -> Vector<N> {
-        self.newton_euler(&self.placement(q), qd, Some(qd_r), qdd_r)
-    }
-
-    /// `M(q)`, `C(q, q')` and `G(q)` from one forward pass (what the three [`Dynamics`]
-    /// methods give one at a time).
-    ///
-    /// ```
-    /// # use rt_core::{Dynamics, Joint, JointKind, RigidBody, SerialChain, Vector};
-    /// # let j = Joint::from_urdf_origin(JointKind::Revolute, [0.0; 3], [0.0; 3], [0.0, 0.0, 1.0]);
-    /// # let arm = SerialChain::new([j], [RigidBody::point_mass(1.0, Vector::<3>::new(0.5, 0.0, 0.0))], Vector::<3>::new(0.0, -9.81, 0.0)).expect("valid");
-    /// let (q, qd) = (Vector::<1>::new(0.2), Vector::<1>::new(1.0));
-    /// let (m, c, g) = arm.terms(&q, &qd);
-    /// assert_eq!((m, c, g), (arm.inertia(&q), arm.coriolis(&q, &qd), arm.gravity(&q)));
-    /// ```
-    pub fn terms(&self, q: &Vector<N>, qd: &Vector<N>) -> (Matrix<N>, Matrix<N>, Vector<N>) {
-        let p = self.placement(q);
-        (
-            Self::mass_matrix(&p),
-            Self::coriolis_matrix(&p, qd),
-            self.gravity_vector(&p),
-        )
+        self.newton_euler(q, qd, Some(qd_r), qdd_r)
     }
 
     /// Kinetic energy `q'^T M(q) q' / 2`, J, as `sum_k v_k . I_k v_k / 2`.
@@ -236,75 +247,121 @@ impl<const N: usize> SerialChain<N> {
     /// Forward kinematics: `S_k` and `I_k` in the base frame at `q`.
     fn placement(&self, q: &Vector<N>) -> Placement<N> {
         let mut s = [Motion::ZERO; N];
-        let mut inertia = self.local;
+        let mut inertia = [Inertia::ZERO; N];
         let mut rot = Matrix::<3>::identity();
         let mut pos = Vector::<3>::zeros();
         for k in 0..N {
-            let joint = &self.joints[k];
-            let joint_rot = rot * joint.origin_rotation;
-            let joint_pos = pos + rot * joint.origin_translation_m;
-            let axis = joint_rot * joint.axis;
+            let (joint, frame, body) = (&self.joints[k], &self.frames[k], &self.bodies[k]);
+            pos += rot * joint.origin_translation_m;
+            let axis = rot * frame.e_axis;
             match joint.kind {
                 JointKind::Revolute => {
                     let (sin, cos) = libm::sincos(q[k]);
-                    rot = joint_rot * rotation_about(&joint.axis, sin, cos);
-                    pos = joint_pos;
+                    rot *= frame.e + frame.ek * sin + frame.ek2 * (1.0 - cos);
                     s[k] = Motion {
                         ang: axis,
                         lin: pos.cross(&axis),
                     };
                 }
                 JointKind::Prismatic => {
-                    rot = joint_rot;
-                    pos = joint_pos + axis * q[k];
+                    rot *= frame.e;
+                    pos += axis * q[k];
                     s[k] = Motion {
                         ang: Vector::<3>::zeros(),
                         lin: axis,
                     };
                 }
             }
-            inertia[k] = self.local[k].to_parent(&rot, &pos);
+            // The body in the base frame: centre of mass `p + R c`, inertia `R I_c R^T`.
+            let com = pos + rot * body.com_m;
+            let i_com = rot * body.inertia_com_kgm2 * rot.transpose();
+            inertia[k] = Inertia::from_com(body.mass_kg, &com, &i_com);
         }
         Placement { s, inertia }
     }
 
-    /// The modified RNEA of the module docs; `qd_r = None` means `q'_r = q'` (plain RNEA,
-    /// whose velocity-product force `v x* I v` is cheaper than `B(v) w`).
+    /// The modified RNEA of the module docs, run in link frames (Featherstone's RNEA, Table
+    /// 5.1, with `B(v) w` for `v x* I v`): the same sums as in the base frame, but each
+    /// body's inertia stays constant in its own frame and only motion and force vectors
+    /// are transformed. `qd_r = None` means `q'_r = q'` (plain RNEA, whose
+    /// velocity-product force `v x* I v` is cheaper than `B(v) w`).
     fn newton_euler(
         &self,
-        p: &Placement<N>,
+        q: &Vector<N>,
         qd: &Vector<N>,
         qd_r: Option<&Vector<N>>,
         qdd_r: &Vector<N>,
     ) -> Vector<N> {
+        // Link k's orientation in link k-1 and origin there.
+        let mut rot = [Matrix::<3>::zeros(); N];
+        let mut pos = [Vector::<3>::zeros(); N];
+        let mut f = [Force::ZERO; N];
         let mut v = Motion::ZERO;
         let mut w = Motion::ZERO;
         let mut a = Motion {
             ang: Vector::<3>::zeros(),
             lin: -self.gravity_mps2,
         };
-        let mut f = [Force::ZERO; N];
         for k in 0..N {
-            let s = &p.s[k];
-            v = v.plus(&s.scaled(qd[k]));
+            let (joint, frame) = (&self.joints[k], &self.frames[k]);
+            let axis = joint.axis;
+            let s = match joint.kind {
+                JointKind::Revolute => {
+                    let (sin, cos) = libm::sincos(q[k]);
+                    rot[k] = frame.e + frame.ek * sin + frame.ek2 * (1.0 - cos);
+                    pos[k] = joint.origin_translation_m;
+                    Motion {
+                        ang: axis,
+                        lin: Vector::<3>::zeros(),
+                    }
+                }
+                JointKind::Prismatic => {
+                    rot[k] = frame.e;
+                    pos[k] = joint.origin_translation_m + frame.e_axis * q[k];
+                    Motion {
+                        ang: Vector::<3>::zeros(),
+                        lin: axis,
+                    }
+                }
+            };
+            v = v.in_child(&rot[k], &pos[k]).plus(&s.scaled(qd[k]));
             let s_qd_r = s.scaled(qd_r.map_or(qd[k], |r| r[k]));
-            a = a.plus(&s.scaled(qdd_r[k])).plus(&v.cross_motion(&s_qd_r));
-            let inertia = &p.inertia[k];
+            // v x S q'_r with one half of S zero: two cross products, not three.
+            let v_cross_s = match joint.kind {
+                JointKind::Revolute => Motion {
+                    ang: v.ang.cross(&s_qd_r.ang),
+                    lin: v.lin.cross(&s_qd_r.ang),
+                },
+                JointKind::Prismatic => Motion {
+                    ang: Vector::<3>::zeros(),
+                    lin: v.ang.cross(&s_qd_r.lin),
+                },
+            };
+            a = a
+                .in_child(&rot[k], &pos[k])
+                .plus(&s.scaled(qdd_r[k]))
+                .plus(&v_cross_s);
+            let inertia = &self.local[k];
             let momentum = inertia.mul(&v);
             let bias = match qd_r {
                 None => v.cross_force(&momentum),
                 Some(_) => {
-                    w = w.plus(&s_qd_r);
+                    w = w.in_child(&rot[k], &pos[k]).plus(&s_qd_r);
                     inertia.coriolis_force(&v, &momentum, &w)
                 }
             };
             f[k] = inertia.mul(&a).plus(&bias);
         }
         let mut tau = Vector::<N>::zeros();
-        let mut total = Force::ZERO;
         for k in (0..N).rev() {
-            total = total.plus(&f[k]);
-            tau[k] = p.s[k].dot(&total);
+            let joint = &self.joints[k];
+            tau[k] = match joint.kind {
+                JointKind::Revolute => joint.axis.dot(&f[k].ang),
+                JointKind::Prismatic => joint.axis.dot(&f[k].lin),
+            };
+            if k > 0 {
+                f[k - 1] = f[k - 1].plus(&f[k].in_parent(&rot[k], &pos[k]));
+            }
         }
         tau
     }
@@ -389,5 +446,15 @@ impl<const N: usize> Dynamics<N> for SerialChain<N> {
     /// `G_i = S_i . Ic_i a_0`.
     fn gravity(&self, q: &Vector<N>) -> Vector<N> {
         self.gravity_vector(&self.placement(q))
+    }
+
+    /// The three terms from one forward pass.
+    fn terms(&self, q: &Vector<N>, qd: &Vector<N>) -> (Matrix<N>, Matrix<N>, Vector<N>) {
+        let p = self.placement(q);
+        (
+            Self::mass_matrix(&p),
+            Self::coriolis_matrix(&p, qd),
+            self.gravity_vector(&p),
+        )
     }
 }

@@ -134,9 +134,7 @@ impl<D: Dynamics<N>, const N: usize> Controller<N> for Smc<D, N> {
         if !state.is_finite() || !reference.is_finite() {
             return self.faulted(&surface, StepFault::NonFiniteInput);
         }
-        let m = self.model.inertia(&state.q);
-        let c = self.model.coriolis(&state.q, &state.qd);
-        let g = self.model.gravity(&state.q);
+        let (m, c, g) = self.model.terms(&state.q, &state.qd);
         // Eq. 10: tau = M q''_sr + C q'_sr + G - beta sgn(S).
         let tau =
             m * surface.qsr_dd + c * surface.qsr_d + g - self.gains.switching_term(&surface.s);

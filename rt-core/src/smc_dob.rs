@@ -117,9 +117,7 @@ impl<D: Dynamics<N>, const N: usize> Controller<N> for SmcDob<D, N> {
             return self.faulted(&surface, d_hat, StepFault::NonFiniteInput);
         }
         let model = self.dob.model();
-        let m = model.inertia(&state.q);
-        let c = model.coriolis(&state.q, &state.qd);
-        let g = model.gravity(&state.q);
+        let (m, c, g) = model.terms(&state.q, &state.qd);
         let Some(inertia) = Cholesky::new(&m) else {
             return self.faulted(&surface, d_hat, StepFault::InertiaNotPositiveDefinite);
         };

@@ -55,6 +55,7 @@ impl Motion {
     };
 
     /// `self * s`.
+    #[inline]
     pub fn scaled(&self, s: f64) -> Self {
         Self {
             ang: self.ang * s,
@@ -63,6 +64,7 @@ impl Motion {
     }
 
     /// `self + other`.
+    #[inline]
     pub fn plus(&self, other: &Self) -> Self {
         Self {
             ang: self.ang + other.ang,
@@ -72,6 +74,7 @@ impl Motion {
 
     /// `self x m` (eq. 2.31): the rate of change of `m` when it is fixed in a body moving
     /// with velocity `self`.
+    #[inline]
     pub fn cross_motion(&self, m: &Self) -> Self {
         Self {
             ang: self.ang.cross(&m.ang),
@@ -81,6 +84,7 @@ impl Motion {
 
     /// `self x* f` (eq. 2.32): the rate of change of `f` when it is fixed in a body moving
     /// with velocity `self`.
+    #[inline]
     pub fn cross_force(&self, f: &Force) -> Force {
         Force {
             ang: self.ang.cross(&f.ang) + self.lin.cross(&f.lin),
@@ -88,7 +92,19 @@ impl Motion {
         }
     }
 
+    /// The same motion in a child frame with orientation `r` (child to parent) and origin
+    /// `p` in this frame: `(R^T w, R^T (v + w x p))` (the velocity of the point at the
+    /// child's origin).
+    #[inline]
+    pub fn in_child(&self, r: &Matrix<3>, p: &Vector<3>) -> Self {
+        Self {
+            ang: r.tr_mul(&self.ang),
+            lin: r.tr_mul(&(self.lin + self.ang.cross(p))),
+        }
+    }
+
     /// The power `self . f`: a joint torque when `self` is the joint's motion subspace.
+    #[inline]
     pub fn dot(&self, f: &Force) -> f64 {
         self.ang.dot(&f.ang) + self.lin.dot(&f.lin)
     }
@@ -100,7 +116,19 @@ impl Force {
         lin: Vector::<3>::new(0.0, 0.0, 0.0),
     };
 
+    /// The same force in the parent frame of a child frame with orientation `r` (child to
+    /// parent) and origin `p`: `(R n + p x R f, R f)`.
+    #[inline]
+    pub fn in_parent(&self, r: &Matrix<3>, p: &Vector<3>) -> Self {
+        let lin = r * self.lin;
+        Self {
+            ang: r * self.ang + p.cross(&lin),
+            lin,
+        }
+    }
+
     /// `self + other`.
+    #[inline]
     pub fn plus(&self, other: &Self) -> Self {
         Self {
             ang: self.ang + other.ang,
@@ -119,6 +147,7 @@ impl Inertia {
     /// A body of `mass` with its centre of mass at `com` and rotational inertia `i_com`
     /// about the centre of mass, all in one frame: the parallel-axis theorem moves the
     /// inertia to the origin, `I_O = I_c + mass (|c|^2 1 - c c^T)`.
+    #[inline]
     pub fn from_com(mass: f64, com: &Vector<3>, i_com: &Matrix<3>) -> Self {
         let shift = (Matrix::<3>::identity() * com.norm_squared() - com * com.transpose()) * mass;
         Self {
@@ -128,25 +157,8 @@ impl Inertia {
         }
     }
 
-    /// The same body expressed in a parent frame in which this frame has orientation `r`
-    /// (child to parent) and origin `p`: `h' = mass p + R h`,
-    /// `I_O' = R I_O R^T + mass (|p|^2 1 - p p^T) + 2 (p . R h) 1 - p (R h)^T - (R h) p^T`.
-    pub fn to_parent(&self, r: &Matrix<3>, p: &Vector<3>) -> Self {
-        let rh = r * self.h;
-        let i3 = Matrix::<3>::identity();
-        let rot = r * self.rot * r.transpose()
-            + (i3 * p.norm_squared() - p * p.transpose()) * self.mass
-            + i3 * (2.0 * p.dot(&rh))
-            - p * rh.transpose()
-            - rh * p.transpose();
-        Self {
-            mass: self.mass,
-            h: p * self.mass + rh,
-            rot,
-        }
-    }
-
     /// `self + other`: the inertia of the two bodies rigidly joined.
+    #[inline]
     pub fn plus(&self, other: &Self) -> Self {
         Self {
             mass: self.mass + other.mass,
@@ -157,6 +169,7 @@ impl Inertia {
 
     /// `I m` (eq. 2.63): the momentum of the body moving with velocity `m`, or the force
     /// that gives it acceleration `m` from rest.
+    #[inline]
     pub fn mul(&self, m: &Motion) -> Force {
         Force {
             ang: self.rot * m.ang + self.h.cross(&m.lin),
@@ -169,6 +182,7 @@ impl Inertia {
     /// compute the Coriolis matrix and Christoffel symbols for rigid-body systems", J.
     /// Comput. Nonlinear Dynam. 16(9), 2021, eq. 13), where `f xbar* w = w x* f`.
     /// `momentum` must be `I v`. `B(v) v = v x* I v`, the velocity-product force of RNEA.
+    #[inline]
     pub fn coriolis_force(&self, v: &Motion, momentum: &Force, w: &Motion) -> Force {
         let a = v.cross_force(&self.mul(w));
         let b = self.mul(&v.cross_motion(w));
@@ -210,29 +224,24 @@ mod tests {
     }
 
     #[test]
+    fn power_is_the_same_in_parent_and_child_frames() {
+        // m . f is frame-independent: (m in the child) . (f in the child) equals
+        // (m in the parent) . (f in the parent), which ties in_child and in_parent together.
+        let r = Matrix::<3>::new(0.0, -1.0, 0.0, 0.6, 0.0, -0.8, 0.8, 0.0, 0.6);
+        let p = Vector::<3>::new(0.4, 0.5, -0.6);
+        let m_parent = motion([0.3, -0.1, 0.7, 0.2, -0.5, 0.4]);
+        let f_child = body().mul(&motion([1.0, 2.0, -3.0, 0.5, 0.1, 0.2]));
+        let lhs = m_parent.in_child(&r, &p).dot(&f_child);
+        let rhs = m_parent.dot(&f_child.in_parent(&r, &p));
+        assert!((lhs - rhs).abs() < 1e-14 * (1.0 + lhs.abs()));
+    }
+
+    #[test]
     fn coriolis_force_at_its_own_velocity_is_the_rnea_bias() {
         let (i, v) = (body(), motion([0.3, -0.1, 0.7, 0.2, -0.5, 0.4]));
         let h = i.mul(&v);
         let b = i.coriolis_force(&v, &h, &v);
         let rnea = v.cross_force(&h);
         assert!((b.ang - rnea.ang).norm() + (b.lin - rnea.lin).norm() < 1e-15);
-    }
-
-    #[test]
-    fn a_moved_inertia_gives_the_same_kinetic_energy() {
-        // Kinetic energy v^T I v / 2 does not depend on the frame the numbers are in.
-        let i = body();
-        let r = Matrix::<3>::new(0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0);
-        let p = Vector::<3>::new(0.4, 0.5, -0.6);
-        let v = motion([0.3, -0.1, 0.7, 0.2, -0.5, 0.4]);
-        // The same velocity in the parent frame: w' = R w, v_O' = R v_O + p x w'.
-        let ang = r * v.ang;
-        let v_parent = Motion {
-            ang,
-            lin: r * v.lin + p.cross(&ang),
-        };
-        let e_child = v.dot(&i.mul(&v));
-        let e_parent = v_parent.dot(&i.to_parent(&r, &p).mul(&v_parent));
-        assert!((e_child - e_parent).abs() < 1e-13 * e_child.abs());
     }
 }

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use rt_core::{SerialChain, Vector};
+use rt_core::{Dynamics, SerialChain, Vector};
 use serde::{Deserialize, Serialize};
 
 use super::{ArmModel, ArmSpec, load};
@@ -266,7 +266,6 @@ pub fn main(args: &ArmArgs) -> ExitCode {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
     use clap::CommandFactory;
 
     #[test]
