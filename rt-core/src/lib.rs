@@ -1,6 +1,7 @@
 //! # rt-core
 //!
-//! The control core of the teleoperation stack: the arm dynamics, the sliding mode
+//! The control core of the teleoperation stack: the arm dynamics (the paper's
+//! [`TwoLinkArm`] and any [`SerialChain`] of revolute and prismatic joints), the sliding mode
 //! controller (SMC, eq. 10), the nonlinear disturbance observer (DOB, eqs. 11-13), their
 //! composite (SMC-DOB, eq. 14) and the delay line that turns a stream of timestamped
 //! master samples into the paper's `q_m(t - T(t))`.
