@@ -28,6 +28,12 @@ pub const BUILTIN_ARMS: [BuiltinArm; 2] = [
 ];
 
 /// The built-in arm called `name`.
+///
+/// ```
+/// use teleop::arm::builtin;
+/// assert!(builtin("puma560").expect("shipped").urdf.contains("Armstrong-Helouvry"));
+/// assert!(builtin("ur5").is_none());
+/// ```
 pub fn builtin(name: &str) -> Option<&'static BuiltinArm> {
     BUILTIN_ARMS.iter().find(|a| a.name == name)
 }

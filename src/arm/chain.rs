@@ -42,17 +42,32 @@ pub struct ArmModel {
 
 impl ArmModel {
     /// The number of moving joints.
+    ///
+    /// ```
+    /// use teleop::arm::{ArmSpec, load};
+    /// let arm = load(&ArmSpec { arm: "paper-2link".into(), ..ArmSpec::default() }).expect("built-in");
+    /// assert_eq!(arm.dof(), 2);
+    /// ```
     pub fn dof(&self) -> usize {
         self.joints.len()
     }
 
     /// The rt-core model, for an `N` equal to [`dof`](Self::dof).
+    ///
+    /// ```
+    /// use rt_core::{Dynamics, SerialChain, Vector};
+    /// use teleop::arm::{ArmSpec, load};
+    /// let arm = load(&ArmSpec { arm: "puma560".into(), ..ArmSpec::default() }).expect("built-in");
+    /// assert!(arm.to_chain::<2>().is_err()); // it has 6 joints
+    /// let chain: SerialChain<6> = arm.to_chain().expect("six joints");
+    /// assert_eq!(chain.gravity(&Vector::<6>::zeros())[0], 0.0); // joint 1's axis is vertical
+    /// ```
     pub fn to_chain<const N: usize>(&self) -> Result<rt_core::SerialChain<N>, ArmError> {
         if self.joints.len() != N {
             return Err(ArmError::JointCount {
                 source: self.source.clone(),
                 found: self.joints.len(),
-                allowed: "the number of joints the caller was built for",
+                allowed: format!("{N} (the joint count this model was instantiated for)"),
             });
         }
         let joints: [ChainJoint; N] = core::array::from_fn(|k| self.joints[k]);
@@ -242,11 +257,9 @@ pub(crate) fn extract(
         gravity_mps2: Vector::<3>::from(gravity_mps2.unwrap_or(URDF_GRAVITY_MPS2)),
     };
     if !model.gravity_mps2.iter().all(|g| g.is_finite()) {
-        return Err(no_path(
-            &base,
-            &tip,
-            "the gravity vector must be finite".into(),
-        ));
+        return Err(ArmError::InvalidGravity {
+            gravity_mps2: model.gravity_mps2.into(),
+        });
     }
     // The pose, in the current body's frame, of the link the next path joint hangs from.
     let mut attach = Pose::IDENTITY;

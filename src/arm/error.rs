@@ -9,7 +9,7 @@ use std::path::PathBuf;
 pub struct Place {
     /// The file (or built-in arm) the text came from.
     pub source: String,
-    /// 1-based line of the element's start.
+    /// 1-based line of the element's start (0: the file as a whole).
     pub line: u32,
     /// 1-based column of the element's start.
     pub col: u32,
@@ -19,11 +19,15 @@ pub struct Place {
 
 impl fmt::Display for Place {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "{}:{}:{}: {}",
-            self.source, self.line, self.col, self.element
-        )
+        if self.line == 0 {
+            write!(f, "{}: {}", self.source, self.element)
+        } else {
+            write!(
+                f,
+                "{}:{}:{}: {}",
+                self.source, self.line, self.col, self.element
+            )
+        }
     }
 }
 
@@ -101,7 +105,12 @@ pub enum ArmError {
         /// Moving joints found from base to tip.
         found: usize,
         /// What is supported, in words.
-        allowed: &'static str,
+        allowed: String,
+    },
+    /// The gravity vector has a non-finite component.
+    InvalidGravity {
+        /// The rejected vector, m/s^2.
+        gravity_mps2: [f64; 3],
     },
     /// A joint's numbers do not make a usable joint (a zero axis).
     Model {
@@ -169,6 +178,10 @@ impl fmt::Display for ArmError {
                 "{source}: the chain has {found} moving joints: allowed is {allowed}"
             ),
             Self::Model { place, message } => write!(f, "{place}: {message}"),
+            Self::InvalidGravity { gravity_mps2 } => write!(
+                f,
+                "gravity {gravity_mps2:?} m/s^2: every component must be finite"
+            ),
         }
     }
 }
