@@ -394,6 +394,40 @@ mod tests {
     </robot>"#;
 
     #[test]
+    fn links_fixed_off_the_path_are_folded_and_moving_branches_are_not() {
+        // A camera welded to link a (off the path) adds its mass to body 0; a finger behind
+        // a moving joint off the path is not part of the chain; the base's own fixed links
+        // are the fixed base.
+        let text = SPLIT.replace(
+            "</robot>",
+            r#"<joint name="cam_mount" type="fixed"><parent link="a"/><child link="cam"/>
+                 <origin xyz="0 0.3 0"/></joint>
+               <link name="cam"><inertial><mass value="0.25"/>
+                 <inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>
+               <joint name="finger" type="revolute"><parent link="a"/><child link="f"/></joint>
+               <link name="f"><inertial><mass value="9"/>
+                 <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+               <joint name="pedestal" type="fixed"><parent link="base"/><child link="ped"/></joint>
+               <link name="ped"><inertial><mass value="50"/>
+                 <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+             </robot>"#,
+        );
+        let robot = parse(&text, "branches").expect("parses");
+        let model = extract(&robot, "branches", None, Some("b"), None).expect("chain to b");
+        assert_eq!(model.joint_names, ["j1", "j2"]);
+        assert_eq!(model.bodies[0].mass_kg, 2.0 + 1.5 + 0.25);
+        assert_eq!(model.bodies[1].mass_kg, 1.0);
+        // Without --tip-link there are several leaves: the error lists them.
+        let err = extract(&robot, "branches", None, None, None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("leaves") && err.contains("--tip-link"),
+            "{err}"
+        );
+    }
+
+    #[test]
     fn a_fixed_joint_folds_into_the_same_dynamics_as_one_merged_link() {
         // Folding is exact up to rounding: compare the folded model against rt-core built by
         // hand, where link a2's inertial is moved into a's frame by the fixed joint's pose.
