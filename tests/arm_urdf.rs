@@ -258,7 +258,7 @@ type BadCase = (
 
 #[test]
 fn bad_urdf_is_refused_naming_the_element() {
-    let cases: [BadCase; 9] = [
+    let cases: [BadCase; 11] = [
         (
             "xml",
             "</robot>",
@@ -315,6 +315,24 @@ fn bad_urdf_is_refused_naming_the_element() {
             r#"<axis xyz="0 2 1"/><mimic joint="j1" multiplier="2"/>"#,
             &[],
             &["<joint name=\"j2\">", "mimic joint (of \"j1\")"],
+        ),
+        (
+            "zero-axis",
+            r#"<axis xyz="0 2 1"/>"#,
+            r#"<axis xyz="0 0 0"/>"#,
+            &[],
+            &[
+                "<joint name=\"j2\">",
+                "the axis is not a unit vector",
+                "non-zero",
+            ],
+        ),
+        (
+            "duplicate-link",
+            r#"<link name="world"/>"#,
+            r#"<link name="world"/><link name="world"/>"#,
+            &[],
+            &["<link name=\"world\">", "link names must be unique"],
         ),
         (
             "no-path",
