@@ -32,6 +32,7 @@ pub enum Command {
     #[command(hide = true)]
     Plant(crate::process::plant::PlantArgs),
     /// Print an arm's dynamics (M, C, C q', G, inverse dynamics) at one state, from URDF.
+    #[command(long_about = crate::arm::command::LONG_ABOUT)]
     Arm(crate::arm::command::ArmArgs),
     /// Soak the deployed system (`teleop run`) at 4 kHz, optionally under CPU load: PASS/FAIL.
     Soak(crate::soak::SoakArgs),

@@ -13,10 +13,9 @@ use super::{ArmModel, ArmSpec, load};
 /// command instantiates `N = 1..=MAX_JOINTS`).
 pub const MAX_JOINTS: usize = 8;
 
-/// Print an arm's dynamics at one state.
-#[derive(Debug, Clone, clap::Args)]
-#[command(
-    long_about = "Print an arm's rigid-body dynamics at one state.\n\n\
+/// `teleop arm --help`'s description (set on the subcommand in `cli.rs`, where clap reads
+/// it).
+pub const LONG_ABOUT: &str = "Print an arm's rigid-body dynamics at one state.\n\n\
     Loads a built-in arm or a URDF file, takes the serial chain from --base-link to \
     --tip-link (fixed joints folded into their links), and prints, at the state \
     (--q, --qd, --qdd), the terms of M(q) q'' + C(q, q') q' + G(q) = tau:\n  \
@@ -29,7 +28,11 @@ pub const MAX_JOINTS: usize = 8;
     prismatic ones. Joint order: base to tip.\n\n\
     Errors in the model (malformed XML, a link without <inertial>, a negative mass, an \
     inertia that is not positive definite, floating/planar/mimic joints, no path from base \
-    to tip) name the element and its line, and exit with status 2.",
+    to tip) name the element and its line, and exit with status 2.";
+
+/// Print an arm's dynamics at one state.
+#[derive(Debug, Clone, clap::Args)]
+#[command(
     after_help = "Built-in arms: paper-2link (the paper's 2-link arm), puma560 (PUMA 560).\n\n\
     Examples:\n  \
     teleop arm --arm puma560 --q 0,0.5,-0.3,0,0.2,0 --qd 0.1,0,0,0,0,0 --qdd 0,0,0,0,0,0\n  \
@@ -275,6 +278,7 @@ mod tests {
             .expect("teleop arm exists")
             .render_long_help()
             .to_string();
+        assert!(help.contains("Units:"), "--help lost its description:\n{help}");
         for arm in crate::arm::BUILTIN_ARMS {
             assert!(help.contains(arm.name), "--help does not name {}", arm.name);
         }
