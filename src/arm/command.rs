@@ -278,7 +278,10 @@ mod tests {
             .expect("teleop arm exists")
             .render_long_help()
             .to_string();
-        assert!(help.contains("Units:"), "--help lost its description:\n{help}");
+        assert!(
+            help.contains("Units:"),
+            "--help lost its description:\n{help}"
+        );
         for arm in crate::arm::BUILTIN_ARMS {
             assert!(help.contains(arm.name), "--help does not name {}", arm.name);
         }
