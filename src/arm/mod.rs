@@ -1,8 +1,8 @@
 //! Arms from URDF: reading a robot description and turning the chain from a base link to a
 //! tip link into `rt_core::SerialChain` (the rigid-body model the control laws run on).
 //!
-//! Layers, bottom up: [`urdf`] reads the XML (roxmltree), `chain` folds fixed joints and
-//! extracts the serial chain, [`builtin`] holds the shipped arms, [`load`] is the entry
+//! Layers, bottom up: `urdf` reads the XML (roxmltree), `chain` folds fixed joints and
+//! extracts the serial chain, [`mod@builtin`] holds the shipped arms, [`load`] is the entry
 //! point, and [`command`] is the `teleop arm` subcommand on top of it. Any layer of the
 //! shell may use [`load`]; nothing here uses the shell.
 //!
