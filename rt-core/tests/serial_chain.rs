@@ -1,6 +1,6 @@
 //! `SerialChain` against what must hold for any rigid serial arm: the paper's closed form
 //! for two links, Properties 1 and 2, energy conservation, and inverse against forward
-//! dynamics, on the PUMA 560 and on a mixed revolute/prismatic chain with skewed axes and
+//! dynamics, on the PUMA 560 and on eight random revolute/prismatic chains with skewed axes and
 //! full inertias.
 
 mod common;
@@ -125,12 +125,11 @@ fn paper_two_link(g: f64) -> SerialChain<2> {
     .expect("valid chain")
 }
 
-fn arms() -> [(&'static str, SerialChain<6>); 3] {
-    [
-        ("puma560", puma560(9.81)),
-        ("mixed-1", mixed_chain(1)),
-        ("mixed-2", mixed_chain(2)),
-    ]
+/// The PUMA and eight random mixed chains.
+fn arms() -> Vec<(String, SerialChain<6>)> {
+    let mut arms = vec![("puma560".to_string(), puma560(9.81))];
+    arms.extend((1..=8).map(|seed| (format!("mixed-{seed}"), mixed_chain(seed))));
+    arms
 }
 
 /// Largest absolute entry.
