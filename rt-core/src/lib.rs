@@ -1,10 +1,11 @@
 //! # rt-core
 //!
-//! The control core of the teleoperation stack: the arm dynamics, the sliding mode
+//! The control core of the teleoperation stack: the arm dynamics (the paper's
+//! [`TwoLinkArm`] and any [`SerialChain`] of revolute and prismatic joints), the sliding mode
 //! controller (SMC, eq. 10), the nonlinear disturbance observer (DOB, eqs. 11-13), their
 //! composite (SMC-DOB, eq. 14), a delay-robust SMC-DOB beyond the paper (eq. 14 plus a
-//! reaching term `-K S`, tracking a reference that never jumps) and the delay line that turns a stream of timestamped
-//! master samples into the paper's `q_m(t - T(t))`.
+//! reaching term `-K S`, tracking a reference that never jumps) and the delay line that
+//! turns a stream of timestamped master samples into the paper's `q_m(t - T(t))`.
 //!
 //! Plain math on fixed-size nalgebra types, const-generic in the number of joints `N`:
 //! no I/O, no clock, no allocation, `no_std`. Constructors check every parameter and
@@ -42,14 +43,18 @@ pub mod delay_profile;
 pub mod dob;
 pub mod dynamics;
 pub mod error;
+pub mod joint;
 pub mod joint_state;
 pub mod pipeline;
+pub mod rigid_body;
 pub mod robust_smc_dob;
 pub mod safety;
+pub mod serial_chain;
 mod sliding_surface;
 pub mod smc;
 pub mod smc_dob;
 pub mod smooth_reference;
+mod spatial;
 pub mod switching;
 pub mod torque_limit;
 
@@ -59,8 +64,11 @@ pub use delay_profile::{DelayModel, DelayProfile, DelaySegment, MAX_DELAY_SEGMEN
 pub use dob::Dob;
 pub use dynamics::{Dynamics, TwoLinkArm};
 pub use error::CoreError;
+pub use joint::{Joint, JointKind, rotation_from_rpy};
 pub use joint_state::{JointState, MasterSample};
+pub use rigid_body::RigidBody;
 pub use robust_smc_dob::RobustSmcDob;
+pub use serial_chain::SerialChain;
 pub use smc::{Smc, SmcGains};
 pub use smc_dob::SmcDob;
 pub use smooth_reference::{ReferenceShaping, SmoothReference};
