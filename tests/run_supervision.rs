@@ -142,23 +142,23 @@ fn children_stop_by_themselves_when_teleop_run_is_killed() {
         );
         std::thread::sleep(Duration::from_millis(20));
     }
-    // They got SIGTERM and stopped. Usually cleanly (results written, nodes removed), but
-    // not always: with their stderr pipe gone, a write fails (EPIPE) and some runs end
-    // without removing their iceoryx2 nodes (an open issue, see docs/architecture.md).
-    // Either way, what is left is what the next run's stale-run cleanup takes away, as
-    // Instance::remove does here.
-    // A process whose memory is gone (empty /proc cmdline) may still hold its node's
-    // monitor lock for a moment while it exits: retry until iceoryx2 sees it dead (up to
-    // 20 s: on a loaded 2-core CI machine 5 s was once not enough).
-    // Their results are readable: each CSV (complete, or the `.tmp` flushed every 100
-    // ms) holds the ticks run, about 1.5 s of them.
+    // They got SIGTERM (the parent-death signal, which the kernel delivers more than
+    // once) and stopped cleanly: each wrote its results and renamed its CSV, which holds
+    // the ticks run, about 1.5 s of them.
     for role in ["plant", "controller", "master"] {
-        let (text, _) =
-            teleop::process::results::read_partial(&t.dir.join("out").join(format!("{role}.csv")))
-                .unwrap_or_else(|e| panic!("{role}.csv: {e}"));
+        let out = t.dir.join("out");
+        let json = out.join(format!("{role}.json"));
+        assert!(json.is_file(), "{role} left no {}", json.display());
+        let text = std::fs::read_to_string(out.join(format!("{role}.csv")))
+            .unwrap_or_else(|e| panic!("{role}.csv: {e}"));
         let rows = text.lines().count().saturating_sub(1);
         assert!(rows >= 1000, "{role}: {rows} rows");
     }
+    // What iceoryx2 keeps by design (the node-counter segment) is what the next run's
+    // stale-run cleanup takes away, as Instance::remove does here.
+    // A process whose memory is gone (empty /proc cmdline) may still hold its node's
+    // monitor lock for a moment while it exits: retry until iceoryx2 sees it dead (up to
+    // 20 s: on a loaded 2-core CI machine 5 s was once not enough).
     let instance = shm_bridge::Instance::new(&t.instance).expect("valid name");
     let start = std::time::Instant::now();
     loop {

@@ -10,7 +10,10 @@
 //! `teleop run` gets SIGTERM through `PR_SET_PDEATHSIG` when `teleop run` is killed), its
 //! stdout and stderr are pipes nobody reads: the handler points them at `/dev/null`
 //! (`open` and `dup2` are async-signal-safe), so that the clean shutdown that follows is
-//! not cut short by `eprintln!` panicking on EPIPE.
+//! not cut short by `eprintln!` panicking on EPIPE. Such an orphan also ignores repeated
+//! signals instead of exiting at once: the kernel delivers the parent-death signal more
+//! than once (measured with strace: two SIGTERMs per child when `teleop run` is
+//! SIGKILLed, which made every child `_exit(143)` without writing its results).
 //!
 //! ```no_run
 //! use teleop::executor::shutdown;
@@ -31,10 +34,12 @@ static PARENT: AtomicI32 = AtomicI32::new(0);
 
 extern "C" fn on_signal(signal: libc::c_int) {
     let parent = PARENT.load(Ordering::Relaxed);
-    // SAFETY: getppid, open and dup2 are async-signal-safe; the path is a NUL-terminated
-    // static string; a failure leaves the descriptors as they were.
+    // SAFETY: getppid has no preconditions.
+    let orphaned = parent != 0 && unsafe { libc::getppid() } != parent;
+    // SAFETY: open and dup2 are async-signal-safe; the path is a NUL-terminated static
+    // string; a failure leaves the descriptors as they were.
     unsafe {
-        if parent != 0 && libc::getppid() != parent {
+        if orphaned {
             let null = libc::open(c"/dev/null".as_ptr(), libc::O_WRONLY);
             if null >= 0 {
                 libc::dup2(null, libc::STDOUT_FILENO);
@@ -43,7 +48,7 @@ extern "C" fn on_signal(signal: libc::c_int) {
             }
         }
     }
-    if REQUESTED.swap(true, Ordering::SeqCst) {
+    if REQUESTED.swap(true, Ordering::SeqCst) && !orphaned {
         // SAFETY: _exit is async-signal-safe.
         unsafe { libc::_exit(128 + signal) };
     }
