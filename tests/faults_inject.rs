@@ -179,20 +179,16 @@ fn nan_and_out_of_range_torques_and_feedback_are_rejected_by_plant_and_master() 
 #[test]
 fn a_delay_spike_beyond_the_hold_timeout_is_held_and_resumed() {
     let t = TestRun::new("inj-spike");
-    // Samples sent in [0.5, 0.6) s take 1.3 s to arrive (T = 1 s, hold timeout 50 ms).
-    // The backlog (1.3 s of samples) is released as one burst, larger than the
-    // subscriber's buffer of 256: the transport loses the oldest, and a run that lost
-    // samples has failed (exit 1), naming the stream.
-    let stderr = run(
+    // Samples sent in [0.5, 0.6) s take 1.3 s to arrive (T = 1 s, hold timeout 50 ms),
+    // and the later ones queue behind them (FIFO): the backlog of about 1300 samples is
+    // released as one burst at 1.8 s, which the subscriber's buffer (2048) holds, so
+    // nothing is lost and the run completes.
+    run(
         &t,
         "[faults]\ndelay_spike = { start_s = 0.5, duration_s = 0.1, delay_s = 1.3 }\n",
         &[],
         "3.5",
-        1,
-    );
-    assert!(
-        stderr.contains("master_cmd samples lost in transport"),
-        "the loss is named: {stderr}"
+        0,
     );
     let dir = t.path("out");
     assert_torques_finite_and_limited(&dir);
@@ -217,16 +213,18 @@ fn a_delay_spike_beyond_the_hold_timeout_is_held_and_resumed() {
         "ends in mode {}",
         mode[mode.len() - 1]
     );
-    // The backlog (1.3 s of samples) arrives as one burst, larger than the subscriber's
-    // buffer: the oldest are dropped (counted as lost), so the view may stay stale past
-    // the stop timeout. Then, and only then, the safe stop engages.
-    if let Some(stop) = mode.iter().position(|m| *m == SAFE_STOP_MASTER) {
-        assert!(
-            k[stop] - k[hold] >= 500.0,
-            "safe stop {} ticks after Holding, before the 500 ms stop timeout",
-            k[stop] - k[hold]
-        );
-    }
+    // The burst brings the view back 250 ms into the hold, before the 500 ms stop
+    // timeout: no safe stop, and not a sample lost.
+    assert!(
+        !mode.contains(&SAFE_STOP_MASTER),
+        "safe stop at tick {:?}",
+        mode.iter()
+            .position(|m| *m == SAFE_STOP_MASTER)
+            .map(|i| k[i])
+    );
+    let c = read_json(&dir.join("controller.json"));
+    assert_eq!(c["streams_in"][0]["stream"], "master_cmd");
+    assert_eq!(c["streams_in"][0]["lost"], 0, "{}", c["streams_in"][0]);
 }
 
 #[test]

@@ -15,9 +15,13 @@
 /// The publish-subscribe settings of one stream.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ServiceSettings {
-    /// Samples a subscriber's queue holds before the oldest is overwritten. 256 is a quarter
-    /// second at 1 kHz, 64 ms at 4 kHz: a consumer that stalls longer loses the oldest
-    /// samples, which shows up as a sequence gap (`lost`), never as backpressure.
+    /// Samples a subscriber's queue holds before the oldest is overwritten. 2048 is 2 s at
+    /// 1 kHz and 512 ms at 4 kHz: twice the longest silence the `non-rt` safety profile
+    /// tolerates before a peer is dead (250 ms), so a consumer that the profile still
+    /// counts as alive never loses a sample to a full queue (measured: 256 lost 274
+    /// samples to a 100 ms plant stall in a 10-minute soak at 4 kHz). A consumer that
+    /// stalls longer loses the oldest samples, which shows up as a gap in their
+    /// `sent_index` (lost in transport), never as backpressure.
     pub subscriber_max_buffer_size: usize,
     /// Samples a late-joining subscriber receives from before it connected. 0: a
     /// subscriber starts with what is sent after it connected (the delay emulation keys on
@@ -41,7 +45,7 @@ pub struct ServiceSettings {
 
 /// The settings every process uses for every stream.
 pub const SERVICE_SETTINGS: ServiceSettings = ServiceSettings {
-    subscriber_max_buffer_size: 256,
+    subscriber_max_buffer_size: 2048,
     history_size: 0,
     max_publishers: 1,
     max_subscribers: 4,
