@@ -97,7 +97,7 @@ pub const RT_ESCALATION_PERIODS: u32 = 10;
 /// The largest any `non-rt` threshold may be, ms: the dVRK's watchdog bound.
 pub const MAX_NON_RT_THRESHOLD_MS: f64 = 300.0;
 /// `non-rt`: no plant state for this long: the controller stops commanding, ms.
-pub const NON_RT_PLANT_MISSED_MS: f64 = 120.0;
+pub const NON_RT_PLANT_MISSED_MS: f64 = 150.0;
 /// `non-rt`: no torque command for this long: the plant brakes, ms.
 pub const NON_RT_BRAKE_AFTER_MS: f64 = 150.0;
 /// `non-rt`: a peer silent for this long is dead, ms.

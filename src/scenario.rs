@@ -98,7 +98,7 @@
 //! profile = "auto"             # "auto" | "rt" | "non-rt": the defaults of the four thresholds below
 //!                              # (teleop::safety_profile; auto = rt on a PREEMPT_RT kernel); --safety-profile overrides
 //! plant_missed_periods = 3     # stop commanding (tau = 0 + brake) after this many periods without a state, [1, 10000]
-//!                              # (default: the profile's; rt 3 periods, non-rt 120 ms)
+//!                              # (default: the profile's; rt 3 periods, non-rt 150 ms)
 //! future_tolerance_s = 0.0     # how far a send stamp may be ahead of the receiver, [0, 1] s
 //! safe_stop_kp_nm_per_rad = [400.0, 400.0]  # safe stop tau = G_o + Kp (q_hold - q) - Kd q', [0, 1e6]
 //! safe_stop_kd_nm_s_per_rad = [150.0, 150.0] # (0, 1e6]

@@ -342,6 +342,7 @@ fn run(args: &PlantArgs) -> ExitCode {
     // At most a fifth of the period, so that at 4 kHz the spin (50 µs) leaves the CPU to
     // the lower-priority master sharing it.
     let spin_ns = (SPIN_LIMIT.as_nanos() as i64).min(period_ns / 5);
+    let poll_ns = POLL_STEP.as_nanos() as i64;
     let faults = setup.faults;
     let brake_config = BrakeConfig::viscous(
         sc.safety.brake_after_periods,
@@ -550,8 +551,12 @@ fn run(args: &PlantArgs) -> ExitCode {
                     }
                     if now < spin_end {
                         core::hint::spin_loop();
-                    } else {
+                    } else if now + poll_ns < window_end {
                         std::thread::sleep(POLL_STEP);
+                    } else {
+                        // A sleep now would end past the window (and with this host's
+                        // wake-up latency past the next deadline): the torque is late.
+                        break;
                     }
                 }
                 Ok(())
