@@ -282,13 +282,7 @@ impl<M: Message> Publisher<M> {
     /// opening shared memory: allocations and system calls); call it before the real-time
     /// loop, once [`Publisher::peers`] shows every subscriber.
     pub fn connect(&self) -> Result<(), BridgeError> {
-        self.inner
-            .update_connections()
-            .map_err(|e| BridgeError::Transfer {
-                service: self.service.clone(),
-                operation: "connect",
-                cause: format!("{e:?}"),
-            })
+        update_connections(&self.inner, &self.service)
     }
 
     /// The sequence number the next [`Publisher::send`] will use.
@@ -381,13 +375,7 @@ impl<M: Message> Subscriber<M> {
     /// Builds the connection to the publisher that exists now (see
     /// [`Publisher::connect`]).
     pub fn connect(&self) -> Result<(), BridgeError> {
-        self.inner
-            .update_connections()
-            .map_err(|e| BridgeError::Transfer {
-                service: self.service.clone(),
-                operation: "connect",
-                cause: format!("{e:?}"),
-            })
+        update_connections(&self.inner, &self.service)
     }
 
     /// What this subscriber counted of its stream so far.
@@ -423,6 +411,16 @@ impl<M: Message> Subscriber<M> {
     pub fn service(&self) -> &str {
         &self.service
     }
+}
+
+/// iceoryx2's `update_connections` on `port`, its failure as a [`BridgeError`].
+fn update_connections(port: &impl UpdateConnections, service: &str) -> Result<(), BridgeError> {
+    port.update_connections()
+        .map_err(|e| BridgeError::Transfer {
+            service: service.to_string(),
+            operation: "connect",
+            cause: format!("{e:?}"),
+        })
 }
 
 /// A port whose peers can be counted and connected before a real-time loop starts.
