@@ -16,4 +16,6 @@ pub mod safety_profile;
 pub mod scenario;
 pub mod sim;
 pub mod soak;
+pub mod ticks;
+pub mod timing_replay;
 pub mod trace;

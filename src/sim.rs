@@ -53,9 +53,12 @@ use serde::Serialize;
 
 use crate::metrics::{self, JointMetrics, JointSignals, max_abs};
 use crate::plot::{FigureOptions, ImageFormat, TraceBuilder, write_trace_figures};
+use crate::process::report::ControllerResults;
+use crate::safety_profile::ProfileChoice;
 use crate::scenario::{
     self, ControllerKind, DelayOverride, FaultSettings, JOINTS, Overrides, Scenario,
 };
+use crate::timing_replay::{self, Schedule, TimingReplay};
 use crate::trace::TraceWriter;
 
 /// The scenario `teleop sim` (and `teleop` with no arguments) runs by default.
@@ -91,6 +94,18 @@ pub struct SimArgs {
     /// Image format of --plot.
     #[arg(long, value_enum, default_value_t = ImageFormat::Svg, requires = "plot")]
     pub format: ImageFormat,
+    /// Replay the timing of a `teleop run` results directory (its `--out`): simulate the
+    /// scenario with the run's skipped controller cycles, stale states and late torques,
+    /// and check that the run's joined record is bit-identical to the replay's (exit 1
+    /// with the first divergence if not). Give the scenario, duration and rate the run
+    /// had.
+    #[arg(long, value_name = "DIR")]
+    pub timing_of: Option<PathBuf>,
+    /// Safety profile whose thresholds the scenario's `[safety]` defaults to: `auto`
+    /// picks by this host's kernel, as `teleop run` does [default: rt, so that results
+    /// do not depend on the host; with --timing-of, the profile the run had].
+    #[arg(long, value_name = "auto|rt|non-rt")]
+    pub safety_profile: Option<ProfileChoice>,
 }
 
 fn builtin_help() -> String {
@@ -121,16 +136,34 @@ impl SimArgs {
             json: None,
             plot: None,
             format: ImageFormat::Svg,
+            timing_of: None,
+            safety_profile: None,
         }
     }
 
-    fn overrides(&self) -> Overrides {
-        Overrides {
+    fn overrides(&self) -> Result<Overrides, String> {
+        let mut o = Overrides {
             rate_hz: self.rate_hz,
             duration_s: self.duration,
             delay: self.delay,
             ..Overrides::simulated()
+        };
+        let recorded = match (&self.timing_of, self.safety_profile) {
+            (Some(dir), None) => {
+                let ctl: ControllerResults = crate::process::report::read(dir, "controller")
+                    .map_err(|e| format!("--timing-of needs the run's safety profile: {e} (or give --safety-profile)"))?;
+                Some(ctl.profile.parse::<ProfileChoice>().map_err(|e| {
+                    format!("{}: profile: {e}", dir.join("controller.json").display())
+                })?)
+            }
+            _ => None,
+        };
+        if let Some(choice) = self.safety_profile.or(recorded) {
+            // Explicit: `auto` resolves by this host's kernel, as in `teleop run`.
+            o.safety_profile = Some(choice);
+            o.auto_profile = None;
         }
+        Ok(o)
     }
 }
 
@@ -264,7 +297,7 @@ pub struct SafetySummary {
 }
 
 impl SafetySummary {
-    fn of(c: &PipelineCounters) -> Self {
+    pub(crate) fn of(c: &PipelineCounters) -> Self {
         Self {
             master_accepted: c.master_accepted,
             master_rejected: c.master_rejected.total(),
@@ -325,6 +358,26 @@ pub fn run_recording(
     trace: Option<&mut TraceWriter>,
     figures: Option<&mut TraceBuilder>,
 ) -> Result<Run, SimError> {
+    run_inner(scenario, trace, figures, None)
+}
+
+/// Like [`run`], under the timing a `teleop run` realised ([`Schedule`]: its skipped
+/// controller cycles, stale states and late torques), recorded as `teleop run` joins its
+/// results (see [`crate::timing_replay`]).
+pub fn run_with_schedule(
+    scenario: &Scenario,
+    schedule: &Schedule,
+    trace: Option<&mut TraceWriter>,
+) -> Result<Run, SimError> {
+    run_inner(scenario, trace, None, Some(schedule))
+}
+
+fn run_inner(
+    scenario: &Scenario,
+    trace: Option<&mut TraceWriter>,
+    figures: Option<&mut TraceBuilder>,
+    schedule: Option<&Schedule>,
+) -> Result<Run, SimError> {
     let required = DelayLine::<MasterSample<JOINTS>, 1>::required_capacity(
         scenario.delay.max_delay_ns(),
         scenario.run.period_ns,
@@ -342,7 +395,9 @@ pub fn run_recording(
         let handle = std::thread::Builder::new()
             .name("teleop-sim".into())
             .stack_size(stack)
-            .spawn_scoped(s, move || dispatch(scenario, trace, figures, small))
+            .spawn_scoped(s, move || {
+                dispatch(scenario, trace, figures, schedule, small)
+            })
             .map_err(|e| SimError::Setup(format!("cannot start the simulation thread: {e}")))?;
         handle
             .join()
@@ -406,13 +461,15 @@ fn dispatch(
     sc: &Scenario,
     trace: Option<&mut TraceWriter>,
     figures: Option<&mut TraceBuilder>,
+    schedule: Option<&Schedule>,
     small: bool,
 ) -> Result<Run, SimError> {
     let ctl = build_controller(sc)?;
-    if small {
-        simulate::<SMALL_LINE>(sc, ctl, trace, figures)
-    } else {
-        simulate::<LARGE_LINE>(sc, ctl, trace, figures)
+    match (schedule, small) {
+        (None, true) => simulate::<SMALL_LINE>(sc, ctl, trace, figures),
+        (None, false) => simulate::<LARGE_LINE>(sc, ctl, trace, figures),
+        (Some(s), true) => timing_replay::replay::<SMALL_LINE>(sc, ctl, s, trace),
+        (Some(s), false) => timing_replay::replay::<LARGE_LINE>(sc, ctl, s, trace),
     }
 }
 
@@ -695,6 +752,10 @@ pub struct Summary {
     /// (`[metrics] delay_change_settle_s`); absent otherwise.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub delay_transitions: Option<TransitionSummary>,
+    /// `teleop sim --timing-of DIR`: the run's timing replayed, and whether the run's
+    /// record is bit-identical to the replay's; absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub timing_replay: Option<TimingReplay>,
 }
 
 /// The paper's target and the transitions after each delay change (the `delay_transitions`
@@ -789,6 +850,7 @@ pub fn summarize(sc: &Scenario, run: &Run) -> Summary {
         delay_transitions: sc
             .delay_change_settle_s
             .and_then(|settle_s| transitions(sc, run, k0, settle_s)),
+        timing_replay: None,
     }
 }
 
@@ -1074,7 +1136,14 @@ fn write_figures(sc: &Scenario, builder: TraceBuilder, dir: &Path, format: Image
 
 /// `teleop sim`.
 pub fn main(args: &SimArgs) -> ExitCode {
-    let sc = match scenario::load(&args.scenario, &args.overrides()) {
+    let overrides = match args.overrides() {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("teleop sim: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let sc = match scenario::load(&args.scenario, &overrides) {
         Ok(sc) => sc,
         Err(e) => {
             eprintln!("teleop sim: {e}");
@@ -1103,12 +1172,22 @@ pub fn main(args: &SimArgs) -> ExitCode {
         None => None,
     };
     let mut figures = args.plot.as_ref().map(|_| figure_builder(&sc));
+    let schedule = match &args.timing_of {
+        Some(dir) => match Schedule::load(dir, sc.run.ticks) {
+            Ok(s) => Some(s),
+            Err(e) => {
+                eprintln!("teleop sim: --timing-of: {e}");
+                return ExitCode::from(2);
+            }
+        },
+        None => None,
+    };
     let started = Instant::now();
-    let result = run_recording(&sc, trace.as_mut(), figures.as_mut());
+    let result = run_inner(&sc, trace.as_mut(), figures.as_mut(), schedule.as_ref());
     let wall_s = started.elapsed().as_secs_f64();
     // Finish the trace whatever happened in the run, so that what was simulated is on
     // disk; a run that could not start leaves no trace.
-    let mut code = 0u8;
+    let mut trace_code = 0u8;
     match (trace, &result) {
         (Some(w), Err(_)) => {
             let _ = w.discard();
@@ -1119,7 +1198,7 @@ pub fn main(args: &SimArgs) -> ExitCode {
                 Ok(path) => eprintln!("teleop sim: trace {} ({rows} rows)", path.display()),
                 Err(e) => {
                     eprintln!("teleop sim: finishing the trace failed: {e}");
-                    code = 1;
+                    trace_code = 1;
                 }
             }
         }
@@ -1132,7 +1211,53 @@ pub fn main(args: &SimArgs) -> ExitCode {
             return ExitCode::from(e.exit_code());
         }
     };
-    let summary = summarize(&sc, &run);
+    let mut summary = summarize(&sc, &run);
+    if let (Some(dir), Some(schedule)) = (&args.timing_of, &schedule) {
+        let replay = match crate::run::gather::read_record(dir, &sc) {
+            Ok(recorded) => TimingReplay {
+                dir: dir.display().to_string(),
+                ticks: recorded.len() as u64,
+                late_torques: schedule.late_torques(),
+                stale_states: schedule.stale_states(),
+                skipped_cycles: schedule.skipped_cycles(),
+                skipped_master_cycles: schedule.skipped_master_cycles(),
+                identical: false,
+                first_divergence: timing_replay::first_divergence(&recorded, &run.record),
+            },
+            Err(e) => {
+                eprintln!("teleop sim: --timing-of {}: {e}", dir.display());
+                return ExitCode::from(2);
+            }
+        };
+        summary.timing_replay = Some(TimingReplay {
+            identical: replay.first_divergence.is_none(),
+            ..replay
+        });
+    }
+    let mut code = trace_code;
+    if let Some(r) = &summary.timing_replay {
+        let timing = format!(
+            "{} ticks replayed with {} late torques, {} stale states, {} skipped controller \
+             cycles, {} skipped master cycles",
+            r.ticks, r.late_torques, r.stale_states, r.skipped_cycles, r.skipped_master_cycles
+        );
+        match &r.first_divergence {
+            None => println!("teleop sim: timing of {}: identical ({timing})", r.dir),
+            Some(d) => {
+                code = 1;
+                println!(
+                    "teleop sim: timing of {}: DIVERGES at tick {} (t = {} s): {} run {} vs \
+                     replay {} ({timing})",
+                    r.dir,
+                    d.tick,
+                    d.tick as f64 * sc.run.period_ns as f64 / 1e9,
+                    d.signal,
+                    d.run,
+                    d.sim
+                );
+            }
+        }
+    }
     print!("{}", render_table(&summary));
     let simulated_s = summary.ticks as f64 * sc.run.period_ns as f64 / 1e9;
     println!(

@@ -688,6 +688,7 @@ fn run(args: &ControllerArgs) -> ExitCode {
     let results = ControllerResults {
         role: Role::Controller.name().into(),
         safety_profile: setup.scenario.safety.describe(setup.scenario.run.rate_hz),
+        profile: setup.scenario.safety.profile.name().into(),
         ticks_planned: ticks,
         ticks_run,
         stale_states: c.stale_states(),

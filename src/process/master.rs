@@ -286,7 +286,7 @@ fn run(args: &MasterArgs) -> ExitCode {
     };
 
     let period_ns = setup.period_ns;
-    let dt_s = period_ns as f64 * 1e-9;
+    let dt_s = crate::ticks::period_s(period_ns);
     let mut silent = 0u64;
     let mut longest_silence = 0u64;
     let mut heard = false;
@@ -333,7 +333,7 @@ fn run(args: &MasterArgs) -> ExitCode {
                 if faults.exits(k) {
                     return Err(Failure::Injected { tick: k });
                 }
-                let t_s = k as f64 * dt_s;
+                let t_s = crate::ticks::tick_s(k, period_ns);
                 match &mut motion {
                     Motion::Scripted(t) => current = t.sample(t_s),
                     // Integrate every tick up to this one, also ticks whose cycle was
@@ -341,7 +341,11 @@ fn run(args: &MasterArgs) -> ExitCode {
                     Motion::Surgeon(arm) => {
                         while arm_tick < k {
                             current = arm
-                                .step(arm_tick as f64 * dt_s, dt_s, &feedback_held)
+                                .step(
+                                    crate::ticks::tick_s(arm_tick, period_ns),
+                                    dt_s,
+                                    &feedback_held,
+                                )
                                 .map_err(Failure::Master)?;
                             arm_tick += 1;
                         }

@@ -157,13 +157,15 @@ impl World {
 }
 
 /// Header of `plant.csv`: tick, state at `t_k`, torque applied on `[t_k, t_{k+1}]`,
-/// lumped disturbance at `t_k`, whether that torque answered state `k`, the contact
-/// force `F_e` at `t_k` and the force sensor's reading (task frame, N).
+/// lumped disturbance at `t_k`, whether that torque answered state `k`, the controller
+/// tick whose command it was (`tau_seq`, the `TorqueCommand`'s seq; empty before the
+/// first command), the contact force `F_e` at `t_k` and the force sensor's reading
+/// (task frame, N).
 /// `tau` is the torque at the joints: the command, or the brake's torque; `brake` = 1
 /// from the tick a fault engaged the brake (not the power-on hold before the first
 /// command, during which `tau` is the brake's too).
 pub const CSV_HEADER: &str = "k,q_s_1,q_s_2,qd_s_1,qd_s_2,tau_1,tau_2,d_1,d_2,on_time,\
-                              f_e_x,f_e_y,f_meas_x,f_meas_y,brake";
+                              tau_seq,f_e_x,f_e_y,f_meas_x,f_meas_y,brake";
 
 #[derive(Clone, Copy, Debug)]
 struct Row {
@@ -172,6 +174,7 @@ struct Row {
     tau: Vector<JOINTS>,
     d: Vector<JOINTS>,
     on_time: bool,
+    tau_seq: Option<u64>,
     f_e: Vector<JOINTS>,
     f_meas: Vector<JOINTS>,
     brake: bool,
@@ -185,6 +188,12 @@ fn write_row(out: &mut AtomicFile, line: &mut String, r: &Row) -> std::io::Resul
     csv_fields(line, r.tau.as_slice());
     csv_fields(line, r.d.as_slice());
     let _ = write!(line, ",{}", u8::from(r.on_time));
+    match r.tau_seq {
+        Some(seq) => {
+            let _ = write!(line, ",{seq}");
+        }
+        None => line.push(','),
+    }
     csv_fields(line, r.f_e.as_slice());
     csv_fields(line, r.f_meas.as_slice());
     let _ = write!(line, ",{}", u8::from(r.brake));
@@ -292,7 +301,7 @@ fn run(args: &PlantArgs) -> ExitCode {
     };
     let mut sensor = match ForceSensor::new(
         ForceSensorParams::<2>::NANO17_LIKE,
-        sc.run.period_ns as f64 * 1e-9,
+        crate::ticks::period_s(sc.run.period_ns),
         1,
     ) {
         Ok(s) => s,
@@ -334,7 +343,7 @@ fn run(args: &PlantArgs) -> ExitCode {
     };
 
     let period_ns = setup.period_ns;
-    let dt_s = period_ns as f64 * 1e-9;
+    let dt_s = crate::ticks::period_s(period_ns);
     let t0_ns = setup.t0_ns;
     let ticks = setup.ticks;
     let window_ns = period_ns * 9 / 10;
@@ -467,9 +476,9 @@ fn run(args: &PlantArgs) -> ExitCode {
                 }
                 while integrated < k.min(ticks) {
                     let s = integrated;
-                    let (commanded, on_time) = match inbox.newest {
-                        Some(t) => (t.tau(), t.answers_seq == s),
-                        None => (zero, false),
+                    let (commanded, on_time, tau_seq) = match inbox.newest {
+                        Some(t) => (t.tau(), t.answers_seq == s, Some(t.seq)),
+                        None => (zero, false, None),
                     };
                     if !on_time {
                         late_torques += 1;
@@ -489,7 +498,7 @@ fn run(args: &PlantArgs) -> ExitCode {
                         commanded
                     };
                     let qdd = plant
-                        .advance(s as f64 * dt_s, &tau, dt_s)
+                        .advance(crate::ticks::tick_s(s, period_ns), &tau, dt_s)
                         .map_err(Failure::Plant)?;
                     let d = lumped_disturbance(&nominal, &before, &qdd, &tau);
                     let _ = tx.push(Row {
@@ -498,6 +507,7 @@ fn run(args: &PlantArgs) -> ExitCode {
                         tau,
                         d,
                         on_time,
+                        tau_seq,
                         f_e: force.0,
                         f_meas: force.1,
                         brake: fault_braked,

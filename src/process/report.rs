@@ -213,6 +213,8 @@ pub struct ControllerResults {
     pub role: String,
     /// The safety profile in force, and its thresholds in words.
     pub safety_profile: String,
+    /// Its name, `rt` or `non-rt` (what `teleop sim --timing-of` replays with).
+    pub profile: String,
     pub ticks_planned: u64,
     pub ticks_run: u64,
     /// Cycles whose newest plant state was not the tick's own.

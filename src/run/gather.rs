@@ -20,14 +20,14 @@ use crate::scenario::{JOINTS, Scenario};
 use crate::sim::{self, Record, Run, SafetySummary, SimError, Summary};
 use crate::trace::TraceWriter;
 
-/// A CSV file as columns by name.
-struct Table {
+/// A CSV file as columns by name (an empty field reads as NaN).
+pub(crate) struct Table {
     columns: HashMap<String, usize>,
     rows: Vec<Vec<f64>>,
 }
 
 impl Table {
-    fn read(path: &Path) -> Result<Self, String> {
+    pub(crate) fn read(path: &Path) -> Result<Self, String> {
         let (text, _partial) = crate::process::results::read_partial(path)
             .map_err(|e| format!("cannot read {} (nor its .tmp): {e}", path.display()))?;
         let mut lines = text.lines();
@@ -57,7 +57,12 @@ impl Table {
         Ok(Self { columns, rows })
     }
 
-    fn col(&self, name: &str) -> Result<usize, String> {
+    /// Its rows, in file order.
+    pub(crate) fn rows(&self) -> &[Vec<f64>] {
+        &self.rows
+    }
+
+    pub(crate) fn col(&self, name: &str) -> Result<usize, String> {
         self.columns
             .get(name)
             .copied()
@@ -83,6 +88,8 @@ impl Table {
 pub struct Gathered {
     /// The `teleop sim` summary of the joined ticks.
     pub summary: Summary,
+    /// The joined ticks' signals, as `teleop sim` records them.
+    pub record: Record,
     /// Ticks of `plant.csv` joined, from tick 0 without a gap.
     pub joined_ticks: u64,
     /// Joined ticks without a controller row (skipped controller cycles).
@@ -144,7 +151,6 @@ pub fn join(
     let mut record = Record::default();
     let mut late = 0;
     let mut stale = 0;
-    let dt_s = sc.run.period_ns as f64 * 1e-9;
     let mut q_ref: [f64; JOINTS];
     // Before the controller's first row: no estimate, waiting.
     let mut d_hat = [0.0; JOINTS];
@@ -198,7 +204,7 @@ pub fn join(
         record.brake.push(brake);
         if let Some(w) = trace_writer.as_mut() {
             w.write_row_with_mode(
-                k as f64 * dt_s,
+                crate::ticks::tick_s(k, sc.run.period_ns),
                 &q_s,
                 &q_ref,
                 &tau,
@@ -251,6 +257,7 @@ pub fn join(
     };
     Ok(Gathered {
         summary: sim::summarize(sc, &run),
+        record: run.record,
         joined_ticks: k,
         controller_rows_missing: missing,
         late_torques_joined: late,
@@ -260,6 +267,11 @@ pub fn join(
         first_safe_stop_mode,
         ended_early,
     })
+}
+
+/// The joined record of the results in `dir` (what [`join`] computes its metrics from).
+pub fn read_record(dir: &Path, sc: &Scenario) -> Result<Record, String> {
+    join(dir, sc, (0, 0), SafetySummary::default(), None, None).map(|g| g.record)
 }
 
 /// The `teleop sim` safety summary from the controller's results, with the brake ticks

@@ -1,0 +1,482 @@
+//! Replaying a run's timing in the simulator: `teleop sim --timing-of DIR`.
+//!
+//! A `teleop run` computes exactly what `teleop sim` computes, tick for tick, except where
+//! the machine's timing perturbed it, and each perturbation is recorded in the results
+//! directory:
+//!
+//! - a **skipped controller cycle**: tick `k` has no row in `controller.csv` (the pipeline
+//!   was not stepped at `t_k`; the master samples it would have taken wait for the next
+//!   cycle);
+//! - a **stale state**: the row's `state_seq` is older than `k` (the pipeline was offered
+//!   that state, or nothing new, and extrapolated);
+//! - a **late torque**: `plant.csv`'s `tau_seq` names the controller tick whose command the
+//!   plant applied on `[t_k, t_{k+1}]`, which is not `k` (it held an older one, or took
+//!   a newer one to catch up after a stall);
+//! - a **skipped master cycle**: tick `k` has no row in `master.csv` (nothing was sent;
+//!   the pipeline's delay line holds or extrapolates over the gap).
+//!
+//! [`Schedule`] reads these, the simulator runs the scenario under them
+//! ([`crate::sim::run_with_schedule`], [`replay`]), and [`first_divergence`] compares the result with
+//! the run's own joined record ([`crate::run::gather::read_record`]) value by value, to
+//! the bit. Identical records prove that the three processes computed what the
+//! simulator computes, whatever the scheduling did to them; a divergence names the first
+//! tick and signal that differ.
+//!
+//! Two things the run does are not replayed, because they are not recorded: when each
+//! master sample arrived (the replay offers it at the first controller cycle at or after
+//! its tick; the delay line keys it by its tick stamp, so only a sample later than the
+//! emulated delay would change the reference) and the clock readings the sample guards
+//! compare (the replay takes every sample as fresh: a rejection is a notice of the run
+//! and shows up here as a divergence). The brake of the plant is not
+//! modelled either (the simulator has no brake physics): a braked run diverges at its
+//! brake.
+
+use std::path::Path;
+
+use plant_sim::{MasterTrajectory, Plant, lumped_disturbance};
+use rt_core::pipeline::{MasterArrival, Publish, SlavePipeline, StateArrival, TrackingController};
+use rt_core::{Controller, JointState, Vector};
+use serde::Serialize;
+
+use crate::run::gather::Table;
+use crate::scenario::{JOINTS, Scenario};
+use crate::sim::{Record, Run, SafetySummary, SimError, pipeline_config};
+use crate::trace::TraceWriter;
+
+/// What the controller's cycle of one tick did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Cycle {
+    /// The cycle ran; the newest state it had was that of this tick (`None`: none yet).
+    Ran {
+        /// `controller.csv`'s `state_seq`.
+        state_seq: Option<u64>,
+    },
+    /// No row: the cycle did not run, or ran before the first plant state (then it
+    /// only waited, which is the same to the tracking law).
+    Skipped,
+}
+
+/// The timing a run realised, per tick.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Schedule {
+    /// The controller's cycle of each tick.
+    pub cycles: Vec<Cycle>,
+    /// The controller tick whose command the plant applied on `[t_k, t_{k+1}]`; `None`
+    /// before the first command.
+    pub tau_seq: Vec<Option<u64>>,
+    /// Whether the master sent the sample of tick `k`.
+    pub master_sent: Vec<bool>,
+}
+
+impl Schedule {
+    /// Reads the schedule of the first `ticks` ticks from a `teleop run` results
+    /// directory (`controller.csv`, `plant.csv`).
+    pub fn load(dir: &Path, ticks: u64) -> Result<Self, String> {
+        let ticks_usize = usize::try_from(ticks).map_err(|_| format!("{ticks} ticks"))?;
+        let ctl = Table::read(&dir.join("controller.csv"))?;
+        let plant = Table::read(&dir.join("plant.csv"))?;
+        let (c_k, c_seq) = (ctl.col("k")?, ctl.col("state_seq")?);
+        let mut cycles = vec![Cycle::Skipped; ticks_usize];
+        for row in ctl.rows() {
+            let k = row[c_k] as u64;
+            if k < ticks {
+                let seq = row[c_seq];
+                cycles[k as usize] = Cycle::Ran {
+                    state_seq: seq.is_finite().then_some(seq as u64),
+                };
+            }
+        }
+        let p_k = plant.col("k")?;
+        let p_seq = plant.col("tau_seq").map_err(|e| {
+            format!(
+                "{}: {e} (recorded by a teleop older than --timing-of)",
+                dir.join("plant.csv").display()
+            )
+        })?;
+        let mut tau_seq = vec![None; ticks_usize];
+        let mut seen = vec![false; ticks_usize];
+        for row in plant.rows() {
+            let k = row[p_k] as u64;
+            if k < ticks {
+                let seq = row[p_seq];
+                tau_seq[k as usize] = seq.is_finite().then_some(seq as u64);
+                seen[k as usize] = true;
+            }
+        }
+        if let Some(k) = seen.iter().position(|s| !s) {
+            return Err(format!(
+                "{} has no row for tick {k} of the {ticks} the scenario runs (a run of \
+                 another duration or rate, or one that ended early)",
+                dir.join("plant.csv").display()
+            ));
+        }
+        let master = Table::read(&dir.join("master.csv"))?;
+        let m_k = master.col("k")?;
+        let mut master_sent = vec![false; ticks_usize];
+        for row in master.rows() {
+            if let Some(sent) = master_sent.get_mut(row[m_k] as usize) {
+                *sent = true;
+            }
+        }
+        Ok(Self {
+            cycles,
+            tau_seq,
+            master_sent,
+        })
+    }
+
+    /// Ticks without a controller row.
+    pub fn skipped_cycles(&self) -> u64 {
+        self.cycles.iter().filter(|c| **c == Cycle::Skipped).count() as u64
+    }
+
+    /// Rows whose state was not the tick's own.
+    pub fn stale_states(&self) -> u64 {
+        (0..self.cycles.len())
+            .filter(|&k| matches!(self.cycles[k], Cycle::Ran { state_seq } if state_seq != Some(k as u64)))
+            .count() as u64
+    }
+
+    /// Ticks the master did not send.
+    pub fn skipped_master_cycles(&self) -> u64 {
+        self.master_sent.iter().filter(|s| !**s).count() as u64
+    }
+
+    /// Ticks whose applied torque was not computed at that tick.
+    pub fn late_torques(&self) -> u64 {
+        (0..self.tau_seq.len())
+            .filter(|&k| self.tau_seq[k] != Some(k as u64))
+            .count() as u64
+    }
+}
+
+/// What one controller cycle published and recorded.
+#[derive(Clone, Copy)]
+struct CycleOut {
+    publish: Publish,
+    tau: Vector<JOINTS>,
+    reference_q: Vector<JOINTS>,
+    d_hat: Option<Vector<JOINTS>>,
+    mode: u8,
+}
+
+/// The scenario under `schedule`: the controller's cycles and the plant's ticks in the
+/// order their inputs allow (a cycle needs the state it used, a plant tick the command
+/// it applied, which a late plant may take from a cycle after it), then the record as
+/// `teleop run` joins its CSVs ([`crate::run::gather`]): `e = q_s - q_ref` with the true
+/// state; a tick without a cycle takes `q_ref` through the delay from the master's
+/// samples and carries `d_hat` and the mode forward. Master samples are offered at their
+/// own tick (see the module docs). `CAP` is the delay line's capacity.
+pub(crate) fn replay<const CAP: usize>(
+    sc: &Scenario,
+    controller: TrackingController<rt_core::TwoLinkArm, JOINTS>,
+    schedule: &Schedule,
+    mut trace: Option<&mut TraceWriter>,
+) -> Result<Run, SimError> {
+    if sc.faults.is_some() {
+        return Err(SimError::Setup(
+            "--timing-of replays scenarios without [faults] (the processes inject them \
+             on their own streams, which the replay does not model)"
+                .into(),
+        ));
+    }
+    let period_ns = sc.run.period_ns;
+    let dt_s = crate::ticks::period_s(period_ns);
+    let ticks = schedule.cycles.len();
+    let mut plant = Plant::new(
+        sc.arm_true,
+        sc.disturbance.clone(),
+        sc.initial,
+        sc.run.rk4_substeps,
+    )
+    .map_err(|e| SimError::Setup(format!("plant: {e}")))?;
+    let mut pipeline =
+        SlavePipeline::<_, _, JOINTS, CAP>::new(pipeline_config(sc, 0), controller, sc.arm_nominal)
+            .map_err(|e| SimError::Setup(format!("pipeline: {e}")))?;
+    // states[k]: the true state at t_k; outputs[k]: controller cycle k (None: skipped).
+    let mut states: Vec<JointState<JOINTS>> = vec![*plant.state()];
+    let mut outputs: Vec<Option<CycleOut>> = Vec::with_capacity(ticks);
+    let mut plant_rows = Vec::with_capacity(ticks);
+    let (mut masters_offered, mut offered_seq) = (0u64, None::<u64>);
+    let mut failure = None;
+    while plant_rows.len() < ticks {
+        // Every cycle whose state exists by now.
+        while let Some(cycle) = schedule.cycles.get(outputs.len()) {
+            let j = outputs.len() as u64;
+            let Cycle::Ran { state_seq } = *cycle else {
+                outputs.push(None);
+                continue;
+            };
+            if state_seq.is_some_and(|s| s as usize >= states.len()) {
+                break;
+            }
+            let t_ns = j as i64 * period_ns;
+            while masters_offered <= j {
+                let m = masters_offered;
+                masters_offered += 1;
+                if !schedule.master_sent[m as usize] {
+                    continue;
+                }
+                let m_ns = m as i64 * period_ns;
+                // Sent as it is offered: the run's clock readings are not recorded,
+                // and a run without rejections took every sample as fresh.
+                let arrival = MasterArrival {
+                    seq: m,
+                    t_send_ns: t_ns,
+                    t_tick_ns: m_ns,
+                    sample: sc.master.sample(crate::ticks::tick_s(m, period_ns)),
+                };
+                let _ = pipeline.offer_master(t_ns, &arrival);
+            }
+            if let Some(s) = state_seq
+                && offered_seq.is_none_or(|o| s > o)
+            {
+                offered_seq = Some(s);
+                let stamp = s as i64 * period_ns;
+                let arrival = StateArrival {
+                    seq: s,
+                    t_send_ns: t_ns,
+                    t_tick_ns: stamp,
+                    state: states[s as usize],
+                    force_n: 0.0,
+                };
+                let _ = pipeline.offer_state(t_ns, &arrival);
+            }
+            let out = pipeline.step(t_ns);
+            while pipeline.pop_event().is_some() {}
+            outputs.push(Some(CycleOut {
+                publish: out.publish,
+                tau: out.tau,
+                reference_q: out.reference.q,
+                d_hat: out.d_hat,
+                mode: out.mode.code(),
+            }));
+        }
+        // The next plant tick, with the command its run applied.
+        let k = plant_rows.len();
+        let tau = match schedule.tau_seq[k] {
+            None => Vector::zeros(),
+            Some(j) => match outputs.get(j as usize) {
+                Some(Some(o)) if o.publish == Publish::Torque => o.tau,
+                Some(_) => Vector::zeros(),
+                None => {
+                    return Err(SimError::Setup(format!(
+                        "plant.csv tick {k} applied the command of controller tick {j}, \
+                         which used a state the plant had not reached"
+                    )));
+                }
+            },
+        };
+        let before = states[k];
+        let qdd = match plant.advance(crate::ticks::tick_s(k as u64, period_ns), &tau, dt_s) {
+            Ok(qdd) => qdd,
+            Err(e) => {
+                failure = Some(SimError::Plant(e));
+                break;
+            }
+        };
+        plant_rows.push((
+            tau,
+            lumped_disturbance(&sc.arm_nominal, &before, &qdd, &tau),
+        ));
+        states.push(*plant.state());
+    }
+    let observer = sc.controller.observer_x.is_some();
+    let mut record = Record::default();
+    let (mut d_hat, mut mode) = ([0.0; JOINTS], 0u8);
+    for (k, (tau, d)) in plant_rows.iter().enumerate() {
+        let t_ns = k as i64 * period_ns;
+        let q_ref = match outputs.get(k).copied().flatten() {
+            Some(o) => {
+                d_hat = o.d_hat.map_or([f64::NAN; JOINTS], Vector::into);
+                mode = o.mode;
+                o.reference_q
+            }
+            None => skipped_reference(sc, schedule, t_ns),
+        };
+        let q_s = states[k].q;
+        for j in 0..JOINTS {
+            record.e_rad[j].push(q_s[j] - q_ref[j]);
+            record.tau_nm[j].push(tau[j]);
+            record.d_nm[j].push(d[j]);
+            if observer {
+                record.d_hat_nm[j].push(d_hat[j]);
+            }
+        }
+        record.mode.push(mode);
+        record.brake.push(false);
+        if let Some(w) = trace.as_deref_mut() {
+            w.write_row_with_mode(
+                crate::ticks::tick_s(k as u64, period_ns),
+                q_s.as_slice(),
+                q_ref.as_slice(),
+                tau.as_slice(),
+                d.as_slice(),
+                observer.then_some(&d_hat[..]),
+                mode,
+                false,
+            )
+            .map_err(SimError::Trace)?;
+        }
+    }
+    let ctl = pipeline.controller();
+    Ok(Run {
+        record,
+        torque_limit_hits: ctl.torque_limit_hits(),
+        controller_faults: ctl.fault_count(),
+        safety: SafetySummary::of(&pipeline.counters()),
+        failure,
+    })
+}
+
+/// The reference a cycle skipped at `t_ns` would have read: `q_m` of the newest master
+/// tick sent at or before `t - T(t)`, or the master at rest before the first (as
+/// `teleop run`'s join takes it from `master.csv`).
+fn skipped_reference(sc: &Scenario, schedule: &Schedule, t_ns: i64) -> Vector<JOINTS> {
+    let newest = (t_ns - sc.delay.delay_ns(t_ns)).div_euclid(sc.run.period_ns);
+    (0..=newest)
+        .rev()
+        .map(|m| m as u64)
+        .find(|&m| schedule.master_sent.get(m as usize) == Some(&true))
+        .map_or(sc.master_rest.q, |m| {
+            sc.master
+                .sample(crate::ticks::tick_s(m, sc.run.period_ns))
+                .q
+        })
+}
+
+/// The first place where two records differ.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Divergence {
+    /// The tick.
+    pub tick: u64,
+    /// The signal, e.g. `tau_1` (joint 1's applied torque).
+    pub signal: String,
+    /// The run's value.
+    pub run: f64,
+    /// The replay's value.
+    pub sim: f64,
+}
+
+/// The `timing_replay` object of `teleop sim --timing-of`'s JSON.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TimingReplay {
+    /// The results directory replayed.
+    pub dir: String,
+    /// Ticks compared.
+    pub ticks: u64,
+    /// The perturbations replayed.
+    pub late_torques: u64,
+    /// Controller rows computed from an older state.
+    pub stale_states: u64,
+    /// Ticks without a controller row.
+    pub skipped_cycles: u64,
+    /// Ticks without a master row (not sent).
+    pub skipped_master_cycles: u64,
+    /// Whether every value of every tick is bit-identical.
+    pub identical: bool,
+    /// The first difference, if any.
+    pub first_divergence: Option<Divergence>,
+}
+
+/// The first tick and signal at which `sim` and `run` differ (bit for bit; NaN equals
+/// NaN), comparing `e`, the applied torque, `d`, `d_hat` and the mode; `None` if they
+/// are identical (a record that stops early differs at its first missing tick).
+pub fn first_divergence(run: &Record, sim: &Record) -> Option<Divergence> {
+    let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+    let get = |v: &[f64], k: usize| v.get(k).copied().unwrap_or(f64::NAN);
+    let ticks = run.len().max(sim.len());
+    for k in 0..ticks {
+        if k >= run.len() || k >= sim.len() {
+            return Some(Divergence {
+                tick: k as u64,
+                signal: "ticks".into(),
+                run: run.len() as f64,
+                sim: sim.len() as f64,
+            });
+        }
+        for j in 0..JOINTS {
+            let signals = [
+                ("e", &run.e_rad[j], &sim.e_rad[j]),
+                ("tau", &run.tau_nm[j], &sim.tau_nm[j]),
+                ("d", &run.d_nm[j], &sim.d_nm[j]),
+                ("d_hat", &run.d_hat_nm[j], &sim.d_hat_nm[j]),
+            ];
+            for (name, r, s) in signals {
+                if r.is_empty() && s.is_empty() {
+                    continue;
+                }
+                let (a, b) = (get(r, k), get(s, k));
+                if !same(a, b) {
+                    return Some(Divergence {
+                        tick: k as u64,
+                        signal: format!("{name}_{}", j + 1),
+                        run: a,
+                        sim: b,
+                    });
+                }
+            }
+        }
+        if run.mode[k] != sim.mode[k] {
+            return Some(Divergence {
+                tick: k as u64,
+                signal: "mode".into(),
+                run: f64::from(run.mode[k]),
+                sim: f64::from(sim.mode[k]),
+            });
+        }
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(ticks: usize) -> Record {
+        let mut r = Record::default();
+        for k in 0..ticks {
+            for j in 0..JOINTS {
+                r.e_rad[j].push(k as f64 * 1e-3);
+                r.tau_nm[j].push(1.0);
+                r.d_nm[j].push(0.5);
+                r.d_hat_nm[j].push(f64::NAN);
+            }
+            r.mode.push(1);
+            r.brake.push(false);
+        }
+        r
+    }
+
+    #[test]
+    fn identical_records_do_not_diverge_and_nan_equals_nan() {
+        assert_eq!(first_divergence(&record(5), &record(5)), None);
+    }
+
+    #[test]
+    fn the_first_differing_bit_is_named() {
+        let run = record(5);
+        let mut sim = record(5);
+        sim.tau_nm[1][3] = f64::from_bits(1.0f64.to_bits() + 1);
+        sim.d_nm[0][4] = 0.0;
+        let d = first_divergence(&run, &sim).expect("diverges");
+        assert_eq!((d.tick, d.signal.as_str(), d.run), (3, "tau_2", 1.0));
+    }
+
+    #[test]
+    fn a_shorter_record_diverges_at_its_end() {
+        let d = first_divergence(&record(5), &record(3)).expect("diverges");
+        assert_eq!((d.tick, d.signal.as_str()), (3, "ticks"));
+    }
+
+    #[test]
+    fn a_mode_change_is_a_divergence() {
+        let run = record(2);
+        let mut sim = record(2);
+        sim.mode[1] = 4;
+        assert_eq!(
+            first_divergence(&run, &sim).expect("diverges").signal,
+            "mode"
+        );
+    }
+}
