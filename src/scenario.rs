@@ -148,8 +148,8 @@ use rt_core::pipeline::unchecked_limits;
 pub use crate::safety_profile::{ProfileChoice, SafetyProfile};
 use rt_core::safety::{MasterWatchdogConfig, SafeStopGains, SampleLimits};
 use rt_core::{
-    DelayLine, DelayModel, DelayProfile, DelaySegment, JointState, MAX_DELAY_SEGMENTS,
-    MasterSample, Matrix, ReferenceShaping, SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector,
+    DelayModel, DelayProfile, DelaySegment, JointState, MAX_DELAY_SEGMENTS, MasterSample, Matrix,
+    ReferenceShaping, SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector,
 };
 use serde::Deserialize;
 
@@ -1055,10 +1055,8 @@ impl ScenarioFile {
                 )
             })
             .transpose()?;
-        let required = DelayLine::<MasterSample<JOINTS>, 1>::required_capacity(
-            delay.max_delay_ns(),
-            run.period_ns,
-        );
+        let required =
+            rt_core::pipeline::required_line_capacity(delay.max_delay_ns(), run.period_ns);
         if required > MAX_DELAY_LINE_SAMPLES {
             return Err(ScenarioError::Invalid {
                 field: labels.name("delay"),

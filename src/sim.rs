@@ -46,8 +46,7 @@ use rt_core::pipeline::{
     TrackingController,
 };
 use rt_core::{
-    Controller, DelayLine, DelayModel, JointState, MasterSample, RobustSmcDob, Smc, SmcDob,
-    Stamped, Vector,
+    Controller, DelayModel, JointState, MasterSample, RobustSmcDob, Smc, SmcDob, Stamped, Vector,
 };
 use serde::Serialize;
 
@@ -378,7 +377,7 @@ fn run_inner(
     figures: Option<&mut TraceBuilder>,
     schedule: Option<&Schedule>,
 ) -> Result<Run, SimError> {
-    let required = DelayLine::<MasterSample<JOINTS>, 1>::required_capacity(
+    let required = rt_core::pipeline::required_line_capacity(
         scenario.delay.max_delay_ns(),
         scenario.run.period_ns,
     );

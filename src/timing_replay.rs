@@ -26,13 +26,16 @@
 //! master sample arrived (the replay offers it at the first controller cycle at or after
 //! its tick; the delay line keys it by its tick stamp, so only a sample later than the
 //! emulated delay would change the reference) and the clock readings the sample guards
-//! compare (the replay takes every sample as fresh: a rejection is a notice of the run
-//! and shows up here as a divergence). The brake of the plant is not
-//! modelled either (the simulator has no brake physics): a braked run diverges at its
-//! brake.
+//! compare: the replay stamps a master sample with its tick time and a state with the
+//! time it is offered (the plant publishes a state when it has integrated up to it, so
+//! a state is never old when it arrives), and a rejection in the run, which is a notice
+//! of the run, shows up here as a divergence. Of the plant's brake, only the power-on
+//! hold before the first command is replayed (its viscous torque, as the plant applies
+//! it); a brake a fault engaged fails the run, and the replay diverges there.
 
 use std::path::Path;
 
+use plant_sim::brake::{Brake, BrakeConfig};
 use plant_sim::{MasterTrajectory, Plant, lumped_disturbance};
 use rt_core::pipeline::{MasterArrival, Publish, SlavePipeline, StateArrival, TrackingController};
 use rt_core::{Controller, JointState, Vector};
@@ -199,6 +202,11 @@ pub(crate) fn replay<const CAP: usize>(
     let mut plant_rows = Vec::with_capacity(ticks);
     let (mut masters_offered, mut offered_seq) = (0u64, None::<u64>);
     let mut failure = None;
+    let power_on = Brake::new(BrakeConfig::viscous(
+        sc.safety.brake_after_periods,
+        sc.safety.brake_damping_nm_s_per_rad,
+    ))
+    .map_err(|e| SimError::Setup(format!("brake: {e}")))?;
     while plant_rows.len() < ticks {
         // Every cycle whose state exists by now.
         while let Some(cycle) = schedule.cycles.get(outputs.len()) {
@@ -218,11 +226,11 @@ pub(crate) fn replay<const CAP: usize>(
                     continue;
                 }
                 let m_ns = m as i64 * period_ns;
-                // Sent as it is offered: the run's clock readings are not recorded,
-                // and a run without rejections took every sample as fresh.
+                // Sent at its tick, as in `teleop sim` (the run's clock readings are
+                // not recorded).
                 let arrival = MasterArrival {
                     seq: m,
-                    t_send_ns: t_ns,
+                    t_send_ns: m_ns,
                     t_tick_ns: m_ns,
                     sample: sc.master.sample(crate::ticks::tick_s(m, period_ns)),
                 };
@@ -254,8 +262,10 @@ pub(crate) fn replay<const CAP: usize>(
         }
         // The next plant tick, with the command its run applied.
         let k = plant_rows.len();
+        let before = states[k];
         let tau = match schedule.tau_seq[k] {
-            None => Vector::zeros(),
+            // Before the first command the plant's brake holds the arm (power-on).
+            None => power_on.joint_torque(&Vector::zeros(), &before.qd),
             Some(j) => match outputs.get(j as usize) {
                 Some(Some(o)) if o.publish == Publish::Torque => o.tau,
                 Some(_) => Vector::zeros(),
@@ -267,7 +277,6 @@ pub(crate) fn replay<const CAP: usize>(
                 }
             },
         };
-        let before = states[k];
         let qdd = match plant.advance(crate::ticks::tick_s(k as u64, period_ns), &tau, dt_s) {
             Ok(qdd) => qdd,
             Err(e) => {

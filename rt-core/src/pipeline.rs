@@ -422,6 +422,35 @@ pub struct SlavePipeline<C, D, const N: usize, const CAP: usize> {
     counters: PipelineCounters,
 }
 
+/// Master samples may reach the pipeline up to this many periods ahead of the tick it
+/// steps: a controller cycle that runs late in its period finds the master's next sample
+/// or two already in (measured: a 4 kHz run on a loaded 2-vCPU VM had cycle 4052 see
+/// sample 4053). A sample stamped `t` lets the delay line drop what queries before
+/// `t - horizon` need, so the line's horizon is the maximum delay plus these periods:
+/// the query of the tick being stepped, `t_k - T(t_k)`, stays answered exactly.
+pub const LINE_LOOKAHEAD_PERIODS: i64 = 4;
+
+/// The delay line's horizon for delays up to `max_delay_ns` at `period_ns`: the delay plus
+/// [`LINE_LOOKAHEAD_PERIODS`] periods (a negative delay is passed through, for the
+/// line to reject).
+pub const fn line_horizon_ns(max_delay_ns: i64, period_ns: i64) -> i64 {
+    if max_delay_ns < 0 || period_ns <= 0 {
+        return max_delay_ns;
+    }
+    max_delay_ns.saturating_add(LINE_LOOKAHEAD_PERIODS.saturating_mul(period_ns))
+}
+
+/// The delay-line capacity (`CAP` of [`SlavePipeline`]) for delays up to `max_delay_ns` at
+/// `period_ns`.
+///
+/// ```
+/// // 1 s at 1 kHz: 1000 samples in the window, 1 held, 4 of margin, 4 of lookahead.
+/// assert_eq!(rt_core::pipeline::required_line_capacity(1_000_000_000, 1_000_000), 1009);
+/// ```
+pub const fn required_line_capacity(max_delay_ns: i64, period_ns: i64) -> usize {
+    DelayLine::<(), 1>::required_capacity(line_horizon_ns(max_delay_ns, period_ns), period_ns)
+}
+
 impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
     SlavePipeline<C, D, N, CAP>
 {
@@ -429,7 +458,7 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
     /// state) and the nominal `model` (for the safe stop's gravity term).
     ///
     /// Errors: a non-positive period; a delay profile with a negative delay; `CAP`
-    /// smaller than the delay line needs for `delay.max_delay_ns()`; any limit, watchdog
+    /// smaller than [`required_line_capacity`] of `delay.max_delay_ns()`; any limit, watchdog
     /// or safe-stop parameter out of range; the torque limit not finite.
     pub fn new(config: PipelineConfig<N>, controller: C, model: D) -> Result<Self, PipelineError> {
         config.delay.validate()?;
@@ -437,7 +466,11 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
             t_ns: config.start_ns,
             value: config.master_rest,
         };
-        let line = DelayLine::new(initial, config.delay.max_delay_ns(), config.period_ns)?;
+        let line = DelayLine::new(
+            initial,
+            line_horizon_ns(config.delay.max_delay_ns(), config.period_ns),
+            config.period_ns,
+        )?;
         let master_dog =
             MasterWatchdog::new(config.master_watchdog, config.start_ns, config.master_rest)?;
         let plant_dog = PlantWatchdog::new(PlantWatchdogConfig {

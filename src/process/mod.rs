@@ -611,7 +611,7 @@ pub(crate) fn check_rate(scenario: &Scenario) -> Result<(), String> {
             scenario.run.period_ns
         ));
     }
-    let required = rt_core::DelayLine::<(), 1>::required_capacity(
+    let required = rt_core::pipeline::required_line_capacity(
         scenario.delay.max_delay_ns(),
         scenario.run.period_ns,
     );
