@@ -1216,7 +1216,7 @@ pub fn main(args: &SimArgs) -> ExitCode {
             Ok(recorded) => TimingReplay {
                 dir: dir.display().to_string(),
                 ticks: recorded.len() as u64,
-                late_torques: schedule.late_torques(),
+                late_torques: schedule.late_torques,
                 stale_states: schedule.stale_states(),
                 skipped_cycles: schedule.skipped_cycles(),
                 skipped_master_cycles: schedule.skipped_master_cycles(),

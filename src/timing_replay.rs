@@ -9,9 +9,9 @@
 //!   cycle);
 //! - a **stale state**: the row's `state_seq` is older than `k` (the pipeline was offered
 //!   that state, or nothing new, and extrapolated);
-//! - a **late torque**: `plant.csv`'s `tau_seq` names the controller tick whose command the
-//!   plant applied on `[t_k, t_{k+1}]`, which is not `k` (it held an older one, or took
-//!   a newer one to catch up after a stall);
+//! - a **late torque** (`on_time` = 0 in `plant.csv`): the plant held an older command
+//!   over `[t_k, t_{k+1}]`, or took a newer one to catch up after a stall; `tau_seq` names
+//!   the controller tick whose command it applied, which is what the replay applies;
 //! - a **skipped master cycle**: tick `k` has no row in `master.csv` (nothing was sent;
 //!   the pipeline's delay line holds or extrapolates over the gap).
 //!
@@ -69,6 +69,9 @@ pub struct Schedule {
     pub tau_seq: Vec<Option<u64>>,
     /// Whether the master sent the sample of tick `k`.
     pub master_sent: Vec<bool>,
+    /// Ticks whose applied torque did not answer the tick's own state (`plant.csv`'s
+    /// `on_time` = 0: what `teleop run` counts as late torques).
+    pub late_torques: u64,
 }
 
 impl Schedule {
@@ -96,6 +99,8 @@ impl Schedule {
                 dir.join("plant.csv").display()
             )
         })?;
+        let p_on_time = plant.col("on_time")?;
+        let mut late_torques = 0;
         let mut tau_seq = vec![None; ticks_usize];
         let mut seen = vec![false; ticks_usize];
         for row in plant.rows() {
@@ -103,6 +108,7 @@ impl Schedule {
             if k < ticks {
                 let seq = row[p_seq];
                 tau_seq[k as usize] = seq.is_finite().then_some(seq as u64);
+                late_torques += u64::from(row[p_on_time] == 0.0);
                 seen[k as usize] = true;
             }
         }
@@ -125,6 +131,7 @@ impl Schedule {
             cycles,
             tau_seq,
             master_sent,
+            late_torques,
         })
     }
 
@@ -143,13 +150,6 @@ impl Schedule {
     /// Ticks the master did not send.
     pub fn skipped_master_cycles(&self) -> u64 {
         self.master_sent.iter().filter(|s| !**s).count() as u64
-    }
-
-    /// Ticks whose applied torque was not computed at that tick.
-    pub fn late_torques(&self) -> u64 {
-        (0..self.tau_seq.len())
-            .filter(|&k| self.tau_seq[k] != Some(k as u64))
-            .count() as u64
     }
 }
 

@@ -1,8 +1,8 @@
 //! End to end: `teleop run` of a short scenario starts the three processes, they exchange
-//! samples over shared memory, stop cleanly and leave nothing behind; the run tells the
-//! same story as `teleop sim` of the same scenario (docs/architecture.md, "Agreement with
-//! teleop sim", gives the tolerance and why); two runs with different instances in
-//! parallel do not interfere.
+//! samples over shared memory, stop cleanly and leave nothing behind; the run computes
+//! exactly what `teleop sim` of the same scenario computes under the timing the run
+//! realised (`teleop sim --timing-of`; docs/architecture.md, "Agreement with `teleop
+//! sim`"); two runs with different instances in parallel do not interfere.
 
 mod run_support;
 
@@ -13,99 +13,54 @@ use serde_json::Value;
 
 const DURATION: &str = "3";
 
-fn sim_summary(t: &TestRun, scenario: &std::path::Path) -> Value {
-    sim_summary_for(t, scenario, DURATION)
-}
-
-fn sim_summary_for(t: &TestRun, scenario: &std::path::Path, duration: &str) -> Value {
-    let json = t.path("sim.json");
+/// `teleop sim` of `scenario` for `duration` s under the timing the run in `t`'s results
+/// directory realised (`--timing-of`), with the run's own JSON summary `run`: the replay
+/// must find the run's record bit-identical (every `e`, applied torque, `d`, `d_hat` and
+/// mode of every tick), and the run's metrics, computed from that record, must equal the
+/// replay's exactly. docs/architecture.md ("Agreement with `teleop sim`") gives the
+/// argument: with the realised timing as input, the simulator and the three processes
+/// do the same floating-point operations in the same order, so no tolerance is needed.
+fn assert_agrees(t: &TestRun, scenario: &std::path::Path, duration: &str, run: &Value) {
+    let json = t.path("replay.json");
     let out = Command::new(BIN)
         .args(["sim", "--scenario"])
         .arg(scenario)
         .args(["--duration", duration, "--json"])
         .arg(&json)
+        .arg("--timing-of")
+        .arg(t.dir.join("out"))
         .output()
         .expect("teleop sim ran");
+    let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
         out.status.success(),
-        "{}",
+        "the timing replay diverges:\n{stdout}\n{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    read_json(&json)
-}
-
-fn per_joint(v: &Value, key: &str) -> Vec<f64> {
-    v[key]
-        .as_array()
-        .unwrap_or_else(|| panic!("{key} is not an array: {v}"))
-        .iter()
-        .map(|x| x.as_f64().expect("number"))
-        .collect()
-}
-
-/// The longest run of consecutive ticks whose torque was late (held), from plant.csv.
-fn longest_late_streak(plant_csv: &std::path::Path) -> u64 {
-    let on_time = column(plant_csv, "on_time");
-    let (mut longest, mut current) = (0, 0);
-    for x in on_time {
-        current = if x == 0.0 { current + 1 } else { 0 };
-        longest = longest.max(current);
+    let replay = read_json(&json);
+    let r = &replay["timing_replay"];
+    assert_eq!(r["identical"], Value::Bool(true), "{r}");
+    assert_eq!(r["ticks"], run["ticks"], "{r}");
+    // The perturbations the replay read are the ones the run counted.
+    assert_eq!(r["late_torques"], run["late_torques"], "{r}");
+    assert_eq!(r["stale_states"], run["stale_states"], "{r}");
+    assert_eq!(r["skipped_cycles"], run["controller_rows_missing"], "{r}");
+    for key in [
+        "tracking_rms_rad",
+        "tracking_mean_abs_rad",
+        "tracking_max_rad",
+        "torque_hf_rms_nm",
+        "torque_tv_per_s_nm",
+        "torque_peak_nm",
+        "torque_peak_run_nm",
+        "disturbance_rms_nm",
+        "dob_error_rms",
+        "ticks",
+        "window_samples",
+    ] {
+        assert!(run.get(key).is_some(), "the run's JSON lacks {key}");
+        assert_eq!(run[key], replay[key], "{key}: run vs its timing replay");
     }
-    longest
-}
-
-/// Whether the run's metrics agree with the simulator's: exactly when no torque was late,
-/// no state stale and no controller cycle skipped; else within the documented tolerance.
-/// `streak` is the longest run of held torques: the max error may grow by up to the
-/// reference speed (0.5 rad/s) times that long.
-fn assert_agrees(run: &Value, sim: &Value, streak: u64) {
-    let late = run["late_torques"].as_u64().expect("late_torques");
-    let stale = run["stale_states"].as_u64().expect("stale_states");
-    let missing = run["controller_rows_missing"]
-        .as_u64()
-        .expect("rows missing");
-    let exact = late == 0 && stale == 0 && missing == 0;
-    // The share of ticks whose torque was perturbed (held, computed from an extrapolated
-    // state, or not computed): the relative tolerance grows with it
-    // (docs/architecture.md, "Agreement with teleop sim").
-    let ticks = sim["ticks"].as_u64().expect("ticks") as f64;
-    let perturbed = (late + stale + missing) as f64 / ticks;
-    // (key, relative, absolute) tolerance when some torques were late. The absolute floor
-    // of the tracking error grows with the perturbed share too: on joint 2, whose error in
-    // the sim is ~1e-6 rad, held torques across the SMC term's sign switches left up to
-    // 2.0e-4 rad RMS at a perturbed share of 0.26 (measured: two runs sharing 2 cores).
-    let track_abs = 1e-4 + 1e-3 * perturbed;
-    let checks = [
-        ("tracking_rms_rad", 0.05 + 2.0 * perturbed, track_abs),
-        ("tracking_mean_abs_rad", 0.05 + 2.0 * perturbed, track_abs),
-        (
-            "tracking_max_rad",
-            0.05 + 2.0 * perturbed,
-            5e-4 + 0.5 * 1e-3 * (streak + 1) as f64,
-        ),
-        ("disturbance_rms_nm", 0.01, 1e-3),
-        ("dob_error_rms", 0.10 + 2.0 * perturbed, 0.05),
-    ];
-    for (key, rel, abs) in checks {
-        let (r, s) = (per_joint(run, key), per_joint(sim, key));
-        for j in 0..2 {
-            let tol = if exact {
-                1e-12 * s[j].abs().max(1.0)
-            } else {
-                rel * s[j].abs() + abs
-            };
-            assert!(
-                (r[j] - s[j]).abs() <= tol,
-                "{key}[{j}]: run {} vs sim {} (tolerance {tol}; late torques {late}, stale \
-                 states {stale}, skipped controller cycles {missing}, longest held streak \
-                 {streak})",
-                r[j],
-                s[j]
-            );
-        }
-    }
-    assert_eq!(run["ticks"], sim["ticks"]);
-    assert_eq!(run["window_samples"], sim["window_samples"]);
 }
 
 #[test]
@@ -133,10 +88,14 @@ fn a_short_run_completes_leaves_nothing_and_agrees_with_sim() {
     t.assert_no_shm_left();
 
     let run = read_json(&json);
-    let sim = sim_summary(&t, &scenario);
+    assert_agrees(&t, &scenario, DURATION, &run);
     // Every `teleop sim` key is there, plus the latency and loss figures.
+    let sim = read_json(&t.path("replay.json"));
     for key in sim.as_object().expect("object").keys() {
-        assert!(run.get(key).is_some(), "run JSON lacks the sim key {key}");
+        assert!(
+            key == "timing_replay" || run.get(key).is_some(),
+            "run JSON lacks the sim key {key}"
+        );
     }
     for which in ["wakeup", "compute", "end_to_end"] {
         for p in ["p50", "p99", "p999", "max"] {
@@ -155,11 +114,6 @@ fn a_short_run_completes_leaves_nothing_and_agrees_with_sim() {
     assert!(ctl["master_seq"]["received"].as_u64() > Some(1500));
     let e2e = &run["processes"]["plant"]["results"]["end_to_end"];
     assert!(e2e["count"].as_u64() > Some(1500), "{e2e}");
-    assert_agrees(
-        &run,
-        &sim,
-        longest_late_streak(&t.dir.join("out/plant.csv")),
-    );
 
     let text = std::fs::read_to_string(&trace).expect("trace written");
     let mut lines = text.lines();
@@ -172,30 +126,18 @@ fn a_short_run_completes_leaves_nothing_and_agrees_with_sim() {
 
 #[test]
 fn the_robust_controller_through_teleop_run_agrees_with_sim() {
-    // robust-sim-tv's first 3 s: the master starting from rest at T(0) = 0.6 s, which the
-    // robust law's reference absorbs in a transition; relaxed like the paper's run above.
+    // robust-sim-tv's first 3 s, on its defaults: the master starting from rest at
+    // T(0) = 0.6 s, which the robust law's reference absorbs in a transition.
     let t = TestRun::new("e2e-robust");
     let scenario = t.path("robust.toml");
     let text = teleop::scenario::builtin_text("robust-sim-tv").expect("built-in");
-    std::fs::write(
-        &scenario,
-        format!("{text}\n[safety]\nplant_missed_periods = 200\nbrake_after_periods = 200\n"),
-    )
-    .expect("scenario written");
+    std::fs::write(&scenario, text).expect("scenario written");
     let json = t.path("run.json");
-    let child = Command::new(BIN)
-        .arg("run")
+    let child = t
+        .command(&["--duration", DURATION, "--json"])
+        .arg(&json)
         .arg("--scenario")
         .arg(&scenario)
-        .args(["--instance", &t.instance])
-        .arg("--out")
-        .arg(t.dir.join("out"))
-        .args(["--startup-margin", "1.0", "--stale-periods", "200"])
-        .args(["--duration", DURATION, "--json"])
-        .arg(&json)
-        .stdin(std::process::Stdio::null())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
         .spawn()
         .expect("spawn");
     let kids = wait_for_children(&child);
@@ -209,12 +151,7 @@ fn the_robust_controller_through_teleop_run_agrees_with_sim() {
     t.assert_no_shm_left();
     let run = read_json(&json);
     assert_eq!(run["controller"], "robust-smc-dob");
-    let sim = sim_summary(&t, &scenario);
-    assert_agrees(
-        &run,
-        &sim,
-        longest_late_streak(&t.dir.join("out/plant.csv")),
-    );
+    assert_agrees(&t, &scenario, DURATION, &run);
 }
 
 #[test]
@@ -232,7 +169,6 @@ fn two_runs_in_parallel_with_different_instances_do_not_interfere() {
         .collect();
     let kids: Vec<_> = children.iter().map(wait_for_children).collect();
     let outputs: Vec<_> = children.into_iter().map(finish).collect();
-    let sim = sim_summary(&runs[0], &scenario);
     for (i, t) in runs.iter().enumerate() {
         let (out, _, stderr) = &outputs[i];
         assert_eq!(out.status.code(), Some(0), "run {i} stderr:\n{stderr}");
@@ -250,11 +186,7 @@ fn two_runs_in_parallel_with_different_instances_do_not_interfere() {
             assert_eq!(st["lost"], 0, "run {i}: {st}");
             assert!(st["received"].as_u64() <= Some(3001), "run {i}: {st}");
         }
-        assert_agrees(
-            &run,
-            &sim,
-            longest_late_streak(&t.dir.join("out/plant.csv")),
-        );
+        assert_agrees(t, &scenario, DURATION, &run);
     }
 }
 
@@ -428,11 +360,6 @@ fn the_default_run_exactly_as_a_user_gets_it_completes_and_agrees_with_sim() {
     for st in run["streams"].as_array().expect("streams") {
         assert_eq!(st["lost"], 0, "{st}");
     }
-    let sim = sim_summary_for(&t, &t.default_scenario(), "20");
     assert_eq!(run["ticks"], 20_000, "the default duration and rate");
-    assert_agrees(
-        &run,
-        &sim,
-        longest_late_streak(&t.dir.join("out/plant.csv")),
-    );
+    assert_agrees(&t, &t.default_scenario(), "20", &run);
 }

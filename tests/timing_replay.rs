@@ -1,0 +1,116 @@
+//! The timing replay (`teleop sim --timing-of`) against the simulator: under the timing
+//! of a perfect run (every cycle on its tick, every torque on time) it computes exactly
+//! what `teleop sim` computes, for every built-in scenario it can replay; a perturbation
+//! changes the record from the tick it acts on, and not before. With the end-to-end
+//! tests (a real run's record is bit-identical to its replay), this is the chain that
+//! makes a run agree with `teleop sim` without a tolerance.
+
+use teleop::scenario::{self, Overrides, Scenario};
+use teleop::sim;
+use teleop::timing_replay::{Cycle, Schedule, first_divergence};
+
+fn perfect(ticks: u64) -> Schedule {
+    Schedule {
+        cycles: (0..ticks)
+            .map(|k| Cycle::Ran { state_seq: Some(k) })
+            .collect(),
+        tau_seq: (0..ticks).map(Some).collect(),
+        master_sent: vec![true; ticks as usize],
+        late_torques: 0,
+    }
+}
+
+fn load(name: &str, duration_s: f64) -> Scenario {
+    let o = Overrides {
+        duration_s: Some(duration_s),
+        ..Overrides::simulated()
+    };
+    scenario::load(name, &o).expect("built-in")
+}
+
+#[test]
+fn a_perfect_timing_replays_every_builtin_scenario_bit_for_bit() {
+    let mut replayed = 0;
+    for name in scenario::builtin_names() {
+        let sc = load(name, 3.0);
+        if sc.faults.is_some() {
+            // The processes inject faults on their own streams; not replayed.
+            continue;
+        }
+        let plain = sim::run(&sc, None).expect("sim runs");
+        let replay = sim::run_with_schedule(&sc, &perfect(sc.run.ticks), None).expect("replays");
+        assert_eq!(
+            first_divergence(&plain.record, &replay.record),
+            None,
+            "{name}: the perfect-timing replay differs from teleop sim"
+        );
+        assert_eq!(plain.record.len() as u64, sc.run.ticks, "{name}");
+        replayed += 1;
+    }
+    assert!(replayed >= 3, "only {replayed} scenarios replayed");
+}
+
+#[test]
+fn a_late_torque_changes_the_record_from_its_tick_on_and_not_before() {
+    let sc = load(sim::DEFAULT_SCENARIO, 2.0);
+    let plain = sim::run(&sc, None).expect("sim runs");
+    let mut late = perfect(sc.run.ticks);
+    // The plant held tick 1499's command over tick 1500.
+    late.tau_seq[1500] = Some(1499);
+    let replay = sim::run_with_schedule(&sc, &late, None).expect("replays");
+    let d = first_divergence(&plain.record, &replay.record).expect("diverges");
+    assert_eq!((d.tick, d.signal.as_str()), (1500, "tau_1"), "{d:?}");
+}
+
+#[test]
+fn a_stale_state_and_a_skipped_cycle_change_the_record_where_they_act() {
+    let sc = load(sim::DEFAULT_SCENARIO, 2.0);
+    let plain = sim::run(&sc, None).expect("sim runs");
+    // Cycle 1200 saw only state 1199 (extrapolated): its torque differs, and the plant
+    // applies it over tick 1200.
+    let mut stale = perfect(sc.run.ticks);
+    stale.cycles[1200] = Cycle::Ran {
+        state_seq: Some(1199),
+    };
+    let replay = sim::run_with_schedule(&sc, &stale, None).expect("replays");
+    let d = first_divergence(&plain.record, &replay.record).expect("diverges");
+    assert_eq!(d.tick, 1200, "{d:?}");
+    // Cycle 1300 skipped: the plant held tick 1299's command, and the row's reference
+    // comes from the master's samples, which is the same reference: the first
+    // difference is the torque.
+    let mut skipped = perfect(sc.run.ticks);
+    skipped.cycles[1300] = Cycle::Skipped;
+    skipped.tau_seq[1300] = Some(1299);
+    let replay = sim::run_with_schedule(&sc, &skipped, None).expect("replays");
+    let d = first_divergence(&plain.record, &replay.record).expect("diverges");
+    assert_eq!((d.tick, d.signal.as_str()), (1300, "tau_1"), "{d:?}");
+}
+
+#[test]
+fn a_results_directory_without_the_torque_column_is_refused_by_name() {
+    let dir = std::env::temp_dir().join(format!("teleop-replay-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    std::fs::write(
+        dir.join("controller.csv"),
+        "k,state_seq,q_s_1\n0,0,0\n1,1,0\n",
+    )
+    .expect("written");
+    std::fs::write(dir.join("plant.csv"), "k,q_s_1,on_time\n0,0,1\n1,0,1\n").expect("written");
+    std::fs::write(dir.join("master.csv"), "k,q_m_1\n0,0\n1,0\n").expect("written");
+    let e = Schedule::load(&dir, 2).expect_err("no tau_seq");
+    assert!(e.contains("tau_seq"), "{e}");
+    // A run of another length: the tick missing from plant.csv is named.
+    std::fs::write(
+        dir.join("plant.csv"),
+        "k,q_s_1,on_time,tau_seq\n0,0,1,0\n1,0,1,1\n",
+    )
+    .expect("written");
+    let e = Schedule::load(&dir, 3).expect_err("short");
+    assert!(e.contains("tick 2"), "{e}");
+    let s = Schedule::load(&dir, 2).expect("loads");
+    assert_eq!(
+        (s.late_torques, s.stale_states(), s.skipped_cycles()),
+        (0, 0, 0)
+    );
+    std::fs::remove_dir_all(&dir).expect("cleaned up");
+}
