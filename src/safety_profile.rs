@@ -86,7 +86,7 @@ pub enum SafetyProfile {
 }
 
 /// `rt`: periods without a plant state before the controller stops commanding.
-pub const RT_PLANT_MISSED_PERIODS: u32 = 3;
+pub const RT_PLANT_MISSED_PERIODS: u32 = rt_core::pipeline::DEFAULT_MAX_MISSED_STATE_PERIODS;
 /// `rt`: periods without a torque command before the plant brakes.
 pub const RT_BRAKE_AFTER_PERIODS: u32 = 5;
 /// `rt`: periods a peer's stream may be silent before the peer counts as dead.

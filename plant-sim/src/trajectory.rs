@@ -33,13 +33,19 @@ pub struct SineTrajectory<const N: usize> {
     pub omega_rad_s: f64,
 }
 
+/// The amplitude of the paper's command of Section IV on every joint, rad.
+pub const PAPER_AMPLITUDE_RAD: f64 = 0.5;
+
+/// The angular frequency of the paper's command of Section IV, rad/s.
+pub const PAPER_OMEGA_RAD_S: f64 = 1.0;
+
 impl SineTrajectory<2> {
     /// The paper's command of Section IV: `q_m = [0.5 sin t, 0.5 sin t]`.
     pub fn paper() -> Self {
         Self {
             offset_rad: Vector::<2>::zeros(),
-            amplitude_rad: Vector::<2>::new(0.5, 0.5),
-            omega_rad_s: 1.0,
+            amplitude_rad: Vector::<2>::repeat(PAPER_AMPLITUDE_RAD),
+            omega_rad_s: PAPER_OMEGA_RAD_S,
         }
     }
 }

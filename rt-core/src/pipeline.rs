@@ -94,6 +94,18 @@ pub struct PipelineConfig<const N: usize> {
     pub safe_stop: SafeStopGains<N>,
 }
 
+/// The safe stop's default position gain on every joint, N m/rad ([`PipelineConfig::new`];
+/// also a scenario's `[safety] safe_stop_kp_nm_per_rad` default).
+pub const DEFAULT_SAFE_STOP_KP_NM_PER_RAD: f64 = 400.0;
+
+/// The safe stop's default velocity gain on every joint, N m s/rad ([`PipelineConfig::new`];
+/// also a scenario's `[safety] safe_stop_kd_nm_s_per_rad` default).
+pub const DEFAULT_SAFE_STOP_KD_NM_S_PER_RAD: f64 = 150.0;
+
+/// The default of [`PipelineConfig::max_missed_state_periods`] (also the `rt` safety
+/// profile's `plant_missed_periods`).
+pub const DEFAULT_MAX_MISSED_STATE_PERIODS: u32 = 3;
+
 impl<const N: usize> PipelineConfig<N> {
     /// No delay (the paper's model), every limit off ([`unchecked_limits`]: only finiteness and
     /// ordering are checked), the default watchdogs, 3 missed plant periods, and a safe
@@ -108,10 +120,10 @@ impl<const N: usize> PipelineConfig<N> {
             limits: unchecked_limits(),
             future_tolerance_ns: 0,
             master_watchdog: MasterWatchdogConfig::DEFAULT,
-            max_missed_state_periods: 3,
+            max_missed_state_periods: DEFAULT_MAX_MISSED_STATE_PERIODS,
             safe_stop: SafeStopGains {
-                kp_nm_per_rad: Vector::repeat(400.0),
-                kd_nm_s_per_rad: Vector::repeat(150.0),
+                kp_nm_per_rad: Vector::repeat(DEFAULT_SAFE_STOP_KP_NM_PER_RAD),
+                kd_nm_s_per_rad: Vector::repeat(DEFAULT_SAFE_STOP_KD_NM_S_PER_RAD),
                 torque_limit_nm: Vector::repeat(f64::MAX),
             },
         }

@@ -1,0 +1,245 @@
+//! `[controller]`, `[controller.observer]` and `[controller.reference]`: the control law
+//! and its tuning.
+
+use rt_core::{Matrix, ReferenceShaping, SmcGains, Switching, TorqueLimit, Vector};
+use serde::Deserialize;
+
+use super::check::{Labels, check, check_or, check_vector, invalid};
+use super::schema::{ControllerFile, ObserverFile, ReferenceFile, SwitchingKind, XLayout};
+use super::{JOINTS, ScenarioError, defaults, ranges};
+
+/// Which control law.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ControllerKind {
+    /// Eq. 10.
+    Smc,
+    /// Eq. 14 with the observer of eqs. 11-13.
+    SmcDob,
+    /// Beyond the paper: eq. 14 with `-K S`, on a reference that never jumps.
+    RobustSmcDob,
+}
+
+impl ControllerKind {
+    /// `"smc"`, `"smc-dob"` or `"robust-smc-dob"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Smc => "smc",
+            Self::SmcDob => "smc-dob",
+            Self::RobustSmcDob => "robust-smc-dob",
+        }
+    }
+}
+
+/// The control law's tuning, ready for `rt-core`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControllerSettings {
+    /// SMC or SMC-DOB.
+    pub kind: ControllerKind,
+    /// `Lambda`, the switching gain and function.
+    pub gains: SmcGains<JOINTS>,
+    /// The observer's `X` (SMC-DOB only), in the layout the file asked for.
+    pub observer_x: Option<Matrix<JOINTS>>,
+    /// The torque limit (off unless the file sets one).
+    pub torque_limit: TorqueLimit<JOINTS>,
+    /// The diagonal of `K` (robust SMC-DOB only), N m s/rad.
+    pub reaching_gain: Option<Vector<JOINTS>>,
+    /// The reference generator's bounds (robust SMC-DOB only).
+    pub shaping: Option<ReferenceShaping>,
+}
+
+impl ControllerFile {
+    /// The law, its gains, the observer and the robust law's fields, each only where used.
+    pub(super) fn check(&self, labels: &Labels) -> Result<ControllerSettings, ScenarioError> {
+        let lambda = check_vector(labels, "controller.lambda", &self.lambda, ranges::LAMBDA)?;
+        let switching_gain = check(
+            labels,
+            "controller.switching_gain",
+            self.switching_gain,
+            ranges::SWITCHING_GAIN,
+        )?;
+        let switching = self.switching(labels)?;
+        let torque_limit = match &self.torque_limit_nm {
+            Some(limit) => TorqueLimit::symmetric(check_vector(
+                labels,
+                "controller.torque_limit_nm",
+                limit,
+                ranges::CONTROLLER_TORQUE_LIMIT_NM,
+            )?),
+            None => TorqueLimit::off(),
+        };
+        let observer_x = self.observer(labels)?;
+        let (reaching_gain, shaping) = self.robust(labels)?;
+        Ok(ControllerSettings {
+            kind: self.kind,
+            gains: SmcGains {
+                lambda,
+                switching_gain,
+                switching,
+            },
+            observer_x,
+            torque_limit,
+            reaching_gain,
+            shaping,
+        })
+    }
+
+    /// `switching` and `boundary` (required by, and only allowed with, a smooth switch).
+    fn switching(&self, labels: &Labels) -> Result<Switching, ScenarioError> {
+        let boundary = |b| check(labels, "controller.boundary", b, ranges::BOUNDARY);
+        Ok(match (self.switching, self.boundary) {
+            (SwitchingKind::Sign, None) => Switching::Sign,
+            (SwitchingKind::Sign, Some(_)) => {
+                return Err(invalid(
+                    "controller.boundary",
+                    "only used with switching = \"saturation\" or \"tanh\"; remove it or change controller.switching",
+                ));
+            }
+            (_, None) => {
+                return Err(invalid(
+                    "controller.boundary",
+                    "required with switching = \"saturation\" (Delta of eq. 47) or \"tanh\" (its width)",
+                ));
+            }
+            (SwitchingKind::Saturation, Some(b)) => Switching::Saturation {
+                boundary: boundary(b)?,
+            },
+            (SwitchingKind::Tanh, Some(w)) => Switching::Tanh {
+                width: boundary(w)?,
+            },
+        })
+    }
+
+    /// `[controller.observer]`: required by the DOB laws, not allowed for `smc`.
+    fn observer(&self, labels: &Labels) -> Result<Option<Matrix<JOINTS>>, ScenarioError> {
+        match (self.kind, &self.observer) {
+            (ControllerKind::Smc, Some(_)) => Err(invalid(
+                "controller.observer",
+                "only used with kind = \"smc-dob\" or \"robust-smc-dob\"; remove the section or change controller.kind",
+            )),
+            (ControllerKind::Smc, None) => Ok(None),
+            (ControllerKind::SmcDob | ControllerKind::RobustSmcDob, None) => Err(invalid(
+                "controller.observer",
+                format!(
+                    "required with kind = \"{}\": give x = [4 numbers] (X of eqs. 12-13)",
+                    self.kind.as_str()
+                ),
+            )),
+            (ControllerKind::SmcDob | ControllerKind::RobustSmcDob, Some(obs)) => {
+                Some(obs.check(labels)).transpose()
+            }
+        }
+    }
+
+    /// `reaching_gain` and `[controller.reference]`: the robust law's, an error elsewhere.
+    #[allow(clippy::type_complexity)]
+    fn robust(
+        &self,
+        labels: &Labels,
+    ) -> Result<(Option<Vector<JOINTS>>, Option<ReferenceShaping>), ScenarioError> {
+        if self.kind != ControllerKind::RobustSmcDob {
+            for (present, field) in [
+                (self.reaching_gain.is_some(), "controller.reaching_gain"),
+                (self.reference.is_some(), "controller.reference"),
+            ] {
+                if present {
+                    return Err(invalid(
+                        field,
+                        "only used with kind = \"robust-smc-dob\"; remove it or change controller.kind",
+                    ));
+                }
+            }
+            return Ok((None, None));
+        }
+        let k = self.reaching_gain.as_ref().ok_or_else(|| {
+            invalid(
+                "controller.reaching_gain",
+                "required with kind = \"robust-smc-dob\": give the diagonal of K, one entry per joint",
+            )
+        })?;
+        let reaching_gain =
+            check_vector(labels, "controller.reaching_gain", k, ranges::REACHING_GAIN)?;
+        let shaping = self
+            .reference
+            .as_ref()
+            .map_or(Ok(defaults::REFERENCE), |r| r.check(labels))?;
+        Ok((Some(reaching_gain), Some(shaping)))
+    }
+}
+
+impl ReferenceFile {
+    /// The reference generator's bounds over [`defaults::REFERENCE`].
+    fn check(&self, labels: &Labels) -> Result<ReferenceShaping, ScenarioError> {
+        let d = defaults::REFERENCE;
+        let field = |name: &str, value: Option<f64>, range, default| {
+            check_or(
+                labels,
+                &format!("controller.reference.{name}"),
+                value,
+                range,
+                default,
+            )
+        };
+        Ok(ReferenceShaping {
+            max_accel_rad_s2: field(
+                "max_accel_rad_s2",
+                self.max_accel_rad_s2,
+                ranges::REFERENCE_MAX_ACCEL,
+                d.max_accel_rad_s2,
+            )?,
+            min_transition_s: field(
+                "min_transition_s",
+                self.min_transition_s,
+                ranges::REFERENCE_MIN_TRANSITION,
+                d.min_transition_s,
+            )?,
+            jump_tolerance_rad: field(
+                "jump_tolerance_rad",
+                self.jump_tolerance_rad,
+                ranges::REFERENCE_JUMP_RAD,
+                d.jump_tolerance_rad,
+            )?,
+            jump_tolerance_rad_s: field(
+                "jump_tolerance_rad_s",
+                self.jump_tolerance_rad_s,
+                ranges::REFERENCE_JUMP_RAD_S,
+                d.jump_tolerance_rad_s,
+            )?,
+        })
+    }
+}
+
+impl ObserverFile {
+    /// `X`, 4 entries in `x_layout`, each bounded, invertible.
+    fn check(&self, labels: &Labels) -> Result<Matrix<JOINTS>, ScenarioError> {
+        let field = "controller.observer.x";
+        if self.x.len() != JOINTS * JOINTS {
+            return Err(invalid(
+                field,
+                format!(
+                    "has {} entries: exactly {} are needed (X is {JOINTS}x{JOINTS}, see x_layout)",
+                    self.x.len(),
+                    JOINTS * JOINTS
+                ),
+            ));
+        }
+        for (i, &v) in self.x.iter().enumerate() {
+            check(labels, &format!("{field}[{i}]"), v, ranges::OBSERVER_X)?;
+        }
+        let x = match self.x_layout {
+            XLayout::RowMajor => Matrix::<JOINTS>::from_row_slice(&self.x),
+            XLayout::ColumnMajor => Matrix::<JOINTS>::from_column_slice(&self.x),
+        };
+        match x.try_inverse() {
+            Some(inv) if inv.iter().all(|v| v.is_finite()) => Ok(x),
+            _ => Err(invalid(
+                field,
+                format!(
+                    "{:?} is singular (det = {}): X must be invertible (eqs. 12-13)",
+                    self.x,
+                    x.determinant()
+                ),
+            )),
+        }
+    }
+}

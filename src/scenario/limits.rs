@@ -1,0 +1,73 @@
+//! `[limits]`: the bounds on master samples, slave states and torques; a field left out is
+//! unchecked (only NaN and infinity are rejected).
+
+use rt_core::pipeline::unchecked_limits;
+use rt_core::safety::SampleLimits;
+
+use super::check::{Labels, check_or, check_vector_or, invalid, out_of_range};
+use super::schema::LimitsFile;
+use super::{JOINTS, ScenarioError, ranges};
+
+impl LimitsFile {
+    /// The limits, over [`unchecked_limits`].
+    pub(super) fn check(&self, labels: &Labels) -> Result<SampleLimits<JOINTS>, ScenarioError> {
+        let mut limits = unchecked_limits::<JOINTS>();
+        let position = ranges::LIMIT_POSITION;
+        limits.q_min_rad = check_vector_or(
+            labels,
+            "limits.q_min_rad",
+            self.q_min_rad.as_deref(),
+            position,
+            limits.q_min_rad,
+        )?;
+        limits.q_max_rad = check_vector_or(
+            labels,
+            "limits.q_max_rad",
+            self.q_max_rad.as_deref(),
+            position,
+            limits.q_max_rad,
+        )?;
+        for i in 0..JOINTS {
+            let (lo, hi) = (limits.q_min_rad[i], limits.q_max_rad[i]);
+            if hi <= lo {
+                return Err(out_of_range(
+                    format!("limits.q_max_rad[{i}]"),
+                    hi,
+                    format!("> limits.q_min_rad[{i}] = {lo} rad"),
+                ));
+            }
+        }
+        limits.qd_max_radps = check_vector_or(
+            labels,
+            "limits.qd_max_rad_s",
+            self.qd_max_rad_s.as_deref(),
+            ranges::LIMIT_QD,
+            limits.qd_max_radps,
+        )?;
+        limits.qdd_max_radps2 = check_vector_or(
+            labels,
+            "limits.qdd_max_rad_s2",
+            self.qdd_max_rad_s2.as_deref(),
+            ranges::LIMIT_QDD,
+            limits.qdd_max_radps2,
+        )?;
+        limits.tau_max_nm = check_vector_or(
+            labels,
+            "limits.torque_nm",
+            self.torque_nm.as_deref(),
+            ranges::LIMIT_TORQUE,
+            limits.tau_max_nm,
+        )?;
+        limits.force_max_n = check_or(
+            labels,
+            "limits.force_n",
+            self.force_n,
+            ranges::LIMIT_FORCE,
+            limits.force_max_n,
+        )?;
+        limits
+            .validate()
+            .map_err(|e| invalid("limits", e.to_string()))?;
+        Ok(limits)
+    }
+}

@@ -1,0 +1,167 @@
+//! Scenarios: everything a simulated run needs, as a TOML file.
+//!
+//! A scenario names the controller and its gains, the sample rate and duration, the
+//! network delay, the master's motion, the arm (nominal and true), the initial states and
+//! the disturbance. The built-in scenarios reproduce the paper's Section IV simulations
+//! and its Section V settings (also under the Fig. 2 delay, `-tv`, and Table 1's constant
+//! delay, `-const`) and run the delay-robust SMC-DOB beyond the paper (`robust-sim-tv`,
+//! `robust-sim`); they are the files under `scenarios/`, compiled in with `include_str!`,
+//! so the built-ins *are* the files ([`builtin`]).
+//!
+//! Parsing is two-step: `serde` reads the file into a raw form ([`schema`]) that rejects
+//! unknown keys (`deny_unknown_fields`, so a typo is an error, not a silently ignored
+//! line), then [`parse`] range-checks every field and builds a [`Scenario`] of `rt-core`
+//! and `plant-sim` types. Every error names the field by its dotted path, the value and
+//! what is allowed.
+//!
+//! # Schema
+//!
+//! `docs/scenario.md` is the schema: every section and field, its type, default and
+//! allowed range. Its table is generated from [`defaults`] and [`ranges`] (the constants
+//! the checks use), and a test asserts the document contains it verbatim.
+//!
+//! A tissue contact model and a master mode exist in `teleop run` (`--contact`,
+//! `--master-mode`), not as scenario sections; `teleop sim` does not have them yet. When
+//! they become sections, they will be new optional tables with defaults, so every file
+//! written against this schema keeps parsing.
+//!
+//! ```
+//! use teleop::scenario::{self, Overrides};
+//! let s = scenario::load("paper-sim-smc-dob", &Overrides::default()).expect("built-in");
+//! assert_eq!(s.run.rate_hz, 1000.0);
+//! assert!(s.controller.observer_x.is_some());
+//! let err = scenario::load("paper-sim", &Overrides::default()).unwrap_err();
+//! assert!(err.to_string().contains("paper-sim-smc-low"));
+//! ```
+
+mod arm;
+mod assemble;
+pub mod builtin;
+mod check;
+mod controller;
+pub mod defaults;
+mod delay;
+mod disturbance;
+mod error;
+mod faults;
+mod limits;
+mod master;
+mod overrides;
+pub mod ranges;
+mod run;
+mod safety;
+pub mod schema;
+mod schema_doc;
+#[cfg(test)]
+mod tests;
+
+use std::path::Path;
+
+use plant_sim::{DisturbanceSum, Trajectory};
+use rt_core::safety::SampleLimits;
+use rt_core::{DelayModel, DelayProfile, JointState, MasterSample, TwoLinkArm};
+
+pub use crate::safety_profile::{ProfileChoice, SafetyProfile};
+pub use builtin::{builtin_names, builtin_text};
+pub use controller::{ControllerKind, ControllerSettings};
+pub use error::ScenarioError;
+pub use faults::{FaultSettings, OUT_OF_RANGE_Q_RAD, Window};
+pub use overrides::{DelayOverride, Overrides};
+pub use run::RunSettings;
+pub use safety::SafetySettings;
+pub use schema_doc::schema_table;
+
+use schema::ScenarioFile;
+
+/// Joints of the scenarios' arm (the paper's 2-DOF model).
+pub const JOINTS: usize = 2;
+
+/// The largest delay line a run may need, samples: `max_delay * rate` must fit.
+pub const MAX_DELAY_LINE_SAMPLES: usize = 65_536;
+
+/// The most ticks a run may have (the simulator keeps every tick for the metrics).
+pub const MAX_TICKS: u64 = 4_000_000;
+
+/// A fully checked scenario.
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    /// Short name (the built-in name, the file's `name`, or its stem).
+    pub name: String,
+    /// One line on what it reproduces.
+    pub description: String,
+    /// Rate, duration, integration and metrics window.
+    pub run: RunSettings,
+    /// The control law and its tuning.
+    pub controller: ControllerSettings,
+    /// The one-way delay `T(t)` (`T_m = T_s`).
+    pub delay: DelayProfile,
+    /// How the delay was given, e.g. `const:1s` or `paper-piecewise` (`,arrival` appended
+    /// for the arrival model).
+    pub delay_label: String,
+    /// The paper's `q_m(t - T(t))` or a FIFO network's arrivals (`[delay] model`).
+    pub delay_model: DelayModel,
+    /// `[metrics] delay_change_settle_s`: when set, the summary reports the paper's
+    /// target `e_paper` outside this long after each delay change, s.
+    pub delay_change_settle_s: Option<f64>,
+    /// The master's motion.
+    pub master: Trajectory<JOINTS>,
+    /// The master's position before its first sample reaches the slave (held at rest).
+    pub master_rest: MasterSample<JOINTS>,
+    /// The slave's state at t = 0.
+    pub initial: JointState<JOINTS>,
+    /// The model the controller and observer use.
+    pub arm_nominal: TwoLinkArm,
+    /// The simulated arm (differs from the nominal one when there is model error).
+    pub arm_true: TwoLinkArm,
+    /// The external disturbance on the plant.
+    pub disturbance: DisturbanceSum<JOINTS>,
+    /// Limits on samples and torques (`[limits]`; unchecked when absent).
+    pub limits: SampleLimits<JOINTS>,
+    /// Watchdog, safe-stop and brake settings (`[safety]`).
+    pub safety: SafetySettings,
+    /// Fault injection for the simulator (`[faults]`), if the file has the section.
+    pub faults: Option<FaultSettings>,
+    /// Things that are allowed but probably not meant (e.g. `Lambda h >= 2`).
+    pub warnings: Vec<String>,
+}
+
+/// Loads `name_or_path`: a built-in name, or a path to a TOML file (anything ending in
+/// `.toml` or naming an existing file). Overrides are applied before checking.
+pub fn load(name_or_path: &str, overrides: &Overrides) -> Result<Scenario, ScenarioError> {
+    if let Some(text) = builtin_text(name_or_path) {
+        return parse(text, name_or_path, None, overrides);
+    }
+    let path = Path::new(name_or_path);
+    if name_or_path.ends_with(".toml") || path.is_file() {
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Read {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+        let origin = path.display().to_string();
+        return parse(&text, &origin, path.parent(), overrides);
+    }
+    Err(ScenarioError::UnknownScenario {
+        name: name_or_path.to_string(),
+        known: builtin_names().collect(),
+    })
+}
+
+/// Parses and checks scenario `text`. `origin` names it in messages (and is the default
+/// name); relative trajectory files are looked up in `base_dir` (or the working
+/// directory).
+pub fn parse(
+    text: &str,
+    origin: &str,
+    base_dir: Option<&Path>,
+    overrides: &Overrides,
+) -> Result<Scenario, ScenarioError> {
+    let mut file: ScenarioFile = toml::from_str(text).map_err(|e| ScenarioError::Toml {
+        origin: origin.to_string(),
+        message: e.to_string(),
+    })?;
+    let labels = overrides.apply(&mut file);
+    let default_name = Path::new(origin)
+        .file_stem()
+        .map_or_else(|| origin.to_string(), |s| s.to_string_lossy().into_owned());
+    file.check(default_name, base_dir, &labels, overrides)
+}

@@ -1,0 +1,203 @@
+//! `[safety]`: the watchdogs, the safe stop and the brake; the four period thresholds
+//! default from the safety profile (`teleop::safety_profile`).
+
+use rt_core::Vector;
+use rt_core::safety::{MasterWatchdogConfig, SafeStopGains};
+
+use super::check::{
+    Labels, check_or, check_vector_or, count_field, out_of_range, seconds_field, seconds_to_ns,
+};
+use super::schema::SafetyFile;
+use super::{JOINTS, Overrides, ProfileChoice, SafetyProfile, ScenarioError, defaults, ranges};
+
+/// The `[safety]` section, in the units the core takes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SafetySettings {
+    /// The profile the thresholds default from (resolved: `auto` is gone).
+    pub profile: SafetyProfile,
+    /// Periods a peer's stream may be silent before the peer counts as dead.
+    pub peer_stale_periods: u32,
+    /// Deadlines missed in a burst before the controller's safe stop (the sustained
+    /// limit is this many per ten times as many cycles).
+    pub escalation_periods: u32,
+    /// The master watchdog's timeouts and shaping.
+    pub master_watchdog: MasterWatchdogConfig,
+    /// Periods without a plant state before the controller stops commanding.
+    pub plant_missed_periods: u32,
+    /// How far ahead of the receiver a send stamp may be, ns.
+    pub future_tolerance_ns: i64,
+    /// The safe stop's gains (its torque limit: `[limits] torque_nm`, else unlimited).
+    pub safe_stop: SafeStopGains<JOINTS>,
+    /// The plant's brake: periods without a torque command before it engages.
+    pub brake_after_periods: u32,
+    /// The plant's brake: viscous damping, N m s/rad.
+    pub brake_damping_nm_s_per_rad: Vector<JOINTS>,
+}
+
+impl SafetySettings {
+    /// The four thresholds in force (the profile's, or the file's where it sets them).
+    pub fn thresholds(&self) -> crate::safety_profile::Thresholds {
+        crate::safety_profile::Thresholds {
+            plant_missed_periods: self.plant_missed_periods,
+            brake_after_periods: self.brake_after_periods,
+            peer_stale_periods: self.peer_stale_periods,
+            escalation_periods: self.escalation_periods,
+        }
+    }
+
+    /// `profile non-rt: plant state lost after ... ms, ...` at `rate_hz`: the line
+    /// `teleop run` and `teleop soak` open with.
+    pub fn describe(&self, rate_hz: f64) -> String {
+        format!(
+            "safety profile {}: {}",
+            self.profile,
+            self.thresholds().describe(rate_hz)
+        )
+    }
+}
+
+impl SafetyFile {
+    /// The section, its thresholds defaulting from the resolved profile at `rate_hz`.
+    pub(super) fn check(
+        &self,
+        labels: &Labels,
+        rate_hz: f64,
+        overrides: &Overrides,
+    ) -> Result<SafetySettings, ScenarioError> {
+        let profile = self.profile(labels, overrides)?;
+        let thresholds = profile.thresholds(rate_hz);
+        let master_watchdog = self.master_watchdog(labels)?;
+        let future_tolerance_ns = seconds_to_ns(check_or(
+            labels,
+            "safety.future_tolerance_s",
+            self.future_tolerance_s,
+            ranges::FUTURE_TOLERANCE,
+            defaults::FUTURE_TOLERANCE_S,
+        )?);
+        let safe_stop = self.safe_stop(labels)?;
+        let brake_damping_nm_s_per_rad = check_vector_or(
+            labels,
+            "safety.brake_damping_nm_s_per_rad",
+            self.brake_damping_nm_s_per_rad.as_deref(),
+            ranges::BRAKE_DAMPING,
+            Vector::<JOINTS>::from(defaults::BRAKE_DAMPING_NM_S_PER_RAD),
+        )?;
+        let count = |field: &str, value, default, max| {
+            count_field(labels, &format!("safety.{field}"), value, default, max)
+        };
+        Ok(SafetySettings {
+            profile,
+            peer_stale_periods: count(
+                "peer_stale_periods",
+                self.peer_stale_periods,
+                thresholds.peer_stale_periods,
+                ranges::MAX_PEER_PERIODS,
+            )?,
+            escalation_periods: count(
+                "escalation_periods",
+                self.escalation_periods,
+                thresholds.escalation_periods,
+                ranges::MAX_PEER_PERIODS,
+            )?,
+            master_watchdog,
+            plant_missed_periods: count(
+                "plant_missed_periods",
+                self.plant_missed_periods,
+                thresholds.plant_missed_periods,
+                ranges::MAX_PLANT_PERIODS,
+            )?,
+            future_tolerance_ns,
+            safe_stop,
+            brake_after_periods: count(
+                "brake_after_periods",
+                self.brake_after_periods,
+                thresholds.brake_after_periods,
+                ranges::MAX_PLANT_PERIODS,
+            )?,
+            brake_damping_nm_s_per_rad,
+        })
+    }
+
+    /// `--safety-profile`, else `profile`, else `auto`; `auto` resolved.
+    fn profile(
+        &self,
+        labels: &Labels,
+        overrides: &Overrides,
+    ) -> Result<SafetyProfile, ScenarioError> {
+        let choice = match (overrides.safety_profile, &self.profile) {
+            (Some(c), _) => c,
+            (None, Some(text)) => text.parse::<ProfileChoice>().map_err(|e| {
+                out_of_range(
+                    labels.name("safety.profile"),
+                    format!("{text:?}"),
+                    e.split_once(": ")
+                        .map_or(e.clone(), |(_, allowed)| allowed.to_string()),
+                )
+            })?,
+            (None, None) => ProfileChoice::Auto,
+        };
+        Ok(match (choice, overrides.auto_profile) {
+            (ProfileChoice::Auto, Some(p)) => p,
+            (c, _) => c.resolve(),
+        })
+    }
+
+    /// The master watchdog's timeouts and blend over [`defaults::MASTER_WATCHDOG`].
+    fn master_watchdog(&self, labels: &Labels) -> Result<MasterWatchdogConfig, ScenarioError> {
+        let d = defaults::MASTER_WATCHDOG;
+        let seconds = |field: &str, value, default_ns, range| {
+            seconds_field(labels, &format!("safety.{field}"), value, default_ns, range)
+        };
+        Ok(MasterWatchdogConfig {
+            hold_timeout_ns: seconds(
+                "hold_timeout_s",
+                self.hold_timeout_s,
+                d.hold_timeout_ns,
+                ranges::HOLD_TIMEOUT,
+            )?,
+            stop_timeout_ns: seconds(
+                "stop_timeout_s",
+                self.stop_timeout_s,
+                d.stop_timeout_ns,
+                ranges::STOP_TIMEOUT,
+            )?,
+            ramp_ns: seconds("ramp_s", self.ramp_s, d.ramp_ns, ranges::RAMP)?,
+            blend_ns: seconds("blend_s", self.blend_s, d.blend_ns, ranges::BLEND)?,
+            blend_speed_radps: check_or(
+                labels,
+                "safety.blend_speed_rad_s",
+                self.blend_speed_rad_s,
+                ranges::BLEND_SPEED,
+                d.blend_speed_radps,
+            )?,
+            blend_accel_radps2: check_or(
+                labels,
+                "safety.blend_accel_rad_s2",
+                self.blend_accel_rad_s2,
+                ranges::BLEND_ACCEL,
+                d.blend_accel_radps2,
+            )?,
+        })
+    }
+
+    /// The safe stop's gains (its torque limit is `[limits] torque_nm`, applied later).
+    fn safe_stop(&self, labels: &Labels) -> Result<SafeStopGains<JOINTS>, ScenarioError> {
+        Ok(SafeStopGains {
+            kp_nm_per_rad: check_vector_or(
+                labels,
+                "safety.safe_stop_kp_nm_per_rad",
+                self.safe_stop_kp_nm_per_rad.as_deref(),
+                ranges::SAFE_STOP_KP,
+                Vector::repeat(defaults::SAFE_STOP_KP_NM_PER_RAD),
+            )?,
+            kd_nm_s_per_rad: check_vector_or(
+                labels,
+                "safety.safe_stop_kd_nm_s_per_rad",
+                self.safe_stop_kd_nm_s_per_rad.as_deref(),
+                ranges::SAFE_STOP_KD,
+                Vector::repeat(defaults::SAFE_STOP_KD_NM_S_PER_RAD),
+            )?,
+            torque_limit_nm: Vector::repeat(f64::MAX),
+        })
+    }
+}

@@ -1,0 +1,311 @@
+//! The raw file, as serde reads it: one struct per section, unknown keys rejected
+//! (`deny_unknown_fields`). Nothing here is checked yet; the sections' `check` methods do
+//! that. `docs/scenario.md` documents every field.
+
+use serde::Deserialize;
+
+use super::{ControllerKind, JOINTS, defaults};
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ScenarioFile {
+    pub(super) name: Option<String>,
+    pub(super) description: Option<String>,
+    #[serde(default)]
+    pub(super) run: RunFile,
+    pub(super) controller: ControllerFile,
+    pub(super) delay: DelayFile,
+    #[serde(default)]
+    pub(super) master: MasterFile,
+    #[serde(default)]
+    pub(super) initial: InitialFile,
+    #[serde(default)]
+    pub(super) arm: ArmsFile,
+    #[serde(default)]
+    pub(super) disturbance: Vec<DisturbanceFile>,
+    #[serde(default)]
+    pub(super) limits: LimitsFile,
+    #[serde(default)]
+    pub(super) safety: SafetyFile,
+    pub(super) faults: Option<FaultsFile>,
+    #[serde(default)]
+    pub(super) metrics: MetricsFile,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct MetricsFile {
+    pub(super) delay_change_settle_s: Option<f64>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ReferenceFile {
+    pub(super) max_accel_rad_s2: Option<f64>,
+    pub(super) min_transition_s: Option<f64>,
+    pub(super) jump_tolerance_rad: Option<f64>,
+    pub(super) jump_tolerance_rad_s: Option<f64>,
+}
+
+#[derive(Debug, Default, Clone, Copy, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub(super) enum DelayModelKind {
+    #[default]
+    Paper,
+    Arrival,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct LimitsFile {
+    pub(super) q_min_rad: Option<Vec<f64>>,
+    pub(super) q_max_rad: Option<Vec<f64>>,
+    pub(super) qd_max_rad_s: Option<Vec<f64>>,
+    pub(super) qdd_max_rad_s2: Option<Vec<f64>>,
+    pub(super) torque_nm: Option<Vec<f64>>,
+    pub(super) force_n: Option<f64>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct SafetyFile {
+    pub(super) profile: Option<String>,
+    pub(super) peer_stale_periods: Option<i64>,
+    pub(super) escalation_periods: Option<i64>,
+    pub(super) hold_timeout_s: Option<f64>,
+    pub(super) stop_timeout_s: Option<f64>,
+    pub(super) ramp_s: Option<f64>,
+    pub(super) blend_s: Option<f64>,
+    pub(super) blend_speed_rad_s: Option<f64>,
+    pub(super) blend_accel_rad_s2: Option<f64>,
+    pub(super) plant_missed_periods: Option<i64>,
+    pub(super) future_tolerance_s: Option<f64>,
+    pub(super) safe_stop_kp_nm_per_rad: Option<Vec<f64>>,
+    pub(super) safe_stop_kd_nm_s_per_rad: Option<Vec<f64>>,
+    pub(super) brake_after_periods: Option<i64>,
+    pub(super) brake_damping_nm_s_per_rad: Option<Vec<f64>>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct FaultsFile {
+    pub(super) master_stall: Option<WindowFile>,
+    #[serde(default)]
+    pub(super) nan_master_ticks: Vec<i64>,
+    #[serde(default)]
+    pub(super) out_of_range_master_ticks: Vec<i64>,
+    pub(super) delay_spike: Option<SpikeFile>,
+    pub(super) master_loss_rate: Option<f64>,
+    pub(super) seed: Option<i64>,
+    pub(super) plant_state_stall: Option<WindowFile>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct WindowFile {
+    pub(super) start_s: f64,
+    pub(super) duration_s: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct SpikeFile {
+    pub(super) start_s: f64,
+    pub(super) duration_s: f64,
+    pub(super) delay_s: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RunFile {
+    #[serde(default = "default_rate_hz")]
+    pub(super) rate_hz: f64,
+    #[serde(default = "default_duration_s")]
+    pub(super) duration_s: f64,
+    #[serde(default = "default_substeps")]
+    pub(super) rk4_substeps: i64,
+    #[serde(default = "default_window_start_s")]
+    pub(super) metrics_window_start_s: f64,
+}
+
+fn default_rate_hz() -> f64 {
+    defaults::RATE_HZ
+}
+fn default_duration_s() -> f64 {
+    defaults::DURATION_S
+}
+fn default_substeps() -> i64 {
+    defaults::RK4_SUBSTEPS
+}
+fn default_window_start_s() -> f64 {
+    defaults::METRICS_WINDOW_START_S
+}
+
+impl Default for RunFile {
+    fn default() -> Self {
+        Self {
+            rate_hz: default_rate_hz(),
+            duration_s: default_duration_s(),
+            rk4_substeps: default_substeps(),
+            metrics_window_start_s: default_window_start_s(),
+        }
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ControllerFile {
+    pub(super) kind: ControllerKind,
+    pub(super) lambda: Vec<f64>,
+    pub(super) switching_gain: f64,
+    #[serde(default)]
+    pub(super) switching: SwitchingKind,
+    pub(super) boundary: Option<f64>,
+    pub(super) torque_limit_nm: Option<Vec<f64>>,
+    pub(super) observer: Option<ObserverFile>,
+    pub(super) reaching_gain: Option<Vec<f64>>,
+    pub(super) reference: Option<ReferenceFile>,
+}
+
+#[derive(Debug, Default, Clone, Copy, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub(super) enum SwitchingKind {
+    #[default]
+    Sign,
+    Saturation,
+    Tanh,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ObserverFile {
+    pub(super) x: Vec<f64>,
+    #[serde(default)]
+    pub(super) x_layout: XLayout,
+}
+
+#[derive(Debug, Default, Clone, Copy, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub(super) enum XLayout {
+    #[default]
+    RowMajor,
+    ColumnMajor,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub(super) enum DelayFile {
+    Constant {
+        delay_s: f64,
+        #[serde(default)]
+        model: DelayModelKind,
+    },
+    PaperPiecewise {
+        #[serde(default)]
+        model: DelayModelKind,
+    },
+    Steps {
+        segments: Vec<SegmentFile>,
+        #[serde(default)]
+        model: DelayModelKind,
+    },
+}
+
+impl DelayFile {
+    /// The `model` key, whatever the kind.
+    pub(super) fn model(&self) -> DelayModelKind {
+        match self {
+            Self::Constant { model, .. }
+            | Self::PaperPiecewise { model }
+            | Self::Steps { model, .. } => *model,
+        }
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct SegmentFile {
+    pub(super) until_s: f64,
+    pub(super) delay_s: f64,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct MasterFile {
+    #[serde(default)]
+    pub(super) trajectory: TrajectoryFile,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub(super) enum TrajectoryFile {
+    Sine {
+        amplitude_rad: Vec<f64>,
+        omega_rad_s: f64,
+    },
+    Csv {
+        file: String,
+    },
+}
+
+impl Default for TrajectoryFile {
+    fn default() -> Self {
+        Self::Sine {
+            amplitude_rad: vec![defaults::MASTER_AMPLITUDE_RAD; JOINTS],
+            omega_rad_s: defaults::MASTER_OMEGA_RAD_S,
+        }
+    }
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct InitialFile {
+    pub(super) q_s_rad: Option<Vec<f64>>,
+    pub(super) qd_s_rad_s: Option<Vec<f64>>,
+    pub(super) q_m_rad: Option<Vec<f64>>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ArmsFile {
+    #[serde(default)]
+    pub(super) nominal: ArmFile,
+    #[serde(default, rename = "true")]
+    pub(super) true_arm: ArmFile,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ArmFile {
+    pub(super) m1_kg: Option<f64>,
+    pub(super) m2_kg: Option<f64>,
+    pub(super) l1_m: Option<f64>,
+    pub(super) l2_m: Option<f64>,
+    pub(super) g_mps2: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub(super) enum DisturbanceFile {
+    PaperEq46,
+    Sinusoid {
+        amplitude_nm: Vec<f64>,
+        frequency_hz: f64,
+        #[serde(default = "default_phase")]
+        phase_rad: f64,
+    },
+    Friction {
+        viscous_nm_s_per_rad: Option<Vec<f64>>,
+        coulomb_nm: Option<Vec<f64>>,
+        #[serde(default = "default_velocity_scale")]
+        velocity_scale_rad_s: f64,
+    },
+}
+
+fn default_phase() -> f64 {
+    defaults::SINUSOID_PHASE_RAD
+}
+
+fn default_velocity_scale() -> f64 {
+    defaults::FRICTION_VELOCITY_SCALE_RAD_S
+}
