@@ -16,9 +16,10 @@
 //! The JSON summary has no wall-clock field (the wall time is only printed to stdout),
 //! so no key is ignored.
 
+mod common;
+
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use serde_json::Value;
 
@@ -41,42 +42,23 @@ fn fnv1a64(bytes: &[u8]) -> u64 {
     h
 }
 
-/// A temporary directory of this test, removed when dropped.
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(test: &str) -> Self {
-        let dir = std::env::temp_dir().join(format!("teleop-{test}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).expect("create the temp dir");
-        Self(dir)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
 /// Runs `teleop sim` on the built-in `name`: (JSON text, trace bytes).
 fn simulate(dir: &Path, name: &str) -> (String, Vec<u8>) {
     let (json, trace) = (
         dir.join(format!("{name}.json")),
         dir.join(format!("{name}.csv")),
     );
-    let out = Command::new(env!("CARGO_BIN_EXE_teleop"))
-        .args(["sim", "--scenario", name, "--json"])
-        .arg(&json)
-        .arg("--trace")
-        .arg(&trace)
-        .output()
-        .expect("the teleop binary runs");
-    assert!(
-        out.status.success(),
-        "teleop sim --scenario {name}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let path = |p: &Path| p.to_str().expect("utf-8").to_owned();
+    let (json_arg, trace_arg) = (path(&json), path(&trace));
+    common::teleop_ok(&[
+        "sim",
+        "--scenario",
+        name,
+        "--json",
+        &json_arg,
+        "--trace",
+        &trace_arg,
+    ]);
     let text = std::fs::read_to_string(&json).expect("the JSON summary");
     let bytes = std::fs::read(&trace).expect("the trace");
     std::fs::remove_file(&json).expect("cleanup");
@@ -128,7 +110,7 @@ fn hash_line(name: &str, trace: &[u8]) -> String {
 
 #[test]
 fn every_builtin_scenario_matches_its_golden_json_and_trace() {
-    let tmp = TempDir::new("sim-golden");
+    let tmp = common::scratch("sim-golden");
     let bless = std::env::var_os("TELEOP_BLESS").is_some_and(|v| v == "1");
     let golden = golden_dir();
     let hashes_path = golden.join(HASHES);
@@ -142,7 +124,7 @@ fn every_builtin_scenario_matches_its_golden_json_and_trace() {
     let names: Vec<&str> = teleop::scenario::builtin_names().collect();
     assert!(!names.is_empty());
     for name in &names {
-        let (json, trace) = simulate(&tmp.0, name);
+        let (json, trace) = simulate(&tmp, name);
         let line = hash_line(name, &trace);
         writeln!(hashes, "{line}").expect("a String");
         let json_path = golden.join(format!("{name}.json"));

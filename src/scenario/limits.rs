@@ -12,21 +12,13 @@ impl LimitsFile {
     /// The limits, over [`unchecked_limits`].
     pub(super) fn check(&self, labels: &Labels) -> Result<SampleLimits<JOINTS>, ScenarioError> {
         let mut limits = unchecked_limits::<JOINTS>();
-        let position = ranges::LIMIT_POSITION;
-        limits.q_min_rad = check_vector_or(
-            labels,
-            "limits.q_min_rad",
-            self.q_min_rad.as_deref(),
-            position,
-            limits.q_min_rad,
-        )?;
-        limits.q_max_rad = check_vector_or(
-            labels,
-            "limits.q_max_rad",
-            self.q_max_rad.as_deref(),
-            position,
-            limits.q_max_rad,
-        )?;
+        for (field, values, limit) in [
+            ("limits.q_min_rad", &self.q_min_rad, &mut limits.q_min_rad),
+            ("limits.q_max_rad", &self.q_max_rad, &mut limits.q_max_rad),
+        ] {
+            let position = ranges::LIMIT_POSITION;
+            *limit = check_vector_or(labels, field, values.as_deref(), position, *limit)?;
+        }
         for i in 0..JOINTS {
             let (lo, hi) = (limits.q_min_rad[i], limits.q_max_rad[i]);
             if hi <= lo {
@@ -37,27 +29,28 @@ impl LimitsFile {
                 ));
             }
         }
-        limits.qd_max_radps = check_vector_or(
-            labels,
-            "limits.qd_max_rad_s",
-            self.qd_max_rad_s.as_deref(),
-            ranges::LIMIT_QD,
-            limits.qd_max_radps,
-        )?;
-        limits.qdd_max_radps2 = check_vector_or(
-            labels,
-            "limits.qdd_max_rad_s2",
-            self.qdd_max_rad_s2.as_deref(),
-            ranges::LIMIT_QDD,
-            limits.qdd_max_radps2,
-        )?;
-        limits.tau_max_nm = check_vector_or(
-            labels,
-            "limits.torque_nm",
-            self.torque_nm.as_deref(),
-            ranges::LIMIT_TORQUE,
-            limits.tau_max_nm,
-        )?;
+        for (field, values, range, limit) in [
+            (
+                "limits.qd_max_rad_s",
+                &self.qd_max_rad_s,
+                ranges::LIMIT_QD,
+                &mut limits.qd_max_radps,
+            ),
+            (
+                "limits.qdd_max_rad_s2",
+                &self.qdd_max_rad_s2,
+                ranges::LIMIT_QDD,
+                &mut limits.qdd_max_radps2,
+            ),
+            (
+                "limits.torque_nm",
+                &self.torque_nm,
+                ranges::LIMIT_TORQUE,
+                &mut limits.tau_max_nm,
+            ),
+        ] {
+            *limit = check_vector_or(labels, field, values.as_deref(), range, *limit)?;
+        }
         limits.force_max_n = check_or(
             labels,
             "limits.force_n",

@@ -182,20 +182,28 @@ impl SafetyFile {
 
     /// The safe stop's gains (its torque limit is `[limits] torque_nm`, applied later).
     fn safe_stop(&self, labels: &Labels) -> Result<SafeStopGains<JOINTS>, ScenarioError> {
+        let gain = |field: &str, values: &Option<Vec<f64>>, range, default| {
+            let field = format!("safety.safe_stop_{field}");
+            check_vector_or(
+                labels,
+                &field,
+                values.as_deref(),
+                range,
+                Vector::repeat(default),
+            )
+        };
         Ok(SafeStopGains {
-            kp_nm_per_rad: check_vector_or(
-                labels,
-                "safety.safe_stop_kp_nm_per_rad",
-                self.safe_stop_kp_nm_per_rad.as_deref(),
+            kp_nm_per_rad: gain(
+                "kp_nm_per_rad",
+                &self.safe_stop_kp_nm_per_rad,
                 ranges::SAFE_STOP_KP,
-                Vector::repeat(defaults::SAFE_STOP_KP_NM_PER_RAD),
+                defaults::SAFE_STOP_KP_NM_PER_RAD,
             )?,
-            kd_nm_s_per_rad: check_vector_or(
-                labels,
-                "safety.safe_stop_kd_nm_s_per_rad",
-                self.safe_stop_kd_nm_s_per_rad.as_deref(),
+            kd_nm_s_per_rad: gain(
+                "kd_nm_s_per_rad",
+                &self.safe_stop_kd_nm_s_per_rad,
                 ranges::SAFE_STOP_KD,
-                Vector::repeat(defaults::SAFE_STOP_KD_NM_S_PER_RAD),
+                defaults::SAFE_STOP_KD_NM_S_PER_RAD,
             )?,
             torque_limit_nm: Vector::repeat(f64::MAX),
         })

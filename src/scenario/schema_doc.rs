@@ -1,6 +1,7 @@
 //! The schema table of `docs/scenario.md`, generated from the constants the checks use
-//! ([`defaults`], [`ranges`] and the core's), so the document cannot drift from the code:
-//! a test asserts the document contains [`schema_table`] verbatim.
+//! ([`defaults`](super::defaults), [`ranges`](super::ranges) and the core's), so the
+//! document cannot drift from the code: a test asserts the document contains
+//! [`schema_table`] verbatim.
 
 use std::fmt::Write as _;
 
@@ -9,8 +10,14 @@ use rt_core::MAX_DELAY_SEGMENTS;
 
 use super::check::Range;
 use super::ranges::{MAX_FAULT_SEED, MAX_FAULT_TICKS};
-use super::{JOINTS, MAX_DELAY_LINE_SAMPLES, MAX_TICKS, defaults, ranges};
+use super::{JOINTS, MAX_DELAY_LINE_SAMPLES, MAX_TICKS};
+use super::{defaults as d, ranges as r};
 use crate::safety_profile as profile;
+
+/// The types of the table.
+const FLOAT: &str = "float";
+const INT: &str = "integer";
+const JOINT: &str = "[float; 2]";
 
 /// `1000.0`, `0.01`: a number as TOML writes it.
 fn num(v: f64) -> String {
@@ -74,97 +81,77 @@ pub fn schema_table() -> String {
 fn top_and_run(t: &mut Table) {
     t.row("name", "string", "the file's stem", "any");
     t.row("description", "string", "empty", "any");
-    t.range(
-        "run.rate_hz",
-        "float",
-        &num(defaults::RATE_HZ),
-        ranges::RATE_HZ,
-    );
+    t.range("run.rate_hz", FLOAT, &num(d::RATE_HZ), r::RATE_HZ);
     let duration = format!(
         "{}, and `rate_hz * duration_s` <= {MAX_TICKS} ticks",
-        ranges::DURATION_S.describe()
+        r::DURATION_S.describe()
     );
-    t.row(
-        "run.duration_s",
-        "float",
-        &num(defaults::DURATION_S),
-        &duration,
-    );
+    t.row("run.duration_s", FLOAT, &num(d::DURATION_S), &duration);
     t.range(
         "run.rk4_substeps",
-        "integer",
-        &defaults::RK4_SUBSTEPS.to_string(),
-        ranges::RK4_SUBSTEPS,
+        INT,
+        &d::RK4_SUBSTEPS.to_string(),
+        r::RK4_SUBSTEPS,
     );
     let window = format!(
         "{}, and before `run.duration_s`",
-        ranges::METRICS_WINDOW_START_S.describe()
+        r::METRICS_WINDOW_START_S.describe()
     );
-    let start = num(defaults::METRICS_WINDOW_START_S);
-    t.row("run.metrics_window_start_s", "float", &start, &window);
+    let start = num(d::METRICS_WINDOW_START_S);
+    t.row("run.metrics_window_start_s", FLOAT, &start, &window);
 }
 
 fn controller(t: &mut Table) {
     let kinds = "`\"smc\"` (eq. 10), `\"smc-dob\"` (eq. 14), `\"robust-smc-dob\"` (eq. 14 + `-K S`, smooth reference)";
     t.row("controller.kind", "string", "required", kinds);
-    t.range(
-        "controller.lambda",
-        "[float; 2]",
-        "required",
-        ranges::LAMBDA,
-    );
-    let gain = ranges::SWITCHING_GAIN;
-    t.range("controller.switching_gain", "float", "required", gain);
+    t.range("controller.lambda", JOINT, "required", r::LAMBDA);
+    let gain = r::SWITCHING_GAIN;
+    t.range("controller.switching_gain", FLOAT, "required", gain);
     let switching = "`\"sign\"`, `\"saturation\"` (eq. 47), `\"tanh\"`";
     t.row("controller.switching", "string", "`\"sign\"`", switching);
     let boundary = format!(
         "{}; required with saturation and tanh, not allowed with sign",
-        ranges::BOUNDARY.describe()
+        r::BOUNDARY.describe()
     );
-    t.row("controller.boundary", "float", "none", &boundary);
-    let limit = ranges::CONTROLLER_TORQUE_LIMIT_NM;
-    t.range("controller.torque_limit_nm", "[float; 2]", "off", limit);
-    let reaching = format!("{}; robust-smc-dob only", ranges::REACHING_GAIN.describe());
-    t.row(
-        "controller.reaching_gain",
-        "[float; 2]",
-        "required",
-        &reaching,
-    );
-    let d = defaults::REFERENCE;
+    t.row("controller.boundary", FLOAT, "none", &boundary);
+    let limit = r::CONTROLLER_TORQUE_LIMIT_NM;
+    t.range("controller.torque_limit_nm", JOINT, "off", limit);
+    let reaching = format!("{}; robust-smc-dob only", r::REACHING_GAIN.describe());
+    t.row("controller.reaching_gain", JOINT, "required", &reaching);
+    let d = d::REFERENCE;
     for (key, default, range) in [
         (
             "max_accel_rad_s2",
             d.max_accel_rad_s2,
-            ranges::REFERENCE_MAX_ACCEL,
+            r::REFERENCE_MAX_ACCEL,
         ),
         (
             "min_transition_s",
             d.min_transition_s,
-            ranges::REFERENCE_MIN_TRANSITION,
+            r::REFERENCE_MIN_TRANSITION,
         ),
         (
             "jump_tolerance_rad",
             d.jump_tolerance_rad,
-            ranges::REFERENCE_JUMP_RAD,
+            r::REFERENCE_JUMP_RAD,
         ),
         (
             "jump_tolerance_rad_s",
             d.jump_tolerance_rad_s,
-            ranges::REFERENCE_JUMP_RAD_S,
+            r::REFERENCE_JUMP_RAD_S,
         ),
     ] {
         let allowed = format!("{}; robust-smc-dob only", range.describe());
         t.row(
             &format!("controller.reference.{key}"),
-            "float",
+            FLOAT,
             &num(default),
             &allowed,
         );
     }
     let x = format!(
         "each in {}, invertible; smc-dob and robust-smc-dob (required), not smc",
-        ranges::OBSERVER_X.describe()
+        r::OBSERVER_X.describe()
     );
     t.row("controller.observer.x", "[float; 4]", "required", &x);
     let layouts = "`\"row-major\"`, `\"column-major\"`";
@@ -183,240 +170,190 @@ fn delay_and_master(t: &mut Table) {
     t.row("delay", "table", "required", &line);
     let kinds = "`\"constant\"`, `\"paper-piecewise\"`, `\"steps\"`";
     t.row("delay.kind", "string", "required", kinds);
-    let constant = format!("{}; constant only", ranges::DELAY_S.describe());
-    t.row("delay.delay_s", "float", "required", &constant);
+    let constant = format!("{}; constant only", r::DELAY_S.describe());
+    t.row("delay.delay_s", FLOAT, "required", &constant);
     let segments = format!(
         "1 to {MAX_DELAY_SEGMENTS} `{{ until_s, delay_s }}`; steps only; `until_s` in {} increasing, `delay_s` in {}",
-        ranges::SEGMENT_UNTIL_S.describe(),
-        ranges::DELAY_S.describe()
+        r::SEGMENT_UNTIL_S.describe(),
+        r::DELAY_S.describe()
     );
     t.row("delay.segments", "array of tables", "required", &segments);
     let models = "`\"paper\"` (`q_m(t - T(t))`), `\"arrival\"` (FIFO: holds, then bursts)";
     t.row("delay.model", "string", "`\"paper\"`", models);
-    let settle = ranges::DELAY_CHANGE_SETTLE_S;
-    t.range("metrics.delay_change_settle_s", "float", "off", settle);
+    let settle = r::DELAY_CHANGE_SETTLE_S;
+    t.range("metrics.delay_change_settle_s", FLOAT, "off", settle);
     t.row(
         "master.trajectory.kind",
         "string",
         "`\"sine\"`",
         "`\"sine\"`, `\"csv\"`",
     );
-    let amplitude = every_joint(defaults::MASTER_AMPLITUDE_RAD);
-    let range = ranges::MASTER_AMPLITUDE;
-    t.range(
-        "master.trajectory.amplitude_rad",
-        "[float; 2]",
-        &amplitude,
-        range,
-    );
-    let omega = num(defaults::MASTER_OMEGA_RAD_S);
+    let amplitude = every_joint(d::MASTER_AMPLITUDE_RAD);
+    let range = r::MASTER_AMPLITUDE;
+    t.range("master.trajectory.amplitude_rad", JOINT, &amplitude, range);
+    let omega = num(d::MASTER_OMEGA_RAD_S);
     t.range(
         "master.trajectory.omega_rad_s",
-        "float",
+        FLOAT,
         &omega,
-        ranges::MASTER_OMEGA,
+        r::MASTER_OMEGA,
     );
     let csv = "csv only: rows `t, q_1, q_2`, relative to the scenario file";
     t.row("master.trajectory.file", "string", "required", csv);
-    let zero = every_joint(defaults::INITIAL);
-    t.range("initial.q_s_rad", "[float; 2]", &zero, ranges::INITIAL_Q);
-    t.range(
-        "initial.qd_s_rad_s",
-        "[float; 2]",
-        &zero,
-        ranges::INITIAL_QD,
-    );
+    let zero = every_joint(d::INITIAL);
+    t.range("initial.q_s_rad", JOINT, &zero, r::INITIAL_Q);
+    t.range("initial.qd_s_rad_s", JOINT, &zero, r::INITIAL_QD);
     let q_m = format!(
         "{}; for csv: equal to the first row",
-        ranges::INITIAL_Q.describe()
+        r::INITIAL_Q.describe()
     );
-    t.row("initial.q_m_rad", "[float; 2]", &zero, &q_m);
+    t.row("initial.q_m_rad", JOINT, &zero, &q_m);
 }
 
 fn arm_and_disturbance(t: &mut Table) {
-    let a = defaults::ARM_NOMINAL;
+    let a = d::ARM_NOMINAL;
     for (key, default, range) in [
-        ("m1_kg", a.m1_kg, ranges::ARM_MASS),
-        ("m2_kg", a.m2_kg, ranges::ARM_MASS),
-        ("l1_m", a.l1_m, ranges::ARM_LENGTH),
-        ("l2_m", a.l2_m, ranges::ARM_LENGTH),
-        ("g_mps2", a.g_mps2, ranges::ARM_GRAVITY),
+        ("m1_kg", a.m1_kg, r::ARM_MASS),
+        ("m2_kg", a.m2_kg, r::ARM_MASS),
+        ("l1_m", a.l1_m, r::ARM_LENGTH),
+        ("l2_m", a.l2_m, r::ARM_LENGTH),
+        ("g_mps2", a.g_mps2, r::ARM_GRAVITY),
     ] {
-        t.range(&format!("arm.nominal.{key}"), "float", &num(default), range);
-        t.range(
-            &format!("arm.true.{key}"),
-            "float",
-            "`arm.nominal`'s",
-            range,
-        );
+        t.range(&format!("arm.nominal.{key}"), FLOAT, &num(default), range);
+        t.range(&format!("arm.true.{key}"), FLOAT, "`arm.nominal`'s", range);
     }
     let kinds = format!(
         "`\"paper-eq46\"`, `\"sinusoid\"`, `\"friction\"`; at most {MAX_DISTURBANCE_TERMS} terms, summed"
     );
     t.row("disturbance[].kind", "string", "none", &kinds);
-    let amplitude = ranges::SINUSOID_AMPLITUDE;
-    t.range(
-        "disturbance[].amplitude_nm",
-        "[float; 2]",
-        "required",
-        amplitude,
-    );
-    let frequency = ranges::SINUSOID_FREQUENCY;
-    t.range("disturbance[].frequency_hz", "float", "required", frequency);
-    let phase = num(defaults::SINUSOID_PHASE_RAD);
-    t.range(
-        "disturbance[].phase_rad",
-        "float",
-        &phase,
-        ranges::SINUSOID_PHASE,
-    );
-    let zero = every_joint(defaults::FRICTION_COEFFICIENT);
-    let viscous = ranges::FRICTION_VISCOUS;
-    t.range(
-        "disturbance[].viscous_nm_s_per_rad",
-        "[float; 2]",
-        &zero,
-        viscous,
-    );
+    let amplitude = r::SINUSOID_AMPLITUDE;
+    t.range("disturbance[].amplitude_nm", JOINT, "required", amplitude);
+    let frequency = r::SINUSOID_FREQUENCY;
+    t.range("disturbance[].frequency_hz", FLOAT, "required", frequency);
+    let phase = num(d::SINUSOID_PHASE_RAD);
+    t.range("disturbance[].phase_rad", FLOAT, &phase, r::SINUSOID_PHASE);
+    let zero = every_joint(d::FRICTION_COEFFICIENT);
+    let viscous = r::FRICTION_VISCOUS;
+    t.range("disturbance[].viscous_nm_s_per_rad", JOINT, &zero, viscous);
     t.range(
         "disturbance[].coulomb_nm",
-        "[float; 2]",
+        JOINT,
         &zero,
-        ranges::FRICTION_COULOMB,
+        r::FRICTION_COULOMB,
     );
-    let scale = num(defaults::FRICTION_VELOCITY_SCALE_RAD_S);
-    let range = ranges::FRICTION_VELOCITY_SCALE;
-    t.range("disturbance[].velocity_scale_rad_s", "float", &scale, range);
+    let scale = num(d::FRICTION_VELOCITY_SCALE_RAD_S);
+    let range = r::FRICTION_VELOCITY_SCALE;
+    t.range("disturbance[].velocity_scale_rad_s", FLOAT, &scale, range);
 }
 
 fn limits(t: &mut Table) {
     let position = format!(
         "{}, `q_min_rad < q_max_rad` per joint",
-        ranges::LIMIT_POSITION.describe()
+        r::LIMIT_POSITION.describe()
     );
-    t.row("limits.q_min_rad", "[float; 2]", "unchecked", &position);
-    t.row("limits.q_max_rad", "[float; 2]", "unchecked", &position);
-    t.range(
-        "limits.qd_max_rad_s",
-        "[float; 2]",
-        "unchecked",
-        ranges::LIMIT_QD,
-    );
-    t.range(
-        "limits.qdd_max_rad_s2",
-        "[float; 2]",
-        "unchecked",
-        ranges::LIMIT_QDD,
-    );
-    t.range(
-        "limits.torque_nm",
-        "[float; 2]",
-        "unchecked",
-        ranges::LIMIT_TORQUE,
-    );
-    t.range("limits.force_n", "float", "unchecked", ranges::LIMIT_FORCE);
+    t.row("limits.q_min_rad", JOINT, "unchecked", &position);
+    t.row("limits.q_max_rad", JOINT, "unchecked", &position);
+    t.range("limits.qd_max_rad_s", JOINT, "unchecked", r::LIMIT_QD);
+    t.range("limits.qdd_max_rad_s2", JOINT, "unchecked", r::LIMIT_QDD);
+    t.range("limits.torque_nm", JOINT, "unchecked", r::LIMIT_TORQUE);
+    t.range("limits.force_n", FLOAT, "unchecked", r::LIMIT_FORCE);
 }
 
 fn safety(t: &mut Table) {
     let profiles = "`\"auto\"` (rt on a PREEMPT_RT kernel), `\"rt\"`, `\"non-rt\"`; `--safety-profile` overrides";
     t.row("safety.profile", "string", "`\"auto\"`", profiles);
-    let w = defaults::MASTER_WATCHDOG;
+    let w = d::MASTER_WATCHDOG;
     for (key, default, range) in [
         (
             "hold_timeout_s",
             seconds(w.hold_timeout_ns),
-            ranges::HOLD_TIMEOUT,
+            r::HOLD_TIMEOUT,
         ),
         (
             "stop_timeout_s",
             seconds(w.stop_timeout_ns),
-            ranges::STOP_TIMEOUT,
+            r::STOP_TIMEOUT,
         ),
-        ("ramp_s", seconds(w.ramp_ns), ranges::RAMP),
-        ("blend_s", seconds(w.blend_ns), ranges::BLEND),
+        ("ramp_s", seconds(w.ramp_ns), r::RAMP),
+        ("blend_s", seconds(w.blend_ns), r::BLEND),
         (
             "blend_speed_rad_s",
             num(w.blend_speed_radps),
-            ranges::BLEND_SPEED,
+            r::BLEND_SPEED,
         ),
         (
             "blend_accel_rad_s2",
             num(w.blend_accel_radps2),
-            ranges::BLEND_ACCEL,
+            r::BLEND_ACCEL,
         ),
     ] {
-        t.range(&format!("safety.{key}"), "float", &default, range);
+        t.range(&format!("safety.{key}"), FLOAT, &default, range);
     }
     for (key, rt, non_rt_ms, max) in [
         (
             "plant_missed_periods",
             profile::RT_PLANT_MISSED_PERIODS,
             profile::NON_RT_PLANT_MISSED_MS,
-            ranges::MAX_PLANT_PERIODS,
+            r::MAX_PLANT_PERIODS,
         ),
         (
             "brake_after_periods",
             profile::RT_BRAKE_AFTER_PERIODS,
             profile::NON_RT_BRAKE_AFTER_MS,
-            ranges::MAX_PLANT_PERIODS,
+            r::MAX_PLANT_PERIODS,
         ),
         (
             "peer_stale_periods",
             profile::RT_PEER_STALE_PERIODS,
             profile::NON_RT_PEER_STALE_MS,
-            ranges::MAX_PEER_PERIODS,
+            r::MAX_PEER_PERIODS,
         ),
         (
             "escalation_periods",
             profile::RT_ESCALATION_PERIODS,
             profile::NON_RT_ESCALATION_MS,
-            ranges::MAX_PEER_PERIODS,
+            r::MAX_PEER_PERIODS,
         ),
     ] {
         let allowed = format!("[1, {max}] periods");
         t.row(
             &format!("safety.{key}"),
-            "integer",
+            INT,
             &threshold(rt, non_rt_ms),
             &allowed,
         );
     }
-    let future = num(defaults::FUTURE_TOLERANCE_S);
+    let future = num(d::FUTURE_TOLERANCE_S);
     t.range(
         "safety.future_tolerance_s",
-        "float",
+        FLOAT,
         &future,
-        ranges::FUTURE_TOLERANCE,
+        r::FUTURE_TOLERANCE,
     );
-    let kp = every_joint(defaults::SAFE_STOP_KP_NM_PER_RAD);
+    let kp = every_joint(d::SAFE_STOP_KP_NM_PER_RAD);
     t.range(
         "safety.safe_stop_kp_nm_per_rad",
-        "[float; 2]",
+        JOINT,
         &kp,
-        ranges::SAFE_STOP_KP,
+        r::SAFE_STOP_KP,
     );
-    let kd = every_joint(defaults::SAFE_STOP_KD_NM_S_PER_RAD);
+    let kd = every_joint(d::SAFE_STOP_KD_NM_S_PER_RAD);
     t.range(
         "safety.safe_stop_kd_nm_s_per_rad",
-        "[float; 2]",
+        JOINT,
         &kd,
-        ranges::SAFE_STOP_KD,
+        r::SAFE_STOP_KD,
     );
-    let brake = per_joint(&defaults::BRAKE_DAMPING_NM_S_PER_RAD);
-    let range = ranges::BRAKE_DAMPING;
-    t.range(
-        "safety.brake_damping_nm_s_per_rad",
-        "[float; 2]",
-        &brake,
-        range,
-    );
+    let brake = per_joint(&d::BRAKE_DAMPING_NM_S_PER_RAD);
+    let range = r::BRAKE_DAMPING;
+    t.range("safety.brake_damping_nm_s_per_rad", JOINT, &brake, range);
 }
 
 fn faults(t: &mut Table) {
     let window = format!(
         "`start_s` in {}, `duration_s` in {}",
-        ranges::FAULT_WINDOW_START.describe(),
-        ranges::FAULT_WINDOW_DURATION.describe()
+        r::FAULT_WINDOW_START.describe(),
+        r::FAULT_WINDOW_DURATION.describe()
     );
     let table = "`{ start_s, duration_s }`";
     t.row("faults.master_stall", table, "none", &window);
@@ -428,30 +365,17 @@ fn faults(t: &mut Table) {
         "[]",
         &ticks,
     );
-    let spike = format!(
-        "{window}, `delay_s` in {}",
-        ranges::DELAY_SPIKE_S.describe()
-    );
+    let spike = format!("{window}, `delay_s` in {}", r::DELAY_SPIKE_S.describe());
     t.row(
         "faults.delay_spike",
         "`{ start_s, duration_s, delay_s }`",
         "none",
         &spike,
     );
-    let loss = num(defaults::MASTER_LOSS_RATE);
-    t.range(
-        "faults.master_loss_rate",
-        "float",
-        &loss,
-        ranges::MASTER_LOSS_RATE,
-    );
+    let loss = num(d::MASTER_LOSS_RATE);
+    t.range("faults.master_loss_rate", FLOAT, &loss, r::MASTER_LOSS_RATE);
     let seed = format!("[0, {MAX_FAULT_SEED}]");
-    t.row(
-        "faults.seed",
-        "integer",
-        &defaults::FAULT_SEED.to_string(),
-        &seed,
-    );
+    t.row("faults.seed", INT, &d::FAULT_SEED.to_string(), &seed);
     t.row("faults.plant_state_stall", table, "none", &window);
 }
 
