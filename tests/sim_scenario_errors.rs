@@ -1,19 +1,12 @@
 //! `teleop sim` refuses bad scenarios with exit code 2 and a message that names the field,
 //! the value and what is allowed (run through the built binary).
 
+mod common;
+
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn teleop(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_teleop"))
-        .args(args)
-        .output()
-        .expect("the teleop binary runs")
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
+use common::{stderr, teleop};
 
 /// A scenario file in the temp dir: the built-in Exp. 3 with one replacement.
 fn scenario_file(tag: &str, replace: &str, by: &str) -> PathBuf {
@@ -32,6 +25,12 @@ fn run_file(tag: &str, replace: &str, by: &str) -> Output {
     out
 }
 
+/// The stderr of a run that must be refused as bad input (exit code 2).
+fn refused(out: &Output) -> String {
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(out));
+    stderr(out)
+}
+
 #[test]
 fn out_of_range_field_names_field_value_and_range() {
     let out = run_file(
@@ -39,8 +38,7 @@ fn out_of_range_field_names_field_value_and_range() {
         "lambda = [150.0, 150.0]",
         "lambda = [150.0, -1.0]",
     );
-    assert_eq!(out.status.code(), Some(2));
-    let msg = stderr(&out);
+    let msg = refused(&out);
     assert!(
         msg.contains("controller.lambda[1] = -1 is out of range: allowed is (0, 10000] 1/s"),
         "{msg}"
@@ -54,8 +52,7 @@ fn nested_field_paths_are_dotted() {
         "kind = \"paper-eq46\"",
         "kind = \"friction\"\nvelocity_scale_rad_s = 0.0",
     );
-    assert_eq!(out.status.code(), Some(2));
-    let msg = stderr(&out);
+    let msg = refused(&out);
     assert!(
         msg.contains("disturbance[0].velocity_scale_rad_s = 0"),
         "{msg}"
@@ -71,26 +68,20 @@ fn missing_observer_for_smc_dob_is_named() {
         "",
     );
     // The now empty [controller.observer] table lacks `x`: a located serde error.
-    assert_eq!(out.status.code(), Some(2));
-    assert!(
-        stderr(&out).contains("missing field `x`"),
-        "{}",
-        stderr(&out)
-    );
+    let msg = refused(&out);
+    assert!(msg.contains("missing field `x`"), "{msg}");
     let out = run_file("smc-with-observer", "kind = \"smc-dob\"", "kind = \"smc\"");
-    assert_eq!(out.status.code(), Some(2));
+    let msg = refused(&out);
     assert!(
-        stderr(&out).contains("controller.observer: only used with kind = \"smc-dob\""),
-        "{}",
-        stderr(&out)
+        msg.contains("controller.observer: only used with kind = \"smc-dob\""),
+        "{msg}"
     );
 }
 
 #[test]
 fn unknown_scenario_name_lists_the_built_ins() {
     let out = teleop(&["sim", "--scenario", "paper-sim-smc-medium"]);
-    assert_eq!(out.status.code(), Some(2));
-    let msg = stderr(&out);
+    let msg = refused(&out);
     assert!(
         msg.contains("unknown scenario `paper-sim-smc-medium`"),
         "{msg}"
@@ -103,44 +94,38 @@ fn unknown_scenario_name_lists_the_built_ins() {
 #[test]
 fn malformed_toml_gives_the_located_parser_error() {
     let out = run_file("syntax", "[run]", "[run");
-    assert_eq!(out.status.code(), Some(2));
-    let msg = stderr(&out);
+    let msg = refused(&out);
     assert!(msg.contains("line") && msg.contains("column"), "{msg}");
 }
 
 #[test]
 fn unknown_keys_are_rejected_not_ignored() {
     let out = run_file("typo", "duration_s = 20.0", "duration_sec = 20.0");
-    assert_eq!(out.status.code(), Some(2));
-    assert!(stderr(&out).contains("duration_sec"), "{}", stderr(&out));
+    let msg = refused(&out);
+    assert!(msg.contains("duration_sec"), "{msg}");
 }
 
 #[test]
 fn command_line_overrides_are_checked_like_fields() {
     let out = teleop(&["sim", "--rate-hz", "10"]);
-    assert_eq!(out.status.code(), Some(2));
-    let msg = stderr(&out);
+    let msg = refused(&out);
     assert!(
         msg.contains("run.rate_hz (from --rate-hz) = 10") && msg.contains("[50, 100000] Hz"),
         "{msg}"
     );
     let out = teleop(&["sim", "--delay", "const:-1"]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(
-        stderr(&out).contains("delay.delay_s (from --delay) = -1"),
-        "{}",
-        stderr(&out)
-    );
+    let msg = refused(&out);
+    assert!(msg.contains("delay.delay_s (from --delay) = -1"), "{msg}");
     let out = teleop(&["sim", "--delay", "1s"]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(stderr(&out).contains("paper-piecewise"), "{}", stderr(&out));
+    let msg = refused(&out);
+    assert!(msg.contains("paper-piecewise"), "{msg}");
 }
 
 #[test]
 fn unreadable_file_is_a_configuration_error() {
     let out = teleop(&["sim", "--scenario", "/nonexistent/dir/scenario.toml"]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(stderr(&out).contains("cannot read"), "{}", stderr(&out));
+    let msg = refused(&out);
+    assert!(msg.contains("cannot read"), "{msg}");
 }
 
 #[test]

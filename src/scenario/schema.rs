@@ -6,6 +6,7 @@ use serde::Deserialize;
 
 use super::{ControllerKind, JOINTS, defaults};
 
+/// The whole file.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct ScenarioFile {
@@ -32,12 +33,14 @@ pub(super) struct ScenarioFile {
     pub(super) metrics: MetricsFile,
 }
 
+/// `[metrics]`.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct MetricsFile {
     pub(super) delay_change_settle_s: Option<f64>,
 }
 
+/// `[controller.reference]` (robust SMC-DOB).
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct ReferenceFile {
@@ -47,6 +50,7 @@ pub(super) struct ReferenceFile {
     pub(super) jump_tolerance_rad_s: Option<f64>,
 }
 
+/// `delay.model`: the paper's `q_m(t - T(t))` or a FIFO network's arrivals.
 #[derive(Debug, Default, Clone, Copy, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub(super) enum DelayModelKind {
@@ -55,6 +59,7 @@ pub(super) enum DelayModelKind {
     Arrival,
 }
 
+/// `[limits]`; absent fields are unchecked.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct LimitsFile {
@@ -66,6 +71,7 @@ pub(super) struct LimitsFile {
     pub(super) force_n: Option<f64>,
 }
 
+/// `[safety]`; absent fields take the defaults or the profile's thresholds.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct SafetyFile {
@@ -86,6 +92,7 @@ pub(super) struct SafetyFile {
     pub(super) brake_damping_nm_s_per_rad: Option<Vec<f64>>,
 }
 
+/// `[faults]` (`teleop sim` only).
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct FaultsFile {
@@ -100,6 +107,7 @@ pub(super) struct FaultsFile {
     pub(super) plant_state_stall: Option<WindowFile>,
 }
 
+/// A fault window: `{ start_s, duration_s }`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct WindowFile {
@@ -107,6 +115,7 @@ pub(super) struct WindowFile {
     pub(super) duration_s: f64,
 }
 
+/// A delay spike: a window and the delay of what is sent in it.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct SpikeFile {
@@ -115,6 +124,7 @@ pub(super) struct SpikeFile {
     pub(super) delay_s: f64,
 }
 
+/// `[run]`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RunFile {
@@ -152,6 +162,7 @@ impl Default for RunFile {
     }
 }
 
+/// `[controller]`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct ControllerFile {
@@ -167,6 +178,7 @@ pub(super) struct ControllerFile {
     pub(super) reference: Option<ReferenceFile>,
 }
 
+/// `controller.switching`.
 #[derive(Debug, Default, Clone, Copy, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub(super) enum SwitchingKind {
@@ -176,6 +188,7 @@ pub(super) enum SwitchingKind {
     Tanh,
 }
 
+/// `[controller.observer]`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct ObserverFile {
@@ -184,6 +197,7 @@ pub(super) struct ObserverFile {
     pub(super) x_layout: XLayout,
 }
 
+/// `controller.observer.x_layout`: how the four numbers fill X.
 #[derive(Debug, Default, Clone, Copy, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub(super) enum XLayout {
@@ -192,6 +206,7 @@ pub(super) enum XLayout {
     ColumnMajor,
 }
 
+/// `[delay]`, by `kind`.
 #[derive(Debug, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub(super) enum DelayFile {
@@ -222,6 +237,7 @@ impl DelayFile {
     }
 }
 
+/// One segment of `delay.segments`: the delay until `until_s`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct SegmentFile {
@@ -229,6 +245,7 @@ pub(super) struct SegmentFile {
     pub(super) delay_s: f64,
 }
 
+/// `[master]`.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct MasterFile {
@@ -236,6 +253,7 @@ pub(super) struct MasterFile {
     pub(super) trajectory: TrajectoryFile,
 }
 
+/// `[master.trajectory]`, by `kind`.
 #[derive(Debug, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub(super) enum TrajectoryFile {
@@ -257,6 +275,7 @@ impl Default for TrajectoryFile {
     }
 }
 
+/// `[initial]`.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct InitialFile {
@@ -265,6 +284,7 @@ pub(super) struct InitialFile {
     pub(super) q_m_rad: Option<Vec<f64>>,
 }
 
+/// `[arm]`: the nominal and the true arm.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct ArmsFile {
@@ -274,6 +294,7 @@ pub(super) struct ArmsFile {
     pub(super) true_arm: ArmFile,
 }
 
+/// `[arm.nominal]` or `[arm.true]`; absent fields take the defaults.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct ArmFile {
@@ -284,6 +305,7 @@ pub(super) struct ArmFile {
     pub(super) g_mps2: Option<f64>,
 }
 
+/// One `[[disturbance]]` term, by `kind`.
 #[derive(Debug, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub(super) enum DisturbanceFile {

@@ -12,6 +12,11 @@ pub fn teleop(args: &[&str]) -> Output {
         .expect("the teleop binary runs")
 }
 
+/// The stderr of a run, as text.
+pub fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
 /// `teleop args`, which must succeed (its stderr is shown when it does not).
 pub fn teleop_ok(args: &[&str]) -> Output {
     let o = teleop(args);
