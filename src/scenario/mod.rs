@@ -8,7 +8,7 @@
 //! `robust-sim`); they are the files under `scenarios/`, compiled in with `include_str!`,
 //! so the built-ins *are* the files ([`builtin`]).
 //!
-//! Parsing is two-step: `serde` reads the file into a raw form ([`schema`]) that rejects
+//! Parsing is two-step: `serde` reads the file into a raw form (`schema.rs`) that rejects
 //! unknown keys (`deny_unknown_fields`, so a typo is an error, not a silently ignored
 //! line), then [`parse`] range-checks every field and builds a [`Scenario`] of `rt-core`
 //! and `plant-sim` types. Every error names the field by its dotted path, the value and
@@ -50,7 +50,7 @@ mod overrides;
 pub mod ranges;
 mod run;
 mod safety;
-pub mod schema;
+mod schema;
 mod schema_doc;
 #[cfg(test)]
 mod tests;
