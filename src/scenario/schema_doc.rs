@@ -419,10 +419,13 @@ mod tests {
         let table = schema_table();
         let text = builtin_text("robust-sim-tv").expect("built-in");
         for section in [
+            "",
             "run",
             "controller",
             "controller.reference",
             "controller.observer",
+            "delay",
+            "master.trajectory",
             "initial",
             "arm.nominal",
             "limits",
@@ -430,15 +433,13 @@ mod tests {
             "faults",
             "metrics",
         ] {
-            let edited = format!("{text}\n[{section}]\nzz_unknown = 1\n");
-            let edited = if text.contains(&format!("[{section}]\n")) {
-                text.replacen(
-                    &format!("[{section}]\n"),
-                    &format!("[{section}]\nzz_unknown = 1\n"),
-                    1,
-                )
+            let header = format!("[{section}]\n");
+            let edited = if section.is_empty() {
+                format!("zz_unknown = 1\n{text}")
+            } else if text.contains(&header) {
+                text.replacen(&header, &format!("{header}zz_unknown = 1\n"), 1)
             } else {
-                edited
+                format!("{text}\n{header}zz_unknown = 1\n")
             };
             let err = parse(&edited, "t", None, &Overrides::default())
                 .expect_err("an unknown key")
@@ -450,10 +451,16 @@ mod tests {
             let keys: Vec<&str> = expected.split('`').skip(1).step_by(2).collect();
             assert!(!keys.is_empty(), "{section}: {err}");
             for key in keys {
-                let (field, sub) = (format!("`{section}.{key}`"), format!("`{section}.{key}."));
+                let path = if section.is_empty() {
+                    key.to_string()
+                } else {
+                    format!("{section}.{key}")
+                };
                 assert!(
-                    table.contains(&format!("| {field} |")) || table.contains(&format!("| {sub}")),
-                    "{section}.{key} has no row in the schema table"
+                    ["` |", ".", "[]."]
+                        .iter()
+                        .any(|end| table.contains(&format!("| `{path}{end}"))),
+                    "{path} has no row in the schema table ({err})"
                 );
             }
         }
