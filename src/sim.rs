@@ -380,6 +380,7 @@ fn run_inner(
     let required = rt_core::pipeline::required_line_capacity(
         scenario.delay.max_delay_ns(),
         scenario.run.period_ns,
+        scenario.safety.master_lookahead_periods(),
     );
     let small = required <= SMALL_LINE;
     // The pipeline's delay line lives on the stack (it is a fixed-size heapless ring, the
@@ -453,6 +454,7 @@ pub fn pipeline_config(sc: &Scenario, start_ns: i64) -> PipelineConfig<JOINTS> {
         master_watchdog: s.master_watchdog,
         max_missed_state_periods: s.plant_missed_periods,
         safe_stop: s.safe_stop,
+        master_lookahead_periods: s.master_lookahead_periods(),
     }
 }
 

@@ -92,6 +92,15 @@ pub struct PipelineConfig<const N: usize> {
     pub max_missed_state_periods: u32,
     /// Gains of the safe stop; its torque limit is also applied by the sanitizer.
     pub safe_stop: SafeStopGains<N>,
+    /// How many periods ahead of the tick being stepped master samples may have arrived
+    /// with the delay line still answering that tick's query exactly. A controller
+    /// cycle that runs `n` periods late finds the master's samples of the `n` ticks
+    /// since already in, and a sample stamped `t` lets the line drop what queries before
+    /// `t - horizon` need; the line's horizon is therefore the maximum delay plus these
+    /// periods, and its capacity grows by as many slots ([`required_line_capacity`]).
+    /// `teleop` sets it to the safety profile's escalation threshold plus 4: a cycle later
+    /// than that has already switched to the safe stop.
+    pub master_lookahead_periods: u32,
 }
 
 /// The safe stop's default position gain on every joint, N m/rad ([`PipelineConfig::new`];
@@ -121,6 +130,7 @@ impl<const N: usize> PipelineConfig<N> {
             future_tolerance_ns: 0,
             master_watchdog: MasterWatchdogConfig::DEFAULT,
             max_missed_state_periods: DEFAULT_MAX_MISSED_STATE_PERIODS,
+            master_lookahead_periods: DEFAULT_MASTER_LOOKAHEAD_PERIODS,
             safe_stop: SafeStopGains {
                 kp_nm_per_rad: Vector::repeat(DEFAULT_SAFE_STOP_KP_NM_PER_RAD),
                 kd_nm_s_per_rad: Vector::repeat(DEFAULT_SAFE_STOP_KD_NM_S_PER_RAD),
@@ -434,33 +444,35 @@ pub struct SlavePipeline<C, D, const N: usize, const CAP: usize> {
     counters: PipelineCounters,
 }
 
-/// Master samples may reach the pipeline up to this many periods ahead of the tick it
-/// steps: a controller cycle that runs late in its period finds the master's next sample
-/// or two already in (measured: a 4 kHz run on a loaded 2-vCPU VM had cycle 4052 see
-/// sample 4053). A sample stamped `t` lets the delay line drop what queries before
-/// `t - horizon` need, so the line's horizon is the maximum delay plus these periods:
-/// the query of the tick being stepped, `t_k - T(t_k)`, stays answered exactly.
-pub const LINE_LOOKAHEAD_PERIODS: i64 = 4;
+/// The default of [`PipelineConfig::master_lookahead_periods`].
+pub const DEFAULT_MASTER_LOOKAHEAD_PERIODS: u32 = 4;
 
-/// The delay line's horizon for delays up to `max_delay_ns` at `period_ns`: the delay plus
-/// [`LINE_LOOKAHEAD_PERIODS`] periods (a negative delay is passed through, for the
-/// line to reject).
-pub const fn line_horizon_ns(max_delay_ns: i64, period_ns: i64) -> i64 {
+/// The delay line's horizon for delays up to `max_delay_ns` at `period_ns` with
+/// `lookahead_periods` ([`PipelineConfig::master_lookahead_periods`]): the delay plus
+/// that many periods (a negative delay is passed through, for the line to reject).
+pub const fn line_horizon_ns(max_delay_ns: i64, period_ns: i64, lookahead_periods: u32) -> i64 {
     if max_delay_ns < 0 || period_ns <= 0 {
         return max_delay_ns;
     }
-    max_delay_ns.saturating_add(LINE_LOOKAHEAD_PERIODS.saturating_mul(period_ns))
+    max_delay_ns.saturating_add((lookahead_periods as i64).saturating_mul(period_ns))
 }
 
 /// The delay-line capacity (`CAP` of [`SlavePipeline`]) for delays up to `max_delay_ns` at
-/// `period_ns`.
+/// `period_ns`, with `lookahead_periods`.
 ///
 /// ```
 /// // 1 s at 1 kHz: 1000 samples in the window, 1 held, 4 of margin, 4 of lookahead.
-/// assert_eq!(rt_core::pipeline::required_line_capacity(1_000_000_000, 1_000_000), 1009);
+/// assert_eq!(rt_core::pipeline::required_line_capacity(1_000_000_000, 1_000_000, 4), 1009);
 /// ```
-pub const fn required_line_capacity(max_delay_ns: i64, period_ns: i64) -> usize {
-    DelayLine::<(), 1>::required_capacity(line_horizon_ns(max_delay_ns, period_ns), period_ns)
+pub const fn required_line_capacity(
+    max_delay_ns: i64,
+    period_ns: i64,
+    lookahead_periods: u32,
+) -> usize {
+    DelayLine::<(), 1>::required_capacity(
+        line_horizon_ns(max_delay_ns, period_ns, lookahead_periods),
+        period_ns,
+    )
 }
 
 impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
@@ -470,7 +482,7 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
     /// state) and the nominal `model` (for the safe stop's gravity term).
     ///
     /// Errors: a non-positive period; a delay profile with a negative delay; `CAP`
-    /// smaller than [`required_line_capacity`] of `delay.max_delay_ns()`; any limit, watchdog
+    /// smaller than [`required_line_capacity`] of `delay.max_delay_ns()` and the lookahead; any limit, watchdog
     /// or safe-stop parameter out of range; the torque limit not finite.
     pub fn new(config: PipelineConfig<N>, controller: C, model: D) -> Result<Self, PipelineError> {
         config.delay.validate()?;
@@ -480,7 +492,11 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
         };
         let line = DelayLine::new(
             initial,
-            line_horizon_ns(config.delay.max_delay_ns(), config.period_ns),
+            line_horizon_ns(
+                config.delay.max_delay_ns(),
+                config.period_ns,
+                config.master_lookahead_periods,
+            ),
             config.period_ns,
         )?;
         let master_dog =

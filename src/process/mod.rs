@@ -614,6 +614,7 @@ pub(crate) fn check_rate(scenario: &Scenario) -> Result<(), String> {
     let required = rt_core::pipeline::required_line_capacity(
         scenario.delay.max_delay_ns(),
         scenario.run.period_ns,
+        scenario.safety.master_lookahead_periods(),
     );
     if required > LINK_CAPACITY {
         return Err(format!(

@@ -45,7 +45,6 @@ impl ScenarioFile {
                 )
             })
             .transpose()?;
-        check_delay_line(labels, &run, delay.max_delay_ns())?;
         let (initial, q_m) = self.initial.check(labels)?;
         let master = self.master.trajectory.check(labels, q_m, base_dir)?;
         let master_rest =
@@ -55,6 +54,13 @@ impl ScenarioFile {
             .nominal
             .check(labels, "arm.nominal", &defaults::ARM_NOMINAL)?;
         let arm_true = self.arm.true_arm.check(labels, "arm.true", &arm_nominal)?;
+        let safety = self.safety.check(labels, run.rate_hz, overrides)?;
+        check_delay_line(
+            labels,
+            &run,
+            delay.max_delay_ns(),
+            safety.master_lookahead_periods(),
+        )?;
         Ok(Scenario {
             name: self.name.unwrap_or(default_name),
             description: self.description.unwrap_or_default(),
@@ -71,7 +77,7 @@ impl ScenarioFile {
             arm_true,
             disturbance: super::disturbance::check_all(labels, &self.disturbance)?,
             limits: self.limits.check(labels)?,
-            safety: self.safety.check(labels, run.rate_hz, overrides)?,
+            safety,
             faults: self.faults.as_ref().map(|f| f.check(labels)).transpose()?,
             warnings,
         })
@@ -101,8 +107,10 @@ fn check_delay_line(
     labels: &Labels,
     run: &RunSettings,
     max_delay_ns: i64,
+    lookahead_periods: u32,
 ) -> Result<(), ScenarioError> {
-    let required = rt_core::pipeline::required_line_capacity(max_delay_ns, run.period_ns);
+    let required =
+        rt_core::pipeline::required_line_capacity(max_delay_ns, run.period_ns, lookahead_periods);
     if required > MAX_DELAY_LINE_SAMPLES {
         return Err(ScenarioError::Invalid {
             field: labels.name("delay"),

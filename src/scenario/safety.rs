@@ -35,6 +35,14 @@ pub struct SafetySettings {
 }
 
 impl SafetySettings {
+    /// The pipeline's master lookahead
+    /// (`rt_core::pipeline::PipelineConfig::master_lookahead_periods`): the escalation
+    /// threshold plus 4, since a controller cycle later than the threshold has switched
+    /// to the safe stop.
+    pub fn master_lookahead_periods(&self) -> u32 {
+        self.escalation_periods.saturating_add(4)
+    }
+
     /// The four thresholds in force (the profile's, or the file's where it sets them).
     pub fn thresholds(&self) -> crate::safety_profile::Thresholds {
         crate::safety_profile::Thresholds {

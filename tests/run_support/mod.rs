@@ -106,8 +106,14 @@ impl TestRun {
 }
 
 impl Drop for TestRun {
+    /// Removes the run's directory, except when the test failed: then what the run
+    /// recorded is kept, and its path printed, for the post-mortem.
     fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.dir);
+        if std::thread::panicking() {
+            eprintln!("kept the failed run's files in {}", self.dir.display());
+        } else {
+            let _ = std::fs::remove_dir_all(&self.dir);
+        }
     }
 }
 
