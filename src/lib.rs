@@ -4,6 +4,8 @@
 //! modules hold the time, threads, files and processes that the pure core must not.
 
 pub mod arm;
+pub mod atomic_file;
+pub mod child_process;
 pub mod cli;
 pub mod executor;
 pub mod latency;
@@ -14,6 +16,7 @@ pub mod progress;
 pub mod run;
 pub mod safety_profile;
 pub mod scenario;
+pub mod signals;
 pub mod sim;
 pub mod soak;
 pub mod trace;

@@ -1141,12 +1141,12 @@ pub fn main(args: &SimArgs) -> ExitCode {
         simulated_s / wall_s.max(1e-9)
     );
     if let Some(path) = &args.json {
-        let mut tmp = path.as_os_str().to_owned();
-        tmp.push(".tmp");
         let written = serde_json::to_string_pretty(&summary)
             .map_err(|e| e.to_string())
-            .and_then(|text| std::fs::write(&tmp, text + "\n").map_err(|e| e.to_string()))
-            .and_then(|()| std::fs::rename(&tmp, path).map_err(|e| e.to_string()));
+            .and_then(|text| {
+                crate::atomic_file::write_atomic(path, (text + "\n").as_bytes())
+                    .map_err(|e| e.to_string())
+            });
         if let Err(e) = written {
             eprintln!("teleop sim: cannot write {}: {e}", path.display());
             code = 1;

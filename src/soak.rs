@@ -471,24 +471,7 @@ pub fn main(args: &SoakArgs) -> ExitCode {
     }
     // If this process dies (even by SIGKILL), its `teleop run` gets SIGTERM and stops its
     // three processes: a soak never leaves a run behind.
-    let parent = std::process::id() as libc::pid_t;
-    // SAFETY: between fork and exec only async-signal-safe calls (prctl, getppid, _exit).
-    unsafe {
-        use std::os::unix::process::CommandExt;
-        cmd.pre_exec(move || {
-            libc::prctl(
-                libc::PR_SET_PDEATHSIG,
-                libc::SIGTERM as libc::c_ulong,
-                0,
-                0,
-                0,
-            );
-            if libc::getppid() != parent {
-                libc::_exit(1);
-            }
-            Ok(())
-        });
-    }
+    crate::child_process::die_with_parent(&mut cmd, crate::child_process::Group::Parent);
     say(sc.safety.describe(sc.run.rate_hz));
     say(format!(
         "{} s at {} Hz, scenario {}, load {}",
@@ -629,9 +612,7 @@ pub fn main(args: &SoakArgs) -> ExitCode {
     );
     if args.json.is_some() {
         let text = serde_json::to_string_pretty(&Value::Object(out)).unwrap_or_default();
-        let tmp = json_path.with_extension("json.tmp");
-        if let Err(e) = std::fs::write(&tmp, format!("{text}\n"))
-            .and_then(|()| std::fs::rename(&tmp, &json_path))
+        if let Err(e) = crate::atomic_file::write_atomic(&json_path, format!("{text}\n").as_bytes())
         {
             say(format!("cannot write {}: {e}", json_path.display()));
             return ExitCode::from(1);

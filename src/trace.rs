@@ -12,8 +12,8 @@
 //! bytes.
 //!
 //! The file is written through a buffer to `FILE.tmp` and renamed to `FILE` by
-//! [`TraceWriter::finish`]: a run that crashes leaves only the `.tmp`, never a truncated
-//! file under the real name.
+//! [`TraceWriter::finish`] ([`crate::atomic_file`]): a run that crashes leaves only the
+//! `.tmp`, never a truncated file under the real name.
 //!
 //! ```
 //! use teleop::trace::{TraceWriter, header};
@@ -27,9 +27,10 @@
 //! std::fs::remove_file(&path).expect("cleanup");
 //! ```
 
-use std::fs::File;
-use std::io::{self, BufWriter, Write};
+use std::io::{self, Write};
 use std::path::{Path, PathBuf};
+
+use crate::atomic_file::AtomicFile;
 
 /// The header line (without the newline) for `joints` joints.
 pub fn header(joints: usize, with_observer: bool) -> String {
@@ -50,9 +51,7 @@ pub const MODE_COLUMNS: &str = "mode,brake";
 /// A trace being written.
 #[derive(Debug)]
 pub struct TraceWriter {
-    out: BufWriter<File>,
-    tmp_path: PathBuf,
-    path: PathBuf,
+    out: AtomicFile,
     joints: usize,
     with_observer: bool,
     with_mode: bool,
@@ -73,10 +72,7 @@ impl TraceWriter {
         with_observer: bool,
         with_mode: bool,
     ) -> io::Result<Self> {
-        let mut tmp = path.as_os_str().to_owned();
-        tmp.push(".tmp");
-        let tmp_path = PathBuf::from(tmp);
-        let mut out = BufWriter::with_capacity(1 << 16, File::create(&tmp_path)?);
+        let mut out = AtomicFile::create(path)?;
         let mut head = header(joints, with_observer);
         if with_mode {
             head.push(',');
@@ -85,8 +81,6 @@ impl TraceWriter {
         writeln!(out, "{head}")?;
         Ok(Self {
             out,
-            tmp_path,
-            path: path.to_path_buf(),
             joints,
             with_observer,
             with_mode,
@@ -180,17 +174,12 @@ impl TraceWriter {
     /// Deletes `FILE.tmp` without renaming it: for a run that never started, whose trace
     /// would only hold the header.
     pub fn discard(self) -> io::Result<()> {
-        let tmp = self.tmp_path.clone();
-        drop(self);
-        std::fs::remove_file(tmp)
+        self.out.discard()
     }
 
     /// Flushes, syncs and renames `FILE.tmp` to `FILE`; returns `FILE`.
-    pub fn finish(mut self) -> io::Result<PathBuf> {
-        self.out.flush()?;
-        self.out.get_ref().sync_all()?;
-        std::fs::rename(&self.tmp_path, &self.path)?;
-        Ok(self.path)
+    pub fn finish(self) -> io::Result<PathBuf> {
+        self.out.finish()
     }
 }
 

@@ -1,4 +1,5 @@
-//! CLOCK_MONOTONIC in nanoseconds: the time base of every `t_send_ns`.
+//! CLOCK_MONOTONIC in nanoseconds: the time base of every `t_send_ns`, and the one
+//! monotonic clock of the workspace (`teleop` reads it as `executor::clock::now_ns`).
 //!
 //! ```
 //! let a = shm_bridge::monotonic_ns();

@@ -1,5 +1,5 @@
-//! The one clock of the executor: `CLOCK_MONOTONIC` in i64 nanoseconds, and the
-//! absolute-deadline sleep that cyclictest uses.
+//! The one clock of the crate: `CLOCK_MONOTONIC` in i64 nanoseconds ([`now_ns`]), and
+//! the absolute-deadline sleep that cyclictest uses.
 //!
 //! Sleeping until an *absolute* deadline (`TIMER_ABSTIME`) instead of for a relative
 //! interval is what keeps a periodic loop on its grid: the time spent computing, and the
@@ -15,16 +15,11 @@
 
 /// `CLOCK_MONOTONIC` now, in nanoseconds. Through the vDSO on Linux: no system call, no
 /// allocation, safe on the real-time thread.
-pub fn now_ns() -> i64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: `ts` is a valid, writable timespec; CLOCK_MONOTONIC always exists on Linux.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
-    debug_assert_eq!(rc, 0, "clock_gettime(CLOCK_MONOTONIC) cannot fail on Linux");
-    ts.tv_sec * 1_000_000_000 + ts.tv_nsec
-}
+///
+/// The crate's one monotonic clock: the executor, the processes, `teleop run` and the
+/// bridge's sample stamps (`t_send_ns`) all read this function, which lives in
+/// `shm_bridge` because the bridge (a crate below this one) stamps with it.
+pub use shm_bridge::monotonic_ns as now_ns;
 
 /// Sleeps until `CLOCK_MONOTONIC` reaches `deadline_ns` (`clock_nanosleep` with
 /// `TIMER_ABSTIME`). Returns at once if the deadline has passed. An interrupting signal

@@ -1,6 +1,7 @@
 //! SIGINT / SIGTERM to a process-wide stop flag, async-signal-safe.
 //!
-//! [`install`] registers a `sigaction` handler for SIGINT and SIGTERM whose only work is
+//! [`install`] registers a `sigaction` handler ([`crate::signals`]) for SIGINT and SIGTERM
+//! whose only work is
 //! an atomic store (async-signal-safe: no allocation, no lock, no I/O). The executor's
 //! loop reads [`requested`] once per cycle and ends cleanly, so the statistics of the
 //! cycles that ran are still reported. A *second* signal while the first is pending
@@ -61,21 +62,7 @@ extern "C" fn on_signal(signal: libc::c_int) {
 pub fn install() -> io::Result<()> {
     // SAFETY: getppid has no preconditions.
     PARENT.store(unsafe { libc::getppid() }, Ordering::Relaxed);
-    for signal in [libc::SIGINT, libc::SIGTERM] {
-        // SAFETY: a zeroed sigaction is a valid "no flags, empty mask" value; the handler
-        // is an `extern "C" fn(c_int)` that only touches an atomic.
-        unsafe {
-            let mut action: libc::sigaction = std::mem::zeroed();
-            action.sa_sigaction = on_signal as extern "C" fn(libc::c_int) as libc::sighandler_t;
-            libc::sigemptyset(&mut action.sa_mask);
-            // SA_RESTART: ordinary blocking I/O on other threads is not disturbed.
-            action.sa_flags = libc::SA_RESTART;
-            if libc::sigaction(signal, &action, std::ptr::null_mut()) != 0 {
-                return Err(io::Error::last_os_error());
-            }
-        }
-    }
-    Ok(())
+    crate::signals::install_handler(&[libc::SIGINT, libc::SIGTERM], on_signal)
 }
 
 /// True once SIGINT or SIGTERM arrived (after [`install`]).

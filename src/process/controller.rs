@@ -47,18 +47,19 @@ use rt_core::safety::{SafetyEvent, StopCause};
 use rt_core::{Controller, TwoLinkArm, Vector};
 use shm_bridge::{
     Bridge, ForceFeedback, MasterCommand, Message, Port, Publisher, SlaveState, Subscriber,
-    TorqueCommand, monotonic_ns,
+    TorqueCommand,
 };
 
 use super::report::{
     BrakeSeen, ControllerResults, EscalationRecord, EventRecord, InjectedRecord, SafetyRecord,
     SeqRecord, StreamIn, StreamOut, by_reason,
 };
-use super::results::AtomicFile;
 use super::{
     CycleThreadOnly, ExecutorRecord, Failure, FaultPlan, Freshness, LINK_CAPACITY, ProcessArgs,
     Role, Setup, csv_fields, finish, write_json,
 };
+use crate::atomic_file::AtomicFile;
+use crate::executor::clock::now_ns;
 use crate::executor::{CycleControl, Executor, TelemetryQueue};
 use crate::scenario::JOINTS;
 use crate::scenario::Scenario;
@@ -359,7 +360,7 @@ impl ControllerCycle {
                     sample: m.sample(),
                 };
                 // Rejections are counted by the pipeline.
-                let _ = self.pipeline.offer_master(monotonic_ns(), &arrival);
+                let _ = self.pipeline.offer_master(now_ns(), &arrival);
             }
         }
         self.states_silent += 1;
@@ -386,7 +387,7 @@ impl ControllerCycle {
                     state: s.state(),
                     force_n: s.force().norm(),
                 };
-                let _ = self.pipeline.offer_state(monotonic_ns(), &arrival);
+                let _ = self.pipeline.offer_state(now_ns(), &arrival);
             }
         }
         if self.newest_state.is_some() {
@@ -418,7 +419,7 @@ impl ControllerCycle {
                 torque.tau[0] = bad;
                 self.injected[0].count(bad);
             }
-            torque.set_stamp(k, monotonic_ns());
+            torque.set_stamp(k, now_ns());
             p.torque_tx.send_as_is(torque).map_err(Failure::Bridge)?;
         }
         if !self.faults.stalls(k) {
@@ -427,7 +428,7 @@ impl ControllerCycle {
                 feedback.force[0] = bad;
                 self.injected[1].count(bad);
             }
-            feedback.set_stamp(k, monotonic_ns());
+            feedback.set_stamp(k, now_ns());
             p.feedback_tx
                 .send_as_is(feedback)
                 .map_err(Failure::Bridge)?;

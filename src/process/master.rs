@@ -20,15 +20,16 @@ use rt_core::safety::{RejectCounters, RejectReason};
 use rt_core::{MasterSample, TwoLinkArm};
 use shm_bridge::{
     Bridge, DelaySchedule, DelayedLink, ForceFeedback, Impairment, LinkConfig, MasterCommand,
-    Message, Publisher, Subscriber, monotonic_ns,
+    Message, Publisher, Subscriber,
 };
 
 use super::report::{InjectedRecord, MasterResults, RejectRecord, StreamIn, StreamOut, by_reason};
-use super::results::AtomicFile;
 use super::{
     CycleThreadOnly, ExecutorRecord, Failure, Freshness, LINK_CAPACITY, ProcessArgs, Role, Setup,
     csv_fields, finish, write_json,
 };
+use crate::atomic_file::AtomicFile;
+use crate::executor::clock::now_ns;
 use crate::executor::{CycleControl, Executor, TelemetryQueue};
 use crate::scenario::JOINTS;
 
@@ -355,9 +356,9 @@ fn run(args: &MasterArgs) -> ExitCode {
                     }
                     cmd.set_stamp(k, 0);
                     let tx = &p.command_tx;
-                    injected.offer(k, k as i64 * period_ns, monotonic_ns(), cmd, |mut c| {
+                    injected.offer(k, k as i64 * period_ns, now_ns(), cmd, |mut c| {
                         let seq = c.seq;
-                        c.set_stamp(seq, monotonic_ns());
+                        c.set_stamp(seq, now_ns());
                         tx.send_as_is(c).map_err(Failure::Bridge)
                     })?;
                 }

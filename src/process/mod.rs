@@ -14,7 +14,7 @@
 //! 5. write `ROLE.json` (counters, latency percentiles and histograms, typed:
 //!    [`report`]) and `ROLE.csv` into `--out-dir`. The CSV is written as `ROLE.csv.tmp`
 //!    while the run goes, flushed from the non-real-time side at least every
-//!    [`results::FLUSH_INTERVAL`], and renamed when complete: a killed process leaves its
+//!    [`crate::atomic_file::FLUSH_INTERVAL`], and renamed when complete: a killed process leaves its
 //!    rows up to the last flush in the `.tmp`, which `teleop run` joins too.
 //!
 //! `teleop run` starts the three and gathers their files; the subcommands are hidden
@@ -24,7 +24,6 @@ pub mod controller;
 pub mod master;
 pub mod plant;
 pub mod report;
-pub mod results;
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -35,7 +34,8 @@ use std::time::Duration;
 use serde::Serialize;
 use shm_bridge::{BridgeError, Instance};
 
-use crate::executor::ExecutorConfig;
+use crate::atomic_file::{AtomicFile, write_atomic};
+use crate::executor::{ExecutorConfig, clock};
 use crate::scenario::{self, DelayOverride, JOINTS, Overrides, Scenario};
 
 /// The largest delay line (samples) a process keeps: `max_delay * rate + 5` must fit.
@@ -524,9 +524,9 @@ impl Setup {
     pub(crate) fn open_csv(
         &self,
         header: &str,
-    ) -> Result<(results::AtomicFile, PathBuf, Vec<String>), ExitCode> {
+    ) -> Result<(AtomicFile, PathBuf, Vec<String>), ExitCode> {
         let path = self.out_file("csv");
-        let mut csv = results::AtomicFile::create(&path).map_err(|e| {
+        let mut csv = AtomicFile::create(&path).map_err(|e| {
             self.say(format!("cannot create {}: {e}", path.display()));
             ExitCode::from(1)
         })?;
@@ -543,7 +543,7 @@ impl Setup {
     /// Finishes what [`Setup::open_csv`] opened: a row that could not be written
     /// (`row_error`) and a failed rename are added to `write_errors`.
     pub(crate) fn close_csv(
-        csv: results::AtomicFile,
+        csv: AtomicFile,
         path: &Path,
         row_error: Option<String>,
         write_errors: &mut Vec<String>,
@@ -580,7 +580,7 @@ impl Setup {
 
     /// `Err` if tick 0 has already passed (the start-up margin was too short).
     pub(crate) fn check_not_late(&self) -> Result<(), Failure> {
-        let late_ns = crate::executor::clock::now_ns() - self.t0_ns;
+        let late_ns = clock::now_ns() - self.t0_ns;
         if late_ns > 0 {
             Err(Failure::LateStart { late_ns })
         } else {
@@ -630,7 +630,7 @@ pub use report::{ExecutorRecord, LatencyRecord};
 /// Writes `value` as pretty JSON to `path` atomically.
 pub(crate) fn write_json(path: &Path, value: &impl Serialize) -> std::io::Result<()> {
     let text = serde_json::to_string_pretty(value).map_err(std::io::Error::other)?;
-    results::write_atomic(path, format!("{text}\n").as_bytes())
+    write_atomic(path, format!("{text}\n").as_bytes())
 }
 
 /// Joins numbers with commas in shortest round-trip form.

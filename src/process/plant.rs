@@ -54,16 +54,17 @@ use plant_sim::{
 use rt_core::safety::{RejectCounters, TorqueCommandGuard};
 use rt_core::{JointState, TwoLinkArm, Vector};
 use shm_bridge::BrakeStatus;
-use shm_bridge::{Bridge, Message, Publisher, SlaveState, Subscriber, TorqueCommand, monotonic_ns};
+use shm_bridge::{Bridge, Message, Publisher, SlaveState, Subscriber, TorqueCommand};
 
 use super::report::{
     BrakeRecord, InjectedRecord, PlantResults, RejectRecord, StreamIn, StreamOut, by_reason,
 };
-use super::results::AtomicFile;
 use super::{
     CycleThreadOnly, ExecutorRecord, Failure, Freshness, LatencyRecord, ProcessArgs, Role, Setup,
     csv_fields, finish, write_json,
 };
+use crate::atomic_file::AtomicFile;
+use crate::executor::clock::now_ns;
 use crate::executor::{CycleControl, CycleHistogram, Executor, TelemetryQueue};
 use crate::scenario::JOINTS;
 
@@ -215,10 +216,7 @@ impl Inbox {
             // A corrupted command (NaN, beyond the limit, out of order) is counted and
             // dropped: the previous torque stays held, and the brake's stale-command
             // watchdog keeps counting.
-            if let Err(r) = self
-                .guard
-                .check(t.seq, t.t_send_ns, monotonic_ns(), &t.tau())
-            {
+            if let Err(r) = self.guard.check(t.seq, t.t_send_ns, now_ns(), &t.tau()) {
                 self.rejected.record(r.reason);
                 continue;
             }
@@ -231,7 +229,7 @@ impl Inbox {
             if let Some((seq, sent_ns)) = self.awaited
                 && t.answers_seq == seq
             {
-                self.end_to_end.record(monotonic_ns() - sent_ns);
+                self.end_to_end.record(now_ns() - sent_ns);
                 self.awaited = None;
                 answered = true;
             }
@@ -530,7 +528,7 @@ fn run(args: &PlantArgs) -> ExitCode {
                 if let Some((cause, at)) = brake_status {
                     state.set_brake(cause, at);
                 }
-                let sent_ns = monotonic_ns();
+                let sent_ns = now_ns();
                 state.set_stamp(k, sent_ns);
                 p.state_tx.send_as_is(state).map_err(Failure::Bridge)?;
                 inbox.awaited = Some((k, sent_ns));
@@ -539,13 +537,13 @@ fn run(args: &PlantArgs) -> ExitCode {
                 // after the tick by default): sleep until shortly before, then poll.
                 crate::executor::clock::sleep_until_ns(tick_ns + poll_from_ns);
                 let window_end = tick_ns + window_ns;
-                let spin_end = (monotonic_ns() + spin_ns).min(window_end);
+                let spin_end = (now_ns() + spin_ns).min(window_end);
                 // A bounded spin (no system call), then sleeps for a late answer.
                 loop {
                     if inbox.receive(&p.torque_rx)? {
                         break;
                     }
-                    let now = monotonic_ns();
+                    let now = now_ns();
                     if now >= window_end {
                         break;
                     }

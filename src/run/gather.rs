@@ -10,7 +10,7 @@
 //! these are exactly the values `teleop sim` computes.
 //!
 //! A process that did not finish (killed) left its rows in `ROLE.csv.tmp`
-//! ([`crate::process::results::read_partial`]): they are joined all the same, and
+//! ([`crate::atomic_file::read_partial`]): they are joined all the same, and
 //! [`Gathered::ended_early`] says which streams end before the run's last tick.
 
 use std::collections::HashMap;
@@ -28,7 +28,7 @@ struct Table {
 
 impl Table {
     fn read(path: &Path) -> Result<Self, String> {
-        let (text, _partial) = crate::process::results::read_partial(path)
+        let (text, _partial) = crate::atomic_file::read_partial(path)
             .map_err(|e| format!("cannot read {} (nor its .tmp): {e}", path.display()))?;
         let mut lines = text.lines();
         let header = lines

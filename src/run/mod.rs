@@ -234,7 +234,7 @@ pub fn main(args: &RunArgs) -> ExitCode {
         out_dir.display()
     ));
     let clock = supervisor::RunClock {
-        t0: Instant::now() + Duration::from_nanos(margin_ns.max(0) as u64),
+        t0_ns,
         duration_s: run_ns as f64 * 1e-9,
     };
     // After a failure the others get this long to notice it on their own (a silent
@@ -954,8 +954,7 @@ fn report(
         out.insert("processes".into(), Value::Object(processes));
         out.insert("outcome".into(), json!(outcome));
         let text = serde_json::to_string_pretty(&Value::Object(out)).unwrap_or_default();
-        if let Err(e) = crate::process::results::write_atomic(path, format!("{text}\n").as_bytes())
-        {
+        if let Err(e) = crate::atomic_file::write_atomic(path, format!("{text}\n").as_bytes()) {
             problems.push(format!("cannot write {}: {e}", path.display()));
         }
     }

@@ -17,7 +17,7 @@
 use std::collections::VecDeque;
 use std::ffi::OsString;
 use std::io::{BufRead, BufReader, Read};
-use std::os::unix::process::{CommandExt, ExitStatusExt};
+use std::os::unix::process::ExitStatusExt;
 use std::path::Path;
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
@@ -137,20 +137,7 @@ extern "C" fn on_signal(_: libc::c_int) {
 /// Makes SIGINT and SIGTERM to `teleop run` requests to stop the children (counted; the
 /// handler only increments an atomic).
 pub fn install_signal_handlers() -> std::io::Result<()> {
-    for signal in [libc::SIGINT, libc::SIGTERM] {
-        // SAFETY: a zeroed sigaction is "no flags, empty mask"; the handler only touches
-        // an atomic, which is async-signal-safe.
-        unsafe {
-            let mut action: libc::sigaction = std::mem::zeroed();
-            action.sa_sigaction = on_signal as extern "C" fn(libc::c_int) as libc::sighandler_t;
-            libc::sigemptyset(&mut action.sa_mask);
-            action.sa_flags = libc::SA_RESTART;
-            if libc::sigaction(signal, &action, std::ptr::null_mut()) != 0 {
-                return Err(std::io::Error::last_os_error());
-            }
-        }
-    }
-    Ok(())
+    crate::signals::install_handler(&[libc::SIGINT, libc::SIGTERM], on_signal)
 }
 
 struct Running {
@@ -218,9 +205,10 @@ fn skipped_periods_in(line: &str) -> u64 {
         .unwrap_or(0)
 }
 
-/// Where the run is, for the progress line: tick 0's wall-clock time and the run's length.
+/// Where the run is, for the progress line: tick 0 (`executor::clock::now_ns` time) and
+/// the run's length.
 pub struct RunClock {
-    pub t0: Instant,
+    pub t0_ns: i64,
     pub duration_s: f64,
 }
 
@@ -252,32 +240,13 @@ fn relay(
 }
 
 fn spawn(exe: &Path, spec: &ChildSpec) -> Running {
-    let parent = std::process::id() as libc::pid_t;
     let mut cmd = Command::new(exe);
     cmd.arg(spec.role)
         .args(&spec.args)
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped());
-    // SAFETY: between fork and exec only async-signal-safe calls: setpgid, prctl,
-    // getppid, _exit.
-    unsafe {
-        cmd.pre_exec(move || {
-            libc::setpgid(0, 0);
-            libc::prctl(
-                libc::PR_SET_PDEATHSIG,
-                libc::SIGTERM as libc::c_ulong,
-                0,
-                0,
-                0,
-            );
-            // The parent may have died before prctl: then nobody would stop us.
-            if libc::getppid() != parent {
-                libc::_exit(1);
-            }
-            Ok(())
-        });
-    }
+    crate::child_process::die_with_parent(&mut cmd, crate::child_process::Group::Own);
     let tail = Arc::new(Mutex::new(VecDeque::with_capacity(TAIL_LINES)));
     match cmd.spawn() {
         Ok(mut child) => {
@@ -395,9 +364,8 @@ pub fn supervise(
             }
         }
         // Progress throttles its own redraws.
-        let elapsed_s = now
-            .checked_duration_since(clock.t0)
-            .map_or(0.0, |d| d.as_secs_f64().min(clock.duration_s));
+        let elapsed_s = ((crate::executor::clock::now_ns() - clock.t0_ns).max(0) as f64 * 1e-9)
+            .min(clock.duration_s);
         progress.update(elapsed_s, MISSED_PERIODS.load(Ordering::Relaxed));
         std::thread::sleep(POLL);
     }

@@ -1,12 +1,13 @@
-//! Result files that are either complete or absent: written to `NAME.tmp`, flushed,
-//! `fsync`ed, then renamed to `NAME` (and the directory `fsync`ed), so a process killed
-//! mid-write leaves only a `.tmp` and the orchestrator never mistakes half a file for a
-//! whole one. A long-running writer calls [`AtomicFile::flush_if_due`] so that the
+//! The one writer of result files (the processes' `ROLE.json` and `ROLE.csv`, the
+//! trace CSV, the JSON of `teleop sim`, `teleop run` and `teleop soak`): each is either
+//! complete or absent. It is written to `NAME.tmp`, flushed, `fsync`ed, then renamed to
+//! `NAME` (and the directory `fsync`ed), so a process killed mid-write leaves only a
+//! `.tmp` and the orchestrator never mistakes half a file for a whole one. A long-running writer calls [`AtomicFile::flush_if_due`] so that the
 //! `.tmp` holds everything up to [`FLUSH_INTERVAL`] ago: what a killed process recorded
 //! is kept, and read as such ([`read_partial`]).
 //!
 //! ```
-//! use teleop::process::results::{AtomicFile, write_atomic};
+//! use teleop::atomic_file::{AtomicFile, write_atomic};
 //! let dir = std::env::temp_dir().join(format!("results-doc-{}", std::process::id()));
 //! std::fs::create_dir_all(&dir).expect("temp dir");
 //! write_atomic(&dir.join("a.json"), b"{}\n").expect("write");
@@ -77,6 +78,17 @@ impl AtomicFile {
             path: path.to_path_buf(),
             flushed: Instant::now(),
         })
+    }
+
+    /// The final name (where [`finish`](Self::finish) puts the file).
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Deletes `NAME.tmp` without renaming it (a file not worth publishing).
+    pub fn discard(self) -> io::Result<()> {
+        drop(self.out);
+        std::fs::remove_file(&self.tmp)
     }
 
     /// Flushes the buffer to the `.tmp` if the last flush is [`FLUSH_INTERVAL`] ago.
