@@ -1,5 +1,7 @@
 //! A progress line for long runs: a bar, simulated/total seconds, elapsed and remaining
-//! wall-clock time, and the live deadline-miss count, redrawn in place on stderr.
+//! wall-clock time, and the deadline-miss count (live where the caller has it: `teleop
+//! latency`; `teleop run` shows its children's typed count once they are done), redrawn
+//! in place on stderr.
 //!
 //! It draws only when stderr is a terminal and `CI` is not set, so pipes, log files and CI
 //! stay clean. [`Progress::update`] is cheap (it redraws at most every 100 ms) and is meant

@@ -236,6 +236,7 @@ pub fn main(args: &RunArgs) -> ExitCode {
     let clock = supervisor::RunClock {
         t0_ns,
         duration_s: run_ns as f64 * 1e-9,
+        results_dir: out_dir.clone(),
     };
     // After a failure the others get this long to notice it on their own (a silent
     // master is safe-stopped only after the delay plus the hold and stop timeouts).

@@ -18,9 +18,9 @@ use std::collections::VecDeque;
 use std::ffi::OsString;
 use std::io::{BufRead, BufReader, Read};
 use std::os::unix::process::ExitStatusExt;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
-use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -188,28 +188,31 @@ impl Running {
     }
 }
 
-/// Periods the children reported skipped so far (from their executors' throttled overrun
-/// lines), for the live miss count of the progress line.
-static MISSED_PERIODS: AtomicU64 = AtomicU64::new(0);
 /// Whether a progress line is on the terminal (relayed lines then clear it first).
 static PROGRESS_VISIBLE: AtomicBool = AtomicBool::new(false);
 
-/// The `M` of an executor's "teleop executor: N overrun(s), M period(s) skipped, ..." line.
-fn skipped_periods_in(line: &str) -> u64 {
-    let Some(rest) = line.split_once("teleop executor: ").map(|(_, r)| r) else {
-        return 0;
-    };
-    rest.split_once(" period(s) skipped")
-        .and_then(|(head, _)| head.rsplit(' ').next())
-        .and_then(|m| m.parse().ok())
-        .unwrap_or(0)
-}
-
-/// Where the run is, for the progress line: tick 0 (`executor::clock::now_ns` time) and
-/// the run's length.
+/// Where the run is, for the progress line: tick 0 (`executor::clock::now_ns` time), the
+/// run's length, and the directory of the children's `ROLE.json`, whose typed executor
+/// records give the line's deadline-miss count once the children are done.
 pub struct RunClock {
     pub t0_ns: i64,
     pub duration_s: f64,
+    pub results_dir: PathBuf,
+}
+
+/// The deadline misses (periods the executors skipped) the children of `specs` reported
+/// in their typed results (`ROLE.json`, `executor.deadline_misses`); a child that left
+/// no results counts 0 (the run's report names it).
+fn reported_deadline_misses(dir: &Path, specs: &[ChildSpec]) -> u64 {
+    #[derive(serde::Deserialize)]
+    struct WithExecutor {
+        executor: crate::process::report::ExecutorRecord,
+    }
+    specs
+        .iter()
+        .filter_map(|s| crate::process::report::read::<WithExecutor>(dir, s.role).ok())
+        .map(|r| r.executor.deadline_misses)
+        .sum()
 }
 
 fn relay(
@@ -222,7 +225,6 @@ fn relay(
         .spawn(move || {
             for line in BufReader::new(stream).lines() {
                 let Ok(line) = line else { break };
-                MISSED_PERIODS.fetch_add(skipped_periods_in(&line), Ordering::Relaxed);
                 // Clear a progress line first, so the relayed line does not run into it.
                 if PROGRESS_VISIBLE.load(Ordering::Relaxed) {
                     eprint!("\r\x1b[2K");
@@ -364,10 +366,15 @@ pub fn supervise(
             }
         }
         // Progress throttles its own redraws.
-        let elapsed_s = ((crate::executor::clock::now_ns() - clock.t0_ns).max(0) as f64 * 1e-9)
-            .min(clock.duration_s);
-        progress.update(elapsed_s, MISSED_PERIODS.load(Ordering::Relaxed));
+        progress.update(clock.elapsed_s(), 0);
         std::thread::sleep(POLL);
+    }
+    if progress.is_visible() {
+        // The children are done: their results say how many periods they skipped.
+        progress.update(
+            clock.elapsed_s(),
+            reported_deadline_misses(&clock.results_dir, specs),
+        );
     }
     progress.finish();
     PROGRESS_VISIBLE.store(false, Ordering::Relaxed);
@@ -398,23 +405,9 @@ pub fn supervise(
     Supervision { children, ending }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::skipped_periods_in;
-
-    #[test]
-    fn skipped_periods_are_read_from_the_executor_overrun_line() {
-        assert_eq!(
-            skipped_periods_in(
-                "teleop executor: 3 overrun(s), 7 period(s) skipped, up to cycle 558; worst \
-                 wake-up lateness 4322.5 us, worst compute 40.1 us"
-            ),
-            7
-        );
-        assert_eq!(
-            skipped_periods_in("teleop plant: brake engaged at tick 582"),
-            0
-        );
-        assert_eq!(skipped_periods_in("period(s) skipped"), 0);
+impl RunClock {
+    /// Run seconds since tick 0, within `0..=duration_s`.
+    fn elapsed_s(&self) -> f64 {
+        ((crate::executor::clock::now_ns() - self.t0_ns).max(0) as f64 * 1e-9).min(self.duration_s)
     }
 }
