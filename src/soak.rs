@@ -28,16 +28,17 @@
 //!
 //! Exit status: 0 PASS; 1 FAIL (or the run could not be started or gathered); 2 bad input.
 
-use std::path::PathBuf;
-use std::process::{Command, ExitCode, Stdio};
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode, ExitStatus, Stdio};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread::JoinHandle;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use serde::Deserialize;
 use serde_json::{Value, json};
 
+use crate::executor::clock::now_ns;
 use crate::process::report::{BrakeRecord, EscalationRecord};
 use crate::progress::Progress;
 use crate::run::{Outcome, StreamRecord};
@@ -391,54 +392,19 @@ fn say(msg: impl std::fmt::Display) {
     eprintln!("teleop soak: {msg}");
 }
 
-/// `teleop soak`.
+/// `teleop soak`: validate, start the load and `teleop run`, wait, judge, report.
 pub fn main(args: &SoakArgs) -> ExitCode {
-    if !(args.duration.is_finite() && args.duration > 0.0 && args.duration <= 86_400.0) {
-        say(format!(
-            "--duration {}: allowed is 0 < S <= 86400",
-            args.duration
-        ));
-        return ExitCode::from(2);
+    match soak(args) {
+        Ok(code) | Err(code) => code,
     }
-    if !(args.max_miss_fraction.is_finite() && (0.0..=1.0).contains(&args.max_miss_fraction)) {
-        say(format!(
-            "--max-miss-fraction {}: allowed is 0 to 1",
-            args.max_miss_fraction
-        ));
-        return ExitCode::from(2);
-    }
-    let scenario_arg = args.scenario.clone();
-    let overrides = crate::scenario::Overrides {
-        rate_hz: Some(args.rate_hz),
-        duration_s: Some(args.duration),
-        safety_profile: args.safety_profile,
-        ..crate::scenario::Overrides::default()
-    };
-    let sc = match crate::scenario::load(&scenario_arg, &overrides) {
-        Ok(sc) => sc,
-        Err(e) => {
-            say(e);
-            return ExitCode::from(2);
-        }
-    };
-    let threads = match args.load_threads {
-        Some(0) | Some(257..) => {
-            say(format!(
-                "--load-threads {}: allowed is 1 to 256",
-                args.load_threads.unwrap_or(0)
-            ));
-            return ExitCode::from(2);
-        }
-        Some(n) => n,
-        None => std::thread::available_parallelism().map_or(2, |n| n.get()),
-    };
-    let exe = match std::env::current_exe() {
-        Ok(e) => e,
-        Err(e) => {
-            say(format!("cannot find my own executable: {e}"));
-            return ExitCode::from(1);
-        }
-    };
+}
+
+fn soak(args: &SoakArgs) -> Result<ExitCode, ExitCode> {
+    let (sc, threads) = validate(args)?;
+    let exe = std::env::current_exe().map_err(|e| {
+        say(format!("cannot find my own executable: {e}"));
+        ExitCode::from(1)
+    })?;
     let json_path = match &args.json {
         Some(p) => p.clone(),
         None => std::env::temp_dir().join(format!("teleop-soak-{}.json", std::process::id())),
@@ -447,31 +413,7 @@ pub fn main(args: &SoakArgs) -> ExitCode {
     // The flag lets this process outlive a Ctrl-C long enough to reap its `teleop run`
     // (which gets the terminal's SIGINT itself and stops its three processes).
     let _ = crate::executor::shutdown::install();
-
-    let mut cmd = Command::new(&exe);
-    cmd.arg("run")
-        .arg("--scenario")
-        .arg(&scenario_arg)
-        .arg("--duration")
-        .arg(args.duration.to_string())
-        .arg("--rate-hz")
-        .arg(args.rate_hz.to_string())
-        .arg("--json")
-        .arg(&json_path)
-        .stdin(Stdio::null());
-    if let Some(out) = &args.out {
-        cmd.arg("--out").arg(out);
-    }
-    if let Some(p) = args.safety_profile {
-        cmd.arg("--safety-profile").arg(match p {
-            crate::safety_profile::ProfileChoice::Auto => "auto",
-            crate::safety_profile::ProfileChoice::Rt => "rt",
-            crate::safety_profile::ProfileChoice::NonRt => "non-rt",
-        });
-    }
-    // If this process dies (even by SIGKILL), its `teleop run` gets SIGTERM and stops its
-    // three processes: a soak never leaves a run behind.
-    crate::child_process::die_with_parent(&mut cmd, crate::child_process::Group::Parent);
+    let cmd = run_command(&exe, args, &json_path);
     say(sc.safety.describe(sc.run.rate_hz));
     say(format!(
         "{} s at {} Hz, scenario {}, load {}",
@@ -484,72 +426,12 @@ pub fn main(args: &SoakArgs) -> ExitCode {
             "off".into()
         }
     ));
-    let load = if args.load {
-        match Load::start(threads) {
-            Ok(l) => Some(l),
-            Err(e) => {
-                say(format!("cannot start the load threads: {e}"));
-                return ExitCode::from(1);
-            }
-        }
-    } else {
-        None
-    };
-    let mut child = match cmd.spawn() {
-        Ok(c) => c,
-        Err(e) => {
-            say(format!("cannot start `teleop run`: {e}"));
-            return ExitCode::from(1);
-        }
-    };
-    let started = Instant::now();
-    let mut progress = Progress::new("soak", args.duration);
-    let mut forwarded = false;
-    let status = loop {
-        match child.try_wait() {
-            Ok(Some(s)) => break Some(s),
-            Ok(None) => {}
-            Err(e) => {
-                say(format!("waiting for `teleop run`: {e}"));
-                break None;
-            }
-        }
-        if crate::executor::shutdown::requested() && !forwarded {
-            // SAFETY: kill(2) on our own child's pid; it is not reaped yet.
-            unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) };
-            forwarded = true;
-        }
-        progress.update(started.elapsed().as_secs_f64().min(args.duration), 0);
-        std::thread::sleep(Duration::from_millis(100));
-    };
-    progress.finish();
-    let work = load.map(Load::stop);
-    let status = match status {
-        Some(s) => s,
-        None => {
-            let _ = child.kill();
-            match child.wait() {
-                Ok(s) => s,
-                Err(_) => return ExitCode::from(1),
-            }
-        }
-    };
+    let (status, work) = run_under_load(cmd, args, threads)?;
     if status.code() == Some(2) {
         say("`teleop run` refused the input (exit 2)");
-        return ExitCode::from(2);
+        return Err(ExitCode::from(2));
     }
-    let text = std::fs::read_to_string(&json_path).map_err(|e| e.to_string());
-    let view = text.clone().and_then(|t| RunView::parse(&t));
-    let (summary, view): (Value, RunView) = match (text, view) {
-        (Ok(t), Ok(v)) => (serde_json::from_str(&t).unwrap_or(Value::Null), v),
-        (Err(e), _) | (_, Err(e)) => {
-            say(format!(
-                "no usable summary from `teleop run` ({}): {e}; FAIL",
-                json_path.display()
-            ));
-            return ExitCode::from(1);
-        }
-    };
+    let (summary, view) = read_summary(&json_path)?;
     let ticks = (args.duration * args.rate_hz).round() as u64;
     let criteria = Criteria {
         max_miss_fraction: args.max_miss_fraction,
@@ -558,37 +440,7 @@ pub fn main(args: &SoakArgs) -> ExitCode {
     let advisory = args.timing_advisory && !kernel_is_preempt_rt();
     let pass = checks.iter().all(|c| c.pass || (advisory && c.timing));
     let timing_failed = checks.iter().filter(|c| !c.pass && c.timing).count();
-
-    println!(
-        "\n  soak: {} s at {} Hz, load {}",
-        args.duration,
-        args.rate_hz,
-        match work {
-            Some(units) => format!("{threads} thread(s), {units} work units"),
-            None => "off".into(),
-        }
-    );
-    for c in &checks {
-        println!(
-            "  [{}] {}: {}",
-            match (c.pass, advisory && c.timing) {
-                (true, _) => "ok",
-                (false, true) => "FAIL, timing, advisory",
-                (false, false) => "FAIL",
-            },
-            c.name,
-            c.measured
-        );
-    }
-    let verdict_text = match (pass, advisory && timing_failed > 0) {
-        (true, true) => format!(
-            "PASS on integrity; {timing_failed} timing check(s) failed, advisory: this kernel \
-             is not PREEMPT_RT (docs/reliability.md)"
-        ),
-        (true, false) => "PASS".to_string(),
-        (false, _) => "FAIL".to_string(),
-    };
-    println!("  verdict: {verdict_text}");
+    print_verdict(args, threads, work, &checks, advisory, pass, timing_failed);
 
     let mut out = match summary {
         Value::Object(m) => m,
@@ -612,17 +464,197 @@ pub fn main(args: &SoakArgs) -> ExitCode {
     );
     if args.json.is_some() {
         let text = serde_json::to_string_pretty(&Value::Object(out)).unwrap_or_default();
-        if let Err(e) = crate::atomic_file::write_atomic(&json_path, format!("{text}\n").as_bytes())
-        {
-            say(format!("cannot write {}: {e}", json_path.display()));
-            return ExitCode::from(1);
-        }
+        crate::atomic_file::write_atomic(&json_path, format!("{text}\n").as_bytes()).map_err(
+            |e| {
+                say(format!("cannot write {}: {e}", json_path.display()));
+                ExitCode::from(1)
+            },
+        )?;
     } else {
         let _ = std::fs::remove_file(&json_path);
     }
-    if pass {
+    Ok(if pass {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
+    })
+}
+
+/// Checks the arguments (exit 2 when bad); the scenario and the load's thread count.
+fn validate(args: &SoakArgs) -> Result<(crate::scenario::Scenario, usize), ExitCode> {
+    if !(args.duration.is_finite() && args.duration > 0.0 && args.duration <= 86_400.0) {
+        say(format!(
+            "--duration {}: allowed is 0 < S <= 86400",
+            args.duration
+        ));
+        return Err(ExitCode::from(2));
     }
+    if !(args.max_miss_fraction.is_finite() && (0.0..=1.0).contains(&args.max_miss_fraction)) {
+        say(format!(
+            "--max-miss-fraction {}: allowed is 0 to 1",
+            args.max_miss_fraction
+        ));
+        return Err(ExitCode::from(2));
+    }
+    let overrides = crate::scenario::Overrides {
+        rate_hz: Some(args.rate_hz),
+        duration_s: Some(args.duration),
+        safety_profile: args.safety_profile,
+        ..crate::scenario::Overrides::default()
+    };
+    let sc = crate::scenario::load(&args.scenario, &overrides).map_err(|e| {
+        say(e);
+        ExitCode::from(2)
+    })?;
+    let threads = match args.load_threads {
+        Some(0) | Some(257..) => {
+            say(format!(
+                "--load-threads {}: allowed is 1 to 256",
+                args.load_threads.unwrap_or(0)
+            ));
+            return Err(ExitCode::from(2));
+        }
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(2, |n| n.get()),
+    };
+    Ok((sc, threads))
+}
+
+/// The child `teleop run` of the soak, writing its summary to `json_path`.
+fn run_command(exe: &Path, args: &SoakArgs, json_path: &Path) -> Command {
+    let mut cmd = Command::new(exe);
+    cmd.arg("run")
+        .arg("--scenario")
+        .arg(&args.scenario)
+        .arg("--duration")
+        .arg(args.duration.to_string())
+        .arg("--rate-hz")
+        .arg(args.rate_hz.to_string())
+        .arg("--json")
+        .arg(json_path)
+        .stdin(Stdio::null());
+    if let Some(out) = &args.out {
+        cmd.arg("--out").arg(out);
+    }
+    if let Some(p) = args.safety_profile {
+        cmd.arg("--safety-profile").arg(match p {
+            crate::safety_profile::ProfileChoice::Auto => "auto",
+            crate::safety_profile::ProfileChoice::Rt => "rt",
+            crate::safety_profile::ProfileChoice::NonRt => "non-rt",
+        });
+    }
+    // If this process dies (even by SIGKILL), its `teleop run` gets SIGTERM and stops its
+    // three processes: a soak never leaves a run behind.
+    crate::child_process::die_with_parent(&mut cmd, crate::child_process::Group::Parent);
+    cmd
+}
+
+/// Starts the load (if asked) and `cmd`, waits for it with a progress line (forwarding
+/// a SIGINT/SIGTERM once), stops the load; the run's status and the load's work units.
+fn run_under_load(
+    mut cmd: Command,
+    args: &SoakArgs,
+    threads: usize,
+) -> Result<(ExitStatus, Option<u64>), ExitCode> {
+    let load = if args.load {
+        Some(Load::start(threads).map_err(|e| {
+            say(format!("cannot start the load threads: {e}"));
+            ExitCode::from(1)
+        })?)
+    } else {
+        None
+    };
+    let mut child = cmd.spawn().map_err(|e| {
+        say(format!("cannot start `teleop run`: {e}"));
+        ExitCode::from(1)
+    })?;
+    let started_ns = now_ns();
+    let mut progress = Progress::new("soak", args.duration);
+    let mut forwarded = false;
+    let status = loop {
+        match child.try_wait() {
+            Ok(Some(s)) => break Some(s),
+            Ok(None) => {}
+            Err(e) => {
+                say(format!("waiting for `teleop run`: {e}"));
+                break None;
+            }
+        }
+        if crate::executor::shutdown::requested() && !forwarded {
+            // SAFETY: kill(2) on our own child's pid; it is not reaped yet.
+            unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) };
+            forwarded = true;
+        }
+        let elapsed_s = (now_ns() - started_ns) as f64 * 1e-9;
+        progress.update(elapsed_s.min(args.duration), 0);
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    progress.finish();
+    let work = load.map(Load::stop);
+    let status = match status {
+        Some(s) => s,
+        None => {
+            let _ = child.kill();
+            child.wait().map_err(|_| ExitCode::from(1))?
+        }
+    };
+    Ok((status, work))
+}
+
+/// The run's summary, as JSON and typed; exit 1 when it is missing or incomplete.
+fn read_summary(json_path: &Path) -> Result<(Value, RunView), ExitCode> {
+    let text = std::fs::read_to_string(json_path).map_err(|e| e.to_string());
+    let view = text.clone().and_then(|t| RunView::parse(&t));
+    match (text, view) {
+        (Ok(t), Ok(v)) => Ok((serde_json::from_str(&t).unwrap_or(Value::Null), v)),
+        (Err(e), _) | (_, Err(e)) => {
+            say(format!(
+                "no usable summary from `teleop run` ({}): {e}; FAIL",
+                json_path.display()
+            ));
+            Err(ExitCode::from(1))
+        }
+    }
+}
+
+/// Prints the soak's header, one line per check and the verdict.
+fn print_verdict(
+    args: &SoakArgs,
+    threads: usize,
+    work: Option<u64>,
+    checks: &[Check],
+    advisory: bool,
+    pass: bool,
+    timing_failed: usize,
+) {
+    println!(
+        "\n  soak: {} s at {} Hz, load {}",
+        args.duration,
+        args.rate_hz,
+        match work {
+            Some(units) => format!("{threads} thread(s), {units} work units"),
+            None => "off".into(),
+        }
+    );
+    for c in checks {
+        println!(
+            "  [{}] {}: {}",
+            match (c.pass, advisory && c.timing) {
+                (true, _) => "ok",
+                (false, true) => "FAIL, timing, advisory",
+                (false, false) => "FAIL",
+            },
+            c.name,
+            c.measured
+        );
+    }
+    let verdict_text = match (pass, advisory && timing_failed > 0) {
+        (true, true) => format!(
+            "PASS on integrity; {timing_failed} timing check(s) failed, advisory: this kernel \
+             is not PREEMPT_RT (docs/reliability.md)"
+        ),
+        (true, false) => "PASS".to_string(),
+        (false, _) => "FAIL".to_string(),
+    };
+    println!("  verdict: {verdict_text}");
 }
