@@ -51,8 +51,8 @@ use shm_bridge::{
 };
 
 use super::report::{
-    BrakeSeen, ControllerResults, EscalationRecord, EventRecord, InjectedRecord, SafetyRecord,
-    SeqRecord, StreamIn, StreamOut, by_reason,
+    BrakeSeen, ControllerResults, EscalationRecord, InjectedRecord, SeqRecord, StreamIn, StreamOut,
+    describe_event, safety_record,
 };
 use super::{
     CycleThreadOnly, ExecutorRecord, Failure, FaultPlan, Freshness, LINK_CAPACITY, ProcessArgs,
@@ -115,63 +115,6 @@ fn write_row(out: &mut AtomicFile, line: &mut String, row: &Row) -> std::io::Res
     }
     let _ = write!(line, ",{},{}", row.mode, u8::from(row.brake));
     out.write_line(line)
-}
-
-/// A safety event in words, with its time on the tick grid.
-fn describe_event(e: &SafetyEvent, t0_ns: i64, period_ns: i64) -> EventRecord {
-    use rt_core::safety::PlantTransition;
-    let (t_ns, event) = match e {
-        SafetyEvent::Master(m) => (m.t_ns, format!("master {:?} -> {:?}", m.from, m.to)),
-        SafetyEvent::PlantState(p) => match p {
-            PlantTransition::Started { t_ns } => (*t_ns, "plant state started".to_string()),
-            PlantTransition::Lost {
-                t_ns,
-                missed_periods,
-                ..
-            } => (
-                *t_ns,
-                format!("plant state lost ({missed_periods} periods): brake requested"),
-            ),
-        },
-        SafetyEvent::SafeStopEngaged { t_ns, cause } => {
-            (*t_ns, format!("safe stop engaged ({cause:?})"))
-        }
-        SafetyEvent::PlantBraked { t_ns, plant_tick } => (
-            *t_ns,
-            format!(
-                "the plant reported its brake engaged at its tick {plant_tick}: stopped \
-                 commanding, observer frozen"
-            ),
-        ),
-    };
-    EventRecord {
-        tick: (t_ns - t0_ns).div_euclid(period_ns.max(1)),
-        t_s: (t_ns - t0_ns) as f64 * 1e-9,
-        event,
-    }
-}
-
-fn safety_record(
-    c: &PipelineCounters,
-    events: Vec<EventRecord>,
-    events_dropped: u64,
-) -> SafetyRecord {
-    SafetyRecord {
-        master_accepted: c.master_accepted,
-        master_rejected: c.master_rejected.total(),
-        master_rejected_by_reason: by_reason(&c.master_rejected),
-        states_rejected: c.states_rejected.total(),
-        states_rejected_by_reason: by_reason(&c.states_rejected),
-        states_missed: c.states_missed,
-        states_extrapolated: c.states_extrapolated,
-        safe_stop_ticks: c.safe_stop_ticks,
-        brake_ticks: c.brake_ticks,
-        plant_braked_ticks: c.plant_braked_ticks,
-        torque_clamped: c.torque_clamped,
-        torque_replaced: c.torque_replaced,
-        events,
-        events_dropped,
-    }
 }
 
 struct Ports {
@@ -561,15 +504,10 @@ impl ControllerCycle {
 
 /// `teleop controller`.
 pub fn main(args: &ControllerArgs) -> ExitCode {
-    super::on_big_stack(Role::Controller, || run(args))
+    super::start(Role::Controller, &args.common, |setup| run(args, setup))
 }
 
-fn run(args: &ControllerArgs) -> ExitCode {
-    let _ = crate::executor::shutdown::install();
-    let setup = match Setup::load(Role::Controller, &args.common) {
-        Ok(s) => s,
-        Err(code) => return code,
-    };
+fn run(args: &ControllerArgs, setup: Setup) -> ExitCode {
     if !(0.0..0.9).contains(&args.offset) {
         setup.say(format!(
             "--offset {}: allowed is 0 <= offset < 0.9 (fraction of the period)",
@@ -600,7 +538,6 @@ fn run(args: &ControllerArgs) -> ExitCode {
         Err(code) => return code,
     };
 
-    let ticks = setup.ticks;
     let offset_ns = (args.offset * setup.period_ns as f64).round() as i64;
     let t0_ns = setup.t0_ns;
     let mut ticks_run = 0u64;
@@ -611,22 +548,9 @@ fn run(args: &ControllerArgs) -> ExitCode {
     let mut line = String::with_capacity(512);
     let mut row_error: Option<String> = None;
 
-    // Overrun escalation: more missed deadlines in a burst than `[safety]
-    // escalation_periods`, or a sustained rate above 10 %, puts the arm into the safe stop.
-    let max_misses = setup.scenario.safety.escalation_periods.max(1);
-    let mut config = setup.executor_config(t0_ns + offset_ns, ticks);
-    config.overrun = crate::executor::OverrunPolicy::Escalate {
-        max_misses,
-        window_cycles: max_misses.saturating_mul(10),
-    };
-    // The cycle itself reacts to the escalation (`CycleInfo::escalated`): from the next
-    // cycle on it runs and publishes the safe stop until the run ends.
-    let executor = match Executor::new(config) {
+    let executor = match escalating_executor(&setup, t0_ns + offset_ns) {
         Ok(e) => e,
-        Err(e) => {
-            setup.say(e);
-            return ExitCode::from(2);
-        }
+        Err(code) => return code,
     };
     let mut escalated_at: Option<u64> = None;
     let result = executor.run_with_telemetry(
@@ -680,23 +604,70 @@ fn run(args: &ControllerArgs) -> ExitCode {
         }
     };
     Setup::close_csv(csv, &csv_path, row_error, &mut write_errors);
-    let c = cycle.get();
+    let run = RunEnd {
+        ticks_run,
+        csv_rows: rows,
+        failure: failure.as_ref().map(ToString::to_string),
+        failed_at_tick: failed_at,
+    };
+    let results = controller_results(cycle.get(), &setup, &report, run);
+    // The node and ports go before the results are written: peers see us leave.
+    drop(cycle);
+    if let Err(e) = write_json(&setup.out_file("json"), &results) {
+        write_errors.push(format!("controller.json: {e}"));
+    }
+    finish(&setup, failure.as_ref(), &write_errors)
+}
+
+/// The controller's executor, its first deadline at `start_ns`; exit 2 when refused.
+fn escalating_executor(setup: &Setup, start_ns: i64) -> Result<Executor, ExitCode> {
+    // Overrun escalation: more missed deadlines in a burst than `[safety]
+    // escalation_periods`, or a sustained rate above 10 %, puts the arm into the safe stop.
+    let max_misses = setup.scenario.safety.escalation_periods.max(1);
+    let mut config = setup.executor_config(start_ns, setup.ticks);
+    config.overrun = crate::executor::OverrunPolicy::Escalate {
+        max_misses,
+        window_cycles: max_misses.saturating_mul(10),
+    };
+    // The cycle itself reacts to the escalation (`CycleInfo::escalated`): from the next
+    // cycle on it runs and publishes the safe stop until the run ends.
+    Executor::new(config).map_err(|e| {
+        setup.say(e);
+        ExitCode::from(2)
+    })
+}
+
+/// How the cycle loop ended, for the results.
+struct RunEnd {
+    ticks_run: u64,
+    csv_rows: u64,
+    failure: Option<String>,
+    failed_at_tick: Option<u64>,
+}
+
+/// `controller.json` of a run that ended as `run` said, with `report` its executor's.
+fn controller_results(
+    c: &mut ControllerCycle,
+    setup: &Setup,
+    report: &crate::executor::ExecutorReport,
+    run: RunEnd,
+) -> ControllerResults {
     let mut events = Vec::new();
     while let Some(e) = c.pop_event() {
-        events.push(describe_event(&e, t0_ns, setup.period_ns));
+        events.push(describe_event(&e, setup.t0_ns, setup.period_ns));
     }
     let (streams_in, streams_out) = c.streams();
-    let results = ControllerResults {
+    ControllerResults {
         role: Role::Controller.name().into(),
         safety_profile: setup.scenario.safety.describe(setup.scenario.run.rate_hz),
-        ticks_planned: ticks,
-        ticks_run,
+        ticks_planned: setup.ticks,
+        ticks_run: run.ticks_run,
         stale_states: c.stale_states(),
         master_seq: c.master_seq(),
         safety: safety_record(&c.pipeline_counters(), events, c.events_dropped()),
         torque_limit_hits: c.torque_limit_hits(),
         controller_faults: c.controller_faults(),
-        csv_rows: rows,
+        csv_rows: run.csv_rows,
         escalation: report.escalation().map(|e| EscalationRecord {
             tick: e.slot,
             missed_total: e.missed_total,
@@ -705,14 +676,8 @@ fn run(args: &ControllerArgs) -> ExitCode {
         streams_in,
         streams_out,
         injected: c.injected(),
-        executor: ExecutorRecord::of(&report),
-        failure: failure.as_ref().map(ToString::to_string),
-        failed_at_tick: failed_at,
-    };
-    // The node and ports go before the results are written: peers see us leave.
-    drop(cycle);
-    if let Err(e) = write_json(&setup.out_file("json"), &results) {
-        write_errors.push(format!("controller.json: {e}"));
+        executor: ExecutorRecord::of(report),
+        failure: run.failure,
+        failed_at_tick: run.failed_at_tick,
     }
-    finish(&setup, failure.as_ref(), &write_errors)
 }

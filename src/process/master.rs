@@ -220,15 +220,10 @@ fn open_ports(setup: &Setup) -> Result<Ports, shm_bridge::BridgeError> {
 
 /// `teleop master`.
 pub fn main(args: &MasterArgs) -> ExitCode {
-    super::on_big_stack(Role::Master, || run(args))
+    super::start(Role::Master, &args.common, |setup| run(args, setup))
 }
 
-fn run(args: &MasterArgs) -> ExitCode {
-    let _ = crate::executor::shutdown::install();
-    let setup = match Setup::load(Role::Master, &args.common) {
-        Ok(s) => s,
-        Err(code) => return code,
-    };
+fn run(args: &MasterArgs, setup: Setup) -> ExitCode {
     let sc = &setup.scenario;
     let mut motion = match args.mode {
         MasterMode::Scripted => Motion::Scripted(sc.master.clone()),

@@ -259,15 +259,10 @@ fn open_ports(setup: &Setup) -> Result<Ports, shm_bridge::BridgeError> {
 
 /// `teleop plant`.
 pub fn main(args: &PlantArgs) -> ExitCode {
-    super::on_big_stack(Role::Plant, || run(args))
+    super::start(Role::Plant, &args.common, |setup| run(args, setup))
 }
 
-fn run(args: &PlantArgs) -> ExitCode {
-    let _ = crate::executor::shutdown::install();
-    let setup = match Setup::load(Role::Plant, &args.common) {
-        Ok(s) => s,
-        Err(code) => return code,
-    };
+fn run(args: &PlantArgs, setup: Setup) -> ExitCode {
     if !(0.0..0.9).contains(&args.poll_from) {
         setup.say(format!(
             "--poll-from {}: allowed is 0 <= fraction < 0.9",

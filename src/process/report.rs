@@ -329,3 +329,65 @@ pub fn read<T: for<'de> Deserialize<'de>>(dir: &Path, role: &str) -> Result<T, S
         .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
 }
+
+/// A safety event in words, with its time on the tick grid.
+pub(crate) fn describe_event(
+    e: &rt_core::safety::SafetyEvent,
+    t0_ns: i64,
+    period_ns: i64,
+) -> EventRecord {
+    use rt_core::safety::{PlantTransition, SafetyEvent};
+    let (t_ns, event) = match e {
+        SafetyEvent::Master(m) => (m.t_ns, format!("master {:?} -> {:?}", m.from, m.to)),
+        SafetyEvent::PlantState(p) => match p {
+            PlantTransition::Started { t_ns } => (*t_ns, "plant state started".to_string()),
+            PlantTransition::Lost {
+                t_ns,
+                missed_periods,
+                ..
+            } => (
+                *t_ns,
+                format!("plant state lost ({missed_periods} periods): brake requested"),
+            ),
+        },
+        SafetyEvent::SafeStopEngaged { t_ns, cause } => {
+            (*t_ns, format!("safe stop engaged ({cause:?})"))
+        }
+        SafetyEvent::PlantBraked { t_ns, plant_tick } => (
+            *t_ns,
+            format!(
+                "the plant reported its brake engaged at its tick {plant_tick}: stopped \
+                 commanding, observer frozen"
+            ),
+        ),
+    };
+    EventRecord {
+        tick: (t_ns - t0_ns).div_euclid(period_ns.max(1)),
+        t_s: (t_ns - t0_ns) as f64 * 1e-9,
+        event,
+    }
+}
+
+/// The controller's safety counters and events as recorded.
+pub(crate) fn safety_record(
+    c: &rt_core::pipeline::PipelineCounters,
+    events: Vec<EventRecord>,
+    events_dropped: u64,
+) -> SafetyRecord {
+    SafetyRecord {
+        master_accepted: c.master_accepted,
+        master_rejected: c.master_rejected.total(),
+        master_rejected_by_reason: by_reason(&c.master_rejected),
+        states_rejected: c.states_rejected.total(),
+        states_rejected_by_reason: by_reason(&c.states_rejected),
+        states_missed: c.states_missed,
+        states_extrapolated: c.states_extrapolated,
+        safe_stop_ticks: c.safe_stop_ticks,
+        brake_ticks: c.brake_ticks,
+        plant_braked_ticks: c.plant_braked_ticks,
+        torque_clamped: c.torque_clamped,
+        torque_replaced: c.torque_replaced,
+        events,
+        events_dropped,
+    }
+}
