@@ -533,7 +533,7 @@ fn run(args: &ControllerArgs, setup: Setup) -> ExitCode {
     if let Err(code) = setup.connect(&cycle.get().ports()) {
         return code;
     }
-    let (mut csv, csv_path, mut write_errors) = match setup.open_csv(CSV_HEADER) {
+    let (mut csv, mut write_errors) = match setup.open_csv(CSV_HEADER) {
         Ok(opened) => opened,
         Err(code) => return code,
     };
@@ -544,9 +544,6 @@ fn run(args: &ControllerArgs, setup: Setup) -> ExitCode {
     let mut failure: Option<Failure> = None;
     let mut failed_at: Option<u64> = None;
     let mut queue: Box<TelemetryQueue<Row, 8192>> = Box::default();
-    let mut rows = 0u64;
-    let mut line = String::with_capacity(512);
-    let mut row_error: Option<String> = None;
 
     let executor = match escalating_executor(&setup, t0_ns + offset_ns) {
         Ok(e) => e,
@@ -555,14 +552,7 @@ fn run(args: &ControllerArgs, setup: Setup) -> ExitCode {
     let mut escalated_at: Option<u64> = None;
     let result = executor.run_with_telemetry(
         &mut queue,
-        |row: Row| {
-            if row_error.is_none() {
-                match write_row(&mut csv, &mut line, &row) {
-                    Ok(()) => rows += 1,
-                    Err(e) => row_error = Some(e.to_string()),
-                }
-            }
-        },
+        |row: Row| csv.write(|out, line| write_row(out, line, &row)),
         |info, tx| {
             let k = info.slot;
             if let Some(esc) = info.escalated
@@ -596,14 +586,12 @@ fn run(args: &ControllerArgs, setup: Setup) -> ExitCode {
             }
         },
     );
-    let report = match result {
+    let report = match setup.executor_report(result) {
         Ok(r) => r,
-        Err(e) => {
-            setup.say(format!("executor: {e}"));
-            return ExitCode::from(e.exit_code());
-        }
+        Err(code) => return code,
     };
-    Setup::close_csv(csv, &csv_path, row_error, &mut write_errors);
+    let rows = csv.rows();
+    csv.close(&mut write_errors);
     let run = RunEnd {
         ticks_run,
         csv_rows: rows,

@@ -19,14 +19,13 @@ use plant_sim::{MasterArm, MasterTrajectory, Trajectory};
 use rt_core::safety::{RejectCounters, RejectReason};
 use rt_core::{MasterSample, TwoLinkArm};
 use shm_bridge::{
-    Bridge, DelaySchedule, DelayedLink, ForceFeedback, Impairment, LinkConfig, MasterCommand,
-    Message, Publisher, Subscriber,
+    DelaySchedule, DelayedLink, ForceFeedback, Impairment, LinkConfig, MasterCommand, Message,
 };
 
 use super::report::{InjectedRecord, MasterResults, RejectRecord, StreamIn, StreamOut, by_reason};
 use super::{
-    CycleThreadOnly, ExecutorRecord, Failure, Freshness, LINK_CAPACITY, ProcessArgs, Role, Setup,
-    csv_fields, finish, write_json,
+    CycleThreadOnly, ExecutorRecord, Failure, Freshness, LINK_CAPACITY, Ports, ProcessArgs, Role,
+    Setup, csv_fields, finish, write_json,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
@@ -202,21 +201,8 @@ impl FeedbackGuard {
     }
 }
 
-struct Ports {
-    command_tx: Publisher<MasterCommand<JOINTS>>,
-    feedback_rx: Subscriber<ForceFeedback<JOINTS>>,
-    /// Last: dropped after its ports.
-    _bridge: Bridge,
-}
-
-fn open_ports(setup: &Setup) -> Result<Ports, shm_bridge::BridgeError> {
-    let bridge = Bridge::open(&setup.instance, Role::Master.name())?;
-    Ok(Ports {
-        command_tx: bridge.publisher()?,
-        feedback_rx: bridge.subscriber()?,
-        _bridge: bridge,
-    })
-}
+/// What the master publishes and receives.
+type MasterPorts = Ports<MasterCommand<JOINTS>, ForceFeedback<JOINTS>>;
 
 /// `teleop master`.
 pub fn main(args: &MasterArgs) -> ExitCode {
@@ -265,7 +251,7 @@ fn run(args: &MasterArgs, setup: Setup) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let ports = match open_ports(&setup) {
+    let ports = match MasterPorts::open(&setup) {
         Ok(p) => CycleThreadOnly::new(p),
         Err(e) => {
             setup.say(e);
@@ -273,10 +259,10 @@ fn run(args: &MasterArgs, setup: Setup) -> ExitCode {
         }
     };
     // Every port connected before tick 0, so the first cycles allocate nothing.
-    if let Err(code) = setup.connect(&[&ports.0.command_tx, &ports.0.feedback_rx]) {
+    if let Err(code) = setup.connect(&[&ports.0.tx, &ports.0.rx]) {
         return code;
     }
-    let (mut csv, csv_path, mut write_errors) = match setup.open_csv(CSV_HEADER) {
+    let (mut csv, mut write_errors) = match setup.open_csv(CSV_HEADER) {
         Ok(opened) => opened,
         Err(code) => return code,
     };
@@ -300,9 +286,6 @@ fn run(args: &MasterArgs, setup: Setup) -> ExitCode {
     let mut failure: Option<Failure> = None;
     let mut failed_at: Option<u64> = None;
     let mut queue: Box<TelemetryQueue<Row, 8192>> = Box::default();
-    let mut rows = 0u64;
-    let mut line = String::with_capacity(256);
-    let mut row_error: Option<String> = None;
 
     let executor = match Executor::new(setup.executor_config(t0_ns, ticks)) {
         Ok(e) => e,
@@ -314,14 +297,7 @@ fn run(args: &MasterArgs, setup: Setup) -> ExitCode {
     let mut ports = ports;
     let result = executor.run_with_telemetry(
         &mut queue,
-        |row: Row| {
-            if row_error.is_none() {
-                match write_row(&mut csv, &mut line, &row) {
-                    Ok(()) => rows += 1,
-                    Err(e) => row_error = Some(e.to_string()),
-                }
-            }
-        },
+        |row: Row| csv.write(|out, line| write_row(out, line, &row)),
         |cycle, tx| {
             let k = cycle.slot;
             let p = ports.get();
@@ -350,7 +326,7 @@ fn run(args: &MasterArgs, setup: Setup) -> ExitCode {
                         cmd.q[0] = bad;
                     }
                     cmd.set_stamp(k, 0);
-                    let tx = &p.command_tx;
+                    let tx = &p.tx;
                     injected.offer(k, k as i64 * period_ns, now_ns(), cmd, |mut c| {
                         let seq = c.seq;
                         c.set_stamp(seq, now_ns());
@@ -358,7 +334,7 @@ fn run(args: &MasterArgs, setup: Setup) -> ExitCode {
                     })?;
                 }
                 silent += 1;
-                while let Some(mut f) = p.feedback_rx.receive().map_err(Failure::Bridge)? {
+                while let Some(mut f) = p.rx.receive().map_err(Failure::Bridge)? {
                     silent = 0;
                     heard = true;
                     feedback.saw(f.seq);
@@ -393,17 +369,15 @@ fn run(args: &MasterArgs, setup: Setup) -> ExitCode {
             }
         },
     );
-    let report = match result {
+    let report = match setup.executor_report(result) {
         Ok(r) => r,
-        Err(e) => {
-            setup.say(format!("executor: {e}"));
-            return ExitCode::from(e.exit_code());
-        }
+        Err(code) => return code,
     };
-    let feedback_stats = ports.get().feedback_rx.stats();
-    let commands_sent = ports.get().command_tx.sent();
+    let feedback_stats = ports.get().rx.stats();
+    let commands_sent = ports.get().tx.sent();
     drop(ports);
-    Setup::close_csv(csv, &csv_path, row_error, &mut write_errors);
+    let rows = csv.rows();
+    csv.close(&mut write_errors);
     let results = MasterResults {
         role: Role::Master.name().into(),
         mode: args.mode.as_str().into(),

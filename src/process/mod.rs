@@ -33,7 +33,7 @@ use std::str::FromStr;
 use serde::Serialize;
 use shm_bridge::BridgeError;
 
-pub(crate) use setup::{Setup, check_rate, finish, start};
+pub(crate) use setup::{Ports, Setup, check_rate, finish, start};
 
 use crate::atomic_file::write_atomic;
 use crate::scenario::{DelayOverride, JOINTS, Overrides};

@@ -54,14 +54,14 @@ use plant_sim::{
 use rt_core::safety::{RejectCounters, TorqueCommandGuard};
 use rt_core::{JointState, TwoLinkArm, Vector};
 use shm_bridge::BrakeStatus;
-use shm_bridge::{Bridge, Message, Publisher, SlaveState, Subscriber, TorqueCommand};
+use shm_bridge::{Message, SlaveState, Subscriber, TorqueCommand};
 
 use super::report::{
     BrakeRecord, InjectedRecord, PlantResults, RejectRecord, StreamIn, StreamOut, by_reason,
 };
 use super::{
-    CycleThreadOnly, ExecutorRecord, Failure, Freshness, LatencyRecord, ProcessArgs, Role, Setup,
-    csv_fields, finish, write_json,
+    CycleThreadOnly, ExecutorRecord, Failure, Freshness, LatencyRecord, Ports, ProcessArgs, Role,
+    Setup, csv_fields, finish, write_json,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
@@ -241,21 +241,8 @@ impl Inbox {
     }
 }
 
-struct Ports {
-    state_tx: Publisher<SlaveState<JOINTS>>,
-    torque_rx: Subscriber<TorqueCommand<JOINTS>>,
-    /// Last: dropped after its ports.
-    _bridge: Bridge,
-}
-
-fn open_ports(setup: &Setup) -> Result<Ports, shm_bridge::BridgeError> {
-    let bridge = Bridge::open(&setup.instance, Role::Plant.name())?;
-    Ok(Ports {
-        state_tx: bridge.publisher()?,
-        torque_rx: bridge.subscriber()?,
-        _bridge: bridge,
-    })
-}
+/// What the plant publishes and receives.
+type PlantPorts = Ports<SlaveState<JOINTS>, TorqueCommand<JOINTS>>;
 
 /// `teleop plant`.
 pub fn main(args: &PlantArgs) -> ExitCode {
@@ -310,7 +297,7 @@ fn run(args: &PlantArgs, setup: Setup) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let ports = match open_ports(&setup) {
+    let ports = match PlantPorts::open(&setup) {
         Ok(p) => CycleThreadOnly::new(p),
         Err(e) => {
             setup.say(e);
@@ -318,10 +305,10 @@ fn run(args: &PlantArgs, setup: Setup) -> ExitCode {
         }
     };
     // Every port connected before tick 0, so the first cycles allocate nothing.
-    if let Err(code) = setup.connect(&[&ports.0.state_tx, &ports.0.torque_rx]) {
+    if let Err(code) = setup.connect(&[&ports.0.tx, &ports.0.rx]) {
         return code;
     }
-    let (mut csv, csv_path, mut write_errors) = match setup.open_csv(CSV_HEADER) {
+    let (mut csv, mut write_errors) = match setup.open_csv(CSV_HEADER) {
         Ok(opened) => opened,
         Err(code) => return code,
     };
@@ -383,9 +370,6 @@ fn run(args: &PlantArgs, setup: Setup) -> ExitCode {
     let mut failure: Option<Failure> = None;
     let mut failed_at: Option<u64> = None;
     let mut queue: Box<TelemetryQueue<Row, 8192>> = Box::default();
-    let mut rows = 0u64;
-    let mut line = String::with_capacity(512);
-    let mut row_error: Option<String> = None;
     let zero = Vector::<JOINTS>::zeros();
     // F_e and its measurement at the plant's current state.
     let f_e0 = plant.disturbance().commit(plant.state());
@@ -408,14 +392,7 @@ fn run(args: &PlantArgs, setup: Setup) -> ExitCode {
     let mut ports = ports;
     let result = executor.run_with_telemetry(
         &mut queue,
-        |row: Row| {
-            if row_error.is_none() {
-                match write_row(&mut csv, &mut line, &row) {
-                    Ok(()) => rows += 1,
-                    Err(e) => row_error = Some(e.to_string()),
-                }
-            }
-        },
+        |row: Row| csv.write(|out, line| write_row(out, line, &row)),
         |cycle, tx| {
             let k = cycle.slot;
             let p = ports.get();
@@ -423,7 +400,7 @@ fn run(args: &PlantArgs, setup: Setup) -> ExitCode {
                 if faults.exits(k) {
                     return Err(Failure::Injected { tick: k });
                 }
-                if inbox.receive(&p.torque_rx)? {
+                if inbox.receive(&p.rx)? {
                     after_window += 1;
                 }
                 // A state whose torque never came is no longer awaited.
@@ -525,7 +502,7 @@ fn run(args: &PlantArgs, setup: Setup) -> ExitCode {
                 }
                 let sent_ns = now_ns();
                 state.set_stamp(k, sent_ns);
-                p.state_tx.send_as_is(state).map_err(Failure::Bridge)?;
+                p.tx.send_as_is(state).map_err(Failure::Bridge)?;
                 inbox.awaited = Some((k, sent_ns));
                 let tick_ns = t0_ns + k as i64 * period_ns;
                 // The controller cannot answer before its own cycle (a quarter period
@@ -535,7 +512,7 @@ fn run(args: &PlantArgs, setup: Setup) -> ExitCode {
                 let spin_end = (now_ns() + spin_ns).min(window_end);
                 // A bounded spin (no system call), then sleeps for a late answer.
                 loop {
-                    if inbox.receive(&p.torque_rx)? {
+                    if inbox.receive(&p.rx)? {
                         break;
                     }
                     let now = now_ns();
@@ -564,15 +541,12 @@ fn run(args: &PlantArgs, setup: Setup) -> ExitCode {
             }
         },
     );
-    let report = match result {
+    let report = match setup.executor_report(result) {
         Ok(r) => r,
-        Err(e) => {
-            setup.say(format!("executor: {e}"));
-            return ExitCode::from(e.exit_code());
-        }
+        Err(code) => return code,
     };
-    let torque_stats = ports.get().torque_rx.stats();
-    let states_sent = ports.get().state_tx.sent();
+    let torque_stats = ports.get().rx.stats();
+    let states_sent = ports.get().tx.sent();
     drop(ports);
     // Stopped before the end (SIGTERM, a peer's failure): a drive whose process ends
     // drops its brake.
@@ -598,7 +572,8 @@ fn run(args: &PlantArgs, setup: Setup) -> ExitCode {
         }
         failed_at = brake_info.engaged_at_tick;
     }
-    Setup::close_csv(csv, &csv_path, row_error, &mut write_errors);
+    let rows = csv.rows();
+    csv.close(&mut write_errors);
     let results = PlantResults {
         role: Role::Plant.name().into(),
         ticks_planned: ticks,

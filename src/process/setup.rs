@@ -3,16 +3,79 @@
 //! [`finish`] (the exit code).
 
 use std::fmt;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
-use shm_bridge::Instance;
+use shm_bridge::{Bridge, BridgeError, Instance, Message, Publisher, Subscriber};
 
 use super::{Failure, FaultPlan, LINK_CAPACITY, ProcessArgs, Role};
 use crate::atomic_file::AtomicFile;
-use crate::executor::{ExecutorConfig, clock};
+use crate::executor::{ExecutorConfig, ExecutorError, ExecutorReport, clock};
 use crate::scenario::{self, Scenario};
+
+/// The two ports of the master or of the plant on its own bridge node: the stream it
+/// publishes and the one it receives.
+pub(crate) struct Ports<Out: Message, In: Message> {
+    pub tx: Publisher<Out>,
+    pub rx: Subscriber<In>,
+    /// Last: dropped after its ports.
+    _bridge: Bridge,
+}
+
+impl<Out: Message, In: Message> Ports<Out, In> {
+    /// Opens the node of `setup.role` and its two ports.
+    pub(crate) fn open(setup: &Setup) -> Result<Self, BridgeError> {
+        let bridge = Bridge::open(&setup.instance, setup.role.name())?;
+        Ok(Self {
+            tx: bridge.publisher()?,
+            rx: bridge.subscriber()?,
+            _bridge: bridge,
+        })
+    }
+}
+
+/// A process's `ROLE.csv` fed from its telemetry ([`Setup::open_csv`]): rows are written
+/// until the first one that fails, whose error [`CsvRows::close`] reports.
+pub(crate) struct CsvRows {
+    file: AtomicFile,
+    path: PathBuf,
+    line: String,
+    rows: u64,
+    row_error: Option<String>,
+}
+
+impl CsvRows {
+    /// Writes one row with `write` (the role's row formatter, given the file and a line
+    /// buffer) unless a row failed before.
+    pub(crate) fn write(
+        &mut self,
+        write: impl FnOnce(&mut AtomicFile, &mut String) -> std::io::Result<()>,
+    ) {
+        if self.row_error.is_none() {
+            match write(&mut self.file, &mut self.line) {
+                Ok(()) => self.rows += 1,
+                Err(e) => self.row_error = Some(e.to_string()),
+            }
+        }
+    }
+
+    /// Rows written.
+    pub(crate) fn rows(&self) -> u64 {
+        self.rows
+    }
+
+    /// Publishes the file (renames the `.tmp`); a row that could not be written and a
+    /// failed rename are added to `write_errors`.
+    pub(crate) fn close(self, write_errors: &mut Vec<String>) {
+        if let Some(e) = self.row_error {
+            write_errors.push(format!("{}: {e}", self.path.display()));
+        }
+        if let Err(e) = self.file.finish() {
+            write_errors.push(format!("{}: {e}", self.path.display()));
+        }
+    }
+}
 
 /// A process's `main`: on a thread with a big stack ([`on_big_stack`]), with the
 /// SIGINT/SIGTERM stop flag installed and its [`Setup`] loaded (exit 2, the reason
@@ -108,6 +171,17 @@ impl Setup {
         }
     }
 
+    /// The report of the executor's run, or the exit code of its error (printed).
+    pub(crate) fn executor_report(
+        &self,
+        result: Result<ExecutorReport, ExecutorError>,
+    ) -> Result<ExecutorReport, ExitCode> {
+        result.map_err(|e| {
+            self.say(format!("executor: {e}"));
+            ExitCode::from(e.exit_code())
+        })
+    }
+
     /// `OUT_DIR/ROLE.EXT`.
     pub(crate) fn out_file(&self, ext: &str) -> PathBuf {
         self.out_dir.join(format!("{}.{ext}", self.role.name()))
@@ -119,41 +193,29 @@ impl Setup {
     }
 
     /// The process's `ROLE.csv` (written as `.tmp` until finished) with `header` written,
-    /// its path, and the write errors so far; checked last, before the first cycle, that
-    /// tick 0 has not passed. `Err` is the exit code, the reason already printed.
-    pub(crate) fn open_csv(
-        &self,
-        header: &str,
-    ) -> Result<(AtomicFile, PathBuf, Vec<String>), ExitCode> {
+    /// and the write errors so far; checked last, before the first cycle, that tick 0 has
+    /// not passed. `Err` is the exit code, the reason already printed.
+    pub(crate) fn open_csv(&self, header: &str) -> Result<(CsvRows, Vec<String>), ExitCode> {
         let path = self.out_file("csv");
-        let mut csv = AtomicFile::create(&path).map_err(|e| {
+        let mut file = AtomicFile::create(&path).map_err(|e| {
             self.say(format!("cannot create {}: {e}", path.display()));
             ExitCode::from(1)
         })?;
         let mut write_errors = Vec::new();
-        if let Err(e) = csv.write_line(header) {
+        if let Err(e) = file.write_line(header) {
             write_errors.push(format!("{}: {e}", path.display()));
         }
         if let Err(f) = self.check_not_late() {
             return Err(finish(self, Some(&f), &write_errors));
         }
-        Ok((csv, path, write_errors))
-    }
-
-    /// Finishes what [`Setup::open_csv`] opened: a row that could not be written
-    /// (`row_error`) and a failed rename are added to `write_errors`.
-    pub(crate) fn close_csv(
-        csv: AtomicFile,
-        path: &Path,
-        row_error: Option<String>,
-        write_errors: &mut Vec<String>,
-    ) {
-        if let Some(e) = row_error {
-            write_errors.push(format!("{}: {e}", path.display()));
-        }
-        if let Err(e) = csv.finish() {
-            write_errors.push(format!("{}: {e}", path.display()));
-        }
+        let csv = CsvRows {
+            file,
+            path,
+            line: String::with_capacity(512),
+            rows: 0,
+            row_error: None,
+        };
+        Ok((csv, write_errors))
     }
 
     /// Waits until every port in `ports` has its peer (up to one period before tick 0)
