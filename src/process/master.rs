@@ -24,8 +24,8 @@ use shm_bridge::{
 
 use super::report::{InjectedRecord, MasterResults, RejectRecord, StreamIn, StreamOut, by_reason};
 use super::{
-    CycleThreadOnly, ExecutorRecord, Failure, Freshness, LINK_CAPACITY, Ports, ProcessArgs, Role,
-    Setup, csv_fields, finish, write_json,
+    ExecutorRecord, Failure, Freshness, LINK_CAPACITY, Ports, ProcessArgs, Role, Setup, csv_fields,
+    finish, write_json,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
@@ -251,17 +251,11 @@ fn run(args: &MasterArgs, setup: Setup) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let ports = match MasterPorts::open(&setup) {
-        Ok(p) => CycleThreadOnly::new(p),
-        Err(e) => {
-            setup.say(e);
-            return ExitCode::from(1);
-        }
-    };
     // Every port connected before tick 0, so the first cycles allocate nothing.
-    if let Err(code) = setup.connect(&[&ports.0.tx, &ports.0.rx]) {
-        return code;
-    }
+    let ports = match MasterPorts::connected(&setup) {
+        Ok(p) => p,
+        Err(code) => return code,
+    };
     let (mut csv, mut write_errors) = match setup.open_csv(CSV_HEADER) {
         Ok(opened) => opened,
         Err(code) => return code,

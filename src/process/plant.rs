@@ -60,8 +60,8 @@ use super::report::{
     BrakeRecord, InjectedRecord, PlantResults, RejectRecord, StreamIn, StreamOut, by_reason,
 };
 use super::{
-    CycleThreadOnly, ExecutorRecord, Failure, Freshness, LatencyRecord, Ports, ProcessArgs, Role,
-    Setup, csv_fields, finish, write_json,
+    ExecutorRecord, Failure, Freshness, LatencyRecord, Ports, ProcessArgs, Role, Setup, csv_fields,
+    finish, write_json,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
@@ -297,17 +297,11 @@ fn run(args: &PlantArgs, setup: Setup) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let ports = match PlantPorts::open(&setup) {
-        Ok(p) => CycleThreadOnly::new(p),
-        Err(e) => {
-            setup.say(e);
-            return ExitCode::from(1);
-        }
-    };
     // Every port connected before tick 0, so the first cycles allocate nothing.
-    if let Err(code) = setup.connect(&[&ports.0.tx, &ports.0.rx]) {
-        return code;
-    }
+    let ports = match PlantPorts::connected(&setup) {
+        Ok(p) => p,
+        Err(code) => return code,
+    };
     let (mut csv, mut write_errors) = match setup.open_csv(CSV_HEADER) {
         Ok(opened) => opened,
         Err(code) => return code,
