@@ -56,11 +56,11 @@ use super::report::{
 };
 use super::{
     CycleThreadOnly, ExecutorRecord, Failure, FaultPlan, Freshness, LINK_CAPACITY, ProcessArgs,
-    Role, Setup, csv_fields, finish, write_json,
+    Role, Setup, continue_or_stop, csv_fields, finish, write_json,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
-use crate::executor::{CycleControl, Executor, TelemetryQueue};
+use crate::executor::{Executor, TelemetryQueue};
 use crate::scenario::JOINTS;
 use crate::scenario::Scenario;
 use shm_bridge::Instance;
@@ -574,16 +574,7 @@ fn run(args: &ControllerArgs, setup: Setup) -> ExitCode {
                 }
             });
             ticks_run = k + 1;
-            match step {
-                Ok(()) => CycleControl::Continue,
-                Err(f) => {
-                    if failure.is_none() {
-                        failure = Some(f);
-                        failed_at = Some(k);
-                    }
-                    CycleControl::Stop
-                }
-            }
+            continue_or_stop(step, k, &mut failure, &mut failed_at)
         },
     );
     let report = match setup.executor_report(result) {

@@ -24,12 +24,12 @@ use shm_bridge::{
 
 use super::report::{InjectedRecord, MasterResults, RejectRecord, StreamIn, StreamOut, by_reason};
 use super::{
-    ExecutorRecord, Failure, Freshness, LINK_CAPACITY, Ports, ProcessArgs, Role, Setup, csv_fields,
-    finish, write_json,
+    ExecutorRecord, Failure, Freshness, LINK_CAPACITY, Ports, ProcessArgs, Role, Setup,
+    continue_or_stop, csv_fields, finish, write_json,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
-use crate::executor::{CycleControl, Executor, TelemetryQueue};
+use crate::executor::{Executor, TelemetryQueue};
 use crate::scenario::JOINTS;
 
 /// How the master moves.
@@ -353,14 +353,7 @@ fn run(args: &MasterArgs, setup: Setup) -> ExitCode {
                 Ok(())
             })();
             ticks_run = k + 1;
-            match step {
-                Ok(()) => CycleControl::Continue,
-                Err(f) => {
-                    failure = Some(f);
-                    failed_at = Some(k);
-                    CycleControl::Stop
-                }
-            }
+            continue_or_stop(step, k, &mut failure, &mut failed_at)
         },
     );
     let report = match setup.executor_report(result) {

@@ -438,6 +438,26 @@ pub(crate) fn write_json(path: &Path, value: &impl Serialize) -> std::io::Result
     write_atomic(path, format!("{text}\n").as_bytes())
 }
 
+/// What the cycle does after a step: go on, or stop with the first failure and its tick
+/// recorded (a failure recorded before, e.g. the controller's overrun escalation, stays).
+pub(crate) fn continue_or_stop(
+    step: Result<(), Failure>,
+    k: u64,
+    failure: &mut Option<Failure>,
+    failed_at: &mut Option<u64>,
+) -> crate::executor::CycleControl {
+    match step {
+        Ok(()) => crate::executor::CycleControl::Continue,
+        Err(f) => {
+            if failure.is_none() {
+                *failure = Some(f);
+                *failed_at = Some(k);
+            }
+            crate::executor::CycleControl::Stop
+        }
+    }
+}
+
 /// Joins numbers with commas in shortest round-trip form.
 pub(crate) fn csv_fields(out: &mut String, values: &[f64]) {
     use std::fmt::Write as _;

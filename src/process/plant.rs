@@ -60,12 +60,12 @@ use super::report::{
     BrakeRecord, InjectedRecord, PlantResults, RejectRecord, StreamIn, StreamOut, by_reason,
 };
 use super::{
-    ExecutorRecord, Failure, Freshness, LatencyRecord, Ports, ProcessArgs, Role, Setup, csv_fields,
-    finish, write_json,
+    ExecutorRecord, Failure, Freshness, LatencyRecord, Ports, ProcessArgs, Role, Setup,
+    continue_or_stop, csv_fields, finish, write_json,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
-use crate::executor::{CycleControl, CycleHistogram, Executor, TelemetryQueue};
+use crate::executor::{CycleHistogram, Executor, TelemetryQueue};
 use crate::scenario::JOINTS;
 
 /// How long the plant spins on `receive()` for the awaited torque before it sleeps
@@ -525,14 +525,7 @@ fn run(args: &PlantArgs, setup: Setup) -> ExitCode {
                 }
                 Ok(())
             })();
-            match step {
-                Ok(()) => CycleControl::Continue,
-                Err(f) => {
-                    failure = Some(f);
-                    failed_at = Some(k);
-                    CycleControl::Stop
-                }
-            }
+            continue_or_stop(step, k, &mut failure, &mut failed_at)
         },
     );
     let report = match setup.executor_report(result) {
