@@ -19,17 +19,17 @@ use plant_sim::{MasterArm, MasterTrajectory, Trajectory};
 use rt_core::safety::{RejectCounters, RejectReason};
 use rt_core::{MasterSample, TwoLinkArm};
 use shm_bridge::{
-    Bridge, DelaySchedule, DelayedLink, ForceFeedback, Impairment, LinkConfig, MasterCommand,
-    Message, Publisher, Subscriber, monotonic_ns,
+    DelaySchedule, DelayedLink, ForceFeedback, Impairment, LinkConfig, MasterCommand, Message,
 };
 
 use super::report::{InjectedRecord, MasterResults, RejectRecord, StreamIn, StreamOut, by_reason};
-use super::results::AtomicFile;
 use super::{
-    CycleThreadOnly, ExecutorRecord, Failure, Freshness, LINK_CAPACITY, ProcessArgs, Role, Setup,
-    csv_fields, finish, write_json,
+    ExecutorRecord, Failure, Freshness, LINK_CAPACITY, Ports, ProcessArgs, Role, Setup,
+    continue_or_stop, csv_fields, finish, write_json,
 };
-use crate::executor::{CycleControl, Executor, TelemetryQueue};
+use crate::atomic_file::AtomicFile;
+use crate::executor::clock::now_ns;
+use crate::executor::{Executor, TelemetryQueue};
 use crate::scenario::JOINTS;
 
 /// How the master moves.
@@ -201,33 +201,15 @@ impl FeedbackGuard {
     }
 }
 
-struct Ports {
-    command_tx: Publisher<MasterCommand<JOINTS>>,
-    feedback_rx: Subscriber<ForceFeedback<JOINTS>>,
-    /// Last: dropped after its ports.
-    _bridge: Bridge,
-}
-
-fn open_ports(setup: &Setup) -> Result<Ports, shm_bridge::BridgeError> {
-    let bridge = Bridge::open(&setup.instance, Role::Master.name())?;
-    Ok(Ports {
-        command_tx: bridge.publisher()?,
-        feedback_rx: bridge.subscriber()?,
-        _bridge: bridge,
-    })
-}
+/// What the master publishes and receives.
+type MasterPorts = Ports<MasterCommand<JOINTS>, ForceFeedback<JOINTS>>;
 
 /// `teleop master`.
 pub fn main(args: &MasterArgs) -> ExitCode {
-    super::on_big_stack(Role::Master, || run(args))
+    super::start(Role::Master, &args.common, |setup| run(args, setup))
 }
 
-fn run(args: &MasterArgs) -> ExitCode {
-    let _ = crate::executor::shutdown::install();
-    let setup = match Setup::load(Role::Master, &args.common) {
-        Ok(s) => s,
-        Err(code) => return code,
-    };
+fn run(args: &MasterArgs, setup: Setup) -> ExitCode {
     let sc = &setup.scenario;
     let mut motion = match args.mode {
         MasterMode::Scripted => Motion::Scripted(sc.master.clone()),
@@ -269,18 +251,12 @@ fn run(args: &MasterArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let ports = match open_ports(&setup) {
-        Ok(p) => CycleThreadOnly::new(p),
-        Err(e) => {
-            setup.say(e);
-            return ExitCode::from(1);
-        }
-    };
     // Every port connected before tick 0, so the first cycles allocate nothing.
-    if let Err(code) = setup.connect(&[&ports.0.command_tx, &ports.0.feedback_rx]) {
-        return code;
-    }
-    let (mut csv, csv_path, mut write_errors) = match setup.open_csv(CSV_HEADER) {
+    let ports = match MasterPorts::connected(&setup) {
+        Ok(p) => p,
+        Err(code) => return code,
+    };
+    let (mut csv, mut write_errors) = match setup.open_csv(CSV_HEADER) {
         Ok(opened) => opened,
         Err(code) => return code,
     };
@@ -304,9 +280,6 @@ fn run(args: &MasterArgs) -> ExitCode {
     let mut failure: Option<Failure> = None;
     let mut failed_at: Option<u64> = None;
     let mut queue: Box<TelemetryQueue<Row, 8192>> = Box::default();
-    let mut rows = 0u64;
-    let mut line = String::with_capacity(256);
-    let mut row_error: Option<String> = None;
 
     let executor = match Executor::new(setup.executor_config(t0_ns, ticks)) {
         Ok(e) => e,
@@ -318,14 +291,7 @@ fn run(args: &MasterArgs) -> ExitCode {
     let mut ports = ports;
     let result = executor.run_with_telemetry(
         &mut queue,
-        |row: Row| {
-            if row_error.is_none() {
-                match write_row(&mut csv, &mut line, &row) {
-                    Ok(()) => rows += 1,
-                    Err(e) => row_error = Some(e.to_string()),
-                }
-            }
-        },
+        |row: Row| csv.write(|out, line| write_row(out, line, &row)),
         |cycle, tx| {
             let k = cycle.slot;
             let p = ports.get();
@@ -358,15 +324,15 @@ fn run(args: &MasterArgs) -> ExitCode {
                         cmd.q[0] = bad;
                     }
                     cmd.set_stamp(k, 0);
-                    let tx = &p.command_tx;
-                    injected.offer(k, k as i64 * period_ns, monotonic_ns(), cmd, |mut c| {
+                    let tx = &p.tx;
+                    injected.offer(k, k as i64 * period_ns, now_ns(), cmd, |mut c| {
                         let seq = c.seq;
-                        c.set_stamp(seq, monotonic_ns());
+                        c.set_stamp(seq, now_ns());
                         tx.send_as_is(c).map_err(Failure::Bridge)
                     })?;
                 }
                 silent += 1;
-                while let Some(mut f) = p.feedback_rx.receive().map_err(Failure::Bridge)? {
+                while let Some(mut f) = p.rx.receive().map_err(Failure::Bridge)? {
                     silent = 0;
                     heard = true;
                     feedback.saw(f.seq);
@@ -391,27 +357,18 @@ fn run(args: &MasterArgs) -> ExitCode {
                 Ok(())
             })();
             ticks_run = k + 1;
-            match step {
-                Ok(()) => CycleControl::Continue,
-                Err(f) => {
-                    failure = Some(f);
-                    failed_at = Some(k);
-                    CycleControl::Stop
-                }
-            }
+            continue_or_stop(step, k, &mut failure, &mut failed_at)
         },
     );
-    let report = match result {
+    let report = match setup.executor_report(result) {
         Ok(r) => r,
-        Err(e) => {
-            setup.say(format!("executor: {e}"));
-            return ExitCode::from(e.exit_code());
-        }
+        Err(code) => return code,
     };
-    let feedback_stats = ports.get().feedback_rx.stats();
-    let commands_sent = ports.get().command_tx.sent();
+    let feedback_stats = ports.get().rx.stats();
+    let commands_sent = ports.get().tx.sent();
     drop(ports);
-    Setup::close_csv(csv, &csv_path, row_error, &mut write_errors);
+    let rows = csv.rows();
+    csv.close(&mut write_errors);
     let results = MasterResults {
         role: Role::Master.name().into(),
         mode: args.mode.as_str().into(),

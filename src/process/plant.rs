@@ -54,17 +54,18 @@ use plant_sim::{
 use rt_core::safety::{RejectCounters, TorqueCommandGuard};
 use rt_core::{JointState, TwoLinkArm, Vector};
 use shm_bridge::BrakeStatus;
-use shm_bridge::{Bridge, Message, Publisher, SlaveState, Subscriber, TorqueCommand, monotonic_ns};
+use shm_bridge::{Message, SlaveState, Subscriber, TorqueCommand};
 
 use super::report::{
     BrakeRecord, InjectedRecord, PlantResults, RejectRecord, StreamIn, StreamOut, by_reason,
 };
-use super::results::AtomicFile;
 use super::{
-    CycleThreadOnly, ExecutorRecord, Failure, Freshness, LatencyRecord, ProcessArgs, Role, Setup,
-    csv_fields, finish, write_json,
+    ExecutorRecord, Failure, Freshness, LatencyRecord, Ports, ProcessArgs, Role, Setup,
+    continue_or_stop, csv_fields, finish, write_json,
 };
-use crate::executor::{CycleControl, CycleHistogram, Executor, TelemetryQueue};
+use crate::atomic_file::AtomicFile;
+use crate::executor::clock::now_ns;
+use crate::executor::{CycleHistogram, Executor, TelemetryQueue};
 use crate::scenario::JOINTS;
 
 /// How long the plant spins on `receive()` for the awaited torque before it sleeps
@@ -224,10 +225,7 @@ impl Inbox {
             // A corrupted command (NaN, beyond the limit, out of order) is counted and
             // dropped: the previous torque stays held, and the brake's stale-command
             // watchdog keeps counting.
-            if let Err(r) = self
-                .guard
-                .check(t.seq, t.t_send_ns, monotonic_ns(), &t.tau())
-            {
+            if let Err(r) = self.guard.check(t.seq, t.t_send_ns, now_ns(), &t.tau()) {
                 self.rejected.record(r.reason);
                 continue;
             }
@@ -240,7 +238,7 @@ impl Inbox {
             if let Some((seq, sent_ns)) = self.awaited
                 && t.answers_seq == seq
             {
-                self.end_to_end.record(monotonic_ns() - sent_ns);
+                self.end_to_end.record(now_ns() - sent_ns);
                 self.awaited = None;
                 answered = true;
             }
@@ -252,33 +250,15 @@ impl Inbox {
     }
 }
 
-struct Ports {
-    state_tx: Publisher<SlaveState<JOINTS>>,
-    torque_rx: Subscriber<TorqueCommand<JOINTS>>,
-    /// Last: dropped after its ports.
-    _bridge: Bridge,
-}
-
-fn open_ports(setup: &Setup) -> Result<Ports, shm_bridge::BridgeError> {
-    let bridge = Bridge::open(&setup.instance, Role::Plant.name())?;
-    Ok(Ports {
-        state_tx: bridge.publisher()?,
-        torque_rx: bridge.subscriber()?,
-        _bridge: bridge,
-    })
-}
+/// What the plant publishes and receives.
+type PlantPorts = Ports<SlaveState<JOINTS>, TorqueCommand<JOINTS>>;
 
 /// `teleop plant`.
 pub fn main(args: &PlantArgs) -> ExitCode {
-    super::on_big_stack(Role::Plant, || run(args))
+    super::start(Role::Plant, &args.common, |setup| run(args, setup))
 }
 
-fn run(args: &PlantArgs) -> ExitCode {
-    let _ = crate::executor::shutdown::install();
-    let setup = match Setup::load(Role::Plant, &args.common) {
-        Ok(s) => s,
-        Err(code) => return code,
-    };
+fn run(args: &PlantArgs, setup: Setup) -> ExitCode {
     if !(0.0..0.9).contains(&args.poll_from) {
         setup.say(format!(
             "--poll-from {}: allowed is 0 <= fraction < 0.9",
@@ -326,18 +306,12 @@ fn run(args: &PlantArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let ports = match open_ports(&setup) {
-        Ok(p) => CycleThreadOnly::new(p),
-        Err(e) => {
-            setup.say(e);
-            return ExitCode::from(1);
-        }
-    };
     // Every port connected before tick 0, so the first cycles allocate nothing.
-    if let Err(code) = setup.connect(&[&ports.0.state_tx, &ports.0.torque_rx]) {
-        return code;
-    }
-    let (mut csv, csv_path, mut write_errors) = match setup.open_csv(CSV_HEADER) {
+    let ports = match PlantPorts::connected(&setup) {
+        Ok(p) => p,
+        Err(code) => return code,
+    };
+    let (mut csv, mut write_errors) = match setup.open_csv(CSV_HEADER) {
         Ok(opened) => opened,
         Err(code) => return code,
     };
@@ -399,9 +373,6 @@ fn run(args: &PlantArgs) -> ExitCode {
     let mut failure: Option<Failure> = None;
     let mut failed_at: Option<u64> = None;
     let mut queue: Box<TelemetryQueue<Row, 8192>> = Box::default();
-    let mut rows = 0u64;
-    let mut line = String::with_capacity(512);
-    let mut row_error: Option<String> = None;
     let zero = Vector::<JOINTS>::zeros();
     // F_e and its measurement at the plant's current state.
     let f_e0 = plant.disturbance().commit(plant.state());
@@ -424,14 +395,7 @@ fn run(args: &PlantArgs) -> ExitCode {
     let mut ports = ports;
     let result = executor.run_with_telemetry(
         &mut queue,
-        |row: Row| {
-            if row_error.is_none() {
-                match write_row(&mut csv, &mut line, &row) {
-                    Ok(()) => rows += 1,
-                    Err(e) => row_error = Some(e.to_string()),
-                }
-            }
-        },
+        |row: Row| csv.write(|out, line| write_row(out, line, &row)),
         |cycle, tx| {
             let k = cycle.slot;
             let p = ports.get();
@@ -439,7 +403,7 @@ fn run(args: &PlantArgs) -> ExitCode {
                 if faults.exits(k) {
                     return Err(Failure::Injected { tick: k });
                 }
-                if inbox.receive(&p.torque_rx)? {
+                if inbox.receive(&p.rx)? {
                     after_window += 1;
                 }
                 // A state whose torque never came is no longer awaited.
@@ -540,22 +504,22 @@ fn run(args: &PlantArgs) -> ExitCode {
                 if let Some((cause, at)) = brake_status {
                     state.set_brake(cause, at);
                 }
-                let sent_ns = monotonic_ns();
+                let sent_ns = now_ns();
                 state.set_stamp(k, sent_ns);
-                p.state_tx.send_as_is(state).map_err(Failure::Bridge)?;
+                p.tx.send_as_is(state).map_err(Failure::Bridge)?;
                 inbox.awaited = Some((k, sent_ns));
                 let tick_ns = t0_ns + k as i64 * period_ns;
                 // The controller cannot answer before its own cycle (a quarter period
                 // after the tick by default): sleep until shortly before, then poll.
                 crate::executor::clock::sleep_until_ns(tick_ns + poll_from_ns);
                 let window_end = tick_ns + window_ns;
-                let spin_end = (monotonic_ns() + spin_ns).min(window_end);
+                let spin_end = (now_ns() + spin_ns).min(window_end);
                 // A bounded spin (no system call), then sleeps for a late answer.
                 loop {
-                    if inbox.receive(&p.torque_rx)? {
+                    if inbox.receive(&p.rx)? {
                         break;
                     }
-                    let now = monotonic_ns();
+                    let now = now_ns();
                     if now >= window_end {
                         break;
                     }
@@ -571,25 +535,15 @@ fn run(args: &PlantArgs) -> ExitCode {
                 }
                 Ok(())
             })();
-            match step {
-                Ok(()) => CycleControl::Continue,
-                Err(f) => {
-                    failure = Some(f);
-                    failed_at = Some(k);
-                    CycleControl::Stop
-                }
-            }
+            continue_or_stop(step, k, &mut failure, &mut failed_at)
         },
     );
-    let report = match result {
+    let report = match setup.executor_report(result) {
         Ok(r) => r,
-        Err(e) => {
-            setup.say(format!("executor: {e}"));
-            return ExitCode::from(e.exit_code());
-        }
+        Err(code) => return code,
     };
-    let torque_stats = ports.get().torque_rx.stats();
-    let states_sent = ports.get().state_tx.sent();
+    let torque_stats = ports.get().rx.stats();
+    let states_sent = ports.get().tx.sent();
     drop(ports);
     // Stopped before the end (SIGTERM, a peer's failure): a drive whose process ends
     // drops its brake.
@@ -615,7 +569,8 @@ fn run(args: &PlantArgs) -> ExitCode {
         }
         failed_at = brake_info.engaged_at_tick;
     }
-    Setup::close_csv(csv, &csv_path, row_error, &mut write_errors);
+    let rows = csv.rows();
+    csv.close(&mut write_errors);
     let results = PlantResults {
         role: Role::Plant.name().into(),
         ticks_planned: ticks,

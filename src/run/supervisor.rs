@@ -17,10 +17,10 @@
 use std::collections::VecDeque;
 use std::ffi::OsString;
 use std::io::{BufRead, BufReader, Read};
-use std::os::unix::process::{CommandExt, ExitStatusExt};
-use std::path::Path;
+use std::os::unix::process::ExitStatusExt;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
-use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -137,20 +137,7 @@ extern "C" fn on_signal(_: libc::c_int) {
 /// Makes SIGINT and SIGTERM to `teleop run` requests to stop the children (counted; the
 /// handler only increments an atomic).
 pub fn install_signal_handlers() -> std::io::Result<()> {
-    for signal in [libc::SIGINT, libc::SIGTERM] {
-        // SAFETY: a zeroed sigaction is "no flags, empty mask"; the handler only touches
-        // an atomic, which is async-signal-safe.
-        unsafe {
-            let mut action: libc::sigaction = std::mem::zeroed();
-            action.sa_sigaction = on_signal as extern "C" fn(libc::c_int) as libc::sighandler_t;
-            libc::sigemptyset(&mut action.sa_mask);
-            action.sa_flags = libc::SA_RESTART;
-            if libc::sigaction(signal, &action, std::ptr::null_mut()) != 0 {
-                return Err(std::io::Error::last_os_error());
-            }
-        }
-    }
-    Ok(())
+    crate::signals::install_handler(&[libc::SIGINT, libc::SIGTERM], on_signal)
 }
 
 struct Running {
@@ -201,27 +188,31 @@ impl Running {
     }
 }
 
-/// Periods the children reported skipped so far (from their executors' throttled overrun
-/// lines), for the live miss count of the progress line.
-static MISSED_PERIODS: AtomicU64 = AtomicU64::new(0);
 /// Whether a progress line is on the terminal (relayed lines then clear it first).
 static PROGRESS_VISIBLE: AtomicBool = AtomicBool::new(false);
 
-/// The `M` of an executor's "teleop executor: N overrun(s), M period(s) skipped, ..." line.
-fn skipped_periods_in(line: &str) -> u64 {
-    let Some(rest) = line.split_once("teleop executor: ").map(|(_, r)| r) else {
-        return 0;
-    };
-    rest.split_once(" period(s) skipped")
-        .and_then(|(head, _)| head.rsplit(' ').next())
-        .and_then(|m| m.parse().ok())
-        .unwrap_or(0)
+/// Where the run is, for the progress line: tick 0 (`executor::clock::now_ns` time), the
+/// run's length, and the directory of the children's `ROLE.json`, whose typed executor
+/// records give the line's deadline-miss count once the children are done.
+pub struct RunClock {
+    pub t0_ns: i64,
+    pub duration_s: f64,
+    pub results_dir: PathBuf,
 }
 
-/// Where the run is, for the progress line: tick 0's wall-clock time and the run's length.
-pub struct RunClock {
-    pub t0: Instant,
-    pub duration_s: f64,
+/// The deadline misses (periods the executors skipped) the children of `specs` reported
+/// in their typed results (`ROLE.json`, `executor.deadline_misses`); a child that left
+/// no results counts 0 (the run's report names it).
+fn reported_deadline_misses(dir: &Path, specs: &[ChildSpec]) -> u64 {
+    #[derive(serde::Deserialize)]
+    struct WithExecutor {
+        executor: crate::process::report::ExecutorRecord,
+    }
+    specs
+        .iter()
+        .filter_map(|s| crate::process::report::read::<WithExecutor>(dir, s.role).ok())
+        .map(|r| r.executor.deadline_misses)
+        .sum()
 }
 
 fn relay(
@@ -234,7 +225,6 @@ fn relay(
         .spawn(move || {
             for line in BufReader::new(stream).lines() {
                 let Ok(line) = line else { break };
-                MISSED_PERIODS.fetch_add(skipped_periods_in(&line), Ordering::Relaxed);
                 // Clear a progress line first, so the relayed line does not run into it.
                 if PROGRESS_VISIBLE.load(Ordering::Relaxed) {
                     eprint!("\r\x1b[2K");
@@ -252,32 +242,13 @@ fn relay(
 }
 
 fn spawn(exe: &Path, spec: &ChildSpec) -> Running {
-    let parent = std::process::id() as libc::pid_t;
     let mut cmd = Command::new(exe);
     cmd.arg(spec.role)
         .args(&spec.args)
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped());
-    // SAFETY: between fork and exec only async-signal-safe calls: setpgid, prctl,
-    // getppid, _exit.
-    unsafe {
-        cmd.pre_exec(move || {
-            libc::setpgid(0, 0);
-            libc::prctl(
-                libc::PR_SET_PDEATHSIG,
-                libc::SIGTERM as libc::c_ulong,
-                0,
-                0,
-                0,
-            );
-            // The parent may have died before prctl: then nobody would stop us.
-            if libc::getppid() != parent {
-                libc::_exit(1);
-            }
-            Ok(())
-        });
-    }
+    crate::child_process::die_with_parent(&mut cmd, crate::child_process::Group::Own);
     let tail = Arc::new(Mutex::new(VecDeque::with_capacity(TAIL_LINES)));
     match cmd.spawn() {
         Ok(mut child) => {
@@ -395,11 +366,15 @@ pub fn supervise(
             }
         }
         // Progress throttles its own redraws.
-        let elapsed_s = now
-            .checked_duration_since(clock.t0)
-            .map_or(0.0, |d| d.as_secs_f64().min(clock.duration_s));
-        progress.update(elapsed_s, MISSED_PERIODS.load(Ordering::Relaxed));
+        progress.update(clock.elapsed_s(), 0);
         std::thread::sleep(POLL);
+    }
+    if progress.is_visible() {
+        // The children are done: their results say how many periods they skipped.
+        progress.update(
+            clock.elapsed_s(),
+            reported_deadline_misses(&clock.results_dir, specs),
+        );
     }
     progress.finish();
     PROGRESS_VISIBLE.store(false, Ordering::Relaxed);
@@ -430,23 +405,9 @@ pub fn supervise(
     Supervision { children, ending }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::skipped_periods_in;
-
-    #[test]
-    fn skipped_periods_are_read_from_the_executor_overrun_line() {
-        assert_eq!(
-            skipped_periods_in(
-                "teleop executor: 3 overrun(s), 7 period(s) skipped, up to cycle 558; worst \
-                 wake-up lateness 4322.5 us, worst compute 40.1 us"
-            ),
-            7
-        );
-        assert_eq!(
-            skipped_periods_in("teleop plant: brake engaged at tick 582"),
-            0
-        );
-        assert_eq!(skipped_periods_in("period(s) skipped"), 0);
+impl RunClock {
+    /// Run seconds since tick 0, within `0..=duration_s`.
+    fn elapsed_s(&self) -> f64 {
+        ((crate::executor::clock::now_ns() - self.t0_ns).max(0) as f64 * 1e-9).min(self.duration_s)
     }
 }
