@@ -22,3 +22,4 @@ pub mod soak;
 pub mod ticks;
 pub mod timing_replay;
 pub mod trace;
+pub mod wiring;

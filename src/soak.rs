@@ -42,7 +42,7 @@ use crate::executor::clock::now_ns;
 use crate::process::report::{BrakeRecord, EscalationRecord};
 use crate::progress::Progress;
 use crate::run::{Outcome, StreamRecord};
-use crate::sim::DEFAULT_SCENARIO;
+use crate::scenario::DEFAULT_SCENARIO;
 
 pub use crate::safety_profile::kernel_is_preempt_rt;
 

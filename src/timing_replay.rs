@@ -43,8 +43,8 @@ use serde::Serialize;
 
 use crate::run::gather::Table;
 use crate::scenario::{JOINTS, Scenario};
-use crate::sim::{Record, Run, SafetySummary, SimError, pipeline_config};
 use crate::trace::TraceWriter;
+use crate::wiring::{Record, Run, SafetySummary, SimError, pipeline_config};
 
 /// What the controller's cycle of one tick did.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -232,9 +232,9 @@ impl ControllerCycle {
         stale_periods: u64,
         faults: FaultPlan,
     ) -> Result<Self, String> {
-        let controller = crate::sim::build_controller(sc).map_err(|e| e.to_string())?;
+        let controller = crate::wiring::build_controller(sc).map_err(|e| e.to_string())?;
         let pipeline = Pipeline::new(
-            crate::sim::pipeline_config(sc, t0_ns),
+            crate::wiring::pipeline_config(sc, t0_ns),
             controller,
             sc.arm_nominal,
         )

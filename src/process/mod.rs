@@ -49,7 +49,7 @@ pub struct ProcessArgs {
     #[arg(long, value_name = "NAME")]
     pub instance: String,
     /// Built-in scenario name or scenario TOML file (the same in all three processes).
-    #[arg(long, value_name = "NAME|FILE.toml", default_value = crate::sim::DEFAULT_SCENARIO)]
+    #[arg(long, value_name = "NAME|FILE.toml", default_value = crate::scenario::DEFAULT_SCENARIO)]
     pub scenario: String,
     /// CLOCK_MONOTONIC time of tick 0, ns: tick k is at t0 + k * period.
     #[arg(long, value_name = "NS", allow_hyphen_values = true)]

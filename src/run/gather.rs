@@ -1,5 +1,5 @@
 //! Joining the processes' result files into one run: the standard trace, the
-//! `teleop sim` metrics (computed by the same code, [`crate::sim::summarize`]) and the
+//! `teleop sim` metrics (computed by the same code, [`crate::wiring::summarize`]) and the
 //! latency and loss figures.
 //!
 //! `controller.csv` and `plant.csv` are joined on the tick index `k`: the trace row of
@@ -17,8 +17,8 @@ use std::collections::HashMap;
 use std::path::Path;
 
 use crate::scenario::{JOINTS, Scenario};
-use crate::sim::{self, Record, Run, SafetySummary, SimError, Summary};
 use crate::trace::TraceWriter;
+use crate::wiring::{self, Record, Run, SafetySummary, SimError, Summary};
 
 /// A CSV file as columns by name (an empty field reads as NaN).
 pub(crate) struct Table {
@@ -256,7 +256,7 @@ pub fn join(
         failure,
     };
     Ok(Gathered {
-        summary: sim::summarize(sc, &run),
+        summary: wiring::summarize(sc, &run),
         record: run.record,
         joined_ticks: k,
         controller_rows_missing: missing,

@@ -27,8 +27,8 @@ use crate::process::plant::ContactKind;
 use crate::process::report::{
     self, ControllerResults, MasterResults, PlantResults, StreamIn, StreamOut,
 };
+use crate::scenario::DEFAULT_SCENARIO;
 use crate::scenario::{self, DelayOverride, Overrides};
-use crate::sim::DEFAULT_SCENARIO;
 use supervisor::{ChildSpec, Ending, Supervision};
 
 /// Arguments of `teleop run`.

@@ -317,7 +317,7 @@ impl Summary<'_> {
         let _ = writeln!(table, "  {}", sc.safety.describe(sc.run.rate_hz));
         table.push('\n');
         if let Some(g) = &gathered {
-            table.push_str(&crate::sim::render_table(&g.summary));
+            table.push_str(&crate::wiring::render_table(&g.summary));
         }
         let cell = |v: &Value| match v.as_f64() {
             Some(x) => format!("{x:>10.1}"),

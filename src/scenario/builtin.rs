@@ -1,5 +1,9 @@
 //! The built-in scenarios: the files under `scenarios/`, compiled in.
 
+/// The scenario `teleop sim`, `teleop run` and `teleop soak` run by default (the paper's
+/// Section IV Experiment 3).
+pub const DEFAULT_SCENARIO: &str = "paper-sim-smc-dob";
+
 /// The built-in scenarios: name and file text.
 const BUILTIN: [(&str, &str); 12] = [
     (

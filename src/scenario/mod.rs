@@ -62,7 +62,7 @@ use rt_core::safety::SampleLimits;
 use rt_core::{DelayModel, DelayProfile, JointState, MasterSample, TwoLinkArm};
 
 pub use crate::safety_profile::{ProfileChoice, SafetyProfile};
-pub use builtin::{builtin_names, builtin_text};
+pub use builtin::{DEFAULT_SCENARIO, builtin_names, builtin_text};
 pub use controller::{ControllerKind, ControllerSettings};
 pub use error::ScenarioError;
 pub use faults::{FaultSettings, OUT_OF_RANGE_Q_RAD, Window};

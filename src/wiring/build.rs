@@ -1,0 +1,62 @@
+//! What a scenario builds: the tracking controller and the safety pipeline's
+//! configuration, the same for `teleop sim`, the timing replay and the controller
+//! process.
+
+use rt_core::pipeline::{PipelineConfig, TrackingController};
+use rt_core::{RobustSmcDob, Smc, SmcDob};
+
+use super::SimError;
+use crate::scenario::{ControllerKind, JOINTS, Scenario};
+
+/// The tracking controller of the scenario.
+pub fn build_controller(
+    sc: &Scenario,
+) -> Result<TrackingController<rt_core::TwoLinkArm, JOINTS>, SimError> {
+    let c = &sc.controller;
+    let dt_s = sc.run.period_ns as f64 / 1e9;
+    let setup = |e: rt_core::CoreError| SimError::Setup(format!("controller: {e}"));
+    match (c.kind, c.observer_x) {
+        (ControllerKind::Smc, _) => Ok(TrackingController::Smc(
+            Smc::new(sc.arm_nominal, c.gains, c.torque_limit).map_err(setup)?,
+        )),
+        (ControllerKind::SmcDob, Some(x)) => Ok(TrackingController::SmcDob(
+            SmcDob::new(sc.arm_nominal, c.gains, x, dt_s, c.torque_limit).map_err(setup)?,
+        )),
+        (ControllerKind::RobustSmcDob, Some(x)) => {
+            let (Some(k), Some(shaping)) = (c.reaching_gain, c.shaping) else {
+                return Err(SimError::Setup(
+                    "controller.reaching_gain: required with kind = \"robust-smc-dob\"".into(),
+                ));
+            };
+            Ok(TrackingController::RobustSmcDob(
+                RobustSmcDob::new(sc.arm_nominal, c.gains, k, x, shaping, dt_s, c.torque_limit)
+                    .map_err(setup)?,
+            ))
+        }
+        (ControllerKind::SmcDob | ControllerKind::RobustSmcDob, None) => {
+            Err(SimError::Setup(format!(
+                "controller.observer: required with kind = \"{}\"",
+                c.kind.as_str()
+            )))
+        }
+    }
+}
+
+/// The pipeline configuration of the scenario, for a run whose tick 0 is at `start_ns`:
+/// what `teleop sim` and the controller process both build.
+pub fn pipeline_config(sc: &Scenario, start_ns: i64) -> PipelineConfig<JOINTS> {
+    let s = &sc.safety;
+    PipelineConfig {
+        period_ns: sc.run.period_ns,
+        start_ns,
+        delay: sc.delay.clone(),
+        delay_model: sc.delay_model,
+        master_rest: sc.master_rest,
+        limits: sc.limits,
+        future_tolerance_ns: s.future_tolerance_ns,
+        master_watchdog: s.master_watchdog,
+        max_missed_state_periods: s.plant_missed_periods,
+        safe_stop: s.safe_stop,
+        master_lookahead_periods: s.master_lookahead_periods(),
+    }
+}

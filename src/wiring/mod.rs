@@ -1,0 +1,18 @@
+//! The wiring every entry point shares: what a scenario builds (the tracking controller,
+//! the safety pipeline's configuration), what a run records per tick ([`Record`],
+//! [`Run`]) and the typed summary computed from it ([`Summary`], the JSON of `teleop sim`
+//! and the metrics part of `teleop run`'s).
+//!
+//! `teleop sim`, the timing replay, the three processes, `teleop run` and `teleop soak`
+//! import it; it imports none of them (only `scenario`, `metrics` and the crates
+//! below).
+
+mod build;
+mod error;
+mod record;
+mod summary;
+
+pub use build::{build_controller, pipeline_config};
+pub use error::SimError;
+pub use record::{Record, Run, SafetySummary};
+pub use summary::{Summary, TransitionSummary, render_table, summarize};

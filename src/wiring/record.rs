@@ -1,0 +1,122 @@
+//! What a run records per tick, and what it produced.
+
+use rt_core::pipeline::PipelineCounters;
+use serde::Serialize;
+
+use super::SimError;
+use crate::scenario::JOINTS;
+
+/// Per-tick signals kept for the metrics, one vector per joint.
+#[derive(Clone, Debug, Default)]
+pub struct Record {
+    /// Tracking error `e = q_s - q_ref` (eq. 7) against the reference the controller
+    /// tracked, rad.
+    pub e_rad: [Vec<f64>; JOINTS],
+    /// `q_s - q_m(view)`, rad, with `view` the delay model's: `t - T(t)` for the paper's
+    /// (so this is the paper's `e_paper`), the newest delivered sample for the arrival
+    /// model. Equal to `e_rad` for the paper's laws. Recorded only when the scenario asks
+    /// for the transitions (`[metrics] delay_change_settle_s`); empty otherwise, and in
+    /// `teleop run`'s joined record.
+    pub e_target_rad: [Vec<f64>; JOINTS],
+    /// Ticks at which `T(t)` changed, and the tick at which the master's first sample
+    /// reached the slave (the master starting from rest); empty when not recorded.
+    pub delay_changes: Vec<u64>,
+    /// Applied torque, N m.
+    pub tau_nm: [Vec<f64>; JOINTS],
+    /// Lumped disturbance `d = M_o q'' + C_o q' + G_o - tau` with the true `q''`, N m.
+    pub d_nm: [Vec<f64>; JOINTS],
+    /// Observer estimate `d_hat`, N m (empty without an observer).
+    pub d_hat_nm: [Vec<f64>; JOINTS],
+    /// The pipeline's mode per tick ([`rt_core::pipeline::SlaveMode::code`]).
+    pub mode: Vec<u8>,
+    /// Whether the brake was requested, per tick.
+    pub brake: Vec<bool>,
+}
+
+impl Record {
+    pub(crate) fn with_capacity(ticks: usize, observer: bool, target: bool) -> Self {
+        let v = |n| [Vec::with_capacity(n), Vec::with_capacity(n)];
+        Self {
+            e_rad: v(ticks),
+            e_target_rad: v(if target { ticks } else { 0 }),
+            delay_changes: Vec::new(),
+            tau_nm: v(ticks),
+            d_nm: v(ticks),
+            d_hat_nm: v(if observer { ticks } else { 0 }),
+            mode: Vec::with_capacity(ticks),
+            brake: Vec::with_capacity(ticks),
+        }
+    }
+
+    /// Ticks recorded.
+    pub fn len(&self) -> usize {
+        self.e_rad[0].len()
+    }
+
+    /// Whether no tick was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// What a run produced.
+#[derive(Debug)]
+pub struct Run {
+    /// Every tick's signals.
+    pub record: Record,
+    /// Steps in which the torque limit clamped.
+    pub torque_limit_hits: u64,
+    /// Steps the controller faulted on (zero torque).
+    pub controller_faults: u64,
+    /// The safety pipeline's counters.
+    pub safety: SafetySummary,
+    /// Why the run stopped early, if it did.
+    pub failure: Option<SimError>,
+}
+
+/// What the safety pipeline counted over a run (the `safety` object of the JSON).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct SafetySummary {
+    /// Master samples accepted into the delay line.
+    pub master_accepted: u64,
+    /// Master samples rejected, total.
+    pub master_rejected: u64,
+    /// Master samples rejected, by reason (only reasons that occurred).
+    pub master_rejected_by_reason: std::collections::BTreeMap<&'static str, u64>,
+    /// Slave states rejected, total.
+    pub states_rejected: u64,
+    /// Ticks without a fresh slave state.
+    pub states_missed: u64,
+    /// Ticks commanded from an extrapolated state.
+    pub states_extrapolated: u64,
+    /// Ticks the safe-stop law ran.
+    pub safe_stop_ticks: u64,
+    /// Ticks with the brake request (plant state lost).
+    pub brake_ticks: u64,
+    /// Published torques clamped by the limit.
+    pub torque_clamped: u64,
+    /// Published torques replaced (non-finite).
+    pub torque_replaced: u64,
+}
+
+impl SafetySummary {
+    pub(crate) fn of(c: &PipelineCounters) -> Self {
+        Self {
+            master_accepted: c.master_accepted,
+            master_rejected: c.master_rejected.total(),
+            master_rejected_by_reason: c
+                .master_rejected
+                .iter()
+                .filter(|(_, n)| *n > 0)
+                .map(|(r, n)| (r.name(), n))
+                .collect(),
+            states_rejected: c.states_rejected.total(),
+            states_missed: c.states_missed,
+            states_extrapolated: c.states_extrapolated,
+            safe_stop_ticks: c.safe_stop_ticks,
+            brake_ticks: c.brake_ticks,
+            torque_clamped: c.torque_clamped,
+            torque_replaced: c.torque_replaced,
+        }
+    }
+}
