@@ -7,6 +7,7 @@ pub mod arm;
 pub mod atomic_file;
 pub mod child_process;
 pub mod cli;
+mod csv_table;
 pub mod executor;
 pub mod latency;
 pub mod metrics;

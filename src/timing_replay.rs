@@ -39,11 +39,11 @@ use plant_sim::brake::{Brake, BrakeConfig};
 use plant_sim::{MasterTrajectory, Plant, lumped_disturbance};
 use rt_core::pipeline::{MasterArrival, Publish, SlavePipeline, StateArrival, TrackingController};
 use rt_core::{Controller, JointState, Vector};
-use serde::Serialize;
 
-use crate::run::gather::Table;
+use crate::csv_table::Table;
 use crate::scenario::{JOINTS, Scenario};
 use crate::trace::TraceWriter;
+pub use crate::wiring::{Divergence, TimingReplay};
 use crate::wiring::{Record, Run, SafetySummary, SimError, pipeline_config};
 
 /// What the controller's cycle of one tick did.
@@ -352,40 +352,6 @@ fn skipped_reference(sc: &Scenario, schedule: &Schedule, t_ns: i64) -> Vector<JO
                 .sample(crate::ticks::tick_s(m, sc.run.period_ns))
                 .q
         })
-}
-
-/// The first place where two records differ.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Divergence {
-    /// The tick.
-    pub tick: u64,
-    /// The signal, e.g. `tau_1` (joint 1's applied torque).
-    pub signal: String,
-    /// The run's value.
-    pub run: f64,
-    /// The replay's value.
-    pub sim: f64,
-}
-
-/// The `timing_replay` object of `teleop sim --timing-of`'s JSON.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct TimingReplay {
-    /// The results directory replayed.
-    pub dir: String,
-    /// Ticks compared.
-    pub ticks: u64,
-    /// The perturbations replayed.
-    pub late_torques: u64,
-    /// Controller rows computed from an older state.
-    pub stale_states: u64,
-    /// Ticks without a controller row.
-    pub skipped_cycles: u64,
-    /// Ticks without a master row (not sent).
-    pub skipped_master_cycles: u64,
-    /// Whether every value of every tick is bit-identical.
-    pub identical: bool,
-    /// The first difference, if any.
-    pub first_divergence: Option<Divergence>,
 }
 
 /// The first tick and signal at which `sim` and `run` differ (bit for bit; NaN equals

@@ -5,10 +5,9 @@ use std::fmt::Write as _;
 use rt_core::DelayModel;
 use serde::Serialize;
 
-use super::{Run, SafetySummary};
+use super::{Run, SafetySummary, TimingReplay};
 use crate::metrics::{self, JointMetrics, JointSignals, max_abs};
 use crate::scenario::{ControllerKind, JOINTS, Scenario};
-use crate::timing_replay::TimingReplay;
 
 /// The run's numbers: what `teleop sim` prints and writes as JSON. Per-joint arrays are
 /// `[joint 1, joint 2]`; metrics are over the window `[window_start_s, end)` unless the
