@@ -1,100 +1,219 @@
-//! Jitter benchmark: the executor running an SMC-DOB step at 1 kHz and 4 kHz for a fixed
-//! number of cycles, printing wake-up lateness, compute time and period percentiles and
-//! the overrun count.
+//! Jitter benchmark: the controller process's own tick, [`ControllerCycle::step`], in the
+//! real executor at 1 kHz and 4 kHz for a fixed number of cycles, against in-process
+//! iceoryx2 peers; prints wake-up lateness, compute time and period percentiles and the
+//! overrun count.
 //!
-//! The step is what one controller tick does, plus a plant: push the master sample into
-//! the delay line and read the delayed reference (`rt_core::DelayLine`, 0.6 s), one
-//! `rt_core::SmcDob::step` on the paper's two-link arm (eq. 14 with the observer update,
-//! eqs. 11-13), one forward-Euler plant step with the arm's forward dynamics (a second
-//! M^-1 solve, standing in for the sensor read of a real controller), and one telemetry
-//! push to the non-real-time thread.
+//! The cycle is the default scenario's (`teleop::sim::DEFAULT_SCENARIO`, loaded as the
+//! processes load it, `--rate-hz 4000` for the second run), built by
+//! [`ControllerCycle::new`] exactly as `teleop controller` builds it: iceoryx2 receive of
+//! the master commands and the newest plant state, the slave-side safety pipeline
+//! (sample guards, delay line keyed by tick time, watchdogs, torque sanitizer), the
+//! scenario's SMC-DOB (its switching function and torque limit), and the publication of
+//! `TorqueCommand` and `ForceFeedback`. Its ports are connected before the first cycle
+//! ([`ControllerCycle::connect`]), as the process does.
+//!
+//! The peers run in the same thread, in each cycle just before `step(k)`: the "plant"
+//! takes the newest torque, integrates the scenario's true arm with its disturbance
+//! (`plant_sim::Plant`, the scenario's RK4 sub-steps) to `t_k` and publishes
+//! `SlaveState(seq = k)`; the "master" publishes `MasterCommand(seq = k)` from the
+//! scenario's trajectory; the force feedback is drained. One thread, because the state of
+//! tick `k` must be there before the controller's cycle `k` (the processes get this from
+//! the controller's quarter-period offset) and a second busy thread would compete with the
+//! measured one for this machine's two cores; the price is that the executor's compute
+//! time includes the peers' work, so `step(k)` is also timed on its own (`step alone`).
+//! Nothing in the cycle allocates (the peers' ports and the plant are plain, the
+//! controller's step is counted by `tests/run_controller_alloc.rs`).
+//!
+//! The overrun policy is the executor's default (warn and count), not the process's
+//! escalation to the safe stop, so that a host stall does not change the measured work.
+//!
+//! Each run uses a fresh iceoryx2 instance (`Instance::unique`: pid and time), removed at
+//! the end; the bench fails if any of its files are left in `/dev/shm`.
 //!
 //! `cargo bench --bench jitter` (SCHED_FIFO 80 where permitted; `JITTER_PRIORITY=0` for a
-//! normal thread, `JITTER_CPU=1` to pin).
+//! normal thread, `JITTER_CPU=1` to pin); a filter argument (`1khz`, `4khz`) selects one.
 
-use std::f64::consts::TAU;
-
-use rt_core::{
-    Controller, DelayLine, Dynamics, JointState, MasterSample, Matrix, SmcDob, SmcGains, Switching,
-    TorqueLimit, TwoLinkArm, Vector,
+use plant_sim::{MasterTrajectory, Plant};
+use rt_core::Vector;
+use shm_bridge::{
+    Bridge, ForceFeedback, Instance, MasterCommand, Message, Port, Publisher, SlaveState,
+    Subscriber, TorqueCommand,
 };
-use teleop::executor::{
-    CycleControl, CycleHistogram, Executor, ExecutorConfig, ExecutorReport, TelemetryQueue,
-};
+use teleop::executor::clock::now_ns;
+use teleop::executor::{CycleControl, CycleHistogram, Executor, ExecutorConfig, ExecutorReport};
+use teleop::process::controller::ControllerCycle;
+use teleop::scenario::{self, Overrides, Scenario};
 
-const DELAY_NS: i64 = 600_000_000;
-/// Enough for 0.6 s at 4 kHz (2400 samples) with margin.
-const LINE_CAP: usize = 4096;
+/// Peers declared dead after this many periods without a sample (as in the tests).
+const STALE_PERIODS: u64 = 20;
 
 fn env_number<T: std::str::FromStr>(name: &str) -> Option<T> {
     std::env::var(name).ok().and_then(|v| v.parse().ok())
 }
 
-fn run(rate_hz: u32, cycles: u64) -> ExecutorReport {
+/// The plant's and the master's ends of the controller's four streams, on their own node.
+struct Peers {
+    state_tx: Publisher<SlaveState<2>>,
+    master_tx: Publisher<MasterCommand<2>>,
+    torque_rx: Subscriber<TorqueCommand<2>>,
+    feedback_rx: Subscriber<ForceFeedback<2>>,
+    /// Last: dropped after its ports.
+    _bridge: Bridge,
+}
+
+/// Every iceoryx2 object of one run: the controller's cycle and its peers.
+struct Ports {
+    cycle: ControllerCycle,
+    peers: Peers,
+}
+
+/// Moves [`Ports`] onto the executor's cycle thread. iceoryx2's objects share state
+/// through `Rc` and are not `Send`.
+struct CycleThreadOnly(Ports);
+
+// SAFETY: as `teleop::process::CycleThreadOnly`: the wrapper holds all iceoryx2 objects
+// of the run (nothing else keeps a clone), is built on the main thread before the cycle
+// thread exists, is used only by that thread while it runs, and is dropped after the
+// executor joined it; spawn and join order the accesses.
+unsafe impl Send for CycleThreadOnly {}
+
+impl CycleThreadOnly {
+    /// A method, so that the closure captures the whole wrapper.
+    fn get(&mut self) -> &mut Ports {
+        &mut self.0
+    }
+}
+
+fn open(sc: &Scenario, instance: &Instance, t0_ns: i64) -> Ports {
+    let bridge = Bridge::open(instance, "peers").expect("peers' node");
+    let cycle = ControllerCycle::new(sc, instance, t0_ns, STALE_PERIODS).expect("controller");
+    let peers = Peers {
+        state_tx: bridge.publisher().expect("service"),
+        master_tx: bridge.publisher().expect("service"),
+        torque_rx: bridge.subscriber().expect("service"),
+        feedback_rx: bridge.subscriber().expect("service"),
+        _bridge: bridge,
+    };
+    let missing = cycle
+        .connect(now_ns() + 1_000_000_000)
+        .expect("controller connects");
+    assert!(missing.is_empty(), "no peer on {missing:?}");
+    let p = &peers;
+    for port in [
+        &p.state_tx as &dyn Port,
+        &p.master_tx,
+        &p.torque_rx,
+        &p.feedback_rx,
+    ] {
+        port.connect().expect("peer side connects");
+    }
+    Ports { cycle, peers }
+}
+
+/// What one run measured besides the executor's report.
+struct Run {
+    report: ExecutorReport,
+    step_alone: CycleHistogram,
+    /// Cycles in which the pipeline commanded (a row), and the first failure.
+    rows: u64,
+    failure: Option<String>,
+    torque_limit_hits: u64,
+}
+
+fn run(rate_hz: u32, cycles: u64) -> Run {
+    let overrides = Overrides {
+        rate_hz: Some(f64::from(rate_hz)),
+        ..Overrides::default()
+    };
+    let sc = scenario::load(teleop::sim::DEFAULT_SCENARIO, &overrides).expect("built-in");
+    let period_ns = sc.run.period_ns;
     let priority = match env_number::<u8>("JITTER_PRIORITY") {
         Some(0) => None,
         Some(p) => Some(p),
         None => Some(80),
     };
+    let instance = Instance::unique();
+    // Tick 0 (the first deadline) far enough ahead for the set-up of the cycle thread.
+    let t0_ns = now_ns() + 200_000_000;
     let cfg = ExecutorConfig {
         priority,
         cpu: env_number("JITTER_CPU"),
         cycles: Some(cycles),
+        start_ns: Some(t0_ns),
         ..ExecutorConfig::new(rate_hz)
     };
-    let period_ns = cfg.period_ns();
-    let dt_s = period_ns as f64 * 1e-9;
-    let arm = TwoLinkArm::PAPER;
-    let gains = SmcGains {
-        lambda: Vector::<2>::new(150.0, 150.0),
-        switching_gain: 0.2,
-        switching: Switching::Saturation { boundary: 0.05 },
-    };
-    let x = Matrix::<2>::new(0.02, 0.0, -0.02, 0.02);
-    let mut controller = SmcDob::new(arm, gains, x, dt_s, TorqueLimit::off())
-        .expect("the paper's SMC-DOB parameters are valid");
-    let mut state = JointState::at_rest(Vector::<2>::zeros());
-    controller.reset(&state);
-    let mut line = Box::new(
-        DelayLine::<MasterSample<2>, LINE_CAP>::new(
-            MasterSample::at_rest(Vector::<2>::zeros()),
-            DELAY_NS,
-            period_ns,
-        )
-        .expect("LINE_CAP covers 0.6 s at 4 kHz"),
-    );
-    let mut queue: Box<TelemetryQueue<[f64; 4], 1024>> = Box::new(TelemetryQueue::new());
-    let mut checksum = 0.0;
+    assert_eq!(cfg.period_ns(), period_ns, "scenario and executor agree");
+    let mut plant = Plant::new(
+        sc.arm_true,
+        sc.disturbance.clone(),
+        sc.initial,
+        sc.run.rk4_substeps,
+    )
+    .expect("the scenario's plant");
+    let master = sc.master.clone();
 
-    let report = Executor::new(cfg)
-        .expect("valid bench config")
-        .run_with_telemetry(
-            &mut queue,
-            |sample| checksum += sample[0],
-            |cycle, tx| {
-                let t_ns = cycle.slot as i64 * period_ns;
-                let w = TAU * 0.5;
-                let t = t_ns as f64 * 1e-9;
-                let (s, c) = (w * t).sin_cos();
-                let master = MasterSample {
-                    q: Vector::<2>::new(0.5 * s, 0.3 * c),
-                    qd: Vector::<2>::new(0.5 * w * c, -0.3 * w * s),
-                    qdd: Vector::<2>::new(-0.5 * w * w * s, -0.3 * w * w * c),
-                };
-                let _ = line.push(t_ns, master);
-                let reference = line.sample_at(t_ns - DELAY_NS);
-                let out = controller.step(&state, &reference);
-                if let Some(qdd) = arm.acceleration(&state.q, &state.qd, &out.tau) {
-                    state.qd += qdd * dt_s;
-                    state.q += state.qd * dt_s;
+    let mut step_alone = CycleHistogram::new(cfg.histogram_max_ns).expect("bounds");
+    let mut rows = 0u64;
+    let mut failure = None;
+    let mut plant_slot = 0u64;
+    let mut tau = Vector::<2>::zeros();
+    let report = {
+        let mut ports = CycleThreadOnly(open(&sc, &instance, t0_ns));
+        let report = Executor::new(cfg)
+            .expect("valid bench config")
+            .run(|info| {
+                let k = info.slot;
+                let Ports { cycle, peers } = ports.get();
+                let t_s = |slot: u64| (slot * period_ns as u64) as f64 * 1e-9;
+                // The plant: the newest torque held from its last tick to t_k.
+                while let Some(t) = peers.torque_rx.receive().expect("receive") {
+                    tau = t.tau();
                 }
-                let _ = tx.push([out.tau[0], out.tau[1], out.e[0], out.e[1]]);
-                CycleControl::Continue
-            },
-        )
-        .expect("the bench run completes");
-    std::hint::black_box(checksum);
-    report
+                if k > plant_slot {
+                    let dt_s = ((k - plant_slot) * period_ns as u64) as f64 * 1e-9;
+                    plant
+                        .advance(t_s(plant_slot), &tau, dt_s)
+                        .expect("the plant integrates");
+                    plant_slot = k;
+                }
+                let mut s = SlaveState::from_state(plant.state(), &Vector::zeros());
+                s.set_stamp(k, now_ns());
+                peers.state_tx.send_as_is(s).expect("send state");
+                // The master: its trajectory at t_k.
+                let mut m = MasterCommand::from_sample(&master.sample(t_s(k)));
+                m.set_stamp(k, now_ns());
+                peers.master_tx.send_as_is(m).expect("send master");
+                while peers.feedback_rx.receive().expect("receive").is_some() {}
+
+                let started = now_ns();
+                let out = cycle.step(k);
+                step_alone.record(now_ns() - started);
+                match out {
+                    Ok(row) => {
+                        rows += u64::from(row.is_some());
+                        CycleControl::Continue
+                    }
+                    Err(e) => {
+                        failure = Some(format!("tick {k}: {e}"));
+                        CycleControl::Stop
+                    }
+                }
+            })
+            .expect("the bench run completes");
+        let torque_limit_hits = ports.get().cycle.torque_limit_hits();
+        drop(ports);
+        (report, torque_limit_hits)
+    };
+    instance.remove().expect("remove the instance's files");
+    let left = instance.leftover_files();
+    assert!(left.is_empty(), "left in shared memory: {left:?}");
+    Run {
+        report: report.0,
+        step_alone,
+        rows,
+        failure,
+        torque_limit_hits: report.1,
+    }
 }
 
 fn line(name: &str, h: &CycleHistogram) {
@@ -113,19 +232,27 @@ fn main() {
         if filter.as_deref().is_some_and(|f| !name.contains(f)) {
             continue;
         }
-        let r = run(rate_hz, cycles);
+        let run = run(rate_hz, cycles);
+        let r = &run.report;
         println!(
-            "{name}: {} cycles at {rate_hz} Hz, {}; overruns {} ({} periods skipped), \
-             telemetry lost {}, clamped {}",
+            "{name}: {} cycles of ControllerCycle::step ({}) at {rate_hz} Hz, {}; \
+             overruns {} ({} periods skipped), clamped {}; commanded {} cycles, \
+             torque limit hit {}",
             r.cycles,
+            teleop::sim::DEFAULT_SCENARIO,
             r.rt.describe(),
             r.overruns,
             r.skipped_periods,
-            r.telemetry_lost,
-            r.clamped_samples()
+            r.clamped_samples(),
+            run.rows,
+            run.torque_limit_hits,
         );
+        if let Some(f) = &run.failure {
+            println!("  the controller stopped: {f}");
+        }
         line("wake-up lateness", &r.wakeup);
-        line("compute (step)", &r.compute);
+        line("compute (cycle)", &r.compute);
+        line("step alone", &run.step_alone);
         line("period", &r.period);
     }
 }
