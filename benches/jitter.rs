@@ -21,8 +21,11 @@
 //! the controller's quarter-period offset) and a second busy thread would compete with the
 //! measured one for this machine's two cores; the price is that the executor's compute
 //! time includes the peers' work, so `step(k)` is also timed on its own (`step alone`).
-//! Nothing in the cycle allocates (the peers' ports and the plant are plain, the
-//! controller's step is counted by `tests/run_controller_alloc.rs`).
+//! As in `teleop controller`, the step's row is pushed to the executor's telemetry queue
+//! (the monitor thread counts the rows instead of writing `controller.csv`). The whole
+//! cycle, peers included, allocates nothing: a counting global allocator
+//! (`alloc_probe`, as in `tests/run_controller_alloc.rs`) counts the cycle thread's
+//! allocations in every cycle, and the bench fails on any.
 //!
 //! The overrun policy is the executor's default (warn and count), not the process's
 //! escalation to the safe stop, so that a host stall does not change the measured work.
@@ -40,9 +43,15 @@ use shm_bridge::{
     Subscriber, TorqueCommand,
 };
 use teleop::executor::clock::now_ns;
-use teleop::executor::{CycleControl, CycleHistogram, Executor, ExecutorConfig, ExecutorReport};
-use teleop::process::controller::ControllerCycle;
+use teleop::executor::{
+    CycleControl, CycleHistogram, Executor, ExecutorConfig, ExecutorReport, TelemetryQueue,
+};
+use teleop::process::Failure;
+use teleop::process::controller::{ControllerCycle, Row};
 use teleop::scenario::{self, Overrides, Scenario};
+
+#[global_allocator]
+static ALLOC: alloc_probe::CountingAllocator = alloc_probe::CountingAllocator::new();
 
 /// Peers declared dead after this many periods without a sample (as in the tests).
 const STALE_PERIODS: u64 = 20;
@@ -114,9 +123,12 @@ fn open(sc: &Scenario, instance: &Instance, t0_ns: i64) -> Ports {
 struct Run {
     report: ExecutorReport,
     step_alone: CycleHistogram,
-    /// Cycles in which the pipeline commanded (a row), and the first failure.
+    /// Rows the monitor thread received (cycles in which the pipeline commanded), and the
+    /// first failure.
     rows: u64,
-    failure: Option<String>,
+    /// Allocations on the cycle thread inside the cycles.
+    allocations: u64,
+    failure: Option<(u64, Failure)>,
     torque_limit_hits: u64,
 }
 
@@ -154,51 +166,62 @@ fn run(rate_hz: u32, cycles: u64) -> Run {
 
     let mut step_alone = CycleHistogram::new(cfg.histogram_max_ns).expect("bounds");
     let mut rows = 0u64;
+    let mut allocations = 0u64;
     let mut failure = None;
+    let mut queue: Box<TelemetryQueue<Row, 8192>> = Box::default();
     let mut plant_slot = 0u64;
     let mut tau = Vector::<2>::zeros();
-    let report = {
+    let (report, torque_limit_hits) = {
         let mut ports = CycleThreadOnly(open(&sc, &instance, t0_ns));
         let report = Executor::new(cfg)
             .expect("valid bench config")
-            .run(|info| {
-                let k = info.slot;
-                let Ports { cycle, peers } = ports.get();
-                let t_s = |slot: u64| (slot * period_ns as u64) as f64 * 1e-9;
-                // The plant: the newest torque held from its last tick to t_k.
-                while let Some(t) = peers.torque_rx.receive().expect("receive") {
-                    tau = t.tau();
-                }
-                if k > plant_slot {
-                    let dt_s = ((k - plant_slot) * period_ns as u64) as f64 * 1e-9;
-                    plant
-                        .advance(t_s(plant_slot), &tau, dt_s)
-                        .expect("the plant integrates");
-                    plant_slot = k;
-                }
-                let mut s = SlaveState::from_state(plant.state(), &Vector::zeros());
-                s.set_stamp(k, now_ns());
-                peers.state_tx.send_as_is(s).expect("send state");
-                // The master: its trajectory at t_k.
-                let mut m = MasterCommand::from_sample(&master.sample(t_s(k)));
-                m.set_stamp(k, now_ns());
-                peers.master_tx.send_as_is(m).expect("send master");
-                while peers.feedback_rx.receive().expect("receive").is_some() {}
+            .run_with_telemetry(
+                &mut queue,
+                |_row: Row| rows += 1,
+                |info, tx| {
+                    let allocated_before = alloc_probe::allocations_on_this_thread();
+                    let k = info.slot;
+                    let Ports { cycle, peers } = ports.get();
+                    let t_s = |slot: u64| (slot * period_ns as u64) as f64 * 1e-9;
+                    // The plant: the newest torque held from its last tick to t_k.
+                    while let Some(t) = peers.torque_rx.receive().expect("receive") {
+                        tau = t.tau();
+                    }
+                    if k > plant_slot {
+                        let dt_s = ((k - plant_slot) * period_ns as u64) as f64 * 1e-9;
+                        plant
+                            .advance(t_s(plant_slot), &tau, dt_s)
+                            .expect("the plant integrates");
+                        plant_slot = k;
+                    }
+                    let mut s = SlaveState::from_state(plant.state(), &Vector::zeros());
+                    s.set_stamp(k, now_ns());
+                    peers.state_tx.send_as_is(s).expect("send state");
+                    // The master: its trajectory at t_k.
+                    let mut m = MasterCommand::from_sample(&master.sample(t_s(k)));
+                    m.set_stamp(k, now_ns());
+                    peers.master_tx.send_as_is(m).expect("send master");
+                    while peers.feedback_rx.receive().expect("receive").is_some() {}
 
-                let started = now_ns();
-                let out = cycle.step(k);
-                step_alone.record(now_ns() - started);
-                match out {
-                    Ok(row) => {
-                        rows += u64::from(row.is_some());
-                        CycleControl::Continue
-                    }
-                    Err(e) => {
-                        failure = Some(format!("tick {k}: {e}"));
-                        CycleControl::Stop
-                    }
-                }
-            })
+                    let started = now_ns();
+                    let out = cycle.step(k);
+                    step_alone.record(now_ns() - started);
+                    let control = match out {
+                        Ok(row) => {
+                            if let Some(row) = row {
+                                let _ = tx.push(row);
+                            }
+                            CycleControl::Continue
+                        }
+                        Err(e) => {
+                            failure = Some((k, e));
+                            CycleControl::Stop
+                        }
+                    };
+                    allocations += alloc_probe::allocations_on_this_thread() - allocated_before;
+                    control
+                },
+            )
             .expect("the bench run completes");
         let torque_limit_hits = ports.get().cycle.torque_limit_hits();
         drop(ports);
@@ -208,11 +231,12 @@ fn run(rate_hz: u32, cycles: u64) -> Run {
     let left = instance.leftover_files();
     assert!(left.is_empty(), "left in shared memory: {left:?}");
     Run {
-        report: report.0,
+        report,
         step_alone,
         rows,
+        allocations,
         failure,
-        torque_limit_hits: report.1,
+        torque_limit_hits,
     }
 }
 
@@ -236,8 +260,8 @@ fn main() {
         let r = &run.report;
         println!(
             "{name}: {} cycles of ControllerCycle::step ({}) at {rate_hz} Hz, {}; \
-             overruns {} ({} periods skipped), clamped {}; commanded {} cycles, \
-             torque limit hit {}",
+             overruns {} ({} periods skipped), clamped {}; commanded {} cycles \
+             (telemetry lost {}), torque limit hit {}, allocations in the cycles {}",
             r.cycles,
             teleop::sim::DEFAULT_SCENARIO,
             r.rt.describe(),
@@ -245,14 +269,17 @@ fn main() {
             r.skipped_periods,
             r.clamped_samples(),
             run.rows,
+            r.telemetry_lost,
             run.torque_limit_hits,
+            run.allocations,
         );
-        if let Some(f) = &run.failure {
-            println!("  the controller stopped: {f}");
+        if let Some((k, f)) = &run.failure {
+            println!("  the controller stopped at tick {k}: {f}");
         }
         line("wake-up lateness", &r.wakeup);
         line("compute (cycle)", &r.compute);
         line("step alone", &run.step_alone);
         line("period", &r.period);
+        assert_eq!(run.allocations, 0, "the measured cycles allocated");
     }
 }
