@@ -126,6 +126,8 @@ struct Run {
     /// Rows the monitor thread received (cycles in which the pipeline commanded), and the
     /// first failure.
     rows: u64,
+    /// Rows by the pipeline's mode (`rt_core::pipeline::SlaveMode::code`).
+    modes: [u64; 9],
     /// Allocations on the cycle thread inside the cycles.
     allocations: u64,
     failure: Option<(u64, Failure)>,
@@ -166,6 +168,7 @@ fn run(rate_hz: u32, cycles: u64) -> Run {
 
     let mut step_alone = CycleHistogram::new(cfg.histogram_max_ns).expect("bounds");
     let mut rows = 0u64;
+    let mut modes = [0u64; 9];
     let mut allocations = 0u64;
     let mut failure = None;
     let mut queue: Box<TelemetryQueue<Row, 8192>> = Box::default();
@@ -177,7 +180,12 @@ fn run(rate_hz: u32, cycles: u64) -> Run {
             .expect("valid bench config")
             .run_with_telemetry(
                 &mut queue,
-                |_row: Row| rows += 1,
+                |row: Row| {
+                    rows += 1;
+                    if let Some(n) = modes.get_mut(usize::from(row.mode)) {
+                        *n += 1;
+                    }
+                },
                 |info, tx| {
                     let allocated_before = alloc_probe::allocations_on_this_thread();
                     let k = info.slot;
@@ -234,6 +242,7 @@ fn run(rate_hz: u32, cycles: u64) -> Run {
         report,
         step_alone,
         rows,
+        modes,
         allocations,
         failure,
         torque_limit_hits,
@@ -272,6 +281,14 @@ fn main() {
             r.telemetry_lost,
             run.torque_limit_hits,
             run.allocations,
+        );
+        let by_mode: Vec<String> = (0..run.modes.len())
+            .filter(|&m| run.modes[m] > 0)
+            .map(|m| format!("{}: {}", m, run.modes[m]))
+            .collect();
+        println!(
+            "  rows by pipeline mode (SlaveMode::code; 0 waiting, 1 live, 2 holding): {}",
+            by_mode.join(", ")
         );
         if let Some((k, f)) = &run.failure {
             println!("  the controller stopped at tick {k}: {f}");
