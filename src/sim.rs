@@ -492,6 +492,55 @@ fn write_figures(sc: &Scenario, builder: TraceBuilder, dir: &Path, format: Image
     }
 }
 
+/// The run in `dir` against `run`, its timing replayed under `schedule`.
+fn compare_with_run(
+    dir: &Path,
+    sc: &Scenario,
+    schedule: &Schedule,
+    run: &Run,
+) -> Result<TimingReplay, String> {
+    let recorded = crate::run::gather::read_record(dir, sc)?;
+    let first_divergence = timing_replay::first_divergence(&recorded, &run.record);
+    Ok(TimingReplay {
+        dir: dir.display().to_string(),
+        ticks: recorded.len() as u64,
+        late_torques: schedule.late_torques,
+        stale_states: schedule.stale_states(),
+        skipped_cycles: schedule.skipped_cycles(),
+        skipped_master_cycles: schedule.skipped_master_cycles(),
+        identical: first_divergence.is_none(),
+        first_divergence,
+    })
+}
+
+/// The replay's verdict, the first line of the output; `true` if identical.
+fn print_timing_replay(r: &TimingReplay, period_ns: i64) -> bool {
+    let timing = format!(
+        "{} ticks replayed with {} late torques, {} stale states, {} skipped controller \
+         cycles, {} skipped master cycles",
+        r.ticks, r.late_torques, r.stale_states, r.skipped_cycles, r.skipped_master_cycles
+    );
+    match &r.first_divergence {
+        None => {
+            println!("teleop sim: timing of {}: identical ({timing})", r.dir);
+            true
+        }
+        Some(d) => {
+            println!(
+                "teleop sim: timing of {}: DIVERGES at tick {} (t = {} s): {} run {} vs \
+                 replay {} ({timing})",
+                r.dir,
+                d.tick,
+                crate::ticks::tick_s(d.tick, period_ns),
+                d.signal,
+                d.run,
+                d.sim
+            );
+            false
+        }
+    }
+}
+
 /// `teleop sim`.
 pub fn main(args: &SimArgs) -> ExitCode {
     let overrides = match args.overrides() {
@@ -571,50 +620,19 @@ pub fn main(args: &SimArgs) -> ExitCode {
     };
     let mut summary = summarize(&sc, &run);
     if let (Some(dir), Some(schedule)) = (&args.timing_of, &schedule) {
-        let replay = match crate::run::gather::read_record(dir, &sc) {
-            Ok(recorded) => TimingReplay {
-                dir: dir.display().to_string(),
-                ticks: recorded.len() as u64,
-                late_torques: schedule.late_torques,
-                stale_states: schedule.stale_states(),
-                skipped_cycles: schedule.skipped_cycles(),
-                skipped_master_cycles: schedule.skipped_master_cycles(),
-                identical: false,
-                first_divergence: timing_replay::first_divergence(&recorded, &run.record),
-            },
+        match compare_with_run(dir, &sc, schedule, &run) {
+            Ok(replay) => summary.timing_replay = Some(replay),
             Err(e) => {
                 eprintln!("teleop sim: --timing-of {}: {e}", dir.display());
                 return ExitCode::from(2);
             }
-        };
-        summary.timing_replay = Some(TimingReplay {
-            identical: replay.first_divergence.is_none(),
-            ..replay
-        });
+        }
     }
     let mut code = trace_code;
-    if let Some(r) = &summary.timing_replay {
-        let timing = format!(
-            "{} ticks replayed with {} late torques, {} stale states, {} skipped controller \
-             cycles, {} skipped master cycles",
-            r.ticks, r.late_torques, r.stale_states, r.skipped_cycles, r.skipped_master_cycles
-        );
-        match &r.first_divergence {
-            None => println!("teleop sim: timing of {}: identical ({timing})", r.dir),
-            Some(d) => {
-                code = 1;
-                println!(
-                    "teleop sim: timing of {}: DIVERGES at tick {} (t = {} s): {} run {} vs \
-                     replay {} ({timing})",
-                    r.dir,
-                    d.tick,
-                    d.tick as f64 * sc.run.period_ns as f64 / 1e9,
-                    d.signal,
-                    d.run,
-                    d.sim
-                );
-            }
-        }
+    if let Some(r) = &summary.timing_replay
+        && !print_timing_replay(r, sc.run.period_ns)
+    {
+        code = 1;
     }
     print!("{}", render_table(&summary));
     let simulated_s = summary.ticks as f64 * sc.run.period_ns as f64 / 1e9;

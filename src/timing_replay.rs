@@ -174,7 +174,7 @@ pub(crate) fn replay<const CAP: usize>(
     sc: &Scenario,
     controller: TrackingController<rt_core::TwoLinkArm, JOINTS>,
     schedule: &Schedule,
-    mut trace: Option<&mut TraceWriter>,
+    trace: Option<&mut TraceWriter>,
 ) -> Result<Run, SimError> {
     if sc.faults.is_some() {
         return Err(SimError::Setup(
@@ -219,23 +219,7 @@ pub(crate) fn replay<const CAP: usize>(
                 break;
             }
             let t_ns = j as i64 * period_ns;
-            while masters_offered <= j {
-                let m = masters_offered;
-                masters_offered += 1;
-                if !schedule.master_sent[m as usize] {
-                    continue;
-                }
-                let m_ns = m as i64 * period_ns;
-                // Sent at its tick, as in `teleop sim` (the run's clock readings are
-                // not recorded).
-                let arrival = MasterArrival {
-                    seq: m,
-                    t_send_ns: m_ns,
-                    t_tick_ns: m_ns,
-                    sample: sc.master.sample(crate::ticks::tick_s(m, period_ns)),
-                };
-                let _ = pipeline.offer_master(t_ns, &arrival);
-            }
+            offer_masters(sc, schedule, &mut pipeline, &mut masters_offered, j);
             if let Some(s) = state_seq
                 && offered_seq.is_none_or(|o| s > o)
             {
@@ -290,12 +274,75 @@ pub(crate) fn replay<const CAP: usize>(
         ));
         states.push(*plant.state());
     }
+    let ticks = Ticks {
+        states: &states,
+        plant_rows: &plant_rows,
+        outputs: &outputs,
+    };
+    let record = joined_record(sc, schedule, &ticks, trace)?;
+    let ctl = pipeline.controller();
+    Ok(Run {
+        record,
+        torque_limit_hits: ctl.torque_limit_hits(),
+        controller_faults: ctl.fault_count(),
+        safety: SafetySummary::of(&pipeline.counters()),
+        failure,
+    })
+}
+
+/// Offers the master samples of ticks `*offered..=j` that the master sent, at cycle `j`:
+/// each stamped with its tick time, as in `teleop sim` (the run's clock readings are not
+/// recorded).
+fn offer_masters<C, const CAP: usize>(
+    sc: &Scenario,
+    schedule: &Schedule,
+    pipeline: &mut SlavePipeline<C, rt_core::TwoLinkArm, JOINTS, CAP>,
+    offered: &mut u64,
+    j: u64,
+) where
+    C: Controller<JOINTS>,
+{
+    let period_ns = sc.run.period_ns;
+    while *offered <= j {
+        let m = *offered;
+        *offered += 1;
+        if !schedule.master_sent[m as usize] {
+            continue;
+        }
+        let m_ns = m as i64 * period_ns;
+        let arrival = MasterArrival {
+            seq: m,
+            t_send_ns: m_ns,
+            t_tick_ns: m_ns,
+            sample: sc.master.sample(crate::ticks::tick_s(m, period_ns)),
+        };
+        let _ = pipeline.offer_master(j as i64 * period_ns, &arrival);
+    }
+}
+
+/// What the replay computed, per tick: the true states, the plant's rows (applied torque,
+/// `d`) and the controller's cycles.
+struct Ticks<'a> {
+    states: &'a [JointState<JOINTS>],
+    plant_rows: &'a [(Vector<JOINTS>, Vector<JOINTS>)],
+    outputs: &'a [Option<CycleOut>],
+}
+
+/// The replay's ticks as `teleop run` joins its CSVs ([`crate::run::gather`]), written to
+/// `trace` too if given.
+fn joined_record(
+    sc: &Scenario,
+    schedule: &Schedule,
+    t: &Ticks<'_>,
+    mut trace: Option<&mut TraceWriter>,
+) -> Result<Record, SimError> {
+    let period_ns = sc.run.period_ns;
     let observer = sc.controller.observer_x.is_some();
     let mut record = Record::default();
     let (mut d_hat, mut mode) = ([0.0; JOINTS], 0u8);
-    for (k, (tau, d)) in plant_rows.iter().enumerate() {
+    for (k, (tau, d)) in t.plant_rows.iter().enumerate() {
         let t_ns = k as i64 * period_ns;
-        let q_ref = match outputs.get(k).copied().flatten() {
+        let q_ref = match t.outputs.get(k).copied().flatten() {
             Some(o) => {
                 d_hat = o.d_hat.map_or([f64::NAN; JOINTS], Vector::into);
                 mode = o.mode;
@@ -303,7 +350,7 @@ pub(crate) fn replay<const CAP: usize>(
             }
             None => skipped_reference(sc, schedule, t_ns),
         };
-        let q_s = states[k].q;
+        let q_s = t.states[k].q;
         for j in 0..JOINTS {
             record.e_rad[j].push(q_s[j] - q_ref[j]);
             record.tau_nm[j].push(tau[j]);
@@ -328,14 +375,7 @@ pub(crate) fn replay<const CAP: usize>(
             .map_err(SimError::Trace)?;
         }
     }
-    let ctl = pipeline.controller();
-    Ok(Run {
-        record,
-        torque_limit_hits: ctl.torque_limit_hits(),
-        controller_faults: ctl.fault_count(),
-        safety: SafetySummary::of(&pipeline.counters()),
-        failure,
-    })
+    Ok(record)
 }
 
 /// The reference a cycle skipped at `t_ns` would have read: `q_m` of the newest master
