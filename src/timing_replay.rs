@@ -44,7 +44,7 @@ use crate::csv_table::Table;
 use crate::scenario::{JOINTS, Scenario};
 use crate::trace::TraceWriter;
 pub use crate::wiring::{Divergence, TimingReplay};
-use crate::wiring::{Record, Run, SafetySummary, SimError, pipeline_config};
+use crate::wiring::{JoinedTick, Record, Run, SafetySummary, SimError, pipeline_config};
 
 /// What the controller's cycle of one tick did.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -350,29 +350,19 @@ fn joined_record(
             }
             None => skipped_reference(sc, schedule, t_ns),
         };
-        let q_s = t.states[k].q;
-        for j in 0..JOINTS {
-            record.e_rad[j].push(q_s[j] - q_ref[j]);
-            record.tau_nm[j].push(tau[j]);
-            record.d_nm[j].push(d[j]);
-            if observer {
-                record.d_hat_nm[j].push(d_hat[j]);
-            }
-        }
-        record.mode.push(mode);
-        record.brake.push(false);
+        let tick = JoinedTick {
+            q_s: t.states[k].q.into(),
+            q_ref: q_ref.into(),
+            tau: (*tau).into(),
+            d: (*d).into(),
+            d_hat,
+            mode,
+            brake: false,
+        };
+        record.push_joined(&tick, observer);
         if let Some(w) = trace.as_deref_mut() {
-            w.write_row_with_mode(
-                crate::ticks::tick_s(k as u64, period_ns),
-                q_s.as_slice(),
-                q_ref.as_slice(),
-                tau.as_slice(),
-                d.as_slice(),
-                observer.then_some(&d_hat[..]),
-                mode,
-                false,
-            )
-            .map_err(SimError::Trace)?;
+            tick.write(w, crate::ticks::tick_s(k as u64, period_ns), observer)
+                .map_err(SimError::Trace)?;
         }
     }
     Ok(record)

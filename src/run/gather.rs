@@ -18,7 +18,7 @@ use std::path::Path;
 use crate::csv_table::Table;
 use crate::scenario::{JOINTS, Scenario};
 use crate::trace::TraceWriter;
-use crate::wiring::{self, Record, Run, SafetySummary, SimError, Summary};
+use crate::wiring::{self, JoinedTick, Record, Run, SafetySummary, SimError, Summary};
 
 /// The joined run.
 pub struct Gathered {
@@ -127,29 +127,19 @@ pub fn join(
         if p[p_on_time] == 0.0 {
             late += 1;
         }
-        let brake = p[p_brake] != 0.0;
-        for j in 0..JOINTS {
-            record.e_rad[j].push(q_s[j] - q_ref[j]);
-            record.tau_nm[j].push(tau[j]);
-            record.d_nm[j].push(d[j]);
-            if observer {
-                record.d_hat_nm[j].push(d_hat[j]);
-            }
-        }
-        record.mode.push(mode);
-        record.brake.push(brake);
+        let tick = JoinedTick {
+            q_s,
+            q_ref,
+            tau,
+            d,
+            d_hat,
+            mode,
+            brake: p[p_brake] != 0.0,
+        };
+        record.push_joined(&tick, observer);
         if let Some(w) = trace_writer.as_mut() {
-            w.write_row_with_mode(
-                crate::ticks::tick_s(k, sc.run.period_ns),
-                &q_s,
-                &q_ref,
-                &tau,
-                &d,
-                observer.then_some(&d_hat[..]),
-                mode,
-                brake,
-            )
-            .map_err(|e| format!("writing the trace: {e}"))?;
+            tick.write(w, crate::ticks::tick_s(k, sc.run.period_ns), observer)
+                .map_err(|e| format!("writing the trace: {e}"))?;
         }
         k += 1;
     }

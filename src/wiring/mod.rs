@@ -15,6 +15,6 @@ mod summary;
 
 pub use build::{build_controller, pipeline_config};
 pub use error::SimError;
-pub use record::{Record, Run, SafetySummary};
+pub use record::{JoinedTick, Record, Run, SafetySummary};
 pub use replay::{Divergence, TimingReplay};
 pub use summary::{Summary, TransitionSummary, render_table, summarize};

@@ -5,6 +5,44 @@ use serde::Serialize;
 
 use super::SimError;
 use crate::scenario::JOINTS;
+use crate::trace::TraceWriter;
+
+/// One tick as `teleop run` joins its processes' rows (and the timing replay records
+/// it): the plant's state, applied torque, `d` and brake, the controller's reference,
+/// estimate and mode.
+#[derive(Clone, Copy, Debug)]
+pub struct JoinedTick {
+    /// The true state's positions at `t_k`, rad.
+    pub q_s: [f64; JOINTS],
+    /// The reference the controller tracked, rad.
+    pub q_ref: [f64; JOINTS],
+    /// The torque applied on `[t_k, t_{k+1}]`, N m.
+    pub tau: [f64; JOINTS],
+    /// The lumped disturbance at `t_k`, N m.
+    pub d: [f64; JOINTS],
+    /// The observer's estimate, N m (NaN before the first).
+    pub d_hat: [f64; JOINTS],
+    /// The controller's mode code.
+    pub mode: u8,
+    /// Whether a fault's brake held the arm.
+    pub brake: bool,
+}
+
+impl JoinedTick {
+    /// Its trace row at `t_s`; `d_hat` only `with_observer`.
+    pub fn write(&self, w: &mut TraceWriter, t_s: f64, with_observer: bool) -> std::io::Result<()> {
+        w.write_row_with_mode(
+            t_s,
+            &self.q_s,
+            &self.q_ref,
+            &self.tau,
+            &self.d,
+            with_observer.then_some(&self.d_hat[..]),
+            self.mode,
+            self.brake,
+        )
+    }
+}
 
 /// Per-tick signals kept for the metrics, one vector per joint.
 #[derive(Clone, Debug, Default)]
@@ -46,6 +84,20 @@ impl Record {
             mode: Vec::with_capacity(ticks),
             brake: Vec::with_capacity(ticks),
         }
+    }
+
+    /// Appends a joined tick: `e = q_s - q_ref`, and `d_hat` only `with_observer`.
+    pub fn push_joined(&mut self, t: &JoinedTick, with_observer: bool) {
+        for j in 0..JOINTS {
+            self.e_rad[j].push(t.q_s[j] - t.q_ref[j]);
+            self.tau_nm[j].push(t.tau[j]);
+            self.d_nm[j].push(t.d[j]);
+            if with_observer {
+                self.d_hat_nm[j].push(t.d_hat[j]);
+            }
+        }
+        self.mode.push(t.mode);
+        self.brake.push(t.brake);
     }
 
     /// Ticks recorded.
