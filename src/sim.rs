@@ -40,16 +40,17 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use plant_sim::{MasterTrajectory, Plant, Xoshiro256StarStar, lumped_disturbance};
+use plant_sim::{MasterTrajectory, Plant, lumped_disturbance};
 use rt_core::pipeline::{MasterArrival, Publish, SlavePipeline, StateArrival, TrackingController};
 use rt_core::{Controller, JointState, MasterSample, Stamped, Vector};
 
 use crate::plot::{FigureOptions, ImageFormat, TraceBuilder, write_trace_figures};
 use crate::process::report::ControllerResults;
 use crate::safety_profile::ProfileChoice;
-use crate::scenario::{self, DelayOverride, FaultSettings, JOINTS, Overrides, Scenario};
+use crate::scenario::{self, DelayOverride, JOINTS, Overrides, Scenario};
 use crate::timing_replay::{self, Schedule, TimingReplay};
 use crate::trace::TraceWriter;
+use crate::wiring::FaultLink;
 pub use crate::wiring::{
     Record, Run, SafetySummary, SimError, Summary, TransitionSummary, build_controller,
     pipeline_config, render_table, summarize,
@@ -248,66 +249,6 @@ fn dispatch(
     }
 }
 
-/// The master stream between the master and the controller: the faults of the scenario
-/// applied to it. A FIFO, so a delay spike holds back what is sent after it too.
-struct MasterLink {
-    faults: FaultSettings,
-    rng: Xoshiro256StarStar,
-    queue: std::collections::VecDeque<(i64, MasterArrival<JOINTS>)>,
-    last_release_ns: i64,
-}
-
-impl MasterLink {
-    fn new(faults: Option<&FaultSettings>, capacity: usize) -> Self {
-        let faults = faults.cloned().unwrap_or_default();
-        Self {
-            rng: Xoshiro256StarStar::seed_from_u64(faults.seed),
-            faults,
-            queue: std::collections::VecDeque::with_capacity(capacity),
-            last_release_ns: i64::MIN,
-        }
-    }
-
-    /// The master sends the sample of tick `k` (at `t_ns`).
-    fn send(&mut self, k: u64, t_ns: i64, mut sample: MasterSample<JOINTS>) {
-        let f = &self.faults;
-        // One draw per sample, so the losses do not depend on the other faults.
-        let lost = f.master_loss_rate > 0.0 && self.rng.next_f64() < f.master_loss_rate;
-        if lost || f.master_stall.is_some_and(|w| w.contains(t_ns)) {
-            return;
-        }
-        if f.nan_master_ticks.binary_search(&k).is_ok() {
-            sample.q[0] = f64::NAN;
-        }
-        if f.out_of_range_master_ticks.binary_search(&k).is_ok() {
-            sample.q[0] = scenario::OUT_OF_RANGE_Q_RAD;
-        }
-        // A sample on time arrives at once: the pipeline's delay line emulates T(t). One
-        // in a spike arrives after its own delay, which may be longer than T(t).
-        let transport_ns = match f.delay_spike {
-            Some((w, delay_ns)) if w.contains(t_ns) => delay_ns,
-            _ => 0,
-        };
-        let release_ns = (t_ns + transport_ns).max(self.last_release_ns);
-        self.last_release_ns = release_ns;
-        let arrival = MasterArrival {
-            seq: k,
-            t_send_ns: t_ns,
-            t_tick_ns: t_ns,
-            sample,
-        };
-        self.queue.push_back((release_ns, arrival));
-    }
-
-    /// The next sample that has arrived by `t_ns`.
-    fn receive(&mut self, t_ns: i64) -> Option<MasterArrival<JOINTS>> {
-        match self.queue.front() {
-            Some((release_ns, _)) if *release_ns <= t_ns => self.queue.pop_front().map(|(_, a)| a),
-            _ => None,
-        }
-    }
-}
-
 /// The lockstep loop.
 fn simulate<const CAP: usize>(
     sc: &Scenario,
@@ -337,7 +278,7 @@ fn simulate<const CAP: usize>(
         b.reserve(ticks);
         row.reserve(1 + 5 * JOINTS + 2);
     }
-    let mut link = MasterLink::new(sc.faults.as_ref(), 1024);
+    let mut link = FaultLink::<MasterArrival<JOINTS>>::new(sc.faults.as_ref());
     let state_stall = sc.faults.as_ref().and_then(|f| f.plant_state_stall);
     let mut failure = None;
     // What the plant applies: the last published torque (ZOH), zero before the first.
@@ -364,7 +305,14 @@ fn simulate<const CAP: usize>(
             Some(v) => sc.master.sample((v * period_ns) as f64 / 1e9).q,
             None => sc.master_rest.q,
         };
-        link.send(k, t_ns, sc.master.sample(t_s));
+        let arrival = MasterArrival {
+            seq: k,
+            t_send_ns: t_ns,
+            t_tick_ns: t_ns,
+            sample: sc.master.sample(t_s),
+        };
+        // Not sent or corrupted: the pipeline's guards and watchdog see to it.
+        let _ = link.send(k, t_ns, t_ns, arrival);
         while let Some(arrival) = link.receive(t_ns) {
             // Rejections are counted by the pipeline.
             let _ = pipeline.offer_master(t_ns, &arrival);

@@ -13,7 +13,7 @@
 use std::fmt::Write as _;
 use std::process::ExitCode;
 
-use plant_sim::Xoshiro256StarStar;
+use crate::wiring::{FaultLink, Offered};
 use plant_sim::surgeon::{Surgeon, SurgeonGains};
 use plant_sim::{MasterArm, MasterTrajectory, Trajectory};
 use rt_core::safety::{RejectCounters, RejectReason};
@@ -88,80 +88,41 @@ fn write_row(out: &mut AtomicFile, line: &mut String, r: &Row) -> std::io::Resul
     out.write_line(line)
 }
 
-/// The master stream's faults of the scenario's `[faults]` section, applied to the real
-/// stream as `teleop sim` applies them: stalls and losses are not sent, NaN and
-/// out-of-range samples are sent corrupted, and a delay spike holds the samples sent in
-/// its window back by its delay (FIFO: later samples queue behind them).
+/// The master's link: the scenario's faults ([`FaultLink`], the same as `teleop sim`'s)
+/// and the record of every corrupted sample queued for sending (scenario faults and
+/// `--fault`).
 struct InjectedLink {
-    faults: crate::scenario::FaultSettings,
-    rng: Xoshiro256StarStar,
-    queue: Box<heapless::Deque<(i64, MasterCommand<JOINTS>), 16_384>>,
-    last_release_ns: i64,
-    not_sent: u64,
-    corrupted: u64,
-    /// Every corrupted sample queued for sending (scenario faults and `--fault`).
+    link: FaultLink<MasterCommand<JOINTS>>,
     injected: InjectedRecord,
 }
 
 impl InjectedLink {
     fn new(faults: Option<&crate::scenario::FaultSettings>) -> Self {
-        let faults = faults.cloned().unwrap_or_default();
         Self {
-            rng: Xoshiro256StarStar::seed_from_u64(faults.seed),
-            faults,
-            queue: Box::default(),
-            last_release_ns: i64::MIN,
-            not_sent: 0,
-            corrupted: 0,
+            link: FaultLink::new(faults),
             injected: InjectedRecord::new(MasterCommand::<JOINTS>::STREAM),
         }
     }
 
-    /// Queues the sample of tick `k` (simulated time `t_ns`, wall clock `now_ns`);
-    /// returns the commands to send now, oldest first, through `send`.
+    /// Queues the sample of tick `k` (simulated time `t_ns`, wall clock `now_ns`) and
+    /// sends, through `send`, every command released by now, oldest first.
     fn offer(
         &mut self,
         k: u64,
         t_ns: i64,
         now_ns: i64,
-        mut cmd: MasterCommand<JOINTS>,
+        cmd: MasterCommand<JOINTS>,
         mut send: impl FnMut(MasterCommand<JOINTS>) -> Result<(), Failure>,
     ) -> Result<(), Failure> {
-        let f = &self.faults;
-        let lost = f.master_loss_rate > 0.0 && self.rng.next_f64() < f.master_loss_rate;
-        if lost || f.master_stall.is_some_and(|w| w.contains(t_ns)) {
-            self.not_sent += 1;
-        } else {
-            if f.nan_master_ticks.binary_search(&k).is_ok() {
-                cmd.q[0] = f64::NAN;
-                self.corrupted += 1;
-            }
-            if f.out_of_range_master_ticks.binary_search(&k).is_ok() {
-                cmd.q[0] = crate::scenario::OUT_OF_RANGE_Q_RAD;
-                self.corrupted += 1;
-            }
-            if cmd.q[0].is_nan() {
+        if let Offered::Queued { q0 } = self.link.send(k, t_ns, now_ns, cmd) {
+            if q0.is_nan() {
                 self.injected.count(f64::NAN);
-            } else if cmd.q[0] == crate::scenario::OUT_OF_RANGE_Q_RAD {
-                self.injected.count(cmd.q[0]);
-            }
-            let transport_ns = match f.delay_spike {
-                Some((w, delay_ns)) if w.contains(t_ns) => delay_ns,
-                _ => 0,
-            };
-            let release_ns = (now_ns + transport_ns).max(self.last_release_ns);
-            self.last_release_ns = release_ns;
-            if self.queue.push_back((release_ns, cmd)).is_err() {
-                self.not_sent += 1;
+            } else if q0 == crate::scenario::OUT_OF_RANGE_Q_RAD {
+                self.injected.count(q0);
             }
         }
-        while let Some((release_ns, _)) = self.queue.front() {
-            if *release_ns > now_ns {
-                break;
-            }
-            if let Some((_, c)) = self.queue.pop_front() {
-                send(c)?;
-            }
+        while let Some(c) = self.link.receive(now_ns) {
+            send(c)?;
         }
         Ok(())
     }
@@ -391,8 +352,8 @@ fn run(args: &MasterArgs, setup: Setup) -> ExitCode {
             sent: commands_sent,
         }],
         injected: vec![injected.injected.clone()],
-        injected_not_sent: injected.not_sent,
-        injected_corrupted: injected.corrupted,
+        injected_not_sent: injected.link.not_sent,
+        injected_corrupted: injected.link.corrupted,
         csv_rows: rows,
         executor: ExecutorRecord::of(&report),
         failure: failure.as_ref().map(ToString::to_string),

@@ -9,12 +9,14 @@
 
 mod build;
 mod error;
+mod fault_link;
 mod record;
 mod replay;
 mod summary;
 
 pub use build::{build_controller, pipeline_config};
 pub use error::SimError;
+pub use fault_link::{FAULT_LINK_CAPACITY, FaultLink, LinkSample, Offered};
 pub use record::{JoinedTick, Record, Run, SafetySummary};
 pub use replay::{Divergence, TimingReplay};
 pub use summary::{Summary, TransitionSummary, render_table, summarize};
