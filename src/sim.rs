@@ -40,8 +40,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use plant_sim::{MasterTrajectory, Plant, lumped_disturbance};
-use rt_core::pipeline::{MasterArrival, Publish, SlavePipeline, StateArrival, TrackingController};
+use plant_sim::{MasterTrajectory, lumped_disturbance};
+use rt_core::pipeline::{MasterArrival, Publish, StateArrival};
 use rt_core::{Controller, JointState, MasterSample, Stamped, Vector};
 
 use crate::plot::{FigureOptions, ImageFormat, TraceBuilder, write_trace_figures};
@@ -50,7 +50,7 @@ use crate::safety_profile::ProfileChoice;
 use crate::scenario::{self, DelayOverride, JOINTS, Overrides, Scenario};
 use crate::timing_replay::{self, Schedule, TimingReplay};
 use crate::trace::TraceWriter;
-use crate::wiring::FaultLink;
+use crate::wiring::{FaultLink, build_pipeline, build_sim_plant};
 pub use crate::wiring::{
     Record, Run, SafetySummary, SimError, Summary, TransitionSummary, build_controller,
     pipeline_config, render_table, summarize,
@@ -240,35 +240,25 @@ fn dispatch(
     schedule: Option<&Schedule>,
     small: bool,
 ) -> Result<Run, SimError> {
-    let ctl = build_controller(sc)?;
     match (schedule, small) {
-        (None, true) => simulate::<SMALL_LINE>(sc, ctl, trace, figures),
-        (None, false) => simulate::<LARGE_LINE>(sc, ctl, trace, figures),
-        (Some(s), true) => timing_replay::replay::<SMALL_LINE>(sc, ctl, s, trace),
-        (Some(s), false) => timing_replay::replay::<LARGE_LINE>(sc, ctl, s, trace),
+        (None, true) => simulate::<SMALL_LINE>(sc, trace, figures),
+        (None, false) => simulate::<LARGE_LINE>(sc, trace, figures),
+        (Some(s), true) => timing_replay::replay::<SMALL_LINE>(sc, s, trace),
+        (Some(s), false) => timing_replay::replay::<LARGE_LINE>(sc, s, trace),
     }
 }
 
 /// The lockstep loop.
 fn simulate<const CAP: usize>(
     sc: &Scenario,
-    controller: TrackingController<rt_core::TwoLinkArm, JOINTS>,
     mut trace: Option<&mut TraceWriter>,
     mut figures: Option<&mut TraceBuilder>,
 ) -> Result<Run, SimError> {
     let period_ns = sc.run.period_ns;
-    let dt_s = period_ns as f64 / 1e9;
+    let dt_s = crate::ticks::period_s(period_ns);
     let observer = sc.controller.observer_x.is_some();
-    let mut plant = Plant::new(
-        sc.arm_true,
-        sc.disturbance.clone(),
-        sc.initial,
-        sc.run.rk4_substeps,
-    )
-    .map_err(|e| SimError::Setup(format!("plant: {e}")))?;
-    let mut pipeline =
-        SlavePipeline::<_, _, JOINTS, CAP>::new(pipeline_config(sc, 0), controller, sc.arm_nominal)
-            .map_err(|e| SimError::Setup(format!("pipeline: {e}")))?;
+    let mut plant = build_sim_plant(sc)?;
+    let mut pipeline = build_pipeline::<CAP>(sc, 0)?;
     let ticks = usize::try_from(sc.run.ticks).unwrap_or(usize::MAX);
     let with_target = sc.delay_change_settle_s.is_some();
     let mut record = Record::with_capacity(ticks, observer, with_target);
@@ -289,7 +279,7 @@ fn simulate<const CAP: usize>(
     let mut last_delay_ns = None;
     for k in 0..sc.run.ticks {
         let t_ns = k as i64 * period_ns;
-        let t_s = t_ns as f64 / 1e9;
+        let t_s = crate::ticks::tick_s(k, period_ns);
         let state: JointState<JOINTS> = *plant.state();
         let delay_ns = sc.delay.delay_ns(t_ns);
         let previous_view_ns = view_ns;
@@ -302,7 +292,11 @@ fn simulate<const CAP: usize>(
         let view_tick = (view_ns >= 0).then(|| view_ns.div_euclid(period_ns));
         let target_q = match view_tick {
             _ if !with_target => Vector::zeros(),
-            Some(v) => sc.master.sample((v * period_ns) as f64 / 1e9).q,
+            Some(v) => {
+                sc.master
+                    .sample(crate::ticks::tick_s(v as u64, period_ns))
+                    .q
+            }
             None => sc.master_rest.q,
         };
         let arrival = MasterArrival {

@@ -36,15 +36,17 @@
 use std::path::Path;
 
 use plant_sim::brake::{Brake, BrakeConfig};
-use plant_sim::{MasterTrajectory, Plant, lumped_disturbance};
-use rt_core::pipeline::{MasterArrival, Publish, SlavePipeline, StateArrival, TrackingController};
+use plant_sim::{MasterTrajectory, lumped_disturbance};
+use rt_core::pipeline::{MasterArrival, Publish, SlavePipeline, StateArrival};
 use rt_core::{Controller, JointState, Vector};
 
 use crate::csv_table::Table;
 use crate::scenario::{JOINTS, Scenario};
 use crate::trace::TraceWriter;
 pub use crate::wiring::{Divergence, TimingReplay};
-use crate::wiring::{JoinedTick, Record, Run, SafetySummary, SimError, pipeline_config};
+use crate::wiring::{
+    JoinedTick, Record, Run, SafetySummary, SimError, build_pipeline, build_sim_plant,
+};
 
 /// What the controller's cycle of one tick did.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -172,7 +174,6 @@ struct CycleOut {
 /// own tick (see the module docs). `CAP` is the delay line's capacity.
 pub(crate) fn replay<const CAP: usize>(
     sc: &Scenario,
-    controller: TrackingController<rt_core::TwoLinkArm, JOINTS>,
     schedule: &Schedule,
     trace: Option<&mut TraceWriter>,
 ) -> Result<Run, SimError> {
@@ -186,16 +187,8 @@ pub(crate) fn replay<const CAP: usize>(
     let period_ns = sc.run.period_ns;
     let dt_s = crate::ticks::period_s(period_ns);
     let ticks = schedule.cycles.len();
-    let mut plant = Plant::new(
-        sc.arm_true,
-        sc.disturbance.clone(),
-        sc.initial,
-        sc.run.rk4_substeps,
-    )
-    .map_err(|e| SimError::Setup(format!("plant: {e}")))?;
-    let mut pipeline =
-        SlavePipeline::<_, _, JOINTS, CAP>::new(pipeline_config(sc, 0), controller, sc.arm_nominal)
-            .map_err(|e| SimError::Setup(format!("pipeline: {e}")))?;
+    let mut plant = build_sim_plant(sc)?;
+    let mut pipeline = build_pipeline::<CAP>(sc, 0)?;
     // states[k]: the true state at t_k; outputs[k]: controller cycle k (None: skipped).
     let mut states: Vec<JointState<JOINTS>> = vec![*plant.state()];
     let mut outputs: Vec<Option<CycleOut>> = Vec::with_capacity(ticks);

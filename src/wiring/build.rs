@@ -1,9 +1,11 @@
 //! What a scenario builds: the tracking controller and the safety pipeline's
 //! configuration, the same for `teleop sim`, the timing replay and the controller
-//! process.
+//! process; and the in-process pipeline and plant that `teleop sim` and the timing
+//! replay both run.
 
-use rt_core::pipeline::{PipelineConfig, TrackingController};
-use rt_core::{RobustSmcDob, Smc, SmcDob};
+use plant_sim::{DisturbanceSum, Plant};
+use rt_core::pipeline::{PipelineConfig, SlavePipeline, TrackingController};
+use rt_core::{RobustSmcDob, Smc, SmcDob, TwoLinkArm};
 
 use super::SimError;
 use crate::scenario::{ControllerKind, JOINTS, Scenario};
@@ -13,7 +15,7 @@ pub fn build_controller(
     sc: &Scenario,
 ) -> Result<TrackingController<rt_core::TwoLinkArm, JOINTS>, SimError> {
     let c = &sc.controller;
-    let dt_s = sc.run.period_ns as f64 / 1e9;
+    let dt_s = crate::ticks::period_s(sc.run.period_ns);
     let setup = |e: rt_core::CoreError| SimError::Setup(format!("controller: {e}"));
     match (c.kind, c.observer_x) {
         (ControllerKind::Smc, _) => Ok(TrackingController::Smc(
@@ -59,4 +61,33 @@ pub fn pipeline_config(sc: &Scenario, start_ns: i64) -> PipelineConfig<JOINTS> {
         safe_stop: s.safe_stop,
         master_lookahead_periods: s.master_lookahead_periods(),
     }
+}
+
+/// The scenario's safety pipeline around its tracking controller, tick 0 at `start_ns`,
+/// with a delay line of `CAP` samples.
+pub fn build_pipeline<const CAP: usize>(
+    sc: &Scenario,
+    start_ns: i64,
+) -> Result<SlavePipeline<TrackingController<TwoLinkArm, JOINTS>, TwoLinkArm, JOINTS, CAP>, SimError>
+{
+    SlavePipeline::new(
+        pipeline_config(sc, start_ns),
+        build_controller(sc)?,
+        sc.arm_nominal,
+    )
+    .map_err(|e| SimError::Setup(format!("pipeline: {e}")))
+}
+
+/// The scenario's true arm with its disturbance, from its initial state (the plant of
+/// `teleop sim` and the timing replay; the plant process adds the contact world).
+pub fn build_sim_plant(
+    sc: &Scenario,
+) -> Result<Plant<TwoLinkArm, DisturbanceSum<JOINTS>, JOINTS>, SimError> {
+    Plant::new(
+        sc.arm_true,
+        sc.disturbance.clone(),
+        sc.initial,
+        sc.run.rk4_substeps,
+    )
+    .map_err(|e| SimError::Setup(format!("plant: {e}")))
 }

@@ -14,7 +14,7 @@ mod record;
 mod replay;
 mod summary;
 
-pub use build::{build_controller, pipeline_config};
+pub use build::{build_controller, build_pipeline, build_sim_plant, pipeline_config};
 pub use error::SimError;
 pub use fault_link::{FAULT_LINK_CAPACITY, FaultLink, LinkSample, Offered};
 pub use record::{JoinedTick, Record, Run, SafetySummary};
