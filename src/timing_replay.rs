@@ -170,8 +170,9 @@ struct CycleOut {
 /// it applied, which a late plant may take from a cycle after it), then the record as
 /// `teleop run` joins its CSVs ([`crate::run::gather`]): `e = q_s - q_ref` with the true
 /// state; a tick without a cycle takes `q_ref` through the delay from the master's
-/// samples and carries `d_hat` and the mode forward. Master samples are offered at their
-/// own tick (see the module docs). `CAP` is the delay line's capacity.
+/// samples and carries `d_hat` and the mode forward. The master samples sent are offered
+/// at the first cycle that runs at or after their tick, stamped with their tick (see the
+/// module docs). `CAP` is the delay line's capacity.
 pub(crate) fn replay<const CAP: usize>(
     sc: &Scenario,
     schedule: &Schedule,
