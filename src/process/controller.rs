@@ -55,12 +55,12 @@ use super::report::{
     describe_event, safety_record,
 };
 use super::{
-    CycleThreadOnly, ExecutorRecord, Failure, FaultPlan, Freshness, LINK_CAPACITY, ProcessArgs,
-    Role, Setup, continue_or_stop, csv_fields, finish, write_json,
+    ExecutorRecord, Failure, FaultPlan, Freshness, LINK_CAPACITY, Process, ProcessArgs, Role,
+    RunEnd, Setup, csv_fields, lifecycle,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
-use crate::executor::{Executor, TelemetryQueue};
+use crate::executor::{CycleInfo, Escalation, ExecutorConfig, ExecutorReport, TelemetryProducer};
 use crate::scenario::JOINTS;
 use crate::scenario::Scenario;
 use shm_bridge::Instance;
@@ -504,102 +504,109 @@ impl ControllerCycle {
 
 /// `teleop controller`.
 pub fn main(args: &ControllerArgs) -> ExitCode {
-    super::start(Role::Controller, &args.common, |setup| run(args, setup))
+    super::start(Role::Controller, &args.common, |setup| {
+        lifecycle::run::<ControllerCycle>(args, setup)
+    })
 }
 
-fn run(args: &ControllerArgs, setup: Setup) -> ExitCode {
-    if !(0.0..0.9).contains(&args.offset) {
-        setup.say(format!(
-            "--offset {}: allowed is 0 <= offset < 0.9 (fraction of the period)",
-            args.offset
-        ));
-        return ExitCode::from(2);
-    }
-    let cycle = ControllerCycle::with_faults(
-        &setup.scenario,
-        &setup.instance,
-        setup.t0_ns,
-        setup.stale_periods,
-        setup.faults,
-    );
-    let mut cycle = match cycle {
-        Ok(c) => CycleThreadOnly::new(c),
-        Err(e) => {
-            setup.say(e);
-            return ExitCode::from(2);
+/// The controller in the process lifecycle: [`ControllerCycle::step`] is its tick.
+impl Process for ControllerCycle {
+    type Args = ControllerArgs;
+    type Row = Row;
+    type Results = ControllerResults;
+
+    const CSV_HEADER: &'static str = CSV_HEADER;
+
+    fn set_up(args: &ControllerArgs, setup: &Setup) -> Result<(Self, ExecutorConfig), ExitCode> {
+        if !(0.0..0.9).contains(&args.offset) {
+            setup.say(format!(
+                "--offset {}: allowed is 0 <= offset < 0.9 (fraction of the period)",
+                args.offset
+            ));
+            return Err(ExitCode::from(2));
         }
-    };
-    // Every port connected before tick 0 (a peer not up by then is caught by staleness).
-    if let Err(code) = setup.connect(&cycle.get().ports()) {
-        return code;
+        let cycle = Self::with_faults(
+            &setup.scenario,
+            &setup.instance,
+            setup.t0_ns,
+            setup.stale_periods,
+            setup.faults,
+        )
+        .map_err(|e| {
+            setup.say(e);
+            ExitCode::from(2)
+        })?;
+        // Every port connected before tick 0 (a peer not up by then is caught by staleness).
+        setup.connect(&cycle.ports())?;
+        let offset_ns = (args.offset * setup.period_ns as f64).round() as i64;
+        Ok((cycle, escalating_config(setup, setup.t0_ns + offset_ns)))
     }
-    let (mut csv, mut write_errors) = match setup.open_csv(CSV_HEADER) {
-        Ok(opened) => opened,
-        Err(code) => return code,
-    };
 
-    let offset_ns = (args.offset * setup.period_ns as f64).round() as i64;
-    let t0_ns = setup.t0_ns;
-    let mut ticks_run = 0u64;
-    let mut failure: Option<Failure> = None;
-    let mut failed_at: Option<u64> = None;
-    let mut queue: Box<TelemetryQueue<Row, 8192>> = Box::default();
-
-    let executor = match escalating_executor(&setup, t0_ns + offset_ns) {
-        Ok(e) => e,
-        Err(code) => return code,
-    };
-    let mut escalated_at: Option<u64> = None;
-    let result = executor.run_with_telemetry(
-        &mut queue,
-        |row: Row| csv.write(|out, line| write_row(out, line, &row)),
-        |info, tx| {
-            let k = info.slot;
-            if let Some(esc) = info.escalated
-                && escalated_at.is_none()
-            {
-                escalated_at = Some(esc.slot);
-                cycle.get().request_safe_stop(StopCause::DeadlineOverruns);
-                if failure.is_none() {
-                    failure = Some(Failure::DeadlineOverruns {
-                        tick: esc.slot,
-                        missed: esc.missed_total,
-                    });
-                    failed_at = Some(esc.slot);
-                }
-            }
-            let step = cycle.get().step(k).map(|row| {
-                if let Some(row) = row {
-                    let _ = tx.push(row);
-                }
-            });
-            ticks_run = k + 1;
-            continue_or_stop(step, k, &mut failure, &mut failed_at)
-        },
-    );
-    let report = match setup.executor_report(result) {
-        Ok(r) => r,
-        Err(code) => return code,
-    };
-    let rows = csv.rows();
-    csv.close(&mut write_errors);
-    let run = RunEnd {
-        ticks_run,
-        csv_rows: rows,
-        failure: failure.as_ref().map(ToString::to_string),
-        failed_at_tick: failed_at,
-    };
-    let results = controller_results(cycle.get(), &setup, &report, run);
-    // The node and ports go before the results are written: peers see us leave.
-    drop(cycle);
-    if let Err(e) = write_json(&setup.out_file("json"), &results) {
-        write_errors.push(format!("controller.json: {e}"));
+    fn tick(
+        &mut self,
+        cycle: &CycleInfo,
+        rows: &mut TelemetryProducer<'_, Row>,
+    ) -> Result<(), Failure> {
+        if let Some(row) = self.step(cycle.slot)? {
+            let _ = rows.push(row);
+        }
+        Ok(())
     }
-    finish(&setup, failure.as_ref(), &write_errors)
+
+    /// From the next step on the cycle runs and publishes the safe stop until the run
+    /// ends.
+    fn escalated(&mut self, esc: &Escalation) -> Option<Failure> {
+        self.request_safe_stop(StopCause::DeadlineOverruns);
+        Some(Failure::DeadlineOverruns {
+            tick: esc.slot,
+            missed: esc.missed_total,
+        })
+    }
+
+    fn write_row(out: &mut AtomicFile, line: &mut String, row: &Row) -> std::io::Result<()> {
+        write_row(out, line, row)
+    }
+
+    fn finish(
+        mut self,
+        setup: &Setup,
+        report: &ExecutorReport,
+        end: &mut RunEnd,
+    ) -> ControllerResults {
+        let mut events = Vec::new();
+        while let Some(e) = self.pop_event() {
+            events.push(describe_event(&e, setup.t0_ns, setup.period_ns));
+        }
+        let (streams_in, streams_out) = self.streams();
+        ControllerResults {
+            role: Role::Controller.name().into(),
+            safety_profile: setup.scenario.safety.describe(setup.scenario.run.rate_hz),
+            profile: setup.scenario.safety.profile.name().into(),
+            ticks_planned: setup.ticks,
+            ticks_run: end.ticks_run,
+            stale_states: self.stale_states(),
+            master_seq: self.master_seq(),
+            safety: safety_record(&self.pipeline_counters(), events, self.events_dropped()),
+            torque_limit_hits: self.torque_limit_hits(),
+            controller_faults: self.controller_faults(),
+            csv_rows: end.csv_rows,
+            escalation: report.escalation().map(|e| EscalationRecord {
+                tick: e.slot,
+                missed_total: e.missed_total,
+            }),
+            plant_brake: self.brake_seen().cloned(),
+            streams_in,
+            streams_out,
+            injected: self.injected(),
+            executor: ExecutorRecord::of(report),
+            failure: end.failure_text(),
+            failed_at_tick: end.failed_at,
+        }
+    }
 }
 
-/// The controller's executor, its first deadline at `start_ns`; exit 2 when refused.
-fn escalating_executor(setup: &Setup, start_ns: i64) -> Result<Executor, ExitCode> {
+/// The controller's executor configuration, its first deadline at `start_ns`.
+fn escalating_config(setup: &Setup, start_ns: i64) -> ExecutorConfig {
     // Overrun escalation: more missed deadlines in a burst than `[safety]
     // escalation_periods`, or a sustained rate above 10 %, puts the arm into the safe stop.
     let max_misses = setup.scenario.safety.escalation_periods.max(1);
@@ -608,56 +615,7 @@ fn escalating_executor(setup: &Setup, start_ns: i64) -> Result<Executor, ExitCod
         max_misses,
         window_cycles: max_misses.saturating_mul(10),
     };
-    // The cycle itself reacts to the escalation (`CycleInfo::escalated`): from the next
-    // cycle on it runs and publishes the safe stop until the run ends.
-    Executor::new(config).map_err(|e| {
-        setup.say(e);
-        ExitCode::from(2)
-    })
-}
-
-/// How the cycle loop ended, for the results.
-struct RunEnd {
-    ticks_run: u64,
-    csv_rows: u64,
-    failure: Option<String>,
-    failed_at_tick: Option<u64>,
-}
-
-/// `controller.json` of a run that ended as `run` said, with `report` its executor's.
-fn controller_results(
-    c: &mut ControllerCycle,
-    setup: &Setup,
-    report: &crate::executor::ExecutorReport,
-    run: RunEnd,
-) -> ControllerResults {
-    let mut events = Vec::new();
-    while let Some(e) = c.pop_event() {
-        events.push(describe_event(&e, setup.t0_ns, setup.period_ns));
-    }
-    let (streams_in, streams_out) = c.streams();
-    ControllerResults {
-        role: Role::Controller.name().into(),
-        safety_profile: setup.scenario.safety.describe(setup.scenario.run.rate_hz),
-        profile: setup.scenario.safety.profile.name().into(),
-        ticks_planned: setup.ticks,
-        ticks_run: run.ticks_run,
-        stale_states: c.stale_states(),
-        master_seq: c.master_seq(),
-        safety: safety_record(&c.pipeline_counters(), events, c.events_dropped()),
-        torque_limit_hits: c.torque_limit_hits(),
-        controller_faults: c.controller_faults(),
-        csv_rows: run.csv_rows,
-        escalation: report.escalation().map(|e| EscalationRecord {
-            tick: e.slot,
-            missed_total: e.missed_total,
-        }),
-        plant_brake: c.brake_seen().cloned(),
-        streams_in,
-        streams_out,
-        injected: c.injected(),
-        executor: ExecutorRecord::of(report),
-        failure: run.failure,
-        failed_at_tick: run.failed_at_tick,
-    }
+    // The cycle itself reacts to the escalation (`CycleInfo::escalated`, handed to
+    // `Process::escalated`): from the next cycle on it runs and publishes the safe stop.
+    config
 }

@@ -24,12 +24,12 @@ use shm_bridge::{
 
 use super::report::{InjectedRecord, MasterResults, RejectRecord, StreamIn, StreamOut, by_reason};
 use super::{
-    ExecutorRecord, Failure, Freshness, LINK_CAPACITY, Ports, ProcessArgs, Role, Setup,
-    continue_or_stop, csv_fields, finish, write_json,
+    ExecutorRecord, Failure, FaultPlan, Freshness, LINK_CAPACITY, Ports, Process, ProcessArgs,
+    Role, RunEnd, Setup, csv_fields, lifecycle,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
-use crate::executor::{Executor, TelemetryQueue};
+use crate::executor::{CycleInfo, ExecutorConfig, ExecutorReport, TelemetryProducer};
 use crate::scenario::JOINTS;
 
 /// How the master moves.
@@ -73,8 +73,9 @@ pub struct MasterArgs {
 /// receives it, delayed by `T_s(t_k)` (joint space, N m).
 pub const CSV_HEADER: &str = "k,q_m_1,q_m_2,f_fb_1,f_fb_2";
 
+/// One tick of the master: a row of `master.csv`.
 #[derive(Clone, Copy, Debug)]
-struct Row {
+pub(crate) struct Row {
     k: u64,
     q_m: [f64; JOINTS],
     f_fb: [f64; JOINTS],
@@ -167,200 +168,232 @@ type MasterPorts = Ports<MasterCommand<JOINTS>, ForceFeedback<JOINTS>>;
 
 /// `teleop master`.
 pub fn main(args: &MasterArgs) -> ExitCode {
-    super::start(Role::Master, &args.common, |setup| run(args, setup))
+    super::start(Role::Master, &args.common, |setup| {
+        lifecycle::run::<MasterCycle>(args, setup)
+    })
 }
 
-fn run(args: &MasterArgs, setup: Setup) -> ExitCode {
-    let sc = &setup.scenario;
-    let mut motion = match args.mode {
-        MasterMode::Scripted => Motion::Scripted(sc.master.clone()),
-        MasterMode::Surgeon => {
-            let trajectory = sc.master.clone();
-            let desired: Desired = Box::new(move |t| trajectory.sample(t));
-            let arm = Surgeon::new(SurgeonGains::DEFAULT, desired)
-                .and_then(|surgeon| MasterArm::new(sc.arm_true, surgeon, sc.master_rest.q));
-            match arm {
-                Ok(a) => Motion::Surgeon(Box::new(a)),
-                Err(e) => {
-                    setup.say(format!("master arm: {e}"));
-                    return ExitCode::from(2);
+/// The master's work for one tick (see the module docs), with everything it touches
+/// allocated and its ports connected before tick 0: [`MasterCycle::tick`] allocates
+/// nothing.
+pub(crate) struct MasterCycle {
+    ports: MasterPorts,
+    mode: MasterMode,
+    motion: Motion,
+    /// The tick the master arm's state belongs to, and the feedback acting on it.
+    arm_tick: u64,
+    feedback_held: rt_core::Vector<JOINTS>,
+    /// The master's sample at the newest tick.
+    current: MasterSample<JOINTS>,
+    /// The force feedback's delay emulation.
+    link: Box<DelayedLink<ForceFeedback<JOINTS>, LINK_CAPACITY>>,
+    t0_ns: i64,
+    period_ns: i64,
+    faults: FaultPlan,
+    feedback: Freshness,
+    injected: InjectedLink,
+    guard: FeedbackGuard,
+    /// Periods without a new feedback sample, the longest such run, and whether any came.
+    silent: u64,
+    longest_silence: u64,
+    heard: bool,
+}
+
+impl Process for MasterCycle {
+    type Args = MasterArgs;
+    type Row = Row;
+    type Results = MasterResults;
+
+    const CSV_HEADER: &'static str = CSV_HEADER;
+
+    fn set_up(args: &MasterArgs, setup: &Setup) -> Result<(Self, ExecutorConfig), ExitCode> {
+        let sc = &setup.scenario;
+        let motion = match args.mode {
+            MasterMode::Scripted => Motion::Scripted(sc.master.clone()),
+            MasterMode::Surgeon => {
+                let trajectory = sc.master.clone();
+                let desired: Desired = Box::new(move |t| trajectory.sample(t));
+                let arm = Surgeon::new(SurgeonGains::DEFAULT, desired)
+                    .and_then(|surgeon| MasterArm::new(sc.arm_true, surgeon, sc.master_rest.q));
+                match arm {
+                    Ok(a) => Motion::Surgeon(Box::new(a)),
+                    Err(e) => {
+                        setup.say(format!("master arm: {e}"));
+                        return Err(ExitCode::from(2));
+                    }
+                }
+            }
+        };
+        let current = match &motion {
+            Motion::Scripted(t) => t.sample(0.0),
+            Motion::Surgeon(a) => MasterSample::at_rest(a.state().q),
+        };
+        let initial = ForceFeedback::from_force(&rt_core::Vector::<JOINTS>::zeros());
+        let link = DelayedLink::<ForceFeedback<JOINTS>, LINK_CAPACITY>::new(
+            initial,
+            LinkConfig {
+                schedule: DelaySchedule::Profile(sc.delay.clone()),
+                impairment: Impairment::NONE,
+                period_ns: setup.period_ns,
+                epoch_ns: setup.t0_ns,
+            },
+        )
+        .map_err(|e| {
+            setup.say(format!("delay emulation: {e}"));
+            ExitCode::from(2)
+        })?;
+        // Every port connected before tick 0, so the first cycles allocate nothing.
+        let ports = MasterPorts::connected(setup)?;
+        let cycle = Self {
+            ports,
+            mode: args.mode,
+            motion,
+            arm_tick: 0,
+            feedback_held: rt_core::Vector::<JOINTS>::zeros(),
+            current,
+            link: Box::new(link),
+            t0_ns: setup.t0_ns,
+            period_ns: setup.period_ns,
+            faults: setup.faults,
+            feedback: Freshness::new("force_feedback", "controller", setup.stale_periods),
+            injected: InjectedLink::new(sc.faults.as_ref()),
+            guard: FeedbackGuard {
+                force_max_n: sc.limits.force_max_n,
+                last_seq: None,
+                rejected: RejectCounters::new(),
+            },
+            silent: 0,
+            longest_silence: 0,
+            heard: false,
+        };
+        Ok((cycle, setup.executor_config(setup.t0_ns, setup.ticks)))
+    }
+
+    /// Tick `k`: move the master to `t_k`, send its command, take the force feedback and
+    /// record it delayed (see the module docs).
+    fn tick(
+        &mut self,
+        cycle: &CycleInfo,
+        rows: &mut TelemetryProducer<'_, Row>,
+    ) -> Result<(), Failure> {
+        let k = cycle.slot;
+        if self.faults.exits(k) {
+            return Err(Failure::Injected { tick: k });
+        }
+        self.move_to(k)?;
+        let sample = self.current;
+        if !self.faults.stalls(k) {
+            self.send(k, &sample)?;
+        }
+        self.receive_feedback()?;
+        self.feedback.check(k)?;
+        let delayed = self.link.output_at(self.t0_ns + k as i64 * self.period_ns);
+        self.feedback_held = delayed.force();
+        let _ = rows.push(Row {
+            k,
+            q_m: sample.q.into(),
+            f_fb: delayed.force,
+        });
+        Ok(())
+    }
+
+    fn write_row(out: &mut AtomicFile, line: &mut String, row: &Row) -> std::io::Result<()> {
+        write_row(out, line, row)
+    }
+
+    fn finish(self, setup: &Setup, report: &ExecutorReport, end: &mut RunEnd) -> MasterResults {
+        let feedback_stats = self.ports.rx.stats();
+        MasterResults {
+            role: Role::Master.name().into(),
+            mode: self.mode.as_str().into(),
+            ticks_planned: setup.ticks,
+            ticks_run: end.ticks_run,
+            feedback_rejected: RejectRecord {
+                total: self.guard.rejected.total(),
+                by_reason: by_reason(&self.guard.rejected),
+            },
+            streams_in: vec![StreamIn {
+                stream: ForceFeedback::<JOINTS>::STREAM.into(),
+                from: Role::Controller.name().into(),
+                received: feedback_stats.received,
+                lost: feedback_stats.lost,
+                reordered: feedback_stats.reordered,
+                longest_silence_periods: self.longest_silence,
+            }],
+            streams_out: vec![StreamOut {
+                stream: MasterCommand::<JOINTS>::STREAM.into(),
+                sent: self.ports.tx.sent(),
+            }],
+            injected: vec![self.injected.injected.clone()],
+            injected_not_sent: self.injected.link.not_sent,
+            injected_corrupted: self.injected.link.corrupted,
+            csv_rows: end.csv_rows,
+            executor: ExecutorRecord::of(report),
+            failure: end.failure_text(),
+            failed_at_tick: end.failed_at,
+        }
+    }
+}
+
+impl MasterCycle {
+    /// The master's sample at tick `k`: the trajectory's, or the master arm integrated up
+    /// to `t_k`.
+    fn move_to(&mut self, k: u64) -> Result<(), Failure> {
+        match &mut self.motion {
+            Motion::Scripted(t) => {
+                self.current = t.sample(crate::ticks::tick_s(k, self.period_ns));
+            }
+            // Integrate every tick up to this one, also ticks whose cycle was skipped,
+            // with the feedback of the last tick held.
+            Motion::Surgeon(arm) => {
+                let dt_s = crate::ticks::period_s(self.period_ns);
+                while self.arm_tick < k {
+                    let t_s = crate::ticks::tick_s(self.arm_tick, self.period_ns);
+                    self.current = arm
+                        .step(t_s, dt_s, &self.feedback_held)
+                        .map_err(Failure::Master)?;
+                    self.arm_tick += 1;
                 }
             }
         }
-    };
-    // The tick the master arm's state belongs to, and the feedback acting on it.
-    let mut arm_tick = 0u64;
-    let mut feedback_held = rt_core::Vector::<JOINTS>::zeros();
-    let mut current = match &motion {
-        Motion::Scripted(t) => t.sample(0.0),
-        Motion::Surgeon(a) => MasterSample::at_rest(a.state().q),
-    };
-    let initial = ForceFeedback::from_force(&rt_core::Vector::<JOINTS>::zeros());
-    let link = DelayedLink::<ForceFeedback<JOINTS>, LINK_CAPACITY>::new(
-        initial,
-        LinkConfig {
-            schedule: DelaySchedule::Profile(sc.delay.clone()),
-            impairment: Impairment::NONE,
-            period_ns: setup.period_ns,
-            epoch_ns: setup.t0_ns,
-        },
-    );
-    let mut link = match link {
-        Ok(l) => Box::new(l),
-        Err(e) => {
-            setup.say(format!("delay emulation: {e}"));
-            return ExitCode::from(2);
-        }
-    };
-    // Every port connected before tick 0, so the first cycles allocate nothing.
-    let ports = match MasterPorts::connected(&setup) {
-        Ok(p) => p,
-        Err(code) => return code,
-    };
-    let (mut csv, mut write_errors) = match setup.open_csv(CSV_HEADER) {
-        Ok(opened) => opened,
-        Err(code) => return code,
-    };
-
-    let period_ns = setup.period_ns;
-    let dt_s = crate::ticks::period_s(period_ns);
-    let mut silent = 0u64;
-    let mut longest_silence = 0u64;
-    let mut heard = false;
-    let t0_ns = setup.t0_ns;
-    let ticks = setup.ticks;
-    let faults = setup.faults;
-    let mut feedback = Freshness::new("force_feedback", "controller", setup.stale_periods);
-    let mut injected = InjectedLink::new(sc.faults.as_ref());
-    let mut guard = FeedbackGuard {
-        force_max_n: sc.limits.force_max_n,
-        last_seq: None,
-        rejected: RejectCounters::new(),
-    };
-    let mut ticks_run = 0u64;
-    let mut failure: Option<Failure> = None;
-    let mut failed_at: Option<u64> = None;
-    let mut queue: Box<TelemetryQueue<Row, 8192>> = Box::default();
-
-    let executor = match Executor::new(setup.executor_config(t0_ns, ticks)) {
-        Ok(e) => e,
-        Err(e) => {
-            setup.say(e);
-            return ExitCode::from(2);
-        }
-    };
-    let mut ports = ports;
-    let result = executor.run_with_telemetry(
-        &mut queue,
-        |row: Row| csv.write(|out, line| write_row(out, line, &row)),
-        |cycle, tx| {
-            let k = cycle.slot;
-            let p = ports.get();
-            let step = (|| -> Result<(), Failure> {
-                if faults.exits(k) {
-                    return Err(Failure::Injected { tick: k });
-                }
-                let t_s = crate::ticks::tick_s(k, period_ns);
-                match &mut motion {
-                    Motion::Scripted(t) => current = t.sample(t_s),
-                    // Integrate every tick up to this one, also ticks whose cycle was
-                    // skipped, with the feedback of the last tick held.
-                    Motion::Surgeon(arm) => {
-                        while arm_tick < k {
-                            current = arm
-                                .step(
-                                    crate::ticks::tick_s(arm_tick, period_ns),
-                                    dt_s,
-                                    &feedback_held,
-                                )
-                                .map_err(Failure::Master)?;
-                            arm_tick += 1;
-                        }
-                    }
-                }
-                let sample = current;
-                if !faults.stalls(k) {
-                    let mut cmd = MasterCommand::from_sample(&sample);
-                    if let Some(bad) = faults.corrupts(k) {
-                        cmd.q[0] = bad;
-                    }
-                    cmd.set_stamp(k, 0);
-                    let tx = &p.tx;
-                    injected.offer(k, k as i64 * period_ns, now_ns(), cmd, |mut c| {
-                        let seq = c.seq;
-                        c.set_stamp(seq, now_ns());
-                        tx.send_as_is(c).map_err(Failure::Bridge)
-                    })?;
-                }
-                silent += 1;
-                while let Some(mut f) = p.rx.receive().map_err(Failure::Bridge)? {
-                    silent = 0;
-                    heard = true;
-                    feedback.saw(f.seq);
-                    if !guard.check(&f) {
-                        continue;
-                    }
-                    let seq = f.seq;
-                    f.set_stamp(seq, t0_ns + seq as i64 * period_ns);
-                    link.arrive(f);
-                }
-                if heard {
-                    longest_silence = longest_silence.max(silent);
-                }
-                feedback.check(k)?;
-                let delayed = link.output_at(t0_ns + k as i64 * period_ns);
-                feedback_held = delayed.force();
-                let _ = tx.push(Row {
-                    k,
-                    q_m: sample.q.into(),
-                    f_fb: delayed.force,
-                });
-                Ok(())
-            })();
-            ticks_run = k + 1;
-            continue_or_stop(step, k, &mut failure, &mut failed_at)
-        },
-    );
-    let report = match setup.executor_report(result) {
-        Ok(r) => r,
-        Err(code) => return code,
-    };
-    let feedback_stats = ports.get().rx.stats();
-    let commands_sent = ports.get().tx.sent();
-    drop(ports);
-    let rows = csv.rows();
-    csv.close(&mut write_errors);
-    let results = MasterResults {
-        role: Role::Master.name().into(),
-        mode: args.mode.as_str().into(),
-        ticks_planned: ticks,
-        ticks_run,
-        feedback_rejected: RejectRecord {
-            total: guard.rejected.total(),
-            by_reason: by_reason(&guard.rejected),
-        },
-        streams_in: vec![StreamIn {
-            stream: ForceFeedback::<JOINTS>::STREAM.into(),
-            from: Role::Controller.name().into(),
-            received: feedback_stats.received,
-            lost: feedback_stats.lost,
-            reordered: feedback_stats.reordered,
-            longest_silence_periods: longest_silence,
-        }],
-        streams_out: vec![StreamOut {
-            stream: MasterCommand::<JOINTS>::STREAM.into(),
-            sent: commands_sent,
-        }],
-        injected: vec![injected.injected.clone()],
-        injected_not_sent: injected.link.not_sent,
-        injected_corrupted: injected.link.corrupted,
-        csv_rows: rows,
-        executor: ExecutorRecord::of(&report),
-        failure: failure.as_ref().map(ToString::to_string),
-        failed_at_tick: failed_at,
-    };
-    if let Err(e) = write_json(&setup.out_file("json"), &results) {
-        write_errors.push(format!("master.json: {e}"));
+        Ok(())
     }
-    finish(&setup, failure.as_ref(), &write_errors)
+
+    /// Sends `MasterCommand(seq = k)` of `sample` through the scenario's faults (and
+    /// `--fault`'s corruption).
+    fn send(&mut self, k: u64, sample: &MasterSample<JOINTS>) -> Result<(), Failure> {
+        let mut cmd = MasterCommand::from_sample(sample);
+        if let Some(bad) = self.faults.corrupts(k) {
+            cmd.q[0] = bad;
+        }
+        cmd.set_stamp(k, 0);
+        let tx = &self.ports.tx;
+        self.injected
+            .offer(k, k as i64 * self.period_ns, now_ns(), cmd, |mut c| {
+                let seq = c.seq;
+                c.set_stamp(seq, now_ns());
+                tx.send_as_is(c).map_err(Failure::Bridge)
+            })
+    }
+
+    /// Takes every force-feedback sample that came into the delay emulation, keyed by the
+    /// tick it represents.
+    fn receive_feedback(&mut self) -> Result<(), Failure> {
+        self.silent += 1;
+        while let Some(mut f) = self.ports.rx.receive().map_err(Failure::Bridge)? {
+            self.silent = 0;
+            self.heard = true;
+            self.feedback.saw(f.seq);
+            if !self.guard.check(&f) {
+                continue;
+            }
+            let seq = f.seq;
+            f.set_stamp(seq, self.t0_ns + seq as i64 * self.period_ns);
+            self.link.arrive(f);
+        }
+        if self.heard {
+            self.longest_silence = self.longest_silence.max(self.silent);
+        }
+        Ok(())
+    }
 }

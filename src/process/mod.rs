@@ -21,21 +21,21 @@
 //! from the top-level help but each has its own `--help`.
 
 pub mod controller;
+mod lifecycle;
 pub mod master;
 pub mod plant;
 pub mod report;
 mod setup;
 
 use std::fmt;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::str::FromStr;
 
-use serde::Serialize;
 use shm_bridge::BridgeError;
 
+pub(crate) use lifecycle::{Process, RunEnd};
 pub(crate) use setup::{Ports, Setup, check_rate, finish, start};
 
-use crate::atomic_file::write_atomic;
 use crate::scenario::{DelayOverride, JOINTS, Overrides};
 
 /// The largest delay line (samples) a process keeps: `max_delay * rate + 5` must fit.
@@ -432,32 +432,6 @@ impl Freshness {
 
 pub use report::{ExecutorRecord, LatencyRecord};
 
-/// Writes `value` as pretty JSON to `path` atomically.
-pub(crate) fn write_json(path: &Path, value: &impl Serialize) -> std::io::Result<()> {
-    let text = serde_json::to_string_pretty(value).map_err(std::io::Error::other)?;
-    write_atomic(path, format!("{text}\n").as_bytes())
-}
-
-/// What the cycle does after a step: go on, or stop with the first failure and its tick
-/// recorded (a failure recorded before, e.g. the controller's overrun escalation, stays).
-pub(crate) fn continue_or_stop(
-    step: Result<(), Failure>,
-    k: u64,
-    failure: &mut Option<Failure>,
-    failed_at: &mut Option<u64>,
-) -> crate::executor::CycleControl {
-    match step {
-        Ok(()) => crate::executor::CycleControl::Continue,
-        Err(f) => {
-            if failure.is_none() {
-                *failure = Some(f);
-                *failed_at = Some(k);
-            }
-            crate::executor::CycleControl::Stop
-        }
-    }
-}
-
 /// Joins numbers with commas in shortest round-trip form.
 pub(crate) fn csv_fields(out: &mut String, values: &[f64]) {
     use std::fmt::Write as _;
@@ -490,6 +464,11 @@ impl<T> CycleThreadOnly<T> {
     /// wrapper (edition 2021+ closures capture disjoint fields).
     pub(crate) fn get(&mut self) -> &mut T {
         &mut self.0
+    }
+
+    /// The value, back on the main thread after the cycle thread was joined.
+    pub(crate) fn into_inner(self) -> T {
+        self.0
     }
 }
 

@@ -60,13 +60,15 @@ use super::report::{
     BrakeRecord, InjectedRecord, PlantResults, RejectRecord, StreamIn, StreamOut, by_reason,
 };
 use super::{
-    ExecutorRecord, Failure, Freshness, LatencyRecord, Ports, ProcessArgs, Role, Setup,
-    continue_or_stop, csv_fields, finish, write_json,
+    ExecutorRecord, Failure, FaultPlan, Freshness, LatencyRecord, Ports, Process, ProcessArgs,
+    Role, RunEnd, Setup, csv_fields, lifecycle,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
-use crate::executor::{CycleHistogram, Executor, TelemetryQueue};
-use crate::scenario::JOINTS;
+use crate::executor::{
+    CycleHistogram, CycleInfo, ExecutorConfig, ExecutorReport, TelemetryProducer,
+};
+use crate::scenario::{JOINTS, Window};
 
 /// How long the plant spins on `receive()` for the awaited torque before it sleeps
 /// between polls, at most (and at most a fifth of the period).
@@ -168,8 +170,9 @@ impl World {
 pub const CSV_HEADER: &str = "k,q_s_1,q_s_2,qd_s_1,qd_s_2,tau_1,tau_2,d_1,d_2,on_time,\
                               tau_seq,f_e_x,f_e_y,f_meas_x,f_meas_y,brake";
 
+/// One integrated tick: a row of `plant.csv`.
 #[derive(Clone, Copy, Debug)]
-struct Row {
+pub(crate) struct Row {
     k: u64,
     state: JointState<JOINTS>,
     tau: Vector<JOINTS>,
@@ -255,355 +258,433 @@ type PlantPorts = Ports<SlaveState<JOINTS>, TorqueCommand<JOINTS>>;
 
 /// `teleop plant`.
 pub fn main(args: &PlantArgs) -> ExitCode {
-    super::start(Role::Plant, &args.common, |setup| run(args, setup))
+    super::start(Role::Plant, &args.common, |setup| {
+        lifecycle::run::<PlantCycle>(args, setup)
+    })
 }
 
-fn run(args: &PlantArgs, setup: Setup) -> ExitCode {
-    if !(0.0..0.9).contains(&args.poll_from) {
-        setup.say(format!(
-            "--poll-from {}: allowed is 0 <= fraction < 0.9",
-            args.poll_from
-        ));
-        return ExitCode::from(2);
-    }
-    let sc = &setup.scenario;
-    let contact = match args.contact.model() {
-        Ok(c) => c,
-        Err(e) => {
-            setup.say(format!("--contact: {e}"));
-            return ExitCode::from(2);
-        }
-    };
-    let world = World {
-        base: sc.disturbance.clone(),
-        arm: sc.arm_true,
-        contact: RefCell::new(contact),
-    };
-    let mut sensor = match ForceSensor::new(
-        ForceSensorParams::<2>::NANO17_LIKE,
-        crate::ticks::period_s(sc.run.period_ns),
-        1,
-    ) {
-        Ok(s) => s,
-        Err(e) => {
-            setup.say(format!("force sensor: {e}"));
-            return ExitCode::from(2);
-        }
-    };
-    let with_contact = args.contact != ContactKind::None;
-    let mut plant = match Plant::new(sc.arm_true, world, sc.initial, sc.run.rk4_substeps) {
-        Ok(p) => p,
-        Err(e) => {
-            setup.say(format!("plant: {e}"));
-            return ExitCode::from(2);
-        }
-    };
-    let nominal = sc.arm_nominal;
-    let end_to_end = match CycleHistogram::new(10_000_000_000) {
-        Ok(h) => h,
-        Err(e) => {
-            setup.say(e);
-            return ExitCode::from(2);
-        }
-    };
-    // Every port connected before tick 0, so the first cycles allocate nothing.
-    let ports = match PlantPorts::connected(&setup) {
-        Ok(p) => p,
-        Err(code) => return code,
-    };
-    let (mut csv, mut write_errors) = match setup.open_csv(CSV_HEADER) {
-        Ok(opened) => opened,
-        Err(code) => return code,
-    };
+/// The plant's times on the tick grid, ns.
+#[derive(Clone, Copy, Debug)]
+struct Timing {
+    t0_ns: i64,
+    period_ns: i64,
+    dt_s: f64,
+    ticks: u64,
+    /// How long after the tick the plant waits for the torque answering its state.
+    window_ns: i64,
+    /// When, after the tick, it starts polling for it (`--poll-from`).
+    poll_from_ns: i64,
+    /// How long it spins on `receive()` before it sleeps between polls.
+    spin_ns: i64,
+    poll_ns: i64,
+}
 
-    let period_ns = setup.period_ns;
-    let dt_s = crate::ticks::period_s(period_ns);
-    let t0_ns = setup.t0_ns;
-    let ticks = setup.ticks;
-    let window_ns = period_ns * 9 / 10;
-    let poll_from_ns = (args.poll_from * period_ns as f64).round() as i64;
-    // At most a fifth of the period, so that at 4 kHz the spin (50 µs) leaves the CPU to
-    // the lower-priority master sharing it.
-    let spin_ns = (SPIN_LIMIT.as_nanos() as i64).min(period_ns / 5);
-    let poll_ns = POLL_STEP.as_nanos() as i64;
-    let faults = setup.faults;
-    let brake_config = BrakeConfig::viscous(
-        sc.safety.brake_after_periods,
-        sc.safety.brake_damping_nm_s_per_rad,
-    );
-    let mut brake = match Brake::new(brake_config) {
-        Ok(b) => b,
-        Err(e) => {
-            setup.say(format!("brake: {e}"));
-            return ExitCode::from(2);
+/// The brake and the plant's account of it.
+struct BrakeState {
+    brake: Brake<JOINTS>,
+    info: BrakeRecord,
+    /// Its cause and tick, once a fault (or the end of the run) engaged it: on the wire in
+    /// every later state.
+    status: Option<(BrakeStatus, u64)>,
+    /// The plant's failure: the brake a fault engaged.
+    braked: Option<Failure>,
+    /// The tick of the last fresh torque command (or brake request).
+    last_command_tick: Option<u64>,
+    /// Periods without a fresh command since the last one, and the longest such run.
+    silent: u64,
+    longest_silence: u64,
+}
+
+/// The plant's work for one tick (see the module docs), with everything it touches
+/// allocated and its ports connected before tick 0: [`PlantCycle::tick`] allocates
+/// nothing.
+pub(crate) struct PlantCycle {
+    ports: PlantPorts,
+    plant: Plant<TwoLinkArm, World, JOINTS>,
+    sensor: ForceSensor<2>,
+    with_contact: bool,
+    nominal: TwoLinkArm,
+    timing: Timing,
+    faults: FaultPlan,
+    state_stall: Option<Window>,
+    brake: BrakeState,
+    inbox: Inbox,
+    injected: InjectedRecord,
+    /// The tick the plant's state belongs to.
+    integrated: u64,
+    late_torques: u64,
+    after_window: u64,
+    /// F_e and its measurement at the plant's current state.
+    force: (Vector<JOINTS>, Vector<JOINTS>),
+}
+
+impl Process for PlantCycle {
+    type Args = PlantArgs;
+    type Row = Row;
+    type Results = PlantResults;
+
+    const CSV_HEADER: &'static str = CSV_HEADER;
+
+    fn set_up(args: &PlantArgs, setup: &Setup) -> Result<(Self, ExecutorConfig), ExitCode> {
+        let refuse = |what: String| {
+            setup.say(what);
+            ExitCode::from(2)
+        };
+        if !(0.0..0.9).contains(&args.poll_from) {
+            return Err(refuse(format!(
+                "--poll-from {}: allowed is 0 <= fraction < 0.9",
+                args.poll_from
+            )));
         }
-    };
-    let guard = match TorqueCommandGuard::new(sc.limits, sc.safety.future_tolerance_ns) {
-        Ok(g) => g,
-        Err(e) => {
-            setup.say(format!("torque guard: {e}"));
-            return ExitCode::from(2);
+        let sc = &setup.scenario;
+        let contact = args
+            .contact
+            .model()
+            .map_err(|e| refuse(format!("--contact: {e}")))?;
+        let world = World {
+            base: sc.disturbance.clone(),
+            arm: sc.arm_true,
+            contact: RefCell::new(contact),
+        };
+        let sensor = ForceSensor::new(
+            ForceSensorParams::<2>::NANO17_LIKE,
+            crate::ticks::period_s(sc.run.period_ns),
+            1,
+        )
+        .map_err(|e| refuse(format!("force sensor: {e}")))?;
+        let with_contact = args.contact != ContactKind::None;
+        let plant = Plant::new(sc.arm_true, world, sc.initial, sc.run.rk4_substeps)
+            .map_err(|e| refuse(format!("plant: {e}")))?;
+        let end_to_end = CycleHistogram::new(10_000_000_000).map_err(|e| refuse(e.to_string()))?;
+        let brake = Brake::new(BrakeConfig::viscous(
+            sc.safety.brake_after_periods,
+            sc.safety.brake_damping_nm_s_per_rad,
+        ))
+        .map_err(|e| refuse(format!("brake: {e}")))?;
+        let guard = TorqueCommandGuard::new(sc.limits, sc.safety.future_tolerance_ns)
+            .map_err(|e| refuse(format!("torque guard: {e}")))?;
+        // Every port connected before tick 0, so the first cycles allocate nothing.
+        let ports = PlantPorts::connected(setup)?;
+        let period_ns = setup.period_ns;
+        let timing = Timing {
+            t0_ns: setup.t0_ns,
+            period_ns,
+            dt_s: crate::ticks::period_s(period_ns),
+            ticks: setup.ticks,
+            window_ns: period_ns * 9 / 10,
+            poll_from_ns: (args.poll_from * period_ns as f64).round() as i64,
+            // At most a fifth of the period, so that at 4 kHz the spin (50 µs) leaves the
+            // CPU to the lower-priority master sharing it.
+            spin_ns: (SPIN_LIMIT.as_nanos() as i64).min(period_ns / 5),
+            poll_ns: POLL_STEP.as_nanos() as i64,
+        };
+        let mut cycle = Self {
+            ports,
+            plant,
+            sensor,
+            with_contact,
+            nominal: sc.arm_nominal,
+            timing,
+            faults: setup.faults,
+            state_stall: sc.faults.as_ref().and_then(|f| f.plant_state_stall),
+            brake: BrakeState {
+                brake,
+                info: BrakeRecord {
+                    brake_after_periods: sc.safety.brake_after_periods,
+                    ..BrakeRecord::default()
+                },
+                status: None,
+                braked: None,
+                last_command_tick: None,
+                silent: 0,
+                longest_silence: 0,
+            },
+            inbox: Inbox {
+                guard,
+                rejected: RejectCounters::new(),
+                fresh: None,
+                brake_requests: 0,
+                torques: Freshness::new("torque_cmd", "controller", setup.stale_periods),
+                newest: None,
+                awaited: None,
+                end_to_end,
+            },
+            injected: InjectedRecord::new(SlaveState::<JOINTS>::STREAM),
+            integrated: 0,
+            late_torques: 0,
+            after_window: 0,
+            force: (Vector::zeros(), Vector::zeros()),
+        };
+        cycle.force = cycle.measure_force();
+        // The plant runs `ticks + 1` cycles: the last one only integrates the final tick.
+        let config = setup.executor_config(setup.t0_ns, setup.ticks + 1);
+        Ok((cycle, config))
+    }
+
+    /// Tick `k`: take the torques, integrate up to `t_k`, publish the state of tick `k`
+    /// and wait for the torque answering it (see the module docs).
+    fn tick(
+        &mut self,
+        cycle: &CycleInfo,
+        rows: &mut TelemetryProducer<'_, Row>,
+    ) -> Result<(), Failure> {
+        let k = cycle.slot;
+        if self.faults.exits(k) {
+            return Err(Failure::Injected { tick: k });
         }
-    };
-    let mut brake_info = BrakeRecord {
-        brake_after_periods: sc.safety.brake_after_periods,
-        ..BrakeRecord::default()
-    };
-    // The plant's own account of its brake, on the wire and as its failure.
-    let mut brake_status: Option<(BrakeStatus, u64)> = None;
-    let mut braked: Option<Failure> = None;
-    let mut silent = 0u64;
-    let mut longest_silence = 0u64;
-    let mut injected = InjectedRecord::new(SlaveState::<JOINTS>::STREAM);
-    let mut last_command_tick: Option<u64> = None;
-    let state_stall = sc.faults.as_ref().and_then(|f| f.plant_state_stall);
-    let mut inbox = Inbox {
-        guard,
-        rejected: RejectCounters::new(),
-        fresh: None,
-        brake_requests: 0,
-        torques: Freshness::new("torque_cmd", "controller", setup.stale_periods),
-        newest: None,
-        awaited: None,
-        end_to_end,
-    };
-    let mut integrated = 0u64; // the tick the plant's state belongs to
-    let mut late_torques = 0u64;
-    let mut after_window = 0u64;
-    let mut failure: Option<Failure> = None;
-    let mut failed_at: Option<u64> = None;
-    let mut queue: Box<TelemetryQueue<Row, 8192>> = Box::default();
-    let zero = Vector::<JOINTS>::zeros();
-    // F_e and its measurement at the plant's current state.
-    let f_e0 = plant.disturbance().commit(plant.state());
-    let mut force = (
-        f_e0,
-        if with_contact {
-            sensor.measure(&f_e0)
+        let arrival = self.take_commands(k)?;
+        self.brake.on_tick(k, arrival, self.timing.period_ns);
+        while self.integrated < k.min(self.timing.ticks) {
+            let row = self.integrate()?;
+            let _ = rows.push(row);
+        }
+        if k >= self.timing.ticks {
+            return Ok(());
+        }
+        // The controller is gone: hold the arm, apply nothing, stop.
+        self.inbox.torques.check(k)?;
+        let stalled = self
+            .state_stall
+            .is_some_and(|w| w.contains(k as i64 * self.timing.period_ns));
+        if self.faults.stalls(k) || stalled {
+            return Ok(());
+        }
+        self.publish(k)?;
+        self.await_torque(k)
+    }
+
+    fn write_row(out: &mut AtomicFile, line: &mut String, row: &Row) -> std::io::Result<()> {
+        write_row(out, line, row)
+    }
+
+    fn finish(mut self, setup: &Setup, report: &ExecutorReport, end: &mut RunEnd) -> PlantResults {
+        let torque_stats = self.ports.rx.stats();
+        let states_sent = self.ports.tx.sent();
+        self.brake.on_stop(self.integrated, self.timing.ticks);
+        self.brake.info.requests = self.inbox.brake_requests;
+        self.brake.report(setup, end);
+        PlantResults {
+            role: Role::Plant.name().into(),
+            ticks_planned: setup.ticks,
+            ticks_integrated: self.integrated,
+            late_torques: self.late_torques,
+            torques_after_window: self.after_window,
+            brake: self.brake.info,
+            torque_rejected: RejectRecord {
+                total: self.inbox.rejected.total(),
+                by_reason: by_reason(&self.inbox.rejected),
+            },
+            csv_rows: end.csv_rows,
+            end_to_end: LatencyRecord::of(&self.inbox.end_to_end),
+            end_to_end_resolution_us: POLL_STEP.as_secs_f64() * 1e6,
+            streams_in: vec![StreamIn {
+                stream: "torque_cmd".into(),
+                from: Role::Controller.name().into(),
+                received: torque_stats.received,
+                lost: torque_stats.lost,
+                reordered: torque_stats.reordered,
+                longest_silence_periods: self.brake.longest_silence,
+            }],
+            streams_out: vec![StreamOut {
+                stream: "slave_state".into(),
+                sent: states_sent,
+            }],
+            injected: vec![self.injected],
+            executor: ExecutorRecord::of(report),
+            failure: end.failure_text(),
+            failed_at_tick: end.failed_at,
+        }
+    }
+}
+
+impl PlantCycle {
+    /// `F_e` at the plant's current state (moving the contact model on to it) and its
+    /// measurement (zero without contact).
+    fn measure_force(&mut self) -> (Vector<JOINTS>, Vector<JOINTS>) {
+        let f_e = self.plant.disturbance().commit(self.plant.state());
+        let measured = if self.with_contact {
+            self.sensor.measure(&f_e)
         } else {
-            zero
-        },
-    );
+            Vector::zeros()
+        };
+        (f_e, measured)
+    }
 
-    let executor = match Executor::new(setup.executor_config(t0_ns, ticks + 1)) {
-        Ok(e) => e,
-        Err(e) => {
-            setup.say(e);
-            return ExitCode::from(2);
+    /// Takes every torque that came since the last tick (counting the awaited one that
+    /// came after the window): what arrived for the brake's watchdog in tick `k`.
+    fn take_commands(&mut self, k: u64) -> Result<CommandArrival, Failure> {
+        if self.inbox.receive(&self.ports.rx)? {
+            self.after_window += 1;
         }
-    };
-    let mut ports = ports;
-    let result = executor.run_with_telemetry(
-        &mut queue,
-        |row: Row| csv.write(|out, line| write_row(out, line, &row)),
-        |cycle, tx| {
-            let k = cycle.slot;
-            let p = ports.get();
-            let step = (|| -> Result<(), Failure> {
-                if faults.exits(k) {
-                    return Err(Failure::Injected { tick: k });
-                }
-                if inbox.receive(&p.rx)? {
-                    after_window += 1;
-                }
-                // A state whose torque never came is no longer awaited.
-                inbox.awaited = None;
-                let arrival = inbox.fresh.take().unwrap_or(CommandArrival::Nothing);
-                if arrival != CommandArrival::Nothing {
-                    last_command_tick = Some(k);
-                    silent = 0;
-                } else if last_command_tick.is_some() {
-                    // Periods without a fresh command, counted from the first one.
-                    silent += 1;
-                    longest_silence = longest_silence.max(silent);
-                }
-                match brake.on_tick(k, arrival) {
-                    Some(BrakeEvent::Engaged { tick, cause }) if cause != BrakeCause::PowerOn => {
-                        brake_info.engagements += 1;
-                        if brake_info.engaged_at_tick.is_none() {
-                            let status = match cause {
-                                BrakeCause::Requested => BrakeStatus::REQUESTED,
-                                _ => BrakeStatus::STALE_COMMAND,
-                            };
-                            brake_info.engaged_at_tick = Some(tick);
-                            brake_info.last_command_tick = last_command_tick;
-                            brake_status = Some((status, tick));
-                            braked = Some(Failure::Braked {
-                                tick,
-                                cause: status.name(),
-                                last_command_tick,
-                                period_ns,
-                            });
-                        }
-                    }
-                    _ => {}
-                }
-                while integrated < k.min(ticks) {
-                    let s = integrated;
-                    let (commanded, on_time, tau_seq) = match inbox.newest {
-                        Some(t) => (t.tau(), t.answers_seq == s, Some(t.seq)),
-                        None => (zero, false, None),
-                    };
-                    if !on_time {
-                        late_torques += 1;
-                    }
-                    let before = *plant.state();
-                    // Engaged, the drive's torque is off and the brake's acts, evaluated
-                    // at the start of the tick (docs/reliability.md).
-                    let braked = brake.is_engaged();
-                    // After the power-on release: the brake a fault engaged.
-                    let fault_braked = braked && brake_info.engaged_at_tick.is_some();
-                    if fault_braked {
-                        brake_info.braked_ticks += 1;
-                    }
-                    let tau = if braked {
-                        brake.joint_torque(&commanded, &before.qd)
-                    } else {
-                        commanded
-                    };
-                    let qdd = plant
-                        .advance(crate::ticks::tick_s(s, period_ns), &tau, dt_s)
-                        .map_err(Failure::Plant)?;
-                    let d = lumped_disturbance(&nominal, &before, &qdd, &tau);
-                    let _ = tx.push(Row {
-                        k: s,
-                        state: before,
-                        tau,
-                        d,
-                        on_time,
-                        tau_seq,
-                        f_e: force.0,
-                        f_meas: force.1,
-                        brake: fault_braked,
-                    });
-                    let f_e = plant.disturbance().commit(plant.state());
-                    force = (
-                        f_e,
-                        if with_contact {
-                            sensor.measure(&f_e)
-                        } else {
-                            zero
-                        },
-                    );
-                    integrated += 1;
-                }
-                if k >= ticks {
-                    return Ok(());
-                }
-                // The controller is gone: hold the arm, apply nothing, stop.
-                inbox.torques.check(k)?;
-                if faults.stalls(k) || state_stall.is_some_and(|w| w.contains(k as i64 * period_ns))
-                {
-                    return Ok(());
-                }
-                let mut state = SlaveState::from_state(plant.state(), &force.1);
-                if let Some(bad) = faults.corrupts(k) {
-                    state.q[0] = bad;
-                    injected.count(bad);
-                }
-                if let Some((cause, at)) = brake_status {
-                    state.set_brake(cause, at);
-                }
-                let sent_ns = now_ns();
-                state.set_stamp(k, sent_ns);
-                p.tx.send_as_is(state).map_err(Failure::Bridge)?;
-                inbox.awaited = Some((k, sent_ns));
-                let tick_ns = t0_ns + k as i64 * period_ns;
-                // The controller cannot answer before its own cycle (a quarter period
-                // after the tick by default): sleep until shortly before, then poll.
-                crate::executor::clock::sleep_until_ns(tick_ns + poll_from_ns);
-                let window_end = tick_ns + window_ns;
-                let spin_end = (now_ns() + spin_ns).min(window_end);
-                // A bounded spin (no system call), then sleeps for a late answer.
-                loop {
-                    if inbox.receive(&p.rx)? {
-                        break;
-                    }
-                    let now = now_ns();
-                    if now >= window_end {
-                        break;
-                    }
-                    if now < spin_end {
-                        core::hint::spin_loop();
-                    } else if now + poll_ns < window_end {
-                        std::thread::sleep(POLL_STEP);
-                    } else {
-                        // A sleep now would end past the window (and with this host's
-                        // wake-up latency past the next deadline): the torque is late.
-                        break;
-                    }
-                }
-                Ok(())
-            })();
-            continue_or_stop(step, k, &mut failure, &mut failed_at)
-        },
-    );
-    let report = match setup.executor_report(result) {
-        Ok(r) => r,
-        Err(code) => return code,
-    };
-    let torque_stats = ports.get().rx.stats();
-    let states_sent = ports.get().tx.sent();
-    drop(ports);
-    // Stopped before the end (SIGTERM, a peer's failure): a drive whose process ends
-    // drops its brake.
-    if integrated < ticks && brake_status.is_none() {
-        brake_status = Some((BrakeStatus::SHUTDOWN, integrated));
-        brake_info.engaged_at_tick = Some(integrated);
-        brake_info.last_command_tick = last_command_tick;
-        brake_info.engagements += 1;
+        // A state whose torque never came is no longer awaited.
+        self.inbox.awaited = None;
+        let arrival = self.inbox.fresh.take().unwrap_or(CommandArrival::Nothing);
+        self.brake.count_silence(k, arrival);
+        Ok(arrival)
     }
-    brake_info.cause = brake_status.map(|(c, _)| c.name().to_string());
-    brake_info.requests = inbox.brake_requests;
-    if let Some((cause, k)) = brake_status {
-        setup.say(format!(
-            "brake engaged at tick {k} ({}; last torque command at tick {}), arm held",
-            cause.name(),
-            last_command_tick.map_or("none".to_string(), |t| t.to_string())
-        ));
-    }
-    // The brake is the plant's first failure: whatever ended the loop came after it.
-    if let Some(b) = braked {
-        if let Some(later) = failure.replace(b) {
-            setup.say(format!("then: {later}"));
+
+    /// Integrates the arm over tick `integrated` with the newest torque held (or the
+    /// brake's), and returns that tick's row.
+    fn integrate(&mut self) -> Result<Row, Failure> {
+        let s = self.integrated;
+        let (commanded, on_time, tau_seq) = match self.inbox.newest {
+            Some(t) => (t.tau(), t.answers_seq == s, Some(t.seq)),
+            None => (Vector::zeros(), false, None),
+        };
+        if !on_time {
+            self.late_torques += 1;
         }
-        failed_at = brake_info.engaged_at_tick;
+        let before = *self.plant.state();
+        // Engaged, the drive's torque is off and the brake's acts, evaluated at the start
+        // of the tick (docs/reliability.md).
+        let braked = self.brake.brake.is_engaged();
+        // After the power-on release: the brake a fault engaged.
+        let fault_braked = braked && self.brake.info.engaged_at_tick.is_some();
+        if fault_braked {
+            self.brake.info.braked_ticks += 1;
+        }
+        let tau = if braked {
+            self.brake.brake.joint_torque(&commanded, &before.qd)
+        } else {
+            commanded
+        };
+        let t = self.timing;
+        let qdd = self
+            .plant
+            .advance(crate::ticks::tick_s(s, t.period_ns), &tau, t.dt_s)
+            .map_err(Failure::Plant)?;
+        let row = Row {
+            k: s,
+            state: before,
+            tau,
+            d: lumped_disturbance(&self.nominal, &before, &qdd, &tau),
+            on_time,
+            tau_seq,
+            f_e: self.force.0,
+            f_meas: self.force.1,
+            brake: fault_braked,
+        };
+        self.force = self.measure_force();
+        self.integrated += 1;
+        Ok(row)
     }
-    let rows = csv.rows();
-    csv.close(&mut write_errors);
-    let results = PlantResults {
-        role: Role::Plant.name().into(),
-        ticks_planned: ticks,
-        ticks_integrated: integrated,
-        late_torques,
-        torques_after_window: after_window,
-        brake: brake_info,
-        torque_rejected: RejectRecord {
-            total: inbox.rejected.total(),
-            by_reason: by_reason(&inbox.rejected),
-        },
-        csv_rows: rows,
-        end_to_end: LatencyRecord::of(&inbox.end_to_end),
-        end_to_end_resolution_us: POLL_STEP.as_secs_f64() * 1e6,
-        streams_in: vec![StreamIn {
-            stream: "torque_cmd".into(),
-            from: Role::Controller.name().into(),
-            received: torque_stats.received,
-            lost: torque_stats.lost,
-            reordered: torque_stats.reordered,
-            longest_silence_periods: longest_silence,
-        }],
-        streams_out: vec![StreamOut {
-            stream: "slave_state".into(),
-            sent: states_sent,
-        }],
-        injected: vec![injected],
-        executor: ExecutorRecord::of(&report),
-        failure: failure.as_ref().map(ToString::to_string),
-        failed_at_tick: failed_at,
-    };
-    if let Err(e) = write_json(&setup.out_file("json"), &results) {
-        write_errors.push(format!("plant.json: {e}"));
+
+    /// Publishes `SlaveState(seq = k)` (corrupted by `--fault`, with the brake once
+    /// engaged) and awaits the torque answering it.
+    fn publish(&mut self, k: u64) -> Result<(), Failure> {
+        let mut state = SlaveState::from_state(self.plant.state(), &self.force.1);
+        if let Some(bad) = self.faults.corrupts(k) {
+            state.q[0] = bad;
+            self.injected.count(bad);
+        }
+        if let Some((cause, at)) = self.brake.status {
+            state.set_brake(cause, at);
+        }
+        let sent_ns = now_ns();
+        state.set_stamp(k, sent_ns);
+        self.ports.tx.send_as_is(state).map_err(Failure::Bridge)?;
+        self.inbox.awaited = Some((k, sent_ns));
+        Ok(())
     }
-    finish(&setup, failure.as_ref(), &write_errors)
+
+    /// Waits for the torque answering state `k`, within the poll window.
+    fn await_torque(&mut self, k: u64) -> Result<(), Failure> {
+        let t = self.timing;
+        let tick_ns = t.t0_ns + k as i64 * t.period_ns;
+        // The controller cannot answer before its own cycle (a quarter period after the
+        // tick by default): sleep until shortly before, then poll.
+        crate::executor::clock::sleep_until_ns(tick_ns + t.poll_from_ns);
+        let window_end = tick_ns + t.window_ns;
+        let spin_end = (now_ns() + t.spin_ns).min(window_end);
+        // A bounded spin (no system call), then sleeps for a late answer.
+        loop {
+            if self.inbox.receive(&self.ports.rx)? {
+                return Ok(());
+            }
+            let now = now_ns();
+            if now >= window_end {
+                return Ok(());
+            }
+            if now < spin_end {
+                core::hint::spin_loop();
+            } else if now + t.poll_ns < window_end {
+                std::thread::sleep(POLL_STEP);
+            } else {
+                // A sleep now would end past the window (and with this host's wake-up
+                // latency past the next deadline): the torque is late.
+                return Ok(());
+            }
+        }
+    }
+}
+
+impl BrakeState {
+    /// Counts the periods without a fresh command, from the first one on.
+    fn count_silence(&mut self, k: u64, arrival: CommandArrival) {
+        if arrival != CommandArrival::Nothing {
+            self.last_command_tick = Some(k);
+            self.silent = 0;
+        } else if self.last_command_tick.is_some() {
+            self.silent += 1;
+            self.longest_silence = self.longest_silence.max(self.silent);
+        }
+    }
+
+    /// The brake's watchdog at tick `k`: the first engagement after the power-on release
+    /// is the plant's failure.
+    fn on_tick(&mut self, k: u64, arrival: CommandArrival, period_ns: i64) {
+        let Some(BrakeEvent::Engaged { tick, cause }) = self.brake.on_tick(k, arrival) else {
+            return;
+        };
+        if cause == BrakeCause::PowerOn {
+            return;
+        }
+        self.info.engagements += 1;
+        if self.info.engaged_at_tick.is_none() {
+            let status = match cause {
+                BrakeCause::Requested => BrakeStatus::REQUESTED,
+                _ => BrakeStatus::STALE_COMMAND,
+            };
+            self.info.engaged_at_tick = Some(tick);
+            self.info.last_command_tick = self.last_command_tick;
+            self.status = Some((status, tick));
+            self.braked = Some(Failure::Braked {
+                tick,
+                cause: status.name(),
+                last_command_tick: self.last_command_tick,
+                period_ns,
+            });
+        }
+    }
+
+    /// The loop ended with `integrated` of `ticks` ticks integrated: stopped before the
+    /// end (SIGTERM, a peer's failure), a drive whose process ends drops its brake.
+    fn on_stop(&mut self, integrated: u64, ticks: u64) {
+        if integrated < ticks && self.status.is_none() {
+            self.status = Some((BrakeStatus::SHUTDOWN, integrated));
+            self.info.engaged_at_tick = Some(integrated);
+            self.info.last_command_tick = self.last_command_tick;
+            self.info.engagements += 1;
+        }
+        self.info.cause = self.status.map(|(c, _)| c.name().to_string());
+    }
+
+    /// Says when the brake engaged, and puts its failure first in `end`: whatever ended
+    /// the loop came after it.
+    fn report(&self, setup: &Setup, end: &mut RunEnd) {
+        if let Some((cause, k)) = self.status {
+            setup.say(format!(
+                "brake engaged at tick {k} ({}; last torque command at tick {}), arm held",
+                cause.name(),
+                self.last_command_tick
+                    .map_or("none".to_string(), |t| t.to_string())
+            ));
+        }
+        if let Some(b) = self.braked.clone() {
+            if let Some(later) = end.failure.replace(b) {
+                setup.say(format!("then: {later}"));
+            }
+            end.failed_at = self.info.engaged_at_tick;
+        }
+    }
 }

@@ -9,7 +9,7 @@ use std::time::Duration;
 
 use shm_bridge::{Bridge, BridgeError, Instance, Message, Publisher, Subscriber};
 
-use super::{CycleThreadOnly, Failure, FaultPlan, LINK_CAPACITY, ProcessArgs, Role};
+use super::{Failure, FaultPlan, LINK_CAPACITY, ProcessArgs, Role};
 use crate::atomic_file::AtomicFile;
 use crate::executor::{ExecutorConfig, ExecutorError, ExecutorReport, clock};
 use crate::scenario::{self, Scenario};
@@ -36,14 +36,14 @@ impl<Out: Message, In: Message> Ports<Out, In> {
 
     /// Opens the ports ([`Ports::open`]; exit 1, the reason printed, when that fails) and
     /// connects both before tick 0 ([`Setup::connect`]), so that the first cycles
-    /// allocate nothing; ready to move onto the cycle thread.
-    pub(crate) fn connected(setup: &Setup) -> Result<CycleThreadOnly<Self>, ExitCode> {
+    /// allocate nothing.
+    pub(crate) fn connected(setup: &Setup) -> Result<Self, ExitCode> {
         let ports = Self::open(setup).map_err(|e| {
             setup.say(e);
             ExitCode::from(1)
         })?;
         setup.connect(&[&ports.tx, &ports.rx])?;
-        Ok(CycleThreadOnly::new(ports))
+        Ok(ports)
     }
 }
 

@@ -1,0 +1,172 @@
+//! The one lifecycle of a process, as in copper-rs: [`Process::set_up`] before tick 0,
+//! [`Process::tick`] on the real-time thread, [`Process::finish`] after the last tick;
+//! [`run`] drives the three and does what every process does around them.
+//!
+//! [`run`], for a process `P` and its [`Setup`]:
+//!
+//! 1. `P::set_up`: build everything the cycle touches (ports connected, delay lines,
+//!    guards, the telemetry rows' type) and the executor's configuration (its first
+//!    deadline on the tick grid, its number of slots, its overrun policy); a refusal
+//!    is the exit code, the reason printed;
+//! 2. open `ROLE.csv` with `P::CSV_HEADER` (the last check that tick 0 has not passed),
+//!    allocate the executor and a telemetry queue of [`TELEMETRY_SLOTS`] rows;
+//! 3. run the executor: every cycle calls `P::tick` with the cycle and the queue's
+//!    producer end; an `Err` stops the run and is its failure (the first one recorded
+//!    stays, [`RunEnd::record`]); the executor's overrun escalation is handed once to
+//!    `P::escalated`. The monitor thread writes the rows with `P::write_row`;
+//! 4. the executor's report (its error is the exit code), `ROLE.csv` closed;
+//! 5. `P::finish` turns the process's counters into its typed results (and may put a
+//!    failure of its own first), and drops its iceoryx2 node and ports, so that peers see
+//!    it leave before the results are written;
+//! 6. `ROLE.json` written ([`write_json`]), and the exit code ([`finish`]): 0, or 1 with
+//!    the failure or a write error printed.
+
+use std::io;
+use std::path::Path;
+use std::process::ExitCode;
+
+use serde::Serialize;
+
+use super::{CycleThreadOnly, Failure, Setup, finish};
+use crate::atomic_file::{AtomicFile, write_atomic};
+use crate::executor::{
+    CycleControl, CycleInfo, Escalation, Executor, ExecutorConfig, ExecutorReport,
+    TelemetryProducer, TelemetryQueue,
+};
+
+/// Rows the telemetry queue between a process's tick and its CSV writer holds.
+pub const TELEMETRY_SLOTS: usize = 8192;
+
+/// A process's part of the lifecycle: what it builds, does each tick, and reports.
+pub(crate) trait Process: Sized {
+    /// The process's own arguments (with the shared [`super::ProcessArgs`] inside).
+    type Args;
+    /// One row of `ROLE.csv`, pushed by the tick, written by the monitor thread.
+    type Row: Send;
+    /// What `ROLE.json` holds.
+    type Results: Serialize;
+
+    /// The header line of `ROLE.csv`.
+    const CSV_HEADER: &'static str;
+
+    /// Everything allocated and connected before tick 0, and the executor's
+    /// configuration. `Err` is the exit code, the reason already printed.
+    fn set_up(args: &Self::Args, setup: &Setup) -> Result<(Self, ExecutorConfig), ExitCode>;
+
+    /// The hot cycle of slot `cycle.slot`: allocation-free, no locks; its rows go to
+    /// `rows`. `Err` ends the run with that failure.
+    fn tick(
+        &mut self,
+        cycle: &CycleInfo,
+        rows: &mut TelemetryProducer<'_, Self::Row>,
+    ) -> Result<(), Failure>;
+
+    /// The executor's overrun escalation, once, on the real-time thread, before the tick
+    /// of the cycle that first sees it: put the process into its safe state, and return
+    /// the failure it means for the run. Called only for an executor configured with
+    /// `OverrunPolicy::Escalate`; the default (the other policies) does nothing.
+    fn escalated(&mut self, _escalation: &Escalation) -> Option<Failure> {
+        None
+    }
+
+    /// Formats `row` into `line` and writes it to `out`.
+    fn write_row(out: &mut AtomicFile, line: &mut String, row: &Self::Row) -> io::Result<()>;
+
+    /// The results of a run that ended as `end` says, `report` its executor's; may put a
+    /// failure of the process's own in `end` first. Drops the process's ports.
+    fn finish(self, setup: &Setup, report: &ExecutorReport, end: &mut RunEnd) -> Self::Results;
+}
+
+/// How the cycle loop ended.
+#[derive(Debug, Default)]
+pub(crate) struct RunEnd {
+    /// The last slot run plus one.
+    pub ticks_run: u64,
+    /// Rows written to `ROLE.csv`.
+    pub csv_rows: u64,
+    /// The run's failure, if any.
+    pub failure: Option<Failure>,
+    /// The tick at which it was detected.
+    pub failed_at: Option<u64>,
+}
+
+impl RunEnd {
+    /// Records `failure` at tick `k` unless one was recorded before (e.g. the
+    /// controller's overrun escalation, which does not stop the run).
+    pub(crate) fn record(&mut self, failure: Failure, k: u64) {
+        if self.failure.is_none() {
+            self.failure = Some(failure);
+            self.failed_at = Some(k);
+        }
+    }
+
+    /// The failure in words, as `ROLE.json` holds it.
+    pub(crate) fn failure_text(&self) -> Option<String> {
+        self.failure.as_ref().map(ToString::to_string)
+    }
+}
+
+/// The lifecycle of process `P` (see the module docs); returns its exit code.
+pub(crate) fn run<P: Process>(args: &P::Args, setup: Setup) -> ExitCode {
+    let (process, config) = match P::set_up(args, &setup) {
+        Ok(ready) => ready,
+        Err(code) => return code,
+    };
+    let mut process = CycleThreadOnly::new(process);
+    let (mut csv, mut write_errors) = match setup.open_csv(P::CSV_HEADER) {
+        Ok(opened) => opened,
+        Err(code) => return code,
+    };
+    let executor = match Executor::new(config) {
+        Ok(e) => e,
+        Err(e) => {
+            setup.say(e);
+            return ExitCode::from(2);
+        }
+    };
+    let mut queue: Box<TelemetryQueue<P::Row, TELEMETRY_SLOTS>> = Box::default();
+    let mut end = RunEnd::default();
+    let mut escalated = false;
+    let result = executor.run_with_telemetry(
+        &mut queue,
+        |row: P::Row| csv.write(|out, line| P::write_row(out, line, &row)),
+        |cycle, rows| {
+            let k = cycle.slot;
+            if let Some(esc) = cycle.escalated
+                && !escalated
+            {
+                escalated = true;
+                if let Some(f) = process.get().escalated(&esc) {
+                    end.record(f, esc.slot);
+                }
+            }
+            let step = process.get().tick(cycle, rows);
+            end.ticks_run = k + 1;
+            match step {
+                Ok(()) => CycleControl::Continue,
+                Err(f) => {
+                    end.record(f, k);
+                    CycleControl::Stop
+                }
+            }
+        },
+    );
+    let report = match setup.executor_report(result) {
+        Ok(r) => r,
+        Err(code) => return code,
+    };
+    end.csv_rows = csv.rows();
+    csv.close(&mut write_errors);
+    let results = process.into_inner().finish(&setup, &report, &mut end);
+    let json = setup.out_file("json");
+    if let Err(e) = write_json(&json, &results) {
+        write_errors.push(format!("{}.json: {e}", setup.role.name()));
+    }
+    finish(&setup, end.failure.as_ref(), &write_errors)
+}
+
+/// Writes `value` as pretty JSON to `path` atomically.
+pub(crate) fn write_json(path: &Path, value: &impl Serialize) -> io::Result<()> {
+    let text = serde_json::to_string_pretty(value).map_err(io::Error::other)?;
+    write_atomic(path, format!("{text}\n").as_bytes())
+}
