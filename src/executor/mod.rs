@@ -246,17 +246,7 @@ impl Executor {
             mut histograms,
             mut events,
         } = self;
-        let bucket = match cfg.overrun {
-            OverrunPolicy::Warn { .. } => None,
-            OverrunPolicy::Escalate {
-                max_misses,
-                window_cycles,
-            } => Some(LeakyBucket::new(max_misses, window_cycles)),
-        };
-        let warn_interval = match cfg.overrun {
-            OverrunPolicy::Warn { interval } => interval,
-            OverrunPolicy::Escalate { .. } => std::time::Duration::from_secs(1),
-        };
+        let (bucket, warn_interval) = overrun_plan(cfg.overrun);
         let period_ns = cfg.period_ns();
         let slot_limit = cfg
             .duration
@@ -276,21 +266,12 @@ impl Executor {
             let monitor = thread::Builder::new()
                 .name("teleop-monitor".to_string())
                 .spawn_scoped(scope, || {
-                    if let Some(cpu) = cfg.cpu {
-                        rt_setup::keep_off_cpu(cpu);
-                    }
-                    let mut monitor = Monitor::new(warn_interval, cfg.print_warnings);
-                    loop {
-                        let done = rt_done.load(Ordering::Acquire);
-                        event_rx.drain(|e| monitor.on_event(e));
-                        drain(&monitor.status());
-                        if done {
-                            break;
-                        }
-                        monitor.flush_if_due();
-                        thread::sleep(cfg.drain_interval);
-                    }
-                    monitor.finish();
+                    Monitor::new(warn_interval, cfg.print_warnings).run(
+                        &cfg,
+                        &rt_done,
+                        &mut event_rx,
+                        drain,
+                    );
                 })
                 .map_err(ExecutorError::Spawn);
             let monitor = match monitor {
@@ -298,35 +279,26 @@ impl Executor {
                 Err(e) => return Err(e),
             };
 
+            let cycle_loop = CycleLoop {
+                period_ns,
+                cycle_limit: cfg.cycles,
+                slot_limit,
+                start_ns: cfg.start_ns,
+                wakeup,
+                compute,
+                period,
+                events: &mut event_tx,
+                bucket,
+                safe_state: safe_state
+                    .as_mut()
+                    .map(|h| &mut **h as &mut (dyn FnMut(&Escalation) + Send)),
+                stop: &stop,
+            };
             let rt = thread::Builder::new()
                 .name("teleop-rt".to_string())
                 .stack_size(cfg.stack_size_bytes)
                 .spawn_scoped(scope, || {
-                    let (status, cpu_dma_latency) = rt_setup::apply(&*ops, plan);
-                    let refused = cfg.require_rt && !status.all_granted();
-                    let _ = status_tx.send(status.clone());
-                    if refused {
-                        return Err(status);
-                    }
-                    rt_setup::prefault_stack(cfg.stack_prefault_bytes);
-                    let outcome = CycleLoop {
-                        period_ns,
-                        cycle_limit: cfg.cycles,
-                        slot_limit,
-                        start_ns: cfg.start_ns,
-                        wakeup,
-                        compute,
-                        period,
-                        events: &mut event_tx,
-                        bucket,
-                        safe_state: safe_state
-                            .as_mut()
-                            .map(|h| &mut **h as &mut (dyn FnMut(&Escalation) + Send)),
-                        stop: &stop,
-                    }
-                    .run(step);
-                    drop(cpu_dma_latency);
-                    Ok((status, outcome))
+                    real_time_thread(&cfg, &*ops, plan, &status_tx, cycle_loop, step)
                 });
             let rt = match rt {
                 Ok(rt) => rt,
@@ -373,6 +345,43 @@ impl Executor {
             rt,
             stop: outcome.stop,
         })
+    }
+}
+
+/// The real-time thread: its set-up ([`rt_setup`]), whose status goes to `status` at once;
+/// then, unless it was refused and `cfg.require_rt`, the loop with `step`.
+fn real_time_thread(
+    cfg: &ExecutorConfig,
+    ops: &dyn SchedulerOps,
+    plan: rt_setup::RtPlan,
+    status: &std::sync::mpsc::SyncSender<RtStatus>,
+    cycle_loop: CycleLoop<'_, '_>,
+    step: &mut (dyn FnMut(&CycleInfo) -> CycleControl + Send),
+) -> Result<(RtStatus, LoopOutcome), RtStatus> {
+    let (granted, cpu_dma_latency) = rt_setup::apply(ops, plan);
+    let refused = cfg.require_rt && !granted.all_granted();
+    let _ = status.send(granted.clone());
+    if refused {
+        return Err(granted);
+    }
+    rt_setup::prefault_stack(cfg.stack_prefault_bytes);
+    let outcome = cycle_loop.run(step);
+    drop(cpu_dma_latency);
+    Ok((granted, outcome))
+}
+
+/// The leaky bucket of an escalating overrun policy, and how often overrun warnings are
+/// printed at most.
+fn overrun_plan(policy: OverrunPolicy) -> (Option<LeakyBucket>, std::time::Duration) {
+    match policy {
+        OverrunPolicy::Warn { interval } => (None, interval),
+        OverrunPolicy::Escalate {
+            max_misses,
+            window_cycles,
+        } => (
+            Some(LeakyBucket::new(max_misses, window_cycles)),
+            std::time::Duration::from_secs(1),
+        ),
     }
 }
 
@@ -500,5 +509,30 @@ impl Monitor {
 
     fn finish(&mut self) {
         self.flush();
+    }
+
+    /// The monitor thread's loop: until the real-time thread is `done`, drains its
+    /// `events` and calls `drain` every [`ExecutorConfig::drain_interval`], then once more.
+    fn run(
+        mut self,
+        cfg: &ExecutorConfig,
+        done: &AtomicBool,
+        events: &mut TelemetryConsumer<'_, ExecutorEvent>,
+        drain: &mut (dyn FnMut(&MonitorStatus) + Send),
+    ) {
+        if let Some(cpu) = cfg.cpu {
+            rt_setup::keep_off_cpu(cpu);
+        }
+        loop {
+            let last = done.load(Ordering::Acquire);
+            events.drain(|e| self.on_event(e));
+            drain(&self.status());
+            if last {
+                break;
+            }
+            self.flush_if_due();
+            thread::sleep(cfg.drain_interval);
+        }
+        self.finish();
     }
 }
