@@ -207,8 +207,35 @@ impl RunView {
 /// assert!(RunView::parse(r#"{"outcome": {"ok": true}}"#).is_err());
 /// ```
 pub fn verdict(run: &RunView, run_exit: Option<i32>, ticks: u64, c: &Criteria) -> Vec<Check> {
-    let mut checks = Vec::new();
-    checks.push(check(
+    let missing: Vec<&str> = run
+        .processes
+        .iter()
+        .filter(|(_, p)| p.results.is_null())
+        .map(|(role, _)| role.as_str())
+        .collect();
+    let mut checks = vec![
+        completion_check(run, run_exit),
+        check(
+            "every process left its results",
+            if missing.is_empty() {
+                "all three".to_string()
+            } else {
+                format!("none from {}", missing.join(", "))
+            },
+            missing.is_empty() && run.processes.len() == 3,
+        ),
+        loss_check(run),
+        brake_check(run),
+        safe_stop_check(run),
+    ];
+    checks.extend(timing_checks(run, ticks, c));
+    checks.push(rejection_check(run, missing.is_empty()));
+    checks
+}
+
+/// The run completed: `teleop run` exited 0 with outcome ok.
+fn completion_check(run: &RunView, run_exit: Option<i32>) -> Check {
+    check(
         "teleop run completed: every process exited 0 on its own, outcome ok",
         format!(
             "{}, outcome {}{}",
@@ -223,22 +250,12 @@ pub fn verdict(run: &RunView, run_exit: Option<i32>, ticks: u64, c: &Criteria) -
                 .map_or(String::new(), |f| format!(": {f}"))
         ),
         run_exit == Some(0) && run.outcome.ok && run.outcome.ending == "Completed",
-    ));
-    let missing: Vec<&str> = run
-        .processes
-        .iter()
-        .filter(|(_, p)| p.results.is_null())
-        .map(|(role, _)| role.as_str())
-        .collect();
-    checks.push(check(
-        "every process left its results",
-        if missing.is_empty() {
-            "all three".to_string()
-        } else {
-            format!("none from {}", missing.join(", "))
-        },
-        missing.is_empty() && run.processes.len() == 3,
-    ));
+    )
+}
+
+/// Nothing lost on the four streams or in telemetry; a stream without its receiver's
+/// count fails.
+fn loss_check(run: &RunView) -> Check {
     let mut lost_text = Vec::new();
     let mut complete = run.streams.len() == 4;
     let mut lost_total = 0;
@@ -254,14 +271,18 @@ pub fn verdict(run: &RunView, run_exit: Option<i32>, ticks: u64, c: &Criteria) -
             }
         }
     }
-    checks.push(check(
+    check(
         "no sample lost on any stream or in telemetry",
         format!("{}; telemetry {}", lost_text.join(", "), run.telemetry_lost),
         complete && lost_total == 0 && run.telemetry_lost == 0,
-    ));
+    )
+}
+
+/// The plant's brake never engaged after start-up (unknown without its results: fails).
+fn brake_check(run: &RunView) -> Check {
     let brake = run.plant_brake.as_ref();
     let braked = brake.is_none_or(|b| b.engaged_at_tick.is_some());
-    checks.push(check(
+    check(
         "no brake (the plant's brake never engaged after start-up)",
         match brake {
             Some(b) => match (&b.engaged_at_tick, &b.cause) {
@@ -271,9 +292,13 @@ pub fn verdict(run: &RunView, run_exit: Option<i32>, ticks: u64, c: &Criteria) -
             None => "unknown: the plant left no results".into(),
         },
         !braked,
-    ));
+    )
+}
+
+/// No safe-stop tick and no overrun escalation at the controller.
+fn safe_stop_check(run: &RunView) -> Check {
     let safe_stop = run.safe_stop_ticks;
-    checks.push(check(
+    check(
         "no safe stop and no overrun escalation at the controller",
         format!(
             "{} safe-stop ticks, escalation {}",
@@ -284,7 +309,12 @@ pub fn verdict(run: &RunView, run_exit: Option<i32>, ticks: u64, c: &Criteria) -
             }
         ),
         safe_stop == Some(0) && run.escalation.is_none(),
-    ));
+    )
+}
+
+/// Deadline misses of each process and late torques at the plant within `c`'s fraction
+/// of the ticks the controller ran (at most `ticks`).
+fn timing_checks(run: &RunView, ticks: u64, c: &Criteria) -> Vec<Check> {
     let ran = run
         .processes
         .get("controller")
@@ -293,6 +323,7 @@ pub fn verdict(run: &RunView, run_exit: Option<i32>, ticks: u64, c: &Criteria) -
         .unwrap_or(ticks)
         .min(ticks);
     let limit = (c.max_miss_fraction * ran as f64).floor() as u64;
+    let mut checks = Vec::new();
     for role in ["controller", "plant", "master"] {
         let misses = run.deadline_misses_by_process.get(role).copied().flatten();
         checks.push(timing(
@@ -309,6 +340,12 @@ pub fn verdict(run: &RunView, run_exit: Option<i32>, ticks: u64, c: &Criteria) -
         run.late_torques.map_or("unknown".into(), |l| l.to_string()),
         run.late_torques.is_some_and(|l| l <= limit),
     ));
+    checks
+}
+
+/// No guard rejected a sample, and every process left the results that count them
+/// (`all_results`).
+fn rejection_check(run: &RunView, all_results: bool) -> Check {
     let rejected: u64 = ["controller", "plant", "master"]
         .iter()
         .filter_map(|r| run.processes.get(*r))
@@ -320,12 +357,11 @@ pub fn verdict(run: &RunView, run_exit: Option<i32>, ticks: u64, c: &Criteria) -
                 + r["feedback_rejected"]["total"].as_u64().unwrap_or(0)
         })
         .sum();
-    checks.push(check(
+    check(
         "no sample rejected by a guard",
         rejected.to_string(),
-        rejected == 0 && missing.is_empty(),
-    ));
-    checks
+        rejected == 0 && all_results,
+    )
 }
 
 /// The CPU-load generator: busy threads at normal priority until dropped.
