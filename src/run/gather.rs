@@ -13,6 +13,7 @@
 //! ([`crate::atomic_file::read_partial`]): they are joined all the same, and
 //! [`Gathered::ended_early`] says which streams end before the run's last tick.
 
+use std::collections::HashMap;
 use std::path::Path;
 
 use crate::csv_table::Table;
@@ -58,25 +59,8 @@ pub fn join(
     stopped: Option<String>,
     trace: Option<&Path>,
 ) -> Result<Gathered, String> {
-    let ctl = Table::read(&dir.join("controller.csv"))?;
-    let master = Table::read(&dir.join("master.csv"))?;
-    let m_rows = master.by_tick()?;
-    let m_q = master.cols::<JOINTS>("q_m")?;
-    let plant = Table::read(&dir.join("plant.csv"))?;
-    let c_rows = ctl.by_tick()?;
-    let p_rows = plant.by_tick()?;
-    let [c_ref1, c_ref2] = ctl.cols::<JOINTS>("q_ref")?;
-    let c_dhat = ctl.cols::<JOINTS>("d_hat")?;
-    let c_state_seq = ctl.col("state_seq")?;
-    let c_mode = ctl.col("mode")?;
-    let p_brake = plant.col("brake")?;
-    let p_q = plant.cols::<JOINTS>("q_s")?;
-    let p_tau = plant.cols::<JOINTS>("tau")?;
-    let p_d = plant.cols::<JOINTS>("d")?;
-    let p_on_time = plant.col("on_time")?;
+    let files = Files::read(dir)?;
     let observer = sc.controller.observer_x.is_some();
-    let c_ref = [c_ref1, c_ref2];
-
     let mut trace_writer = match trace {
         Some(path) => Some(
             TraceWriter::create_with_mode(path, JOINTS, observer, true)
@@ -84,69 +68,12 @@ pub fn join(
         ),
         None => None,
     };
-    let mut record = Record::default();
-    let mut late = 0;
-    let mut stale = 0;
-    let mut q_ref: [f64; JOINTS];
-    // Before the controller's first row: no estimate, waiting.
-    let mut d_hat = [0.0; JOINTS];
-    let mut mode = 0u8;
-    let mut missing = 0;
-    let mut k = 0u64;
-    while k < sc.run.ticks {
-        let Some(p) = p_rows.get(&k) else {
-            break;
-        };
-        match c_rows.get(&k) {
-            Some(c) => {
-                q_ref = std::array::from_fn(|j| c[c_ref[j]]);
-                d_hat = std::array::from_fn(|j| c[c_dhat[j]]);
-                mode = c[c_mode] as u8;
-                if c[c_state_seq] as u64 != k {
-                    stale += 1;
-                }
-            }
-            // A skipped controller cycle: the plant held the last torque and the last
-            // estimate stands; the reference is what the controller would have read,
-            // q_m(t_k - T(t_k)) from the master's own record (the latest tick sent by then).
-            None => {
-                missing += 1;
-                let t_ns = k as i64 * sc.run.period_ns;
-                let newest = (t_ns - sc.delay.delay_ns(t_ns)).div_euclid(sc.run.period_ns);
-                q_ref = (0..=newest)
-                    .rev()
-                    .find_map(|j| m_rows.get(&(j as u64)))
-                    .map_or(sc.master_rest.q.into(), |m| {
-                        std::array::from_fn(|i| m[m_q[i]])
-                    });
-            }
-        }
-        let q_s: [f64; JOINTS] = std::array::from_fn(|j| p[p_q[j]]);
-        let tau: [f64; JOINTS] = std::array::from_fn(|j| p[p_tau[j]]);
-        let d: [f64; JOINTS] = std::array::from_fn(|j| p[p_d[j]]);
-        if p[p_on_time] == 0.0 {
-            late += 1;
-        }
-        let tick = JoinedTick {
-            q_s,
-            q_ref,
-            tau,
-            d,
-            d_hat,
-            mode,
-            brake: p[p_brake] != 0.0,
-        };
-        record.push_joined(&tick, observer);
-        if let Some(w) = trace_writer.as_mut() {
-            tick.write(w, crate::ticks::tick_s(k, sc.run.period_ns), observer)
-                .map_err(|e| format!("writing the trace: {e}"))?;
-        }
-        k += 1;
-    }
+    let joined = files.join_ticks(sc, trace_writer.as_mut())?;
     if let Some(w) = trace_writer {
         w.finish()
             .map_err(|e| format!("finishing the trace: {e}"))?;
     }
+    let k = joined.ticks;
     let failure = match stopped {
         Some(why) => Some(SimError::Setup(why)),
         None if k < sc.run.ticks => Some(SimError::Setup(format!(
@@ -154,6 +81,7 @@ pub fn join(
         ))),
         None => None,
     };
+    let record = joined.record;
     let first_brake_tick = record.brake.iter().position(|b| *b).map(|k| k as u64);
     // Modes 4-6 are the safe stop (rt_core::pipeline::SlaveMode::code).
     let first_safe_stop_tick = record
@@ -162,18 +90,7 @@ pub fn join(
         .position(|m| (4..=6).contains(m))
         .map(|k| k as u64);
     let first_safe_stop_mode = first_safe_stop_tick.map(|k| record.mode[k as usize]);
-    let last_tick = |t: &Table| -> Result<Option<u64>, String> {
-        let k = t.col("k")?;
-        Ok(t.rows().iter().map(|r| r[k] as u64).max())
-    };
-    // The plant integrates ticks 0..ticks, the controller and master run 0..ticks.
-    let mut ended_early = Vec::new();
-    for (role, table) in [("controller", &ctl), ("plant", &plant), ("master", &master)] {
-        let last = last_tick(table)?;
-        if last.is_none_or(|l| l + 1 < sc.run.ticks) {
-            ended_early.push((role, last));
-        }
-    }
+    let ended_early = files.ended_early(sc.run.ticks)?;
     let run = Run {
         record,
         torque_limit_hits: counters.0,
@@ -185,14 +102,153 @@ pub fn join(
         summary: wiring::summarize(sc, &run),
         record: run.record,
         joined_ticks: k,
-        controller_rows_missing: missing,
-        late_torques_joined: late,
-        stale_states_joined: stale,
+        controller_rows_missing: joined.controller_rows_missing,
+        late_torques_joined: joined.late_torques,
+        stale_states_joined: joined.stale_states,
         first_brake_tick,
         first_safe_stop_tick,
         first_safe_stop_mode,
         ended_early,
     })
+}
+
+/// The processes' CSVs of one run.
+struct Files {
+    controller: Table,
+    master: Table,
+    plant: Table,
+}
+
+/// The ticks joined from tick 0 on, and what the join counted in them.
+struct Joined {
+    record: Record,
+    ticks: u64,
+    controller_rows_missing: u64,
+    late_torques: u64,
+    stale_states: u64,
+}
+
+impl Files {
+    /// Reads `dir/controller.csv`, `dir/master.csv` and `dir/plant.csv` (or what a killed
+    /// process left in its `.tmp`).
+    fn read(dir: &Path) -> Result<Self, String> {
+        Ok(Self {
+            controller: Table::read(&dir.join("controller.csv"))?,
+            master: Table::read(&dir.join("master.csv"))?,
+            plant: Table::read(&dir.join("plant.csv"))?,
+        })
+    }
+
+    /// Joins the rows tick by tick (see [`join`]) until the first tick without a plant
+    /// row, writing each joined tick to `trace` too.
+    fn join_ticks(
+        &self,
+        sc: &Scenario,
+        mut trace: Option<&mut TraceWriter>,
+    ) -> Result<Joined, String> {
+        let (ctl, plant) = (&self.controller, &self.plant);
+        let m_rows = self.master.by_tick()?;
+        let m_q = self.master.cols::<JOINTS>("q_m")?;
+        let c_rows = ctl.by_tick()?;
+        let p_rows = plant.by_tick()?;
+        let c_ref = ctl.cols::<JOINTS>("q_ref")?;
+        let c_dhat = ctl.cols::<JOINTS>("d_hat")?;
+        let c_state_seq = ctl.col("state_seq")?;
+        let c_mode = ctl.col("mode")?;
+        let p_brake = plant.col("brake")?;
+        let p_q = plant.cols::<JOINTS>("q_s")?;
+        let p_tau = plant.cols::<JOINTS>("tau")?;
+        let p_d = plant.cols::<JOINTS>("d")?;
+        let p_on_time = plant.col("on_time")?;
+        let observer = sc.controller.observer_x.is_some();
+        let mut joined = Joined {
+            record: Record::default(),
+            ticks: 0,
+            controller_rows_missing: 0,
+            late_torques: 0,
+            stale_states: 0,
+        };
+        // Before the controller's first row: no estimate, waiting.
+        let mut d_hat = [0.0; JOINTS];
+        let mut mode = 0u8;
+        while joined.ticks < sc.run.ticks {
+            let k = joined.ticks;
+            let Some(p) = p_rows.get(&k) else {
+                break;
+            };
+            let q_ref = match c_rows.get(&k) {
+                Some(c) => {
+                    d_hat = std::array::from_fn(|j| c[c_dhat[j]]);
+                    mode = c[c_mode] as u8;
+                    if c[c_state_seq] as u64 != k {
+                        joined.stale_states += 1;
+                    }
+                    std::array::from_fn(|j| c[c_ref[j]])
+                }
+                // A skipped controller cycle: the plant held the last torque and the last
+                // estimate stands.
+                None => {
+                    joined.controller_rows_missing += 1;
+                    delayed_master_q(sc, k, &m_rows, m_q)
+                }
+            };
+            if p[p_on_time] == 0.0 {
+                joined.late_torques += 1;
+            }
+            let tick = JoinedTick {
+                q_s: std::array::from_fn(|j| p[p_q[j]]),
+                q_ref,
+                tau: std::array::from_fn(|j| p[p_tau[j]]),
+                d: std::array::from_fn(|j| p[p_d[j]]),
+                d_hat,
+                mode,
+                brake: p[p_brake] != 0.0,
+            };
+            joined.record.push_joined(&tick, observer);
+            if let Some(w) = trace.as_mut() {
+                tick.write(w, crate::ticks::tick_s(k, sc.run.period_ns), observer)
+                    .map_err(|e| format!("writing the trace: {e}"))?;
+            }
+            joined.ticks += 1;
+        }
+        Ok(joined)
+    }
+
+    /// The processes whose rows end before tick `ticks - 1`, with their last tick. The
+    /// plant integrates ticks 0..ticks, the controller and master run 0..ticks.
+    fn ended_early(&self, ticks: u64) -> Result<Vec<(&'static str, Option<u64>)>, String> {
+        let mut ended_early = Vec::new();
+        for (role, table) in [
+            ("controller", &self.controller),
+            ("plant", &self.plant),
+            ("master", &self.master),
+        ] {
+            let k = table.col("k")?;
+            let last = table.rows().iter().map(|r| r[k] as u64).max();
+            if last.is_none_or(|l| l + 1 < ticks) {
+                ended_early.push((role, last));
+            }
+        }
+        Ok(ended_early)
+    }
+}
+
+/// The reference the controller would have read at tick `k`, `q_m(t_k - T(t_k))`, from
+/// the master's own record (the latest tick sent by then; the master's rest before any).
+fn delayed_master_q(
+    sc: &Scenario,
+    k: u64,
+    m_rows: &HashMap<u64, &Vec<f64>>,
+    m_q: [usize; JOINTS],
+) -> [f64; JOINTS] {
+    let t_ns = k as i64 * sc.run.period_ns;
+    let newest = (t_ns - sc.delay.delay_ns(t_ns)).div_euclid(sc.run.period_ns);
+    (0..=newest)
+        .rev()
+        .find_map(|j| m_rows.get(&(j as u64)))
+        .map_or(sc.master_rest.q.into(), |m| {
+            std::array::from_fn(|i| m[m_q[i]])
+        })
 }
 
 /// The joined record of the results in `dir` (what [`join`] computes its metrics from).
