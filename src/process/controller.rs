@@ -55,8 +55,8 @@ use super::report::{
     describe_event, safety_record,
 };
 use super::{
-    ExecutorRecord, Failure, FaultPlan, Freshness, LINK_CAPACITY, Process, ProcessArgs, Role,
-    RunEnd, Setup, csv_fields, lifecycle,
+    Failure, FaultPlan, Freshness, LINK_CAPACITY, Process, ProcessArgs, Role, RunEnd, Setup,
+    csv_fields, lifecycle,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
@@ -425,38 +425,24 @@ impl ControllerCycle {
     /// The streams as this process's ports counted them.
     pub fn streams(&self) -> (Vec<StreamIn>, Vec<StreamOut>) {
         let p = &self.ports;
-        let input = |stream: &str, from: Role, s: shm_bridge::StreamStats, silence: u64| StreamIn {
-            stream: stream.into(),
-            from: from.name().into(),
-            received: s.received,
-            lost: s.lost,
-            reordered: s.reordered,
-            longest_silence_periods: silence,
-        };
         (
             vec![
-                input(
+                StreamIn::of(
                     MasterCommand::<JOINTS>::STREAM,
                     Role::Master,
-                    p.master_rx.stats(),
+                    &p.master_rx.stats(),
                     self.longest_master_silence,
                 ),
-                input(
+                StreamIn::of(
                     SlaveState::<JOINTS>::STREAM,
                     Role::Plant,
-                    p.state_rx.stats(),
+                    &p.state_rx.stats(),
                     self.longest_state_silence,
                 ),
             ],
             vec![
-                StreamOut {
-                    stream: TorqueCommand::<JOINTS>::STREAM.into(),
-                    sent: p.torque_tx.sent(),
-                },
-                StreamOut {
-                    stream: ForceFeedback::<JOINTS>::STREAM.into(),
-                    sent: p.feedback_tx.sent(),
-                },
+                StreamOut::of(TorqueCommand::<JOINTS>::STREAM, p.torque_tx.sent()),
+                StreamOut::of(ForceFeedback::<JOINTS>::STREAM, p.feedback_tx.sent()),
             ],
         )
     }
@@ -577,7 +563,6 @@ impl Process for ControllerCycle {
         while let Some(e) = self.pop_event() {
             events.push(describe_event(&e, setup.t0_ns, setup.period_ns));
         }
-        let (streams_in, streams_out) = self.streams();
         ControllerResults {
             role: Role::Controller.name().into(),
             safety_profile: setup.scenario.safety.describe(setup.scenario.run.rate_hz),
@@ -595,12 +580,7 @@ impl Process for ControllerCycle {
                 missed_total: e.missed_total,
             }),
             plant_brake: self.brake_seen().cloned(),
-            streams_in,
-            streams_out,
-            injected: self.injected(),
-            executor: ExecutorRecord::of(report),
-            failure: end.failure_text(),
-            failed_at_tick: end.failed_at,
+            record: end.record(report, self.streams(), self.injected()),
         }
     }
 }

@@ -12,7 +12,7 @@
 //!    allocate the executor and a telemetry queue of [`TELEMETRY_SLOTS`] rows;
 //! 3. run the executor: every cycle calls `P::tick` with the cycle and the queue's
 //!    producer end; an `Err` stops the run and is its failure (the first one recorded
-//!    stays, [`RunEnd::record`]); the executor's overrun escalation is handed once to
+//!    stays, [`RunEnd::record_failure`]); the executor's overrun escalation is handed once to
 //!    `P::escalated`. The monitor thread writes the rows with `P::write_row`;
 //! 4. the executor's report (its error is the exit code), `ROLE.csv` closed;
 //! 5. `P::finish` turns the process's counters into its typed results (and may put a
@@ -27,6 +27,7 @@ use std::process::ExitCode;
 
 use serde::Serialize;
 
+use super::report::{ExecutorRecord, InjectedRecord, ProcessRecord, StreamIn, StreamOut};
 use super::{CycleThreadOnly, Failure, Setup, finish};
 use crate::atomic_file::{AtomicFile, write_atomic};
 use crate::executor::{
@@ -93,16 +94,29 @@ pub(crate) struct RunEnd {
 impl RunEnd {
     /// Records `failure` at tick `k` unless one was recorded before (e.g. the
     /// controller's overrun escalation, which does not stop the run).
-    pub(crate) fn record(&mut self, failure: Failure, k: u64) {
+    pub(crate) fn record_failure(&mut self, failure: Failure, k: u64) {
         if self.failure.is_none() {
             self.failure = Some(failure);
             self.failed_at = Some(k);
         }
     }
 
-    /// The failure in words, as `ROLE.json` holds it.
-    pub(crate) fn failure_text(&self) -> Option<String> {
-        self.failure.as_ref().map(ToString::to_string)
+    /// The end of `ROLE.json`: the process's streams and injected samples, the
+    /// executor's `report`, and this failure.
+    pub(crate) fn record(
+        &self,
+        report: &ExecutorReport,
+        streams: (Vec<StreamIn>, Vec<StreamOut>),
+        injected: Vec<InjectedRecord>,
+    ) -> ProcessRecord {
+        ProcessRecord {
+            streams_in: streams.0,
+            streams_out: streams.1,
+            injected,
+            executor: ExecutorRecord::of(report),
+            failure: self.failure.as_ref().map(ToString::to_string),
+            failed_at_tick: self.failed_at,
+        }
     }
 }
 
@@ -137,7 +151,7 @@ pub(crate) fn run<P: Process>(args: &P::Args, setup: Setup) -> ExitCode {
             {
                 escalated = true;
                 if let Some(f) = process.get().escalated(&esc) {
-                    end.record(f, esc.slot);
+                    end.record_failure(f, esc.slot);
                 }
             }
             let step = process.get().tick(cycle, rows);
@@ -145,7 +159,7 @@ pub(crate) fn run<P: Process>(args: &P::Args, setup: Setup) -> ExitCode {
             match step {
                 Ok(()) => CycleControl::Continue,
                 Err(f) => {
-                    end.record(f, k);
+                    end.record_failure(f, k);
                     CycleControl::Stop
                 }
             }

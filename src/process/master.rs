@@ -24,8 +24,8 @@ use shm_bridge::{
 
 use super::report::{InjectedRecord, MasterResults, RejectRecord, StreamIn, StreamOut, by_reason};
 use super::{
-    ExecutorRecord, Failure, FaultPlan, Freshness, LINK_CAPACITY, Ports, Process, ProcessArgs,
-    Role, RunEnd, Setup, csv_fields, lifecycle,
+    Failure, FaultPlan, Freshness, LINK_CAPACITY, Ports, Process, ProcessArgs, Role, RunEnd, Setup,
+    csv_fields, lifecycle,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
@@ -302,7 +302,6 @@ impl Process for MasterCycle {
     }
 
     fn finish(self, setup: &Setup, report: &ExecutorReport, end: &mut RunEnd) -> MasterResults {
-        let feedback_stats = self.ports.rx.stats();
         MasterResults {
             role: Role::Master.name().into(),
             mode: self.mode.as_str().into(),
@@ -312,25 +311,25 @@ impl Process for MasterCycle {
                 total: self.guard.rejected.total(),
                 by_reason: by_reason(&self.guard.rejected),
             },
-            streams_in: vec![StreamIn {
-                stream: ForceFeedback::<JOINTS>::STREAM.into(),
-                from: Role::Controller.name().into(),
-                received: feedback_stats.received,
-                lost: feedback_stats.lost,
-                reordered: feedback_stats.reordered,
-                longest_silence_periods: self.longest_silence,
-            }],
-            streams_out: vec![StreamOut {
-                stream: MasterCommand::<JOINTS>::STREAM.into(),
-                sent: self.ports.tx.sent(),
-            }],
-            injected: vec![self.injected.injected.clone()],
             injected_not_sent: self.injected.link.not_sent,
             injected_corrupted: self.injected.link.corrupted,
             csv_rows: end.csv_rows,
-            executor: ExecutorRecord::of(report),
-            failure: end.failure_text(),
-            failed_at_tick: end.failed_at,
+            record: end.record(
+                report,
+                (
+                    vec![StreamIn::of(
+                        ForceFeedback::<JOINTS>::STREAM,
+                        Role::Controller,
+                        &self.ports.rx.stats(),
+                        self.longest_silence,
+                    )],
+                    vec![StreamOut::of(
+                        MasterCommand::<JOINTS>::STREAM,
+                        self.ports.tx.sent(),
+                    )],
+                ),
+                vec![self.injected.injected.clone()],
+            ),
         }
     }
 }

@@ -60,8 +60,8 @@ use super::report::{
     BrakeRecord, InjectedRecord, PlantResults, RejectRecord, StreamIn, StreamOut, by_reason,
 };
 use super::{
-    ExecutorRecord, Failure, FaultPlan, Freshness, LatencyRecord, Ports, Process, ProcessArgs,
-    Role, RunEnd, Setup, csv_fields, lifecycle,
+    Failure, FaultPlan, Freshness, LatencyRecord, Ports, Process, ProcessArgs, Role, RunEnd, Setup,
+    csv_fields, lifecycle,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
@@ -458,8 +458,6 @@ impl Process for PlantCycle {
     }
 
     fn finish(mut self, setup: &Setup, report: &ExecutorReport, end: &mut RunEnd) -> PlantResults {
-        let torque_stats = self.ports.rx.stats();
-        let states_sent = self.ports.tx.sent();
         self.brake.on_stop(self.integrated, self.timing.ticks);
         self.brake.info.requests = self.inbox.brake_requests;
         self.brake.report(setup, end);
@@ -477,22 +475,19 @@ impl Process for PlantCycle {
             csv_rows: end.csv_rows,
             end_to_end: LatencyRecord::of(&self.inbox.end_to_end),
             end_to_end_resolution_us: POLL_STEP.as_secs_f64() * 1e6,
-            streams_in: vec![StreamIn {
-                stream: "torque_cmd".into(),
-                from: Role::Controller.name().into(),
-                received: torque_stats.received,
-                lost: torque_stats.lost,
-                reordered: torque_stats.reordered,
-                longest_silence_periods: self.brake.longest_silence,
-            }],
-            streams_out: vec![StreamOut {
-                stream: "slave_state".into(),
-                sent: states_sent,
-            }],
-            injected: vec![self.injected],
-            executor: ExecutorRecord::of(report),
-            failure: end.failure_text(),
-            failed_at_tick: end.failed_at,
+            record: end.record(
+                report,
+                (
+                    vec![StreamIn::of(
+                        "torque_cmd",
+                        Role::Controller,
+                        &self.ports.rx.stats(),
+                        self.brake.longest_silence,
+                    )],
+                    vec![StreamOut::of("slave_state", self.ports.tx.sent())],
+                ),
+                vec![self.injected],
+            ),
         }
     }
 }

@@ -111,6 +111,36 @@ pub struct StreamOut {
     pub sent: u64,
 }
 
+impl StreamIn {
+    /// `stream` from `from` as its subscriber's `stats` counted it, with the longest
+    /// silence the receiving cycle saw.
+    pub(crate) fn of(
+        stream: &str,
+        from: super::Role,
+        stats: &shm_bridge::StreamStats,
+        longest_silence_periods: u64,
+    ) -> Self {
+        Self {
+            stream: stream.into(),
+            from: from.name().into(),
+            received: stats.received,
+            lost: stats.lost,
+            reordered: stats.reordered,
+            longest_silence_periods,
+        }
+    }
+}
+
+impl StreamOut {
+    /// `stream`, `sent` samples published.
+    pub(crate) fn of(stream: &str, sent: u64) -> Self {
+        Self {
+            stream: stream.into(),
+            sent,
+        }
+    }
+}
+
 /// Corrupted samples a process injected into one of its output streams (test hooks:
 /// `--fault ROLE:nan@S|range@S`, the scenario's `[faults]`), counted as sent: what the
 /// receiver's guard must reject, exactly.
@@ -187,6 +217,23 @@ pub struct SafetyRecord {
     pub events_dropped: u64,
 }
 
+/// What every process's results end with, written the same way by all three (their
+/// `ROLE.json` holds these fields after its own).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ProcessRecord {
+    /// The streams it received.
+    pub streams_in: Vec<StreamIn>,
+    /// The streams it published.
+    pub streams_out: Vec<StreamOut>,
+    /// Corrupted samples this process sent (fault-injection test hooks).
+    pub injected: Vec<InjectedRecord>,
+    pub executor: ExecutorRecord,
+    /// Why it failed, in words.
+    pub failure: Option<String>,
+    /// The tick at which the failure was detected.
+    pub failed_at_tick: Option<u64>,
+}
+
 /// The executor's overrun escalation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct EscalationRecord {
@@ -227,14 +274,9 @@ pub struct ControllerResults {
     pub csv_rows: u64,
     pub escalation: Option<EscalationRecord>,
     pub plant_brake: Option<BrakeSeen>,
-    pub streams_in: Vec<StreamIn>,
-    pub streams_out: Vec<StreamOut>,
-    /// Corrupted samples this process sent (fault-injection test hooks).
-    pub injected: Vec<InjectedRecord>,
-    pub executor: ExecutorRecord,
-    pub failure: Option<String>,
-    /// The tick at which the failure was detected.
-    pub failed_at_tick: Option<u64>,
+    /// Streams, injected samples, executor and failure (last in the file).
+    #[serde(flatten)]
+    pub record: ProcessRecord,
 }
 
 /// Sequence-number bookkeeping of the master stream at the controller.
@@ -292,13 +334,9 @@ pub struct PlantResults {
     pub end_to_end: LatencyRecord,
     /// The resolution of `end_to_end`, µs.
     pub end_to_end_resolution_us: f64,
-    pub streams_in: Vec<StreamIn>,
-    pub streams_out: Vec<StreamOut>,
-    /// Corrupted samples this process sent (fault-injection test hooks).
-    pub injected: Vec<InjectedRecord>,
-    pub executor: ExecutorRecord,
-    pub failure: Option<String>,
-    pub failed_at_tick: Option<u64>,
+    /// Streams, injected samples, executor and failure (last in the file).
+    #[serde(flatten)]
+    pub record: ProcessRecord,
 }
 
 /// What `master.json` holds.
@@ -315,13 +353,9 @@ pub struct MasterResults {
     /// Master samples the scenario's `[faults]` corrupted (NaN, out of range).
     pub injected_corrupted: u64,
     pub csv_rows: u64,
-    pub streams_in: Vec<StreamIn>,
-    pub streams_out: Vec<StreamOut>,
-    /// Corrupted samples this process sent (fault-injection test hooks).
-    pub injected: Vec<InjectedRecord>,
-    pub executor: ExecutorRecord,
-    pub failure: Option<String>,
-    pub failed_at_tick: Option<u64>,
+    /// Streams, injected samples, executor and failure (last in the file).
+    #[serde(flatten)]
+    pub record: ProcessRecord,
 }
 
 /// Reads `dir/ROLE.json` as `T`; the error names the file and what was wrong.

@@ -503,70 +503,41 @@ impl Results {
         }
     }
 
-    /// `(failed_at_tick, failure)` of `role`, if it reported one.
-    fn failure(&self, role: &str) -> Option<(u64, String)> {
-        let (tick, text) = match role {
-            "controller" => self
-                .controller
-                .as_ref()
-                .ok()
-                .map(|r| (r.failed_at_tick, r.failure.clone()))?,
-            "plant" => self
-                .plant
-                .as_ref()
-                .ok()
-                .map(|r| (r.failed_at_tick, r.failure.clone()))?,
-            _ => self
-                .master
-                .as_ref()
-                .ok()
-                .map(|r| (r.failed_at_tick, r.failure.clone()))?,
-        };
-        Some((tick?, text?))
-    }
-
-    fn executor(&self, role: &str) -> Option<&report::ExecutorRecord> {
+    /// The part of `role`'s results every process writes, if it left them.
+    fn record(&self, role: &str) -> Option<&report::ProcessRecord> {
         match role {
-            "controller" => self.controller.as_ref().ok().map(|r| &r.executor),
-            "plant" => self.plant.as_ref().ok().map(|r| &r.executor),
-            _ => self.master.as_ref().ok().map(|r| &r.executor),
+            "controller" => self.controller.as_ref().ok().map(|r| &r.record),
+            "plant" => self.plant.as_ref().ok().map(|r| &r.record),
+            _ => self.master.as_ref().ok().map(|r| &r.record),
         }
     }
 
+    /// `(failed_at_tick, failure)` of `role`, if it reported one.
+    fn failure(&self, role: &str) -> Option<(u64, String)> {
+        let r = self.record(role)?;
+        Some((r.failed_at_tick?, r.failure.clone()?))
+    }
+
+    fn executor(&self, role: &str) -> Option<&report::ExecutorRecord> {
+        self.record(role).map(|r| &r.executor)
+    }
+
     fn has(&self, role: &str) -> bool {
-        self.executor(role).is_some()
+        self.record(role).is_some()
     }
 
     /// Every stream with what its sender sent and its receiver counted.
     fn streams(&self) -> Vec<StreamRecord> {
-        let outs: Vec<&StreamOut> = [
-            self.controller.as_ref().ok().map(|r| &r.streams_out),
-            self.plant.as_ref().ok().map(|r| &r.streams_out),
-            self.master.as_ref().ok().map(|r| &r.streams_out),
-        ]
-        .into_iter()
-        .flatten()
-        .flatten()
-        .collect();
-        let ins: Vec<(&str, &StreamIn)> = [
-            (
-                "controller",
-                self.controller.as_ref().ok().map(|r| &r.streams_in),
-            ),
-            ("plant", self.plant.as_ref().ok().map(|r| &r.streams_in)),
-            ("master", self.master.as_ref().ok().map(|r| &r.streams_in)),
-        ]
-        .into_iter()
-        .filter_map(|(role, v)| v.map(|v| (role, v)))
-        .flat_map(|(role, v)| v.iter().map(move |s| (role, s)))
-        .collect();
+        let records: Vec<&report::ProcessRecord> = ["controller", "plant", "master"]
+            .into_iter()
+            .filter_map(|role| self.record(role))
+            .collect();
+        let outs: Vec<&StreamOut> = records.iter().flat_map(|r| &r.streams_out).collect();
+        let ins: Vec<&StreamIn> = records.iter().flat_map(|r| &r.streams_in).collect();
         STREAMS
             .iter()
             .map(|&(stream, from, to)| {
-                let input = ins
-                    .iter()
-                    .find(|(_, s)| s.stream == stream)
-                    .map(|(_, s)| *s);
+                let input = ins.iter().find(|s| s.stream == stream);
                 StreamRecord {
                     stream: stream.into(),
                     from: from.into(),

@@ -149,7 +149,7 @@ fn judge(sc: &scenario::Scenario, s: &Supervision, results: &Results) -> Judged 
     if let Ok(p) = &results.plant {
         plant_braked_ticks = p.brake.braked_ticks;
         if let (Some(k), Some(cause)) = (p.brake.engaged_at_tick, p.brake.cause.as_deref()) {
-            let why = match (cause, p.failure.as_deref()) {
+            let why = match (cause, p.record.failure.as_deref()) {
                 ("shutdown", _) => "the plant was stopped".to_string(),
                 (_, Some(f)) if f.starts_with("plant brake") => {
                     f.split_once(": ").map_or(f, |(_, why)| why).to_string()
