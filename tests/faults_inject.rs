@@ -11,10 +11,8 @@
 mod faults_support;
 mod run_support;
 
-use faults_support::{
-    Csv, assert_no_panic, assert_torques_finite_and_limited, command, scenario_file,
-};
-use run_support::{TestRun, assert_gone, finish, read_json, wait_for_children};
+use faults_support::{Csv, assert_torques_finite_and_limited, command, scenario_file};
+use run_support::{TestRun, finish_clean, read_json, wait_for_children};
 
 /// `rt_core::pipeline::SlaveMode::code`.
 const LIVE: f64 = 1.0;
@@ -30,15 +28,7 @@ fn run(t: &TestRun, extra_toml: &str, args: &[&str], duration: &str, code: i32) 
     all.extend_from_slice(args);
     let child = command(t, &sc, &all).spawn().expect("spawn");
     let kids = wait_for_children(&child);
-    let (out, stdout, stderr) = finish(child);
-    assert_eq!(
-        out.status.code(),
-        Some(code),
-        "stdout:\n{stdout}\nstderr:\n{stderr}"
-    );
-    assert_no_panic(&stderr);
-    assert_gone(&kids, &t.instance);
-    t.assert_no_shm_left();
+    let (stdout, stderr) = finish_clean(t, child, &kids, code);
     format!("{stdout}{stderr}")
 }
 

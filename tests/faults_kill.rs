@@ -10,9 +10,9 @@ mod run_support;
 use std::time::Duration;
 
 use faults_support::{
-    assert_no_panic, assert_torques_finite_and_limited, assert_torques_in, command, scenario_file,
+    assert_torques_finite_and_limited, assert_torques_in, command, scenario_file,
 };
-use run_support::{TestRun, assert_gone, finish, read_json, wait_for_children};
+use run_support::{TestRun, finish_clean, pid_of, read_json, signal, wait_for_children};
 
 fn kill_mid_run_then_restart(role: &str) {
     let t = TestRun::new(&format!("kill-{role}"));
@@ -23,11 +23,9 @@ fn kill_mid_run_then_restart(role: &str) {
     let kids = wait_for_children(&child);
     // Mid-run: 1 s start-up margin plus about 1.8 s of ticks (of 4 s).
     std::thread::sleep(Duration::from_millis(2800));
-    let (pid, _) = kids.iter().find(|(_, r)| r == role).expect("the role");
-    // SAFETY: kill(2) on our grandchild, still running (it has 2 s of run left).
-    assert_eq!(unsafe { libc::kill(*pid as libc::pid_t, libc::SIGKILL) }, 0);
-    let (out, _stdout, stderr) = finish(child);
-    assert_eq!(out.status.code(), Some(1), "stderr:\n{stderr}");
+    let pid = pid_of(&kids, role);
+    signal(pid, libc::SIGKILL);
+    let (_stdout, stderr) = finish_clean(&t, child, &kids, 1);
     assert!(
         stderr.contains(&format!("FAILED: the {role} process (pid {pid})")),
         "stderr:\n{stderr}"
@@ -36,9 +34,6 @@ fn kill_mid_run_then_restart(role: &str) {
         stderr.contains("killed by signal 9 (SIGKILL)"),
         "stderr:\n{stderr}"
     );
-    assert_no_panic(&stderr);
-    assert_gone(&kids, &t.instance);
-    t.assert_no_shm_left();
 
     // The survivors' results: written (atomically) and saying why they stopped.
     let out_dir = t.path("out");
@@ -84,15 +79,8 @@ fn kill_mid_run_then_restart(role: &str) {
         .spawn()
         .expect("spawn");
     let kids = wait_for_children(&again);
-    let (out, _stdout, stderr) = finish(again);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "the restarted run failed:\n{stderr}"
-    );
-    assert_no_panic(&stderr);
-    assert_gone(&kids, &t.instance);
-    t.assert_no_shm_left();
+    // The restarted run completes.
+    finish_clean(&t, again, &kids, 0);
     assert_torques_finite_and_limited(&out_dir);
 }
 

@@ -8,18 +8,21 @@ mod run_support;
 
 use std::time::Duration;
 
-use faults_support::{
-    Csv, assert_no_panic, assert_torques_finite_and_limited, command, scenario_file,
-};
-use run_support::{TestRun, assert_gone, finish, read_json, wait_for_children};
+use faults_support::{Csv, assert_torques_finite_and_limited, command, scenario_file};
+use run_support::{TestRun, finish_clean, pid_of, read_json, signal, wait_for_children};
 
 /// `rt_core::pipeline::SlaveMode::code`.
 const LIVE: f64 = 1.0;
 const HOLDING: f64 = 2.0;
 
-fn signal(pid: u32, sig: libc::c_int) {
-    // SAFETY: kill(2) on our grandchild, which is still running.
-    assert_eq!(unsafe { libc::kill(pid as libc::pid_t, sig) }, 0);
+/// Stops the `role` process of `kids` (SIGSTOP) 1.8 s from now (about 0.8 s into the
+/// run, after the 1 s start-up margin) for `stall_ms`, then lets it go on (SIGCONT).
+fn stall(kids: &[(u32, String)], role: &str, stall_ms: u64) {
+    let pid = pid_of(kids, role);
+    std::thread::sleep(Duration::from_millis(1800));
+    signal(pid, libc::SIGSTOP);
+    std::thread::sleep(Duration::from_millis(stall_ms));
+    signal(pid, libc::SIGCONT);
 }
 
 #[test]
@@ -30,18 +33,10 @@ fn a_master_stalled_for_200_ms_is_held_and_resumed_and_the_run_completes() {
         .spawn()
         .expect("spawn");
     let kids = wait_for_children(&child);
-    let (master, _) = kids.iter().find(|(_, r)| r == "master").expect("master");
-    // ~0.8 s into the run (1 s start-up margin); the stall shows at the controller T = 1 s
-    // later, so Holding and the resume both fall inside the 4 s.
-    std::thread::sleep(Duration::from_millis(1800));
-    signal(*master, libc::SIGSTOP);
-    std::thread::sleep(Duration::from_millis(200));
-    signal(*master, libc::SIGCONT);
-    let (out, _stdout, stderr) = finish(child);
-    assert_eq!(out.status.code(), Some(0), "stderr:\n{stderr}");
-    assert_no_panic(&stderr);
-    assert_gone(&kids, &t.instance);
-    t.assert_no_shm_left();
+    // The stall shows at the controller T = 1 s later, so Holding and the resume both
+    // fall inside the 4 s.
+    stall(&kids, "master", 200);
+    let (_stdout, stderr) = finish_clean(&t, child, &kids, 0);
     let dir = t.path("out");
     assert_torques_finite_and_limited(&dir);
 
@@ -78,24 +73,13 @@ fn a_controller_stalled_beyond_the_brake_deadline_makes_the_plant_brake_in_time(
         .spawn()
         .expect("spawn");
     let kids = wait_for_children(&child);
-    let (controller, _) = kids
-        .iter()
-        .find(|(_, r)| r == "controller")
-        .expect("controller");
-    std::thread::sleep(Duration::from_millis(1800));
-    signal(*controller, libc::SIGSTOP);
     // Long enough for the plant's staleness limit (the profile's peer_stale) to end it.
-    std::thread::sleep(Duration::from_millis(600));
-    signal(*controller, libc::SIGCONT);
-    let (out, _stdout, stderr) = finish(child);
-    assert_eq!(out.status.code(), Some(1), "stderr:\n{stderr}");
+    stall(&kids, "controller", 600);
+    let (_stdout, stderr) = finish_clean(&t, child, &kids, 1);
     assert!(
         stderr.contains("the controller process is dead or stalled"),
         "stderr:\n{stderr}"
     );
-    assert_no_panic(&stderr);
-    assert_gone(&kids, &t.instance);
-    t.assert_no_shm_left();
     let dir = t.path("out");
     let plant = read_json(&dir.join("plant.json"));
     let brake = &plant["brake"];
@@ -161,23 +145,8 @@ fn a_300_ms_sigstop_of_the_controller_brakes_the_plant_and_the_run_fails_naming_
     .spawn()
     .expect("spawn");
     let kids = wait_for_children(&child);
-    let (controller, _) = kids
-        .iter()
-        .find(|(_, r)| r == "controller")
-        .expect("controller");
-    std::thread::sleep(Duration::from_millis(1800));
-    signal(*controller, libc::SIGSTOP);
-    std::thread::sleep(Duration::from_millis(300));
-    signal(*controller, libc::SIGCONT);
-    let (out, stdout, stderr) = finish(child);
-    assert_eq!(
-        out.status.code(),
-        Some(1),
-        "stdout:\n{stdout}\nstderr:\n{stderr}"
-    );
-    assert_no_panic(&stderr);
-    assert_gone(&kids, &t.instance);
-    t.assert_no_shm_left();
+    stall(&kids, "controller", 300);
+    let (stdout, _stderr) = finish_clean(&t, child, &kids, 1);
     // The summary's first lines: FAILED, and the brake with its time and cause.
     let head: Vec<&str> = stdout.lines().take(6).collect();
     assert!(head[0].starts_with("teleop run: FAILED"), "{stdout}");
@@ -234,24 +203,9 @@ fn a_controller_stalled_past_its_overrun_limit_escalates_to_the_safe_stop() {
         .spawn()
         .expect("spawn");
     let kids = wait_for_children(&child);
-    let (controller, _) = kids
-        .iter()
-        .find(|(_, r)| r == "controller")
-        .expect("controller");
-    std::thread::sleep(Duration::from_millis(1800));
-    signal(*controller, libc::SIGSTOP);
-    std::thread::sleep(Duration::from_millis(200));
-    signal(*controller, libc::SIGCONT);
-    let (out, stdout, stderr) = finish(child);
-    assert_eq!(
-        out.status.code(),
-        Some(1),
-        "stdout:\n{stdout}\nstderr:\n{stderr}"
-    );
+    stall(&kids, "controller", 200);
+    let (stdout, _stderr) = finish_clean(&t, child, &kids, 1);
     assert!(stdout.contains("safe stop at t = "), "{stdout}");
-    assert_no_panic(&stderr);
-    assert_gone(&kids, &t.instance);
-    t.assert_no_shm_left();
     let dir = t.path("out");
     let c = read_json(&dir.join("controller.json"));
     let esc = c["escalation"]["tick"].as_u64().expect("escalated");

@@ -6,7 +6,7 @@ mod run_support;
 
 use std::time::Duration;
 
-use run_support::{TestRun, assert_gone, finish, wait_for_children};
+use run_support::{TestRun, finish_clean, pid_of, signal, wait_for_children};
 
 #[test]
 fn a_process_that_exits_1_fails_the_run_and_is_named() {
@@ -16,8 +16,7 @@ fn a_process_that_exits_1_fails_the_run_and_is_named() {
         .spawn()
         .expect("spawn");
     let kids = wait_for_children(&child);
-    let (out, _stdout, stderr) = finish(child);
-    assert_eq!(out.status.code(), Some(1), "stderr:\n{stderr}");
+    let (_stdout, stderr) = finish_clean(&t, child, &kids, 1);
     assert!(
         stderr.contains("FAILED: the controller process"),
         "stderr:\n{stderr}"
@@ -25,8 +24,6 @@ fn a_process_that_exits_1_fails_the_run_and_is_named() {
     assert!(stderr.contains("exited with status 1"), "stderr:\n{stderr}");
     // Its own last words are part of the report.
     assert!(stderr.contains("injected fault"), "stderr:\n{stderr}");
-    assert_gone(&kids, &t.instance);
-    t.assert_no_shm_left();
 }
 
 #[test]
@@ -36,14 +33,8 @@ fn a_child_killed_with_sigkill_fails_the_run_and_leaves_nothing() {
     let kids = wait_for_children(&child);
     // Mid-run: after the 1 s start-up margin and some ticks.
     std::thread::sleep(Duration::from_millis(1800));
-    let (pid, _) = kids
-        .iter()
-        .find(|(_, r)| r == "controller")
-        .expect("a controller");
-    // SAFETY: kill(2) on a pid that is our grandchild and still running.
-    assert_eq!(unsafe { libc::kill(*pid as libc::pid_t, libc::SIGKILL) }, 0);
-    let (out, _stdout, stderr) = finish(child);
-    assert_eq!(out.status.code(), Some(1), "stderr:\n{stderr}");
+    signal(pid_of(&kids, "controller"), libc::SIGKILL);
+    let (_stdout, stderr) = finish_clean(&t, child, &kids, 1);
     assert!(
         stderr.contains("FAILED: the controller process"),
         "stderr:\n{stderr}"
@@ -52,8 +43,6 @@ fn a_child_killed_with_sigkill_fails_the_run_and_leaves_nothing() {
         stderr.contains("killed by signal 9 (SIGKILL)"),
         "stderr:\n{stderr}"
     );
-    assert_gone(&kids, &t.instance);
-    t.assert_no_shm_left();
 }
 
 #[test]
@@ -64,15 +53,12 @@ fn a_stalled_controller_is_detected_by_staleness_and_the_plant_brakes() {
         .spawn()
         .expect("spawn");
     let kids = wait_for_children(&child);
-    let (out, _stdout, stderr) = finish(child);
-    assert_eq!(out.status.code(), Some(1), "stderr:\n{stderr}");
+    let (_stdout, stderr) = finish_clean(&t, child, &kids, 1);
     assert!(
         stderr.contains("stale") && stderr.contains("the controller process is dead or stalled"),
         "stderr:\n{stderr}"
     );
     assert!(stderr.contains("brake engaged"), "stderr:\n{stderr}");
-    assert_gone(&kids, &t.instance);
-    t.assert_no_shm_left();
 }
 
 #[test]
@@ -81,13 +67,8 @@ fn sigterm_to_teleop_run_stops_all_processes() {
     let child = t.command(&["--duration", "20"]).spawn().expect("spawn");
     let kids = wait_for_children(&child);
     std::thread::sleep(Duration::from_millis(1500));
-    // SAFETY: kill(2) on our own child.
-    assert_eq!(
-        unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) },
-        0
-    );
-    let (out, stdout, stderr) = finish(child);
-    assert_eq!(out.status.code(), Some(130), "stderr:\n{stderr}");
+    signal(child.id(), libc::SIGTERM);
+    let (stdout, stderr) = finish_clean(&t, child, &kids, 130);
     assert!(stderr.contains("interrupted"), "stderr:\n{stderr}");
     // The processes stopped cleanly (exit 0 after SIGTERM) and wrote their results,
     // so the partial run is still summarised.
@@ -96,8 +77,6 @@ fn sigterm_to_teleop_run_stops_all_processes() {
         "stderr:\n{stderr}"
     );
     assert!(stdout.contains("latency (µs)"), "stdout:\n{stdout}");
-    assert_gone(&kids, &t.instance);
-    t.assert_no_shm_left();
 }
 
 #[test]

@@ -6,6 +6,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
+pub use crate::run_support::assert_no_panic;
 use crate::run_support::{BIN, TestRun};
 
 /// `teleop run` of `scenario` with the test's instance and directory, a 1 s start-up
@@ -138,12 +139,4 @@ pub fn assert_torques_in(file: &Path) -> usize {
 pub fn assert_torques_finite_and_limited(out: &Path) {
     assert!(assert_torques_in(&out.join("controller.csv")) > 0);
     assert!(assert_torques_in(&out.join("plant.csv")) > 0);
-}
-
-/// Nothing panicked: no process's output mentions a panic.
-pub fn assert_no_panic(stderr: &str) {
-    assert!(
-        !stderr.contains("panicked"),
-        "a process panicked:\n{stderr}"
-    );
 }

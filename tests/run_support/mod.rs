@@ -207,3 +207,50 @@ pub fn read_json(path: &Path) -> serde_json::Value {
         .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
     serde_json::from_str(&text).expect("valid JSON")
 }
+
+/// The pid of the `role` process among `kids` (from [`wait_for_children`]).
+pub fn pid_of(kids: &[(u32, String)], role: &str) -> u32 {
+    kids.iter()
+        .find(|(_, r)| r == role)
+        .map(|(pid, _)| *pid)
+        .unwrap_or_else(|| panic!("no {role} process among {kids:?}"))
+}
+
+/// Sends `sig` to `pid`, a process of the test's own run that is still running.
+pub fn signal(pid: u32, sig: libc::c_int) {
+    // SAFETY: kill(2) on a process this test started (directly or through teleop run).
+    assert_eq!(
+        unsafe { libc::kill(pid as libc::pid_t, sig) },
+        0,
+        "kill({pid}, {sig})"
+    );
+}
+
+/// Nothing panicked: no process's output mentions a panic.
+pub fn assert_no_panic(stderr: &str) {
+    assert!(
+        !stderr.contains("panicked"),
+        "a process panicked:\n{stderr}"
+    );
+}
+
+/// Waits for `teleop run` of `t` to end and asserts what every run must leave: exit
+/// status `code`, no panic, none of `kids` alive, no shared-memory file of the run.
+/// Returns its stdout and stderr.
+pub fn finish_clean(
+    t: &TestRun,
+    child: Child,
+    kids: &[(u32, String)],
+    code: i32,
+) -> (String, String) {
+    let (out, stdout, stderr) = finish(child);
+    assert_eq!(
+        out.status.code(),
+        Some(code),
+        "stdout:\n{stdout}\nstderr:\n{stderr}"
+    );
+    assert_no_panic(&stderr);
+    assert_gone(kids, &t.instance);
+    t.assert_no_shm_left();
+    (stdout, stderr)
+}
