@@ -55,8 +55,8 @@ use super::report::{
     describe_event, safety_record,
 };
 use super::{
-    Failure, FaultPlan, Freshness, LINK_CAPACITY, Process, ProcessArgs, Role, RunEnd, Setup,
-    csv_fields, lifecycle,
+    CsvRow, Failure, FaultPlan, Freshness, LINK_CAPACITY, Process, ProcessArgs, Role, RunEnd,
+    Setup, csv_fields, lifecycle,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
@@ -102,19 +102,23 @@ pub struct Row {
 pub const CSV_HEADER: &str =
     "k,state_seq,q_s_1,q_s_2,q_ref_1,q_ref_2,e_1,e_2,tau_1,tau_2,d_hat_1,d_hat_2,mode,brake";
 
-fn write_row(out: &mut AtomicFile, line: &mut String, row: &Row) -> std::io::Result<()> {
-    line.clear();
-    let _ = write!(line, "{},{}", row.k, row.state_seq);
-    csv_fields(line, &row.q_s);
-    csv_fields(line, &row.q_ref);
-    csv_fields(line, &row.e);
-    csv_fields(line, &row.tau);
-    match row.d_hat {
-        Some(d) => csv_fields(line, &d),
-        None => line.push_str(",,"),
+impl CsvRow for Row {
+    const HEADER: &'static str = CSV_HEADER;
+
+    fn write(&self, out: &mut AtomicFile, line: &mut String) -> std::io::Result<()> {
+        line.clear();
+        let _ = write!(line, "{},{}", self.k, self.state_seq);
+        csv_fields(line, &self.q_s);
+        csv_fields(line, &self.q_ref);
+        csv_fields(line, &self.e);
+        csv_fields(line, &self.tau);
+        match self.d_hat {
+            Some(d) => csv_fields(line, &d),
+            None => line.push_str(",,"),
+        }
+        let _ = write!(line, ",{},{}", self.mode, u8::from(self.brake));
+        out.write_line(line)
     }
-    let _ = write!(line, ",{},{}", row.mode, u8::from(row.brake));
-    out.write_line(line)
 }
 
 struct Ports {
@@ -501,8 +505,6 @@ impl Process for ControllerCycle {
     type Row = Row;
     type Results = ControllerResults;
 
-    const CSV_HEADER: &'static str = CSV_HEADER;
-
     fn set_up(args: &ControllerArgs, setup: &Setup) -> Result<(Self, ExecutorConfig), ExitCode> {
         if !(0.0..0.9).contains(&args.offset) {
             setup.say(format!(
@@ -547,10 +549,6 @@ impl Process for ControllerCycle {
             tick: esc.slot,
             missed: esc.missed_total,
         })
-    }
-
-    fn write_row(out: &mut AtomicFile, line: &mut String, row: &Row) -> std::io::Result<()> {
-        write_row(out, line, row)
     }
 
     fn finish(

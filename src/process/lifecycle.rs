@@ -5,15 +5,16 @@
 //! [`run`], for a process `P` and its [`Setup`]:
 //!
 //! 1. `P::set_up`: build everything the cycle touches (ports connected, delay lines,
-//!    guards, the telemetry rows' type) and the executor's configuration (its first
-//!    deadline on the tick grid, its number of slots, its overrun policy); a refusal
-//!    is the exit code, the reason printed;
-//! 2. open `ROLE.csv` with `P::CSV_HEADER` (the last check that tick 0 has not passed),
-//!    allocate the executor and a telemetry queue of [`TELEMETRY_SLOTS`] rows;
+//!    guards, histograms) and the executor's configuration (its first deadline on the
+//!    tick grid, its number of slots, its overrun policy); a refusal is the exit code,
+//!    the reason printed;
+//! 2. open `ROLE.csv` with the header of `P::Row` ([`CsvRow`]), the last check that tick
+//!    0 has not passed; allocate the executor and a telemetry queue of
+//!    [`TELEMETRY_SLOTS`] rows;
 //! 3. run the executor: every cycle calls `P::tick` with the cycle and the queue's
 //!    producer end; an `Err` stops the run and is its failure (the first one recorded
-//!    stays, [`RunEnd::record_failure`]); the executor's overrun escalation is handed once to
-//!    `P::escalated`. The monitor thread writes the rows with `P::write_row`;
+//!    stays, [`RunEnd::record_failure`]); the executor's overrun escalation is handed
+//!    once to `P::escalated`. The monitor thread writes the rows ([`CsvRow::write`]);
 //! 4. the executor's report (its error is the exit code), `ROLE.csv` closed;
 //! 5. `P::finish` turns the process's counters into its typed results (and may put a
 //!    failure of its own first), and drops its iceoryx2 node and ports, so that peers see
@@ -43,12 +44,9 @@ pub(crate) trait Process: Sized {
     /// The process's own arguments (with the shared [`super::ProcessArgs`] inside).
     type Args;
     /// One row of `ROLE.csv`, pushed by the tick, written by the monitor thread.
-    type Row: Send;
+    type Row: CsvRow;
     /// What `ROLE.json` holds.
     type Results: Serialize;
-
-    /// The header line of `ROLE.csv`.
-    const CSV_HEADER: &'static str;
 
     /// Everything allocated and connected before tick 0, and the executor's
     /// configuration. `Err` is the exit code, the reason already printed.
@@ -70,12 +68,18 @@ pub(crate) trait Process: Sized {
         None
     }
 
-    /// Formats `row` into `line` and writes it to `out`.
-    fn write_row(out: &mut AtomicFile, line: &mut String, row: &Self::Row) -> io::Result<()>;
-
     /// The results of a run that ended as `end` says, `report` its executor's; may put a
     /// failure of the process's own in `end` first. Drops the process's ports.
     fn finish(self, setup: &Setup, report: &ExecutorReport, end: &mut RunEnd) -> Self::Results;
+}
+
+/// A row of a process's `ROLE.csv`: the file's header, and how one row is written.
+pub(crate) trait CsvRow: Send {
+    /// The header line.
+    const HEADER: &'static str;
+
+    /// Formats the row into `line` (cleared first) and writes it to `out`.
+    fn write(&self, out: &mut AtomicFile, line: &mut String) -> io::Result<()>;
 }
 
 /// How the cycle loop ended.
@@ -127,7 +131,7 @@ pub(crate) fn run<P: Process>(args: &P::Args, setup: Setup) -> ExitCode {
         Err(code) => return code,
     };
     let mut process = CycleThreadOnly::new(process);
-    let (mut csv, mut write_errors) = match setup.open_csv(P::CSV_HEADER) {
+    let (mut csv, mut write_errors) = match setup.open_csv(P::Row::HEADER) {
         Ok(opened) => opened,
         Err(code) => return code,
     };
@@ -143,7 +147,7 @@ pub(crate) fn run<P: Process>(args: &P::Args, setup: Setup) -> ExitCode {
     let mut escalated = false;
     let result = executor.run_with_telemetry(
         &mut queue,
-        |row: P::Row| csv.write(|out, line| P::write_row(out, line, &row)),
+        |row: P::Row| csv.write(|out, line| row.write(out, line)),
         |cycle, rows| {
             let k = cycle.slot;
             if let Some(esc) = cycle.escalated

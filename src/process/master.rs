@@ -24,8 +24,8 @@ use shm_bridge::{
 
 use super::report::{InjectedRecord, MasterResults, RejectRecord, StreamIn, StreamOut, by_reason};
 use super::{
-    Failure, FaultPlan, Freshness, LINK_CAPACITY, Ports, Process, ProcessArgs, Role, RunEnd, Setup,
-    csv_fields, lifecycle,
+    CsvRow, Failure, FaultPlan, Freshness, LINK_CAPACITY, Ports, Process, ProcessArgs, Role,
+    RunEnd, Setup, csv_fields, lifecycle,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
@@ -81,12 +81,16 @@ pub(crate) struct Row {
     f_fb: [f64; JOINTS],
 }
 
-fn write_row(out: &mut AtomicFile, line: &mut String, r: &Row) -> std::io::Result<()> {
-    line.clear();
-    let _ = write!(line, "{}", r.k);
-    csv_fields(line, &r.q_m);
-    csv_fields(line, &r.f_fb);
-    out.write_line(line)
+impl CsvRow for Row {
+    const HEADER: &'static str = CSV_HEADER;
+
+    fn write(&self, out: &mut AtomicFile, line: &mut String) -> std::io::Result<()> {
+        line.clear();
+        let _ = write!(line, "{}", self.k);
+        csv_fields(line, &self.q_m);
+        csv_fields(line, &self.f_fb);
+        out.write_line(line)
+    }
 }
 
 /// The master's link: the scenario's faults ([`FaultLink`], the same as `teleop sim`'s)
@@ -204,8 +208,6 @@ impl Process for MasterCycle {
     type Row = Row;
     type Results = MasterResults;
 
-    const CSV_HEADER: &'static str = CSV_HEADER;
-
     fn set_up(args: &MasterArgs, setup: &Setup) -> Result<(Self, ExecutorConfig), ExitCode> {
         let sc = &setup.scenario;
         let motion = match args.mode {
@@ -295,10 +297,6 @@ impl Process for MasterCycle {
             f_fb: delayed.force,
         });
         Ok(())
-    }
-
-    fn write_row(out: &mut AtomicFile, line: &mut String, row: &Row) -> std::io::Result<()> {
-        write_row(out, line, row)
     }
 
     fn finish(self, setup: &Setup, report: &ExecutorReport, end: &mut RunEnd) -> MasterResults {

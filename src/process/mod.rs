@@ -2,20 +2,29 @@
 //! `teleop plant`) and what they share: their command line ([`ProcessArgs`]), start-up
 //! (scenario, shared-memory instance, tick grid), staleness detection and result files.
 //!
-//! Every process follows one lifecycle (see `docs/architecture.md`):
+//! Every process follows one lifecycle (see `docs/architecture.md`), the same code for all
+//! three (`lifecycle.rs`: the `Process` trait, driven by `lifecycle::run`):
 //!
-//! 1. parse its arguments and load the scenario (the same file or name in all three);
-//! 2. open its iceoryx2 node and services under `--instance` and allocate everything its
-//!    cycle uses;
-//! 3. run its periodic cycle in the real-time executor on the shared tick grid: tick `k`
-//!    at `--t0-ns + k * period` (the controller a quarter period later);
+//! 1. `start`: parse its arguments and load the scenario (the same file or name in all
+//!    three) into a `Setup`;
+//! 2. **set up** (`Process::set_up`): open its iceoryx2 node and services under
+//!    `--instance`, connect them, and allocate everything its cycle uses;
+//! 3. **tick** (`Process::tick`): its periodic cycle in the real-time executor on the
+//!    shared tick grid, tick `k` at `--t0-ns + k * period` (the controller a quarter
+//!    period later); allocation-free, no locks. Its rows go through a telemetry queue to
+//!    `ROLE.csv`;
 //! 4. stop after the scenario's duration, on SIGTERM/SIGINT (exit 0), or when a peer's
 //!    samples go stale or the transport fails (exit 1, with a message naming the cause);
-//! 5. write `ROLE.json` (counters, latency percentiles and histograms, typed:
-//!    [`report`]) and `ROLE.csv` into `--out-dir`. The CSV is written as `ROLE.csv.tmp`
-//!    while the run goes, flushed from the non-real-time side at least every
-//!    [`crate::atomic_file::FLUSH_INTERVAL`], and renamed when complete: a killed process leaves its
-//!    rows up to the last flush in the `.tmp`, which `teleop run` joins too.
+//! 5. **finish** (`Process::finish`): its typed results ([`report`]), written as
+//!    `ROLE.json` (counters, latency percentiles and histograms) into `--out-dir`, and the
+//!    exit code. The CSV is written as `ROLE.csv.tmp` while the run goes, flushed from
+//!    the non-real-time side at least every [`crate::atomic_file::FLUSH_INTERVAL`], and
+//!    renamed when complete: a killed process leaves its rows up to the last flush in the
+//!    `.tmp`, which `teleop run` joins too.
+//!
+//! Each process file holds its cycle (`MasterCycle`, [`controller::ControllerCycle`],
+//! `PlantCycle`) and its part of the lifecycle; `setup.rs` the start-up, the ports, the
+//! CSV and the exit code; `lifecycle.rs` the driver; `report.rs` the results.
 //!
 //! `teleop run` starts the three and gathers their files; the subcommands are hidden
 //! from the top-level help but each has its own `--help`.
@@ -33,7 +42,7 @@ use std::str::FromStr;
 
 use shm_bridge::BridgeError;
 
-pub(crate) use lifecycle::{Process, RunEnd};
+pub(crate) use lifecycle::{CsvRow, Process, RunEnd};
 pub(crate) use setup::{Ports, Setup, check_rate, finish, start};
 
 use crate::scenario::{DelayOverride, JOINTS, Overrides};
@@ -450,9 +459,10 @@ pub const PROCESS_JOINTS: usize = JOINTS;
 /// `Send`: two threads must never touch clones of the same `Rc` at the same time. This
 /// wrapper holds *all* iceoryx2 objects of the process (nothing else keeps a clone), is
 /// created on the main thread before the cycle thread exists, used only by the cycle
-/// thread while it runs, and dropped after that thread was joined (the executor joins
-/// it before `run` returns). Exactly one thread touches the reference counts at any
-/// time, with the spawn and the join ordering the accesses, which is what `Rc` needs.
+/// thread while it runs, and taken back ([`into_inner`](Self::into_inner)) or dropped on
+/// the main thread after that thread was joined (the executor joins it before `run`
+/// returns). Exactly one thread touches the reference counts at any time, with the spawn
+/// and the join ordering the accesses, which is what `Rc` needs.
 pub(crate) struct CycleThreadOnly<T>(T);
 
 impl<T> CycleThreadOnly<T> {

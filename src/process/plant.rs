@@ -60,8 +60,8 @@ use super::report::{
     BrakeRecord, InjectedRecord, PlantResults, RejectRecord, StreamIn, StreamOut, by_reason,
 };
 use super::{
-    Failure, FaultPlan, Freshness, LatencyRecord, Ports, Process, ProcessArgs, Role, RunEnd, Setup,
-    csv_fields, lifecycle,
+    CsvRow, Failure, FaultPlan, Freshness, LatencyRecord, Ports, Process, ProcessArgs, Role,
+    RunEnd, Setup, csv_fields, lifecycle,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
@@ -184,24 +184,28 @@ pub(crate) struct Row {
     brake: bool,
 }
 
-fn write_row(out: &mut AtomicFile, line: &mut String, r: &Row) -> std::io::Result<()> {
-    line.clear();
-    let _ = write!(line, "{}", r.k);
-    csv_fields(line, r.state.q.as_slice());
-    csv_fields(line, r.state.qd.as_slice());
-    csv_fields(line, r.tau.as_slice());
-    csv_fields(line, r.d.as_slice());
-    let _ = write!(line, ",{}", u8::from(r.on_time));
-    match r.tau_seq {
-        Some(seq) => {
-            let _ = write!(line, ",{seq}");
+impl CsvRow for Row {
+    const HEADER: &'static str = CSV_HEADER;
+
+    fn write(&self, out: &mut AtomicFile, line: &mut String) -> std::io::Result<()> {
+        line.clear();
+        let _ = write!(line, "{}", self.k);
+        csv_fields(line, self.state.q.as_slice());
+        csv_fields(line, self.state.qd.as_slice());
+        csv_fields(line, self.tau.as_slice());
+        csv_fields(line, self.d.as_slice());
+        let _ = write!(line, ",{}", u8::from(self.on_time));
+        match self.tau_seq {
+            Some(seq) => {
+                let _ = write!(line, ",{seq}");
+            }
+            None => line.push(','),
         }
-        None => line.push(','),
+        csv_fields(line, self.f_e.as_slice());
+        csv_fields(line, self.f_meas.as_slice());
+        let _ = write!(line, ",{}", u8::from(self.brake));
+        out.write_line(line)
     }
-    csv_fields(line, r.f_e.as_slice());
-    csv_fields(line, r.f_meas.as_slice());
-    let _ = write!(line, ",{}", u8::from(r.brake));
-    out.write_line(line)
 }
 
 /// The torques received so far, and the one being waited for.
@@ -322,8 +326,6 @@ impl Process for PlantCycle {
     type Args = PlantArgs;
     type Row = Row;
     type Results = PlantResults;
-
-    const CSV_HEADER: &'static str = CSV_HEADER;
 
     fn set_up(args: &PlantArgs, setup: &Setup) -> Result<(Self, ExecutorConfig), ExitCode> {
         let refuse = |what: String| {
@@ -451,10 +453,6 @@ impl Process for PlantCycle {
         }
         self.publish(k)?;
         self.await_torque(k)
-    }
-
-    fn write_row(out: &mut AtomicFile, line: &mut String, row: &Row) -> std::io::Result<()> {
-        write_row(out, line, row)
     }
 
     fn finish(mut self, setup: &Setup, report: &ExecutorReport, end: &mut RunEnd) -> PlantResults {
