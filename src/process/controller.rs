@@ -290,9 +290,6 @@ impl ControllerCycle {
     /// Tick `k`: receive, step the pipeline, publish (see the module docs). `Ok(None)`
     /// while the pipeline waits for its first plant state (nothing is published).
     pub fn step(&mut self, k: u64) -> Result<Option<Row>, Failure> {
-        if self.faults.exits(k) {
-            return Err(Failure::Injected { tick: k });
-        }
         let tick_ns = |seq: u64| self.t0_ns + seq as i64 * self.period_ns;
         let p = &mut self.ports;
         self.masters_silent += 1;

@@ -12,9 +12,11 @@
 //!    0 has not passed; allocate the executor and a telemetry queue of
 //!    [`TELEMETRY_SLOTS`] rows;
 //! 3. run the executor: every cycle calls `P::tick` with the cycle and the queue's
-//!    producer end; an `Err` stops the run and is its failure (the first one recorded
-//!    stays, [`RunEnd::record_failure`]); the executor's overrun escalation is handed
-//!    once to `P::escalated`. The monitor thread writes the rows ([`CsvRow::write`]);
+//!    producer end (from the tick of `--fault exit@S` on, it fails with
+//!    [`Failure::Injected`] instead); an `Err` stops the run and is its failure (the first
+//!    one recorded stays, [`RunEnd::record_failure`]); the executor's overrun escalation
+//!    is handed once to `P::escalated`. The monitor thread writes the rows
+//!    ([`CsvRow::write`]);
 //! 4. the executor's report (its error is the exit code), `ROLE.csv` closed;
 //! 5. `P::finish` turns the process's counters into its typed results (and may put a
 //!    failure of its own first), and drops its iceoryx2 node and ports, so that peers see
@@ -145,6 +147,7 @@ pub(crate) fn run<P: Process>(args: &P::Args, setup: Setup) -> ExitCode {
     let mut queue: Box<TelemetryQueue<P::Row, TELEMETRY_SLOTS>> = Box::default();
     let mut end = RunEnd::default();
     let mut escalated = false;
+    let faults = setup.faults;
     let result = executor.run_with_telemetry(
         &mut queue,
         |row: P::Row| csv.write(|out, line| row.write(out, line)),
@@ -158,7 +161,11 @@ pub(crate) fn run<P: Process>(args: &P::Args, setup: Setup) -> ExitCode {
                     end.record_failure(f, esc.slot);
                 }
             }
-            let step = process.get().tick(cycle, rows);
+            let step = if faults.exits(k) {
+                Err(Failure::Injected { tick: k })
+            } else {
+                process.get().tick(cycle, rows)
+            };
             end.ticks_run = k + 1;
             match step {
                 Ok(()) => CycleControl::Continue,

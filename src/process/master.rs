@@ -279,9 +279,6 @@ impl Process for MasterCycle {
         rows: &mut TelemetryProducer<'_, Row>,
     ) -> Result<(), Failure> {
         let k = cycle.slot;
-        if self.faults.exits(k) {
-            return Err(Failure::Injected { tick: k });
-        }
         self.move_to(k)?;
         let sample = self.current;
         if !self.faults.stalls(k) {

@@ -431,9 +431,6 @@ impl Process for PlantCycle {
         rows: &mut TelemetryProducer<'_, Row>,
     ) -> Result<(), Failure> {
         let k = cycle.slot;
-        if self.faults.exits(k) {
-            return Err(Failure::Injected { tick: k });
-        }
         let arrival = self.take_commands(k)?;
         self.brake.on_tick(k, arrival, self.timing.period_ns);
         while self.integrated < k.min(self.timing.ticks) {
