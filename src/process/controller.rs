@@ -60,7 +60,7 @@ use super::{
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
-use crate::executor::{CycleInfo, Escalation, ExecutorConfig, ExecutorReport, TelemetryProducer};
+use crate::executor::{Escalation, ExecutorConfig, ExecutorReport, TelemetryProducer};
 use crate::scenario::JOINTS;
 use crate::scenario::Scenario;
 use shm_bridge::Instance;
@@ -527,12 +527,8 @@ impl Process for ControllerCycle {
         Ok((cycle, escalating_config(setup, setup.t0_ns + offset_ns)))
     }
 
-    fn tick(
-        &mut self,
-        cycle: &CycleInfo,
-        rows: &mut TelemetryProducer<'_, Row>,
-    ) -> Result<(), Failure> {
-        if let Some(row) = self.step(cycle.slot)? {
+    fn tick(&mut self, k: u64, rows: &mut TelemetryProducer<'_, Row>) -> Result<(), Failure> {
+        if let Some(row) = self.step(k)? {
             let _ = rows.push(row);
         }
         Ok(())

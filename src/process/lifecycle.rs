@@ -11,7 +11,7 @@
 //! 2. open `ROLE.csv` with the header of `P::Row` ([`CsvRow`]), the last check that tick
 //!    0 has not passed; allocate the executor and a telemetry queue of
 //!    [`TELEMETRY_SLOTS`] rows;
-//! 3. run the executor: every cycle calls `P::tick` with the cycle and the queue's
+//! 3. run the executor: every cycle calls `P::tick` with its slot `k` and the queue's
 //!    producer end (from the tick of `--fault exit@S` on, it fails with
 //!    [`Failure::Injected`] instead); an `Err` stops the run and is its failure (the first
 //!    one recorded stays, [`RunEnd::record_failure`]); the executor's overrun escalation
@@ -34,8 +34,8 @@ use super::report::{ExecutorRecord, InjectedRecord, ProcessRecord, StreamIn, Str
 use super::{CycleThreadOnly, Failure, Setup, finish};
 use crate::atomic_file::{AtomicFile, write_atomic};
 use crate::executor::{
-    CycleControl, CycleInfo, Escalation, Executor, ExecutorConfig, ExecutorReport,
-    TelemetryProducer, TelemetryQueue,
+    CycleControl, Escalation, Executor, ExecutorConfig, ExecutorReport, TelemetryProducer,
+    TelemetryQueue,
 };
 
 /// Rows the telemetry queue between a process's tick and its CSV writer holds.
@@ -54,13 +54,10 @@ pub(crate) trait Process: Sized {
     /// configuration. `Err` is the exit code, the reason already printed.
     fn set_up(args: &Self::Args, setup: &Setup) -> Result<(Self, ExecutorConfig), ExitCode>;
 
-    /// The hot cycle of slot `cycle.slot`: allocation-free, no locks; its rows go to
-    /// `rows`. `Err` ends the run with that failure.
-    fn tick(
-        &mut self,
-        cycle: &CycleInfo,
-        rows: &mut TelemetryProducer<'_, Self::Row>,
-    ) -> Result<(), Failure>;
+    /// The hot cycle of tick `k` (the executor's grid slot; after an overrun the skipped
+    /// ticks are not called): allocation-free, no locks; its rows go to `rows`. `Err`
+    /// ends the run with that failure.
+    fn tick(&mut self, k: u64, rows: &mut TelemetryProducer<'_, Self::Row>) -> Result<(), Failure>;
 
     /// The executor's overrun escalation, once, on the real-time thread, before the tick
     /// of the cycle that first sees it: put the process into its safe state, and return
@@ -164,7 +161,7 @@ pub(crate) fn run<P: Process>(args: &P::Args, setup: Setup) -> ExitCode {
             let step = if faults.exits(k) {
                 Err(Failure::Injected { tick: k })
             } else {
-                process.get().tick(cycle, rows)
+                process.get().tick(k, rows)
             };
             end.ticks_run = k + 1;
             match step {

@@ -29,7 +29,7 @@ use super::{
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
-use crate::executor::{CycleInfo, ExecutorConfig, ExecutorReport, TelemetryProducer};
+use crate::executor::{ExecutorConfig, ExecutorReport, TelemetryProducer};
 use crate::scenario::JOINTS;
 
 /// How the master moves.
@@ -273,12 +273,7 @@ impl Process for MasterCycle {
 
     /// Tick `k`: move the master to `t_k`, send its command, take the force feedback and
     /// record it delayed (see the module docs).
-    fn tick(
-        &mut self,
-        cycle: &CycleInfo,
-        rows: &mut TelemetryProducer<'_, Row>,
-    ) -> Result<(), Failure> {
-        let k = cycle.slot;
+    fn tick(&mut self, k: u64, rows: &mut TelemetryProducer<'_, Row>) -> Result<(), Failure> {
         self.move_to(k)?;
         let sample = self.current;
         if !self.faults.stalls(k) {

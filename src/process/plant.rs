@@ -65,9 +65,7 @@ use super::{
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
-use crate::executor::{
-    CycleHistogram, CycleInfo, ExecutorConfig, ExecutorReport, TelemetryProducer,
-};
+use crate::executor::{CycleHistogram, ExecutorConfig, ExecutorReport, TelemetryProducer};
 use crate::scenario::{JOINTS, Window};
 
 /// How long the plant spins on `receive()` for the awaited torque before it sleeps
@@ -425,12 +423,7 @@ impl Process for PlantCycle {
 
     /// Tick `k`: take the torques, integrate up to `t_k`, publish the state of tick `k`
     /// and wait for the torque answering it (see the module docs).
-    fn tick(
-        &mut self,
-        cycle: &CycleInfo,
-        rows: &mut TelemetryProducer<'_, Row>,
-    ) -> Result<(), Failure> {
-        let k = cycle.slot;
+    fn tick(&mut self, k: u64, rows: &mut TelemetryProducer<'_, Row>) -> Result<(), Failure> {
         let arrival = self.take_commands(k)?;
         self.brake.on_tick(k, arrival, self.timing.period_ns);
         while self.integrated < k.min(self.timing.ticks) {
