@@ -4,8 +4,8 @@
 mod faults_support;
 mod run_support;
 
-use faults_support::{assert_no_panic, command};
-use run_support::{BIN, TestRun, children_of};
+use faults_support::command;
+use run_support::{BIN, TestRun, assert_no_panic, children_of};
 
 /// Writes `text` as the scenario file `name`; returns its path.
 fn corrupted(t: &TestRun, name: &str, text: &str) -> String {

@@ -6,7 +6,6 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-pub use crate::run_support::assert_no_panic;
 use crate::run_support::{BIN, TestRun};
 
 /// `teleop run` of `scenario` with the test's instance and directory, a 1 s start-up
