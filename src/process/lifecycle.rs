@@ -192,3 +192,29 @@ pub(crate) fn write_json(path: &Path, value: &impl Serialize) -> io::Result<()> 
     let text = serde_json::to_string_pretty(value).map_err(io::Error::other)?;
     write_atomic(path, format!("{text}\n").as_bytes())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_first_failure_recorded_stays_with_its_tick() {
+        // The controller's escalation is recorded without stopping the run; the failure
+        // that stops it later must not replace it.
+        let mut end = RunEnd::default();
+        end.record_failure(
+            Failure::DeadlineOverruns {
+                tick: 7,
+                missed: 12,
+            },
+            7,
+        );
+        end.record_failure(Failure::PlantLost { tick: 9, limit: 3 }, 9);
+        assert_eq!(end.failed_at, Some(7));
+        assert!(
+            matches!(end.failure, Some(Failure::DeadlineOverruns { tick: 7, .. })),
+            "{:?}",
+            end.failure
+        );
+    }
+}
