@@ -3,9 +3,10 @@
 //! line of a longer run on a terminal.
 mod common;
 
-use std::process::{Command, Stdio};
+use std::path::Path;
+use std::process::Output;
 
-use common::{read_svg, scratch, teleop, teleop_ok};
+use common::{arg, on_a_terminal, read_png, read_svg, scratch, stderr, teleop_exit_2, teleop_ok};
 
 /// First two colours of the plot palette: wake-up lateness, then compute time.
 const WAKEUP: &str = "#0072B2";
@@ -13,11 +14,10 @@ const COMPUTE: &str = "#D55E00";
 /// The deadline's colour.
 const DEADLINE: &str = "#C80000";
 
-#[test]
-fn latency_plot_draws_wakeup_and_compute_against_the_period() {
-    let dir = scratch("latency-plot");
-    let out = dir.join("fig");
-    let o = teleop(&[
+/// `teleop latency` for 0.3 s at 1 kHz (no DMA latency request), plotting to `out`, with
+/// `extra` arguments; it must succeed.
+fn latency_plot(out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
         "latency",
         "--rate-hz",
         "1000",
@@ -25,10 +25,17 @@ fn latency_plot_draws_wakeup_and_compute_against_the_period() {
         "0.3",
         "--no-dma-latency",
         "--plot",
-        out.to_str().unwrap(),
-    ]);
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "stderr: {stderr}");
+        arg(out),
+    ];
+    args.extend(extra);
+    teleop_ok(&args)
+}
+
+#[test]
+fn latency_plot_draws_wakeup_and_compute_against_the_period() {
+    let dir = scratch("latency-plot");
+    let out = dir.join("fig");
+    let stderr = stderr(&latency_plot(&out, &[]));
     assert!(
         stderr.contains("figure"),
         "the figure is announced: {stderr}"
@@ -59,35 +66,10 @@ fn clamped_samples_show_their_exact_max_in_the_legend() {
     let out = dir.join("fig");
     // A 1 µs histogram range: every wake-up is later than that, so every sample is
     // clamped; the legend must give the exact max, not the bound.
-    teleop_ok(&[
-        "latency",
-        "--rate-hz",
-        "1000",
-        "--duration",
-        "0.3",
-        "--no-dma-latency",
-        "--histogram-max-us",
-        "1",
-        "--plot",
-        out.to_str().unwrap(),
-        "--format",
-        "png",
-    ]);
-    let png = std::fs::read(out.join("latency.png")).unwrap();
-    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
-    let o = teleop(&[
-        "latency",
-        "--rate-hz",
-        "1000",
-        "--duration",
-        "0.3",
-        "--no-dma-latency",
-        "--histogram-max-us",
-        "1",
-        "--plot",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success());
+    let clamp = ["--histogram-max-us", "1"];
+    latency_plot(&out, &[&clamp[..], &["--format", "png"]].concat());
+    read_png(&out.join("latency.png"));
+    latency_plot(&out, &clamp);
     let svg = read_svg(&out.join("latency.svg"));
     let legend = svg
         .texts
@@ -109,8 +91,7 @@ fn clamped_samples_show_their_exact_max_in_the_legend() {
 
 #[test]
 fn format_needs_plot() {
-    let o = teleop(&["latency", "--duration", "0.1", "--format", "png"]);
-    assert_eq!(o.status.code(), Some(2));
+    teleop_exit_2(&["latency", "--duration", "0.1", "--format", "png"]);
 }
 
 /// A run over 2 s on a pseudo-terminal (util-linux `script`) draws the progress line.
@@ -120,20 +101,9 @@ fn long_runs_show_progress_on_a_terminal() {
         "{} latency --rate-hz 500 --duration 2.3 --no-dma-latency",
         env!("CARGO_BIN_EXE_teleop")
     );
-    let out = match Command::new("script")
-        .args(["-qec", &inner, "/dev/null"])
-        .env_remove("CI")
-        .stdin(Stdio::null())
-        .output()
-    {
-        Ok(out) => out,
-        Err(e) => {
-            eprintln!("skipped: util-linux `script` is not available ({e})");
-            return;
-        }
+    let Some(text) = on_a_terminal(&inner, &[]) else {
+        return;
     };
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{text}");
     assert!(
         text.contains("latency 500 Hz ["),
         "no progress line: {text:?}"

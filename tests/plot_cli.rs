@@ -4,7 +4,21 @@ mod common;
 
 use std::path::Path;
 
-use common::{read_svg, scratch, teleop, teleop_ok};
+use common::{SECTION_IV_FIGURES, arg, read_png, read_svg, scratch, teleop_exit_2, teleop_ok};
+
+/// The arguments of `teleop {command} {inputs..} --out {out} {extra..}`.
+fn args<'a>(
+    command: &'a str,
+    inputs: &[&'a Path],
+    out: &'a Path,
+    extra: &[&'a str],
+) -> Vec<&'a str> {
+    let mut args = vec![command];
+    args.extend(inputs.iter().map(|p| arg(p)));
+    args.extend(["--out", arg(out)]);
+    args.extend(extra);
+    args
+}
 
 /// 2 s at 1 kHz, 2 joints; `dob` adds the d_hat columns; an extra `f_z` column rides along;
 /// one torque spike at the second tick like the master start in the paper's runs.
@@ -36,26 +50,11 @@ fn write_trace(path: &Path, dob: bool, chatter: f64) {
 #[test]
 fn plot_writes_every_section_iv_figure_as_well_formed_svg() {
     let dir = scratch("svg");
-    let csv = dir.join("exp3.csv");
+    let (csv, out) = (dir.join("exp3.csv"), dir.join("fig"));
     write_trace(&csv, true, 0.2);
-    let out = dir.join("fig");
-    let o = teleop_ok(&[
-        "plot",
-        csv.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--column",
-        "f_z",
-    ]);
+    let o = teleop_ok(&args("plot", &[&csv], &out, &["--column", "f_z"]));
     for j in 1..=2 {
-        for kind in [
-            "tracking",
-            "error",
-            "torque",
-            "torque_zoom",
-            "disturbance",
-            "dob_error",
-        ] {
+        for kind in SECTION_IV_FIGURES {
             let svg = read_svg(&out.join(format!("joint{j}_{kind}.svg")));
             assert!(
                 svg.has_text("exp3"),
@@ -103,34 +102,20 @@ fn plot_writes_every_section_iv_figure_as_well_formed_svg() {
 #[test]
 fn without_an_observer_there_are_no_dob_figures() {
     let dir = scratch("smc");
-    let csv = dir.join("exp2.csv");
+    let (csv, out) = (dir.join("exp2.csv"), dir.join("fig"));
     write_trace(&csv, false, 7.0);
-    let out = dir.join("fig");
-    teleop_ok(&[
+    teleop_ok(&args(
         "plot",
-        csv.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--title",
-        "Exp. 2 (SMC, β = 7)",
-        "--zoom",
-        "1.0:1.05",
-    ]);
+        &[&csv],
+        &out,
+        &["--title", "Exp. 2 (SMC, β = 7)", "--zoom", "1.0:1.05"],
+    ));
     assert!(out.join("joint1_torque.svg").exists());
     assert!(!out.join("joint1_disturbance.svg").exists());
     assert!(!out.join("joint1_dob_error.svg").exists());
     let zoom = read_svg(&out.join("joint1_torque_zoom.svg"));
     assert!(zoom.has_text("Exp. 2 (SMC, β = 7)"));
-    let o = teleop(&[
-        "plot",
-        csv.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--column",
-        "f_x",
-    ]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = teleop_exit_2(&args("plot", &[&csv], &out, &["--column", "f_x"]));
     assert!(
         err.contains("column = `f_x`") && err.contains("f_z"),
         "{err}"
@@ -147,19 +132,10 @@ fn without_an_observer_there_are_no_dob_figures() {
 #[test]
 fn png_output_is_a_real_png() {
     let dir = scratch("png");
-    let csv = dir.join("run.csv");
+    let (csv, out) = (dir.join("run.csv"), dir.join("fig"));
     write_trace(&csv, true, 0.2);
-    let out = dir.join("fig");
-    teleop_ok(&[
-        "plot",
-        csv.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--format",
-        "png",
-    ]);
-    let png = std::fs::read(out.join("joint1_tracking.png")).unwrap();
-    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    teleop_ok(&args("plot", &[&csv], &out, &["--format", "png"]));
+    let png = read_png(&out.join("joint1_tracking.png"));
     assert!(
         png.len() > 20_000,
         "a 1440x810 figure with text, got {} bytes",
@@ -180,46 +156,33 @@ fn compare_overlays_runs_on_one_figure() {
     write_trace(&a, false, 7.0);
     write_trace(&b, true, 0.2);
     let out = dir.join("fig");
-    teleop_ok(&[
+    teleop_ok(&args(
         "compare",
-        a.to_str().unwrap(),
-        b.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quantity",
-        "tau",
-        "--joint",
-        "2",
-        "--labels",
-        "SMC β = 7,SMC-DOB δ = 0.2",
-    ]);
+        &[&a, &b],
+        &out,
+        &[
+            "--quantity",
+            "tau",
+            "--joint",
+            "2",
+            "--labels",
+            "SMC β = 7,SMC-DOB δ = 0.2",
+        ],
+    ));
     let svg = read_svg(&out.join("compare_joint2_tau.svg"));
     assert!(svg.has_text("SMC β = 7") && svg.has_text("SMC-DOB δ = 0.2"));
     let zoom = read_svg(&out.join("compare_joint2_tau_zoom.svg"));
     assert_eq!(zoom.data_lines(), 2);
 
-    let o = teleop(&[
+    let err = teleop_exit_2(&args(
         "compare",
-        a.to_str().unwrap(),
-        b.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quantity",
-        "dob_error",
-    ]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
+        &[&a, &b],
+        &out,
+        &["--quantity", "dob_error"],
+    ));
     assert!(err.contains("smc") && err.contains("d_hat"), "{err}");
 
-    let o = teleop(&[
-        "compare",
-        a.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--labels",
-        "x,y",
-    ]);
-    assert_eq!(o.status.code(), Some(2));
+    teleop_exit_2(&args("compare", &[&a], &out, &["--labels", "x,y"]));
 }
 
 #[test]
@@ -252,14 +215,7 @@ fn malformed_traces_name_file_line_and_column() {
     for (name, content, want) in cases {
         let path = dir.join(name);
         std::fs::write(&path, content).unwrap();
-        let o = teleop(&[
-            "plot",
-            path.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ]);
-        assert_eq!(o.status.code(), Some(2), "{name}");
-        let err = String::from_utf8_lossy(&o.stderr);
+        let err = teleop_exit_2(&args("plot", &[&path], &out, &[]));
         assert!(
             err.contains(&format!("{name}{want}")),
             "{name}: got `{err}`"
@@ -284,11 +240,11 @@ fn hgrm_files_plot_against_the_deadline() {
     teleop_ok(&[
         "plot",
         "--hgrm",
-        file.to_str().unwrap(),
+        arg(&file),
         "--deadline-us",
         "250",
         "--out",
-        out.to_str().unwrap(),
+        arg(&out),
     ]);
     let svg = read_svg(&out.join("latency.svg"));
     for tick in ["0%", "90%", "99%", "99.9%", "99.99%"] {

@@ -1,5 +1,9 @@
 //! The progress line stays out of pipes and CI logs, and shows on a terminal.
+mod common;
+
 use std::process::{Command, Stdio};
+
+use common::on_a_terminal;
 
 use teleop::progress::Progress;
 
@@ -62,21 +66,9 @@ fn progress_draws_on_a_terminal() {
         "{} --exact child_progress_run --nocapture --test-threads=1",
         exe.display()
     );
-    let out = match Command::new("script")
-        .args(["-qec", &inner, "/dev/null"])
-        .env(CHILD, "1")
-        .env_remove("CI")
-        .stdin(Stdio::null())
-        .output()
-    {
-        Ok(out) => out,
-        Err(e) => {
-            eprintln!("skipped: util-linux `script` is not available ({e})");
-            return;
-        }
+    let Some(text) = on_a_terminal(&inner, &[(CHILD, "1")]) else {
+        return;
     };
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{text}");
     // The final state is drawn even when the last update fell inside the throttle window.
     assert!(
         text.contains("sim [########################]   2.0/2.0 s  100%"),

@@ -2,18 +2,14 @@
 //! identical to plotting the run's trace CSV.
 mod common;
 
-use common::{read_svg, scratch, teleop, teleop_ok};
+use std::path::Path;
+use std::process::Output;
 
-const FIGURES: [&str; 6] = [
-    "tracking",
-    "error",
-    "torque",
-    "torque_zoom",
-    "disturbance",
-    "dob_error",
-];
+use common::{
+    SECTION_IV_FIGURES, arg, read_png, read_svg, scratch, stderr, teleop_exit_2, teleop_ok,
+};
 
-fn names_in(dir: &std::path::Path) -> Vec<String> {
+fn names_in(dir: &Path) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
@@ -22,30 +18,53 @@ fn names_in(dir: &std::path::Path) -> Vec<String> {
     names
 }
 
+/// `teleop sim --scenario {scenario} --duration {duration_s}`, tracing to `dir/run.csv` and
+/// plotting to `dir/fig`; it must succeed.
+fn sim_with_plot(scenario: &str, duration_s: &str, dir: &Path) -> Output {
+    let (csv, fig) = (dir.join("run.csv"), dir.join("fig"));
+    teleop_ok(&[
+        "sim",
+        "--scenario",
+        scenario,
+        "--duration",
+        duration_s,
+        "--trace",
+        arg(&csv),
+        "--plot",
+        arg(&fig),
+    ])
+}
+
+/// `teleop plot dir/run.csv --out dir/replot {extra..}` draws every file in `names` the same,
+/// byte for byte, as `teleop sim --plot` drew it in `dir/fig`.
+fn assert_replot_is_identical(dir: &Path, extra: &[&str], names: &[String]) {
+    let (csv, replot) = (dir.join("run.csv"), dir.join("replot"));
+    let mut args = vec!["plot", arg(&csv), "--out", arg(&replot)];
+    args.extend(extra);
+    teleop_ok(&args);
+    for name in names {
+        let a = std::fs::read(dir.join("fig").join(name)).unwrap();
+        let b = std::fs::read(replot.join(name)).unwrap();
+        assert!(a == b, "{name} differs from the CSV's figure");
+    }
+}
+
 #[test]
 fn sim_plot_writes_every_figure_and_matches_plotting_the_csv() {
     let dir = scratch("sim-plot");
-    let (fig, csv, replot) = (dir.join("fig"), dir.join("run.csv"), dir.join("replot"));
-    let o = teleop(&[
-        "sim",
-        "--scenario",
-        "paper-sim-smc-dob",
-        "--duration",
-        "2",
-        "--trace",
-        csv.to_str().unwrap(),
-        "--plot",
-        fig.to_str().unwrap(),
-    ]);
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "stderr: {stderr}");
+    let fig = dir.join("fig");
+    let stderr = stderr(&sim_with_plot("paper-sim-smc-dob", "2", &dir));
     assert_eq!(
         stderr.matches("teleop sim: figure ").count(),
         12,
         "{stderr}"
     );
     let mut want: Vec<String> = (1..=2)
-        .flat_map(|j| FIGURES.iter().map(move |f| format!("joint{j}_{f}.svg")))
+        .flat_map(|j| {
+            SECTION_IV_FIGURES
+                .iter()
+                .map(move |f| format!("joint{j}_{f}.svg"))
+        })
         .collect();
     want.sort();
     assert_eq!(names_in(&fig), want);
@@ -61,20 +80,7 @@ fn sim_plot_writes_every_figure_and_matches_plotting_the_csv() {
 
     // The same figures from the CSV the run wrote: the in-memory trace holds the same
     // values (the CSV's numbers round-trip exactly), so the files are identical.
-    let o = teleop(&[
-        "plot",
-        csv.to_str().unwrap(),
-        "--out",
-        replot.to_str().unwrap(),
-        "--title",
-        "paper-sim-smc-dob",
-    ]);
-    assert!(o.status.success());
-    for name in &want {
-        let a = std::fs::read(fig.join(name)).unwrap();
-        let b = std::fs::read(replot.join(name)).unwrap();
-        assert!(a == b, "{name} differs from the CSV's figure");
-    }
+    assert_replot_is_identical(&dir, &["--title", "paper-sim-smc-dob"], &want);
 }
 
 #[test]
@@ -88,7 +94,7 @@ fn sim_plot_without_an_observer_has_no_dob_figures() {
         "--duration",
         "2",
         "--plot",
-        fig.to_str().unwrap(),
+        arg(&fig),
         "--format",
         "png",
     ]);
@@ -100,14 +106,12 @@ fn sim_plot_without_an_observer_has_no_dob_figures() {
             .iter()
             .any(|n| n.contains("disturbance") || n.contains("dob"))
     );
-    let png = std::fs::read(fig.join("joint2_torque_zoom.png")).unwrap();
-    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    read_png(&fig.join("joint2_torque_zoom.png"));
 }
 
 #[test]
 fn sim_format_needs_plot() {
-    let o = teleop(&["sim", "--duration", "0.1", "--format", "png"]);
-    assert_eq!(o.status.code(), Some(2));
+    teleop_exit_2(&["sim", "--duration", "0.1", "--format", "png"]);
 }
 
 #[test]
@@ -120,18 +124,8 @@ fn sim_plot_of_a_fault_run_adds_the_mode_and_brake_figures() {
         teleop::scenario::builtin_text("paper-sim-smc-dob").unwrap()
     );
     std::fs::write(&toml, text).unwrap();
-    let (fig, csv, replot) = (dir.join("fig"), dir.join("run.csv"), dir.join("replot"));
-    teleop_ok(&[
-        "sim",
-        "--scenario",
-        toml.to_str().unwrap(),
-        "--duration",
-        "3",
-        "--trace",
-        csv.to_str().unwrap(),
-        "--plot",
-        fig.to_str().unwrap(),
-    ]);
+    let fig = dir.join("fig");
+    sim_with_plot(arg(&toml), "3", &dir);
     let names = names_in(&fig);
     assert_eq!(names.len(), 14, "{names:?}");
     let mode = read_svg(&fig.join("column_mode.svg"));
@@ -144,23 +138,7 @@ fn sim_plot_of_a_fault_run_adds_the_mode_and_brake_figures() {
         .and_then(|t| t.split(" — ").next())
         .expect("a title")
         .to_string();
-    let o = teleop(&[
-        "plot",
-        csv.to_str().unwrap(),
-        "--out",
-        replot.to_str().unwrap(),
-        "--title",
-        &title,
-        "--column",
-        "mode",
-        "--column",
-        "brake",
-    ]);
-    assert!(o.status.success());
-    assert_eq!(names_in(&replot), names);
-    for name in &names {
-        let a = std::fs::read(fig.join(name)).unwrap();
-        let b = std::fs::read(replot.join(name)).unwrap();
-        assert!(a == b, "{name} differs from the CSV's figure");
-    }
+    let columns = ["--column", "mode", "--column", "brake"];
+    assert_replot_is_identical(&dir, &[&["--title", &title][..], &columns].concat(), &names);
+    assert_eq!(names_in(&dir.join("replot")), names);
 }

@@ -1,9 +1,20 @@
-//! Helpers shared by the test binaries that run `teleop` and read the figures it writes
-//! (each test file includes this module with `mod common;`).
+//! Helpers shared by the test binaries that run `teleop` (or themselves, on a terminal) and
+//! read the figures it writes (each test file includes this module with `mod common;`).
 #![allow(dead_code)] // each test binary uses a different subset
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Command, Output, Stdio};
+
+/// The Section IV figures drawn for every joint (`joint{j}_{kind}.{svg,png}`); the last two
+/// only when the run has an observer.
+pub const SECTION_IV_FIGURES: [&str; 6] = [
+    "tracking",
+    "error",
+    "torque",
+    "torque_zoom",
+    "disturbance",
+    "dob_error",
+];
 
 pub fn teleop(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_teleop"))
@@ -28,6 +39,14 @@ pub fn teleop_ok(args: &[&str]) -> Output {
     o
 }
 
+/// `teleop args`, which must exit with 2 (bad input); its stderr.
+pub fn teleop_exit_2(args: &[&str]) -> String {
+    let o = teleop(args);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "teleop {args:?}: {err}");
+    err
+}
+
 /// A temporary directory removed when the test ends.
 pub struct Scratch(pub PathBuf);
 
@@ -41,6 +60,46 @@ impl std::ops::Deref for Scratch {
 impl Drop for Scratch {
     fn drop(&mut self) {
         let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// A path as a command-line argument.
+pub fn arg(path: &Path) -> &str {
+    path.to_str().expect("a UTF-8 path")
+}
+
+/// The bytes of the PNG file at `path`, which must start with the PNG signature.
+pub fn read_png(path: &Path) -> Vec<u8> {
+    let png = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert_eq!(
+        &png[..8],
+        b"\x89PNG\r\n\x1a\n",
+        "{} is not a PNG",
+        path.display()
+    );
+    png
+}
+
+/// What `command` (a shell command line) wrote on a pseudo-terminal (util-linux `script`),
+/// run outside CI with `env` set; it must succeed. `None` (the caller skips) where `script`
+/// is not available.
+pub fn on_a_terminal(command: &str, env: &[(&str, &str)]) -> Option<String> {
+    let out = Command::new("script")
+        .args(["-qec", command, "/dev/null"])
+        .envs(env.iter().copied())
+        .env_remove("CI")
+        .stdin(Stdio::null())
+        .output();
+    match out {
+        Ok(out) => {
+            let text = String::from_utf8_lossy(&out.stdout).into_owned();
+            assert!(out.status.success(), "{command}: {text}");
+            Some(text)
+        }
+        Err(e) => {
+            eprintln!("skipped: util-linux `script` is not available ({e})");
+            None
+        }
     }
 }
 
