@@ -2,11 +2,15 @@
 //! paper's arm (RK4 sub-steps, the brake torque and the locked-joint constraint evaluated
 //! inside them): a controller that dies leaves the arm braked to rest and held.
 
+#[path = "../../rt-core/tests/common/wild.rs"]
+mod wild;
+
 use plant_sim::brake::{
     Brake, BrakeCause, BrakeConfig, BrakeEvent, BrakeRelease, BrakeState, CommandArrival,
 };
 use proptest::prelude::*;
 use rt_core::{Dynamics, JointState, TwoLinkArm, Vector};
+use wild::wild_f64;
 
 const DT: f64 = 1e-3;
 const SUBSTEPS: usize = 4;
@@ -257,12 +261,7 @@ fn config_is_range_checked() {
 }
 
 fn wild() -> impl Strategy<Value = f64> {
-    prop_oneof![
-        3 => -10.0..10.0f64,
-        1 => any::<f64>(),
-        1 => Just(f64::NAN),
-        1 => Just(f64::INFINITY),
-    ]
+    wild_f64(10.0, 3, &[f64::NAN, f64::INFINITY])
 }
 
 proptest! {

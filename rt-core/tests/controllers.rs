@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{Rng, Start, closed_loop, max_abs_error, sine_master};
+use common::{ConstantInertia, Rng, Start, closed_loop, max_abs_error, sine_master};
 use rt_core::{
     Controller, CoreError, Dynamics, JointState, MasterSample, Matrix, Smc, SmcDob, SmcGains,
     StepFault, Switching, TorqueLimit, TwoLinkArm, Vector,
@@ -257,7 +257,7 @@ fn smc_dob_reports_a_non_positive_definite_model() {
         switching: Switching::Sign,
     };
     let mut ctl = SmcDob::new(
-        NegativeMass,
+        ConstantInertia(-1.0),
         gains,
         Matrix::<1>::identity(),
         1e-3,
@@ -284,7 +284,8 @@ fn an_overflowing_observer_update_is_rejected_and_reported_with_the_torque() {
         switching: Switching::Sign,
     };
     let x = Matrix::<1>::new(1e-300);
-    let mut ctl = SmcDob::new(UnitMass, gains, x, 1e10, TorqueLimit::off()).expect("valid");
+    let mut ctl =
+        SmcDob::new(ConstantInertia(1.0), gains, x, 1e10, TorqueLimit::off()).expect("valid");
     let state = JointState::at_rest(Vector::<1>::zeros());
     ctl.reset(&state);
     let reference = MasterSample {
@@ -404,36 +405,6 @@ impl Dynamics<6> for SixJoint {
     }
     fn gravity(&self, q: &Vector<6>) -> Vector<6> {
         Vector::<6>::from_fn(|i, _| GRAV[i] * q[i].cos())
-    }
-}
-
-/// One joint, unit inertia, no Coriolis or gravity.
-struct UnitMass;
-
-impl Dynamics<1> for UnitMass {
-    fn inertia(&self, _q: &Vector<1>) -> Matrix<1> {
-        Matrix::<1>::identity()
-    }
-    fn coriolis(&self, _q: &Vector<1>, _qd: &Vector<1>) -> Matrix<1> {
-        Matrix::<1>::zeros()
-    }
-    fn gravity(&self, _q: &Vector<1>) -> Vector<1> {
-        Vector::<1>::zeros()
-    }
-}
-
-/// A broken model: negative inertia.
-struct NegativeMass;
-
-impl Dynamics<1> for NegativeMass {
-    fn inertia(&self, _q: &Vector<1>) -> Matrix<1> {
-        Matrix::<1>::new(-1.0)
-    }
-    fn coriolis(&self, _q: &Vector<1>, _qd: &Vector<1>) -> Matrix<1> {
-        Matrix::<1>::zeros()
-    }
-    fn gravity(&self, _q: &Vector<1>) -> Vector<1> {
-        Vector::<1>::zeros()
     }
 }
 

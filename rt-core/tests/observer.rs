@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{Rng, Start, closed_loop, sine_master};
+use common::{ConstantInertia, Rng, Start, closed_loop, sine_master};
 use rt_core::{
     CoreError, Dob, Dynamics, Matrix, SmcDob, SmcGains, StepFault, Switching, TorqueLimit,
     TwoLinkArm, Vector,
@@ -105,9 +105,9 @@ fn rejects_singular_or_non_finite_x_and_bad_dt() {
             Err(CoreError::InvalidTimeStep { .. })
         ));
     }
-    // A 3x3 X with a zero leading pivot needs the row exchange, and is fine.
+    // A 3x3 X (on a unit-mass model) with a zero leading pivot needs the row exchange, and is fine.
     let permuted = Matrix::<3>::new(0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 2.0);
-    let dob = Dob::new(Diag3, permuted, 1e-3).expect("invertible after pivoting");
+    let dob = Dob::new(ConstantInertia(1.0), permuted, 1e-3).expect("invertible after pivoting");
     assert!((dob.x_inv() * permuted - Matrix::<3>::identity()).norm() < 1e-15);
 }
 
@@ -186,19 +186,4 @@ fn open_loop_estimate_converges_to_a_constant_disturbance() {
         "|d_hat - d| = {err} after 3 s, arm at {:?}",
         x.q
     );
-}
-
-/// A 3-joint unit-inertia model, only to give `Dob` a 3x3 `X`.
-struct Diag3;
-
-impl Dynamics<3> for Diag3 {
-    fn inertia(&self, _q: &Vector<3>) -> Matrix<3> {
-        Matrix::<3>::identity()
-    }
-    fn coriolis(&self, _q: &Vector<3>, _qd: &Vector<3>) -> Matrix<3> {
-        Matrix::<3>::zeros()
-    }
-    fn gravity(&self, _q: &Vector<3>) -> Vector<3> {
-        Vector::<3>::zeros()
-    }
 }

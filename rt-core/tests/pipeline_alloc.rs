@@ -3,11 +3,12 @@
 //! stop, plant-state loss with the brake request), counted by a per-thread global
 //! allocator. (Its own test binary: the allocator is process-wide.)
 
+mod common;
+
 use std::hint::black_box;
 
-use rt_core::pipeline::{
-    MasterArrival, PipelineConfig, SlaveMode, SlavePipeline, StateArrival, TrackingController,
-};
+use common::{master_arrival, state_arrival};
+use rt_core::pipeline::{PipelineConfig, SlaveMode, SlavePipeline, TrackingController};
 use rt_core::safety::StopCause;
 use rt_core::{
     DelayProfile, Dynamics, JointState, MasterSample, Matrix, SmcDob, SmcGains, Switching,
@@ -64,12 +65,7 @@ fn every_mode_of_the_pipeline_allocates_nothing() {
             if k % 1009 == 0 {
                 sample.q[1] = 10.0;
             }
-            let a = MasterArrival {
-                seq: k as u64,
-                t_send_ns: t,
-                t_tick_ns: t,
-                sample,
-            };
+            let a = master_arrival(k as u64, t, sample);
             let _ = black_box(pipe.offer_master(t, &a));
         }
         if k == 30_000 {
@@ -79,13 +75,7 @@ fn every_mode_of_the_pipeline_allocates_nothing() {
             pipe.release_safe_stop();
         }
         if !(50_000..50_010).contains(&k) {
-            let a = StateArrival {
-                seq: k as u64,
-                t_send_ns: t,
-                t_tick_ns: t,
-                state: s,
-                force_n: 0.0,
-            };
+            let a = state_arrival(k as u64, t, s);
             let _ = black_box(pipe.offer_state(t, &a));
         }
         let out = pipe.step(t);

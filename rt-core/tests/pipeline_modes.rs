@@ -2,6 +2,9 @@
 //! T = 100 ms, `q_m = 0.5 sin t`, SMC-DOB of Exp. 3): the no-fault path is bit for bit the
 //! bare controller's, and each fault gives its mode, event, counter and safe output.
 
+mod common;
+
+use common::{master_arrival, sine_master_at_ns, state_arrival};
 use rt_core::pipeline::{
     MasterArrival, PipelineConfig, PipelineError, Publish, SlaveMode, SlaveOutput, SlavePipeline,
     StateArrival, TrackingController,
@@ -42,15 +45,6 @@ fn pipe(config: PipelineConfig<2>) -> Pipe {
     .expect("valid config")
 }
 
-fn master(t_ns: i64) -> MasterSample<2> {
-    let t = t_ns as f64 * 1e-9;
-    MasterSample {
-        q: Vector::<2>::repeat(0.5 * t.sin()),
-        qd: Vector::<2>::repeat(0.5 * t.cos()),
-        qdd: Vector::<2>::repeat(-0.5 * t.sin()),
-    }
-}
-
 /// The plant: the paper's arm, semi-implicit Euler with `d = sin(pi t)` on both joints.
 fn advance(s: &mut JointState<2>, t_ns: i64, tau: &Vector<2>) {
     let t = t_ns as f64 * 1e-9;
@@ -79,26 +73,15 @@ fn run(p: &mut Pipe, ticks: i64, faults: impl Fn(i64) -> Faults) -> Vec<SlaveOut
         let t = k * P;
         let f = faults(k);
         if !f.no_master {
-            let mut sample = master(t);
+            let mut sample = sine_master_at_ns(t);
             if f.nan_master {
                 sample.q[1] = f64::NAN;
             }
-            let a = MasterArrival {
-                seq: k as u64,
-                t_send_ns: t,
-                t_tick_ns: t,
-                sample,
-            };
+            let a = master_arrival(k as u64, t, sample);
             let _ = p.offer_master(t, &a);
         }
         if !f.no_state {
-            let a = StateArrival {
-                seq: k as u64,
-                t_send_ns: t,
-                t_tick_ns: t,
-                state: s,
-                force_n: 0.0,
-            };
+            let a = state_arrival(k as u64, t, s);
             p.offer_state(t, &a).expect("valid state");
         }
         let out = p.step(t);
@@ -133,7 +116,7 @@ fn without_faults_the_torque_is_bit_for_bit_the_bare_controllers() {
     ctl.reset(&s);
     for (k, out) in outs.iter().enumerate() {
         let t = k as i64 * P;
-        line.push(t, master(t)).expect("increasing");
+        line.push(t, sine_master_at_ns(t)).expect("increasing");
         let reference = line.sample_at(t - T_NS);
         let bare = ctl.step(&s, &reference);
         assert_eq!(out.tau, bare.tau, "tick {k}");
@@ -192,12 +175,7 @@ fn bad_master_samples_are_rejected_counted_and_bridged() {
     // Three missing samples (3 ms) are carried forward, well within the hold timeout.
     assert!(outs.iter().all(|o| o.master_mode == MasterMode::Live));
     // A duplicate and an out-of-order sequence number are refused too.
-    let a = MasterArrival {
-        seq: 1499,
-        t_send_ns: 1499 * P,
-        t_tick_ns: 1499 * P,
-        sample: master(1499 * P),
-    };
+    let a = master_arrival(1499, 1499 * P, sine_master_at_ns(1499 * P));
     let r = p.offer_master(1500 * P, &a).unwrap_err();
     assert_eq!(r.reason, RejectReason::DuplicateSequence);
     let a = MasterArrival { seq: 10, ..a };
@@ -244,23 +222,9 @@ fn a_requested_safe_stop_takes_over_at_once_and_releases_into_a_reset_controller
     // Continue the same run by hand for one tick to see the hand-over.
     let t = 1000 * P;
     let s = outs[999].state.expect("commanding");
-    let a = StateArrival {
-        seq: 1000,
-        t_send_ns: t,
-        t_tick_ns: t,
-        state: s,
-        force_n: 0.0,
-    };
-    p.offer_master(
-        t,
-        &MasterArrival {
-            seq: 1000,
-            t_send_ns: t,
-            t_tick_ns: t,
-            sample: master(t),
-        },
-    )
-    .expect("valid");
+    let a = state_arrival(1000, t, s);
+    p.offer_master(t, &master_arrival(1000, t, sine_master_at_ns(t)))
+        .expect("valid");
     p.offer_state(t, &a).expect("valid");
     let out = p.step(t);
     assert_eq!(out.mode, SlaveMode::SafeStop(StopCause::DeadlineOverruns));

@@ -3,9 +3,11 @@
 //! the robust law's reference never jumps through a delay step, and a skipped cycle is not
 //! taken for a jump of the stream.
 
+mod common;
+
+use common::{master_arrival, sine_master_at_ns, state_arrival};
 use rt_core::pipeline::{
-    MasterArrival, PipelineConfig, SlaveMode, SlaveOutput, SlavePipeline, StateArrival,
-    TrackingController,
+    PipelineConfig, SlaveMode, SlaveOutput, SlavePipeline, TrackingController,
 };
 use rt_core::{
     Controller, DelayModel, DelayProfile, DelaySegment, JointState, MasterSample, Matrix,
@@ -46,15 +48,6 @@ fn config(model: DelayModel) -> PipelineConfig<2> {
     c
 }
 
-fn master(t_ns: i64) -> MasterSample<2> {
-    let t = t_ns as f64 * 1e-9;
-    MasterSample {
-        q: Vector::<2>::repeat(0.5 * t.sin()),
-        qd: Vector::<2>::repeat(0.5 * t.cos()),
-        qdd: Vector::<2>::repeat(-0.5 * t.sin()),
-    }
-}
-
 /// Runs `ticks` ticks with the slave held on the reference (the state is the reference
 /// itself, so only the pipeline's reference path is under test); `skip(k)` skips the
 /// pipeline's step at tick k (a skipped controller cycle).
@@ -63,23 +56,12 @@ fn run(p: &mut Pipe, ticks: i64, skip: impl Fn(i64) -> bool) -> Vec<SlaveOutput<
     let mut state = JointState::at_rest(Vector::zeros());
     for k in 0..ticks {
         let t = k * P;
-        let m = MasterArrival {
-            seq: k as u64,
-            t_send_ns: t,
-            t_tick_ns: t,
-            sample: master(t),
-        };
+        let m = master_arrival(k as u64, t, sine_master_at_ns(t));
         p.offer_master(t, &m).expect("valid sample");
         if skip(k) {
             continue;
         }
-        let s = StateArrival {
-            seq: k as u64,
-            t_send_ns: t,
-            t_tick_ns: t,
-            state,
-            force_n: 0.0,
-        };
+        let s = state_arrival(k as u64, t, state);
         p.offer_state(t, &s).expect("valid state");
         let out = p.step(t);
         state = JointState {
@@ -125,11 +107,11 @@ fn the_arrival_view_holds_where_the_papers_jumps_back() {
     // Tick 501 (t > 0.5 s): the paper's view jumps back 100 ms, the arrival view holds
     // the sample of 450 ms until t - 150 ms reaches it (tick 600), then moves on.
     let q = |o: &[SlaveOutput<2>], k: usize| o[k].reference.q[0];
-    assert_eq!(q(&p, 501), master(351 * P).q[0]);
+    assert_eq!(q(&p, 501), sine_master_at_ns::<2>(351 * P).q[0]);
     for k in 501..=600 {
-        assert_eq!(q(&a, k), master(450 * P).q[0], "tick {k}");
+        assert_eq!(q(&a, k), sine_master_at_ns::<2>(450 * P).q[0], "tick {k}");
     }
-    assert_eq!(q(&a, 601), master(451 * P).q[0]);
+    assert_eq!(q(&a, 601), sine_master_at_ns::<2>(451 * P).q[0]);
     // Before the step and once caught up, the two agree.
     assert_eq!(q(&a, 400), q(&p, 400));
     assert_eq!(q(&a, 800), q(&p, 800));

@@ -5,9 +5,12 @@
 //! The counter is per thread, so allocations by the test harness's other threads cannot
 //! mask or fake a result.
 
+mod common;
+
 use std::hint::black_box;
 
 use alloc_probe::allocations_on_this_thread;
+use common::sine_master;
 
 use rt_core::safety::{
     EventLog, MasterGuard, MasterMode, MasterWatchdog, MasterWatchdogConfig, PlantCommand,
@@ -23,14 +26,6 @@ const PERIOD_NS: i64 = 1_000_000;
 const DELAY_NS: i64 = 100_000_000;
 const TICKS: i64 = 100_000;
 
-fn master(t: f64) -> MasterSample<2> {
-    MasterSample {
-        q: Vector::<2>::repeat(0.5 * t.sin()),
-        qd: Vector::<2>::repeat(0.5 * t.cos()),
-        qdd: Vector::<2>::repeat(-0.5 * t.sin()),
-    }
-}
-
 #[test]
 fn the_safety_paths_allocate_nothing() {
     // Everything is built before counting starts (startup may allocate; ticks may not).
@@ -41,12 +36,12 @@ fn the_safety_paths_allocate_nothing() {
     let mut gate = TorqueSanitizer::new(limits.tau_max_nm).expect("finite limits");
     let start = Stamped {
         t_ns: 0,
-        value: master(0.0),
+        value: sine_master(0.0),
     };
     let mut line =
         DelayLine::<Stamped<MasterSample<2>>, 128>::new(start, DELAY_NS, PERIOD_NS).expect("sized");
     let mut master_dog =
-        MasterWatchdog::new(MasterWatchdogConfig::DEFAULT, 0, master(0.0)).expect("valid");
+        MasterWatchdog::new(MasterWatchdogConfig::DEFAULT, 0, sine_master(0.0)).expect("valid");
     let mut plant_dog = PlantWatchdog::<2>::new(PlantWatchdogConfig {
         max_missed_periods: 5,
         period_ns: PERIOD_NS,
@@ -70,7 +65,7 @@ fn the_safety_paths_allocate_nothing() {
         // sample every 97 ticks.
         let stalled = (3000..3800).contains(&(k % 4000));
         if !stalled {
-            let mut m = master(t);
+            let mut m = sine_master(t);
             if k % 97 == 0 {
                 m.q[1] = f64::NAN;
             }

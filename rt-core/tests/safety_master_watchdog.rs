@@ -5,6 +5,7 @@
 
 mod common;
 
+use common::{sine_master, sine_master_at_ns};
 use rt_core::safety::{MasterMode, MasterTransition, MasterWatchdog, MasterWatchdogConfig};
 use rt_core::{
     Controller, DelayLine, JointState, MasterSample, Matrix, SmcDob, SmcGains, Stamped, Switching,
@@ -15,14 +16,6 @@ const PERIOD_NS: i64 = 1_000_000;
 const DELAY_NS: i64 = 100_000_000;
 const DT: f64 = 1e-3;
 type Line = DelayLine<Stamped<MasterSample<2>>, 128>;
-
-fn master(t: f64) -> MasterSample<2> {
-    MasterSample {
-        q: Vector::<2>::repeat(0.5 * t.sin()),
-        qd: Vector::<2>::repeat(0.5 * t.cos()),
-        qdd: Vector::<2>::repeat(-0.5 * t.sin()),
-    }
-}
 
 fn config() -> MasterWatchdogConfig {
     MasterWatchdogConfig {
@@ -42,7 +35,7 @@ fn primed_line() -> Line {
     let mut line = Line::new(
         Stamped {
             t_ns: t0,
-            value: master(t0 as f64 * 1e-9),
+            value: sine_master_at_ns(t0),
         },
         DELAY_NS,
         PERIOD_NS,
@@ -52,7 +45,7 @@ fn primed_line() -> Line {
         let t_ns = k * PERIOD_NS;
         let s = Stamped {
             t_ns,
-            value: master(t_ns as f64 * 1e-9),
+            value: sine_master_at_ns(t_ns),
         };
         line.push(t_ns, s).expect("increasing stamps");
     }
@@ -73,7 +66,7 @@ struct Tick {
 fn run(ticks: i64, stall: Option<(i64, i64)>) -> Vec<Tick> {
     let mut line = primed_line();
     let mut dog =
-        MasterWatchdog::new(config(), 0, master(-DELAY_NS as f64 * 1e-9)).expect("valid config");
+        MasterWatchdog::new(config(), 0, sine_master_at_ns(-DELAY_NS)).expect("valid config");
     let mut log = Vec::with_capacity(ticks as usize);
     for k in 0..ticks {
         let now_ns = k * PERIOD_NS;
@@ -81,7 +74,7 @@ fn run(ticks: i64, stall: Option<(i64, i64)>) -> Vec<Tick> {
         if !stalled {
             let s = Stamped {
                 t_ns: now_ns,
-                value: master(now_ns as f64 * 1e-9),
+                value: sine_master_at_ns(now_ns),
             };
             line.push(now_ns, s).expect("increasing stamps");
         }
@@ -294,7 +287,7 @@ fn closed_loop_dtau(stall: Option<(i64, i64)>, use_watchdog: bool) -> (f64, f64)
     };
     let x = Matrix::<2>::new(0.02, 0.0, -0.02, 0.02);
     let mut ctl = SmcDob::new(arm, gains, x, DT, TorqueLimit::off()).expect("Exp. 3 gains");
-    let start = master(-DELAY_NS as f64 * 1e-9);
+    let start = sine_master_at_ns(-DELAY_NS);
     let mut state = JointState {
         q: start.q,
         qd: start.qd,
@@ -311,7 +304,7 @@ fn closed_loop_dtau(stall: Option<(i64, i64)>, use_watchdog: bool) -> (f64, f64)
         if !stall.is_some_and(|(a, b)| (a..b).contains(&k)) {
             let s = Stamped {
                 t_ns: now_ns,
-                value: master(t),
+                value: sine_master(t),
             };
             line.push(now_ns, s).expect("increasing stamps");
         }
@@ -387,7 +380,7 @@ fn handover_dtau(follow_arm: bool) -> (f64, f64, f64) {
         },
     )
     .expect("valid gains");
-    let start = master(-DELAY_NS as f64 * 1e-9);
+    let start = sine_master_at_ns(-DELAY_NS);
     let mut state = JointState {
         q: start.q,
         qd: start.qd,
@@ -404,7 +397,7 @@ fn handover_dtau(follow_arm: bool) -> (f64, f64, f64) {
         if !(2000..3000).contains(&k) {
             let s = Stamped {
                 t_ns: now_ns,
-                value: master(t),
+                value: sine_master(t),
             };
             line.push(now_ns, s).expect("increasing stamps");
         }

@@ -4,6 +4,7 @@
 
 mod common;
 
+use common::wild::wild_f64;
 use proptest::prelude::*;
 use rt_core::safety::{SafeStop, SafeStopGains};
 use rt_core::{Dynamics, JointState, TwoLinkArm, Vector};
@@ -146,13 +147,7 @@ fn gains_are_range_checked() {
 }
 
 fn wild() -> impl Strategy<Value = f64> {
-    prop_oneof![
-        3 => -10.0..10.0f64,
-        1 => any::<f64>(),
-        1 => Just(f64::NAN),
-        1 => Just(f64::INFINITY),
-        1 => Just(-1e300),
-    ]
+    wild_f64(10.0, 3, &[f64::NAN, f64::INFINITY, -1e300])
 }
 
 proptest! {

@@ -3,6 +3,9 @@
 //! panics, every sample is either accepted (and then finite and in range) or rejected
 //! and counted, and nothing non-finite or out of limits is ever published.
 
+mod common;
+
+use common::wild::wild_f64;
 use proptest::prelude::*;
 use rt_core::safety::{
     MasterGuard, RejectReason, SampleLimits, SlaveStateGuard, TorqueCommandGuard, TorqueFix,
@@ -221,14 +224,11 @@ fn sanitize_replaces_non_finite_and_clamps() {
     assert_eq!((gate.clamped(), gate.replaced()), (1, 1));
 }
 
-/// Any `f64`, with the awkward ones well represented.
+/// Any `f64`, with the awkward ones well represented: the extremes of the range and the
+/// smallest normal number share one weight among them.
 fn wild() -> impl Strategy<Value = f64> {
     prop_oneof![
-        3 => -5.0..5.0f64,
-        1 => any::<f64>(),
-        1 => Just(f64::NAN),
-        1 => Just(f64::INFINITY),
-        1 => Just(f64::NEG_INFINITY),
+        6 => wild_f64(5.0, 3, &[f64::NAN, f64::INFINITY, f64::NEG_INFINITY]),
         1 => prop_oneof![Just(f64::MAX), Just(f64::MIN), Just(1e300), Just(-1e300), Just(f64::MIN_POSITIVE), Just(-0.0)],
     ]
 }

@@ -3,6 +3,9 @@
 //! their outputs are always finite, and the master watchdog only moves along the edges of
 //! its documented state machine, at most once per tick.
 
+mod common;
+
+use common::wild::wild_f64;
 use proptest::prelude::*;
 use rt_core::safety::{
     MasterMode, MasterWatchdog, MasterWatchdogConfig, PlantCommand, PlantWatchdog,
@@ -11,13 +14,7 @@ use rt_core::safety::{
 use rt_core::{JointState, MasterSample, Stamped, Vector};
 
 fn wild() -> impl Strategy<Value = f64> {
-    prop_oneof![
-        4 => -5.0..5.0f64,
-        1 => any::<f64>(),
-        1 => Just(f64::NAN),
-        1 => Just(f64::INFINITY),
-        1 => Just(1e300),
-    ]
+    wild_f64(5.0, 4, &[f64::NAN, f64::INFINITY, 1e300])
 }
 
 fn time() -> impl Strategy<Value = i64> {

@@ -1,7 +1,12 @@
-//! Shared test helpers: a deterministic PRNG and an RK4 plant with zero-order-hold torque.
+//! Shared test helpers: a deterministic PRNG, an RK4 plant with zero-order-hold torque, the
+//! paper's master, a constant-inertia model, the pipeline's inputs as a link without delay delivers them, and (in
+//! [`wild`]) arbitrary `f64` inputs for property tests.
 #![allow(dead_code)]
 
-use rt_core::{Controller, Dynamics, JointState, MasterSample, Vector};
+pub mod wild;
+
+use rt_core::pipeline::{MasterArrival, StateArrival};
+use rt_core::{Controller, Dynamics, JointState, MasterSample, Matrix, Vector};
 
 /// SplitMix64: small, deterministic, good enough to spread test states.
 pub struct Rng(u64);
@@ -27,6 +32,23 @@ impl Rng {
 
     pub fn vector<const N: usize>(&mut self, lo: f64, hi: f64) -> Vector<N> {
         Vector::<N>::from_fn(|_, _| self.uniform(lo, hi))
+    }
+}
+
+/// A model with the same constant inertia on every joint, no Coriolis and no gravity:
+/// `ConstantInertia(1.0)` is a unit mass per joint, `ConstantInertia(-1.0)` a broken model
+/// (inertia not positive definite).
+pub struct ConstantInertia(pub f64);
+
+impl<const N: usize> Dynamics<N> for ConstantInertia {
+    fn inertia(&self, _q: &Vector<N>) -> Matrix<N> {
+        Matrix::<N>::from_diagonal_element(self.0)
+    }
+    fn coriolis(&self, _q: &Vector<N>, _qd: &Vector<N>) -> Matrix<N> {
+        Matrix::<N>::zeros()
+    }
+    fn gravity(&self, _q: &Vector<N>) -> Vector<N> {
+        Vector::<N>::zeros()
     }
 }
 
@@ -133,5 +155,35 @@ pub fn sine_master<const N: usize>(t: f64) -> MasterSample<N> {
         q: Vector::<N>::repeat(0.5 * t.sin()),
         qd: Vector::<N>::repeat(0.5 * t.cos()),
         qdd: Vector::<N>::repeat(-0.5 * t.sin()),
+    }
+}
+
+/// [`sine_master`] at `t_ns` nanoseconds.
+pub fn sine_master_at_ns<const N: usize>(t_ns: i64) -> MasterSample<N> {
+    sine_master(t_ns as f64 * 1e-9)
+}
+
+/// Master sample `seq`, sent at its own tick `t_ns` (the link adds no delay).
+pub fn master_arrival<const N: usize>(
+    seq: u64,
+    t_ns: i64,
+    sample: MasterSample<N>,
+) -> MasterArrival<N> {
+    MasterArrival {
+        seq,
+        t_send_ns: t_ns,
+        t_tick_ns: t_ns,
+        sample,
+    }
+}
+
+/// Plant state `seq`, measured and sent at its tick `t_ns`, with no force reading.
+pub fn state_arrival<const N: usize>(seq: u64, t_ns: i64, state: JointState<N>) -> StateArrival<N> {
+    StateArrival {
+        seq,
+        t_send_ns: t_ns,
+        t_tick_ns: t_ns,
+        state,
+        force_n: 0.0,
     }
 }
