@@ -2,85 +2,32 @@
 //! `rt_core::SerialChain<6>`) and the SMC-DOB step on it.
 //!
 //! `cargo bench --bench arm_dynamics`. Targets: inverse dynamics (RNEA) median <= 400 ns,
-//! the SmcDob step (which evaluates M, C and G) median <= 1.5 µs. As in control_step, each
-//! clock read times a batch of 64 calls; the histogram holds batch time / 64, so the
-//! percentiles are of 64-call means.
+//! the SmcDob step (which evaluates M, C and G) median <= 1.5 µs. Each clock read times a
+//! batch of 64 calls (`benches/support`): the percentiles are of 64-call means. With a command-line word
+//! (`cargo bench --bench arm_dynamics -- RNEA`), only the benches whose name contains it run.
+
+#[path = "../tests/common/arm.rs"]
+mod arm;
+mod support;
 
 use std::hint::black_box;
-use std::time::Instant;
 
-use hdrhistogram::Histogram;
 use rt_core::{
-    Controller, Dynamics, JointState, MasterSample, Matrix, SerialChain, SmcDob, SmcGains,
-    Switching, TorqueLimit, Vector,
+    Controller, Dynamics, JointState, MasterSample, Matrix, SmcDob, SmcGains, Switching,
+    TorqueLimit, Vector,
 };
-use teleop::arm::{ArmSpec, load};
+use support::{INPUTS, Rng};
 
-const BATCH: usize = 64;
-const BATCHES: usize = 20_000;
-const WARMUP_BATCHES: usize = 2_000;
-/// Distinct inputs, cycled, so nothing can be hoisted out of the loop.
-const INPUTS: usize = 1024;
 /// The controller period of the 4 kHz target, s.
 const DT_S: f64 = 2.5e-4;
 
-/// SplitMix64, for reproducible inputs.
-struct Rng(u64);
-
-impl Rng {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        lo + (hi - lo) * ((z >> 11) as f64 / (1u64 << 53) as f64)
-    }
-
-    fn vector<const N: usize>(&mut self, lo: f64, hi: f64) -> Vector<N> {
-        Vector::<N>::from_fn(|_, _| self.uniform(lo, hi))
-    }
-}
-
-/// Times `step(i)` in batches and prints median / p99 / p99.9 / max of the per-call mean.
-/// With a command-line word (`cargo bench --bench arm_dynamics -- RNEA`), only the benches
-/// whose name contains it run.
-fn bench(name: &str, mut step: impl FnMut(usize)) {
-    let filter = std::env::args().skip(1).find(|a| !a.starts_with("--"));
-    if filter.is_some_and(|f| !name.contains(&f)) {
-        return;
-    }
-    let mut hist = Histogram::<u64>::new_with_bounds(1, 60_000_000_000, 3).expect("valid bounds");
-    let mut i = 0usize;
-    for b in 0..WARMUP_BATCHES + BATCHES {
-        let start = Instant::now();
-        for _ in 0..BATCH {
-            step(i);
-            i = (i + 1) % INPUTS;
-        }
-        let batch_ns = start.elapsed().as_nanos() as u64;
-        if b >= WARMUP_BATCHES {
-            hist.saturating_record(batch_ns.max(1));
-        }
-    }
-    let per_call = |v: u64| v as f64 / BATCH as f64;
-    println!(
-        "{name:<34} per call (mean of {BATCH}): median {:7.1} ns  p99 {:7.1} ns  p99.9 {:7.1} ns  max {:8.1} ns  ({BATCHES} batches)",
-        per_call(hist.value_at_quantile(0.5)),
-        per_call(hist.value_at_quantile(0.99)),
-        per_call(hist.value_at_quantile(0.999)),
-        per_call(hist.max()),
-    );
+/// [`support::bench`], per call, with this binary's column width.
+fn bench(name: &str, step: impl FnMut(usize)) {
+    support::bench(name, 34, "call", step);
 }
 
 fn main() {
-    let arm: SerialChain<6> = load(&ArmSpec {
-        arm: "puma560".into(),
-        ..ArmSpec::default()
-    })
-    .expect("built-in")
-    .to_chain()
-    .expect("six joints");
+    let arm = arm::puma560();
     let mut rng = Rng(6);
     let states: Vec<(Vector<6>, Vector<6>, Vector<6>)> = (0..INPUTS)
         .map(|_| {

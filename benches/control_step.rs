@@ -8,42 +8,20 @@
 //! step is a jump and starts a transition (the bisection for its length each step: the
 //! worst case, which a real stream reaches only at a delay change).
 //!
-//! `cargo bench --bench control_step`. Each clock read times a batch of 64 steps; the
-//! histogram holds batch time / 64, so the percentiles are of 64-step means, not of single
-//! steps (a single step is shorter than the clock's own cost).
+//! `cargo bench --bench control_step` (`-- WORD` runs only the benches whose name contains
+//! it). Each clock read times a batch of 64 steps; the histogram holds batch time / 64, so
+//! the percentiles are of 64-step means, not of single steps (a single step is shorter than
+//! the clock's own cost).
+
+mod support;
 
 use std::hint::black_box;
-use std::time::Instant;
 
-use hdrhistogram::Histogram;
 use rt_core::{
     Controller, DelayLine, Dynamics, JointState, MasterSample, Matrix, ReferenceShaping,
     RobustSmcDob, Smc, SmcDob, SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector,
 };
-
-const BATCH: usize = 64;
-const BATCHES: usize = 20_000;
-const WARMUP_BATCHES: usize = 2_000;
-/// Distinct inputs, cycled, so nothing can be hoisted out of the loop.
-const INPUTS: usize = 1024;
-
-/// SplitMix64, for reproducible inputs.
-struct Rng(u64);
-
-impl Rng {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        lo + (hi - lo) * ((z >> 11) as f64 / (1u64 << 53) as f64)
-    }
-
-    fn vector<const N: usize>(&mut self, lo: f64, hi: f64) -> Vector<N> {
-        Vector::<N>::from_fn(|_, _| self.uniform(lo, hi))
-    }
-}
+use support::{INPUTS, Rng};
 
 fn inputs<const N: usize>(seed: u64) -> Vec<(JointState<N>, MasterSample<N>)> {
     let mut rng = Rng(seed);
@@ -64,30 +42,9 @@ fn inputs<const N: usize>(seed: u64) -> Vec<(JointState<N>, MasterSample<N>)> {
         .collect()
 }
 
-/// Times `step(i)` in batches and prints median / p99 / p99.9 / max of the per-step mean.
-fn bench(name: &str, mut step: impl FnMut(usize)) {
-    // Histogram of per-step time in units of 1/64 ns (= batch ns), 3 significant digits.
-    let mut hist = Histogram::<u64>::new_with_bounds(1, 60_000_000_000, 3).expect("valid bounds");
-    let mut i = 0usize;
-    for b in 0..WARMUP_BATCHES + BATCHES {
-        let start = Instant::now();
-        for _ in 0..BATCH {
-            step(i);
-            i = (i + 1) % INPUTS;
-        }
-        let batch_ns = start.elapsed().as_nanos() as u64;
-        if b >= WARMUP_BATCHES {
-            hist.saturating_record(batch_ns.max(1));
-        }
-    }
-    let per_step = |v: u64| v as f64 / BATCH as f64;
-    println!(
-        "{name:<28} per step (mean of {BATCH}): median {:7.1} ns  p99 {:7.1} ns  p99.9 {:7.1} ns  max {:8.1} ns  ({BATCHES} batches)",
-        per_step(hist.value_at_quantile(0.5)),
-        per_step(hist.value_at_quantile(0.99)),
-        per_step(hist.value_at_quantile(0.999)),
-        per_step(hist.max()),
-    );
+/// [`support::bench`], per step, with this binary's column width.
+fn bench(name: &str, step: impl FnMut(usize)) {
+    support::bench(name, 28, "step", step);
 }
 
 fn exp3_gains<const N: usize>() -> SmcGains<N> {

@@ -3,26 +3,23 @@
 //! allocator (own test binary: the allocator is process-wide). The URDF is loaded before
 //! counting; loading allocates, ticking must not.
 
+mod common;
+
 use std::hint::black_box;
 
+use common::arm::puma560;
+
 use rt_core::{
-    Controller, Dynamics, JointState, MasterSample, SerialChain, SmcDob, SmcGains, Switching,
-    TorqueLimit, Vector,
+    Controller, Dynamics, JointState, MasterSample, SmcDob, SmcGains, Switching, TorqueLimit,
+    Vector,
 };
-use teleop::arm::{ArmSpec, load};
 
 #[global_allocator]
 static ALLOC: alloc_probe::CountingAllocator = alloc_probe::CountingAllocator::new();
 
 #[test]
 fn the_6_joint_model_and_law_allocate_nothing_per_tick() {
-    let arm: SerialChain<6> = load(&ArmSpec {
-        arm: "puma560".into(),
-        ..ArmSpec::default()
-    })
-    .expect("built-in")
-    .to_chain()
-    .expect("six joints");
+    let arm = puma560();
     let q0 = Vector::<6>::new(0.1, -0.4, 0.3, 0.2, 0.5, -0.3);
     let x = arm.inertia(&q0).try_inverse().expect("invertible") * 0.01;
     let gains = SmcGains {

@@ -15,12 +15,14 @@
 //!   what the observer leaves over.
 //! - Lambda = 20 1/s.
 
+mod common;
+
+use common::arm::builtin_arm;
 use plant_sim::{Plant, Sinusoid};
 use rt_core::{
     Controller, Dynamics, JointState, MasterSample, Matrix, RigidBody, SerialChain, Smc, SmcDob,
     SmcGains, Switching, TorqueLimit, Vector,
 };
-use teleop::arm::{ArmSpec, load};
 
 const DT_S: f64 = 2.5e-4;
 const DURATION_S: f64 = 8.0;
@@ -73,11 +75,7 @@ fn run(controller: &mut dyn Controller<6>, truth: SerialChain<6>) -> Vector<6> {
 
 #[test]
 fn smc_dob_tracks_the_puma_under_model_error_and_disturbance() {
-    let model = load(&ArmSpec {
-        arm: "puma560".into(),
-        ..ArmSpec::default()
-    })
-    .expect("built-in");
+    let model = builtin_arm("puma560");
     let nominal: SerialChain<6> = model.to_chain().expect("six joints");
     let heavier = model
         .bodies

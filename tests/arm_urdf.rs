@@ -2,23 +2,15 @@
 //! skewed axes matches its URDF, and `teleop arm` prints what it should, writes the JSON it
 //! documents, and refuses bad URDF with exit code 2 and a message naming the element.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+mod common;
 
+use std::path::PathBuf;
+
+use common::arm::builtin_arm;
+use common::{stderr, teleop};
 use rt_core::{Dynamics, Joint, JointKind, Matrix, RigidBody, SerialChain, TwoLinkArm, Vector};
 use teleop::arm::command::ArmReport;
 use teleop::arm::{ArmSpec, from_urdf_str, load};
-
-fn teleop(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_teleop"))
-        .args(args)
-        .output()
-        .expect("the teleop binary runs")
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
 
 fn temp(tag: &str, ext: &str) -> PathBuf {
     std::env::temp_dir().join(format!("teleop-arm-{}-{tag}.{ext}", std::process::id()))
@@ -54,11 +46,7 @@ fn the_paper_2link_urdf_is_two_link_arm_with_g_9_8() {
 
 #[test]
 fn the_puma560_urdf_defaults_to_urdf_gravity_and_its_tip() {
-    let arm = load(&ArmSpec {
-        arm: "puma560".into(),
-        ..ArmSpec::default()
-    })
-    .expect("built-in");
+    let arm = builtin_arm("puma560");
     assert_eq!(
         (arm.base_link.as_str(), arm.tip_link.as_str()),
         ("base_link", "tool0")

@@ -2,6 +2,8 @@
 //! read the figures it writes (each test file includes this module with `mod common;`).
 #![allow(dead_code)] // each test binary uses a different subset
 
+pub mod arm;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
