@@ -3,8 +3,9 @@
 //!
 //! `cargo bench --bench arm_dynamics`. Targets: inverse dynamics (RNEA) median <= 400 ns,
 //! the SmcDob step (which evaluates M, C and G) median <= 1.5 µs. Each clock read times a
-//! batch of 64 calls (`benches/support`): the percentiles are of 64-call means. With a command-line word
-//! (`cargo bench --bench arm_dynamics -- RNEA`), only the benches whose name contains it run.
+//! batch of 64 calls (`benches/support`): the percentiles are of 64-call means. With a
+//! command-line word (`cargo bench --bench arm_dynamics -- RNEA`), only the benches whose
+//! name contains it run.
 
 #[path = "../tests/common/arm.rs"]
 mod arm;
@@ -12,11 +13,8 @@ mod support;
 
 use std::hint::black_box;
 
-use rt_core::{
-    Controller, Dynamics, JointState, MasterSample, Matrix, SmcDob, SmcGains, Switching,
-    TorqueLimit, Vector,
-};
-use support::{INPUTS, Rng};
+use rt_core::{Controller, Dynamics, Matrix, SmcDob, SmcGains, Switching, TorqueLimit, Vector};
+use support::{INPUTS, Rng, control_inputs};
 
 /// The controller period of the 4 kHz target, s.
 const DT_S: f64 = 2.5e-4;
@@ -70,21 +68,7 @@ fn main() {
     // Around a working pose: X = c M(q0)^-1 with c = 0.01 s, the observer design of
     // rt-core/tests/serial_chain.rs, stable at 4 kHz for these states.
     let q0 = Vector::<6>::new(0.1, -0.4, 0.3, 0.2, 0.5, -0.3);
-    let inputs: Vec<(JointState<6>, MasterSample<6>)> = (0..INPUTS)
-        .map(|_| {
-            let q = q0 + rng.vector(-0.5, 0.5);
-            let state = JointState {
-                q,
-                qd: rng.vector(-1.0, 1.0),
-            };
-            let reference = MasterSample {
-                q: q + rng.vector(-0.01, 0.01),
-                qd: rng.vector(-1.0, 1.0),
-                qdd: rng.vector(-1.0, 1.0),
-            };
-            (state, reference)
-        })
-        .collect();
+    let inputs = control_inputs(&mut rng, q0, 0.5);
     let gains = SmcGains {
         lambda: Vector::<6>::repeat(20.0),
         switching_gain: 0.01,

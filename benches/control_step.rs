@@ -21,26 +21,7 @@ use rt_core::{
     Controller, DelayLine, Dynamics, JointState, MasterSample, Matrix, ReferenceShaping,
     RobustSmcDob, Smc, SmcDob, SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector,
 };
-use support::{INPUTS, Rng};
-
-fn inputs<const N: usize>(seed: u64) -> Vec<(JointState<N>, MasterSample<N>)> {
-    let mut rng = Rng(seed);
-    (0..INPUTS)
-        .map(|_| {
-            let q = rng.vector(-1.0, 1.0);
-            let state = JointState {
-                q,
-                qd: rng.vector(-1.0, 1.0),
-            };
-            let reference = MasterSample {
-                q: q + rng.vector(-0.01, 0.01),
-                qd: rng.vector(-1.0, 1.0),
-                qdd: rng.vector(-1.0, 1.0),
-            };
-            (state, reference)
-        })
-        .collect()
-}
+use support::{INPUTS, Rng, control_inputs};
 
 /// [`support::bench`], per step, with this binary's column width.
 fn bench(name: &str, step: impl FnMut(usize)) {
@@ -57,8 +38,8 @@ fn exp3_gains<const N: usize>() -> SmcGains<N> {
 
 fn main() {
     let arm = TwoLinkArm::PAPER;
-    let in2 = inputs::<2>(1);
-    let in6 = inputs::<6>(2);
+    let in2 = control_inputs::<2>(&mut Rng(1), Vector::zeros(), 1.0);
+    let in6 = control_inputs::<6>(&mut Rng(2), Vector::zeros(), 1.0);
 
     let mut smc = Smc::new(arm, exp3_gains(), TorqueLimit::off()).expect("valid");
     bench("Smc N=2 (TwoLinkArm)", |i| {

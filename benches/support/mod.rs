@@ -1,5 +1,5 @@
 //! What the micro-benchmarks share (each includes this module with `mod support;`): the
-//! batch timing loop and its report, and a reproducible input generator.
+//! batch timing loop and its report, and reproducible inputs.
 //!
 //! Each clock read times a batch of [`BATCH`] calls; the histogram holds batch time /
 //! [`BATCH`], so the percentiles are of batch means, not of single calls (a single call is
@@ -9,7 +9,7 @@
 use std::time::Instant;
 
 use hdrhistogram::Histogram;
-use rt_core::Vector;
+use rt_core::{JointState, MasterSample, Vector};
 
 pub const BATCH: usize = 64;
 pub const BATCHES: usize = 20_000;
@@ -33,6 +33,31 @@ impl Rng {
     pub fn vector<const N: usize>(&mut self, lo: f64, hi: f64) -> Vector<N> {
         Vector::<N>::from_fn(|_, _| self.uniform(lo, hi))
     }
+}
+
+/// [`INPUTS`] (state, reference) pairs for a control law: `q` uniform within `q_spread` of
+/// `q_centre`, `q'` within 1 rad/s, and a reference 0.01 rad from `q` with `q'_r`, `q''_r`
+/// within 1.
+pub fn control_inputs<const N: usize>(
+    rng: &mut Rng,
+    q_centre: Vector<N>,
+    q_spread: f64,
+) -> Vec<(JointState<N>, MasterSample<N>)> {
+    (0..INPUTS)
+        .map(|_| {
+            let q = q_centre + rng.vector(-q_spread, q_spread);
+            let state = JointState {
+                q,
+                qd: rng.vector(-1.0, 1.0),
+            };
+            let reference = MasterSample {
+                q: q + rng.vector(-0.01, 0.01),
+                qd: rng.vector(-1.0, 1.0),
+                qdd: rng.vector(-1.0, 1.0),
+            };
+            (state, reference)
+        })
+        .collect()
 }
 
 /// Times `step(i)` (`i` cycling through `0..INPUTS`) in batches and prints median / p99 /
