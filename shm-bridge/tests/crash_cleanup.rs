@@ -3,12 +3,13 @@
 //! The crash is real: this test binary re-executes itself as a child process that opens a
 //! bridge, publishes, and dies with `abort()` (no destructors run, like a SIGKILL).
 use std::path::PathBuf;
-use std::process::Command;
 
 use rt_core::{JointState, Vector};
 use shm_bridge::{Bridge, Instance, SlaveState, TorqueCommand, cleanup_stale_runs};
 
 mod common;
+
+use common::{child_instance, child_test};
 
 const CHILD_ENV: &str = "SHM_BRIDGE_CRASH_CHILD_INSTANCE";
 
@@ -16,10 +17,9 @@ const CHILD_ENV: &str = "SHM_BRIDGE_CRASH_CHILD_INSTANCE";
 /// (variable unset) it has nothing to do.
 #[test]
 fn crashing_child() {
-    let Ok(name) = std::env::var(CHILD_ENV) else {
+    let Some(run) = child_instance(CHILD_ENV) else {
         return;
     };
-    let run = Instance::new(&name).expect("valid name");
     let plant = Bridge::open(&run, "plant").expect("node");
     let mut tx = plant.publisher::<SlaveState<2>>().expect("publisher");
     let _rx = plant.subscriber::<TorqueCommand<2>>().expect("subscriber");
@@ -32,14 +32,7 @@ fn crashing_child() {
 }
 
 fn crash_a_child(run: &Instance) {
-    let status = Command::new(std::env::current_exe().expect("test binary path"))
-        .args([
-            "--exact",
-            "crashing_child",
-            "--nocapture",
-            "--test-threads=1",
-        ])
-        .env(CHILD_ENV, run.name())
+    let status = child_test("crashing_child", CHILD_ENV, run)
         .output()
         .expect("spawn child");
     assert!(!status.status.success(), "the child was meant to crash");

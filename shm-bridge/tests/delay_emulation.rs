@@ -509,19 +509,22 @@ fn duplicates_out_of_order_and_gaps_are_counted_by_sequence_number() {
     finish(&run);
 }
 
+/// Sequence numbers `0..n`, sent 1 ms apart from `start_ms`: a sender that starts counting.
+fn send_counting_from_0(link: &mut DelayedLink<Cmd, 64>, n: u64, start_ms: i64) {
+    for k in 0..n {
+        link.arrive(command(k, (start_ms + k as i64) * MS));
+    }
+}
+
 #[test]
 fn a_restarted_sender_is_followed_not_ignored() {
     let mut link = Box::new(
         DelayedLink::<Cmd, 64>::new(initial(), config(constant(0), Impairment::NONE, MS, 0))
             .expect("link"),
     );
-    for k in 0..500u64 {
-        link.arrive(command(k, k as i64 * MS));
-    }
+    send_counting_from_0(&mut link, 500, 0);
     // The master process restarts: numbering from 0 again, on the same monotonic clock.
-    for k in 0..10u64 {
-        link.arrive(command(k, (600 + k as i64) * MS));
-    }
+    send_counting_from_0(&mut link, 10, 600);
     let c = link.counters();
     assert_eq!(
         (c.restarts, c.out_of_order, c.duplicates, c.lost),
@@ -529,9 +532,7 @@ fn a_restarted_sender_is_followed_not_ignored() {
     );
     assert_eq!(link.output_at(609 * MS).seq(), 9);
     // A restart soon after the previous one (numbers still in the 64-wide window).
-    for k in 0..5u64 {
-        link.arrive(command(k, (700 + k as i64) * MS));
-    }
+    send_counting_from_0(&mut link, 5, 700);
     let c = link.counters();
     assert_eq!(
         (c.restarts, c.out_of_order, c.duplicates, c.lost),

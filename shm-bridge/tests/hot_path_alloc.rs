@@ -26,7 +26,7 @@ const WARMUP: i64 = 100;
 const MS: i64 = 1_000_000;
 
 mod common;
-use common::finish;
+use common::{SlaveLoop, finish, slave_loop};
 
 fn instance(test: &str) -> Instance {
     common::instance("alloc", test)
@@ -112,16 +112,15 @@ fn bare_iceoryx2_loan_write_send_receive_allocates_nothing() {
 fn wrapper_send_and_receive_allocate_nothing() {
     let run = instance("wrap");
     {
-        let plant = Bridge::open(&run, "plant").expect("node");
-        let controller = Bridge::open(&run, "controller").expect("node");
-        let mut state_tx = plant.publisher::<SlaveState<2>>().expect("publisher");
-        let state_rx = controller
-            .subscriber::<SlaveState<2>>()
-            .expect("subscriber");
-        let mut torque_tx = controller
-            .publisher::<TorqueCommand<2>>()
-            .expect("publisher");
-        let torque_rx = plant.subscriber::<TorqueCommand<2>>().expect("subscriber");
+        // The nodes first: they outlive the ports, dropped after them.
+        let SlaveLoop {
+            plant: _plant,
+            controller,
+            mut state_tx,
+            state_rx,
+            mut torque_tx,
+            torque_rx,
+        } = slave_loop(&run);
         let state = SlaveState::from_state(
             &rt_core::JointState::at_rest(Vector::<2>::new(0.1, 0.2)),
             &Vector::zeros(),

@@ -7,7 +7,7 @@ use shm_bridge::{
 };
 
 mod common;
-use common::finish;
+use common::{SlaveLoop, child_instance, child_test, finish, slave_loop};
 
 fn instance(test: &str) -> Instance {
     common::instance("transport", test)
@@ -82,16 +82,15 @@ fn every_wire_type_round_trips_intact() {
 fn torque_command_carries_the_state_it_answers() {
     let run = instance("answers");
     {
-        let plant = Bridge::open(&run, "plant").expect("node");
-        let controller = Bridge::open(&run, "controller").expect("node");
-        let mut state_tx = plant.publisher::<SlaveState<2>>().expect("publisher");
-        let torque_rx = plant.subscriber::<TorqueCommand<2>>().expect("subscriber");
-        let state_rx = controller
-            .subscriber::<SlaveState<2>>()
-            .expect("subscriber");
-        let mut torque_tx = controller
-            .publisher::<TorqueCommand<2>>()
-            .expect("publisher");
+        // The nodes first: they outlive the ports, dropped after them.
+        let SlaveLoop {
+            plant: _plant,
+            controller: _controller,
+            mut state_tx,
+            state_rx,
+            mut torque_tx,
+            torque_rx,
+        } = slave_loop(&run);
         let rest =
             SlaveState::from_state(&JointState::at_rest(Vector::<2>::zeros()), &Vector::zeros());
         for _ in 0..5 {
@@ -256,10 +255,9 @@ const CHILD_SAMPLES: u64 = 300;
 /// subscriber is connected, then exit normally. Nothing to do in a normal test run.
 #[test]
 fn publishing_child() {
-    let Ok(name) = std::env::var(CHILD_ENV) else {
+    let Some(run) = child_instance(CHILD_ENV) else {
         return;
     };
-    let run = Instance::new(&name).expect("valid name");
     let master = Bridge::open(&run, "master").expect("node");
     let mut tx = master.publisher::<MasterCommand<2>>().expect("publisher");
     let ack = master.subscriber::<ForceFeedback<2>>().expect("subscriber");
@@ -294,14 +292,7 @@ fn two_processes_exchange_samples() {
         let mut feedback = controller
             .publisher::<ForceFeedback<2>>()
             .expect("publisher");
-        let mut child = std::process::Command::new(std::env::current_exe().expect("test binary"))
-            .args([
-                "--exact",
-                "publishing_child",
-                "--nocapture",
-                "--test-threads=1",
-            ])
-            .env(CHILD_ENV, run.name())
+        let mut child = child_test("publishing_child", CHILD_ENV, &run)
             .stdout(std::process::Stdio::null())
             .spawn()
             .expect("spawn child");

@@ -1,11 +1,13 @@
-//! Shared test helpers: a run instance of its own per test, and the check that a finished
-//! run leaves nothing behind.
+//! Shared test helpers: a run instance of its own per test, the check that a finished run
+//! leaves nothing behind, the ports of a plant-controller loop, and a test binary that runs
+//! one of its own tests as a child process.
 // Not every test binary uses every helper.
 #![allow(dead_code)]
 
 use std::path::PathBuf;
+use std::process::Command;
 
-use shm_bridge::Instance;
+use shm_bridge::{Bridge, Instance, Publisher, SlaveState, Subscriber, TorqueCommand};
 
 /// A run instance named `{binary}-{test}-{pid}`, so that test binaries and tests running at
 /// the same time never share services.
@@ -22,4 +24,45 @@ pub fn finish(run: &Instance) {
         "files left under {}",
         run.file_prefix()
     );
+}
+
+/// The two nodes of a 2-joint plant-controller loop on one run, and its four ports: the
+/// plant publishes states and receives torques, the controller the other way round.
+pub struct SlaveLoop {
+    pub plant: Bridge,
+    pub controller: Bridge,
+    pub state_tx: Publisher<SlaveState<2>>,
+    pub state_rx: Subscriber<SlaveState<2>>,
+    pub torque_tx: Publisher<TorqueCommand<2>>,
+    pub torque_rx: Subscriber<TorqueCommand<2>>,
+}
+
+/// Opens the nodes `plant` and `controller` of `run` and the ports of a [`SlaveLoop`].
+pub fn slave_loop(run: &Instance) -> SlaveLoop {
+    let plant = Bridge::open(run, "plant").expect("node");
+    let controller = Bridge::open(run, "controller").expect("node");
+    SlaveLoop {
+        state_tx: plant.publisher().expect("publisher"),
+        state_rx: controller.subscriber().expect("subscriber"),
+        torque_tx: controller.publisher().expect("publisher"),
+        torque_rx: plant.subscriber().expect("subscriber"),
+        plant,
+        controller,
+    }
+}
+
+/// This test binary running only its test `test`, as a child process, with the name of
+/// `run` in the environment variable `var` (read back there by [`child_instance`]).
+pub fn child_test(test: &str, var: &str, run: &Instance) -> Command {
+    let mut cmd = Command::new(std::env::current_exe().expect("test binary path"));
+    cmd.args(["--exact", test, "--nocapture", "--test-threads=1"])
+        .env(var, run.name());
+    cmd
+}
+
+/// In a child started by [`child_test`], the run named in `var`; `None` in a normal test
+/// run, where the child's test has nothing to do.
+pub fn child_instance(var: &str) -> Option<Instance> {
+    let name = std::env::var(var).ok()?;
+    Some(Instance::new(&name).expect("valid name"))
 }
