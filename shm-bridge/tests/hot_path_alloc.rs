@@ -26,7 +26,7 @@ const WARMUP: i64 = 100;
 const MS: i64 = 1_000_000;
 
 mod common;
-use common::{SlaveLoop, finish, slave_loop};
+use common::{finish, slave_loop};
 
 fn instance(test: &str) -> Instance {
     common::instance("alloc", test)
@@ -112,26 +112,23 @@ fn bare_iceoryx2_loan_write_send_receive_allocates_nothing() {
 fn wrapper_send_and_receive_allocate_nothing() {
     let run = instance("wrap");
     {
-        // The nodes first: they outlive the ports, dropped after them.
-        let SlaveLoop {
-            plant: _plant,
-            controller,
-            mut state_tx,
-            state_rx,
-            mut torque_tx,
-            torque_rx,
-        } = slave_loop(&run);
+        let mut ports = slave_loop(&run);
         let state = SlaveState::from_state(
             &rt_core::JointState::at_rest(Vector::<2>::new(0.1, 0.2)),
             &Vector::zeros(),
         );
         let mut round_trip = || {
-            state_tx.send(state).expect("send state");
-            let got = state_rx.latest().expect("receive").expect("a state");
-            torque_tx
+            ports.state_tx.send(state).expect("send state");
+            let got = ports.state_rx.latest().expect("receive").expect("a state");
+            ports
+                .torque_tx
                 .send(TorqueCommand::answering(&got, &Vector::<2>::new(1.0, -1.0)))
                 .expect("send torque");
-            let tau = torque_rx.receive().expect("receive").expect("a torque");
+            let tau = ports
+                .torque_rx
+                .receive()
+                .expect("receive")
+                .expect("a torque");
             assert_eq!(tau.answers_seq, got.seq);
         };
         (0..WARMUP).for_each(|_| round_trip());
@@ -144,7 +141,8 @@ fn wrapper_send_and_receive_allocate_nothing() {
         // receive_into a delayed link, as the controller does with the master stream.
         let master = Bridge::open(&run, "master").expect("node");
         let mut cmd_tx = master.publisher::<MasterCommand<2>>().expect("publisher");
-        let cmd_rx = controller
+        let cmd_rx = ports
+            .controller
             .subscriber::<MasterCommand<2>>()
             .expect("subscriber");
         let mut link = Box::new(

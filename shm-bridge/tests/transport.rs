@@ -7,7 +7,7 @@ use shm_bridge::{
 };
 
 mod common;
-use common::{SlaveLoop, child_instance, child_test, finish, slave_loop};
+use common::{child_instance, child_test, finish, slave_loop};
 
 fn instance(test: &str) -> Instance {
     common::instance("transport", test)
@@ -82,33 +82,26 @@ fn every_wire_type_round_trips_intact() {
 fn torque_command_carries_the_state_it_answers() {
     let run = instance("answers");
     {
-        // The nodes first: they outlive the ports, dropped after them.
-        let SlaveLoop {
-            plant: _plant,
-            controller: _controller,
-            mut state_tx,
-            state_rx,
-            mut torque_tx,
-            torque_rx,
-        } = slave_loop(&run);
+        let mut ports = slave_loop(&run);
         let rest =
             SlaveState::from_state(&JointState::at_rest(Vector::<2>::zeros()), &Vector::zeros());
         for _ in 0..5 {
-            state_tx.send(rest).expect("send");
+            ports.state_tx.send(rest).expect("send");
         }
-        let newest = state_rx.latest().expect("receive").expect("states");
+        let newest = ports.state_rx.latest().expect("receive").expect("states");
         assert_eq!(
             newest.seq, 4,
             "latest() returns the newest of the pending samples"
         );
-        assert!(state_rx.receive().expect("receive").is_none());
-        torque_tx
+        assert!(ports.state_rx.receive().expect("receive").is_none());
+        ports
+            .torque_tx
             .send(TorqueCommand::answering(
                 &newest,
                 &Vector::<2>::new(1.0, 2.0),
             ))
             .expect("send");
-        let tau = torque_rx.receive().expect("receive").expect("torque");
+        let tau = ports.torque_rx.receive().expect("receive").expect("torque");
         assert_eq!(
             (tau.answers_seq, tau.answers_t_send_ns),
             (newest.seq, newest.t_send_ns)

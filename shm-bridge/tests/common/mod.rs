@@ -29,12 +29,13 @@ pub fn finish(run: &Instance) {
 /// The two nodes of a 2-joint plant-controller loop on one run, and its four ports: the
 /// plant publishes states and receives torques, the controller the other way round.
 pub struct SlaveLoop {
-    pub plant: Bridge,
-    pub controller: Bridge,
     pub state_tx: Publisher<SlaveState<2>>,
     pub state_rx: Subscriber<SlaveState<2>>,
     pub torque_tx: Publisher<TorqueCommand<2>>,
     pub torque_rx: Subscriber<TorqueCommand<2>>,
+    // Fields drop in this order: the ports before their nodes.
+    pub plant: Bridge,
+    pub controller: Bridge,
 }
 
 /// Opens the nodes `plant` and `controller` of `run` and the ports of a [`SlaveLoop`].
