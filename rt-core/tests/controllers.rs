@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{ConstantInertia, Rng, Start, closed_loop, max_abs_error, sine_master};
+use common::{ConstantInertia, Rng, Start, Tick, closed_loop, max_abs_error, sine_master};
 use rt_core::{
     Controller, CoreError, Dynamics, JointState, MasterSample, Matrix, Smc, SmcDob, SmcGains,
     StepFault, Switching, TorqueLimit, TwoLinkArm, Vector,
@@ -25,6 +25,36 @@ fn x_row_major() -> Matrix<2> {
 fn paper_disturbance(t: f64) -> Vector<2> {
     let a = if t < 10.0 { 1.0 } else { 5.0 };
     Vector::<2>::repeat(a * (std::f64::consts::PI * t).sin())
+}
+
+/// The SMC-DOB of Exp. 3 (its gains and `X`, 1 kHz, no torque limit) on the exact model.
+fn exp3_smc_dob() -> SmcDob<TwoLinkArm, 2> {
+    SmcDob::new(
+        TwoLinkArm::PAPER,
+        exp3_gains(),
+        x_row_major(),
+        1e-3,
+        TorqueLimit::off(),
+    )
+    .expect("valid")
+}
+
+/// `ctl` at 1 kHz on the paper's arm (RK4 plant) tracking the paper's sine, no delay.
+fn on_the_paper_arm<C: Controller<2>>(
+    ctl: &mut C,
+    disturbance: &dyn Fn(f64) -> Vector<2>,
+    duration_s: f64,
+    start: Start,
+) -> Vec<Tick<2>> {
+    closed_loop(
+        ctl,
+        &TwoLinkArm::PAPER,
+        &sine_master::<2>,
+        disturbance,
+        1e-3,
+        duration_s,
+        start,
+    )
 }
 
 #[test]
@@ -208,8 +238,7 @@ fn torque_limit_clamps_each_joint_and_counts_limited_steps() {
 fn non_finite_input_gives_zero_torque_a_fault_and_leaves_the_observer_intact() {
     let arm = TwoLinkArm::PAPER;
     let mut smc = Smc::new(arm, exp3_gains(), TorqueLimit::off()).expect("valid");
-    let mut smc_dob =
-        SmcDob::new(arm, exp3_gains(), x_row_major(), 1e-3, TorqueLimit::off()).expect("valid");
+    let mut smc_dob = exp3_smc_dob();
     let good = JointState {
         q: Vector::<2>::new(0.1, -0.2),
         qd: Vector::<2>::new(0.3, 0.1),
@@ -310,15 +339,9 @@ fn an_overflowing_observer_update_is_rejected_and_reported_with_the_torque() {
 #[test]
 fn smc_dob_tracks_the_paper_sine_on_the_two_link_arm() {
     // Exp. 3 gains, no delay, disturbance (46) (t < 10 s), exact model, 1 kHz, RK4 plant.
-    let arm = TwoLinkArm::PAPER;
-    let mut ctl =
-        SmcDob::new(arm, exp3_gains(), x_row_major(), 1e-3, TorqueLimit::off()).expect("valid");
-    let log = closed_loop(
-        &mut ctl,
-        &arm,
-        &sine_master::<2>,
+    let log = on_the_paper_arm(
+        &mut exp3_smc_dob(),
         &paper_disturbance,
-        1e-3,
         6.0,
         Start::OnReference,
     );
@@ -331,16 +354,8 @@ fn smc_dob_tracks_the_paper_sine_on_the_two_link_arm() {
 
     // Same scenario with the plain SMC of Exp. 1 (beta = 0.2 < |d|): worse, which is the
     // paper's point, and shows the test can tell the two apart.
-    let mut smc = Smc::new(arm, exp3_gains(), TorqueLimit::off()).expect("valid");
-    let log_smc = closed_loop(
-        &mut smc,
-        &arm,
-        &sine_master::<2>,
-        &paper_disturbance,
-        1e-3,
-        6.0,
-        Start::OnReference,
-    );
+    let mut smc = Smc::new(TwoLinkArm::PAPER, exp3_gains(), TorqueLimit::off()).expect("valid");
+    let log_smc = on_the_paper_arm(&mut smc, &paper_disturbance, 6.0, Start::OnReference);
     let err_smc = max_abs_error(&log_smc, 1.0);
     // Measured: SMC-DOB 1.2e-4 rad, SMC 3.0e-3 rad.
     assert!(err_dob < 5e-4, "SMC-DOB max |e| = {err_dob}");
@@ -413,15 +428,9 @@ fn from_rest_the_sliding_variable_recovers_only_at_the_switching_gain_rate() {
     // ERRATA: the laws have no term proportional to S. Starting at rest while q'_m(0) = 0.5
     // gives S(0) = -0.5. Joint 2 (small inertia) recovers; joint 1 barely moves in 3 s with
     // delta = 0.2, so e_1 settles near S_1 / Lambda (measured -3.5e-3 at 3 s).
-    let arm = TwoLinkArm::PAPER;
-    let mut ctl =
-        SmcDob::new(arm, exp3_gains(), x_row_major(), 1e-3, TorqueLimit::off()).expect("valid");
-    let log = closed_loop(
-        &mut ctl,
-        &arm,
-        &sine_master::<2>,
+    let log = on_the_paper_arm(
+        &mut exp3_smc_dob(),
         &|_| Vector::<2>::zeros(),
-        1e-3,
         3.0,
         Start::AtRest,
     );
