@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{sine_master, sine_master_at_ns};
+use common::sine_master_at_ns;
 use rt_core::safety::{MasterMode, MasterTransition, MasterWatchdog, MasterWatchdogConfig};
 use rt_core::{
     Controller, DelayLine, JointState, MasterSample, Matrix, SmcDob, SmcGains, Stamped, Switching,
@@ -52,6 +52,68 @@ fn primed_line() -> Line {
     line
 }
 
+/// The master's side of the tick at `now_ns`: unless `stalled`, the master sends its
+/// sample into `line`. Returns the delayed view (`now - T`) and the stamp of the newest
+/// sample received.
+fn master_tick(line: &mut Line, now_ns: i64, stalled: bool) -> (Stamped<MasterSample<2>>, i64) {
+    if !stalled {
+        let s = Stamped {
+            t_ns: now_ns,
+            value: sine_master_at_ns(now_ns),
+        };
+        line.push(now_ns, s).expect("increasing stamps");
+    }
+    let delayed = line.sample_at(now_ns - DELAY_NS);
+    (delayed, line.newest().map_or(0, |s| s.t_ns))
+}
+
+/// The SMC-DOB of Exp. 3 on the paper's arm at 1 kHz, reset on the delayed master's start,
+/// with the watchdog and the primed line it tracks: (law, state, line, watchdog).
+fn exp3_behind_the_watchdog() -> (
+    SmcDob<TwoLinkArm, 2>,
+    JointState<2>,
+    Line,
+    MasterWatchdog<2>,
+) {
+    let arm = TwoLinkArm::PAPER;
+    let gains = SmcGains {
+        lambda: Vector::<2>::new(150.0, 150.0),
+        switching_gain: 0.2,
+        switching: Switching::Sign,
+    };
+    let x = Matrix::<2>::new(0.02, 0.0, -0.02, 0.02);
+    let mut ctl = SmcDob::new(arm, gains, x, DT, TorqueLimit::off()).expect("Exp. 3 gains");
+    let start = sine_master_at_ns(-DELAY_NS);
+    let state = JointState {
+        q: start.q,
+        qd: start.qd,
+    };
+    ctl.reset(&state);
+    let line = primed_line();
+    let dog = MasterWatchdog::new(config(), 0, start).expect("valid config");
+    (ctl, state, line, dog)
+}
+
+/// The disturbance on both joints in the closed-loop runs, N m.
+fn disturbance(t: f64) -> Vector<2> {
+    Vector::<2>::repeat((core::f64::consts::PI * t).sin())
+}
+
+/// Four RK4 sub-steps of the paper's arm over the tick from `t`, `tau` held.
+fn advance(state: &JointState<2>, tau: &Vector<2>, t: f64) -> JointState<2> {
+    let h = DT / 4.0;
+    (0..4).fold(*state, |x, j| {
+        common::rk4(
+            &TwoLinkArm::PAPER,
+            &x,
+            tau,
+            &disturbance,
+            t + j as f64 * h,
+            h,
+        )
+    })
+}
+
 /// One tick's view of the loop.
 struct Tick {
     k: i64,
@@ -71,15 +133,7 @@ fn run(ticks: i64, stall: Option<(i64, i64)>) -> Vec<Tick> {
     for k in 0..ticks {
         let now_ns = k * PERIOD_NS;
         let stalled = stall.is_some_and(|(a, b)| (a..b).contains(&k));
-        if !stalled {
-            let s = Stamped {
-                t_ns: now_ns,
-                value: sine_master_at_ns(now_ns),
-            };
-            line.push(now_ns, s).expect("increasing stamps");
-        }
-        let delayed = line.sample_at(now_ns - DELAY_NS);
-        let newest = line.newest().map_or(0, |s| s.t_ns);
+        let (delayed, newest) = master_tick(&mut line, now_ns, stalled);
         let o = dog.update(now_ns, DELAY_NS, newest, &delayed);
         log.push(Tick {
             k,
@@ -279,37 +333,14 @@ fn a_master_that_never_starts_ends_in_safe_stop() {
 
 /// The SMC-DOB of Exp. 3 on the paper's arm, tracking the watchdog's reference.
 fn closed_loop_dtau(stall: Option<(i64, i64)>, use_watchdog: bool) -> (f64, f64) {
-    let arm = TwoLinkArm::PAPER;
-    let gains = SmcGains {
-        lambda: Vector::<2>::new(150.0, 150.0),
-        switching_gain: 0.2,
-        switching: Switching::Sign,
-    };
-    let x = Matrix::<2>::new(0.02, 0.0, -0.02, 0.02);
-    let mut ctl = SmcDob::new(arm, gains, x, DT, TorqueLimit::off()).expect("Exp. 3 gains");
-    let start = sine_master_at_ns(-DELAY_NS);
-    let mut state = JointState {
-        q: start.q,
-        qd: start.qd,
-    };
-    ctl.reset(&state);
-    let mut line = primed_line();
-    let mut dog = MasterWatchdog::new(config(), 0, start).expect("valid config");
-    let disturbance = |t: f64| Vector::<2>::repeat((core::f64::consts::PI * t).sin());
+    let (mut ctl, mut state, mut line, mut dog) = exp3_behind_the_watchdog();
     let mut prev_tau: Option<Vector<2>> = None;
     let (mut max_dtau, mut max_e) = (0.0f64, 0.0f64);
     for k in 0..4000 {
         let now_ns = k * PERIOD_NS;
         let t = now_ns as f64 * 1e-9;
-        if !stall.is_some_and(|(a, b)| (a..b).contains(&k)) {
-            let s = Stamped {
-                t_ns: now_ns,
-                value: sine_master(t),
-            };
-            line.push(now_ns, s).expect("increasing stamps");
-        }
-        let delayed = line.sample_at(now_ns - DELAY_NS);
-        let newest = line.newest().map_or(0, |s| s.t_ns);
+        let stalled = stall.is_some_and(|(a, b)| (a..b).contains(&k));
+        let (delayed, newest) = master_tick(&mut line, now_ns, stalled);
         let reference = if use_watchdog {
             dog.update(now_ns, DELAY_NS, newest, &delayed).reference
         } else {
@@ -325,10 +356,7 @@ fn closed_loop_dtau(stall: Option<(i64, i64)>, use_watchdog: bool) -> (f64, f64)
             max_e = max_e.max(out.e.amax());
         }
         prev_tau = Some(out.tau);
-        for j in 0..4 {
-            let h = DT / 4.0;
-            state = common::rk4(&arm, &state, &out.tau, &disturbance, t + j as f64 * h, h);
-        }
+        state = advance(&state, &out.tau, t);
     }
     (max_dtau, max_e)
 }
@@ -363,16 +391,9 @@ fn smc_dob_torque_has_no_spike_through_stall_and_resume() {
 /// largest |Δtau| per tick at the two handovers and elsewhere.
 fn handover_dtau(follow_arm: bool) -> (f64, f64, f64) {
     use rt_core::safety::{SafeStop, SafeStopGains};
-    let arm = TwoLinkArm::PAPER;
-    let gains = SmcGains {
-        lambda: Vector::<2>::new(150.0, 150.0),
-        switching_gain: 0.2,
-        switching: Switching::Sign,
-    };
-    let x = Matrix::<2>::new(0.02, 0.0, -0.02, 0.02);
-    let mut ctl = SmcDob::new(arm, gains, x, DT, TorqueLimit::off()).expect("Exp. 3 gains");
+    let (mut ctl, mut state, mut line, mut dog) = exp3_behind_the_watchdog();
     let mut stop = SafeStop::new(
-        arm,
+        TwoLinkArm::PAPER,
         SafeStopGains {
             kp_nm_per_rad: Vector::<2>::new(400.0, 100.0),
             kd_nm_s_per_rad: Vector::<2>::new(150.0, 20.0),
@@ -380,29 +401,12 @@ fn handover_dtau(follow_arm: bool) -> (f64, f64, f64) {
         },
     )
     .expect("valid gains");
-    let start = sine_master_at_ns(-DELAY_NS);
-    let mut state = JointState {
-        q: start.q,
-        qd: start.qd,
-    };
-    ctl.reset(&state);
-    let mut line = primed_line();
-    let mut dog = MasterWatchdog::new(config(), 0, start).expect("valid config");
-    let disturbance = |t: f64| Vector::<2>::repeat((core::f64::consts::PI * t).sin());
     let mut prev: Option<Vector<2>> = None;
     let (mut enter, mut leave, mut other) = (0.0f64, 0.0f64, 0.0f64);
     for k in 0..5000 {
         let now_ns = k * PERIOD_NS;
         let t = now_ns as f64 * 1e-9;
-        if !(2000..3000).contains(&k) {
-            let s = Stamped {
-                t_ns: now_ns,
-                value: sine_master(t),
-            };
-            line.push(now_ns, s).expect("increasing stamps");
-        }
-        let delayed = line.sample_at(now_ns - DELAY_NS);
-        let newest = line.newest().map_or(0, |s| s.t_ns);
+        let (delayed, newest) = master_tick(&mut line, now_ns, (2000..3000).contains(&k));
         if follow_arm {
             dog.follow_arm(now_ns, &state);
         }
@@ -427,10 +431,7 @@ fn handover_dtau(follow_arm: bool) -> (f64, f64, f64) {
             }
         }
         prev = Some(tau);
-        for j in 0..4 {
-            let h = DT / 4.0;
-            state = common::rk4(&arm, &state, &tau, &disturbance, t + j as f64 * h, h);
-        }
+        state = advance(&state, &tau, t);
     }
     (enter, leave, other)
 }
