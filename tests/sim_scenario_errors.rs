@@ -31,101 +31,102 @@ fn refused(out: &Output) -> String {
     stderr(out)
 }
 
-#[test]
-fn out_of_range_field_names_field_value_and_range() {
-    let out = run_file(
+/// `msg` contains every one of `wants`.
+fn assert_names(case: &str, msg: &str, wants: &[&str]) {
+    for want in wants {
+        assert!(msg.contains(want), "{case}: `{want}` missing from: {msg}");
+    }
+}
+
+/// Edits of the built-in Exp. 3 that must be refused: (tag, replace, by, what the message
+/// must contain).
+const BAD_FILES: [(&str, &str, &str, &[&str]); 6] = [
+    // An out-of-range field: its name, value and range.
+    (
         "lambda",
         "lambda = [150.0, 150.0]",
         "lambda = [150.0, -1.0]",
-    );
-    let msg = refused(&out);
-    assert!(
-        msg.contains("controller.lambda[1] = -1 is out of range: allowed is (0, 10000] 1/s"),
-        "{msg}"
-    );
-}
-
-#[test]
-fn nested_field_paths_are_dotted() {
-    let out = run_file(
+        &["controller.lambda[1] = -1 is out of range: allowed is (0, 10000] 1/s"],
+    ),
+    // Nested field paths are dotted.
+    (
         "friction",
         "kind = \"paper-eq46\"",
         "kind = \"friction\"\nvelocity_scale_rad_s = 0.0",
-    );
-    let msg = refused(&out);
-    assert!(
-        msg.contains("disturbance[0].velocity_scale_rad_s = 0"),
-        "{msg}"
-    );
-    assert!(msg.contains("(0, 100] rad/s"), "{msg}");
-}
-
-#[test]
-fn missing_observer_for_smc_dob_is_named() {
-    let out = run_file(
+        &["disturbance[0].velocity_scale_rad_s = 0", "(0, 100] rad/s"],
+    ),
+    // The now empty [controller.observer] table lacks `x`: a located serde error.
+    (
         "observer",
         "x = [0.02, 0.0, -0.02, 0.02]\nx_layout = \"row-major\"\n",
         "",
-    );
-    // The now empty [controller.observer] table lacks `x`: a located serde error.
-    let msg = refused(&out);
-    assert!(msg.contains("missing field `x`"), "{msg}");
-    let out = run_file("smc-with-observer", "kind = \"smc-dob\"", "kind = \"smc\"");
-    let msg = refused(&out);
-    assert!(
-        msg.contains("controller.observer: only used with kind = \"smc-dob\""),
-        "{msg}"
-    );
+        &["missing field `x`"],
+    ),
+    // An observer where the law has none.
+    (
+        "smc-with-observer",
+        "kind = \"smc-dob\"",
+        "kind = \"smc\"",
+        &["controller.observer: only used with kind = \"smc-dob\""],
+    ),
+    // Malformed TOML: the parser's located error.
+    ("syntax", "[run]", "[run", &["line", "column"]),
+    // Unknown keys are rejected, not ignored.
+    (
+        "typo",
+        "duration_s = 20.0",
+        "duration_sec = 20.0",
+        &["duration_sec"],
+    ),
+];
+
+#[test]
+fn bad_scenario_files_are_refused_naming_field_value_and_what_is_allowed() {
+    for (tag, replace, by, wants) in BAD_FILES {
+        assert_names(tag, &refused(&run_file(tag, replace, by)), wants);
+    }
+}
+
+/// Command lines that must be refused: (arguments after `sim`, what the message must
+/// contain).
+const BAD_COMMAND_LINES: [(&[&str], &[&str]); 5] = [
+    // Overrides are checked like the fields they set.
+    (
+        &["--rate-hz", "10"],
+        &["run.rate_hz (from --rate-hz) = 10", "[50, 100000] Hz"],
+    ),
+    (
+        &["--delay", "const:-1"],
+        &["delay.delay_s (from --delay) = -1"],
+    ),
+    (&["--delay", "1s"], &["paper-piecewise"]),
+    // An unreadable file is a configuration error.
+    (
+        &["--scenario", "/nonexistent/dir/scenario.toml"],
+        &["cannot read"],
+    ),
+    // An unknown scenario name (the built-ins it lists: the next test).
+    (
+        &["--scenario", "paper-sim-smc-medium"],
+        &["unknown scenario `paper-sim-smc-medium`"],
+    ),
+];
+
+#[test]
+fn bad_command_lines_are_refused_naming_the_option_and_value() {
+    for (args, wants) in BAD_COMMAND_LINES {
+        let out = teleop(&[&["sim"][..], args].concat());
+        assert_names(&args.join(" "), &refused(&out), wants);
+    }
 }
 
 #[test]
 fn unknown_scenario_name_lists_the_built_ins() {
     let out = teleop(&["sim", "--scenario", "paper-sim-smc-medium"]);
     let msg = refused(&out);
-    assert!(
-        msg.contains("unknown scenario `paper-sim-smc-medium`"),
-        "{msg}"
-    );
     for name in teleop::scenario::builtin_names() {
         assert!(msg.contains(name), "{name} missing from: {msg}");
     }
-}
-
-#[test]
-fn malformed_toml_gives_the_located_parser_error() {
-    let out = run_file("syntax", "[run]", "[run");
-    let msg = refused(&out);
-    assert!(msg.contains("line") && msg.contains("column"), "{msg}");
-}
-
-#[test]
-fn unknown_keys_are_rejected_not_ignored() {
-    let out = run_file("typo", "duration_s = 20.0", "duration_sec = 20.0");
-    let msg = refused(&out);
-    assert!(msg.contains("duration_sec"), "{msg}");
-}
-
-#[test]
-fn command_line_overrides_are_checked_like_fields() {
-    let out = teleop(&["sim", "--rate-hz", "10"]);
-    let msg = refused(&out);
-    assert!(
-        msg.contains("run.rate_hz (from --rate-hz) = 10") && msg.contains("[50, 100000] Hz"),
-        "{msg}"
-    );
-    let out = teleop(&["sim", "--delay", "const:-1"]);
-    let msg = refused(&out);
-    assert!(msg.contains("delay.delay_s (from --delay) = -1"), "{msg}");
-    let out = teleop(&["sim", "--delay", "1s"]);
-    let msg = refused(&out);
-    assert!(msg.contains("paper-piecewise"), "{msg}");
-}
-
-#[test]
-fn unreadable_file_is_a_configuration_error() {
-    let out = teleop(&["sim", "--scenario", "/nonexistent/dir/scenario.toml"]);
-    let msg = refused(&out);
-    assert!(msg.contains("cannot read"), "{msg}");
 }
 
 #[test]
