@@ -7,7 +7,7 @@ mod common;
 use std::path::PathBuf;
 
 use common::arm::builtin_arm;
-use common::{stderr, teleop};
+use common::{stderr, teleop, teleop_exit_2};
 use rt_core::{Dynamics, Joint, JointKind, Matrix, RigidBody, SerialChain, TwoLinkArm, Vector};
 use teleop::arm::command::ArmReport;
 use teleop::arm::{ArmSpec, from_urdf_str, load};
@@ -182,42 +182,26 @@ fn teleop_arm_prints_the_terms_and_writes_the_documented_json() {
 
 #[test]
 fn teleop_arm_refuses_a_state_of_the_wrong_length() {
-    let out = teleop(&[
-        "arm",
-        "--arm",
-        "paper-2link",
-        "--q",
-        "0,0,0",
-        "--qd",
-        "0,0",
-        "--qdd",
-        "0,0",
-    ]);
-    assert_eq!(out.status.code(), Some(2));
+    let state = |q| {
+        [
+            "arm",
+            "--arm",
+            "paper-2link",
+            "--q",
+            q,
+            "--qd",
+            "0,0",
+            "--qdd",
+            "0,0",
+        ]
+    };
+    let err = teleop_exit_2(&state("0,0,0"));
     assert!(
-        stderr(&out).contains("--q has 3 values: the arm paper-2link has 2 moving joints"),
-        "{}",
-        stderr(&out)
+        err.contains("--q has 3 values: the arm paper-2link has 2 moving joints"),
+        "{err}"
     );
-    let out = teleop(&[
-        "arm",
-        "--arm",
-        "paper-2link",
-        "--q",
-        "0,0",
-        "--qd",
-        "0,0",
-        "--qdd",
-        "0,0",
-        "--gravity",
-        "0,-9.8",
-    ]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(
-        stderr(&out).contains("--gravity has 2 values"),
-        "{}",
-        stderr(&out)
-    );
+    let err = teleop_exit_2(&[&state("0,0")[..], &["--gravity", "0,-9.8"]].concat());
+    assert!(err.contains("--gravity has 2 values"), "{err}");
 }
 
 /// `teleop arm` on SKEWED with `replace` replaced by `by`: (exit code, stderr).

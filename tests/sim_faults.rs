@@ -49,6 +49,8 @@ fn scenario_with(faults: &str, duration_s: f64) -> Scenario {
     scenario::parse(&text, "fault-test", None, &o).expect("valid fault scenario")
 }
 
+/// Runs `faults` on the built-in Exp. 3 for `duration_s`; the trace and the summary. Every
+/// run's torque is checked to be finite and within the limit at every tick.
 fn run(tag: &str, faults: &str, duration_s: f64) -> (Trace, Summary) {
     let sc = scenario_with(faults, duration_s);
     static RUNS: AtomicUsize = AtomicUsize::new(0);
@@ -64,7 +66,9 @@ fn run(tag: &str, faults: &str, duration_s: f64) -> (Trace, Summary) {
     let summary = sim::summarize(&sc, &run);
     let text = std::fs::read_to_string(&path).expect("trace");
     std::fs::remove_file(&path).expect("cleanup");
-    (parse_trace(&text), summary)
+    let trace = parse_trace(&text);
+    assert_torque_safe(tag, &trace);
+    (trace, summary)
 }
 
 fn parse_trace(text: &str) -> Trace {
@@ -139,6 +143,19 @@ fn max_dtau(tr: &Trace, from_s: f64, to_s: f64) -> f64 {
     m
 }
 
+/// The torque of the fault run `tr` changes per tick by at most `factor` times what it
+/// does in the fault-free run `base`, from [`FROM_S`] to the end of the 8 s runs.
+fn assert_no_torque_spike(tag: &str, base: &Trace, tr: &Trace, factor: f64) {
+    let (normal_dtau, fault_dtau) = (max_dtau(base, FROM_S, 8.0), max_dtau(tr, FROM_S, 8.0));
+    eprintln!(
+        "{tag}: max |dtau| per tick from {FROM_S} s {fault_dtau:.4} N m, {normal_dtau:.4} N m without the fault"
+    );
+    assert!(
+        fault_dtau <= factor * normal_dtau,
+        "{tag}: {fault_dtau} vs normal {normal_dtau}"
+    );
+}
+
 fn first_tick(tr: &Trace, from_s: f64, mode: u8) -> Option<usize> {
     (0..tr.t.len()).find(|&k| tr.t[k] >= from_s && tr.mode[k] == mode)
 }
@@ -153,7 +170,6 @@ fn normal() -> (Trace, Summary) {
 #[test]
 fn no_fault_run_is_live_throughout_and_within_limits() {
     let (tr, s) = normal();
-    assert_torque_safe("normal", &tr);
     assert!(tr.mode.iter().all(|&m| m == LIVE));
     assert!(tr.brake.iter().all(|&b| !b));
     assert_eq!(s.safety.master_rejected, 0);
@@ -168,7 +184,6 @@ fn master_stall_of_200_ms_holds_in_time_and_resumes_without_a_torque_spike() {
         "master_stall = { start_s = 3.0, duration_s = 0.2 }",
         8.0,
     );
-    assert_torque_safe("stall200", &tr);
     // Last sample sent at 2.999 s: Holding at the first tick with now - T - 2.999 > hold.
     let deadline = 2.999 + DELAY_S + HOLD_S + PERIOD_S;
     let hold = first_tick(&tr, 0.0, HOLDING).expect("holds");
@@ -184,14 +199,7 @@ fn master_stall_of_200_ms_holds_in_time_and_resumes_without_a_torque_spike() {
     let live = first_tick(&tr, tr.t[resume], LIVE).expect("back to live");
     assert!(tr.mode[live..].iter().all(|&m| m == LIVE));
     assert!(!tr.mode.contains(&SAFE_STOP_MASTER));
-    let (normal_dtau, fault_dtau) = (max_dtau(&base, FROM_S, 8.0), max_dtau(&tr, FROM_S, 8.0));
-    eprintln!(
-        "max |dtau| per tick from {FROM_S} s: normal {normal_dtau:.4} N m, 200 ms stall {fault_dtau:.4} N m"
-    );
-    assert!(
-        fault_dtau <= 3.0 * normal_dtau,
-        "stall {fault_dtau} vs normal {normal_dtau}"
-    );
+    assert_no_torque_spike("stall200", &base, &tr, 3.0);
 }
 
 #[test]
@@ -201,7 +209,6 @@ fn long_master_stall_ends_in_safe_stop_in_time_with_the_arm_held() {
         "master_stall = { start_s = 3.0, duration_s = 10.0 }",
         8.0,
     );
-    assert_torque_safe("stall2s", &tr);
     let hold = first_tick(&tr, 0.0, HOLDING).expect("holds");
     let stop = first_tick(&tr, 0.0, SAFE_STOP_MASTER).expect("safe stop");
     let waited = tr.t[stop] - tr.t[hold];
@@ -245,7 +252,6 @@ fn nan_and_out_of_range_master_samples_are_rejected_counted_and_never_reach_the_
         "nan_master_ticks = [2500, 2501, 4000]\nout_of_range_master_ticks = [3000, 5000, 5001]",
         8.0,
     );
-    assert_torque_safe("bad", &tr);
     let by = &s.safety.master_rejected_by_reason;
     assert_eq!(by.get("non_finite"), Some(&3), "{by:?}");
     assert_eq!(by.get("position_out_of_range"), Some(&3), "{by:?}");
@@ -254,9 +260,7 @@ fn nan_and_out_of_range_master_samples_are_rejected_counted_and_never_reach_the_
     // A missing sample is bridged by the one before (carried forward one period): the
     // run stays Live and the torque stays as smooth as without the fault.
     assert!(tr.mode.iter().all(|&m| m == LIVE));
-    let (normal_dtau, fault_dtau) = (max_dtau(&base, FROM_S, 8.0), max_dtau(&tr, FROM_S, 8.0));
-    eprintln!("max |dtau|: normal {normal_dtau:.4} N m, with bad samples {fault_dtau:.4} N m");
-    assert!(fault_dtau <= 1.5 * normal_dtau);
+    assert_no_torque_spike("bad", &base, &tr, 1.5);
 }
 
 #[test]
@@ -267,7 +271,6 @@ fn delay_spike_beyond_the_hold_timeout_holds_then_resumes() {
         "delay_spike = { start_s = 3.0, duration_s = 0.1, delay_s = 1.3 }",
         8.0,
     );
-    assert_torque_safe("spike", &tr);
     let hold = first_tick(&tr, 0.0, HOLDING).expect("holds");
     // The last on-time sample was sent at 2.999 s.
     assert!(tr.t[hold] <= 2.999 + DELAY_S + HOLD_S + PERIOD_S + 1e-9);
@@ -283,19 +286,17 @@ fn delay_spike_beyond_the_hold_timeout_holds_then_resumes() {
     let live = first_tick(&tr, tr.t[resume], LIVE).expect("back to live");
     assert!(tr.mode[live..].iter().all(|&m| m == LIVE));
     assert!(!tr.mode.contains(&SAFE_STOP_MASTER));
-    let (normal_dtau, fault_dtau) = (max_dtau(&base, FROM_S, 8.0), max_dtau(&tr, FROM_S, 8.0));
     eprintln!(
-        "delay spike: Holding {} s, Resuming {} s, Live {} s; max |dtau| {fault_dtau:.4} vs {normal_dtau:.4} N m",
+        "delay spike: Holding {} s, Resuming {} s, Live {} s",
         tr.t[hold], tr.t[resume], tr.t[live]
     );
-    assert!(fault_dtau <= 3.0 * normal_dtau);
+    assert_no_torque_spike("spike", &base, &tr, 3.0);
 }
 
 #[test]
 fn ten_percent_master_loss_still_tracks_and_is_counted() {
     let (_, base) = normal();
     let (tr, s) = run("loss", "master_loss_rate = 0.1\nseed = 7", 8.0);
-    assert_torque_safe("loss", &tr);
     let lost = 8000 - s.safety.master_accepted;
     eprintln!(
         "lost {lost} of 8000; tracking RMS {:?} vs {:?} rad without loss",
@@ -321,7 +322,6 @@ fn plant_state_stall_stops_commanding_within_n_periods_and_requests_the_brake() 
         "plant_state_stall = { start_s = 3.0, duration_s = 0.5 }",
         5.0,
     );
-    assert_torque_safe("plant", &tr);
     let lost = first_tick(&tr, 0.0, PLANT_LOST).expect("stops");
     // The last state is of tick 2999; 3 missed periods: Stop at tick 3002.
     assert_eq!(lost, 3002, "stopped at t = {}", tr.t[lost]);

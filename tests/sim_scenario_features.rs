@@ -51,6 +51,13 @@ viscous_nm_s_per_rad = [0.4, 0.2]
 coulomb_nm = [1.0, 0.3]
 "#;
 
+/// Why `text` is not a valid scenario (it must not be one).
+fn refusal(text: &str) -> String {
+    scenario::parse(text, "x", None, &Overrides::default())
+        .unwrap_err()
+        .to_string()
+}
+
 #[test]
 fn a_scenario_using_every_section_parses_and_runs() {
     let s = scenario::parse(FILE, "features.toml", None, &Overrides::default()).expect("valid");
@@ -115,27 +122,22 @@ delay_s = 1.0
 #[test]
 fn switching_boundary_must_match_the_switching_function() {
     let with_sign = FILE.replace("switching = \"tanh\"", "switching = \"sign\"");
-    let err = scenario::parse(&with_sign, "x", None, &Overrides::default()).unwrap_err();
+    let err = refusal(&with_sign);
     assert!(
-        err.to_string()
-            .starts_with("controller.boundary: only used with"),
+        err.starts_with("controller.boundary: only used with"),
         "{err}"
     );
     let without = FILE.replace("boundary = 0.05\n", "");
-    let err = scenario::parse(&without, "x", None, &Overrides::default()).unwrap_err();
-    assert!(
-        err.to_string().starts_with("controller.boundary: required"),
-        "{err}"
-    );
+    let err = refusal(&without);
+    assert!(err.starts_with("controller.boundary: required"), "{err}");
 }
 
 #[test]
 fn delay_segments_must_increase() {
     let bad = FILE.replace("until_s = 4.0", "until_s = 1.0");
-    let err = scenario::parse(&bad, "x", None, &Overrides::default()).unwrap_err();
+    let err = refusal(&bad);
     assert!(
-        err.to_string()
-            .starts_with("delay.segments[1].until_s = 1 is out of range"),
+        err.starts_with("delay.segments[1].until_s = 1 is out of range"),
         "{err}"
     );
 }

@@ -38,13 +38,19 @@ fn uniform(h: f64, t_end: f64) -> Vec<f64> {
         .collect()
 }
 
-#[test]
-fn spline_derivatives_on_a_uniform_grid() {
-    let table = TableTrajectory::<2>::from_csv(&csv(&uniform(0.01, 10.0))).expect("valid");
+/// The spline through samples of the analytic sine at `times` (about 10 ms apart, up to
+/// 10 s) reproduces q, q' and q'' within the bounds of a ~10 ms grid.
+fn assert_spline_within_10_ms_bounds(times: &[f64]) {
+    let table = TableTrajectory::<2>::from_csv(&csv(times)).expect("valid");
     let [q, qd, qdd] = worst_errors(&table, 10.0);
     assert!(q < 1e-8, "q {q}");
     assert!(qd < 2e-6, "q' {qd}");
     assert!(qdd < 1e-3, "q'' {qdd}");
+}
+
+#[test]
+fn spline_derivatives_on_a_uniform_grid() {
+    assert_spline_within_10_ms_bounds(&uniform(0.01, 10.0));
 }
 
 #[test]
@@ -57,11 +63,7 @@ fn spline_derivatives_on_a_non_uniform_grid() {
         let h = 0.005 + 0.01 * ((k * 7919 % 13) as f64 / 12.0);
         times.push(times.last().expect("non-empty") + h);
     }
-    let table = TableTrajectory::<2>::from_csv(&csv(&times)).expect("valid");
-    let [q, qd, qdd] = worst_errors(&table, 10.0);
-    assert!(q < 1e-8, "q {q}");
-    assert!(qd < 2e-6, "q' {qd}");
-    assert!(qdd < 1e-3, "q'' {qdd}");
+    assert_spline_within_10_ms_bounds(&times);
 }
 
 #[test]
