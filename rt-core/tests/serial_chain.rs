@@ -132,6 +132,21 @@ fn arms() -> Vec<(String, SerialChain<6>)> {
     arms
 }
 
+/// `check(name, arm, rng)` for each of the [`arms`], `draws` times, with one generator per
+/// arm seeded with `seed` (each arm sees the same draws).
+fn for_each_arm_and_draw(
+    seed: u64,
+    draws: usize,
+    mut check: impl FnMut(&str, &SerialChain<6>, &mut Rng),
+) {
+    for (name, arm) in arms() {
+        let mut rng = Rng::new(seed);
+        for _ in 0..draws {
+            check(&name, &arm, &mut rng);
+        }
+    }
+}
+
 /// Largest absolute entry.
 fn max_abs<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) -> f64 {
     m.abs().max()
@@ -161,19 +176,16 @@ fn two_links_give_the_papers_closed_form() {
 
 #[test]
 fn inertia_is_symmetric_positive_definite() {
-    for (name, arm) in arms() {
-        let mut rng = Rng::new(3);
-        for _ in 0..500 {
-            let q = rng.vector::<6>(-PI, PI);
-            let m = arm.inertia(&q);
-            assert_eq!(m, m.transpose(), "{name}: M not symmetric at {q:?}");
-            let eig = m.symmetric_eigenvalues();
-            assert!(
-                eig.min() > 0.0,
-                "{name}: M not positive definite at {q:?}: {eig:?}"
-            );
-        }
-    }
+    for_each_arm_and_draw(3, 500, |name, arm, rng| {
+        let q = rng.vector::<6>(-PI, PI);
+        let m = arm.inertia(&q);
+        assert_eq!(m, m.transpose(), "{name}: M not symmetric at {q:?}");
+        let eig = m.symmetric_eigenvalues();
+        assert!(
+            eig.min() > 0.0,
+            "{name}: M not positive definite at {q:?}: {eig:?}"
+        );
+    });
 }
 
 #[test]
@@ -184,71 +196,62 @@ fn mdot_minus_2c_is_skew_symmetric() {
     // entries a sign error would leave behind (checked on the printed C12 in
     // dynamics_properties.rs).
     let h = 1e-5;
-    for (name, arm) in arms() {
-        let mut rng = Rng::new(5);
-        for _ in 0..300 {
-            let q = rng.vector::<6>(-PI, PI);
-            let qd = rng.vector::<6>(-2.0, 2.0);
-            let m_dot = (arm.inertia(&(q + qd * h)) - arm.inertia(&(q - qd * h))) / (2.0 * h);
-            let n = m_dot - arm.coriolis(&q, &qd) * 2.0;
-            let scale = max_abs(&arm.inertia(&q));
-            assert!(
-                max_abs(&(n + n.transpose())) < 1e-7 * scale,
-                "{name}: M' - 2C not skew at q = {q:?}: {n:?}"
-            );
-        }
-    }
+    for_each_arm_and_draw(5, 300, |name, arm, rng| {
+        let q = rng.vector::<6>(-PI, PI);
+        let qd = rng.vector::<6>(-2.0, 2.0);
+        let m_dot = (arm.inertia(&(q + qd * h)) - arm.inertia(&(q - qd * h))) / (2.0 * h);
+        let n = m_dot - arm.coriolis(&q, &qd) * 2.0;
+        let scale = max_abs(&arm.inertia(&q));
+        assert!(
+            max_abs(&(n + n.transpose())) < 1e-7 * scale,
+            "{name}: M' - 2C not skew at q = {q:?}: {n:?}"
+        );
+    });
 }
 
 #[test]
 fn coriolis_is_christoffel_consistent() {
     // C(q, x) y = C(q, y) x: the factorisation from the Christoffel symbols of M, the one
     // with both this symmetry and a skew M' - 2C. Bilinear sums of O(10) terms: 1e-12.
-    for (name, arm) in arms() {
-        let mut rng = Rng::new(7);
-        for _ in 0..300 {
-            let q = rng.vector::<6>(-PI, PI);
-            let (x, y) = (rng.vector::<6>(-2.0, 2.0), rng.vector::<6>(-2.0, 2.0));
-            let lhs = arm.coriolis(&q, &x) * y;
-            let rhs = arm.coriolis(&q, &y) * x;
-            assert!(
-                (lhs - rhs).norm() < 1e-12 * (lhs.norm() + 1.0),
-                "{name}: C(q, x) y != C(q, y) x at q = {q:?}"
-            );
-        }
-    }
+    for_each_arm_and_draw(7, 300, |name, arm, rng| {
+        let q = rng.vector::<6>(-PI, PI);
+        let (x, y) = (rng.vector::<6>(-2.0, 2.0), rng.vector::<6>(-2.0, 2.0));
+        let lhs = arm.coriolis(&q, &x) * y;
+        let rhs = arm.coriolis(&q, &y) * x;
+        assert!(
+            (lhs - rhs).norm() < 1e-12 * (lhs.norm() + 1.0),
+            "{name}: C(q, x) y != C(q, y) x at q = {q:?}"
+        );
+    });
 }
 
 #[test]
 fn rnea_and_modified_rnea_match_m_c_g() {
     // Two computations of the same sums in different orders: agreement to rounding,
     // 1e-12 of the torque scale (|M| |q''| + |C| |q'| + |G| ~ 1e2).
-    for (name, arm) in arms() {
-        let mut rng = Rng::new(9);
-        for _ in 0..300 {
-            let q = rng.vector::<6>(-PI, PI);
-            let qd = rng.vector::<6>(-3.0, 3.0);
-            let qd_r = rng.vector::<6>(-3.0, 3.0);
-            let qdd_r = rng.vector::<6>(-10.0, 10.0);
-            let (m, c, g) = arm.terms(&q, &qd);
-            let scale = max_abs(&m) * 10.0 + max_abs(&c) * 3.0 + g.abs().max() + 1.0;
-            let id = arm.inverse_dynamics(&q, &qd, &qdd_r);
-            assert!(
-                (id - (m * qdd_r + c * qd + g)).abs().max() < 1e-12 * scale,
-                "{name}: RNEA"
-            );
-            let sl = arm.slotine_li(&q, &qd, &qd_r, &qdd_r);
-            assert!(
-                (sl - (m * qdd_r + c * qd_r + g)).abs().max() < 1e-12 * scale,
-                "{name}: Slotine-Li"
-            );
-            assert_eq!(
-                (m, c, g),
-                (arm.inertia(&q), arm.coriolis(&q, &qd), arm.gravity(&q)),
-                "{name}: terms() and the Dynamics methods compute the same way"
-            );
-        }
-    }
+    for_each_arm_and_draw(9, 300, |name, arm, rng| {
+        let q = rng.vector::<6>(-PI, PI);
+        let qd = rng.vector::<6>(-3.0, 3.0);
+        let qd_r = rng.vector::<6>(-3.0, 3.0);
+        let qdd_r = rng.vector::<6>(-10.0, 10.0);
+        let (m, c, g) = arm.terms(&q, &qd);
+        let scale = max_abs(&m) * 10.0 + max_abs(&c) * 3.0 + g.abs().max() + 1.0;
+        let id = arm.inverse_dynamics(&q, &qd, &qdd_r);
+        assert!(
+            (id - (m * qdd_r + c * qd + g)).abs().max() < 1e-12 * scale,
+            "{name}: RNEA"
+        );
+        let sl = arm.slotine_li(&q, &qd, &qd_r, &qdd_r);
+        assert!(
+            (sl - (m * qdd_r + c * qd_r + g)).abs().max() < 1e-12 * scale,
+            "{name}: Slotine-Li"
+        );
+        assert_eq!(
+            (m, c, g),
+            (arm.inertia(&q), arm.coriolis(&q, &qd), arm.gravity(&q)),
+            "{name}: terms() and the Dynamics methods compute the same way"
+        );
+    });
 }
 
 #[test]
@@ -256,21 +259,18 @@ fn gravity_is_the_gradient_of_the_potential_energy() {
     // Central differences, h = 1e-6: truncation h^2 |V'''| ~ 1e-12 * 1e2, rounding
     // EPS |V| / h ~ 1e-10 * 1e2; tolerance 1e-6 of the largest G entry.
     let h = 1e-6;
-    for (name, arm) in arms() {
-        let mut rng = Rng::new(13);
-        for _ in 0..100 {
-            let q = rng.vector::<6>(-PI, PI);
-            let g = arm.gravity(&q);
-            let grad = Vector::<6>::from_fn(|i, _| {
-                let e = Vector::<6>::from_fn(|k, _| if k == i { h } else { 0.0 });
-                (arm.potential_energy_j(&(q + e)) - arm.potential_energy_j(&(q - e))) / (2.0 * h)
-            });
-            assert!(
-                (g - grad).abs().max() < 1e-6 * (g.abs().max() + 1.0),
-                "{name}: G != dV/dq"
-            );
-        }
-    }
+    for_each_arm_and_draw(13, 100, |name, arm, rng| {
+        let q = rng.vector::<6>(-PI, PI);
+        let g = arm.gravity(&q);
+        let grad = Vector::<6>::from_fn(|i, _| {
+            let e = Vector::<6>::from_fn(|k, _| if k == i { h } else { 0.0 });
+            (arm.potential_energy_j(&(q + e)) - arm.potential_energy_j(&(q - e))) / (2.0 * h)
+        });
+        assert!(
+            (g - grad).abs().max() < 1e-6 * (g.abs().max() + 1.0),
+            "{name}: G != dV/dq"
+        );
+    });
 }
 
 #[test]
@@ -278,22 +278,19 @@ fn inverse_then_forward_dynamics_returns_the_acceleration() {
     // q'' = M^-1 (tau - C q' - G): the solve loses about cond(M) EPS relative; cond(M) of
     // these arms is below 1e5 (the PUMA's wrist inertias are 1e-4 of its shoulder's), so
     // 1e-8 of |q''| leaves an order of margin.
-    for (name, arm) in arms() {
-        let mut rng = Rng::new(17);
-        for _ in 0..300 {
-            let q = rng.vector::<6>(-PI, PI);
-            let qd = rng.vector::<6>(-3.0, 3.0);
-            let qdd = rng.vector::<6>(-10.0, 10.0);
-            let tau = arm.inverse_dynamics(&q, &qd, &qdd);
-            let back = arm
-                .acceleration(&q, &qd, &tau)
-                .expect("M positive definite");
-            assert!(
-                (back - qdd).abs().max() < 1e-8 * 10.0,
-                "{name}: {back:?} vs {qdd:?}"
-            );
-        }
-    }
+    for_each_arm_and_draw(17, 300, |name, arm, rng| {
+        let q = rng.vector::<6>(-PI, PI);
+        let qd = rng.vector::<6>(-3.0, 3.0);
+        let qdd = rng.vector::<6>(-10.0, 10.0);
+        let tau = arm.inverse_dynamics(&q, &qd, &qdd);
+        let back = arm
+            .acceleration(&q, &qd, &tau)
+            .expect("M positive definite");
+        assert!(
+            (back - qdd).abs().max() < 1e-8 * 10.0,
+            "{name}: {back:?} vs {qdd:?}"
+        );
+    });
 }
 
 /// Largest |E(t) - E(0)| over 0.5 s of free motion with RK4 step `h`.
