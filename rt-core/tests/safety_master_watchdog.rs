@@ -183,12 +183,16 @@ fn documented_blend_ticks(h: &MasterSample<2>, l: &MasterSample<2>) -> i64 {
     (tb / DT).ceil() as i64
 }
 
-/// How long the blend that started at `from` lasted, in ticks.
+/// How long the blend that started at `from` lasted, in ticks; it must last what the docs
+/// say (within the tick rounding).
 fn blend_ticks(log: &[Tick], from: usize) -> i64 {
-    log[from + 1..]
+    let blend = log[from + 1..]
         .iter()
         .find(|t| t.mode == MasterMode::Live)
-        .map_or(0, |t| t.k - from as i64)
+        .map_or(0, |t| t.k - from as i64);
+    let expected = documented_blend_ticks(&log[from].out, &log[from].raw);
+    assert!((blend - expected).abs() <= 1, "{blend} vs {expected}");
+    blend
 }
 
 #[test]
@@ -208,10 +212,8 @@ fn a_200_ms_stall_holds_then_blends_back_at_the_right_ticks() {
     );
     let t = log[2150].transition.expect("a transition at 2150");
     assert_eq!(t.t_ns, 2150 * PERIOD_NS);
-    // The blend lasts what the docs say (within the tick rounding), longer than blend_ns
+    // The blend lasts what the docs say (checked by blend_ticks), longer than blend_ns
     // here because of the acceleration bound.
-    let expected = documented_blend_ticks(&log[2300].out, &log[2300].raw);
-    assert!((blend - expected).abs() <= 1, "{blend} vs {expected}");
     assert!(blend > 200);
     // Outside the episode the output is the delayed master, bit for bit.
     assert!(log[..2100].iter().all(|t| t.out == t.raw));
@@ -238,8 +240,6 @@ fn a_long_stall_escalates_to_safe_stop_and_resumes_from_it() {
     // After a 1 s stall the master is ~0.3 rad away: the speed bound rules the blend.
     let offset = (log[3100].raw.q - log[3100].out.q).amax();
     assert!(offset > 0.2, "offset {offset}");
-    let expected = documented_blend_ticks(&log[3100].out, &log[3100].raw);
-    assert!((blend - expected).abs() <= 1, "{blend} vs {expected}");
     assert!(blend >= (1.875 * offset / 0.5 / DT) as i64);
     // At rest in SafeStop (the 200 ms ramp is over long before).
     for t in &log[2650..3100] {
