@@ -8,7 +8,7 @@
 use rt_core::{DelayProfile, MasterSample, Vector};
 use shm_bridge::{
     Bridge, BridgeError, DelaySchedule, DelayTable, DelayedLink, Impairment, Instance, LinkConfig,
-    LinkCounters, MAX_DELAY_TABLE_ROWS, MasterCommand, Message,
+    LinkCounters, MAX_DELAY_TABLE_ROWS, MasterCommand, Message, Publisher, Subscriber,
 };
 
 const MS: i64 = 1_000_000;
@@ -42,6 +42,12 @@ fn config(
     }
 }
 
+/// A 64-slot link of master commands with `config`, answering `initial()` until its first
+/// sample is visible.
+fn link(config: LinkConfig) -> Box<DelayedLink<Cmd, 64>> {
+    Box::new(DelayedLink::new(initial(), config).expect("link"))
+}
+
 fn constant(delay_ns: i64) -> DelaySchedule {
     DelaySchedule::Profile(DelayProfile::Constant { delay_ns })
 }
@@ -53,24 +59,25 @@ fn instance(test: &str) -> Instance {
     common::instance("delay", test)
 }
 
+/// The nodes `master` and `controller` of `run` and the master-command stream between
+/// them. Bound as `let (_nodes, tx, rx)`, the ports drop before the nodes.
+fn master_to_controller(run: &Instance) -> ((Bridge, Bridge), Publisher<Cmd>, Subscriber<Cmd>) {
+    let master = Bridge::open(run, "master").expect("node");
+    let controller = Bridge::open(run, "controller").expect("node");
+    let tx = master.publisher().expect("publisher");
+    let rx = controller.subscriber().expect("subscriber");
+    ((master, controller), tx, rx)
+}
+
 #[test]
 fn a_constant_delay_is_measured_within_one_period_on_the_received_stream() {
     let run = instance("const");
     {
-        let master = Bridge::open(&run, "master").expect("node");
-        let controller = Bridge::open(&run, "controller").expect("node");
-        let tx = master.publisher::<Cmd>().expect("publisher");
-        let rx = controller.subscriber::<Cmd>().expect("subscriber");
+        let (_nodes, tx, rx) = master_to_controller(&run);
         let period = MS;
         let delay = 50 * MS;
         let epoch = 1_000 * S; // an arbitrary CLOCK_MONOTONIC origin
-        let mut link = Box::new(
-            DelayedLink::<Cmd, 64>::new(
-                initial(),
-                config(constant(delay), Impairment::NONE, period, epoch),
-            )
-            .expect("link"),
-        );
+        let mut link = link(config(constant(delay), Impairment::NONE, period, epoch));
         // The controller polls 0.3 ms after each master send, as a phase-shifted RT loop.
         let phase = 300 * US;
         let mut measured = Vec::new();
@@ -174,18 +181,12 @@ fn a_csv_delay_table_is_followed() {
     std::fs::remove_dir_all(&dir).expect("remove temp dir");
     assert_eq!((table.len(), table.max_delay_ns()), (3, 40 * MS));
 
-    let mut link = Box::new(
-        DelayedLink::<Cmd, 64>::new(
-            initial(),
-            config(
-                DelaySchedule::Table(Box::new(table)),
-                Impairment::NONE,
-                MS,
-                0,
-            ),
-        )
-        .expect("link"),
-    );
+    let mut link = link(config(
+        DelaySchedule::Table(Box::new(table)),
+        Impairment::NONE,
+        MS,
+        0,
+    ));
     let mut at = Vec::new();
     for k in 0..1_500 {
         link.arrive(command(k as u64, k * MS));
@@ -333,22 +334,16 @@ fn small_jitter_follows_its_uniform_distribution() {
     let delay = 20 * MS;
     let jitter = 400 * US;
     let grid = 10 * US;
-    let mut link = Box::new(
-        DelayedLink::<Cmd, 64>::new(
-            initial(),
-            config(
-                constant(delay),
-                Impairment {
-                    jitter_max_ns: jitter,
-                    loss_rate: 0.0,
-                    seed: 9,
-                },
-                MS,
-                0,
-            ),
-        )
-        .expect("link"),
-    );
+    let mut link = link(config(
+        constant(delay),
+        Impairment {
+            jitter_max_ns: jitter,
+            loss_rate: 0.0,
+            seed: 9,
+        },
+        MS,
+        0,
+    ));
     let n = 2_000;
     let mut first_seen = vec![i64::MIN; n as usize];
     let mut now = 0;
@@ -452,17 +447,8 @@ fn large_jitter_reorders_and_the_view_never_goes_back() {
 fn duplicates_out_of_order_and_gaps_are_counted_by_sequence_number() {
     let run = instance("seq");
     {
-        let master = Bridge::open(&run, "master").expect("node");
-        let controller = Bridge::open(&run, "controller").expect("node");
-        let tx = master.publisher::<Cmd>().expect("publisher");
-        let rx = controller.subscriber::<Cmd>().expect("subscriber");
-        let mut link = Box::new(
-            DelayedLink::<Cmd, 64>::new(
-                initial(),
-                config(constant(5 * MS), Impairment::NONE, MS, 0),
-            )
-            .expect("link"),
-        );
+        let (_nodes, tx, rx) = master_to_controller(&run);
+        let mut link = link(config(constant(5 * MS), Impairment::NONE, MS, 0));
         // (seq, stamp): what a misbehaving transport could deliver.
         let arrivals = [
             (0, 0),          // fresh
@@ -518,10 +504,7 @@ fn send_counting_from_0(link: &mut DelayedLink<Cmd, 64>, n: u64, start_ms: i64) 
 
 #[test]
 fn a_restarted_sender_is_followed_not_ignored() {
-    let mut link = Box::new(
-        DelayedLink::<Cmd, 64>::new(initial(), config(constant(0), Impairment::NONE, MS, 0))
-            .expect("link"),
-    );
+    let mut link = link(config(constant(0), Impairment::NONE, MS, 0));
     send_counting_from_0(&mut link, 500, 0);
     // The master process restarts: numbering from 0 again, on the same monotonic clock.
     send_counting_from_0(&mut link, 10, 600);
