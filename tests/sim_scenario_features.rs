@@ -78,16 +78,8 @@ fn a_scenario_using_every_section_parses_and_runs() {
     // Bounded tracking despite friction, the sinusoid and the model error. (Joint 1 keeps
     // most of the ~0.06 rad jump of the delayed reference at the 2 s delay step: without
     // a term proportional to S, delta = 0.5 recovers it only slowly; see the docs.)
-    assert!(
-        summary.tracking_rms_rad[0] < 0.15,
-        "{:?}",
-        summary.tracking_rms_rad
-    );
-    assert!(
-        summary.tracking_rms_rad[1] < 0.02,
-        "{:?}",
-        summary.tracking_rms_rad
-    );
+    let rms = summary.tracking_rms_rad;
+    assert!(rms[0] < 0.15 && rms[1] < 0.02, "tracking RMS {rms:?} rad");
 }
 
 #[test]

@@ -3,40 +3,19 @@
 
 mod common;
 
-use common::{ConstantInertia, Rng, Start, Tick, closed_loop, max_abs_error, sine_master};
+use common::{
+    ConstantInertia, Rng, Start, Tick, closed_loop, exp3_gains, exp3_smc_dob, max_abs_error,
+    sine_master, x_row_major,
+};
 use rt_core::{
     Controller, CoreError, Dynamics, JointState, MasterSample, Matrix, Smc, SmcDob, SmcGains,
     StepFault, Switching, TorqueLimit, TwoLinkArm, Vector,
 };
 
-fn exp3_gains() -> SmcGains<2> {
-    SmcGains {
-        lambda: Vector::<2>::new(150.0, 150.0),
-        switching_gain: 0.2,
-        switching: Switching::Sign,
-    }
-}
-
-fn x_row_major() -> Matrix<2> {
-    Matrix::<2>::new(0.02, 0.0, -0.02, 0.02)
-}
-
 /// Disturbance (46): sin(pi t) before 10 s, 5 sin(pi t) after, on both joints.
 fn paper_disturbance(t: f64) -> Vector<2> {
     let a = if t < 10.0 { 1.0 } else { 5.0 };
     Vector::<2>::repeat(a * (std::f64::consts::PI * t).sin())
-}
-
-/// The SMC-DOB of Exp. 3 (its gains and `X`, 1 kHz, no torque limit) on the exact model.
-fn exp3_smc_dob() -> SmcDob<TwoLinkArm, 2> {
-    SmcDob::new(
-        TwoLinkArm::PAPER,
-        exp3_gains(),
-        x_row_major(),
-        1e-3,
-        TorqueLimit::off(),
-    )
-    .expect("valid")
 }
 
 /// `ctl` at 1 kHz on the paper's arm (RK4 plant) tracking the paper's sine, no delay.

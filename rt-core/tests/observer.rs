@@ -3,18 +3,12 @@
 
 mod common;
 
-use common::{ConstantInertia, Rng, Start, closed_loop, sine_master};
+use common::{ConstantInertia, Rng, Start, closed_loop, exp3_gains, sine_master, x_row_major};
 use rt_core::{
-    CoreError, Dob, Dynamics, Matrix, SmcDob, SmcGains, StepFault, Switching, TorqueLimit,
-    TwoLinkArm, Vector,
+    CoreError, Dob, Dynamics, Matrix, SmcDob, StepFault, TorqueLimit, TwoLinkArm, Vector,
 };
 
-/// Exp. 3's `X = [0.02 0 -0.02 0.02]^T` read row-major (the default).
-fn x_row_major() -> Matrix<2> {
-    Matrix::<2>::new(0.02, 0.0, -0.02, 0.02)
-}
-
-/// The same four numbers read column-major.
+/// The four numbers of [`x_row_major`] read column-major.
 fn x_col_major() -> Matrix<2> {
     Matrix::<2>::new(0.02, -0.02, 0.0, 0.02)
 }
@@ -130,11 +124,7 @@ fn advance_rejects_non_finite_input_and_keeps_its_state() {
 fn converges_to_a_constant_disturbance_in_closed_loop() {
     // SMC-DOB (Exp. 3 gains, both X readings) on the exact model, constant d = [2, -1.5].
     let arm = TwoLinkArm::PAPER;
-    let gains = SmcGains {
-        lambda: Vector::<2>::new(150.0, 150.0),
-        switching_gain: 0.2,
-        switching: Switching::Sign,
-    };
+    let gains = exp3_gains();
     let d = Vector::<2>::new(2.0, -1.5);
     for x in [x_row_major(), x_col_major()] {
         let mut ctl = SmcDob::new(arm, gains, x, 1e-3, TorqueLimit::off()).expect("valid");

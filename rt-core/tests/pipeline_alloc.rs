@@ -7,13 +7,10 @@ mod common;
 
 use std::hint::black_box;
 
-use common::{master_arrival, state_arrival};
+use common::{exp3_smc_dob, master_arrival, state_arrival};
 use rt_core::pipeline::{PipelineConfig, SlaveMode, SlavePipeline, TrackingController};
 use rt_core::safety::StopCause;
-use rt_core::{
-    DelayProfile, Dynamics, JointState, MasterSample, Matrix, SmcDob, SmcGains, Switching,
-    TorqueLimit, TwoLinkArm, Vector,
-};
+use rt_core::{DelayProfile, Dynamics, JointState, MasterSample, TwoLinkArm, Vector};
 
 #[global_allocator]
 static ALLOC: alloc_probe::CountingAllocator = alloc_probe::CountingAllocator::new();
@@ -26,13 +23,7 @@ const P: i64 = 1_000_000;
 
 #[test]
 fn every_mode_of_the_pipeline_allocates_nothing() {
-    let gains = SmcGains {
-        lambda: Vector::<2>::repeat(150.0),
-        switching_gain: 0.2,
-        switching: Switching::Sign,
-    };
-    let x = Matrix::<2>::new(0.02, 0.0, -0.02, 0.02);
-    let ctl = SmcDob::new(TwoLinkArm::PAPER, gains, x, 1e-3, TorqueLimit::off()).expect("valid");
+    let ctl = exp3_smc_dob();
     let mut config = PipelineConfig::new(P, 0, MasterSample::at_rest(Vector::zeros()));
     config.delay = DelayProfile::Constant {
         delay_ns: 100_000_000,

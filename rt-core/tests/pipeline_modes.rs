@@ -4,31 +4,20 @@
 
 mod common;
 
-use common::{master_arrival, sine_master_at_ns, state_arrival};
+use common::{exp3_smc_dob, master_arrival, sine_master_at_ns, state_arrival};
 use rt_core::pipeline::{
     MasterArrival, PipelineConfig, PipelineError, Publish, SlaveMode, SlaveOutput, SlavePipeline,
     StateArrival, TrackingController,
 };
 use rt_core::safety::{MasterMode, PlantTransition, RejectReason, SafetyEvent, StopCause};
 use rt_core::{
-    Controller, DelayLine, DelayProfile, Dynamics, JointState, MasterSample, Matrix, SmcDob,
-    SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector,
+    Controller, DelayLine, DelayProfile, Dynamics, JointState, MasterSample, TwoLinkArm, Vector,
 };
 
 const P: i64 = 1_000_000;
 const T_NS: i64 = 100_000_000;
 const CAP: usize = 128;
 type Pipe = SlavePipeline<TrackingController<TwoLinkArm, 2>, TwoLinkArm, 2, CAP>;
-
-fn smc_dob() -> SmcDob<TwoLinkArm, 2> {
-    let gains = SmcGains {
-        lambda: Vector::<2>::repeat(150.0),
-        switching_gain: 0.2,
-        switching: Switching::Sign,
-    };
-    let x = Matrix::<2>::new(0.02, 0.0, -0.02, 0.02);
-    SmcDob::new(TwoLinkArm::PAPER, gains, x, 1e-3, TorqueLimit::off()).expect("valid")
-}
 
 fn config() -> PipelineConfig<2> {
     let mut c = PipelineConfig::new(P, 0, MasterSample::at_rest(Vector::zeros()));
@@ -39,7 +28,7 @@ fn config() -> PipelineConfig<2> {
 fn pipe(config: PipelineConfig<2>) -> Pipe {
     Pipe::new(
         config,
-        TrackingController::SmcDob(smc_dob()),
+        TrackingController::SmcDob(exp3_smc_dob()),
         TwoLinkArm::PAPER,
     )
     .expect("valid config")
@@ -108,7 +97,7 @@ fn without_faults_the_torque_is_bit_for_bit_the_bare_controllers() {
     let mut p = pipe(config());
     let outs = run(&mut p, 3000, |_| Faults::default());
 
-    let mut ctl = smc_dob();
+    let mut ctl = exp3_smc_dob();
     let mut line =
         DelayLine::<MasterSample<2>, CAP>::new(MasterSample::at_rest(Vector::zeros()), T_NS, P)
             .expect("sized");
@@ -311,20 +300,35 @@ fn the_published_torque_is_clamped_to_the_limit() {
 fn configuration_errors_name_the_parameter() {
     let small = SlavePipeline::<_, _, 2, 8>::new(
         config(),
-        TrackingController::SmcDob(smc_dob()),
+        TrackingController::SmcDob(exp3_smc_dob()),
         TwoLinkArm::PAPER,
     );
     assert!(matches!(small, Err(PipelineError::Core(_))));
     let mut c = config();
     c.master_watchdog.hold_timeout_ns = 0;
-    let err = Pipe::new(c, TrackingController::SmcDob(smc_dob()), TwoLinkArm::PAPER).unwrap_err();
+    let err = Pipe::new(
+        c,
+        TrackingController::SmcDob(exp3_smc_dob()),
+        TwoLinkArm::PAPER,
+    )
+    .unwrap_err();
     assert!(err.to_string().contains("hold_timeout_ns"), "{err}");
     let mut c = config();
     c.limits.tau_max_nm[1] = f64::INFINITY;
-    let err = Pipe::new(c, TrackingController::SmcDob(smc_dob()), TwoLinkArm::PAPER).unwrap_err();
+    let err = Pipe::new(
+        c,
+        TrackingController::SmcDob(exp3_smc_dob()),
+        TwoLinkArm::PAPER,
+    )
+    .unwrap_err();
     assert!(err.to_string().contains("tau_max_nm[1]"), "{err}");
     let mut c = config();
     c.max_missed_state_periods = 0;
-    let err = Pipe::new(c, TrackingController::SmcDob(smc_dob()), TwoLinkArm::PAPER).unwrap_err();
+    let err = Pipe::new(
+        c,
+        TrackingController::SmcDob(exp3_smc_dob()),
+        TwoLinkArm::PAPER,
+    )
+    .unwrap_err();
     assert!(err.to_string().contains("max_missed_periods"), "{err}");
 }

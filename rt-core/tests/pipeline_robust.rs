@@ -5,13 +5,13 @@
 
 mod common;
 
-use common::{master_arrival, sine_master_at_ns, state_arrival};
+use common::{master_arrival, sine_master_at_ns, state_arrival, x_row_major};
 use rt_core::pipeline::{
     PipelineConfig, SlaveMode, SlaveOutput, SlavePipeline, TrackingController,
 };
 use rt_core::{
-    Controller, DelayModel, DelayProfile, DelaySegment, JointState, MasterSample, Matrix,
-    ReferenceShaping, RobustSmcDob, SmcDob, SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector,
+    Controller, DelayModel, DelayProfile, DelaySegment, JointState, MasterSample, ReferenceShaping,
+    RobustSmcDob, SmcDob, SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector,
 };
 
 const P: i64 = 1_000_000;
@@ -24,10 +24,6 @@ fn gains() -> SmcGains<2> {
         switching_gain: 0.2,
         switching: Switching::Saturation { boundary: 0.2 },
     }
-}
-
-fn x() -> Matrix<2> {
-    Matrix::<2>::new(0.02, 0.0, -0.02, 0.02)
 }
 
 /// 50 ms up to 0.5 s, then 150 ms: a step up of 100 ms.
@@ -75,7 +71,14 @@ fn run(p: &mut Pipe, ticks: i64, skip: impl Fn(i64) -> bool) -> Vec<SlaveOutput<
 
 fn smc_dob() -> TrackingController<TwoLinkArm, 2> {
     TrackingController::SmcDob(
-        SmcDob::new(TwoLinkArm::PAPER, gains(), x(), 1e-3, TorqueLimit::off()).expect("valid"),
+        SmcDob::new(
+            TwoLinkArm::PAPER,
+            gains(),
+            x_row_major(),
+            1e-3,
+            TorqueLimit::off(),
+        )
+        .expect("valid"),
     )
 }
 
@@ -85,7 +88,7 @@ fn robust() -> TrackingController<TwoLinkArm, 2> {
             TwoLinkArm::PAPER,
             gains(),
             Vector::<2>::new(300.0, 30.0),
-            x(),
+            x_row_major(),
             ReferenceShaping::DEFAULT,
             1e-3,
             TorqueLimit::off(),

@@ -5,11 +5,10 @@
 
 mod common;
 
-use common::sine_master_at_ns;
+use common::{exp3_smc_dob, sine_master_at_ns};
 use rt_core::safety::{MasterMode, MasterTransition, MasterWatchdog, MasterWatchdogConfig};
 use rt_core::{
-    Controller, DelayLine, JointState, MasterSample, Matrix, SmcDob, SmcGains, Stamped, Switching,
-    TorqueLimit, TwoLinkArm, Vector,
+    Controller, DelayLine, JointState, MasterSample, SmcDob, Stamped, TwoLinkArm, Vector,
 };
 
 const PERIOD_NS: i64 = 1_000_000;
@@ -75,14 +74,7 @@ fn exp3_behind_the_watchdog() -> (
     Line,
     MasterWatchdog<2>,
 ) {
-    let arm = TwoLinkArm::PAPER;
-    let gains = SmcGains {
-        lambda: Vector::<2>::new(150.0, 150.0),
-        switching_gain: 0.2,
-        switching: Switching::Sign,
-    };
-    let x = Matrix::<2>::new(0.02, 0.0, -0.02, 0.02);
-    let mut ctl = SmcDob::new(arm, gains, x, DT, TorqueLimit::off()).expect("Exp. 3 gains");
+    let mut ctl = exp3_smc_dob();
     let start = sine_master_at_ns(-DELAY_NS);
     let state = JointState {
         q: start.q,

@@ -1,12 +1,15 @@
 //! Shared test helpers: a deterministic PRNG, an RK4 plant with zero-order-hold torque, the
-//! paper's master, a constant-inertia model, the pipeline's inputs as a link without delay delivers them, and (in
+//! paper's master and its Exp. 3 SMC-DOB, a constant-inertia model, the pipeline's inputs as a link without delay delivers them, and (in
 //! [`wild`]) arbitrary `f64` inputs for property tests.
 #![allow(dead_code)]
 
 pub mod wild;
 
 use rt_core::pipeline::{MasterArrival, StateArrival};
-use rt_core::{Controller, Dynamics, JointState, MasterSample, Matrix, Vector};
+use rt_core::{
+    Controller, Dynamics, JointState, MasterSample, Matrix, SmcDob, SmcGains, Switching,
+    TorqueLimit, TwoLinkArm, Vector,
+};
 
 /// SplitMix64: small, deterministic, good enough to spread test states.
 pub struct Rng(u64);
@@ -186,4 +189,30 @@ pub fn state_arrival<const N: usize>(seq: u64, t_ns: i64, state: JointState<N>) 
         state,
         force_n: 0.0,
     }
+}
+
+/// The gains of Exp. 3: Lambda = 150 1/s, delta = 0.2 N m, `sgn` switching.
+pub fn exp3_gains() -> SmcGains<2> {
+    SmcGains {
+        lambda: Vector::<2>::new(150.0, 150.0),
+        switching_gain: 0.2,
+        switching: Switching::Sign,
+    }
+}
+
+/// Exp. 3's `X = [0.02 0 -0.02 0.02]^T` read row-major (the default).
+pub fn x_row_major() -> Matrix<2> {
+    Matrix::<2>::new(0.02, 0.0, -0.02, 0.02)
+}
+
+/// The SMC-DOB of Exp. 3 (its gains and `X`, 1 kHz, no torque limit) on the exact model.
+pub fn exp3_smc_dob() -> SmcDob<TwoLinkArm, 2> {
+    SmcDob::new(
+        TwoLinkArm::PAPER,
+        exp3_gains(),
+        x_row_major(),
+        1e-3,
+        TorqueLimit::off(),
+    )
+    .expect("valid")
 }
