@@ -25,13 +25,17 @@ fn config() -> PipelineConfig<2> {
     c
 }
 
-fn pipe(config: PipelineConfig<2>) -> Pipe {
+/// The pipeline of the Exp. 3 SMC-DOB on the paper's arm, with `config`.
+fn try_pipe(config: PipelineConfig<2>) -> Result<Pipe, PipelineError> {
     Pipe::new(
         config,
         TrackingController::SmcDob(exp3_smc_dob()),
         TwoLinkArm::PAPER,
     )
-    .expect("valid config")
+}
+
+fn pipe(config: PipelineConfig<2>) -> Pipe {
+    try_pipe(config).expect("valid config")
 }
 
 /// The plant: the paper's arm, semi-implicit Euler with `d = sin(pi t)` on both joints.
@@ -304,31 +308,18 @@ fn configuration_errors_name_the_parameter() {
         TwoLinkArm::PAPER,
     );
     assert!(matches!(small, Err(PipelineError::Core(_))));
-    let mut c = config();
-    c.master_watchdog.hold_timeout_ns = 0;
-    let err = Pipe::new(
-        c,
-        TrackingController::SmcDob(exp3_smc_dob()),
-        TwoLinkArm::PAPER,
-    )
-    .unwrap_err();
-    assert!(err.to_string().contains("hold_timeout_ns"), "{err}");
-    let mut c = config();
-    c.limits.tau_max_nm[1] = f64::INFINITY;
-    let err = Pipe::new(
-        c,
-        TrackingController::SmcDob(exp3_smc_dob()),
-        TwoLinkArm::PAPER,
-    )
-    .unwrap_err();
-    assert!(err.to_string().contains("tau_max_nm[1]"), "{err}");
-    let mut c = config();
-    c.max_missed_state_periods = 0;
-    let err = Pipe::new(
-        c,
-        TrackingController::SmcDob(exp3_smc_dob()),
-        TwoLinkArm::PAPER,
-    )
-    .unwrap_err();
-    assert!(err.to_string().contains("max_missed_periods"), "{err}");
+    // (an invalid setting, the name the error must give)
+    let cases: [(fn(&mut PipelineConfig<2>), &str); 3] = [
+        (|c| c.master_watchdog.hold_timeout_ns = 0, "hold_timeout_ns"),
+        (|c| c.limits.tau_max_nm[1] = f64::INFINITY, "tau_max_nm[1]"),
+        (|c| c.max_missed_state_periods = 0, "max_missed_periods"),
+    ];
+    for (spoil, name) in cases {
+        let mut c = config();
+        spoil(&mut c);
+        let Err(err) = try_pipe(c) else {
+            panic!("a pipeline with a bad {name} was built");
+        };
+        assert!(err.to_string().contains(name), "{err}");
+    }
 }

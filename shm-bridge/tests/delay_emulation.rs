@@ -502,26 +502,26 @@ fn send_counting_from_0(link: &mut DelayedLink<Cmd, 64>, n: u64, start_ms: i64) 
     }
 }
 
+/// A sender restarted at `start_ms` sends `n` numbers from 0: the link counts restart
+/// number `restarts` (no out-of-order, duplicate or lost sample) and shows the last one.
+fn assert_restart_followed(link: &mut DelayedLink<Cmd, 64>, n: u64, start_ms: i64, restarts: u64) {
+    send_counting_from_0(link, n, start_ms);
+    let c = link.counters();
+    assert_eq!(
+        (c.restarts, c.out_of_order, c.duplicates, c.lost),
+        (restarts, 0, 0, 0)
+    );
+    assert_eq!(link.output_at((start_ms + n as i64 - 1) * MS).seq(), n - 1);
+}
+
 #[test]
 fn a_restarted_sender_is_followed_not_ignored() {
     let mut link = link(config(constant(0), Impairment::NONE, MS, 0));
     send_counting_from_0(&mut link, 500, 0);
     // The master process restarts: numbering from 0 again, on the same monotonic clock.
-    send_counting_from_0(&mut link, 10, 600);
-    let c = link.counters();
-    assert_eq!(
-        (c.restarts, c.out_of_order, c.duplicates, c.lost),
-        (1, 0, 0, 0)
-    );
-    assert_eq!(link.output_at(609 * MS).seq(), 9);
+    assert_restart_followed(&mut link, 10, 600, 1);
     // A restart soon after the previous one (numbers still in the 64-wide window).
-    send_counting_from_0(&mut link, 5, 700);
-    let c = link.counters();
-    assert_eq!(
-        (c.restarts, c.out_of_order, c.duplicates, c.lost),
-        (2, 0, 0, 0)
-    );
-    assert_eq!(link.output_at(704 * MS).seq(), 4);
+    assert_restart_followed(&mut link, 5, 700, 2);
     // A repeated number with an old stamp is still a duplicate, not a restart.
     link.arrive(command(2, 100 * MS));
     assert_eq!(
