@@ -296,7 +296,7 @@ fn delay_spike_beyond_the_hold_timeout_holds_then_resumes() {
 #[test]
 fn ten_percent_master_loss_still_tracks_and_is_counted() {
     let (_, base) = normal();
-    let (tr, s) = run("loss", "master_loss_rate = 0.1\nseed = 7", 8.0);
+    let (_, s) = run("loss", "master_loss_rate = 0.1\nseed = 7", 8.0);
     let lost = 8000 - s.safety.master_accepted;
     eprintln!(
         "lost {lost} of 8000; tracking RMS {:?} vs {:?} rad without loss",
