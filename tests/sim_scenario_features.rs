@@ -51,11 +51,14 @@ viscous_nm_s_per_rad = [0.4, 0.2]
 coulomb_nm = [1.0, 0.3]
 "#;
 
-/// Why `text` is not a valid scenario (it must not be one).
-fn refusal(text: &str) -> String {
-    scenario::parse(text, "x", None, &Overrides::default())
+/// [`FILE`] with `replace` replaced by `by` is refused with a message that starts with
+/// `message`.
+fn assert_edit_refused(replace: &str, by: &str, message: &str) {
+    assert!(FILE.contains(replace), "test setup: `{replace}`");
+    let err = scenario::parse(&FILE.replace(replace, by), "x", None, &Overrides::default())
         .unwrap_err()
-        .to_string()
+        .to_string();
+    assert!(err.starts_with(message), "{err}");
 }
 
 #[test]
@@ -113,24 +116,20 @@ delay_s = 1.0
 
 #[test]
 fn switching_boundary_must_match_the_switching_function() {
-    let with_sign = FILE.replace("switching = \"tanh\"", "switching = \"sign\"");
-    let err = refusal(&with_sign);
-    assert!(
-        err.starts_with("controller.boundary: only used with"),
-        "{err}"
+    assert_edit_refused(
+        "switching = \"tanh\"",
+        "switching = \"sign\"",
+        "controller.boundary: only used with",
     );
-    let without = FILE.replace("boundary = 0.05\n", "");
-    let err = refusal(&without);
-    assert!(err.starts_with("controller.boundary: required"), "{err}");
+    assert_edit_refused("boundary = 0.05\n", "", "controller.boundary: required");
 }
 
 #[test]
 fn delay_segments_must_increase() {
-    let bad = FILE.replace("until_s = 4.0", "until_s = 1.0");
-    let err = refusal(&bad);
-    assert!(
-        err.starts_with("delay.segments[1].until_s = 1 is out of range"),
-        "{err}"
+    assert_edit_refused(
+        "until_s = 4.0",
+        "until_s = 1.0",
+        "delay.segments[1].until_s = 1 is out of range",
     );
 }
 
