@@ -1,8 +1,11 @@
 //! Same scenario, same bytes: the trace CSV and the JSON summary of two runs are
 //! identical, and the trace has the documented shape.
 
+mod common;
+
 use std::path::PathBuf;
-use std::process::Command;
+
+use common::{arg, stderr, teleop, teleop_ok};
 
 fn temp(name: &str) -> PathBuf {
     std::env::temp_dir().join(format!("teleop-sim-det-{}-{name}", std::process::id()))
@@ -11,22 +14,9 @@ fn temp(name: &str) -> PathBuf {
 /// Runs the binary and returns (trace bytes, json bytes).
 fn run(tag: &str, args: &[&str]) -> (Vec<u8>, Vec<u8>) {
     let (trace, json) = (temp(&format!("{tag}.csv")), temp(&format!("{tag}.json")));
-    let out = Command::new(env!("CARGO_BIN_EXE_teleop"))
-        .args([
-            "sim",
-            "--trace",
-            trace.to_str().expect("utf-8"),
-            "--json",
-            json.to_str().expect("utf-8"),
-        ])
-        .args(args)
-        .output()
-        .expect("the teleop binary runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let mut sim = vec!["sim", "--trace", arg(&trace), "--json", arg(&json)];
+    sim.extend(args);
+    teleop_ok(&sim);
     let mut tmp = trace.as_os_str().to_owned();
     tmp.push(".tmp");
     assert!(
@@ -136,18 +126,19 @@ fn the_delay_holds_the_master_at_rest_until_its_first_sample_arrives() {
 #[test]
 fn a_diverging_run_exits_1_and_still_finishes_its_trace() {
     let (trace, json) = (temp("diverge.csv"), temp("diverge.json"));
-    let out = Command::new(env!("CARGO_BIN_EXE_teleop"))
-        .args(["sim", "--scenario", "paper-sim-smc-high", "--rate-hz", "60"])
-        .args([
-            "--trace",
-            trace.to_str().expect("utf-8"),
-            "--json",
-            json.to_str().expect("utf-8"),
-        ])
-        .output()
-        .expect("the teleop binary runs");
+    let out = teleop(&[
+        "sim",
+        "--scenario",
+        "paper-sim-smc-high",
+        "--rate-hz",
+        "60",
+        "--trace",
+        arg(&trace),
+        "--json",
+        arg(&json),
+    ]);
     assert_eq!(out.status.code(), Some(1));
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = stderr(&out);
     assert!(
         err.contains("Lambda * h < 2") && err.contains("warning"),
         "{err}"
