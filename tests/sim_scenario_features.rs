@@ -51,6 +51,16 @@ viscous_nm_s_per_rad = [0.4, 0.2]
 coulomb_nm = [1.0, 0.3]
 "#;
 
+/// [`FILE`] with `replace` replaced by `by` is refused with a message that starts with
+/// `message`.
+fn assert_edit_refused(replace: &str, by: &str, message: &str) {
+    assert!(FILE.contains(replace), "test setup: `{replace}`");
+    let err = scenario::parse(&FILE.replace(replace, by), "x", None, &Overrides::default())
+        .unwrap_err()
+        .to_string();
+    assert!(err.starts_with(message), "{err}");
+}
+
 #[test]
 fn a_scenario_using_every_section_parses_and_runs() {
     let s = scenario::parse(FILE, "features.toml", None, &Overrides::default()).expect("valid");
@@ -71,16 +81,8 @@ fn a_scenario_using_every_section_parses_and_runs() {
     // Bounded tracking despite friction, the sinusoid and the model error. (Joint 1 keeps
     // most of the ~0.06 rad jump of the delayed reference at the 2 s delay step: without
     // a term proportional to S, delta = 0.5 recovers it only slowly; see the docs.)
-    assert!(
-        summary.tracking_rms_rad[0] < 0.15,
-        "{:?}",
-        summary.tracking_rms_rad
-    );
-    assert!(
-        summary.tracking_rms_rad[1] < 0.02,
-        "{:?}",
-        summary.tracking_rms_rad
-    );
+    let rms = summary.tracking_rms_rad;
+    assert!(rms[0] < 0.15 && rms[1] < 0.02, "tracking RMS {rms:?} rad");
 }
 
 #[test]
@@ -114,29 +116,20 @@ delay_s = 1.0
 
 #[test]
 fn switching_boundary_must_match_the_switching_function() {
-    let with_sign = FILE.replace("switching = \"tanh\"", "switching = \"sign\"");
-    let err = scenario::parse(&with_sign, "x", None, &Overrides::default()).unwrap_err();
-    assert!(
-        err.to_string()
-            .starts_with("controller.boundary: only used with"),
-        "{err}"
+    assert_edit_refused(
+        "switching = \"tanh\"",
+        "switching = \"sign\"",
+        "controller.boundary: only used with",
     );
-    let without = FILE.replace("boundary = 0.05\n", "");
-    let err = scenario::parse(&without, "x", None, &Overrides::default()).unwrap_err();
-    assert!(
-        err.to_string().starts_with("controller.boundary: required"),
-        "{err}"
-    );
+    assert_edit_refused("boundary = 0.05\n", "", "controller.boundary: required");
 }
 
 #[test]
 fn delay_segments_must_increase() {
-    let bad = FILE.replace("until_s = 4.0", "until_s = 1.0");
-    let err = scenario::parse(&bad, "x", None, &Overrides::default()).unwrap_err();
-    assert!(
-        err.to_string()
-            .starts_with("delay.segments[1].until_s = 1 is out of range"),
-        "{err}"
+    assert_edit_refused(
+        "until_s = 4.0",
+        "until_s = 1.0",
+        "delay.segments[1].until_s = 1 is out of range",
     );
 }
 

@@ -3,28 +3,37 @@
 
 mod common;
 
-use common::{Rng, Start, closed_loop, max_abs_error, sine_master};
+use common::{
+    ConstantInertia, Rng, Start, Tick, closed_loop, exp3_gains, exp3_smc_dob, max_abs_error,
+    sine_master, x_row_major,
+};
 use rt_core::{
     Controller, CoreError, Dynamics, JointState, MasterSample, Matrix, Smc, SmcDob, SmcGains,
     StepFault, Switching, TorqueLimit, TwoLinkArm, Vector,
 };
 
-fn exp3_gains() -> SmcGains<2> {
-    SmcGains {
-        lambda: Vector::<2>::new(150.0, 150.0),
-        switching_gain: 0.2,
-        switching: Switching::Sign,
-    }
-}
-
-fn x_row_major() -> Matrix<2> {
-    Matrix::<2>::new(0.02, 0.0, -0.02, 0.02)
-}
-
 /// Disturbance (46): sin(pi t) before 10 s, 5 sin(pi t) after, on both joints.
 fn paper_disturbance(t: f64) -> Vector<2> {
     let a = if t < 10.0 { 1.0 } else { 5.0 };
     Vector::<2>::repeat(a * (std::f64::consts::PI * t).sin())
+}
+
+/// `ctl` at 1 kHz on the paper's arm (RK4 plant) tracking the paper's sine, no delay.
+fn on_the_paper_arm<C: Controller<2>>(
+    ctl: &mut C,
+    disturbance: &dyn Fn(f64) -> Vector<2>,
+    duration_s: f64,
+    start: Start,
+) -> Vec<Tick<2>> {
+    closed_loop(
+        ctl,
+        &TwoLinkArm::PAPER,
+        &sine_master::<2>,
+        disturbance,
+        1e-3,
+        duration_s,
+        start,
+    )
 }
 
 #[test]
@@ -208,8 +217,7 @@ fn torque_limit_clamps_each_joint_and_counts_limited_steps() {
 fn non_finite_input_gives_zero_torque_a_fault_and_leaves_the_observer_intact() {
     let arm = TwoLinkArm::PAPER;
     let mut smc = Smc::new(arm, exp3_gains(), TorqueLimit::off()).expect("valid");
-    let mut smc_dob =
-        SmcDob::new(arm, exp3_gains(), x_row_major(), 1e-3, TorqueLimit::off()).expect("valid");
+    let mut smc_dob = exp3_smc_dob();
     let good = JointState {
         q: Vector::<2>::new(0.1, -0.2),
         qd: Vector::<2>::new(0.3, 0.1),
@@ -257,7 +265,7 @@ fn smc_dob_reports_a_non_positive_definite_model() {
         switching: Switching::Sign,
     };
     let mut ctl = SmcDob::new(
-        NegativeMass,
+        ConstantInertia(-1.0),
         gains,
         Matrix::<1>::identity(),
         1e-3,
@@ -284,7 +292,8 @@ fn an_overflowing_observer_update_is_rejected_and_reported_with_the_torque() {
         switching: Switching::Sign,
     };
     let x = Matrix::<1>::new(1e-300);
-    let mut ctl = SmcDob::new(UnitMass, gains, x, 1e10, TorqueLimit::off()).expect("valid");
+    let mut ctl =
+        SmcDob::new(ConstantInertia(1.0), gains, x, 1e10, TorqueLimit::off()).expect("valid");
     let state = JointState::at_rest(Vector::<1>::zeros());
     ctl.reset(&state);
     let reference = MasterSample {
@@ -309,15 +318,9 @@ fn an_overflowing_observer_update_is_rejected_and_reported_with_the_torque() {
 #[test]
 fn smc_dob_tracks_the_paper_sine_on_the_two_link_arm() {
     // Exp. 3 gains, no delay, disturbance (46) (t < 10 s), exact model, 1 kHz, RK4 plant.
-    let arm = TwoLinkArm::PAPER;
-    let mut ctl =
-        SmcDob::new(arm, exp3_gains(), x_row_major(), 1e-3, TorqueLimit::off()).expect("valid");
-    let log = closed_loop(
-        &mut ctl,
-        &arm,
-        &sine_master::<2>,
+    let log = on_the_paper_arm(
+        &mut exp3_smc_dob(),
         &paper_disturbance,
-        1e-3,
         6.0,
         Start::OnReference,
     );
@@ -330,16 +333,8 @@ fn smc_dob_tracks_the_paper_sine_on_the_two_link_arm() {
 
     // Same scenario with the plain SMC of Exp. 1 (beta = 0.2 < |d|): worse, which is the
     // paper's point, and shows the test can tell the two apart.
-    let mut smc = Smc::new(arm, exp3_gains(), TorqueLimit::off()).expect("valid");
-    let log_smc = closed_loop(
-        &mut smc,
-        &arm,
-        &sine_master::<2>,
-        &paper_disturbance,
-        1e-3,
-        6.0,
-        Start::OnReference,
-    );
+    let mut smc = Smc::new(TwoLinkArm::PAPER, exp3_gains(), TorqueLimit::off()).expect("valid");
+    let log_smc = on_the_paper_arm(&mut smc, &paper_disturbance, 6.0, Start::OnReference);
     let err_smc = max_abs_error(&log_smc, 1.0);
     // Measured: SMC-DOB 1.2e-4 rad, SMC 3.0e-3 rad.
     assert!(err_dob < 5e-4, "SMC-DOB max |e| = {err_dob}");
@@ -407,50 +402,14 @@ impl Dynamics<6> for SixJoint {
     }
 }
 
-/// One joint, unit inertia, no Coriolis or gravity.
-struct UnitMass;
-
-impl Dynamics<1> for UnitMass {
-    fn inertia(&self, _q: &Vector<1>) -> Matrix<1> {
-        Matrix::<1>::identity()
-    }
-    fn coriolis(&self, _q: &Vector<1>, _qd: &Vector<1>) -> Matrix<1> {
-        Matrix::<1>::zeros()
-    }
-    fn gravity(&self, _q: &Vector<1>) -> Vector<1> {
-        Vector::<1>::zeros()
-    }
-}
-
-/// A broken model: negative inertia.
-struct NegativeMass;
-
-impl Dynamics<1> for NegativeMass {
-    fn inertia(&self, _q: &Vector<1>) -> Matrix<1> {
-        Matrix::<1>::new(-1.0)
-    }
-    fn coriolis(&self, _q: &Vector<1>, _qd: &Vector<1>) -> Matrix<1> {
-        Matrix::<1>::zeros()
-    }
-    fn gravity(&self, _q: &Vector<1>) -> Vector<1> {
-        Vector::<1>::zeros()
-    }
-}
-
 #[test]
 fn from_rest_the_sliding_variable_recovers_only_at_the_switching_gain_rate() {
     // ERRATA: the laws have no term proportional to S. Starting at rest while q'_m(0) = 0.5
     // gives S(0) = -0.5. Joint 2 (small inertia) recovers; joint 1 barely moves in 3 s with
     // delta = 0.2, so e_1 settles near S_1 / Lambda (measured -3.5e-3 at 3 s).
-    let arm = TwoLinkArm::PAPER;
-    let mut ctl =
-        SmcDob::new(arm, exp3_gains(), x_row_major(), 1e-3, TorqueLimit::off()).expect("valid");
-    let log = closed_loop(
-        &mut ctl,
-        &arm,
-        &sine_master::<2>,
+    let log = on_the_paper_arm(
+        &mut exp3_smc_dob(),
         &|_| Vector::<2>::zeros(),
-        1e-3,
         3.0,
         Start::AtRest,
     );

@@ -3,16 +3,14 @@
 //! stop, plant-state loss with the brake request), counted by a per-thread global
 //! allocator. (Its own test binary: the allocator is process-wide.)
 
+mod common;
+
 use std::hint::black_box;
 
-use rt_core::pipeline::{
-    MasterArrival, PipelineConfig, SlaveMode, SlavePipeline, StateArrival, TrackingController,
-};
+use common::{exp3_smc_dob, master_arrival, state_arrival};
+use rt_core::pipeline::{PipelineConfig, SlaveMode, SlavePipeline, TrackingController};
 use rt_core::safety::StopCause;
-use rt_core::{
-    DelayProfile, Dynamics, JointState, MasterSample, Matrix, SmcDob, SmcGains, Switching,
-    TorqueLimit, TwoLinkArm, Vector,
-};
+use rt_core::{DelayProfile, Dynamics, JointState, MasterSample, TwoLinkArm, Vector};
 
 #[global_allocator]
 static ALLOC: alloc_probe::CountingAllocator = alloc_probe::CountingAllocator::new();
@@ -25,13 +23,7 @@ const P: i64 = 1_000_000;
 
 #[test]
 fn every_mode_of_the_pipeline_allocates_nothing() {
-    let gains = SmcGains {
-        lambda: Vector::<2>::repeat(150.0),
-        switching_gain: 0.2,
-        switching: Switching::Sign,
-    };
-    let x = Matrix::<2>::new(0.02, 0.0, -0.02, 0.02);
-    let ctl = SmcDob::new(TwoLinkArm::PAPER, gains, x, 1e-3, TorqueLimit::off()).expect("valid");
+    let ctl = exp3_smc_dob();
     let mut config = PipelineConfig::new(P, 0, MasterSample::at_rest(Vector::zeros()));
     config.delay = DelayProfile::Constant {
         delay_ns: 100_000_000,
@@ -64,12 +56,7 @@ fn every_mode_of_the_pipeline_allocates_nothing() {
             if k % 1009 == 0 {
                 sample.q[1] = 10.0;
             }
-            let a = MasterArrival {
-                seq: k as u64,
-                t_send_ns: t,
-                t_tick_ns: t,
-                sample,
-            };
+            let a = master_arrival(k as u64, t, sample);
             let _ = black_box(pipe.offer_master(t, &a));
         }
         if k == 30_000 {
@@ -79,13 +66,7 @@ fn every_mode_of_the_pipeline_allocates_nothing() {
             pipe.release_safe_stop();
         }
         if !(50_000..50_010).contains(&k) {
-            let a = StateArrival {
-                seq: k as u64,
-                t_send_ns: t,
-                t_tick_ns: t,
-                state: s,
-                force_n: 0.0,
-            };
+            let a = state_arrival(k as u64, t, s);
             let _ = black_box(pipe.offer_state(t, &a));
         }
         let out = pipe.step(t);

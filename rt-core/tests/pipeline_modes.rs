@@ -2,14 +2,16 @@
 //! T = 100 ms, `q_m = 0.5 sin t`, SMC-DOB of Exp. 3): the no-fault path is bit for bit the
 //! bare controller's, and each fault gives its mode, event, counter and safe output.
 
+mod common;
+
+use common::{exp3_smc_dob, master_arrival, sine_master_at_ns, state_arrival};
 use rt_core::pipeline::{
     MasterArrival, PipelineConfig, PipelineError, Publish, SlaveMode, SlaveOutput, SlavePipeline,
     StateArrival, TrackingController,
 };
 use rt_core::safety::{MasterMode, PlantTransition, RejectReason, SafetyEvent, StopCause};
 use rt_core::{
-    Controller, DelayLine, DelayProfile, Dynamics, JointState, MasterSample, Matrix, SmcDob,
-    SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector,
+    Controller, DelayLine, DelayProfile, Dynamics, JointState, MasterSample, TwoLinkArm, Vector,
 };
 
 const P: i64 = 1_000_000;
@@ -17,38 +19,23 @@ const T_NS: i64 = 100_000_000;
 const CAP: usize = 128;
 type Pipe = SlavePipeline<TrackingController<TwoLinkArm, 2>, TwoLinkArm, 2, CAP>;
 
-fn smc_dob() -> SmcDob<TwoLinkArm, 2> {
-    let gains = SmcGains {
-        lambda: Vector::<2>::repeat(150.0),
-        switching_gain: 0.2,
-        switching: Switching::Sign,
-    };
-    let x = Matrix::<2>::new(0.02, 0.0, -0.02, 0.02);
-    SmcDob::new(TwoLinkArm::PAPER, gains, x, 1e-3, TorqueLimit::off()).expect("valid")
-}
-
 fn config() -> PipelineConfig<2> {
     let mut c = PipelineConfig::new(P, 0, MasterSample::at_rest(Vector::zeros()));
     c.delay = DelayProfile::Constant { delay_ns: T_NS };
     c
 }
 
-fn pipe(config: PipelineConfig<2>) -> Pipe {
+/// The pipeline of the Exp. 3 SMC-DOB on the paper's arm, with `config`.
+fn try_pipe(config: PipelineConfig<2>) -> Result<Pipe, PipelineError> {
     Pipe::new(
         config,
-        TrackingController::SmcDob(smc_dob()),
+        TrackingController::SmcDob(exp3_smc_dob()),
         TwoLinkArm::PAPER,
     )
-    .expect("valid config")
 }
 
-fn master(t_ns: i64) -> MasterSample<2> {
-    let t = t_ns as f64 * 1e-9;
-    MasterSample {
-        q: Vector::<2>::repeat(0.5 * t.sin()),
-        qd: Vector::<2>::repeat(0.5 * t.cos()),
-        qdd: Vector::<2>::repeat(-0.5 * t.sin()),
-    }
+fn pipe(config: PipelineConfig<2>) -> Pipe {
+    try_pipe(config).expect("valid config")
 }
 
 /// The plant: the paper's arm, semi-implicit Euler with `d = sin(pi t)` on both joints.
@@ -79,26 +66,15 @@ fn run(p: &mut Pipe, ticks: i64, faults: impl Fn(i64) -> Faults) -> Vec<SlaveOut
         let t = k * P;
         let f = faults(k);
         if !f.no_master {
-            let mut sample = master(t);
+            let mut sample = sine_master_at_ns(t);
             if f.nan_master {
                 sample.q[1] = f64::NAN;
             }
-            let a = MasterArrival {
-                seq: k as u64,
-                t_send_ns: t,
-                t_tick_ns: t,
-                sample,
-            };
+            let a = master_arrival(k as u64, t, sample);
             let _ = p.offer_master(t, &a);
         }
         if !f.no_state {
-            let a = StateArrival {
-                seq: k as u64,
-                t_send_ns: t,
-                t_tick_ns: t,
-                state: s,
-                force_n: 0.0,
-            };
+            let a = state_arrival(k as u64, t, s);
             p.offer_state(t, &a).expect("valid state");
         }
         let out = p.step(t);
@@ -125,7 +101,7 @@ fn without_faults_the_torque_is_bit_for_bit_the_bare_controllers() {
     let mut p = pipe(config());
     let outs = run(&mut p, 3000, |_| Faults::default());
 
-    let mut ctl = smc_dob();
+    let mut ctl = exp3_smc_dob();
     let mut line =
         DelayLine::<MasterSample<2>, CAP>::new(MasterSample::at_rest(Vector::zeros()), T_NS, P)
             .expect("sized");
@@ -133,7 +109,7 @@ fn without_faults_the_torque_is_bit_for_bit_the_bare_controllers() {
     ctl.reset(&s);
     for (k, out) in outs.iter().enumerate() {
         let t = k as i64 * P;
-        line.push(t, master(t)).expect("increasing");
+        line.push(t, sine_master_at_ns(t)).expect("increasing");
         let reference = line.sample_at(t - T_NS);
         let bare = ctl.step(&s, &reference);
         assert_eq!(out.tau, bare.tau, "tick {k}");
@@ -192,12 +168,7 @@ fn bad_master_samples_are_rejected_counted_and_bridged() {
     // Three missing samples (3 ms) are carried forward, well within the hold timeout.
     assert!(outs.iter().all(|o| o.master_mode == MasterMode::Live));
     // A duplicate and an out-of-order sequence number are refused too.
-    let a = MasterArrival {
-        seq: 1499,
-        t_send_ns: 1499 * P,
-        t_tick_ns: 1499 * P,
-        sample: master(1499 * P),
-    };
+    let a = master_arrival(1499, 1499 * P, sine_master_at_ns(1499 * P));
     let r = p.offer_master(1500 * P, &a).unwrap_err();
     assert_eq!(r.reason, RejectReason::DuplicateSequence);
     let a = MasterArrival { seq: 10, ..a };
@@ -244,23 +215,9 @@ fn a_requested_safe_stop_takes_over_at_once_and_releases_into_a_reset_controller
     // Continue the same run by hand for one tick to see the hand-over.
     let t = 1000 * P;
     let s = outs[999].state.expect("commanding");
-    let a = StateArrival {
-        seq: 1000,
-        t_send_ns: t,
-        t_tick_ns: t,
-        state: s,
-        force_n: 0.0,
-    };
-    p.offer_master(
-        t,
-        &MasterArrival {
-            seq: 1000,
-            t_send_ns: t,
-            t_tick_ns: t,
-            sample: master(t),
-        },
-    )
-    .expect("valid");
+    let a = state_arrival(1000, t, s);
+    p.offer_master(t, &master_arrival(1000, t, sine_master_at_ns(t)))
+        .expect("valid");
     p.offer_state(t, &a).expect("valid");
     let out = p.step(t);
     assert_eq!(out.mode, SlaveMode::SafeStop(StopCause::DeadlineOverruns));
@@ -347,20 +304,22 @@ fn the_published_torque_is_clamped_to_the_limit() {
 fn configuration_errors_name_the_parameter() {
     let small = SlavePipeline::<_, _, 2, 8>::new(
         config(),
-        TrackingController::SmcDob(smc_dob()),
+        TrackingController::SmcDob(exp3_smc_dob()),
         TwoLinkArm::PAPER,
     );
     assert!(matches!(small, Err(PipelineError::Core(_))));
-    let mut c = config();
-    c.master_watchdog.hold_timeout_ns = 0;
-    let err = Pipe::new(c, TrackingController::SmcDob(smc_dob()), TwoLinkArm::PAPER).unwrap_err();
-    assert!(err.to_string().contains("hold_timeout_ns"), "{err}");
-    let mut c = config();
-    c.limits.tau_max_nm[1] = f64::INFINITY;
-    let err = Pipe::new(c, TrackingController::SmcDob(smc_dob()), TwoLinkArm::PAPER).unwrap_err();
-    assert!(err.to_string().contains("tau_max_nm[1]"), "{err}");
-    let mut c = config();
-    c.max_missed_state_periods = 0;
-    let err = Pipe::new(c, TrackingController::SmcDob(smc_dob()), TwoLinkArm::PAPER).unwrap_err();
-    assert!(err.to_string().contains("max_missed_periods"), "{err}");
+    // (an invalid setting, the name the error must give)
+    let cases: [(fn(&mut PipelineConfig<2>), &str); 3] = [
+        (|c| c.master_watchdog.hold_timeout_ns = 0, "hold_timeout_ns"),
+        (|c| c.limits.tau_max_nm[1] = f64::INFINITY, "tau_max_nm[1]"),
+        (|c| c.max_missed_state_periods = 0, "max_missed_periods"),
+    ];
+    for (spoil, name) in cases {
+        let mut c = config();
+        spoil(&mut c);
+        let Err(err) = try_pipe(c) else {
+            panic!("a pipeline with a bad {name} was built");
+        };
+        assert!(err.to_string().contains(name), "{err}");
+    }
 }
