@@ -36,4 +36,7 @@ pub enum Command {
     Arm(crate::arm::command::ArmArgs),
     /// Soak the deployed system (`teleop run`) at 4 kHz, optionally under CPU load: PASS/FAIL.
     Soak(crate::soak::SoakArgs),
+    /// Replay a recording (`teleop run --record`) through the controller, bit for bit, or
+    /// through a changed one (`--set`, `--scenario`).
+    Replay(crate::recording::command::ReplayArgs),
 }

@@ -14,6 +14,7 @@ pub mod metrics;
 pub mod plot;
 pub mod process;
 pub mod progress;
+pub mod recording;
 pub mod run;
 pub mod safety_profile;
 pub mod scenario;

@@ -17,6 +17,7 @@ fn main() -> ExitCode {
         Some(Command::Plant(args)) => teleop::process::plant::main(&args),
         Some(Command::Soak(args)) => teleop::soak::main(&args),
         Some(Command::Arm(args)) => teleop::arm::command::main(&args),
+        Some(Command::Replay(args)) => teleop::recording::command::main(&args),
         None => teleop::run::main(&teleop::run::RunArgs::default_run()),
     }
 }

@@ -61,6 +61,8 @@ use super::{
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
 use crate::executor::{Escalation, ExecutorConfig, ExecutorReport, TelemetryProducer};
+use crate::recording::Entry;
+use crate::recording::replay::step_events;
 use crate::scenario::JOINTS;
 use crate::scenario::Scenario;
 use shm_bridge::Instance;
@@ -208,6 +210,8 @@ pub struct ControllerCycle {
     brake_cause: &'static str,
     /// Corrupted torque commands and force feedback sent (`--fault controller:...`).
     injected: [InjectedRecord; 2],
+    /// A safe stop requested since the last step, for the recording.
+    stop_requested: Option<StopCause>,
 }
 
 impl ControllerCycle {
@@ -271,6 +275,7 @@ impl ControllerCycle {
                 InjectedRecord::new(TorqueCommand::<JOINTS>::STREAM),
                 InjectedRecord::new(ForceFeedback::<JOINTS>::STREAM),
             ],
+            stop_requested: None,
         })
     }
 
@@ -290,6 +295,21 @@ impl ControllerCycle {
     /// Tick `k`: receive, step the pipeline, publish (see the module docs). `Ok(None)`
     /// while the pipeline waits for its first plant state (nothing is published).
     pub fn step(&mut self, k: u64) -> Result<Option<Row>, Failure> {
+        self.step_recorded(k, &mut |_| {})
+    }
+
+    /// [`step`](Self::step), handing `record` every input given to the pipeline and the
+    /// step's result and safety events ([`Entry`], in the order the pipeline saw them):
+    /// what `teleop run --record` writes. `record` runs on the cycle's thread: it must
+    /// not allocate or block (the controller pushes into its telemetry queue).
+    pub fn step_recorded(
+        &mut self,
+        k: u64,
+        record: &mut impl FnMut(Entry<JOINTS>),
+    ) -> Result<Option<Row>, Failure> {
+        if let Some(cause) = self.stop_requested.take() {
+            record(Entry::SafeStop { k, cause });
+        }
         let tick_ns = |seq: u64| self.t0_ns + seq as i64 * self.period_ns;
         let p = &mut self.ports;
         self.masters_silent += 1;
@@ -304,7 +324,9 @@ impl ControllerCycle {
                     sample: m.sample(),
                 };
                 // Rejections are counted by the pipeline.
-                let _ = self.pipeline.offer_master(now_ns(), &arrival);
+                let now_ns = now_ns();
+                let _ = self.pipeline.offer_master(now_ns, &arrival);
+                record(Entry::Master { k, now_ns, arrival });
             }
         }
         self.states_silent += 1;
@@ -316,6 +338,11 @@ impl ControllerCycle {
                     && self.brake_seen.is_none()
                 {
                     self.pipeline.plant_braked(tick_ns(k), plant_tick);
+                    record(Entry::PlantBraked {
+                        k,
+                        t_ns: tick_ns(k),
+                        plant_tick,
+                    });
                     self.brake_cause = cause.name();
                     self.brake_seen = Some(BrakeSeen {
                         tick: k,
@@ -331,7 +358,9 @@ impl ControllerCycle {
                     state: s.state(),
                     force_n: s.force().norm(),
                 };
-                let _ = self.pipeline.offer_state(now_ns(), &arrival);
+                let now_ns = now_ns();
+                let _ = self.pipeline.offer_state(now_ns, &arrival);
+                record(Entry::State { k, now_ns, arrival });
             }
         }
         if self.newest_state.is_some() {
@@ -346,6 +375,10 @@ impl ControllerCycle {
             self.stale_states += 1;
         }
         let out = self.pipeline.step(tick_ns(k));
+        record(Entry::step(k, &out));
+        for event in step_events(&out) {
+            record(Entry::Event { k, event });
+        }
         let Some(state_msg) = self.newest_state else {
             return Ok(None);
         };
@@ -466,6 +499,7 @@ impl ControllerCycle {
     /// Puts the arm into the safe stop from the next step on.
     pub fn request_safe_stop(&mut self, cause: StopCause) {
         self.pipeline.request_safe_stop(cause);
+        self.stop_requested = Some(cause);
     }
 
     /// The next safety event, oldest first (the log keeps the first 64).
