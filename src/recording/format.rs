@@ -188,8 +188,8 @@ pub enum Entry<const N: usize> {
         pushed: u64,
         /// Records the telemetry queue dropped because it was full.
         lost: u64,
-        /// Controller cycles run.
-        ticks_run: u64,
+        /// Steps recorded: controller cycles that stepped the pipeline.
+        steps: u64,
     },
 }
 
@@ -455,9 +455,9 @@ pub fn encode_entry<const N: usize>(entry: &Entry<N>, out: &mut Vec<u8>) {
         Entry::End {
             pushed,
             lost,
-            ticks_run,
+            steps,
         } => {
-            p.u64(*pushed).u64(*lost).u64(*ticks_run);
+            p.u64(*pushed).u64(*lost).u64(*steps);
             tag::END
         }
     };
@@ -588,7 +588,7 @@ fn decode_payload<const N: usize>(tag: u8, t: &mut Take<'_>) -> Result<Entry<N>,
             Some(Entry::End {
                 pushed: t.u64()?,
                 lost: t.u64()?,
-                ticks_run: t.u64()?,
+                steps: t.u64()?,
             })
         })(),
         other => return Err(DecodeError::UnknownTag(other)),

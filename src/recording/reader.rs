@@ -30,7 +30,7 @@ pub struct Recording<const N: usize> {
     pub header: Header,
     /// Its readable records, in order, without the end record.
     pub entries: Vec<Entry<N>>,
-    /// The end record's counts (`pushed`, `lost`, `ticks_run`), if the recording has one.
+    /// The end record's counts, if the recording has one.
     pub end: Option<EndCounts>,
     /// Set when reading stopped before the end of the file.
     pub damage: Option<Damage>,
@@ -45,8 +45,8 @@ pub struct EndCounts {
     pub pushed: u64,
     /// Records the telemetry queue lost.
     pub lost: u64,
-    /// Controller cycles run.
-    pub ticks_run: u64,
+    /// Steps recorded: controller cycles that stepped the pipeline.
+    pub steps: u64,
 }
 
 impl<const N: usize> Recording<N> {
@@ -125,14 +125,14 @@ pub fn parse<const N: usize>(bytes: &[u8]) -> Result<Recording<N>, ReadError> {
                 Entry::End {
                     pushed,
                     lost,
-                    ticks_run,
+                    steps,
                 },
                 used,
             )) => {
                 end = Some(EndCounts {
                     pushed,
                     lost,
-                    ticks_run,
+                    steps,
                 });
                 at += used;
                 if at < bytes.len() {
@@ -249,7 +249,7 @@ mod tests {
                 &Entry::End {
                     pushed: 5,
                     lost: 0,
-                    ticks_run: 4,
+                    steps: 4,
                 },
                 &mut bytes,
             );

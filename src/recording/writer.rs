@@ -72,13 +72,13 @@ impl<const N: usize> RecordWriter<N> {
         self.written
     }
 
-    /// Writes the end record (`pushed` by the cycle, `lost` by the queue, `ticks_run`),
+    /// Writes the end record (`pushed` by the cycle, `lost` by the queue, `steps`),
     /// flushes and syncs. Returns the file's size, or the first write error.
-    pub fn finish(mut self, pushed: u64, lost: u64, ticks_run: u64) -> Result<u64, String> {
+    pub fn finish(mut self, pushed: u64, lost: u64, steps: u64) -> Result<u64, String> {
         self.write(&Entry::End {
             pushed,
             lost,
-            ticks_run,
+            steps,
         });
         if let Some(e) = self.error.take() {
             return Err(e);
