@@ -91,14 +91,17 @@ fn main() {
     // every push succeeds; the pops are included, an upper bound for the pushes.
     let mut queue: Box<TelemetryQueue<Entry<2>, 16384>> = Box::new(TelemetryQueue::new());
     let (mut tx, mut rx) = queue.split();
-    measure("one tick recorded: 3 entries built, pushed (+ popped)", |i| {
-        for e in tick(black_box(i)) {
-            let _ = tx.push(e);
-        }
-        for _ in 0..3 {
-            black_box(rx.pop());
-        }
-    });
+    measure(
+        "one tick recorded: 3 entries built, pushed (+ popped)",
+        |i| {
+            for e in tick(black_box(i)) {
+                let _ = tx.push(e);
+            }
+            for _ in 0..3 {
+                black_box(rx.pop());
+            }
+        },
+    );
     assert_eq!(tx.lost(), 0, "every push succeeded");
     let mut bytes = Vec::with_capacity(256);
     let mut size = 0;

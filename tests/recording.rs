@@ -65,7 +65,12 @@ fn steps(rec: &Recording<2>) -> Vec<(u64, u8, [f64; 2])> {
 fn assert_replays_identically(t: &TestRun, rec: &Path, run_stderr: &str) {
     let json = t.path("replay.json");
     let out = replay(rec, &[], &json);
-    assert_eq!(out.status.code(), Some(0), "{}\nrun:\n{run_stderr}", text(&out));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}\nrun:\n{run_stderr}",
+        text(&out)
+    );
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.starts_with("identical: "), "{stdout}");
     let report = read_json(&json);
@@ -174,9 +179,15 @@ fn a_controller_stopped_for_300_ms_replays_bit_for_bit() {
         .expect("controller");
     std::thread::sleep(Duration::from_millis(1800));
     // SAFETY: kill(2) on our grandchild, which is still running.
-    assert_eq!(unsafe { libc::kill(*controller as libc::pid_t, libc::SIGSTOP) }, 0);
+    assert_eq!(
+        unsafe { libc::kill(*controller as libc::pid_t, libc::SIGSTOP) },
+        0
+    );
     std::thread::sleep(Duration::from_millis(300));
-    assert_eq!(unsafe { libc::kill(*controller as libc::pid_t, libc::SIGCONT) }, 0);
+    assert_eq!(
+        unsafe { libc::kill(*controller as libc::pid_t, libc::SIGCONT) },
+        0
+    );
     let (out, _, stderr) = finish(child);
     // Whatever the stall did to the run (the profile decides whether it is ridden out or
     // ends in a safe stop or the brake), the controller's inputs replay exactly.
@@ -186,7 +197,10 @@ fn a_controller_stopped_for_300_ms_replays_bit_for_bit() {
     // The stall is in the recording: a gap of at least 250 ms between two steps.
     let ks: Vec<u64> = steps(&recording).iter().map(|s| s.0).collect();
     let widest = ks.windows(2).map(|w| w[1] - w[0]).max().unwrap_or(0);
-    assert!(widest >= 250, "the widest gap between steps is {widest} ticks");
+    assert!(
+        widest >= 250,
+        "the widest gap between steps is {widest} ticks"
+    );
 }
 
 #[test]
@@ -256,5 +270,8 @@ fn a_what_if_replay_diverges_at_the_first_tick_its_change_acts_on_and_a_damaged_
     assert_eq!(out.status.code(), Some(1), "{}", text(&out));
     let bad_rec: Recording<2> = read(&bad).expect("the header is whole");
     let damage = bad_rec.damage.expect("damaged");
-    assert!(damage.offset <= at as u64 && damage.offset + 95 > at as u64, "{damage}");
+    assert!(
+        damage.offset <= at as u64 && damage.offset + 95 > at as u64,
+        "{damage}"
+    );
 }

@@ -38,6 +38,7 @@
 //! a telemetry row that does not fit the queue is counted, not waited for.
 
 use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use rt_core::pipeline::{
@@ -56,11 +57,11 @@ use super::report::{
 };
 use super::{
     CsvRow, Failure, FaultPlan, Freshness, LINK_CAPACITY, Process, ProcessArgs, Role, RunEnd,
-    Setup, csv_fields, lifecycle,
+    Setup, Telemetry, csv_fields, lifecycle,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
-use crate::executor::{Escalation, ExecutorConfig, ExecutorReport, TelemetryProducer};
+use crate::executor::{Escalation, ExecutorConfig, ExecutorReport};
 use crate::recording::Entry;
 use crate::recording::replay::step_events;
 use crate::scenario::JOINTS;
@@ -75,6 +76,10 @@ pub struct ControllerArgs {
     /// Phase of the controller's cycle after the tick, as a fraction of the period.
     #[arg(long, value_name = "FRACTION", default_value_t = 0.25)]
     pub offset: f64,
+    /// Record every input of the controller's pipeline, and each step, to FILE
+    /// (docs/recording.md; `teleop replay FILE` replays it).
+    #[arg(long, value_name = "FILE")]
+    pub record: Option<PathBuf>,
 }
 
 /// One tick as the controller saw it: a row of `controller.csv`.
@@ -561,11 +566,15 @@ impl Process for ControllerCycle {
         Ok((cycle, escalating_config(setup, setup.t0_ns + offset_ns)))
     }
 
-    fn tick(&mut self, k: u64, rows: &mut TelemetryProducer<'_, Row>) -> Result<(), Failure> {
-        if let Some(row) = self.step(k)? {
-            let _ = rows.push(row);
+    fn tick(&mut self, k: u64, out: &mut Telemetry<'_, '_, Row>) -> Result<(), Failure> {
+        if let Some(row) = self.step_recorded(k, &mut |e| out.record(e))? {
+            out.row(row);
         }
         Ok(())
+    }
+
+    fn recording(args: &ControllerArgs) -> Option<(&Path, &ProcessArgs)> {
+        args.record.as_deref().map(|p| (p, &args.common))
     }
 
     /// From the next step on the cycle runs and publishes the safe stop until the run

@@ -16,8 +16,11 @@
 //!    [`Failure::Injected`] instead); an `Err` stops the run and is its failure (the first
 //!    one recorded stays, [`RunEnd::record_failure`]); the executor's overrun escalation
 //!    is handed once to `P::escalated`. The monitor thread writes the rows
-//!    ([`CsvRow::write`]);
-//! 4. the executor's report (its error is the exit code), `ROLE.csv` closed;
+//!    ([`CsvRow::write`]) and, when the process records its run ([`Process::recording`]:
+//!    `teleop controller --record`), the recording's entries, which the tick pushes
+//!    through the same queue ([`Telemetry`]);
+//! 4. the executor's report (its error is the exit code), `ROLE.csv` closed, the
+//!    recording closed with its end record (an incomplete recording is a write error);
 //! 5. `P::finish` turns the process's counters into its typed results (and may put a
 //!    failure of its own first), and drops its iceoryx2 node and ports, so that peers see
 //!    it leave before the results are written;
@@ -31,15 +34,20 @@ use std::process::ExitCode;
 use serde::Serialize;
 
 use super::report::{ExecutorRecord, InjectedRecord, ProcessRecord, StreamIn, StreamOut};
-use super::{CycleThreadOnly, Failure, Setup, finish};
+use super::{CycleThreadOnly, Failure, ProcessArgs, Setup, finish};
 use crate::atomic_file::{AtomicFile, write_atomic};
 use crate::executor::{
     CycleControl, Escalation, Executor, ExecutorConfig, ExecutorReport, TelemetryProducer,
     TelemetryQueue,
 };
+use crate::recording::header::{RunIdentity, header_of};
+use crate::recording::{Entry, RecordWriter};
+use crate::scenario::JOINTS;
 
-/// Rows the telemetry queue between a process's tick and its CSV writer holds.
-pub const TELEMETRY_SLOTS: usize = 8192;
+/// Items (rows and recording entries) the telemetry queue between a process's tick and
+/// the monitor thread holds: at 4 kHz with a recording (a row and three entries a tick),
+/// a second of them.
+pub const TELEMETRY_SLOTS: usize = 16_384;
 
 /// A process's part of the lifecycle: what it builds, does each tick, and reports.
 pub(crate) trait Process: Sized {
@@ -57,7 +65,13 @@ pub(crate) trait Process: Sized {
     /// The hot cycle of tick `k` (the executor's grid slot; after an overrun the skipped
     /// ticks are not called): allocation-free, no locks; its rows go to `rows`. `Err`
     /// ends the run with that failure.
-    fn tick(&mut self, k: u64, rows: &mut TelemetryProducer<'_, Self::Row>) -> Result<(), Failure>;
+    fn tick(&mut self, k: u64, out: &mut Telemetry<'_, '_, Self::Row>) -> Result<(), Failure>;
+
+    /// Where the run is recorded (`--record FILE`), with the arguments the scenario was
+    /// loaded from (the recording's header holds them); `None`, the default: not recorded.
+    fn recording(_args: &Self::Args) -> Option<(&Path, &ProcessArgs)> {
+        None
+    }
 
     /// The executor's overrun escalation, once, on the real-time thread, before the tick
     /// of the cycle that first sees it: put the process into its safe state, and return
@@ -79,6 +93,69 @@ pub(crate) trait CsvRow: Send {
 
     /// Formats the row into `line` (cleared first) and writes it to `out`.
     fn write(&self, out: &mut AtomicFile, line: &mut String) -> io::Result<()>;
+}
+
+/// One item of the telemetry queue: a `ROLE.csv` row, or an entry of the recording.
+pub(crate) enum Item<R> {
+    /// A row of `ROLE.csv`.
+    Row(R),
+    /// An entry of the recording.
+    Record(Entry<JOINTS>),
+}
+
+/// What a recording's ticks pushed: the counts its end record gives.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) struct RecordCounts {
+    /// Entries pushed.
+    pub pushed: u64,
+    /// Entries the full queue dropped.
+    pub lost: u64,
+    /// `Step` entries pushed (lost or not).
+    pub steps: u64,
+}
+
+/// The tick's way out to the monitor thread: its `ROLE.csv` rows and, when the run is
+/// recorded, the recording's entries, both by copy into the one telemetry queue (two
+/// atomic loads, a copy and an atomic store per item; a full queue drops the item and
+/// counts it, never blocks).
+pub(crate) struct Telemetry<'a, 'q, R> {
+    queue: &'a mut TelemetryProducer<'q, Item<R>>,
+    counts: &'a mut RecordCounts,
+    recording: bool,
+}
+
+impl<'a, 'q, R> Telemetry<'a, 'q, R> {
+    /// `queue`'s producer end; entries are pushed only when `recording`.
+    pub(crate) fn new(
+        queue: &'a mut TelemetryProducer<'q, Item<R>>,
+        counts: &'a mut RecordCounts,
+        recording: bool,
+    ) -> Self {
+        Self {
+            queue,
+            counts,
+            recording,
+        }
+    }
+
+    /// Pushes a `ROLE.csv` row (a loss shows in the executor's `telemetry_lost`).
+    pub(crate) fn row(&mut self, row: R) {
+        let _ = self.queue.push(Item::Row(row));
+    }
+
+    /// Pushes an entry of the recording, if the run is recorded, and counts it.
+    pub(crate) fn record(&mut self, entry: Entry<JOINTS>) {
+        if !self.recording {
+            return;
+        }
+        self.counts.pushed += 1;
+        if matches!(entry, Entry::Step { .. }) {
+            self.counts.steps += 1;
+        }
+        if self.queue.push(Item::Record(entry)).is_err() {
+            self.counts.lost += 1;
+        }
+    }
 }
 
 /// How the cycle loop ended.
@@ -141,14 +218,28 @@ pub(crate) fn run<P: Process>(args: &P::Args, setup: Setup) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let mut queue: Box<TelemetryQueue<P::Row, TELEMETRY_SLOTS>> = Box::default();
+    let mut recording = match open_recording::<P>(args, &setup) {
+        Ok(r) => r,
+        Err(code) => return code,
+    };
+    let recorded = recording.is_some();
+    let mut counts = RecordCounts::default();
+    let mut queue: Box<TelemetryQueue<Item<P::Row>, TELEMETRY_SLOTS>> = Box::default();
     let mut end = RunEnd::default();
     let mut escalated = false;
     let faults = setup.faults;
     let result = executor.run_with_telemetry(
         &mut queue,
-        |row: P::Row| csv.write(|out, line| row.write(out, line)),
+        |item: Item<P::Row>| match item {
+            Item::Row(row) => csv.write(|out, line| row.write(out, line)),
+            Item::Record(entry) => {
+                if let Some((_, w)) = recording.as_mut() {
+                    w.write(&entry);
+                }
+            }
+        },
         |cycle, rows| {
+            let mut out = Telemetry::new(rows, &mut counts, recorded);
             let k = cycle.slot;
             if let Some(esc) = cycle.escalated
                 && !escalated
@@ -161,7 +252,7 @@ pub(crate) fn run<P: Process>(args: &P::Args, setup: Setup) -> ExitCode {
             let step = if faults.exits(k) {
                 Err(Failure::Injected { tick: k })
             } else {
-                process.get().tick(k, rows)
+                process.get().tick(k, &mut out)
             };
             end.ticks_run = k + 1;
             match step {
@@ -179,12 +270,69 @@ pub(crate) fn run<P: Process>(args: &P::Args, setup: Setup) -> ExitCode {
     };
     end.csv_rows = csv.rows();
     csv.close(&mut write_errors);
+    if let Some((path, w)) = recording {
+        close_recording(&setup, &path, w, counts, &mut write_errors);
+    }
     let results = process.into_inner().finish(&setup, &report, &mut end);
     let json = setup.out_file("json");
     if let Err(e) = write_json(&json, &results) {
         write_errors.push(format!("{}.json: {e}", setup.role.name()));
     }
     finish(&setup, end.failure.as_ref(), &write_errors)
+}
+
+/// The recording `P` asked for, created with its header; exit 2 when it cannot be.
+fn open_recording<P: Process>(
+    args: &P::Args,
+    setup: &Setup,
+) -> Result<Option<(std::path::PathBuf, RecordWriter<JOINTS>)>, ExitCode> {
+    let Some((path, common)) = P::recording(args) else {
+        return Ok(None);
+    };
+    let overrides = common.overrides();
+    let header = header_of(&RunIdentity {
+        scenario_arg: &common.scenario,
+        overrides: &overrides,
+        scenario: &setup.scenario,
+        t0_ns: setup.t0_ns,
+        ticks: setup.ticks,
+        instance: &common.instance,
+    })
+    .and_then(|h| RecordWriter::create(path, &h));
+    match header {
+        Ok(w) => Ok(Some((path.to_path_buf(), w))),
+        Err(e) => {
+            setup.say(format!("--record: {e}"));
+            Err(ExitCode::from(2))
+        }
+    }
+}
+
+/// Writes the recording's end record and says what it holds; a write error or a loss
+/// (an incomplete recording) goes to `write_errors`, which fails the run.
+fn close_recording(
+    setup: &Setup,
+    path: &Path,
+    w: RecordWriter<JOINTS>,
+    c: RecordCounts,
+    write_errors: &mut Vec<String>,
+) {
+    match w.finish(c.pushed, c.lost, c.steps) {
+        Ok(bytes) if c.lost == 0 => setup.say(format!(
+            "recorded {} entries ({} steps, {bytes} bytes) to {}",
+            c.pushed,
+            c.steps,
+            path.display()
+        )),
+        Ok(_) => write_errors.push(format!(
+            "the recording {} is incomplete: {} of {} entries lost (the telemetry queue was \
+             full)",
+            path.display(),
+            c.lost,
+            c.pushed
+        )),
+        Err(e) => write_errors.push(format!("--record: {e}")),
+    }
 }
 
 /// Writes `value` as pretty JSON to `path` atomically.

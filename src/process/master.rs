@@ -25,11 +25,11 @@ use shm_bridge::{
 use super::report::{InjectedRecord, MasterResults, RejectRecord, StreamIn, StreamOut, by_reason};
 use super::{
     CsvRow, Failure, FaultPlan, Freshness, LINK_CAPACITY, Ports, Process, ProcessArgs, Role,
-    RunEnd, Setup, csv_fields, lifecycle,
+    RunEnd, Setup, Telemetry, csv_fields, lifecycle,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
-use crate::executor::{ExecutorConfig, ExecutorReport, TelemetryProducer};
+use crate::executor::{ExecutorConfig, ExecutorReport};
 use crate::scenario::JOINTS;
 
 /// How the master moves.
@@ -273,7 +273,7 @@ impl Process for MasterCycle {
 
     /// Tick `k`: move the master to `t_k`, send its command, take the force feedback and
     /// record it delayed (see the module docs).
-    fn tick(&mut self, k: u64, rows: &mut TelemetryProducer<'_, Row>) -> Result<(), Failure> {
+    fn tick(&mut self, k: u64, out: &mut Telemetry<'_, '_, Row>) -> Result<(), Failure> {
         self.move_to(k)?;
         let sample = self.current;
         if !self.faults.stalls(k) {
@@ -283,7 +283,7 @@ impl Process for MasterCycle {
         self.feedback.check(k)?;
         let delayed = self.link.output_at(self.t0_ns + k as i64 * self.period_ns);
         self.feedback_held = delayed.force();
-        let _ = rows.push(Row {
+        out.row(Row {
             k,
             q_m: sample.q.into(),
             f_fb: delayed.force,

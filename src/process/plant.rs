@@ -61,11 +61,11 @@ use super::report::{
 };
 use super::{
     CsvRow, Failure, FaultPlan, Freshness, LatencyRecord, Ports, Process, ProcessArgs, Role,
-    RunEnd, Setup, csv_fields, lifecycle,
+    RunEnd, Setup, Telemetry, csv_fields, lifecycle,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
-use crate::executor::{CycleHistogram, ExecutorConfig, ExecutorReport, TelemetryProducer};
+use crate::executor::{CycleHistogram, ExecutorConfig, ExecutorReport};
 use crate::scenario::{JOINTS, Window};
 
 /// How long the plant spins on `receive()` for the awaited torque before it sleeps
@@ -423,12 +423,12 @@ impl Process for PlantCycle {
 
     /// Tick `k`: take the torques, integrate up to `t_k`, publish the state of tick `k`
     /// and wait for the torque answering it (see the module docs).
-    fn tick(&mut self, k: u64, rows: &mut TelemetryProducer<'_, Row>) -> Result<(), Failure> {
+    fn tick(&mut self, k: u64, out: &mut Telemetry<'_, '_, Row>) -> Result<(), Failure> {
         let arrival = self.take_commands(k)?;
         self.brake.on_tick(k, arrival, self.timing.period_ns);
         while self.integrated < k.min(self.timing.ticks) {
             let row = self.integrate()?;
-            let _ = rows.push(row);
+            out.row(row);
         }
         if k >= self.timing.ticks {
             return Ok(());

@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use super::format::{BuildId, Header, RecordedScenario};
-use crate::scenario::{DelayOverride, Overrides, Scenario, builtin_text};
+use crate::scenario::{Overrides, Scenario, builtin_text};
 
 /// What identifies the run being recorded.
 pub struct RunIdentity<'a> {
@@ -45,10 +45,7 @@ pub fn header_of(run: &RunIdentity<'_>) -> Result<Header, String> {
             base_dir,
             rate_hz: o.rate_hz,
             duration_s: o.duration_s,
-            delay: o.delay.map(|d| match d {
-                DelayOverride::ConstantS(s) => format!("const:{s}"),
-                DelayOverride::PaperPiecewise => "paper-piecewise".into(),
-            }),
+            delay: o.delay.map(|d| d.to_string()),
             safety_profile: run.scenario.safety.profile.name().into(),
         },
         t0_ns: run.t0_ns,

@@ -81,6 +81,11 @@ pub struct RunArgs {
     /// is comparable with it).
     #[arg(long, value_enum, default_value_t = ContactKind::None)]
     pub contact: ContactKind,
+    /// Record every input of the controller's pipeline, and each step, to FILE: `teleop
+    /// replay FILE` replays it bit for bit, or through a changed controller
+    /// (docs/recording.md).
+    #[arg(long, value_name = "FILE")]
+    pub record: Option<PathBuf>,
     /// Run the processes as normal threads instead of SCHED_FIFO.
     #[arg(long)]
     pub no_rt: bool,
@@ -118,6 +123,7 @@ impl RunArgs {
             grace: 2.0,
             master_mode: MasterMode::Scripted,
             contact: ContactKind::None,
+            record: None,
             no_rt: false,
             stale_periods: None,
             safety_profile: None,
@@ -362,17 +368,19 @@ fn child_args(
         v.extend(["--rate-hz".into(), r.to_string().into()]);
     }
     if let Some(d) = args.delay {
-        let text = match d {
-            DelayOverride::ConstantS(s) => format!("const:{s}"),
-            DelayOverride::PaperPiecewise => "paper-piecewise".into(),
-        };
-        v.extend(["--delay".into(), text.into()]);
+        v.extend(["--delay".into(), d.to_string().into()]);
     }
     if args.no_rt {
         v.extend(["--priority".into(), "0".into()]);
     }
     if role == "master" {
         v.extend(["--mode".into(), args.master_mode.as_str().into()]);
+    }
+    if role == "controller"
+        && let Some(file) = &args.record
+    {
+        let file = std::path::absolute(file).unwrap_or_else(|_| file.clone());
+        v.extend(["--record".into(), file.into()]);
     }
     if role == "plant" {
         let contact = match args.contact {

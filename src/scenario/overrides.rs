@@ -67,6 +67,16 @@ pub enum DelayOverride {
     PaperPiecewise,
 }
 
+impl std::fmt::Display for DelayOverride {
+    /// The command-line form [`FromStr`] reads: `const:SECONDS` or `paper-piecewise`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::ConstantS(s) => write!(f, "const:{s}"),
+            Self::PaperPiecewise => write!(f, "paper-piecewise"),
+        }
+    }
+}
+
 impl FromStr for DelayOverride {
     type Err = String;
 
