@@ -1,15 +1,18 @@
 //! The controller process's cycle allocates nothing, from its first cycle on: receiving
 //! the master and plant streams from shared memory, the delay emulation, the SMC-DOB
 //! step, publishing the torque and the force feedback, and the switch to the safe stop
-//! that the overrun escalation asks for, counted by a per-thread counting allocator over
-//! 3000 ticks with real iceoryx2 peers in the same process. The ports are connected
+//! that the overrun escalation asks for, and the recording (`teleop run --record`: each
+//! input and step pushed into a telemetry queue), counted by a per-thread counting
+//! allocator over 3000 ticks with real iceoryx2 peers in the same process. The ports are connected
 //! before tick 0 ([`ControllerCycle::connect`]), as the process does.
 //!
 //! Its own test binary: the global allocator below counts for this file only.
 
 use rt_core::{JointState, MasterSample, Vector};
 use shm_bridge::{Bridge, Instance, MasterCommand, Message, SlaveState, TorqueCommand};
+use teleop::executor::TelemetryQueue;
 use teleop::process::controller::ControllerCycle;
+use teleop::recording::Entry;
 use teleop::scenario::{self, Overrides};
 
 #[global_allocator]
@@ -68,6 +71,11 @@ fn steady_state() {
             p.connect().expect("peer side connects");
         }
 
+        // The recording's path: entries pushed by copy into a telemetry queue, drained
+        // outside the counted region as the monitor thread would.
+        let mut queue: Box<TelemetryQueue<Entry<2>, 16384>> = Box::default();
+        let (mut entries_tx, mut entries_rx) = queue.split();
+        let mut recorded: Vec<Entry<2>> = Vec::with_capacity(16_000);
         let mut run = |k: u64| {
             let t_s = k as f64 * period as f64 * 1e-9;
             let q = Vector::<2>::new(0.5 * t_s.sin(), 0.5 * t_s.sin());
@@ -82,8 +90,13 @@ fn steady_state() {
                 // What the controller does on the overrun escalation (in its cycle).
                 cycle.request_safe_stop(rt_core::safety::StopCause::DeadlineOverruns);
             }
-            let row = cycle.step(k).expect("fresh peers");
+            let row = cycle
+                .step_recorded(k, &mut |e| {
+                    let _ = entries_tx.push(e);
+                })
+                .expect("fresh peers");
             let allocated = allocations_on_this_thread() - before;
+            entries_rx.drain(|e| recorded.push(e));
             while feedback_rx.receive().expect("receive").is_some() {}
             let tau = torque_rx.receive().expect("receive").expect("a torque");
             assert_eq!(tau.answers_seq, k);
@@ -108,6 +121,17 @@ fn steady_state() {
             modes[2000..].iter().all(|&m| m == 5),
             "safe stop (overruns) after it"
         );
+        // Every tick recorded its master sample, its state and its step, and the
+        // escalation its safe-stop request at tick 2000.
+        assert_eq!(entries_tx.lost(), 0);
+        let count = |f: fn(&Entry<2>) -> bool| recorded.iter().filter(|e| f(e)).count();
+        assert_eq!(count(|e| matches!(e, Entry::Master { .. })), 3000);
+        assert_eq!(count(|e| matches!(e, Entry::State { .. })), 3000);
+        assert_eq!(count(|e| matches!(e, Entry::Step { .. })), 3000);
+        assert!(recorded.contains(&Entry::SafeStop {
+            k: 2000,
+            cause: rt_core::safety::StopCause::DeadlineOverruns
+        }));
         assert_eq!(cycle.stale_states(), 0);
         assert_eq!(cycle.master_seq().gaps, 0);
     }
