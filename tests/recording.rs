@@ -194,12 +194,23 @@ fn a_controller_stopped_for_300_ms_replays_bit_for_bit() {
     assert!(matches!(out.status.code(), Some(0 | 1)), "{stderr}");
     assert_replays_identically(&t, &rec, &stderr);
     let recording: Recording<2> = read(&rec).expect("readable");
-    // The stall is in the recording: a gap of at least 250 ms between two steps.
-    let ks: Vec<u64> = steps(&recording).iter().map(|s| s.0).collect();
-    let widest = ks.windows(2).map(|w| w[1] - w[0]).max().unwrap_or(0);
+    // The stall is in the recording: the cycle that ran when the controller resumed read
+    // its inputs at least 250 ms after its tick (t0 + k P).
+    let h = &recording.header;
+    let latest = recording
+        .entries
+        .iter()
+        .filter_map(|e| match *e {
+            Entry::Master { k, now_ns, .. } | Entry::State { k, now_ns, .. } => {
+                Some(now_ns - (h.t0_ns + k as i64 * h.period_ns))
+            }
+            _ => None,
+        })
+        .max()
+        .expect("inputs recorded");
     assert!(
-        widest >= 250,
-        "the widest gap between steps is {widest} ticks"
+        latest >= 250_000_000,
+        "inputs read at most {latest} ns after their tick; run:\n{stderr}"
     );
 }
 
