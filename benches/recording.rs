@@ -4,42 +4,39 @@
 //! A normal tick records one master sample, one plant state and the step. On the
 //! real-time thread that is three `Entry` values built and pushed by copy into the
 //! controller's telemetry queue; the monitor thread pops and encodes them
-//! (`recording::format::encode_entry`). Each operation runs in batches of 1000; the
-//! per-operation time of every batch goes into a histogram, of which the median and the
-//! tail are printed. `cargo bench --bench recording`.
+//! (`recording::format::encode_entry`). Each is timed two ways: in batches (the mean of
+//! a batch, benches/support), and one tick at a time, each timed alone, for the per-tick
+//! tail (an upper bound: it includes a clock read, about 20 ns here).
+//! `cargo bench --bench recording`.
+
+mod support;
 
 use std::hint::black_box;
 
-use hdrhistogram::Histogram;
 use rt_core::pipeline::{MasterArrival, StateArrival};
 use rt_core::{JointState, MasterSample, Vector};
-use teleop::executor::{TelemetryQueue, clock};
+use teleop::executor::TelemetryQueue;
 use teleop::recording::Entry;
 use teleop::recording::format::encode_entry;
 
-const BATCH: u64 = 1_000;
-const BATCHES: u64 = 2_000;
-
-fn measure(name: &str, mut op: impl FnMut(u64)) {
-    let mut per_op_ps = Histogram::<u64>::new_with_bounds(1, 1_000_000_000, 3).expect("bounds");
-    for i in 0..50 {
-        op(i); // warm-up
+/// Times each of 200 000 calls of `op` alone and prints the median and the tail.
+fn per_call(name: &str, mut op: impl FnMut(u64)) {
+    let mut h =
+        hdrhistogram::Histogram::<u64>::new_with_bounds(1, 1_000_000_000, 3).expect("valid bounds");
+    for i in 0..20_000 {
+        op(i);
     }
-    for b in 0..BATCHES {
-        let t0 = clock::now_ns();
-        for i in 0..BATCH {
-            op(b * BATCH + i);
-        }
-        let dt_ns = clock::now_ns() - t0;
-        per_op_ps.saturating_record((dt_ns as u64 * 1_000) / BATCH);
+    for i in 0..200_000 {
+        let start = std::time::Instant::now();
+        op(i);
+        h.saturating_record((start.elapsed().as_nanos() as u64).max(1));
     }
-    let ns = |q: f64| per_op_ps.value_at_quantile(q) as f64 / 1_000.0;
     println!(
-        "{name:<52} median {:>7.1} ns   p99 {:>7.1} ns   p99.9 {:>7.1} ns   max {:>7.1} ns",
-        ns(0.5),
-        ns(0.99),
-        ns(0.999),
-        per_op_ps.max() as f64 / 1_000.0
+        "{name:<54} each alone: median {:6} ns  p99 {:6} ns  p99.9 {:6} ns  max {:8} ns",
+        h.value_at_quantile(0.5),
+        h.value_at_quantile(0.99),
+        h.value_at_quantile(0.999),
+        h.max()
     );
 }
 
@@ -91,7 +88,20 @@ fn main() {
     // every push succeeds; the pops are included, an upper bound for the pushes.
     let mut queue: Box<TelemetryQueue<Entry<2>, 16384>> = Box::new(TelemetryQueue::new());
     let (mut tx, mut rx) = queue.split();
-    measure(
+    support::bench(
+        "one tick recorded: 3 entries built, pushed (+ popped)",
+        54,
+        "tick",
+        |i| {
+            for e in tick(black_box(i as u64)) {
+                let _ = tx.push(e);
+            }
+            for _ in 0..3 {
+                black_box(rx.pop());
+            }
+        },
+    );
+    per_call(
         "one tick recorded: 3 entries built, pushed (+ popped)",
         |i| {
             for e in tick(black_box(i)) {
@@ -105,13 +115,18 @@ fn main() {
     assert_eq!(tx.lost(), 0, "every push succeeded");
     let mut bytes = Vec::with_capacity(256);
     let mut size = 0;
-    measure("one tick encoded on the monitor thread (3 records)", |i| {
-        bytes.clear();
-        for e in &tick(black_box(i)) {
-            encode_entry(e, &mut bytes);
-        }
-        size = bytes.len();
-        black_box(&bytes);
-    });
+    support::bench(
+        "one tick encoded on the monitor thread (3 records)",
+        54,
+        "tick",
+        |i| {
+            bytes.clear();
+            for e in &tick(black_box(i as u64)) {
+                encode_entry(e, &mut bytes);
+            }
+            size = bytes.len();
+            black_box(&bytes);
+        },
+    );
     println!("bytes per normal tick (N = 2): {size}");
 }
