@@ -40,20 +40,20 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use plant_sim::{MasterTrajectory, lumped_disturbance};
-use rt_core::pipeline::{MasterArrival, Publish, StateArrival};
+use plant_sim::lumped_disturbance;
+use rt_core::pipeline::{MasterArrival, Publish, SlaveOutput, StateArrival};
 use rt_core::{Controller, JointState, MasterSample, Stamped, Vector};
 
 use crate::plot::{FigureOptions, ImageFormat, TraceBuilder, write_trace_figures};
-use crate::process::report::ControllerResults;
+use crate::process::report::{ControllerResults, MasterResults, PlantResults};
 use crate::safety_profile::ProfileChoice;
 use crate::scenario::{self, DelayOverride, JOINTS, Overrides, Scenario};
 use crate::timing_replay::{self, Schedule, TimingReplay};
 use crate::trace::TraceWriter;
-use crate::wiring::{FaultLink, build_pipeline, build_sim_plant};
+use crate::wiring::{FaultLink, ForceSensing, SimMaster, build_pipeline, build_world_plant};
 pub use crate::wiring::{
-    Record, Run, SafetySummary, SimError, Summary, TransitionSummary, build_controller,
-    pipeline_config, render_table, summarize,
+    ContactKind, MasterMode, Record, Run, SafetySummary, SimError, Summary, TransitionSummary,
+    WorldChoice, build_controller, pipeline_config, render_table, summarize,
 };
 
 pub use crate::scenario::DEFAULT_SCENARIO;
@@ -95,6 +95,20 @@ pub struct SimArgs {
     /// had.
     #[arg(long, value_name = "DIR")]
     pub timing_of: Option<PathBuf>,
+    /// How the master moves: `scripted`, the scenario's trajectory (the paper's
+    /// simulation), or `surgeon`, a simulated master arm held by the surgeon model (eq.
+    /// 17) that feels the measured tip force, forwarded by the controller each tick and
+    /// delayed by T_s, as in `teleop run --master-mode` [default: scripted; with
+    /// --timing-of, the run's, from its master.json].
+    #[arg(long, value_enum, value_name = "scripted|surgeon")]
+    pub master_mode: Option<MasterMode>,
+    /// Tissue at the slave's instrument tip, at the site on the paper's trajectory of
+    /// docs/world-models.md, as in `teleop run --contact`: `none`, `wall` (about 5 N at the
+    /// deepest point) or `needle` (punctures at 2 N); the force acts through J^T inside
+    /// the plant's RK4 stages and a force sensor measures it each tick [default: none;
+    /// with --timing-of, the run's, from its plant.json].
+    #[arg(long, value_enum, value_name = "none|wall|needle")]
+    pub contact: Option<ContactKind>,
     /// Safety profile whose thresholds the scenario's `[safety]` defaults to: `auto`
     /// picks by this host's kernel, as `teleop run` does [default: rt, so that results
     /// do not depend on the host; with --timing-of, the profile the run had].
@@ -145,6 +159,58 @@ impl SimArgs {
     }
 }
 
+impl SimArgs {
+    /// The master mode and contact: as given, else with `--timing-of` the run's (a flag
+    /// that contradicts the run is an error), else the defaults.
+    fn world(&self) -> Result<WorldChoice, String> {
+        let Some(dir) = &self.timing_of else {
+            return Ok(WorldChoice {
+                master_mode: self.master_mode.unwrap_or_default(),
+                contact: self.contact.unwrap_or_default(),
+            });
+        };
+        let master: MasterResults = crate::process::report::read(dir, "master")
+            .map_err(|e| format!("--timing-of needs the run's master mode: {e}"))?;
+        let plant: PlantResults = crate::process::report::read(dir, "plant")
+            .map_err(|e| format!("--timing-of needs the run's contact: {e}"))?;
+        let master_mode = recorded("--master-mode", self.master_mode, Some(&master.mode))?
+            .ok_or("master.json has no mode")?;
+        let contact = recorded("--contact", self.contact, plant.contact.as_deref())?.ok_or_else(
+            || {
+                format!(
+                    "{} does not record the run's contact: give --contact",
+                    dir.join("plant.json").display()
+                )
+            },
+        )?;
+        Ok(WorldChoice {
+            master_mode,
+            contact,
+        })
+    }
+}
+
+/// The value of `flag`: `given`, which must agree with the run's `recorded` value, or the
+/// recorded one.
+fn recorded<T: clap::ValueEnum + PartialEq + std::fmt::Debug>(
+    flag: &str,
+    given: Option<T>,
+    recorded: Option<&str>,
+) -> Result<Option<T>, String> {
+    let recorded = match recorded {
+        Some(name) => Some(
+            T::from_str(name, false).map_err(|e| format!("the run's {flag} {name:?}: {e}"))?,
+        ),
+        None => None,
+    };
+    match (given, recorded) {
+        (Some(g), Some(r)) if g != r => Err(format!(
+            "{flag} {g:?} contradicts the run's {r:?} (--timing-of takes it from the run)"
+        )),
+        (g, r) => Ok(g.or(r)),
+    }
+}
+
 /// Delay lines up to this many samples run on a small stack; larger ones on a big one.
 const SMALL_LINE: usize = 4096;
 const LARGE_LINE: usize = scenario::MAX_DELAY_LINE_SAMPLES;
@@ -153,9 +219,39 @@ const LARGE_LINE: usize = scenario::MAX_DELAY_LINE_SAMPLES;
 type LineSlot = Stamped<Stamped<MasterSample<JOINTS>>>;
 
 /// Runs `scenario` to the end (or until the plant diverges), writing trace rows to
-/// `trace` if given. `Err` only when the run cannot start.
+/// `trace` if given: the paper's simulation (the scripted master in free space). `Err`
+/// only when the run cannot start.
 pub fn run(scenario: &Scenario, trace: Option<&mut TraceWriter>) -> Result<Run, SimError> {
     run_recording(scenario, trace, None)
+}
+
+/// Like [`run`], in `world`: the surgeon's master arm with force feedback
+/// (`--master-mode surgeon`) and tissue at the tip (`--contact`), as `teleop run` has
+/// them.
+///
+/// ```
+/// use teleop::scenario::{self, DelayOverride, Overrides};
+/// use teleop::sim::{ContactKind, MasterMode, WorldChoice};
+/// let o = Overrides {
+///     duration_s: Some(5.5),
+///     delay: Some(DelayOverride::ConstantS(0.1)),
+///     ..Overrides::simulated()
+/// };
+/// let s = scenario::load("paper-sim-smc-dob", &o).expect("built-in");
+/// let world = WorldChoice { master_mode: MasterMode::Surgeon, contact: ContactKind::Wall };
+/// let run = teleop::sim::run_in(&s, world, None, None).expect("valid setup");
+/// assert!(run.failure.is_none());
+/// // The tip meets the wall near the trajectory's deepest point (t = 3 pi / 2 + 0.1 s).
+/// let (peak_e, _) = run.record.peak_force_n();
+/// assert!(peak_e > 1.0 && peak_e < 12.0, "{peak_e}");
+/// ```
+pub fn run_in(
+    scenario: &Scenario,
+    world: WorldChoice,
+    trace: Option<&mut TraceWriter>,
+    figures: Option<&mut TraceBuilder>,
+) -> Result<Run, SimError> {
+    run_inner(scenario, world, trace, figures, None)
 }
 
 /// The in-memory trace [`run_recording`] fills: the trace CSV's columns for this scenario
@@ -185,22 +281,24 @@ pub fn run_recording(
     trace: Option<&mut TraceWriter>,
     figures: Option<&mut TraceBuilder>,
 ) -> Result<Run, SimError> {
-    run_inner(scenario, trace, figures, None)
+    run_in(scenario, WorldChoice::default(), trace, figures)
 }
 
-/// Like [`run`], under the timing a `teleop run` realised ([`Schedule`]: its skipped
-/// controller cycles, stale states and late torques), recorded as `teleop run` joins its
-/// results (see [`crate::timing_replay`]).
+/// Like [`run_in`], under the timing a `teleop run` realised ([`Schedule`]: its skipped
+/// controller and master cycles, stale states and late torques), recorded as `teleop run`
+/// joins its results (see [`crate::timing_replay`]).
 pub fn run_with_schedule(
     scenario: &Scenario,
+    world: WorldChoice,
     schedule: &Schedule,
     trace: Option<&mut TraceWriter>,
 ) -> Result<Run, SimError> {
-    run_inner(scenario, trace, None, Some(schedule))
+    run_inner(scenario, world, trace, None, Some(schedule))
 }
 
 fn run_inner(
     scenario: &Scenario,
+    world: WorldChoice,
     trace: Option<&mut TraceWriter>,
     figures: Option<&mut TraceBuilder>,
     schedule: Option<&Schedule>,
@@ -224,7 +322,7 @@ fn run_inner(
             .name("teleop-sim".into())
             .stack_size(stack)
             .spawn_scoped(s, move || {
-                dispatch(scenario, trace, figures, schedule, small)
+                dispatch(scenario, world, trace, figures, schedule, small)
             })
             .map_err(|e| SimError::Setup(format!("cannot start the simulation thread: {e}")))?;
         handle
@@ -235,75 +333,63 @@ fn run_inner(
 
 fn dispatch(
     sc: &Scenario,
+    world: WorldChoice,
     trace: Option<&mut TraceWriter>,
     figures: Option<&mut TraceBuilder>,
     schedule: Option<&Schedule>,
     small: bool,
 ) -> Result<Run, SimError> {
     match (schedule, small) {
-        (None, true) => simulate::<SMALL_LINE>(sc, trace, figures),
-        (None, false) => simulate::<LARGE_LINE>(sc, trace, figures),
-        (Some(s), true) => timing_replay::replay::<SMALL_LINE>(sc, s, trace),
-        (Some(s), false) => timing_replay::replay::<LARGE_LINE>(sc, s, trace),
+        (None, true) => simulate::<SMALL_LINE>(sc, world, trace, figures),
+        (None, false) => simulate::<LARGE_LINE>(sc, world, trace, figures),
+        (Some(s), true) => timing_replay::replay::<SMALL_LINE>(sc, world, s, trace),
+        (Some(s), false) => timing_replay::replay::<LARGE_LINE>(sc, world, s, trace),
     }
 }
 
-/// The lockstep loop.
+/// The lockstep loop: each tick runs the master's cycle, the controller's (offer, step,
+/// forward the force feedback) and the plant's, in the processes' order.
 fn simulate<const CAP: usize>(
     sc: &Scenario,
-    mut trace: Option<&mut TraceWriter>,
-    mut figures: Option<&mut TraceBuilder>,
+    world: WorldChoice,
+    trace: Option<&mut TraceWriter>,
+    figures: Option<&mut TraceBuilder>,
 ) -> Result<Run, SimError> {
     let period_ns = sc.run.period_ns;
     let dt_s = crate::ticks::period_s(period_ns);
-    let observer = sc.controller.observer_x.is_some();
-    let mut plant = build_sim_plant(sc)?;
+    let mut plant = build_world_plant(sc, world.contact)?;
+    let mut sensing = ForceSensing::new(period_ns, world.contact)
+        .map_err(|e| SimError::Setup(format!("force sensor: {e}")))?;
+    let mut master = SimMaster::new(sc, world.master_mode)?;
     let mut pipeline = build_pipeline::<CAP>(sc, 0)?;
     let ticks = usize::try_from(sc.run.ticks).unwrap_or(usize::MAX);
-    let with_target = sc.delay_change_settle_s.is_some();
-    let mut record = Record::with_capacity(ticks, observer, with_target);
-    let with_mode = sc.faults.is_some();
-    let mut row = Vec::new();
-    if let Some(b) = figures.as_deref_mut() {
-        b.reserve(ticks);
-        row.reserve(1 + 5 * JOINTS + 2);
-    }
+    let mut recorder = Recorder::new(sc, ticks, world.contact, trace, figures);
+    let mut view = TargetView::new(sc, ticks);
     let mut link = FaultLink::<MasterArrival<JOINTS>>::new(sc.faults.as_ref());
     let state_stall = sc.faults.as_ref().and_then(|f| f.plant_state_stall);
     let mut failure = None;
     // What the plant applies: the last published torque (ZOH), zero before the first.
     let mut applied = Vector::<JOINTS>::zeros();
-    // The delay model's view of the master (for e_target), independent of the pipeline:
-    // the latest master tick at or before it, or the master at rest before the first.
-    let mut view_ns = i64::MIN;
-    let mut last_delay_ns = None;
+    // F_e and its measurement at the plant's state; the newest measurement offered.
+    let mut force = sensing.sense(plant.disturbance(), plant.state());
+    let mut newest_force = None;
     for k in 0..sc.run.ticks {
         let t_ns = k as i64 * period_ns;
         let t_s = crate::ticks::tick_s(k, period_ns);
         let state: JointState<JOINTS> = *plant.state();
-        let delay_ns = sc.delay.delay_ns(t_ns);
-        let previous_view_ns = view_ns;
-        view_ns = sc.delay_model.view(t_ns.saturating_sub(delay_ns), view_ns);
-        let first_arrival = view_ns >= 0 && previous_view_ns < 0;
-        if last_delay_ns.is_some_and(|d| d != delay_ns) || first_arrival {
-            record.delay_changes.push(k);
-        }
-        last_delay_ns = Some(delay_ns);
-        let view_tick = (view_ns >= 0).then(|| view_ns.div_euclid(period_ns));
-        let target_q = match view_tick {
-            _ if !with_target => Vector::zeros(),
-            Some(v) => {
-                sc.master
-                    .sample(crate::ticks::tick_s(v as u64, period_ns))
-                    .q
+        let sample = match master.cycle(k) {
+            Ok(sample) => sample,
+            Err(e) => {
+                failure = Some(SimError::Master(e));
+                break;
             }
-            None => sc.master_rest.q,
         };
+        let target_q = view.target(sc, k, &sample, &mut recorder.record);
         let arrival = MasterArrival {
             seq: k,
             t_send_ns: t_ns,
             t_tick_ns: t_ns,
-            sample: sc.master.sample(t_s),
+            sample,
         };
         // Not sent or corrupted: the pipeline's guards and watchdog see to it.
         let _ = link.send(k, t_ns, t_ns, arrival);
@@ -317,11 +403,15 @@ fn simulate<const CAP: usize>(
                 t_send_ns: t_ns,
                 t_tick_ns: t_ns,
                 state,
-                force_n: 0.0,
+                force_n: force.1.norm(),
             };
             let _ = pipeline.offer_state(t_ns, &arrival);
+            newest_force = Some(force.1);
         }
         let out = pipeline.step(t_ns);
+        if let Some(f) = &newest_force {
+            master.forward(k, f);
+        }
         match out.publish {
             Publish::Torque => applied = out.tau,
             // The sim has no brake physics: the drive's torque is off (see docs/safety.md).
@@ -337,8 +427,147 @@ fn simulate<const CAP: usize>(
                 break;
             }
         };
-        let d = lumped_disturbance(&sc.arm_nominal, &state, &qdd, &applied);
-        let d_hat = if observer {
+        let tick = Tick {
+            t_s,
+            state: &state,
+            out: &out,
+            applied: &applied,
+            d: &lumped_disturbance(&sc.arm_nominal, &state, &qdd, &applied),
+            target_q: &target_q,
+            force: &force,
+        };
+        if let Err(e) = recorder.push(&tick) {
+            failure = Some(e);
+            break;
+        }
+        force = sensing.sense(plant.disturbance(), plant.state());
+        while pipeline.pop_event().is_some() {}
+    }
+    let counters = pipeline.counters();
+    let ctl = pipeline.controller();
+    Ok(Run {
+        record: recorder.record,
+        torque_limit_hits: ctl.torque_limit_hits(),
+        controller_faults: ctl.fault_count(),
+        safety: SafetySummary::of(&counters),
+        failure,
+    })
+}
+
+/// The delay model's view of the master (for `e_target`), independent of the pipeline:
+/// the latest master tick at or before it, or the master at rest before the first; and
+/// the ticks at which the delay changed or the first sample arrived.
+struct TargetView {
+    with_target: bool,
+    view_ns: i64,
+    last_delay_ns: Option<i64>,
+    /// `q_m` of every tick so far (only with the target).
+    masters_q: Vec<Vector<JOINTS>>,
+}
+
+impl TargetView {
+    fn new(sc: &Scenario, ticks: usize) -> Self {
+        let with_target = sc.delay_change_settle_s.is_some();
+        Self {
+            with_target,
+            view_ns: i64::MIN,
+            last_delay_ns: None,
+            masters_q: Vec::with_capacity(if with_target { ticks } else { 0 }),
+        }
+    }
+
+    /// The target `q_m(view)` of tick `k`, whose master sample is `sample` (zero without
+    /// the target); records the tick in `record.delay_changes` if the view changed so.
+    fn target(
+        &mut self,
+        sc: &Scenario,
+        k: u64,
+        sample: &MasterSample<JOINTS>,
+        record: &mut Record,
+    ) -> Vector<JOINTS> {
+        let period_ns = sc.run.period_ns;
+        let t_ns = k as i64 * period_ns;
+        let delay_ns = sc.delay.delay_ns(t_ns);
+        let previous_view_ns = self.view_ns;
+        self.view_ns = sc
+            .delay_model
+            .view(t_ns.saturating_sub(delay_ns), self.view_ns);
+        let first_arrival = self.view_ns >= 0 && previous_view_ns < 0;
+        if self.last_delay_ns.is_some_and(|d| d != delay_ns) || first_arrival {
+            record.delay_changes.push(k);
+        }
+        self.last_delay_ns = Some(delay_ns);
+        if !self.with_target {
+            return Vector::zeros();
+        }
+        self.masters_q.push(sample.q);
+        match (self.view_ns >= 0).then(|| self.view_ns.div_euclid(period_ns)) {
+            Some(v) => self.masters_q.get(v as usize).copied().unwrap_or(sample.q),
+            None => sc.master_rest.q,
+        }
+    }
+}
+
+/// One tick of the lockstep loop, as it is recorded.
+struct Tick<'a> {
+    t_s: f64,
+    /// The plant's state at `t_k`.
+    state: &'a JointState<JOINTS>,
+    out: &'a SlaveOutput<JOINTS>,
+    /// The torque applied on `[t_k, t_{k+1}]`.
+    applied: &'a Vector<JOINTS>,
+    /// The lumped disturbance at `t_k`.
+    d: &'a Vector<JOINTS>,
+    target_q: &'a Vector<JOINTS>,
+    /// `F_e` and its measurement at `t_k`.
+    force: &'a (Vector<JOINTS>, Vector<JOINTS>),
+}
+
+/// Where the lockstep loop's ticks go: the [`Record`], the trace CSV and the in-memory
+/// trace of the figures.
+struct Recorder<'a> {
+    record: Record,
+    trace: Option<&'a mut TraceWriter>,
+    figures: Option<&'a mut TraceBuilder>,
+    /// The figures' row, reused.
+    row: Vec<f64>,
+    observer: bool,
+    with_target: bool,
+    with_mode: bool,
+    with_force: bool,
+}
+
+impl<'a> Recorder<'a> {
+    fn new(
+        sc: &Scenario,
+        ticks: usize,
+        contact: ContactKind,
+        trace: Option<&'a mut TraceWriter>,
+        mut figures: Option<&'a mut TraceBuilder>,
+    ) -> Self {
+        let observer = sc.controller.observer_x.is_some();
+        let with_target = sc.delay_change_settle_s.is_some();
+        let with_force = contact != ContactKind::None;
+        let mut row = Vec::new();
+        if let Some(b) = figures.as_deref_mut() {
+            b.reserve(ticks);
+            row.reserve(1 + 5 * JOINTS + 2);
+        }
+        Self {
+            record: Record::with_capacity(ticks, observer, with_target, with_force),
+            trace,
+            figures,
+            row,
+            observer,
+            with_target,
+            with_mode: sc.faults.is_some(),
+            with_force,
+        }
+    }
+
+    fn push(&mut self, t: &Tick<'_>) -> Result<(), SimError> {
+        let (state, out, applied, d) = (t.state, t.out, t.applied, t.d);
+        let d_hat = if self.observer {
             Some(out.d_hat.unwrap_or_else(Vector::zeros))
         } else {
             None
@@ -347,22 +576,27 @@ fn simulate<const CAP: usize>(
             Some(_) => out.e,
             None => state.q - out.reference.q,
         };
+        let record = &mut self.record;
         for j in 0..JOINTS {
             record.e_rad[j].push(e[j]);
-            if with_target {
-                record.e_target_rad[j].push(state.q[j] - target_q[j]);
+            if self.with_target {
+                record.e_target_rad[j].push(state.q[j] - t.target_q[j]);
             }
             record.tau_nm[j].push(applied[j]);
             record.d_nm[j].push(d[j]);
             if let Some(d_hat) = &d_hat {
                 record.d_hat_nm[j].push(d_hat[j]);
             }
+            if self.with_force {
+                record.f_e_n[j].push(t.force.0[j]);
+                record.f_meas_n[j].push(t.force.1[j]);
+            }
         }
         record.mode.push(out.mode.code());
         record.brake.push(out.brake_request);
-        if let Some(w) = trace.as_deref_mut()
-            && let Err(e) = w.write_row_with_mode(
-                t_s,
+        if let Some(w) = self.trace.as_deref_mut() {
+            w.write_row_with_mode(
+                t.t_s,
                 state.q.as_slice(),
                 out.reference.q.as_slice(),
                 applied.as_slice(),
@@ -371,42 +605,30 @@ fn simulate<const CAP: usize>(
                 out.mode.code(),
                 out.brake_request,
             )
-        {
-            failure = Some(SimError::Trace(e));
-            break;
+            .map_err(SimError::Trace)?;
         }
-        if let Some(b) = figures.as_deref_mut() {
+        if let Some(b) = self.figures.as_deref_mut() {
             // The trace CSV's row, values and column order (see `figure_builder`).
+            let row = &mut self.row;
             row.clear();
-            row.push(t_s);
-            for v in [&state.q, &out.reference.q, &applied, &d] {
+            row.push(t.t_s);
+            for v in [&state.q, &out.reference.q, applied, d] {
                 row.extend(v.iter());
             }
             if let Some(d_hat) = &d_hat {
                 row.extend(d_hat.iter());
             }
-            if with_mode {
+            if self.with_mode {
                 row.extend([
                     f64::from(out.mode.code()),
                     f64::from(u8::from(out.brake_request)),
                 ]);
             }
-            if let Err(e) = b.push_row(&row) {
-                failure = Some(SimError::Setup(format!("figure trace: {e}")));
-                break;
-            }
+            b.push_row(row)
+                .map_err(|e| SimError::Setup(format!("figure trace: {e}")))?;
         }
-        while pipeline.pop_event().is_some() {}
+        Ok(())
     }
-    let counters = pipeline.counters();
-    let ctl = pipeline.controller();
-    Ok(Run {
-        record,
-        torque_limit_hits: ctl.torque_limit_hits(),
-        controller_faults: ctl.fault_count(),
-        safety: SafetySummary::of(&counters),
-        failure,
-    })
 }
 
 /// Draws the run's figures into `dir`, listing them on stderr; returns the exit code (0
@@ -531,8 +753,21 @@ pub fn main(args: &SimArgs) -> ExitCode {
         },
         None => None,
     };
+    let world = match args.world() {
+        Ok(w) => w,
+        Err(e) => {
+            eprintln!("teleop sim: {e}");
+            return ExitCode::from(2);
+        }
+    };
     let started = Instant::now();
-    let result = run_inner(&sc, trace.as_mut(), figures.as_mut(), schedule.as_ref());
+    let result = run_inner(
+        &sc,
+        world,
+        trace.as_mut(),
+        figures.as_mut(),
+        schedule.as_ref(),
+    );
     let wall_s = started.elapsed().as_secs_f64();
     // Finish the trace whatever happened in the run, so that what was simulated is on
     // disk; a run that could not start leaves no trace.
@@ -577,6 +812,13 @@ pub fn main(args: &SimArgs) -> ExitCode {
         code = 1;
     }
     print!("{}", render_table(&summary));
+    if world.contact != ContactKind::None {
+        let (f_e, f_meas) = run.record.peak_force_n();
+        println!(
+            "  contact ({}): peak |F_e| {f_e:.4} N, peak measured |F| {f_meas:.4} N (task frame)",
+            world.contact.as_str()
+        );
+    }
     let simulated_s = summary.ticks as f64 * sc.run.period_ns as f64 / 1e9;
     println!(
         "  simulated {simulated_s} s in {:.1} ms of wall time ({:.0}x real time)",

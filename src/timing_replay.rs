@@ -36,16 +36,17 @@
 use std::path::Path;
 
 use plant_sim::brake::{Brake, BrakeConfig};
-use plant_sim::{MasterTrajectory, lumped_disturbance};
+use plant_sim::{PlantError, lumped_disturbance};
 use rt_core::pipeline::{MasterArrival, Publish, SlavePipeline, StateArrival};
-use rt_core::{Controller, JointState, Vector};
+use rt_core::{Controller, JointState, MasterSample, Vector};
 
 use crate::csv_table::Table;
 use crate::scenario::{JOINTS, Scenario};
 use crate::trace::TraceWriter;
 pub use crate::wiring::{Divergence, TimingReplay};
 use crate::wiring::{
-    JoinedTick, Record, Run, SafetySummary, SimError, build_pipeline, build_sim_plant,
+    ContactKind, ForceSensing, JoinedTick, MasterMode, Record, Run, SafetySummary, SimError,
+    SimMaster, WorldChoice, build_pipeline, build_world_plant,
 };
 
 /// What the controller's cycle of one tick did.
@@ -165,16 +166,17 @@ struct CycleOut {
     mode: u8,
 }
 
-/// The scenario under `schedule`: the controller's cycles and the plant's ticks in the
-/// order their inputs allow (a cycle needs the state it used, a plant tick the command
-/// it applied, which a late plant may take from a cycle after it), then the record as
-/// `teleop run` joins its CSVs ([`crate::run::gather`]): `e = q_s - q_ref` with the true
-/// state; a tick without a cycle takes `q_ref` through the delay from the master's
-/// samples and carries `d_hat` and the mode forward. The master samples sent are offered
-/// at the first cycle that runs at or after their tick, stamped with their tick (see the
-/// module docs). `CAP` is the delay line's capacity.
+/// The scenario in `world` under `schedule`: the controller's cycles and the plant's
+/// ticks in the order their inputs allow (a cycle needs the state it used, a plant tick
+/// the command it applied, which a late plant may take from a cycle after it), then the
+/// record as `teleop run` joins its CSVs ([`crate::run::gather`]): `e = q_s - q_ref` with
+/// the true state; a tick without a cycle takes `q_ref` through the delay from the
+/// master's samples and carries `d_hat` and the mode forward. The master's cycles that
+/// ran are replayed once the controller needs their samples ([`MasterCycles`]). `CAP` is
+/// the delay line's capacity.
 pub(crate) fn replay<const CAP: usize>(
     sc: &Scenario,
+    world: WorldChoice,
     schedule: &Schedule,
     trace: Option<&mut TraceWriter>,
 ) -> Result<Run, SimError> {
@@ -188,20 +190,25 @@ pub(crate) fn replay<const CAP: usize>(
     let period_ns = sc.run.period_ns;
     let dt_s = crate::ticks::period_s(period_ns);
     let ticks = schedule.cycles.len();
-    let mut plant = build_sim_plant(sc)?;
+    let mut plant = build_world_plant(sc, world.contact)?;
+    let mut sensing = ForceSensing::new(period_ns, world.contact)
+        .map_err(|e| SimError::Setup(format!("force sensor: {e}")))?;
     let mut pipeline = build_pipeline::<CAP>(sc, 0)?;
-    // states[k]: the true state at t_k; outputs[k]: controller cycle k (None: skipped).
+    let mut masters = MasterCycles::new(sc, world.master_mode, ticks)?;
+    // states[k], forces[k]: the true state at t_k, F_e and its measurement there;
+    // outputs[k]: controller cycle k (None: skipped).
     let mut states: Vec<JointState<JOINTS>> = vec![*plant.state()];
+    let mut forces = vec![sensing.sense(plant.disturbance(), plant.state())];
     let mut outputs: Vec<Option<CycleOut>> = Vec::with_capacity(ticks);
     let mut plant_rows = Vec::with_capacity(ticks);
-    let (mut masters_offered, mut offered_seq) = (0u64, None::<u64>);
+    let mut offered_seq = None::<u64>;
     let mut failure = None;
     let power_on = Brake::new(BrakeConfig::viscous(
         sc.safety.brake_after_periods,
         sc.safety.brake_damping_nm_s_per_rad,
     ))
     .map_err(|e| SimError::Setup(format!("brake: {e}")))?;
-    while plant_rows.len() < ticks {
+    'ticks: while plant_rows.len() < ticks {
         // Every cycle whose state exists by now.
         while let Some(cycle) = schedule.cycles.get(outputs.len()) {
             let j = outputs.len() as u64;
@@ -213,23 +220,29 @@ pub(crate) fn replay<const CAP: usize>(
                 break;
             }
             let t_ns = j as i64 * period_ns;
-            offer_masters(sc, schedule, &mut pipeline, &mut masters_offered, j);
+            if let Err(e) = masters.offer(sc, schedule, &mut pipeline, j) {
+                failure = Some(SimError::Master(e));
+                break 'ticks;
+            }
             if let Some(s) = state_seq
                 && offered_seq.is_none_or(|o| s > o)
             {
                 offered_seq = Some(s);
-                let stamp = s as i64 * period_ns;
                 let arrival = StateArrival {
                     seq: s,
                     t_send_ns: t_ns,
-                    t_tick_ns: stamp,
+                    t_tick_ns: s as i64 * period_ns,
                     state: states[s as usize],
-                    force_n: 0.0,
+                    force_n: forces[s as usize].1.norm(),
                 };
                 let _ = pipeline.offer_state(t_ns, &arrival);
             }
             let out = pipeline.step(t_ns);
             while pipeline.pop_event().is_some() {}
+            // The controller forwards the newest state's measured force.
+            if let Some(s) = state_seq {
+                masters.master.forward(j, &forces[s as usize].1);
+            }
             outputs.push(Some(CycleOut {
                 publish: out.publish,
                 tau: out.tau,
@@ -267,13 +280,22 @@ pub(crate) fn replay<const CAP: usize>(
             lumped_disturbance(&sc.arm_nominal, &before, &qdd, &tau),
         ));
         states.push(*plant.state());
+        forces.push(sensing.sense(plant.disturbance(), plant.state()));
+    }
+    // The master's cycles after the last controller cycle (a skipped cycle's reference).
+    if failure.is_none()
+        && let Err(e) = masters.run_to(schedule, ticks as u64)
+    {
+        failure = Some(SimError::Master(e));
     }
     let ticks = Ticks {
         states: &states,
+        forces: (world.contact != ContactKind::None).then_some(&forces[..]),
         plant_rows: &plant_rows,
         outputs: &outputs,
+        masters: &masters.samples,
     };
-    let record = joined_record(sc, schedule, &ticks, trace)?;
+    let record = joined_record(sc, &ticks, trace)?;
     let ctl = pipeline.controller();
     Ok(Run {
         record,
@@ -284,49 +306,88 @@ pub(crate) fn replay<const CAP: usize>(
     })
 }
 
-/// Offers the master samples of ticks `*offered..=j` that the master sent, at cycle `j`:
-/// each stamped with its tick time, as in `teleop sim` (the run's clock readings are not
-/// recorded).
-fn offer_masters<C, const CAP: usize>(
-    sc: &Scenario,
-    schedule: &Schedule,
-    pipeline: &mut SlavePipeline<C, rt_core::TwoLinkArm, JOINTS, CAP>,
-    offered: &mut u64,
-    j: u64,
-) where
-    C: Controller<JOINTS>,
-{
-    let period_ns = sc.run.period_ns;
-    while *offered <= j {
-        let m = *offered;
-        *offered += 1;
-        if !schedule.master_sent[m as usize] {
-            continue;
+/// The master's cycles of the run, replayed in tick order ([`SimMaster`]): each cycle the
+/// run's master ran (its row in `master.csv`) steps the master to its tick and reads the
+/// feedback that controller cycles before it forwarded; a cycle it skipped sends nothing
+/// and reads nothing, and the arm integrates over it with the feedback held.
+struct MasterCycles {
+    master: SimMaster,
+    /// The sample of each master cycle replayed so far (`None`: not sent).
+    samples: Vec<Option<MasterSample<JOINTS>>>,
+    /// Master samples offered to the pipeline so far.
+    offered: u64,
+}
+
+impl MasterCycles {
+    fn new(sc: &Scenario, mode: MasterMode, ticks: usize) -> Result<Self, SimError> {
+        Ok(Self {
+            master: SimMaster::new(sc, mode)?,
+            samples: Vec::with_capacity(ticks),
+            offered: 0,
+        })
+    }
+
+    /// Replays the master's cycles before tick `end`.
+    fn run_to(&mut self, schedule: &Schedule, end: u64) -> Result<(), PlantError> {
+        while (self.samples.len() as u64) < end {
+            let c = self.samples.len() as u64;
+            let sample = match schedule.master_sent.get(c as usize) {
+                Some(true) => Some(self.master.cycle(c)?),
+                _ => None,
+            };
+            self.samples.push(sample);
         }
-        let m_ns = m as i64 * period_ns;
-        let arrival = MasterArrival {
-            seq: m,
-            t_send_ns: m_ns,
-            t_tick_ns: m_ns,
-            sample: sc.master.sample(crate::ticks::tick_s(m, period_ns)),
-        };
-        let _ = pipeline.offer_master(j as i64 * period_ns, &arrival);
+        Ok(())
+    }
+
+    /// Offers the master samples of ticks up to `j` that the master sent, at controller
+    /// cycle `j`: each stamped with its tick time, as in `teleop sim` (the run's clock
+    /// readings are not recorded).
+    fn offer<C, const CAP: usize>(
+        &mut self,
+        sc: &Scenario,
+        schedule: &Schedule,
+        pipeline: &mut SlavePipeline<C, rt_core::TwoLinkArm, JOINTS, CAP>,
+        j: u64,
+    ) -> Result<(), PlantError>
+    where
+        C: Controller<JOINTS>,
+    {
+        self.run_to(schedule, j + 1)?;
+        while self.offered <= j {
+            let m = self.offered;
+            self.offered += 1;
+            let Some(sample) = self.samples[m as usize] else {
+                continue;
+            };
+            let m_ns = m as i64 * sc.run.period_ns;
+            let arrival = MasterArrival {
+                seq: m,
+                t_send_ns: m_ns,
+                t_tick_ns: m_ns,
+                sample,
+            };
+            let _ = pipeline.offer_master(j as i64 * sc.run.period_ns, &arrival);
+        }
+        Ok(())
     }
 }
 
-/// What the replay computed, per tick: the true states, the plant's rows (applied torque,
-/// `d`) and the controller's cycles.
+/// What the replay computed, per tick: the true states (and the forces there, with a
+/// contact), the plant's rows (applied torque, `d`), the controller's cycles and the
+/// master's samples.
 struct Ticks<'a> {
     states: &'a [JointState<JOINTS>],
+    forces: Option<&'a [(Vector<JOINTS>, Vector<JOINTS>)]>,
     plant_rows: &'a [(Vector<JOINTS>, Vector<JOINTS>)],
     outputs: &'a [Option<CycleOut>],
+    masters: &'a [Option<MasterSample<JOINTS>>],
 }
 
 /// The replay's ticks as `teleop run` joins its CSVs ([`crate::run::gather`]), written to
-/// `trace` too if given.
+/// `trace` too if given; with a contact, the forces too.
 fn joined_record(
     sc: &Scenario,
-    schedule: &Schedule,
     t: &Ticks<'_>,
     mut trace: Option<&mut TraceWriter>,
 ) -> Result<Record, SimError> {
@@ -342,7 +403,7 @@ fn joined_record(
                 mode = o.mode;
                 o.reference_q
             }
-            None => skipped_reference(sc, schedule, t_ns),
+            None => skipped_reference(sc, t.masters, t_ns),
         };
         let tick = JoinedTick {
             q_s: t.states[k].q.into(),
@@ -354,6 +415,12 @@ fn joined_record(
             brake: false,
         };
         record.push_joined(&tick, observer);
+        if let Some((f_e, f_meas)) = t.forces.map(|f| f[k]) {
+            for j in 0..JOINTS {
+                record.f_e_n[j].push(f_e[j]);
+                record.f_meas_n[j].push(f_meas[j]);
+            }
+        }
         if let Some(w) = trace.as_deref_mut() {
             tick.write(w, crate::ticks::tick_s(k as u64, period_ns), observer)
                 .map_err(SimError::Trace)?;
@@ -365,17 +432,16 @@ fn joined_record(
 /// The reference a cycle skipped at `t_ns` would have read: `q_m` of the newest master
 /// tick sent at or before `t - T(t)`, or the master at rest before the first (as
 /// `teleop run`'s join takes it from `master.csv`).
-fn skipped_reference(sc: &Scenario, schedule: &Schedule, t_ns: i64) -> Vector<JOINTS> {
+fn skipped_reference(
+    sc: &Scenario,
+    masters: &[Option<MasterSample<JOINTS>>],
+    t_ns: i64,
+) -> Vector<JOINTS> {
     let newest = (t_ns - sc.delay.delay_ns(t_ns)).div_euclid(sc.run.period_ns);
     (0..=newest)
         .rev()
-        .map(|m| m as u64)
-        .find(|&m| schedule.master_sent.get(m as usize) == Some(&true))
-        .map_or(sc.master_rest.q, |m| {
-            sc.master
-                .sample(crate::ticks::tick_s(m, sc.run.period_ns))
-                .q
-        })
+        .find_map(|m| masters.get(m as usize).copied().flatten())
+        .map_or(sc.master_rest.q, |m| m.q)
 }
 
 /// The first tick and signal at which `sim` and `run` differ (bit for bit; NaN equals

@@ -6,7 +6,7 @@
 //! makes a run agree with `teleop sim` without a tolerance.
 
 use teleop::scenario::{self, Overrides, Scenario};
-use teleop::sim;
+use teleop::sim::{self, WorldChoice};
 use teleop::timing_replay::{Cycle, Schedule, first_divergence};
 
 fn perfect(ticks: u64) -> Schedule {
@@ -38,7 +38,7 @@ fn a_perfect_timing_replays_every_builtin_scenario_bit_for_bit() {
             continue;
         }
         let plain = sim::run(&sc, None).expect("sim runs");
-        let replay = sim::run_with_schedule(&sc, &perfect(sc.run.ticks), None).expect("replays");
+        let replay = sim::run_with_schedule(&sc, WorldChoice::default(), &perfect(sc.run.ticks), None).expect("replays");
         assert_eq!(
             first_divergence(&plain.record, &replay.record),
             None,
@@ -57,7 +57,7 @@ fn a_late_torque_changes_the_record_from_its_tick_on_and_not_before() {
     let mut late = perfect(sc.run.ticks);
     // The plant held tick 1499's command over tick 1500.
     late.tau_seq[1500] = Some(1499);
-    let replay = sim::run_with_schedule(&sc, &late, None).expect("replays");
+    let replay = sim::run_with_schedule(&sc, WorldChoice::default(), &late, None).expect("replays");
     let d = first_divergence(&plain.record, &replay.record).expect("diverges");
     assert_eq!((d.tick, d.signal.as_str()), (1500, "tau_1"), "{d:?}");
 }
@@ -72,7 +72,7 @@ fn a_stale_state_and_a_skipped_cycle_change_the_record_where_they_act() {
     stale.cycles[1200] = Cycle::Ran {
         state_seq: Some(1199),
     };
-    let replay = sim::run_with_schedule(&sc, &stale, None).expect("replays");
+    let replay = sim::run_with_schedule(&sc, WorldChoice::default(), &stale, None).expect("replays");
     let d = first_divergence(&plain.record, &replay.record).expect("diverges");
     assert_eq!(d.tick, 1200, "{d:?}");
     // Cycle 1300 skipped: the plant held tick 1299's command, and the row's reference
@@ -81,7 +81,7 @@ fn a_stale_state_and_a_skipped_cycle_change_the_record_where_they_act() {
     let mut skipped = perfect(sc.run.ticks);
     skipped.cycles[1300] = Cycle::Skipped;
     skipped.tau_seq[1300] = Some(1299);
-    let replay = sim::run_with_schedule(&sc, &skipped, None).expect("replays");
+    let replay = sim::run_with_schedule(&sc, WorldChoice::default(), &skipped, None).expect("replays");
     let d = first_divergence(&plain.record, &replay.record).expect("diverges");
     assert_eq!((d.tick, d.signal.as_str()), (1300, "tau_1"), "{d:?}");
 }

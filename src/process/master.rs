@@ -8,56 +8,26 @@
 //! held by the surgeon model of eq. 17 that wants to follow the scenario's trajectory,
 //! with the delayed measured force (task frame, N) acting on it through `J_m^T`. Tick `k`
 //! integrates the arm from `t_{k-1}` to `t_k` with the feedback read at tick `k - 1` held
-//! (every tick, also after a skipped cycle), then publishes its state at `t_k`.
+//! (every tick, also after a skipped cycle), then publishes its state at `t_k`. The
+//! motion and the feedback link are [`crate::wiring`]'s (`MasterMotion`, `feedback_link`),
+//! the ones `teleop sim --master-mode` and the timing replay step.
 
 use std::fmt::Write as _;
 use std::process::ExitCode;
 
-use crate::wiring::{FaultLink, Offered};
-use plant_sim::surgeon::{Surgeon, SurgeonGains};
-use plant_sim::{MasterArm, MasterTrajectory, Trajectory};
+use crate::wiring::{FaultLink, MasterMode, MasterMotion, Offered, feedback_link};
 use rt_core::safety::{RejectCounters, RejectReason};
-use rt_core::{MasterSample, TwoLinkArm};
-use shm_bridge::{
-    DelaySchedule, DelayedLink, ForceFeedback, Impairment, LinkConfig, MasterCommand, Message,
-};
+use shm_bridge::{ForceFeedback, MasterCommand, Message};
 
 use super::report::{InjectedRecord, MasterResults, RejectRecord, StreamIn, StreamOut, by_reason};
 use super::{
-    ExecutorRecord, Failure, Freshness, LINK_CAPACITY, Ports, ProcessArgs, Role, Setup,
+    ExecutorRecord, Failure, Freshness, Ports, ProcessArgs, Role, Setup,
     continue_or_stop, csv_fields, finish, write_json,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
 use crate::executor::{Executor, TelemetryQueue};
 use crate::scenario::JOINTS;
-
-/// How the master moves.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum MasterMode {
-    /// `q_m = q_d`: the scenario's trajectory, as in the paper's simulation.
-    Scripted,
-    /// A simulated master arm held by the surgeon model (eq. 17), with force feedback.
-    Surgeon,
-}
-
-impl MasterMode {
-    /// `"scripted"` or `"surgeon"`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Scripted => "scripted",
-            Self::Surgeon => "surgeon",
-        }
-    }
-}
-
-type Desired = Box<dyn Fn(f64) -> MasterSample<JOINTS> + Send>;
-
-/// The master's motion source.
-enum Motion {
-    Scripted(Trajectory<JOINTS>),
-    Surgeon(Box<MasterArm<TwoLinkArm, Desired, JOINTS, 2>>),
-}
 
 /// Arguments of `teleop master`.
 #[derive(Debug, Clone, clap::Args)]
@@ -172,41 +142,17 @@ pub fn main(args: &MasterArgs) -> ExitCode {
 
 fn run(args: &MasterArgs, setup: Setup) -> ExitCode {
     let sc = &setup.scenario;
-    let mut motion = match args.mode {
-        MasterMode::Scripted => Motion::Scripted(sc.master.clone()),
-        MasterMode::Surgeon => {
-            let trajectory = sc.master.clone();
-            let desired: Desired = Box::new(move |t| trajectory.sample(t));
-            let arm = Surgeon::new(SurgeonGains::DEFAULT, desired)
-                .and_then(|surgeon| MasterArm::new(sc.arm_true, surgeon, sc.master_rest.q));
-            match arm {
-                Ok(a) => Motion::Surgeon(Box::new(a)),
-                Err(e) => {
-                    setup.say(format!("master arm: {e}"));
-                    return ExitCode::from(2);
-                }
-            }
+    let mut motion = match MasterMotion::new(sc, args.mode) {
+        Ok(m) => m,
+        Err(e) => {
+            setup.say(format!("master arm: {e}"));
+            return ExitCode::from(2);
         }
     };
-    // The tick the master arm's state belongs to, and the feedback acting on it.
-    let mut arm_tick = 0u64;
+    // The feedback acting on the master arm: what the last cycle read.
     let mut feedback_held = rt_core::Vector::<JOINTS>::zeros();
-    let mut current = match &motion {
-        Motion::Scripted(t) => t.sample(0.0),
-        Motion::Surgeon(a) => MasterSample::at_rest(a.state().q),
-    };
-    let initial = ForceFeedback::from_force(&rt_core::Vector::<JOINTS>::zeros());
-    let link = DelayedLink::<ForceFeedback<JOINTS>, LINK_CAPACITY>::new(
-        initial,
-        LinkConfig {
-            schedule: DelaySchedule::Profile(sc.delay.clone()),
-            impairment: Impairment::NONE,
-            period_ns: setup.period_ns,
-            epoch_ns: setup.t0_ns,
-        },
-    );
-    let mut link = match link {
-        Ok(l) => Box::new(l),
+    let mut link = match feedback_link(sc, setup.period_ns, setup.t0_ns) {
+        Ok(l) => l,
         Err(e) => {
             setup.say(format!("delay emulation: {e}"));
             return ExitCode::from(2);
@@ -223,7 +169,6 @@ fn run(args: &MasterArgs, setup: Setup) -> ExitCode {
     };
 
     let period_ns = setup.period_ns;
-    let dt_s = crate::ticks::period_s(period_ns);
     let mut silent = 0u64;
     let mut longest_silence = 0u64;
     let mut heard = false;
@@ -260,25 +205,11 @@ fn run(args: &MasterArgs, setup: Setup) -> ExitCode {
                 if faults.exits(k) {
                     return Err(Failure::Injected { tick: k });
                 }
-                let t_s = crate::ticks::tick_s(k, period_ns);
-                match &mut motion {
-                    Motion::Scripted(t) => current = t.sample(t_s),
-                    // Integrate every tick up to this one, also ticks whose cycle was
-                    // skipped, with the feedback of the last tick held.
-                    Motion::Surgeon(arm) => {
-                        while arm_tick < k {
-                            current = arm
-                                .step(
-                                    crate::ticks::tick_s(arm_tick, period_ns),
-                                    dt_s,
-                                    &feedback_held,
-                                )
-                                .map_err(Failure::Master)?;
-                            arm_tick += 1;
-                        }
-                    }
-                }
-                let sample = current;
+                // Every tick up to this one, also ticks whose cycle was skipped, with the
+                // feedback of the last cycle held.
+                let sample = motion
+                    .step_to(k, &feedback_held)
+                    .map_err(Failure::Master)?;
                 if !faults.stalls(k) {
                     let mut cmd = MasterCommand::from_sample(&sample);
                     if let Some(bad) = faults.corrupts(k) {

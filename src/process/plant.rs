@@ -29,8 +29,9 @@
 //! the contact force `F_e` acts through `J(q)^T` inside the RK4 sub-steps (so it is part
 //! of the lumped disturbance `d`), and a force sensor (`ForceSensorParams::NANO17_LIKE`,
 //! seed 1) measures it once per tick. The measured force, in the task frame (N), is
-//! published in `SlaveState::force` and fed back to the master. `teleop sim` has no
-//! contact model yet, so only `--contact none` (the default) is comparable with it.
+//! published in `SlaveState::force` and fed back to the master. The contact, the world
+//! and the sensor are [`crate::wiring`]'s (`ContactKind`, `World`, `ForceSensing`), the
+//! ones `teleop sim --contact` and the timing replay build.
 //!
 //! When no fresh torque command has arrived for `[safety] brake_after_periods`, the
 //! controller is dead or stalled: the plant engages its brake (latched: the arm is held
@@ -43,16 +44,10 @@ use std::fmt::Write as _;
 use std::process::ExitCode;
 use std::time::Duration;
 
-use std::cell::RefCell;
-
 use plant_sim::brake::{Brake, BrakeCause, BrakeConfig, BrakeEvent, CommandArrival};
-use plant_sim::contact::TipState;
-use plant_sim::{
-    Contact, Disturbance, DisturbanceSum, ForceSensor, ForceSensorParams, NeedleInsertion,
-    NeedleParams, Plant, Surface, TissueContact, Wall, WallLaw, contact_on_arm, lumped_disturbance,
-};
+use plant_sim::{Plant, lumped_disturbance};
 use rt_core::safety::{RejectCounters, TorqueCommandGuard};
-use rt_core::{JointState, TwoLinkArm, Vector};
+use rt_core::{JointState, Vector};
 use shm_bridge::BrakeStatus;
 use shm_bridge::{Message, SlaveState, Subscriber, TorqueCommand};
 
@@ -67,6 +62,7 @@ use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
 use crate::executor::{CycleHistogram, Executor, TelemetryQueue};
 use crate::scenario::JOINTS;
+use crate::wiring::{ContactKind, ForceSensing, World};
 
 /// How long the plant spins on `receive()` for the awaited torque before it sleeps
 /// between polls, at most (and at most a fifth of the period).
@@ -88,73 +84,6 @@ pub struct PlantArgs {
     /// just before the controller's cycle (its `--offset`, 0.25 by default).
     #[arg(long, value_name = "FRACTION", default_value_t = 0.2)]
     pub poll_from: f64,
-}
-
-/// The tissue the instrument tip can meet.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum ContactKind {
-    /// Free space: `F_e = 0` (as in `teleop sim`).
-    None,
-    /// A soft-tissue Kelvin-Voigt wall 1 cm before the deepest point of the paper's
-    /// trajectory (about 5 N there).
-    Wall,
-    /// A needle insertion 1.5 cm before that point (punctures once at 1 cm, 2 N).
-    Needle,
-}
-
-impl ContactKind {
-    /// The tissue model at the documented site (docs/world-models.md).
-    pub fn model(self) -> Result<TissueContact<2>, String> {
-        let normal = Vector::<2>::new(0.714, 0.700).normalize();
-        let surface = |x: f64, y: f64| {
-            Surface::new(Vector::<2>::new(x, y), normal).map_err(|e| e.to_string())
-        };
-        Ok(match self {
-            Self::None => TissueContact::Free,
-            Self::Wall => TissueContact::Wall(
-                Wall::new(surface(0.8916, -0.7493)?, WallLaw::SOFT_TISSUE_KELVIN_VOIGT)
-                    .map_err(|e| e.to_string())?,
-            ),
-            Self::Needle => TissueContact::Needle(
-                NeedleInsertion::new(surface(0.8952, -0.7458)?, NeedleParams::SOFT_TISSUE)
-                    .map_err(|e| e.to_string())?,
-            ),
-        })
-    }
-}
-
-/// The scenario's disturbance plus the tissue contact `J(q)^T F_e(q, q')`, evaluated in
-/// every RK4 stage. The contact sits in a `RefCell` because the needle model moves its
-/// state on (`commit`) once per tick while the plant holds the world by shared reference;
-/// single-threaded, no lock, no allocation.
-struct World {
-    base: DisturbanceSum<2>,
-    arm: TwoLinkArm,
-    contact: RefCell<TissueContact<2>>,
-}
-
-impl Disturbance<2> for World {
-    fn torque(&self, t_s: f64, q: &Vector<2>, qd: &Vector<2>) -> Vector<2> {
-        let base = self.base.torque(t_s, q, qd);
-        match &*self.contact.borrow() {
-            // Bit for bit the simulator's plant without contact.
-            TissueContact::Free => base,
-            contact => base + contact_on_arm(&self.arm, contact, q, qd).joint_torque_nm,
-        }
-    }
-}
-
-impl World {
-    /// Moves the contact model on to `state` and returns `F_e` there, N (task frame).
-    fn commit(&self, state: &JointState<2>) -> Vector<2> {
-        let mut contact = self.contact.borrow_mut();
-        if let TissueContact::Free = &*contact {
-            return Vector::zeros();
-        }
-        let tip = TipState::of_arm(&self.arm, &state.q, &state.qd);
-        contact.commit(&tip);
-        contact.force(&tip)
-    }
 }
 
 /// Header of `plant.csv`: tick, state at `t_k`, torque applied on `[t_k, t_{k+1}]`,
@@ -274,23 +203,14 @@ fn run(args: &PlantArgs, setup: Setup) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let world = World {
-        base: sc.disturbance.clone(),
-        arm: sc.arm_true,
-        contact: RefCell::new(contact),
-    };
-    let mut sensor = match ForceSensor::new(
-        ForceSensorParams::<2>::NANO17_LIKE,
-        crate::ticks::period_s(sc.run.period_ns),
-        1,
-    ) {
+    let world = World::new(sc, contact);
+    let mut sensing = match ForceSensing::new(sc.run.period_ns, args.contact) {
         Ok(s) => s,
         Err(e) => {
             setup.say(format!("force sensor: {e}"));
             return ExitCode::from(2);
         }
     };
-    let with_contact = args.contact != ContactKind::None;
     let mut plant = match Plant::new(sc.arm_true, world, sc.initial, sc.run.rk4_substeps) {
         Ok(p) => p,
         Err(e) => {
@@ -375,15 +295,7 @@ fn run(args: &PlantArgs, setup: Setup) -> ExitCode {
     let mut queue: Box<TelemetryQueue<Row, 8192>> = Box::default();
     let zero = Vector::<JOINTS>::zeros();
     // F_e and its measurement at the plant's current state.
-    let f_e0 = plant.disturbance().commit(plant.state());
-    let mut force = (
-        f_e0,
-        if with_contact {
-            sensor.measure(&f_e0)
-        } else {
-            zero
-        },
-    );
+    let mut force = sensing.sense(plant.disturbance(), plant.state());
 
     let executor = match Executor::new(setup.executor_config(t0_ns, ticks + 1)) {
         Ok(e) => e,
@@ -476,15 +388,7 @@ fn run(args: &PlantArgs, setup: Setup) -> ExitCode {
                         f_meas: force.1,
                         brake: fault_braked,
                     });
-                    let f_e = plant.disturbance().commit(plant.state());
-                    force = (
-                        f_e,
-                        if with_contact {
-                            sensor.measure(&f_e)
-                        } else {
-                            zero
-                        },
-                    );
+                    force = sensing.sense(plant.disturbance(), plant.state());
                     integrated += 1;
                 }
                 if k >= ticks {
@@ -573,6 +477,7 @@ fn run(args: &PlantArgs, setup: Setup) -> ExitCode {
     csv.close(&mut write_errors);
     let results = PlantResults {
         role: Role::Plant.name().into(),
+        contact: Some(args.contact.as_str().into()),
         ticks_planned: ticks,
         ticks_integrated: integrated,
         late_torques,

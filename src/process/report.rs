@@ -278,6 +278,10 @@ pub struct RejectRecord {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlantResults {
     pub role: String,
+    /// The tissue at the tip (`--contact`: `none`, `wall` or `needle`); absent in the
+    /// results of a teleop that did not record it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contact: Option<String>,
     pub ticks_planned: u64,
     /// Ticks integrated.
     pub ticks_integrated: u64,

@@ -22,13 +22,12 @@ use std::time::{Duration, Instant};
 use serde::{Deserialize, Serialize};
 use shm_bridge::Instance;
 
-use crate::process::master::MasterMode;
-use crate::process::plant::ContactKind;
 use crate::process::report::{
     self, ControllerResults, MasterResults, PlantResults, StreamIn, StreamOut,
 };
 use crate::scenario::DEFAULT_SCENARIO;
 use crate::scenario::{self, DelayOverride, Overrides};
+use crate::wiring::{ContactKind, MasterMode};
 use supervisor::{ChildSpec, Ending, Supervision};
 
 /// Arguments of `teleop run`.
@@ -375,12 +374,7 @@ fn child_args(
         v.extend(["--mode".into(), args.master_mode.as_str().into()]);
     }
     if role == "plant" {
-        let contact = match args.contact {
-            ContactKind::None => "none",
-            ContactKind::Wall => "wall",
-            ContactKind::Needle => "needle",
-        };
-        v.extend(["--contact".into(), contact.into()]);
+        v.extend(["--contact".into(), args.contact.as_str().into()]);
     }
     if let Some((r, f)) = fault
         && r == role

@@ -1,9 +1,8 @@
 //! What a scenario builds: the tracking controller and the safety pipeline's
 //! configuration, the same for `teleop sim`, the timing replay and the controller
-//! process; and the in-process pipeline and plant that `teleop sim` and the timing
-//! replay both run.
+//! process; and the in-process pipeline that `teleop sim` and the timing replay both run
+//! (their plant is [`super::build_world_plant`]'s).
 
-use plant_sim::{DisturbanceSum, Plant};
 use rt_core::pipeline::{PipelineConfig, SlavePipeline, TrackingController};
 use rt_core::{RobustSmcDob, Smc, SmcDob, TwoLinkArm};
 
@@ -76,18 +75,4 @@ pub fn build_pipeline<const CAP: usize>(
         sc.arm_nominal,
     )
     .map_err(|e| SimError::Setup(format!("pipeline: {e}")))
-}
-
-/// The scenario's true arm with its disturbance, from its initial state (the plant of
-/// `teleop sim` and the timing replay; the plant process adds the contact world).
-pub fn build_sim_plant(
-    sc: &Scenario,
-) -> Result<Plant<TwoLinkArm, DisturbanceSum<JOINTS>, JOINTS>, SimError> {
-    Plant::new(
-        sc.arm_true,
-        sc.disturbance.clone(),
-        sc.initial,
-        sc.run.rk4_substeps,
-    )
-    .map_err(|e| SimError::Setup(format!("plant: {e}")))
 }

@@ -13,6 +13,8 @@ pub enum SimError {
     Setup(String),
     /// The simulated world diverged.
     Plant(PlantError),
+    /// The simulated master arm diverged (`--master-mode surgeon`).
+    Master(PlantError),
     /// Writing the trace failed.
     Trace(std::io::Error),
 }
@@ -22,7 +24,7 @@ impl SimError {
     pub fn exit_code(&self) -> u8 {
         match self {
             Self::Scenario(_) | Self::Setup(_) => 2,
-            Self::Plant(_) | Self::Trace(_) => 1,
+            Self::Plant(_) | Self::Master(_) | Self::Trace(_) => 1,
         }
     }
 }
@@ -33,6 +35,7 @@ impl std::fmt::Display for SimError {
             Self::Scenario(e) => write!(f, "{e}"),
             Self::Setup(e) => write!(f, "{e}"),
             Self::Plant(e) => write!(f, "{e}"),
+            Self::Master(e) => write!(f, "master arm: {e}"),
             Self::Trace(e) => write!(f, "writing the trace: {e}"),
         }
     }

@@ -69,12 +69,21 @@ pub struct Record {
     pub mode: Vec<u8>,
     /// Whether the brake was requested, per tick.
     pub brake: Vec<bool>,
+    /// The contact force `F_e` at the tip at `t_k`, task frame, N, per axis: recorded by
+    /// `teleop sim` with a contact (`--contact wall|needle`); empty otherwise, and in the
+    /// timing replay's and `teleop run`'s joined records (`plant.csv` has it).
+    pub f_e_n: [Vec<f64>; 2],
+    /// The force sensor's reading of `F_e` at `t_k` (what goes to the master), N, per
+    /// axis; recorded with `f_e_n`.
+    pub f_meas_n: [Vec<f64>; 2],
 }
 
 impl Record {
-    pub(crate) fn with_capacity(ticks: usize, observer: bool, target: bool) -> Self {
+    pub(crate) fn with_capacity(ticks: usize, observer: bool, target: bool, force: bool) -> Self {
         let v = |n| [Vec::with_capacity(n), Vec::with_capacity(n)];
         Self {
+            f_e_n: v(if force { ticks } else { 0 }),
+            f_meas_n: v(if force { ticks } else { 0 }),
             e_rad: v(ticks),
             e_target_rad: v(if target { ticks } else { 0 }),
             delay_changes: Vec::new(),
@@ -108,6 +117,18 @@ impl Record {
     /// Whether no tick was recorded.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+
+    /// The peaks of `|F_e|` and of the sensor's `|F_meas|` over the run, N (0 when the
+    /// forces were not recorded).
+    pub fn peak_force_n(&self) -> (f64, f64) {
+        let peak = |f: &[Vec<f64>; 2]| {
+            f[0].iter()
+                .zip(&f[1])
+                .map(|(x, y)| x.hypot(*y))
+                .fold(0.0, f64::max)
+        };
+        (peak(&self.f_e_n), peak(&self.f_meas_n))
     }
 }
 

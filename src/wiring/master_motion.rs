@@ -1,0 +1,120 @@
+//! How the master moves (`--master-mode`): the scenario's scripted trajectory, or a
+//! simulated master arm (`plant_sim::MasterArm`, the paper's arm, eq. 1) held by the
+//! surgeon model of eq. 17 that wants to follow that trajectory, with the delayed
+//! measured force acting on it through `J_m^T`.
+//!
+//! [`MasterMotion::step_to`] gives the master's sample at tick `k`: the scripted
+//! `q_d(t_k)`, or the arm integrated from `t_{k-1}` to `t_k` with the feedback read at
+//! tick `k - 1` held, for every tick since the last call (a skipped master cycle does not
+//! stop the arm: the feedback of the last cycle that ran stays held). The master process,
+//! `teleop sim` and the timing replay all step the master with it.
+//!
+//! ```
+//! use teleop::scenario::{self, Overrides};
+//! use teleop::wiring::{MasterMode, MasterMotion};
+//! let sc = scenario::load("paper-sim-smc-dob", &Overrides::simulated()).expect("built-in");
+//! let no_force = rt_core::Vector::<2>::zeros();
+//! let mut scripted = MasterMotion::new(&sc, MasterMode::Scripted).expect("valid");
+//! let mut surgeon = MasterMotion::new(&sc, MasterMode::Surgeon).expect("valid");
+//! let q_d = scripted.step_to(500, &no_force).expect("finite").q;
+//! let q_m = surgeon.step_to(500, &no_force).expect("finite").q;
+//! // The surgeon's arm follows the trajectory, but not exactly.
+//! assert!((q_m - q_d).norm() > 0.0 && (q_m - q_d).norm() < 0.05);
+//! ```
+
+use plant_sim::surgeon::{Surgeon, SurgeonGains};
+use plant_sim::{MasterArm, MasterTrajectory, PlantError, Trajectory};
+use rt_core::{MasterSample, TwoLinkArm, Vector};
+
+use crate::scenario::{JOINTS, Scenario};
+
+/// How the master moves.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum MasterMode {
+    /// `q_m = q_d`: the scenario's trajectory, as in the paper's simulation.
+    #[default]
+    Scripted,
+    /// A simulated master arm held by the surgeon model (eq. 17), with force feedback.
+    Surgeon,
+}
+
+impl MasterMode {
+    /// `"scripted"` or `"surgeon"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Scripted => "scripted",
+            Self::Surgeon => "surgeon",
+        }
+    }
+}
+
+type Desired = Box<dyn Fn(f64) -> MasterSample<JOINTS> + Send>;
+
+/// The master's motion source.
+enum Source {
+    Scripted(Trajectory<JOINTS>),
+    Surgeon(Box<MasterArm<TwoLinkArm, Desired, JOINTS, 2>>),
+}
+
+/// The master of a scenario, stepped tick by tick.
+pub struct MasterMotion {
+    source: Source,
+    period_ns: i64,
+    /// The tick the master arm's state belongs to.
+    arm_tick: u64,
+    /// The sample of the last tick stepped to.
+    current: MasterSample<JOINTS>,
+}
+
+impl MasterMotion {
+    /// The scenario's master in `mode`; the surgeon's arm starts at rest at the master's
+    /// rest position.
+    pub fn new(sc: &Scenario, mode: MasterMode) -> Result<Self, PlantError> {
+        let source = match mode {
+            MasterMode::Scripted => Source::Scripted(sc.master.clone()),
+            MasterMode::Surgeon => {
+                let trajectory = sc.master.clone();
+                let desired: Desired = Box::new(move |t| trajectory.sample(t));
+                let surgeon = Surgeon::new(SurgeonGains::DEFAULT, desired)?;
+                Source::Surgeon(Box::new(MasterArm::new(
+                    sc.arm_true,
+                    surgeon,
+                    sc.master_rest.q,
+                )?))
+            }
+        };
+        let current = match &source {
+            Source::Scripted(t) => t.sample(0.0),
+            Source::Surgeon(a) => MasterSample::at_rest(a.state().q),
+        };
+        Ok(Self {
+            source,
+            period_ns: sc.run.period_ns,
+            arm_tick: 0,
+            current,
+        })
+    }
+
+    /// The master's sample at tick `k` (not before the last tick stepped to): scripted,
+    /// the trajectory at `t_k`; surgeon, the arm integrated over every tick up to `t_k`
+    /// with `feedback_n` (the delayed measured force, task frame, N) held.
+    pub fn step_to(
+        &mut self,
+        k: u64,
+        feedback_n: &Vector<2>,
+    ) -> Result<MasterSample<JOINTS>, PlantError> {
+        let period_ns = self.period_ns;
+        match &mut self.source {
+            Source::Scripted(t) => self.current = t.sample(crate::ticks::tick_s(k, period_ns)),
+            Source::Surgeon(arm) => {
+                let dt_s = crate::ticks::period_s(period_ns);
+                while self.arm_tick < k {
+                    let t_s = crate::ticks::tick_s(self.arm_tick, period_ns);
+                    self.current = arm.step(t_s, dt_s, feedback_n)?;
+                    self.arm_tick += 1;
+                }
+            }
+        }
+        Ok(self.current)
+    }
+}

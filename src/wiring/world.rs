@@ -1,0 +1,181 @@
+//! The slave's world: the tissue the instrument tip can meet ([`ContactKind`], at the
+//! documented site on the paper's trajectory), the true arm's disturbance with that
+//! contact ([`World`]), and the force sensor that measures it once per tick
+//! ([`ForceSensing`]). The plant process, `teleop sim` and the timing replay all build
+//! their plant from these, so a contact run computes the same forces in each.
+//!
+//! ```
+//! use teleop::scenario::{self, Overrides};
+//! use teleop::wiring::{ContactKind, ForceSensing, build_world_plant};
+//! let sc = scenario::load("paper-sim-smc-dob", &Overrides::simulated()).expect("built-in");
+//! let plant = build_world_plant(&sc, ContactKind::Wall).expect("valid");
+//! let mut sensing = ForceSensing::new(sc.run.period_ns, ContactKind::Wall).expect("valid");
+//! // At the initial state the tip is far from the wall: no force, only sensor noise.
+//! let (f_e, f_meas) = sensing.sense(plant.disturbance(), plant.state());
+//! assert_eq!(f_e.norm(), 0.0);
+//! assert!(f_meas.norm() < 0.1);
+//! ```
+
+use std::cell::RefCell;
+
+use plant_sim::contact::TipState;
+use plant_sim::{
+    Contact, Disturbance, DisturbanceSum, ForceSensor, ForceSensorParams, NeedleInsertion,
+    NeedleParams, Plant, PlantError, Surface, TissueContact, Wall, WallLaw, contact_on_arm,
+};
+use rt_core::{JointState, TwoLinkArm, Vector};
+
+use super::{MasterMode, SimError};
+use crate::scenario::{JOINTS, Scenario};
+
+/// The tissue the instrument tip can meet (`--contact`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum ContactKind {
+    /// Free space: `F_e = 0`.
+    #[default]
+    None,
+    /// A soft-tissue Kelvin-Voigt wall 1 cm before the deepest point of the paper's
+    /// trajectory (about 5 N there).
+    Wall,
+    /// A needle insertion 1.5 cm before that point (punctures once at 1 cm, 2 N).
+    Needle,
+}
+
+impl ContactKind {
+    /// The tissue model at the documented site (docs/world-models.md, "A site for the
+    /// paper's trajectory").
+    pub fn model(self) -> Result<TissueContact<2>, String> {
+        let normal = Vector::<2>::new(0.714, 0.700).normalize();
+        let surface = |x: f64, y: f64| {
+            Surface::new(Vector::<2>::new(x, y), normal).map_err(|e| e.to_string())
+        };
+        Ok(match self {
+            Self::None => TissueContact::Free,
+            Self::Wall => TissueContact::Wall(
+                Wall::new(surface(0.8916, -0.7493)?, WallLaw::SOFT_TISSUE_KELVIN_VOIGT)
+                    .map_err(|e| e.to_string())?,
+            ),
+            Self::Needle => TissueContact::Needle(
+                NeedleInsertion::new(surface(0.8952, -0.7458)?, NeedleParams::SOFT_TISSUE)
+                    .map_err(|e| e.to_string())?,
+            ),
+        })
+    }
+
+    /// `"none"`, `"wall"` or `"needle"`: the value of `--contact`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::Wall => "wall",
+            Self::Needle => "needle",
+        }
+    }
+}
+
+/// What a run simulates around its scenario: how the master moves and the tissue at the
+/// tip (`--master-mode`, `--contact`). The default, the scripted master in free space, is
+/// the paper's simulation.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct WorldChoice {
+    /// How the master moves.
+    pub master_mode: MasterMode,
+    /// The tissue at the instrument tip.
+    pub contact: ContactKind,
+}
+
+/// The scenario's disturbance plus the tissue contact `J(q)^T F_e(q, q')`, evaluated in
+/// every RK4 stage. The contact sits in a `RefCell` because the needle model moves its
+/// state on (`commit`) once per tick while the plant holds the world by shared reference;
+/// single-threaded, no lock, no allocation.
+pub struct World {
+    base: DisturbanceSum<2>,
+    arm: TwoLinkArm,
+    contact: RefCell<TissueContact<2>>,
+}
+
+impl Disturbance<2> for World {
+    fn torque(&self, t_s: f64, q: &Vector<2>, qd: &Vector<2>) -> Vector<2> {
+        let base = self.base.torque(t_s, q, qd);
+        match &*self.contact.borrow() {
+            // Bit for bit the scenario's disturbance alone.
+            TissueContact::Free => base,
+            contact => base + contact_on_arm(&self.arm, contact, q, qd).joint_torque_nm,
+        }
+    }
+}
+
+impl World {
+    /// The scenario's disturbance on its true arm, with `contact` at the tip.
+    pub fn new(sc: &Scenario, contact: TissueContact<2>) -> Self {
+        Self {
+            base: sc.disturbance.clone(),
+            arm: sc.arm_true,
+            contact: RefCell::new(contact),
+        }
+    }
+
+    /// Moves the contact model on to `state` and returns `F_e` there, N (task frame).
+    pub fn commit(&self, state: &JointState<2>) -> Vector<2> {
+        let mut contact = self.contact.borrow_mut();
+        if let TissueContact::Free = &*contact {
+            return Vector::zeros();
+        }
+        let tip = TipState::of_arm(&self.arm, &state.q, &state.qd);
+        contact.commit(&tip);
+        contact.force(&tip)
+    }
+}
+
+/// The true arm in its world.
+pub type WorldPlant = Plant<TwoLinkArm, World, JOINTS>;
+
+/// The scenario's true arm with its disturbance and `contact`, from its initial state:
+/// the plant of `teleop sim` and the timing replay (the plant process builds the same).
+/// With [`ContactKind::None`] it integrates, bit for bit, the scenario's disturbance
+/// alone.
+pub fn build_world_plant(sc: &Scenario, contact: ContactKind) -> Result<WorldPlant, SimError> {
+    let model = contact
+        .model()
+        .map_err(|e| SimError::Setup(format!("--contact: {e}")))?;
+    Plant::new(
+        sc.arm_true,
+        World::new(sc, model),
+        sc.initial,
+        sc.run.rk4_substeps,
+    )
+    .map_err(|e| SimError::Setup(format!("plant: {e}")))
+}
+
+/// The force sensor at the tip (`ForceSensorParams::NANO17_LIKE`, seed 1), read once per
+/// integrated tick; without contact it is not read and measures 0.
+pub struct ForceSensing {
+    sensor: ForceSensor<2>,
+    with_contact: bool,
+}
+
+impl ForceSensing {
+    /// The sensor of a run with `contact`, sampled every `period_ns`.
+    pub fn new(period_ns: i64, contact: ContactKind) -> Result<Self, PlantError> {
+        Ok(Self {
+            sensor: ForceSensor::new(
+                ForceSensorParams::<2>::NANO17_LIKE,
+                crate::ticks::period_s(period_ns),
+                1,
+            )?,
+            with_contact: contact != ContactKind::None,
+        })
+    }
+
+    /// Commits `world`'s contact to the plant's `state` and measures it: `(F_e, F_meas)`,
+    /// task frame, N. Call once per tick, in tick order (the sensor's noise and filter
+    /// move on with each reading).
+    pub fn sense(&mut self, world: &World, state: &JointState<2>) -> (Vector<2>, Vector<2>) {
+        let f_e = world.commit(state);
+        let f_meas = if self.with_contact {
+            self.sensor.measure(&f_e)
+        } else {
+            Vector::zeros()
+        };
+        (f_e, f_meas)
+    }
+}
