@@ -50,11 +50,11 @@ use crate::safety_profile::ProfileChoice;
 use crate::scenario::{self, DelayOverride, JOINTS, Overrides, Scenario};
 use crate::timing_replay::{self, Schedule, TimingReplay};
 use crate::trace::TraceWriter;
-use crate::wiring::{FaultLink, ForceSensing, SimMaster, build_pipeline, build_world_plant};
 pub use crate::wiring::{
     ContactKind, MasterMode, Record, Run, SafetySummary, SimError, Summary, TransitionSummary,
     WorldChoice, build_controller, pipeline_config, render_table, summarize,
 };
+use crate::wiring::{FaultLink, ForceSensing, SimMaster, build_pipeline, build_world_plant};
 
 pub use crate::scenario::DEFAULT_SCENARIO;
 
@@ -175,14 +175,13 @@ impl SimArgs {
             .map_err(|e| format!("--timing-of needs the run's contact: {e}"))?;
         let master_mode = recorded("--master-mode", self.master_mode, Some(&master.mode))?
             .ok_or("master.json has no mode")?;
-        let contact = recorded("--contact", self.contact, plant.contact.as_deref())?.ok_or_else(
-            || {
+        let contact =
+            recorded("--contact", self.contact, plant.contact.as_deref())?.ok_or_else(|| {
                 format!(
                     "{} does not record the run's contact: give --contact",
                     dir.join("plant.json").display()
                 )
-            },
-        )?;
+            })?;
         Ok(WorldChoice {
             master_mode,
             contact,
@@ -198,9 +197,9 @@ fn recorded<T: clap::ValueEnum + PartialEq + std::fmt::Debug>(
     recorded: Option<&str>,
 ) -> Result<Option<T>, String> {
     let recorded = match recorded {
-        Some(name) => Some(
-            T::from_str(name, false).map_err(|e| format!("the run's {flag} {name:?}: {e}"))?,
-        ),
+        Some(name) => {
+            Some(T::from_str(name, false).map_err(|e| format!("the run's {flag} {name:?}: {e}"))?)
+        }
         None => None,
     };
     match (given, recorded) {

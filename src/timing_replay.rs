@@ -43,11 +43,11 @@ use rt_core::{Controller, JointState, MasterSample, Vector};
 use crate::csv_table::Table;
 use crate::scenario::{JOINTS, Scenario};
 use crate::trace::TraceWriter;
-pub use crate::wiring::{Divergence, TimingReplay};
 use crate::wiring::{
     ContactKind, ForceSensing, JoinedTick, MasterMode, Record, Run, SafetySummary, SimError,
     SimMaster, WorldChoice, build_pipeline, build_world_plant,
 };
+pub use crate::wiring::{Divergence, TimingReplay};
 
 /// What the controller's cycle of one tick did.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

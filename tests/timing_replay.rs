@@ -6,7 +6,7 @@
 //! makes a run agree with `teleop sim` without a tolerance.
 
 use teleop::scenario::{self, Overrides, Scenario};
-use teleop::sim::{self, WorldChoice};
+use teleop::sim::{self, ContactKind, MasterMode, WorldChoice};
 use teleop::timing_replay::{Cycle, Schedule, first_divergence};
 
 fn perfect(ticks: u64) -> Schedule {
@@ -38,7 +38,9 @@ fn a_perfect_timing_replays_every_builtin_scenario_bit_for_bit() {
             continue;
         }
         let plain = sim::run(&sc, None).expect("sim runs");
-        let replay = sim::run_with_schedule(&sc, WorldChoice::default(), &perfect(sc.run.ticks), None).expect("replays");
+        let replay =
+            sim::run_with_schedule(&sc, WorldChoice::default(), &perfect(sc.run.ticks), None)
+                .expect("replays");
         assert_eq!(
             first_divergence(&plain.record, &replay.record),
             None,
@@ -72,7 +74,8 @@ fn a_stale_state_and_a_skipped_cycle_change_the_record_where_they_act() {
     stale.cycles[1200] = Cycle::Ran {
         state_seq: Some(1199),
     };
-    let replay = sim::run_with_schedule(&sc, WorldChoice::default(), &stale, None).expect("replays");
+    let replay =
+        sim::run_with_schedule(&sc, WorldChoice::default(), &stale, None).expect("replays");
     let d = first_divergence(&plain.record, &replay.record).expect("diverges");
     assert_eq!(d.tick, 1200, "{d:?}");
     // Cycle 1300 skipped: the plant held tick 1299's command, and the row's reference
@@ -81,7 +84,8 @@ fn a_stale_state_and_a_skipped_cycle_change_the_record_where_they_act() {
     let mut skipped = perfect(sc.run.ticks);
     skipped.cycles[1300] = Cycle::Skipped;
     skipped.tau_seq[1300] = Some(1299);
-    let replay = sim::run_with_schedule(&sc, WorldChoice::default(), &skipped, None).expect("replays");
+    let replay =
+        sim::run_with_schedule(&sc, WorldChoice::default(), &skipped, None).expect("replays");
     let d = first_divergence(&plain.record, &replay.record).expect("diverges");
     assert_eq!((d.tick, d.signal.as_str()), (1300, "tau_1"), "{d:?}");
 }
@@ -113,4 +117,71 @@ fn a_results_directory_without_the_torque_column_is_refused_by_name() {
         (0, 0, 0)
     );
     std::fs::remove_dir_all(&dir).expect("cleaned up");
+}
+
+/// The default scenario long enough for the tip to reach the tissue (the trajectory's
+/// deepest point is at t = 3 pi / 2 = 4.71 s; the slave follows 0.1 s late).
+fn contact_scenario() -> Scenario {
+    let o = Overrides {
+        duration_s: Some(5.5),
+        delay: Some(scenario::DelayOverride::ConstantS(0.1)),
+        ..Overrides::simulated()
+    };
+    scenario::load(sim::DEFAULT_SCENARIO, &o).expect("built-in")
+}
+
+#[test]
+fn a_perfect_timing_replays_contact_and_the_surgeon_master_bit_for_bit() {
+    let sc = contact_scenario();
+    for master_mode in [MasterMode::Scripted, MasterMode::Surgeon] {
+        for contact in [ContactKind::None, ContactKind::Wall, ContactKind::Needle] {
+            let world = WorldChoice {
+                master_mode,
+                contact,
+            };
+            let plain = sim::run_in(&sc, world, None, None).expect("sim runs");
+            let replay =
+                sim::run_with_schedule(&sc, world, &perfect(sc.run.ticks), None).expect("replays");
+            assert!(
+                plain.failure.is_none() && replay.failure.is_none(),
+                "{world:?}"
+            );
+            assert_eq!(
+                first_divergence(&plain.record, &replay.record),
+                None,
+                "{world:?}: the perfect-timing replay differs from teleop sim"
+            );
+            assert_eq!(plain.record.len() as u64, sc.run.ticks, "{world:?}");
+            // The forces the replay computed are the simulator's, to the bit.
+            assert_eq!(plain.record.f_e_n, replay.record.f_e_n, "{world:?}");
+            assert_eq!(plain.record.f_meas_n, replay.record.f_meas_n, "{world:?}");
+            // Not vacuous: the tip does meet the tissue (1 N is a hundred times the
+            // sensor's noise).
+            let (peak_e, _) = plain.record.peak_force_n();
+            assert_eq!(
+                peak_e > 1.0,
+                contact != ContactKind::None,
+                "{world:?}: peak |F_e| {peak_e}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_skipped_master_cycle_in_surgeon_mode_changes_the_record_from_the_delayed_tick_on() {
+    let sc = contact_scenario();
+    let world = WorldChoice {
+        master_mode: MasterMode::Surgeon,
+        contact: ContactKind::Wall,
+    };
+    let plain = sim::run_in(&sc, world, None, None).expect("sim runs");
+    // Master cycle 4800 (the tip in the wall) did not run: sample 4800 is not sent, and
+    // the arm goes on with the feedback read at 4799 held. The controller reads the
+    // master 100 ticks late, so nothing differs before tick 4900, where it would have
+    // read sample 4800.
+    let mut skipped = perfect(sc.run.ticks);
+    skipped.master_sent[4800] = false;
+    let replay = sim::run_with_schedule(&sc, world, &skipped, None).expect("replays");
+    let d = first_divergence(&plain.record, &replay.record).expect("diverges");
+    assert_eq!(d.tick, 4900, "{d:?}");
 }

@@ -21,8 +21,8 @@ use shm_bridge::{ForceFeedback, MasterCommand, Message};
 
 use super::report::{InjectedRecord, MasterResults, RejectRecord, StreamIn, StreamOut, by_reason};
 use super::{
-    ExecutorRecord, Failure, Freshness, Ports, ProcessArgs, Role, Setup,
-    continue_or_stop, csv_fields, finish, write_json,
+    ExecutorRecord, Failure, Freshness, Ports, ProcessArgs, Role, Setup, continue_or_stop,
+    csv_fields, finish, write_json,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
@@ -207,9 +207,7 @@ fn run(args: &MasterArgs, setup: Setup) -> ExitCode {
                 }
                 // Every tick up to this one, also ticks whose cycle was skipped, with the
                 // feedback of the last cycle held.
-                let sample = motion
-                    .step_to(k, &feedback_held)
-                    .map_err(Failure::Master)?;
+                let sample = motion.step_to(k, &feedback_held).map_err(Failure::Master)?;
                 if !faults.stalls(k) {
                     let mut cmd = MasterCommand::from_sample(&sample);
                     if let Some(bad) = faults.corrupts(k) {

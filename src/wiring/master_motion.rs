@@ -118,3 +118,41 @@ impl MasterMotion {
         Ok(self.current)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Overrides;
+
+    fn surgeon() -> MasterMotion {
+        let sc =
+            crate::scenario::load("paper-sim-smc-dob", &Overrides::simulated()).expect("built-in");
+        MasterMotion::new(&sc, MasterMode::Surgeon).expect("valid")
+    }
+
+    #[test]
+    fn a_skipped_tick_is_integrated_with_the_feedback_held() {
+        let (f, g) = (Vector::<2>::new(0.0, 3.0), Vector::<2>::new(1.0, -2.0));
+        let mut held = surgeon();
+        held.step_to(100, &f).expect("finite");
+        // Ticks 100 -> 101 -> 102 in one call (cycle 101 skipped): f over both.
+        let skipped = held.step_to(102, &f).expect("finite");
+        let mut each = surgeon();
+        each.step_to(100, &f).expect("finite");
+        each.step_to(101, &f).expect("finite");
+        assert_eq!(each.step_to(102, &f).expect("finite"), skipped);
+        // A cycle 101 that ran would have read another force: a different sample.
+        let mut read = surgeon();
+        read.step_to(100, &f).expect("finite");
+        read.step_to(101, &f).expect("finite");
+        assert_ne!(read.step_to(102, &g).expect("finite"), skipped);
+    }
+
+    #[test]
+    fn stepping_to_the_same_tick_again_changes_nothing() {
+        let f = Vector::<2>::new(0.0, 3.0);
+        let mut m = surgeon();
+        let a = m.step_to(50, &f).expect("finite");
+        assert_eq!(m.step_to(50, &Vector::zeros()).expect("finite"), a);
+    }
+}

@@ -30,6 +30,4 @@ pub use record::{JoinedTick, Record, Run, SafetySummary};
 pub use replay::{Divergence, TimingReplay};
 pub use sim_master::SimMaster;
 pub use summary::{Summary, TransitionSummary, render_table, summarize};
-pub use world::{
-    ContactKind, ForceSensing, World, WorldChoice, WorldPlant, build_world_plant,
-};
+pub use world::{ContactKind, ForceSensing, World, WorldChoice, WorldPlant, build_world_plant};

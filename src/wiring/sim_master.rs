@@ -36,8 +36,8 @@ pub struct SimMaster {
 impl SimMaster {
     /// The scenario's master in `mode`.
     pub fn new(sc: &Scenario, mode: MasterMode) -> Result<Self, SimError> {
-        let motion = MasterMotion::new(sc, mode)
-            .map_err(|e| SimError::Setup(format!("master arm: {e}")))?;
+        let motion =
+            MasterMotion::new(sc, mode).map_err(|e| SimError::Setup(format!("master arm: {e}")))?;
         let feedback = match mode {
             MasterMode::Scripted => None,
             MasterMode::Surgeon => Some(FeedbackPath::new(sc)?),
