@@ -13,20 +13,29 @@ use serde_json::Value;
 
 const DURATION: &str = "3";
 
-/// `teleop sim` of `scenario` for `duration` s under the timing the run in `t`'s results
-/// directory realised (`--timing-of`), with the run's own JSON summary `run`: the replay
+/// `teleop sim` of `scenario` for `duration` s (and the run's other flags `extra`) under
+/// the timing the run in `t`'s results directory realised (`--timing-of`, which takes the
+/// master mode and the contact from the run), with the run's own JSON summary `run`; its
+/// output is returned. The replay
 /// must find the run's record bit-identical (every `e`, applied torque, `d`, `d_hat` and
 /// mode of every tick), and the run's metrics, computed from that record, must equal the
 /// replay's exactly. docs/architecture.md ("Agreement with `teleop sim`") gives the
 /// argument: with the realised timing as input, the simulator and the three processes
 /// do the same floating-point operations in the same order, so no tolerance is needed.
-fn assert_agrees(t: &TestRun, scenario: &std::path::Path, duration: &str, run: &Value) {
+fn assert_agrees(
+    t: &TestRun,
+    scenario: &std::path::Path,
+    duration: &str,
+    extra: &[&str],
+    run: &Value,
+) -> String {
     let json = t.path("replay.json");
     let out = Command::new(BIN)
         .args(["sim", "--scenario"])
         .arg(scenario)
         .args(["--duration", duration, "--json"])
         .arg(&json)
+        .args(extra)
         .arg("--timing-of")
         .arg(t.dir.join("out"))
         .output()
@@ -66,6 +75,7 @@ fn assert_agrees(t: &TestRun, scenario: &std::path::Path, duration: &str, run: &
         assert!(run.get(key).is_some(), "the run's JSON lacks {key}");
         assert_eq!(run[key], replay[key], "{key}: run vs its timing replay");
     }
+    stdout.into_owned()
 }
 
 #[test]
@@ -93,7 +103,7 @@ fn a_short_run_completes_leaves_nothing_and_agrees_with_sim() {
     t.assert_no_shm_left();
 
     let run = read_json(&json);
-    assert_agrees(&t, &scenario, DURATION, &run);
+    assert_agrees(&t, &scenario, DURATION, &[], &run);
     // Every `teleop sim` key is there, plus the latency and loss figures.
     let sim = read_json(&t.path("replay.json"));
     for key in sim.as_object().expect("object").keys() {
@@ -156,7 +166,7 @@ fn the_robust_controller_through_teleop_run_agrees_with_sim() {
     t.assert_no_shm_left();
     let run = read_json(&json);
     assert_eq!(run["controller"], "robust-smc-dob");
-    assert_agrees(&t, &scenario, DURATION, &run);
+    assert_agrees(&t, &scenario, DURATION, &[], &run);
 }
 
 #[test]
@@ -191,7 +201,7 @@ fn two_runs_in_parallel_with_different_instances_do_not_interfere() {
             assert_eq!(st["lost"], 0, "run {i}: {st}");
             assert!(st["received"].as_u64() <= Some(3001), "run {i}: {st}");
         }
-        assert_agrees(t, &scenario, DURATION, &run);
+        assert_agrees(t, &scenario, DURATION, &[], &run);
     }
 }
 
@@ -214,25 +224,50 @@ fn column(path: &std::path::Path, name: &str) -> Vec<f64> {
     out
 }
 
+/// Columns `cols` of a CSV file by its tick column `k` (only the ticks with a row).
+fn by_tick(path: &std::path::Path, cols: &[&str]) -> std::collections::BTreeMap<u64, Vec<f64>> {
+    let text = std::fs::read_to_string(path).expect("csv written");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let at: Vec<usize> = cols
+        .iter()
+        .map(|c| header.iter().position(|h| h == c).expect("column"))
+        .collect();
+    lines
+        .map(|l| {
+            let fields: Vec<&str> = l.split(',').collect();
+            let values = at.iter().map(|&i| fields[i].parse().expect("number"));
+            (fields[0].parse().expect("tick"), values.collect())
+        })
+        .collect()
+}
+
 fn argmax(v: &[f64]) -> usize {
     (0..v.len()).fold(0, |best, i| if v[i] > v[best] { i } else { best })
 }
 
-#[test]
-fn wall_contact_is_measured_and_fed_back_to_the_surgeon_master_after_the_delay() {
-    let t = TestRun::new("wall");
+/// The peak of `|(x, y)|` of two columns of `path`, printed as `teleop sim` prints it.
+fn peak_norm(path: &std::path::Path, x: &str, y: &str) -> String {
+    let peak = column(path, x)
+        .iter()
+        .zip(&column(path, y))
+        .map(|(a, b)| a.hypot(*b))
+        .fold(0.0, f64::max);
+    format!("{peak:.4} N")
+}
+
+/// A `teleop run` with `--contact contact --master-mode surgeon` for `duration` s under a
+/// delay of 0.1 s, its JSON summary in `run.json`; it must complete and leave nothing
+/// behind. Its timing replay must agree with it ([`assert_agrees`], with the contact and
+/// the mode taken from the results) and compute the plant's forces: the replay's peak
+/// `|F_e|` and measured `|F|` are `plant.csv`'s.
+fn contact_run_agrees(t: &TestRun, contact: &str, duration: &str) {
+    let json = t.path("run.json");
     let child = t
         .command(&[])
-        .args([
-            "--duration",
-            "6",
-            "--delay",
-            "const:0.1",
-            "--contact",
-            "wall",
-            "--master-mode",
-            "surgeon",
-        ])
+        .args(["--duration", duration, "--delay", "const:0.1"])
+        .args(["--contact", contact, "--master-mode", "surgeon", "--json"])
+        .arg(&json)
         .spawn()
         .expect("spawn");
     let kids = wait_for_children(&child);
@@ -240,6 +275,22 @@ fn wall_contact_is_measured_and_fed_back_to_the_surgeon_master_after_the_delay()
     assert_eq!(out.status.code(), Some(0), "stderr:\n{stderr}");
     assert_gone(&kids, &t.instance);
     t.assert_no_shm_left();
+    let run = read_json(&json);
+    let delay = ["--delay", "const:0.1"];
+    let replay = assert_agrees(t, &t.default_scenario(), duration, &delay, &run);
+    let plant = t.dir.join("out").join("plant.csv");
+    let expected = format!(
+        "contact ({contact}): peak |F_e| {}, peak measured |F| {}",
+        peak_norm(&plant, "f_e_x", "f_e_y"),
+        peak_norm(&plant, "f_meas_x", "f_meas_y")
+    );
+    assert!(replay.contains(&expected), "{expected}\n{replay}");
+}
+
+#[test]
+fn wall_contact_is_measured_and_fed_back_to_the_surgeon_master_after_the_delay() {
+    let t = TestRun::new("wall");
+    contact_run_agrees(&t, "wall", "6");
     let dir = t.dir.join("out");
     let norm = |x: Vec<f64>, y: Vec<f64>| -> Vec<f64> {
         x.iter().zip(&y).map(|(a, b)| a.hypot(*b)).collect()
@@ -265,13 +316,24 @@ fn wall_contact_is_measured_and_fed_back_to_the_surgeon_master_after_the_delay()
     assert!((4500..5200).contains(&k_e), "peak at tick {k_e}");
     // Before contact there is only sensor noise (0.01 N per axis).
     assert!(f_fb[..4000].iter().all(|f| *f < 0.1));
-    // The master feels it T_s = 0.1 s later: the first tick above 0.5 N comes 100 ticks
-    // after the plant's, plus at most a couple for the sensor's 200 Hz low-pass.
     let k_fb = argmax(&f_fb);
     assert!(f_fb[k_fb] > 2.0, "peak feedback {}", f_fb[k_fb]);
-    let onset = |f: &[f64]| f.iter().position(|x| *x > 0.5).expect("above 0.5 N");
-    let lag = onset(&f_fb) as i64 - onset(&f_e) as i64;
-    assert!((100..=102).contains(&lag), "feedback lag {lag} ticks");
+    // The master feels it T_s = 0.1 s later, exactly: what its cycle k read is the
+    // measurement the controller forwarded at its newest cycle j <= k - 100, that of
+    // the state j used (the controller's cycle and the state's send come long before
+    // the 100 ticks are over, whatever the scheduling did).
+    let rows = |name: &str, cols: &[&str]| by_tick(&dir.join(name), cols);
+    let fed = rows("master.csv", &["f_fb_1", "f_fb_2"]);
+    let used = rows("controller.csv", &["state_seq"]);
+    let measured = rows("plant.csv", &["f_meas_x", "f_meas_y"]);
+    for (&k, f) in fed.range(100..) {
+        let sent = used.range(..=k - 100).next_back().map(|(_, s)| s[0] as u64);
+        let expected = sent.map_or(vec![0.0, 0.0], |s| measured[&s].clone());
+        assert_eq!(
+            *f, expected,
+            "master tick {k} read the feedback of state {sent:?}"
+        );
+    }
     // Surgeon mode: the master arm is simulated, not the scripted q_d = 0.5 sin t.
     let q_m = column(&dir.join("master.csv"), "q_m_1");
     let scripted_dev = (0..q_m.len())
@@ -282,6 +344,13 @@ fn wall_contact_is_measured_and_fed_back_to_the_surgeon_master_after_the_delay()
         scripted_dev > 1e-4,
         "master follows q_d exactly: not the surgeon model"
     );
+}
+
+#[test]
+fn a_needle_run_with_the_surgeon_master_agrees_with_its_timing_replay() {
+    // Past the deepest point (t = 3 pi / 2 + 0.1 s), where the needle punctures.
+    let t = TestRun::new("needle");
+    contact_run_agrees(&t, "needle", "5.5");
 }
 
 #[test]
@@ -366,5 +435,5 @@ fn the_default_run_exactly_as_a_user_gets_it_completes_and_agrees_with_sim() {
         assert_eq!(st["lost"], 0, "{st}");
     }
     assert_eq!(run["ticks"], 20_000, "the default duration and rate");
-    assert_agrees(&t, &t.default_scenario(), "20", &run);
+    assert_agrees(&t, &t.default_scenario(), "20", &[], &run);
 }

@@ -6,7 +6,8 @@
 //! read at tick `k` over `[t_k, t_{k+1}]` ([`crate::wiring::MasterMotion`]).
 //!
 //! The master process builds its link with [`feedback_link`]; `teleop sim` and the timing
-//! replay run the whole path in process with [`FeedbackPath`].
+//! replay run the whole path in process with [`FeedbackPath`] (through
+//! [`crate::wiring::SimMaster`]).
 //!
 //! ```
 //! use teleop::scenario::{self, DelayOverride, Overrides};
@@ -23,39 +24,62 @@
 //! }
 //! ```
 
-use rt_core::Vector;
-use shm_bridge::{
-    BridgeError, DelaySchedule, DelayedLink, ForceFeedback, Impairment, LinkConfig, Message,
-};
+use rt_core::pipeline::line_horizon_ns;
+use rt_core::{CoreError, DelayLine, DelayProfile, Vector};
+use shm_bridge::{ForceFeedback, Message};
 
 use super::SimError;
 use crate::scenario::{JOINTS, Scenario};
 
-/// Samples the master's feedback link holds: the delay line of 16.4 s at 1 kHz (the
-/// processes' limit on the emulated delay is the same).
+/// Samples the master's feedback link holds at most: 16.4 s at 1 kHz (the processes'
+/// limit on the emulated delay is the same).
 pub const FEEDBACK_LINK_CAPACITY: usize = 16_384;
 
-/// The master's delayed view of the force feedback.
-pub type FeedbackLink = DelayedLink<ForceFeedback<JOINTS>, FEEDBACK_LINK_CAPACITY>;
+/// The master's delayed view of the force feedback: at tick time `t` the newest sample
+/// stamped at or before `t - T_s(t)` (the paper's delay, as `shm_bridge::DelayedLink`
+/// emulates it without jitter), zero force before the first. Its line keeps the
+/// scenario's `master_lookahead_periods` beyond the maximum delay, as the pipeline's
+/// does: a master cycle that runs late, when the controller has already forwarded
+/// newer ticks, still reads exactly `F(t_k - T_s(t_k))` (with a line of the delay alone
+/// the sample it needs would be gone, and it would read one too new).
+pub struct FeedbackLink {
+    line: DelayLine<ForceFeedback<JOINTS>, FEEDBACK_LINK_CAPACITY>,
+    delay: DelayProfile,
+    epoch_ns: i64,
+}
+
+impl FeedbackLink {
+    /// Hands over one feedback sample, stamped with the tick time it stands for (a stamp
+    /// not after the newest one is dropped: the master's guard rejects those first).
+    pub fn arrive(&mut self, f: ForceFeedback<JOINTS>) {
+        let _ = self.line.push(f.t_send_ns(), f);
+    }
+
+    /// The feedback the master reads at tick time `now_ns`.
+    pub fn output_at(&self, now_ns: i64) -> ForceFeedback<JOINTS> {
+        let delay_ns = self.delay.delay_ns(now_ns - self.epoch_ns);
+        self.line.sample_at(now_ns.saturating_sub(delay_ns))
+    }
+}
 
 /// The feedback link of a run whose tick 0 is at `epoch_ns` with ticks of `period_ns`:
-/// the scenario's delay `T_s`, no impairment, zero force before the first sample.
+/// the scenario's delay `T_s`.
 pub fn feedback_link(
     sc: &Scenario,
     period_ns: i64,
     epoch_ns: i64,
-) -> Result<Box<FeedbackLink>, BridgeError> {
+) -> Result<Box<FeedbackLink>, CoreError> {
     let initial = ForceFeedback::from_force(&Vector::<JOINTS>::zeros());
-    let link = FeedbackLink::new(
-        initial,
-        LinkConfig {
-            schedule: DelaySchedule::Profile(sc.delay.clone()),
-            impairment: Impairment::NONE,
-            period_ns,
-            epoch_ns,
-        },
-    )?;
-    Ok(Box::new(link))
+    let horizon_ns = line_horizon_ns(
+        sc.delay.max_delay_ns(),
+        period_ns,
+        sc.safety.master_lookahead_periods(),
+    );
+    Ok(Box::new(FeedbackLink {
+        line: DelayLine::new(initial, horizon_ns, period_ns)?,
+        delay: sc.delay.clone(),
+        epoch_ns,
+    }))
 }
 
 /// The feedback path in one process, on the simulator's tick grid (tick 0 at 0 ns).
