@@ -195,69 +195,31 @@ pub(crate) fn replay<const CAP: usize>(
         .map_err(|e| SimError::Setup(format!("force sensor: {e}")))?;
     let mut pipeline = build_pipeline::<CAP>(sc, 0)?;
     let mut masters = MasterCycles::new(sc, world.master_mode, ticks)?;
-    // states[k], forces[k]: the true state at t_k, F_e and its measurement there;
-    // outputs[k]: controller cycle k (None: skipped).
-    let mut states: Vec<JointState<JOINTS>> = vec![*plant.state()];
-    let mut forces = vec![sensing.sense(plant.disturbance(), plant.state())];
-    let mut outputs: Vec<Option<CycleOut>> = Vec::with_capacity(ticks);
+    let mut done = Replayed {
+        states: vec![*plant.state()],
+        forces: vec![sensing.sense(plant.disturbance(), plant.state())],
+        outputs: Vec::with_capacity(ticks),
+        offered_seq: None,
+    };
     let mut plant_rows = Vec::with_capacity(ticks);
-    let mut offered_seq = None::<u64>;
     let mut failure = None;
     let power_on = Brake::new(BrakeConfig::viscous(
         sc.safety.brake_after_periods,
         sc.safety.brake_damping_nm_s_per_rad,
     ))
     .map_err(|e| SimError::Setup(format!("brake: {e}")))?;
-    'ticks: while plant_rows.len() < ticks {
-        // Every cycle whose state exists by now.
-        while let Some(cycle) = schedule.cycles.get(outputs.len()) {
-            let j = outputs.len() as u64;
-            let Cycle::Ran { state_seq } = *cycle else {
-                outputs.push(None);
-                continue;
-            };
-            if state_seq.is_some_and(|s| s as usize >= states.len()) {
-                break;
-            }
-            let t_ns = j as i64 * period_ns;
-            if let Err(e) = masters.offer(sc, schedule, &mut pipeline, j) {
-                failure = Some(SimError::Master(e));
-                break 'ticks;
-            }
-            if let Some(s) = state_seq
-                && offered_seq.is_none_or(|o| s > o)
-            {
-                offered_seq = Some(s);
-                let arrival = StateArrival {
-                    seq: s,
-                    t_send_ns: t_ns,
-                    t_tick_ns: s as i64 * period_ns,
-                    state: states[s as usize],
-                    force_n: forces[s as usize].1.norm(),
-                };
-                let _ = pipeline.offer_state(t_ns, &arrival);
-            }
-            let out = pipeline.step(t_ns);
-            while pipeline.pop_event().is_some() {}
-            // The controller forwards the newest state's measured force.
-            if let Some(s) = state_seq {
-                masters.master.forward(j, &forces[s as usize].1);
-            }
-            outputs.push(Some(CycleOut {
-                publish: out.publish,
-                tau: out.tau,
-                reference_q: out.reference.q,
-                d_hat: out.d_hat,
-                mode: out.mode.code(),
-            }));
+    while plant_rows.len() < ticks {
+        if let Err(e) = done.run_cycles(sc, schedule, &mut pipeline, &mut masters) {
+            failure = Some(SimError::Master(e));
+            break;
         }
         // The next plant tick, with the command its run applied.
         let k = plant_rows.len();
-        let before = states[k];
+        let before = done.states[k];
         let tau = match schedule.tau_seq[k] {
             // Before the first command the plant's brake holds the arm (power-on).
             None => power_on.joint_torque(&Vector::zeros(), &before.qd),
-            Some(j) => match outputs.get(j as usize) {
+            Some(j) => match done.outputs.get(j as usize) {
                 Some(Some(o)) if o.publish == Publish::Torque => o.tau,
                 Some(_) => Vector::zeros(),
                 None => {
@@ -279,8 +241,9 @@ pub(crate) fn replay<const CAP: usize>(
             tau,
             lumped_disturbance(&sc.arm_nominal, &before, &qdd, &tau),
         ));
-        states.push(*plant.state());
-        forces.push(sensing.sense(plant.disturbance(), plant.state()));
+        done.states.push(*plant.state());
+        done.forces
+            .push(sensing.sense(plant.disturbance(), plant.state()));
     }
     // The master's cycles after the last controller cycle (a skipped cycle's reference).
     if failure.is_none()
@@ -289,10 +252,10 @@ pub(crate) fn replay<const CAP: usize>(
         failure = Some(SimError::Master(e));
     }
     let ticks = Ticks {
-        states: &states,
-        forces: (world.contact != ContactKind::None).then_some(&forces[..]),
+        states: &done.states,
+        forces: (world.contact != ContactKind::None).then_some(&done.forces[..]),
         plant_rows: &plant_rows,
-        outputs: &outputs,
+        outputs: &done.outputs,
         masters: &masters.samples,
     };
     let record = joined_record(sc, &ticks, trace)?;
@@ -304,6 +267,70 @@ pub(crate) fn replay<const CAP: usize>(
         safety: SafetySummary::of(&pipeline.counters()),
         failure,
     })
+}
+
+/// What the replay has computed so far: `states[k]`, `forces[k]` the true state at
+/// `t_k`, `F_e` and its measurement there; `outputs[k]` controller cycle `k` (`None`:
+/// skipped); the newest state offered to the pipeline.
+struct Replayed {
+    states: Vec<JointState<JOINTS>>,
+    forces: Vec<(Vector<JOINTS>, Vector<JOINTS>)>,
+    outputs: Vec<Option<CycleOut>>,
+    offered_seq: Option<u64>,
+}
+
+impl Replayed {
+    /// Runs every controller cycle whose state exists by now: offers the master samples
+    /// and the state, steps the pipeline, forwards the newest state's measured force.
+    fn run_cycles<C, const CAP: usize>(
+        &mut self,
+        sc: &Scenario,
+        schedule: &Schedule,
+        pipeline: &mut SlavePipeline<C, rt_core::TwoLinkArm, JOINTS, CAP>,
+        masters: &mut MasterCycles,
+    ) -> Result<(), PlantError>
+    where
+        C: Controller<JOINTS>,
+    {
+        while let Some(cycle) = schedule.cycles.get(self.outputs.len()) {
+            let j = self.outputs.len() as u64;
+            let Cycle::Ran { state_seq } = *cycle else {
+                self.outputs.push(None);
+                continue;
+            };
+            if state_seq.is_some_and(|s| s as usize >= self.states.len()) {
+                return Ok(());
+            }
+            let t_ns = j as i64 * sc.run.period_ns;
+            masters.offer(sc, schedule, pipeline, j)?;
+            if let Some(s) = state_seq
+                && self.offered_seq.is_none_or(|o| s > o)
+            {
+                self.offered_seq = Some(s);
+                let arrival = StateArrival {
+                    seq: s,
+                    t_send_ns: t_ns,
+                    t_tick_ns: s as i64 * sc.run.period_ns,
+                    state: self.states[s as usize],
+                    force_n: self.forces[s as usize].1.norm(),
+                };
+                let _ = pipeline.offer_state(t_ns, &arrival);
+            }
+            let out = pipeline.step(t_ns);
+            while pipeline.pop_event().is_some() {}
+            if let Some(s) = state_seq {
+                masters.master.forward(j, &self.forces[s as usize].1);
+            }
+            self.outputs.push(Some(CycleOut {
+                publish: out.publish,
+                tau: out.tau,
+                reference_q: out.reference.q,
+                d_hat: out.d_hat,
+                mode: out.mode.code(),
+            }));
+        }
+        Ok(())
+    }
 }
 
 /// The master's cycles of the run, replayed in tick order ([`SimMaster`]): each cycle the

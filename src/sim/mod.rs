@@ -1,0 +1,432 @@
+//! `teleop sim`: the in-process, lockstep, deterministic simulator.
+//!
+//! One scenario, one thread, no clock: tick `k` is at `t_k = k * period_ns`, and each tick
+//!
+//! 1. reads the plant's state (the encoders),
+//! 2. sends the master's sample of `t_k` through the master link (where the scenario's
+//!    `[faults]` stall, drop, corrupt or hold back samples) and offers what arrived to
+//!    the slave pipeline (`rt_core::pipeline::SlavePipeline::offer_master`),
+//! 3. offers the state (`offer_state`; not during a `plant_state_stall`),
+//! 4. steps the pipeline (`step`): guards, delay line `q_m(t_k - T(t_k))`, master and
+//!    plant watchdogs, SMC / SMC-DOB or safe stop, torque sanitizer: the same call the
+//!    controller process makes,
+//! 5. advances the plant over the tick with the published torque held (zero-order hold;
+//!    `tau = 0` while the brake is requested: the simulated arm has no brake model),
+//! 6. records the tick (and writes a trace row) from the state read in 1, with the
+//!    lumped disturbance `d = M_o q'' + C_o q' + G_o - tau` of the true `q''` at `t_k`.
+//!
+//! Without faults and limits the pipeline passes the delay line's sample straight to
+//! the controller, so the paper scenarios give the same numbers, bit for bit, as the
+//! bare controller loop did.
+//!
+//! The same scenario gives the same bytes in the trace and the JSON summary on every run
+//! and machine with the same build: there is no randomness (the `[faults]` sample loss
+//! draws from a seeded generator), no wall clock and no
+//! thread interleaving in the loop.
+//!
+//! ```
+//! use teleop::scenario::{self, Overrides};
+//! let short = Overrides { duration_s: Some(3.0), ..Overrides::default() };
+//! let s = scenario::load("paper-sim-smc-high", &short).expect("built-in");
+//! let run = teleop::sim::run(&s, None).expect("valid setup");
+//! assert!(run.failure.is_none());
+//! let summary = teleop::sim::summarize(&s, &run);
+//! assert_eq!(summary.ticks, 3000);
+//! assert!(summary.tracking_max_rad[0] < 0.01);
+//! ```
+
+use std::path::Path;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use rt_core::{MasterSample, Stamped};
+
+use crate::plot::{FigureOptions, ImageFormat, TraceBuilder, write_trace_figures};
+use crate::scenario::{self, JOINTS, Scenario};
+use crate::timing_replay::{self, Schedule, TimingReplay};
+use crate::trace::TraceWriter;
+pub use crate::wiring::{
+    ContactKind, MasterMode, Record, Run, SafetySummary, SimError, Summary, TransitionSummary,
+    WorldChoice, build_controller, pipeline_config, render_table, summarize,
+};
+
+pub use crate::scenario::DEFAULT_SCENARIO;
+
+mod args;
+mod lockstep;
+mod recorder;
+
+pub use args::SimArgs;
+use lockstep::simulate;
+
+/// Delay lines up to this many samples run on a small stack; larger ones on a big one.
+const SMALL_LINE: usize = 4096;
+const LARGE_LINE: usize = scenario::MAX_DELAY_LINE_SAMPLES;
+
+/// One delay-line slot of the pipeline: the tick stamp and the stamped sample.
+type LineSlot = Stamped<Stamped<MasterSample<JOINTS>>>;
+
+/// Runs `scenario` to the end (or until the plant diverges), writing trace rows to
+/// `trace` if given: the paper's simulation (the scripted master in free space). `Err`
+/// only when the run cannot start.
+pub fn run(scenario: &Scenario, trace: Option<&mut TraceWriter>) -> Result<Run, SimError> {
+    run_recording(scenario, trace, None)
+}
+
+/// Like [`run`], in `world`: the surgeon's master arm with force feedback
+/// (`--master-mode surgeon`) and tissue at the tip (`--contact`), as `teleop run` has
+/// them.
+///
+/// ```
+/// use teleop::scenario::{self, DelayOverride, Overrides};
+/// use teleop::sim::{ContactKind, MasterMode, WorldChoice};
+/// let o = Overrides {
+///     duration_s: Some(5.5),
+///     delay: Some(DelayOverride::ConstantS(0.1)),
+///     ..Overrides::simulated()
+/// };
+/// let s = scenario::load("paper-sim-smc-dob", &o).expect("built-in");
+/// let world = WorldChoice { master_mode: MasterMode::Surgeon, contact: ContactKind::Wall };
+/// let run = teleop::sim::run_in(&s, world, None, None).expect("valid setup");
+/// assert!(run.failure.is_none());
+/// // The tip meets the wall near the trajectory's deepest point (t = 3 pi / 2 + 0.1 s).
+/// let (peak_e, _) = run.record.peak_force_n();
+/// assert!(peak_e > 1.0 && peak_e < 12.0, "{peak_e}");
+/// ```
+pub fn run_in(
+    scenario: &Scenario,
+    world: WorldChoice,
+    trace: Option<&mut TraceWriter>,
+    figures: Option<&mut TraceBuilder>,
+) -> Result<Run, SimError> {
+    run_inner(scenario, world, trace, figures, None)
+}
+
+/// The in-memory trace [`run_recording`] fills: the trace CSV's columns for this scenario
+/// (the standard ones, and `mode,brake` for a scenario with faults).
+pub fn figure_builder(sc: &Scenario) -> TraceBuilder {
+    let builder = TraceBuilder::new(JOINTS, sc.controller.observer_x.is_some());
+    if sc.faults.is_some() {
+        builder.extra_columns(&["mode", "brake"])
+    } else {
+        builder
+    }
+}
+
+/// Like [`run`], and also appends every tick to `figures` (made by [`figure_builder`]),
+/// so the run can be plotted without writing and re-reading a CSV.
+///
+/// ```
+/// use teleop::scenario::{self, Overrides};
+/// let short = Overrides { duration_s: Some(0.5), ..Overrides::default() };
+/// let s = scenario::load("paper-sim-smc-dob", &short).expect("built-in");
+/// let mut figures = teleop::sim::figure_builder(&s);
+/// teleop::sim::run_recording(&s, None, Some(&mut figures)).expect("valid setup");
+/// assert_eq!(figures.build().expect("a valid trace").len(), 500);
+/// ```
+pub fn run_recording(
+    scenario: &Scenario,
+    trace: Option<&mut TraceWriter>,
+    figures: Option<&mut TraceBuilder>,
+) -> Result<Run, SimError> {
+    run_in(scenario, WorldChoice::default(), trace, figures)
+}
+
+/// Like [`run_in`], under the timing a `teleop run` realised ([`Schedule`]: its skipped
+/// controller and master cycles, stale states and late torques), recorded as `teleop run`
+/// joins its results (see [`crate::timing_replay`]).
+pub fn run_with_schedule(
+    scenario: &Scenario,
+    world: WorldChoice,
+    schedule: &Schedule,
+    trace: Option<&mut TraceWriter>,
+) -> Result<Run, SimError> {
+    run_inner(scenario, world, trace, None, Some(schedule))
+}
+
+fn run_inner(
+    scenario: &Scenario,
+    world: WorldChoice,
+    trace: Option<&mut TraceWriter>,
+    figures: Option<&mut TraceBuilder>,
+    schedule: Option<&Schedule>,
+) -> Result<Run, SimError> {
+    let required = rt_core::pipeline::required_line_capacity(
+        scenario.delay.max_delay_ns(),
+        scenario.run.period_ns,
+        scenario.safety.master_lookahead_periods(),
+    );
+    let small = required <= SMALL_LINE;
+    // The pipeline's delay line lives on the stack (it is a fixed-size heapless ring, the
+    // same type the controller process uses), so give the loop a thread whose stack holds
+    // it a few times over, whatever the caller's stack is (test threads get 2 MiB). The
+    // large line's size counts whichever line this scenario needs: when the optimiser
+    // inlines both arms of `dispatch` into one frame, that frame holds the large line
+    // too (measured: a 5 MiB stack overflowed on the small line after an unrelated
+    // change elsewhere in the crate). Only the pages touched are committed.
+    let stack = (8 << 20) + 4 * LARGE_LINE * size_of::<LineSlot>();
+    std::thread::scope(|s| {
+        let handle = std::thread::Builder::new()
+            .name("teleop-sim".into())
+            .stack_size(stack)
+            .spawn_scoped(s, move || {
+                dispatch(scenario, world, trace, figures, schedule, small)
+            })
+            .map_err(|e| SimError::Setup(format!("cannot start the simulation thread: {e}")))?;
+        handle
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+    })
+}
+
+fn dispatch(
+    sc: &Scenario,
+    world: WorldChoice,
+    trace: Option<&mut TraceWriter>,
+    figures: Option<&mut TraceBuilder>,
+    schedule: Option<&Schedule>,
+    small: bool,
+) -> Result<Run, SimError> {
+    match (schedule, small) {
+        (None, true) => simulate::<SMALL_LINE>(sc, world, trace, figures),
+        (None, false) => simulate::<LARGE_LINE>(sc, world, trace, figures),
+        (Some(s), true) => timing_replay::replay::<SMALL_LINE>(sc, world, s, trace),
+        (Some(s), false) => timing_replay::replay::<LARGE_LINE>(sc, world, s, trace),
+    }
+}
+
+/// Draws the run's figures into `dir`, listing them on stderr; returns the exit code (0
+/// when written, 1 when not: the trace is the run's own, so a failure is not bad input).
+fn write_figures(sc: &Scenario, builder: TraceBuilder, dir: &Path, format: ImageFormat) -> u8 {
+    let mut options = FigureOptions::new(&sc.name).format(format);
+    if sc.faults.is_some() {
+        // The safety pipeline's mode and the brake request over time, beside the rest.
+        options = options.extra_column("mode").extra_column("brake");
+    }
+    let written = builder
+        .build()
+        .and_then(|trace| write_trace_figures(&trace, dir, &options));
+    match written {
+        Ok(paths) => {
+            for p in paths {
+                eprintln!("teleop sim: figure {}", p.display());
+            }
+            0
+        }
+        Err(e) => {
+            eprintln!("teleop sim: cannot write --plot {}: {e}", dir.display());
+            1
+        }
+    }
+}
+
+/// The run in `dir` against `run`, its timing replayed under `schedule`.
+fn compare_with_run(
+    dir: &Path,
+    sc: &Scenario,
+    schedule: &Schedule,
+    run: &Run,
+) -> Result<TimingReplay, String> {
+    let recorded = crate::run::gather::read_record(dir, sc)?;
+    let first_divergence = timing_replay::first_divergence(&recorded, &run.record);
+    Ok(TimingReplay {
+        dir: dir.display().to_string(),
+        ticks: recorded.len() as u64,
+        late_torques: schedule.late_torques,
+        stale_states: schedule.stale_states(),
+        skipped_cycles: schedule.skipped_cycles(),
+        skipped_master_cycles: schedule.skipped_master_cycles(),
+        identical: first_divergence.is_none(),
+        first_divergence,
+    })
+}
+
+/// The replay's verdict, the first line of the output; `true` if identical.
+fn print_timing_replay(r: &TimingReplay, period_ns: i64) -> bool {
+    let timing = format!(
+        "{} ticks replayed with {} late torques, {} stale states, {} skipped controller \
+         cycles, {} skipped master cycles",
+        r.ticks, r.late_torques, r.stale_states, r.skipped_cycles, r.skipped_master_cycles
+    );
+    match &r.first_divergence {
+        None => {
+            println!("teleop sim: timing of {}: identical ({timing})", r.dir);
+            true
+        }
+        Some(d) => {
+            println!(
+                "teleop sim: timing of {}: DIVERGES at tick {} (t = {} s): {} run {} vs \
+                 replay {} ({timing})",
+                r.dir,
+                d.tick,
+                crate::ticks::tick_s(d.tick, period_ns),
+                d.signal,
+                d.run,
+                d.sim
+            );
+            false
+        }
+    }
+}
+
+/// The `--trace` writer, if asked for (`Err`: the exit code, the reason said).
+fn create_trace(args: &SimArgs, sc: &Scenario) -> Result<Option<TraceWriter>, ExitCode> {
+    let Some(path) = &args.trace else {
+        return Ok(None);
+    };
+    let observer = sc.controller.observer_x.is_some();
+    match TraceWriter::create_with_mode(path, JOINTS, observer, sc.faults.is_some()) {
+        Ok(w) => Ok(Some(w)),
+        Err(e) => {
+            eprintln!(
+                "teleop sim: cannot create the trace {}.tmp: {e}",
+                path.display()
+            );
+            Err(ExitCode::from(1))
+        }
+    }
+}
+
+/// Finishes the trace whatever happened in the run, so that what was simulated is on
+/// disk; a run that could not start (`started` false) leaves no trace. The exit code: 1
+/// if finishing failed.
+fn finish_trace(trace: Option<TraceWriter>, started: bool) -> u8 {
+    match trace {
+        Some(w) if !started => {
+            let _ = w.discard();
+            0
+        }
+        Some(w) => {
+            let rows = w.rows();
+            match w.finish() {
+                Ok(path) => {
+                    eprintln!("teleop sim: trace {} ({rows} rows)", path.display());
+                    0
+                }
+                Err(e) => {
+                    eprintln!("teleop sim: finishing the trace failed: {e}");
+                    1
+                }
+            }
+        }
+        None => 0,
+    }
+}
+
+/// Writes the summary as JSON to `path`; the exit code (1 if it could not).
+fn write_json(path: &Path, summary: &Summary) -> u8 {
+    let written = serde_json::to_string_pretty(summary)
+        .map_err(|e| e.to_string())
+        .and_then(|text| {
+            crate::atomic_file::write_atomic(path, (text + "\n").as_bytes())
+                .map_err(|e| e.to_string())
+        });
+    match written {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("teleop sim: cannot write {}: {e}", path.display());
+            1
+        }
+    }
+}
+
+/// `teleop sim`.
+pub fn main(args: &SimArgs) -> ExitCode {
+    let overrides = match args.overrides() {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("teleop sim: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let sc = match scenario::load(&args.scenario, &overrides) {
+        Ok(sc) => sc,
+        Err(e) => {
+            eprintln!("teleop sim: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    for w in &sc.warnings {
+        eprintln!("teleop sim: warning: {w}");
+    }
+    let mut trace = match create_trace(args, &sc) {
+        Ok(t) => t,
+        Err(code) => return code,
+    };
+    let mut figures = args.plot.as_ref().map(|_| figure_builder(&sc));
+    let schedule = match &args.timing_of {
+        Some(dir) => match Schedule::load(dir, sc.run.ticks) {
+            Ok(s) => Some(s),
+            Err(e) => {
+                eprintln!("teleop sim: --timing-of: {e}");
+                return ExitCode::from(2);
+            }
+        },
+        None => None,
+    };
+    let world = match args.world() {
+        Ok(w) => w,
+        Err(e) => {
+            eprintln!("teleop sim: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let started = Instant::now();
+    let result = run_inner(
+        &sc,
+        world,
+        trace.as_mut(),
+        figures.as_mut(),
+        schedule.as_ref(),
+    );
+    let wall_s = started.elapsed().as_secs_f64();
+    let trace_code = finish_trace(trace, result.is_ok());
+    let run = match result {
+        Ok(run) => run,
+        Err(e) => {
+            eprintln!("teleop sim: {e}");
+            return ExitCode::from(e.exit_code());
+        }
+    };
+    let mut summary = summarize(&sc, &run);
+    if let (Some(dir), Some(schedule)) = (&args.timing_of, &schedule) {
+        match compare_with_run(dir, &sc, schedule, &run) {
+            Ok(replay) => summary.timing_replay = Some(replay),
+            Err(e) => {
+                eprintln!("teleop sim: --timing-of {}: {e}", dir.display());
+                return ExitCode::from(2);
+            }
+        }
+    }
+    let mut code = trace_code;
+    if let Some(r) = &summary.timing_replay
+        && !print_timing_replay(r, sc.run.period_ns)
+    {
+        code = 1;
+    }
+    print!("{}", render_table(&summary));
+    if world.contact != ContactKind::None {
+        let (f_e, f_meas) = run.record.peak_force_n();
+        println!(
+            "  contact ({}): peak |F_e| {f_e:.4} N, peak measured |F| {f_meas:.4} N (task frame)",
+            world.contact.as_str()
+        );
+    }
+    let simulated_s = summary.ticks as f64 * sc.run.period_ns as f64 / 1e9;
+    println!(
+        "  simulated {simulated_s} s in {:.1} ms of wall time ({:.0}x real time)",
+        wall_s * 1e3,
+        simulated_s / wall_s.max(1e-9)
+    );
+    if let Some(path) = &args.json {
+        code = code.max(write_json(path, &summary));
+    }
+    if let (Some(dir), Some(builder)) = (&args.plot, figures) {
+        code = code.max(write_figures(&sc, builder, dir, args.format));
+    }
+    if let Some(e) = &run.failure {
+        eprintln!("teleop sim: the run stopped early: {e}");
+        code = code.max(e.exit_code());
+    }
+    ExitCode::from(code)
+}

@@ -1,0 +1,134 @@
+//! Where the lockstep loop's ticks go ([`Recorder`]): the [`Record`] the metrics are
+//! computed from, the trace CSV, and the in-memory trace of `--plot`.
+
+use rt_core::pipeline::SlaveOutput;
+use rt_core::{JointState, Vector};
+
+use crate::plot::TraceBuilder;
+use crate::scenario::{JOINTS, Scenario};
+use crate::trace::TraceWriter;
+use crate::wiring::{ContactKind, Record, SimError};
+
+/// One tick of the lockstep loop, as it is recorded.
+pub(super) struct Tick<'a> {
+    pub(super) t_s: f64,
+    /// The plant's state at `t_k`.
+    pub(super) state: &'a JointState<JOINTS>,
+    pub(super) out: &'a SlaveOutput<JOINTS>,
+    /// The torque applied on `[t_k, t_{k+1}]`.
+    pub(super) applied: &'a Vector<JOINTS>,
+    /// The lumped disturbance at `t_k`.
+    pub(super) d: &'a Vector<JOINTS>,
+    /// `q_m(view)` of [`super::lockstep`]'s target view (zero without it).
+    pub(super) target_q: &'a Vector<JOINTS>,
+    /// `F_e` and its measurement at `t_k`.
+    pub(super) force: &'a (Vector<JOINTS>, Vector<JOINTS>),
+}
+
+/// Where the lockstep loop's ticks go: the [`Record`], the trace CSV and the in-memory
+/// trace of the figures.
+pub(super) struct Recorder<'a> {
+    pub(super) record: Record,
+    trace: Option<&'a mut TraceWriter>,
+    figures: Option<&'a mut TraceBuilder>,
+    /// The figures' row, reused.
+    row: Vec<f64>,
+    observer: bool,
+    with_target: bool,
+    with_mode: bool,
+    with_force: bool,
+}
+
+impl<'a> Recorder<'a> {
+    pub(super) fn new(
+        sc: &Scenario,
+        ticks: usize,
+        contact: ContactKind,
+        trace: Option<&'a mut TraceWriter>,
+        mut figures: Option<&'a mut TraceBuilder>,
+    ) -> Self {
+        let observer = sc.controller.observer_x.is_some();
+        let with_target = sc.delay_change_settle_s.is_some();
+        let with_force = contact != ContactKind::None;
+        let mut row = Vec::new();
+        if let Some(b) = figures.as_deref_mut() {
+            b.reserve(ticks);
+            row.reserve(1 + 5 * JOINTS + 2);
+        }
+        Self {
+            record: Record::with_capacity(ticks, observer, with_target, with_force),
+            trace,
+            figures,
+            row,
+            observer,
+            with_target,
+            with_mode: sc.faults.is_some(),
+            with_force,
+        }
+    }
+
+    pub(super) fn push(&mut self, t: &Tick<'_>) -> Result<(), SimError> {
+        let (state, out, applied, d) = (t.state, t.out, t.applied, t.d);
+        let d_hat = if self.observer {
+            Some(out.d_hat.unwrap_or_else(Vector::zeros))
+        } else {
+            None
+        };
+        let e = match out.state {
+            Some(_) => out.e,
+            None => state.q - out.reference.q,
+        };
+        let record = &mut self.record;
+        for j in 0..JOINTS {
+            record.e_rad[j].push(e[j]);
+            if self.with_target {
+                record.e_target_rad[j].push(state.q[j] - t.target_q[j]);
+            }
+            record.tau_nm[j].push(applied[j]);
+            record.d_nm[j].push(d[j]);
+            if let Some(d_hat) = &d_hat {
+                record.d_hat_nm[j].push(d_hat[j]);
+            }
+            if self.with_force {
+                record.f_e_n[j].push(t.force.0[j]);
+                record.f_meas_n[j].push(t.force.1[j]);
+            }
+        }
+        record.mode.push(out.mode.code());
+        record.brake.push(out.brake_request);
+        if let Some(w) = self.trace.as_deref_mut() {
+            w.write_row_with_mode(
+                t.t_s,
+                state.q.as_slice(),
+                out.reference.q.as_slice(),
+                applied.as_slice(),
+                d.as_slice(),
+                d_hat.as_ref().map(|v| v.as_slice()),
+                out.mode.code(),
+                out.brake_request,
+            )
+            .map_err(SimError::Trace)?;
+        }
+        if let Some(b) = self.figures.as_deref_mut() {
+            // The trace CSV's row, values and column order (see `figure_builder`).
+            let row = &mut self.row;
+            row.clear();
+            row.push(t.t_s);
+            for v in [&state.q, &out.reference.q, applied, d] {
+                row.extend(v.iter());
+            }
+            if let Some(d_hat) = &d_hat {
+                row.extend(d_hat.iter());
+            }
+            if self.with_mode {
+                row.extend([
+                    f64::from(out.mode.code()),
+                    f64::from(u8::from(out.brake_request)),
+                ]);
+            }
+            b.push_row(row)
+                .map_err(|e| SimError::Setup(format!("figure trace: {e}")))?;
+        }
+        Ok(())
+    }
+}
