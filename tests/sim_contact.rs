@@ -9,7 +9,7 @@ use std::process::Command;
 
 use teleop::scenario::{self, DelayOverride, Overrides, Scenario};
 use teleop::sim::{self, ContactKind, MasterMode, WorldChoice};
-use teleop::timing_replay::first_divergence;
+use teleop::timing_replay::{Divergence, first_divergence};
 
 const BIN: &str = env!("CARGO_BIN_EXE_teleop");
 
@@ -75,59 +75,41 @@ fn the_needle_punctures_at_its_documented_force() {
     assert!(peak_e > 1.8 && peak_e < 2.5, "peak |F_e| {peak_e}");
 }
 
-#[test]
-fn a_wall_changes_nothing_before_the_tip_reaches_it() {
+/// The first difference between the runs without and with the wall, with `mode`, and the
+/// wall run's first tick with a contact force.
+fn wall_vs_free(mode: MasterMode) -> (Divergence, usize) {
     let sc = scenario();
-    let free = sim::run_in(
-        &sc,
-        world(MasterMode::Scripted, ContactKind::None),
-        None,
-        None,
-    )
-    .expect("starts");
-    let wall = sim::run_in(
-        &sc,
-        world(MasterMode::Scripted, ContactKind::Wall),
-        None,
-        None,
-    )
-    .expect("starts");
+    let free = sim::run_in(&sc, world(mode, ContactKind::None), None, None).expect("starts");
+    let wall = sim::run_in(&sc, world(mode, ContactKind::Wall), None, None).expect("starts");
     let onset = wall.record.f_e_n[0]
         .iter()
         .zip(&wall.record.f_e_n[1])
         .position(|(x, y)| *x != 0.0 || *y != 0.0)
         .expect("the tip meets the wall");
+    let d = first_divergence(&free.record, &wall.record).expect("diverges");
+    (d, onset)
+}
+
+#[test]
+fn a_wall_changes_nothing_before_the_tip_reaches_it() {
     // The scripted master feels nothing: the runs are identical up to the first state in
     // the wall. The tip enters it inside the RK4 stages of the tick before, and so the
     // state there differs (its velocity first), and the torque and `d` computed from it.
-    let d = first_divergence(&free.record, &wall.record).expect("diverges");
+    let (d, onset) = wall_vs_free(MasterMode::Scripted);
     assert_eq!(d.tick, onset as u64, "{d:?}");
 }
 
 #[test]
 fn the_measured_force_reaches_the_surgeons_arm_after_the_feedback_delay_and_the_hold() {
-    let sc = scenario();
-    let free = sim::run_in(
-        &sc,
-        world(MasterMode::Surgeon, ContactKind::None),
-        None,
-        None,
-    )
-    .expect("starts");
-    let wall = sim::run_in(
-        &sc,
-        world(MasterMode::Surgeon, ContactKind::Wall),
-        None,
-        None,
-    )
-    .expect("starts");
     // With a contact the sensor is read from tick 0 (noise, 0.01 N): its reading at tick 0
     // is forwarded by the controller at 0, read by the master at T_s, held over [T_s, T_s
-    // + 1] so that sample T_s + 1 differs, which the controller reads T_m = T_s later.
-    let delay_ticks = (DELAY_S * 1e9) as i64 / sc.run.period_ns;
-    let d = first_divergence(&free.record, &wall.record).expect("diverges");
+    // + 1] so that sample T_s + 1 differs, which the controller reads T_m = T_s later:
+    // long before the tip reaches the wall.
+    let (d, onset) = wall_vs_free(MasterMode::Surgeon);
+    let delay_ticks = (DELAY_S * 1e9) as i64 / scenario().run.period_ns;
     assert_eq!(d.tick as i64, 2 * delay_ticks + 1, "{d:?}");
     assert!(d.signal.starts_with("e_"), "{d:?}");
+    assert!(onset > 4000, "contact at tick {onset}");
 }
 
 #[test]
@@ -141,12 +123,11 @@ fn teleop_sim_with_contact_and_the_surgeon_completes_and_reports_the_force() {
         .arg(&json)
         .output()
         .expect("teleop sim ran");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
     );
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
     assert!(stdout.contains("contact (wall): peak |F_e|"), "{stdout}");
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).expect("json")).expect("valid");

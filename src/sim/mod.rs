@@ -161,7 +161,7 @@ fn run_inner(
     // same type the controller process uses), so give the loop a thread whose stack holds
     // it a few times over, whatever the caller's stack is (test threads get 2 MiB). The
     // large line's size counts whichever line this scenario needs: when the optimiser
-    // inlines both arms of `dispatch` into one frame, that frame holds the large line
+    // inlines the arms of the match below into one frame, that frame holds the large line
     // too (measured: a 5 MiB stack overflowed on the small line after an unrelated
     // change elsewhere in the crate). Only the pages touched are committed.
     let stack = (8 << 20) + 4 * LARGE_LINE * size_of::<LineSlot>();
@@ -169,30 +169,17 @@ fn run_inner(
         let handle = std::thread::Builder::new()
             .name("teleop-sim".into())
             .stack_size(stack)
-            .spawn_scoped(s, move || {
-                dispatch(scenario, world, trace, figures, schedule, small)
+            .spawn_scoped(s, move || match (schedule, small) {
+                (None, true) => simulate::<SMALL_LINE>(scenario, world, trace, figures),
+                (None, false) => simulate::<LARGE_LINE>(scenario, world, trace, figures),
+                (Some(p), true) => timing_replay::replay::<SMALL_LINE>(scenario, world, p, trace),
+                (Some(p), false) => timing_replay::replay::<LARGE_LINE>(scenario, world, p, trace),
             })
             .map_err(|e| SimError::Setup(format!("cannot start the simulation thread: {e}")))?;
         handle
             .join()
             .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
     })
-}
-
-fn dispatch(
-    sc: &Scenario,
-    world: WorldChoice,
-    trace: Option<&mut TraceWriter>,
-    figures: Option<&mut TraceBuilder>,
-    schedule: Option<&Schedule>,
-    small: bool,
-) -> Result<Run, SimError> {
-    match (schedule, small) {
-        (None, true) => simulate::<SMALL_LINE>(sc, world, trace, figures),
-        (None, false) => simulate::<LARGE_LINE>(sc, world, trace, figures),
-        (Some(s), true) => timing_replay::replay::<SMALL_LINE>(sc, world, s, trace),
-        (Some(s), false) => timing_replay::replay::<LARGE_LINE>(sc, world, s, trace),
-    }
 }
 
 /// Draws the run's figures into `dir`, listing them on stderr; returns the exit code (0
