@@ -13,7 +13,15 @@
 //!   over `[t_k, t_{k+1}]`, or took a newer one to catch up after a stall; `tau_seq` names
 //!   the controller tick whose command it applied, which is what the replay applies;
 //! - a **skipped master cycle**: tick `k` has no row in `master.csv` (nothing was sent;
-//!   the pipeline's delay line holds or extrapolates over the gap).
+//!   the pipeline's delay line holds or extrapolates over the gap; with
+//!   `--master-mode surgeon` the master arm integrates over the gap with the feedback
+//!   its last cycle read held).
+//!
+//! The run's master mode and contact come from its `master.json` (`mode`) and
+//! `plant.json` (`contact`); the replay builds the same world (`wiring::WorldPlant`,
+//! `wiring::ForceSensing`, `wiring::SimMaster`), so the force measured at each state, the
+//! feedback each controller cycle forwards (the measurement of the state it used) and
+//! the surgeon's arm are replayed too.
 //!
 //! [`Schedule`] reads these, the simulator runs the scenario under them
 //! ([`crate::sim::run_with_schedule`], [`replay`]), and [`first_divergence`] compares the result with
@@ -23,9 +31,11 @@
 //! tick and signal that differ.
 //!
 //! Two things the run does are not replayed, because they are not recorded: when each
-//! master sample arrived (the replay offers it at the first controller cycle at or after
-//! its tick; the delay line keys it by its tick stamp, so only a sample later than the
-//! emulated delay would change the reference) and the clock readings the sample guards
+//! master sample and each force feedback arrived (the replay offers a master sample at
+//! the first controller cycle at or after its tick, and has the master read the feedback
+//! of every controller cycle before its own; both delay lines key a sample by its tick
+//! stamp, so only a sample later than the emulated delay would change what is read) and
+//! the clock readings the sample guards
 //! compare: the replay stamps a master sample with its tick time and a state with the
 //! time it is offered (the plant publishes a state when it has integrated up to it, so
 //! a state is never old when it arrives), and a rejection in the run, which is a notice

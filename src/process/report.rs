@@ -278,8 +278,8 @@ pub struct RejectRecord {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlantResults {
     pub role: String,
-    /// The tissue at the tip (`--contact`: `none`, `wall` or `needle`); absent in the
-    /// results of a teleop that did not record it.
+    /// The tissue at the tip (`--contact`: `none`, `wall` or `needle`), which
+    /// `teleop sim --timing-of` replays; read as absent from a file without it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub contact: Option<String>,
     pub ticks_planned: u64,

@@ -76,8 +76,7 @@ pub struct RunArgs {
     /// the surgeon model (eq. 17) with force feedback.
     #[arg(long, value_enum, default_value_t = MasterMode::Scripted)]
     pub master_mode: MasterMode,
-    /// Tissue at the slave's instrument tip (not modelled by `teleop sim`: only `none`
-    /// is comparable with it).
+    /// Tissue at the slave's instrument tip (`teleop sim --contact` models the same).
     #[arg(long, value_enum, default_value_t = ContactKind::None)]
     pub contact: ContactKind,
     /// Run the processes as normal threads instead of SCHED_FIFO.

@@ -20,10 +20,10 @@
 //! allowed range. Its table is generated from [`defaults`] and [`ranges`] (the constants
 //! the checks use), and a test asserts the document contains it verbatim.
 //!
-//! A tissue contact model and a master mode exist in `teleop run` (`--contact`,
-//! `--master-mode`), not as scenario sections; `teleop sim` does not have them yet. When
-//! they become sections, they will be new optional tables with defaults, so every file
-//! written against this schema keeps parsing.
+//! A tissue contact model and a master mode are options of `teleop run` and `teleop sim`
+//! (`--contact`, `--master-mode`), not scenario sections. When they become sections, they
+//! will be new optional tables with defaults, so every file written against this schema
+//! keeps parsing.
 //!
 //! ```
 //! use teleop::scenario::{self, Overrides};

@@ -45,7 +45,7 @@ pub struct SimArgs {
     /// scenario with the run's skipped controller cycles, stale states and late torques,
     /// and check that the run's joined record is bit-identical to the replay's (exit 1
     /// with the first divergence if not). Give the scenario, duration and rate the run
-    /// had.
+    /// had; the master mode and the contact are read from DIR.
     #[arg(long, value_name = "DIR")]
     pub timing_of: Option<PathBuf>,
     /// How the master moves: `scripted`, the scenario's trajectory (the paper's
@@ -160,5 +160,27 @@ fn recorded<T: clap::ValueEnum + PartialEq + std::fmt::Debug>(
             "{flag} {g:?} contradicts the run's {r:?} (--timing-of takes it from the run)"
         )),
         (g, r) => Ok(g.or(r)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_flag_agrees_with_the_run_or_is_refused_and_the_run_fills_in_what_is_not_given() {
+        let wall = Some(ContactKind::Wall);
+        assert_eq!(recorded("--contact", wall, Some("wall")), Ok(wall));
+        assert_eq!(
+            recorded("--contact", None, Some("needle")),
+            Ok(Some(ContactKind::Needle))
+        );
+        assert_eq!(recorded("--contact", wall, None), Ok(wall));
+        assert_eq!(recorded::<ContactKind>("--contact", None, None), Ok(None));
+        let e =
+            recorded("--contact", Some(ContactKind::None), Some("wall")).expect_err("contradicts");
+        assert!(e.contains("--contact") && e.contains("Wall"), "{e}");
+        let e = recorded::<MasterMode>("--master-mode", None, Some("robot")).expect_err("unknown");
+        assert!(e.contains("robot"), "{e}");
     }
 }

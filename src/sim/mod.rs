@@ -1,19 +1,35 @@
 //! `teleop sim`: the in-process, lockstep, deterministic simulator.
 //!
 //! One scenario, one thread, no clock: tick `k` is at `t_k = k * period_ns`, and each tick
+//! ([`lockstep`]) does what the three processes do in it, in their order:
 //!
-//! 1. reads the plant's state (the encoders),
-//! 2. sends the master's sample of `t_k` through the master link (where the scenario's
-//!    `[faults]` stall, drop, corrupt or hold back samples) and offers what arrived to
-//!    the slave pipeline (`rt_core::pipeline::SlavePipeline::offer_master`),
-//! 3. offers the state (`offer_state`; not during a `plant_state_stall`),
-//! 4. steps the pipeline (`step`): guards, delay line `q_m(t_k - T(t_k))`, master and
+//! 1. reads the plant's state (the encoders) and the force sensor's reading there,
+//! 2. runs the master's cycle (`wiring::SimMaster`): its sample of `t_k`, the scripted
+//!    trajectory or, with `--master-mode surgeon`, the master arm integrated from
+//!    `t_{k-1}` with the feedback it read at `k - 1` held; then it reads the feedback
+//!    delayed by `T_s(t_k)`,
+//! 3. sends that sample through the master link (where the scenario's `[faults]` stall,
+//!    drop, corrupt or hold back samples) and offers what arrived to the slave pipeline
+//!    (`rt_core::pipeline::SlavePipeline::offer_master`),
+//! 4. offers the state with its measured force (`offer_state`; not during a
+//!    `plant_state_stall`),
+//! 5. steps the pipeline (`step`): guards, delay line `q_m(t_k - T(t_k))`, master and
 //!    plant watchdogs, SMC / SMC-DOB or safe stop, torque sanitizer: the same call the
-//!    controller process makes,
-//! 5. advances the plant over the tick with the published torque held (zero-order hold;
-//!    `tau = 0` while the brake is requested: the simulated arm has no brake model),
-//! 6. records the tick (and writes a trace row) from the state read in 1, with the
-//!    lumped disturbance `d = M_o q'' + C_o q' + G_o - tau` of the true `q''` at `t_k`.
+//!    controller process makes; and forwards the newest state's measured force as the
+//!    tick's feedback to the master,
+//! 6. advances the plant (`wiring::WorldPlant`: the scenario's disturbance and, with
+//!    `--contact wall|needle`, the tissue's `J^T F_e` inside the RK4 stages) over the
+//!    tick with the published torque held (zero-order hold; `tau = 0` while the brake is
+//!    requested: the simulated arm has no brake model), and measures the force at the new
+//!    state,
+//! 7. records the tick (and writes a trace row) from the state read in 1, with the
+//!    lumped disturbance `d = M_o q'' + C_o q' + G_o - tau` of the true `q''` at `t_k`
+//!    ([`recorder`]; with a contact, `F_e` and its measurement too, whose peaks the
+//!    output prints).
+//!
+//! The defaults (`--master-mode scripted --contact none`) are the paper's simulation:
+//! the master does not feel the feedback and the plant integrates the scenario's
+//! disturbance alone.
 //!
 //! Without faults and limits the pipeline passes the delay line's sample straight to
 //! the controller, so the paper scenarios give the same numbers, bit for bit, as the
@@ -21,7 +37,8 @@
 //!
 //! The same scenario gives the same bytes in the trace and the JSON summary on every run
 //! and machine with the same build: there is no randomness (the `[faults]` sample loss
-//! draws from a seeded generator), no wall clock and no
+//! draws from a seeded generator, the force sensor's noise from a seeded one), no wall
+//! clock and no
 //! thread interleaving in the loop.
 //!
 //! ```

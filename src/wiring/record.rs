@@ -70,8 +70,8 @@ pub struct Record {
     /// Whether the brake was requested, per tick.
     pub brake: Vec<bool>,
     /// The contact force `F_e` at the tip at `t_k`, task frame, N, per axis: recorded by
-    /// `teleop sim` with a contact (`--contact wall|needle`); empty otherwise, and in the
-    /// timing replay's and `teleop run`'s joined records (`plant.csv` has it).
+    /// `teleop sim` and its timing replay with a contact (`--contact wall|needle`); empty
+    /// otherwise, and in `teleop run`'s joined record (`plant.csv` has it).
     pub f_e_n: [Vec<f64>; 2],
     /// The force sensor's reading of `F_e` at `t_k` (what goes to the master), N, per
     /// axis; recorded with `f_e_n`.
