@@ -147,23 +147,24 @@ pub fn build_world_plant(sc: &Scenario, contact: ContactKind) -> Result<WorldPla
 }
 
 /// The force sensor at the tip (`ForceSensorParams::NANO17_LIKE`, seed 1), read once per
-/// integrated tick; without contact it is not read and measures 0.
+/// integrated tick; without contact there is none, and the measurement is 0 (so a rate
+/// whose Nyquist frequency is below the sensor's 200 Hz cut-off runs without contact).
 pub struct ForceSensing {
-    sensor: ForceSensor<2>,
-    with_contact: bool,
+    sensor: Option<ForceSensor<2>>,
 }
 
 impl ForceSensing {
     /// The sensor of a run with `contact`, sampled every `period_ns`.
     pub fn new(period_ns: i64, contact: ContactKind) -> Result<Self, PlantError> {
-        Ok(Self {
-            sensor: ForceSensor::new(
+        let sensor = match contact {
+            ContactKind::None => None,
+            ContactKind::Wall | ContactKind::Needle => Some(ForceSensor::new(
                 ForceSensorParams::<2>::NANO17_LIKE,
                 crate::ticks::period_s(period_ns),
                 1,
-            )?,
-            with_contact: contact != ContactKind::None,
-        })
+            )?),
+        };
+        Ok(Self { sensor })
     }
 
     /// Commits `world`'s contact to the plant's `state` and measures it: `(F_e, F_meas)`,
@@ -171,10 +172,9 @@ impl ForceSensing {
     /// move on with each reading).
     pub fn sense(&mut self, world: &World, state: &JointState<2>) -> (Vector<2>, Vector<2>) {
         let f_e = world.commit(state);
-        let f_meas = if self.with_contact {
-            self.sensor.measure(&f_e)
-        } else {
-            Vector::zeros()
+        let f_meas = match &mut self.sensor {
+            Some(sensor) => sensor.measure(&f_e),
+            None => Vector::zeros(),
         };
         (f_e, f_meas)
     }
