@@ -8,56 +8,27 @@
 //! held by the surgeon model of eq. 17 that wants to follow the scenario's trajectory,
 //! with the delayed measured force (task frame, N) acting on it through `J_m^T`. Tick `k`
 //! integrates the arm from `t_{k-1}` to `t_k` with the feedback read at tick `k - 1` held
-//! (every tick, also after a skipped cycle), then publishes its state at `t_k`.
+//! (every tick, also after a skipped cycle), then publishes its state at `t_k`. The
+//! motion and the feedback link are [`crate::wiring`]'s (`MasterMotion`, `feedback_link`),
+//! the ones `teleop sim --master-mode` and the timing replay step.
 
 use std::fmt::Write as _;
 use std::process::ExitCode;
 
-use crate::wiring::{FaultLink, Offered};
-use plant_sim::surgeon::{Surgeon, SurgeonGains};
-use plant_sim::{MasterArm, MasterTrajectory, Trajectory};
+use crate::wiring::{FaultLink, FeedbackLink, MasterMode, MasterMotion, Offered, feedback_link};
+use rt_core::MasterSample;
 use rt_core::safety::{RejectCounters, RejectReason};
-use rt_core::{MasterSample, TwoLinkArm};
-use shm_bridge::{
-    DelaySchedule, DelayedLink, ForceFeedback, Impairment, LinkConfig, MasterCommand, Message,
-};
+use shm_bridge::{ForceFeedback, MasterCommand, Message};
 
 use super::report::{InjectedRecord, MasterResults, RejectRecord, StreamIn, StreamOut, by_reason};
 use super::{
-    CsvRow, Failure, FaultPlan, Freshness, LINK_CAPACITY, Ports, Process, ProcessArgs, Role,
-    RunEnd, Setup, Telemetry, csv_fields, lifecycle,
+    CsvRow, Failure, FaultPlan, Freshness, Ports, Process, ProcessArgs, Role, RunEnd, Setup,
+    Telemetry, csv_fields, lifecycle,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
 use crate::executor::{ExecutorConfig, ExecutorReport};
 use crate::scenario::JOINTS;
-
-/// How the master moves.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum MasterMode {
-    /// `q_m = q_d`: the scenario's trajectory, as in the paper's simulation.
-    Scripted,
-    /// A simulated master arm held by the surgeon model (eq. 17), with force feedback.
-    Surgeon,
-}
-
-impl MasterMode {
-    /// `"scripted"` or `"surgeon"`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Scripted => "scripted",
-            Self::Surgeon => "surgeon",
-        }
-    }
-}
-
-type Desired = Box<dyn Fn(f64) -> MasterSample<JOINTS> + Send>;
-
-/// The master's motion source.
-enum Motion {
-    Scripted(Trajectory<JOINTS>),
-    Surgeon(Box<MasterArm<TwoLinkArm, Desired, JOINTS, 2>>),
-}
 
 /// Arguments of `teleop master`.
 #[derive(Debug, Clone, clap::Args)]
@@ -183,14 +154,11 @@ pub fn main(args: &MasterArgs) -> ExitCode {
 pub(crate) struct MasterCycle {
     ports: MasterPorts,
     mode: MasterMode,
-    motion: Motion,
-    /// The tick the master arm's state belongs to, and the feedback acting on it.
-    arm_tick: u64,
+    motion: MasterMotion,
+    /// The feedback acting on the master arm: what the last cycle read.
     feedback_held: rt_core::Vector<JOINTS>,
-    /// The master's sample at the newest tick.
-    current: MasterSample<JOINTS>,
-    /// The force feedback's delay emulation.
-    link: Box<DelayedLink<ForceFeedback<JOINTS>, LINK_CAPACITY>>,
+    /// The force feedback's delay line.
+    link: Box<FeedbackLink>,
     t0_ns: i64,
     period_ns: i64,
     faults: FaultPlan,
@@ -210,37 +178,11 @@ impl Process for MasterCycle {
 
     fn set_up(args: &MasterArgs, setup: &Setup) -> Result<(Self, ExecutorConfig), ExitCode> {
         let sc = &setup.scenario;
-        let motion = match args.mode {
-            MasterMode::Scripted => Motion::Scripted(sc.master.clone()),
-            MasterMode::Surgeon => {
-                let trajectory = sc.master.clone();
-                let desired: Desired = Box::new(move |t| trajectory.sample(t));
-                let arm = Surgeon::new(SurgeonGains::DEFAULT, desired)
-                    .and_then(|surgeon| MasterArm::new(sc.arm_true, surgeon, sc.master_rest.q));
-                match arm {
-                    Ok(a) => Motion::Surgeon(Box::new(a)),
-                    Err(e) => {
-                        setup.say(format!("master arm: {e}"));
-                        return Err(ExitCode::from(2));
-                    }
-                }
-            }
-        };
-        let current = match &motion {
-            Motion::Scripted(t) => t.sample(0.0),
-            Motion::Surgeon(a) => MasterSample::at_rest(a.state().q),
-        };
-        let initial = ForceFeedback::from_force(&rt_core::Vector::<JOINTS>::zeros());
-        let link = DelayedLink::<ForceFeedback<JOINTS>, LINK_CAPACITY>::new(
-            initial,
-            LinkConfig {
-                schedule: DelaySchedule::Profile(sc.delay.clone()),
-                impairment: Impairment::NONE,
-                period_ns: setup.period_ns,
-                epoch_ns: setup.t0_ns,
-            },
-        )
-        .map_err(|e| {
+        let motion = MasterMotion::new(sc, args.mode).map_err(|e| {
+            setup.say(format!("master arm: {e}"));
+            ExitCode::from(2)
+        })?;
+        let link = feedback_link(sc, setup.period_ns, setup.t0_ns).map_err(|e| {
             setup.say(format!("delay emulation: {e}"));
             ExitCode::from(2)
         })?;
@@ -250,10 +192,8 @@ impl Process for MasterCycle {
             ports,
             mode: args.mode,
             motion,
-            arm_tick: 0,
             feedback_held: rt_core::Vector::<JOINTS>::zeros(),
-            current,
-            link: Box::new(link),
+            link,
             t0_ns: setup.t0_ns,
             period_ns: setup.period_ns,
             faults: setup.faults,
@@ -274,8 +214,12 @@ impl Process for MasterCycle {
     /// Tick `k`: move the master to `t_k`, send its command, take the force feedback and
     /// record it delayed (see the module docs).
     fn tick(&mut self, k: u64, out: &mut Telemetry<'_, '_, Row>) -> Result<(), Failure> {
-        self.move_to(k)?;
-        let sample = self.current;
+        // Every tick up to this one, also ticks whose cycle was skipped, with the
+        // feedback of the last cycle held.
+        let sample = self
+            .motion
+            .step_to(k, &self.feedback_held)
+            .map_err(Failure::Master)?;
         if !self.faults.stalls(k) {
             self.send(k, &sample)?;
         }
@@ -325,29 +269,6 @@ impl Process for MasterCycle {
 }
 
 impl MasterCycle {
-    /// The master's sample at tick `k`: the trajectory's, or the master arm integrated up
-    /// to `t_k`.
-    fn move_to(&mut self, k: u64) -> Result<(), Failure> {
-        match &mut self.motion {
-            Motion::Scripted(t) => {
-                self.current = t.sample(crate::ticks::tick_s(k, self.period_ns));
-            }
-            // Integrate every tick up to this one, also ticks whose cycle was skipped,
-            // with the feedback of the last tick held.
-            Motion::Surgeon(arm) => {
-                let dt_s = crate::ticks::period_s(self.period_ns);
-                while self.arm_tick < k {
-                    let t_s = crate::ticks::tick_s(self.arm_tick, self.period_ns);
-                    self.current = arm
-                        .step(t_s, dt_s, &self.feedback_held)
-                        .map_err(Failure::Master)?;
-                    self.arm_tick += 1;
-                }
-            }
-        }
-        Ok(())
-    }
-
     /// Sends `MasterCommand(seq = k)` of `sample` through the scenario's faults (and
     /// `--fault`'s corruption).
     fn send(&mut self, k: u64, sample: &MasterSample<JOINTS>) -> Result<(), Failure> {

@@ -22,13 +22,12 @@ use std::time::{Duration, Instant};
 use serde::{Deserialize, Serialize};
 use shm_bridge::Instance;
 
-use crate::process::master::MasterMode;
-use crate::process::plant::ContactKind;
 use crate::process::report::{
     self, ControllerResults, MasterResults, PlantResults, StreamIn, StreamOut,
 };
 use crate::scenario::DEFAULT_SCENARIO;
 use crate::scenario::{self, DelayOverride, Overrides};
+use crate::wiring::{ContactKind, MasterMode};
 use supervisor::{ChildSpec, Ending, Supervision};
 
 /// Arguments of `teleop run`.
@@ -77,8 +76,7 @@ pub struct RunArgs {
     /// the surgeon model (eq. 17) with force feedback.
     #[arg(long, value_enum, default_value_t = MasterMode::Scripted)]
     pub master_mode: MasterMode,
-    /// Tissue at the slave's instrument tip (not modelled by `teleop sim`: only `none`
-    /// is comparable with it).
+    /// Tissue at the slave's instrument tip (`teleop sim --contact` models the same).
     #[arg(long, value_enum, default_value_t = ContactKind::None)]
     pub contact: ContactKind,
     /// Record every input of the controller's pipeline, and each step, to FILE: `teleop
@@ -383,12 +381,7 @@ fn child_args(
         v.extend(["--record".into(), file.into()]);
     }
     if role == "plant" {
-        let contact = match args.contact {
-            ContactKind::None => "none",
-            ContactKind::Wall => "wall",
-            ContactKind::Needle => "needle",
-        };
-        v.extend(["--contact".into(), contact.into()]);
+        v.extend(["--contact".into(), args.contact.as_str().into()]);
     }
     if let Some((r, f)) = fault
         && r == role
