@@ -15,7 +15,7 @@
 use rt_core::{Joint as ChainJoint, JointKind, Matrix, RigidBody, Vector, rotation_from_rpy};
 
 use super::error::{ArmError, Place};
-use super::urdf::{JointType, Robot};
+use super::urdf::{Inertial, Joint as UrdfJoint, JointType, Robot};
 
 /// URDF's gravity convention, m/s^2 in the base frame.
 pub const URDF_GRAVITY_MPS2: [f64; 3] = [0.0, 0.0, -9.81];
@@ -117,7 +117,7 @@ impl Pose {
 fn children_of<'r>(
     robot: &'r Robot,
     link: &'r str,
-) -> impl Iterator<Item = &'r super::urdf::Joint> + 'r {
+) -> impl Iterator<Item = &'r UrdfJoint> + 'r {
     robot.joints.iter().filter(move |j| j.parent == link)
 }
 
@@ -130,127 +130,12 @@ pub(crate) fn extract(
     tip: Option<&str>,
     gravity_mps2: Option<[f64; 3]>,
 ) -> Result<ArmModel, ArmError> {
-    let link_index = |name: &str| robot.links.iter().position(|l| l.name == name);
-    for joint in &robot.joints {
-        for (role, name) in [("parent", &joint.parent), ("child", &joint.child)] {
-            if link_index(name).is_none() {
-                return Err(ArmError::Element {
-                    place: joint.place.clone(),
-                    message: format!("{role} link \"{name}\" is not a <link> of this robot"),
-                });
-            }
-        }
-    }
-    // The joint above each link; two would be a closed chain.
-    let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
-    for (j, joint) in robot.joints.iter().enumerate() {
-        let c = link_index(&joint.child).expect("checked above");
-        if let Some(first) = parent_joint[c] {
-            return Err(ArmError::UnsupportedJoint {
-                place: joint.place.clone(),
-                message: format!(
-                    "link \"{}\" is already the child of joint \"{}\": a closed chain \
-                     (a link has one parent in URDF)",
-                    joint.child, robot.joints[first].name
-                ),
-            });
-        }
-        parent_joint[c] = Some(j);
-    }
-    let no_path = |b: &str, t: &str, reason: String| ArmError::NoPath {
-        source: source.to_string(),
-        base: b.to_string(),
-        tip: t.to_string(),
-        reason,
-    };
-    let base = match base {
-        Some(b) => b.to_string(),
-        None => {
-            let roots: Vec<&str> = robot
-                .links
-                .iter()
-                .zip(&parent_joint)
-                .filter(|(_, p)| p.is_none())
-                .map(|(l, _)| l.name.as_str())
-                .collect();
-            match roots.as_slice() {
-                [one] => one.to_string(),
-                _ => {
-                    return Err(no_path(
-                        "?",
-                        tip.unwrap_or("?"),
-                        format!(
-                            "the robot has {} root links ({}); name one with --base-link",
-                            roots.len(),
-                            roots.join(", ")
-                        ),
-                    ));
-                }
-            }
-        }
-    };
-    let base_index = link_index(&base).ok_or_else(|| {
-        no_path(
-            &base,
-            tip.unwrap_or("?"),
-            format!("there is no link \"{base}\""),
-        )
-    })?;
-    let tip = match tip {
-        Some(t) => t.to_string(),
-        None => {
-            // The leaves below base.
-            let mut leaves = Vec::new();
-            let mut stack = vec![base.clone()];
-            while let Some(l) = stack.pop() {
-                let kids: Vec<String> = children_of(robot, &l).map(|j| j.child.clone()).collect();
-                if kids.is_empty() {
-                    leaves.push(l);
-                }
-                stack.extend(kids);
-            }
-            match leaves.as_slice() {
-                [one] => one.clone(),
-                _ => {
-                    return Err(no_path(
-                        &base,
-                        "?",
-                        format!(
-                            "the tree below it has {} leaves ({}); name one with --tip-link",
-                            leaves.len(),
-                            leaves.join(", ")
-                        ),
-                    ));
-                }
-            }
-        }
-    };
-    let tip_index = link_index(&tip)
-        .ok_or_else(|| no_path(&base, &tip, format!("there is no link \"{tip}\"")))?;
-    // Walk up from tip to base.
-    let mut path = Vec::new();
-    let mut at = tip_index;
-    while at != base_index {
-        let Some(j) = parent_joint[at] else {
-            return Err(no_path(
-                &base,
-                &tip,
-                format!(
-                    "\"{base}\" is not an ancestor of \"{tip}\" (walking up from the tip ends at root \"{}\")",
-                    robot.links[at].name
-                ),
-            ));
-        };
-        path.push(j);
-        at = link_index(&robot.joints[j].parent).expect("checked above");
-    }
-    path.reverse();
-
-    // Fold fixed joints: `body_pose[link]` is the link's pose in its body's frame.
+    let tree = Tree::new(robot)?;
+    let path = tree.path(source, base, tip)?;
     let mut model = ArmModel {
         source: source.to_string(),
-        base_link: base.clone(),
-        tip_link: tip.clone(),
+        base_link: path.base.clone(),
+        tip_link: path.tip.clone(),
         joint_names: Vec::new(),
         joints: Vec::new(),
         bodies: Vec::new(),
@@ -263,88 +148,223 @@ pub(crate) fn extract(
     }
     // The pose, in the current body's frame, of the link the next path joint hangs from.
     let mut attach = Pose::IDENTITY;
-    for (step, &j) in path.iter().enumerate() {
+    for (step, &j) in path.joints.iter().enumerate() {
         let joint = &robot.joints[j];
         let origin = Pose::urdf(joint.xyz, joint.rpy);
-        let kind = match joint.kind {
-            JointType::Fixed => {
-                // Behind the first moving joint, fixed joints were folded with their body.
-                if model.joints.is_empty() {
-                    attach = attach.then(&origin);
-                }
-                continue;
+        let Some(kind) = moving_kind(joint)? else {
+            // Behind the first moving joint, fixed joints were folded with their body.
+            if model.joints.is_empty() {
+                attach = attach.then(&origin);
             }
-            JointType::Revolute | JointType::Continuous => JointKind::Revolute,
-            JointType::Prismatic => JointKind::Prismatic,
-            other => {
-                return Err(ArmError::UnsupportedJoint {
-                    place: joint.place.clone(),
-                    message: format!(
-                        "joint type {other:?} is not supported: a serial chain has revolute, \
-                         continuous, prismatic and fixed joints"
-                    )
-                    .to_lowercase(),
-                });
-            }
+            continue;
         };
-        if let Some(m) = &joint.mimic {
-            return Err(ArmError::UnsupportedJoint {
-                place: joint.place.clone(),
-                message: format!(
-                    "a mimic joint (of \"{m}\") is not supported: every joint of the chain \
-                     must be actuated independently"
-                ),
-            });
-        }
-        let placed = attach.then(&origin);
-        let chain_joint = ChainJoint {
-            kind,
-            origin_rotation: placed.rot,
-            origin_translation_m: placed.pos,
-            axis: {
-                let a = Vector::<3>::from(joint.axis);
-                let n = a.norm();
-                if n > 0.0 { a / n } else { a }
-            },
-        };
-        chain_joint
-            .validate(model.joints.len())
-            .map_err(|e| ArmError::Model {
-                place: joint.place.clone(),
-                message: format!("{e} (an <axis xyz> must be non-zero)"),
-            })?;
-        // The body: the child link and everything fixed to it. The next path joint's
-        // parent is in this cluster; `attach` becomes its pose.
-        let child = link_index(&joint.child).expect("checked above");
-        let next_moving_parent = path[step + 1..]
+        let chain_joint = placed_joint(joint, kind, attach.then(&origin), model.joints.len())?;
+        let next_moving_parent = path.joints[step + 1..]
             .iter()
             .map(|&k| &robot.joints[k])
             .find(|k| k.kind != JointType::Fixed)
-            .map(|k| k.parent.clone());
+            .map(|k| k.parent.as_str());
+        let (body, next_attach) = tree.body(joint, next_moving_parent)?;
+        attach = next_attach;
+        model.joint_names.push(joint.name.clone());
+        model.joints.push(chain_joint);
+        model.bodies.push(body);
+    }
+    if model.joints.is_empty() {
+        return Err(no_path(
+            source,
+            &path.base,
+            &path.tip,
+            "the path has no moving joint".into(),
+        ));
+    }
+    Ok(model)
+}
+
+/// The [`ArmError::NoPath`] for the chain from `base` to `tip` of `source`.
+fn no_path(source: &str, base: &str, tip: &str, reason: String) -> ArmError {
+    ArmError::NoPath {
+        source: source.to_string(),
+        base: base.to_string(),
+        tip: tip.to_string(),
+        reason,
+    }
+}
+
+/// A robot whose joints were checked to form a tree: every joint names links of the robot,
+/// and every link has at most one parent joint.
+struct Tree<'r> {
+    robot: &'r Robot,
+    /// The joint above each link (by index into `robot.links`), `None` for a root.
+    parent_joint: Vec<Option<usize>>,
+}
+
+/// The joints from a base link to a tip link, base first (indices into `robot.joints`).
+struct Path {
+    base: String,
+    tip: String,
+    joints: Vec<usize>,
+}
+
+impl<'r> Tree<'r> {
+    /// Checks that `robot`'s joints join its links into a tree.
+    fn new(robot: &'r Robot) -> Result<Self, ArmError> {
+        let link_index = |name: &str| robot.links.iter().position(|l| l.name == name);
+        for joint in &robot.joints {
+            for (role, name) in [("parent", &joint.parent), ("child", &joint.child)] {
+                if link_index(name).is_none() {
+                    return Err(ArmError::Element {
+                        place: joint.place.clone(),
+                        message: format!("{role} link \"{name}\" is not a <link> of this robot"),
+                    });
+                }
+            }
+        }
+        // Two joints above one link would be a closed chain.
+        let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
+        for (j, joint) in robot.joints.iter().enumerate() {
+            let c = link_index(&joint.child).expect("checked above");
+            if let Some(first) = parent_joint[c] {
+                return Err(ArmError::UnsupportedJoint {
+                    place: joint.place.clone(),
+                    message: format!(
+                        "link \"{}\" is already the child of joint \"{}\": a closed chain \
+                         (a link has one parent in URDF)",
+                        joint.child, robot.joints[first].name
+                    ),
+                });
+            }
+            parent_joint[c] = Some(j);
+        }
+        Ok(Self {
+            robot,
+            parent_joint,
+        })
+    }
+
+    /// The index of the link called `name`; every joint's links have one ([`Tree::new`]).
+    fn link_index(&self, name: &str) -> Option<usize> {
+        self.robot.links.iter().position(|l| l.name == name)
+    }
+
+    /// The path from `base` (default: the only root) to `tip` (default: the only leaf below
+    /// `base`).
+    fn path(&self, source: &str, base: Option<&str>, tip: Option<&str>) -> Result<Path, ArmError> {
+        let base = match base {
+            Some(b) => b.to_string(),
+            None => self.only_root(source, tip)?,
+        };
+        let base_index = self.link_index(&base).ok_or_else(|| {
+            no_path(
+                source,
+                &base,
+                tip.unwrap_or("?"),
+                format!("there is no link \"{base}\""),
+            )
+        })?;
+        let tip = match tip {
+            Some(t) => t.to_string(),
+            None => self.only_leaf(source, &base)?,
+        };
+        let tip_index = self
+            .link_index(&tip)
+            .ok_or_else(|| no_path(source, &base, &tip, format!("there is no link \"{tip}\"")))?;
+        // Walk up from tip to base.
+        let mut joints = Vec::new();
+        let mut at = tip_index;
+        while at != base_index {
+            let Some(j) = self.parent_joint[at] else {
+                return Err(no_path(
+                    source,
+                    &base,
+                    &tip,
+                    format!(
+                        "\"{base}\" is not an ancestor of \"{tip}\" (walking up from the tip ends at root \"{}\")",
+                        self.robot.links[at].name
+                    ),
+                ));
+            };
+            joints.push(j);
+            at = self
+                .link_index(&self.robot.joints[j].parent)
+                .expect("checked in Tree::new");
+        }
+        joints.reverse();
+        Ok(Path { base, tip, joints })
+    }
+
+    /// The default base link: the robot's only root (`tip` only names the error's chain).
+    fn only_root(&self, source: &str, tip: Option<&str>) -> Result<String, ArmError> {
+        let roots: Vec<&str> = self
+            .robot
+            .links
+            .iter()
+            .zip(&self.parent_joint)
+            .filter(|(_, p)| p.is_none())
+            .map(|(l, _)| l.name.as_str())
+            .collect();
+        match roots.as_slice() {
+            [one] => Ok(one.to_string()),
+            _ => Err(no_path(
+                source,
+                "?",
+                tip.unwrap_or("?"),
+                format!(
+                    "the robot has {} root links ({}); name one with --base-link",
+                    roots.len(),
+                    roots.join(", ")
+                ),
+            )),
+        }
+    }
+
+    /// The default tip link: the only leaf of the tree below `base`.
+    fn only_leaf(&self, source: &str, base: &str) -> Result<String, ArmError> {
+        let mut leaves = Vec::new();
+        let mut stack = vec![base.to_string()];
+        while let Some(l) = stack.pop() {
+            let kids: Vec<String> = children_of(self.robot, &l)
+                .map(|j| j.child.clone())
+                .collect();
+            if kids.is_empty() {
+                leaves.push(l);
+            }
+            stack.extend(kids);
+        }
+        match leaves.as_slice() {
+            [one] => Ok(one.clone()),
+            _ => Err(no_path(
+                source,
+                base,
+                "?",
+                format!(
+                    "the tree below it has {} leaves ({}); name one with --tip-link",
+                    leaves.len(),
+                    leaves.join(", ")
+                ),
+            )),
+        }
+    }
+
+    /// The body moved by `joint`: its child link and every link fixed to it, merged in the
+    /// child link's frame; and the pose in that frame of `next_moving_parent` (the link the
+    /// next moving joint of the path hangs from; identity when there is none).
+    fn body(
+        &self,
+        joint: &UrdfJoint,
+        next_moving_parent: Option<&str>,
+    ) -> Result<(RigidBody, Pose), ArmError> {
+        let child = self.link_index(&joint.child).expect("checked in Tree::new");
         let mut body: Option<RigidBody> = None;
         let mut stack = vec![(child, Pose::IDENTITY)];
-        attach = Pose::IDENTITY;
+        let mut attach = Pose::IDENTITY;
         while let Some((l, pose)) = stack.pop() {
-            let link = &robot.links[l];
-            if Some(&link.name) == next_moving_parent.as_ref() {
+            let link = &self.robot.links[l];
+            if Some(link.name.as_str()) == next_moving_parent {
                 attach = pose;
             }
             if let Some(inertial) = &link.inertial {
-                let rb =
-                    RigidBody::new(inertial.mass_kg, inertial.com_m, inertial.inertia_com_kgm2);
-                if !inertial.mass_kg.is_finite() || inertial.mass_kg < 0.0 {
-                    return Err(ArmError::NegativeMass {
-                        place: inertial.mass_place.clone(),
-                        value_kg: inertial.mass_kg,
-                    });
-                }
-                rb.validate(0).map_err(|e| ArmError::BadInertia {
-                    place: inertial.inertia_place.clone(),
-                    reason: match e {
-                        rt_core::CoreError::InvalidInertia { reason, .. } => reason.to_string(),
-                        other => other.to_string(),
-                    },
-                })?;
+                let rb = link_body(inertial)?;
                 body = Some(match body {
                     None if pose.rot == Pose::IDENTITY.rot && pose.pos == Pose::IDENTITY.pos => rb,
                     None => RigidBody::point_mass(0.0, Vector::<3>::zeros())
@@ -352,23 +372,93 @@ pub(crate) fn extract(
                     Some(b) => b.merged_with(&rb, &pose.rot, &pose.pos),
                 });
             }
-            for fixed in children_of(robot, &link.name).filter(|k| k.kind == JointType::Fixed) {
-                let c = link_index(&fixed.child).expect("checked above");
+            for fixed in children_of(self.robot, &link.name).filter(|k| k.kind == JointType::Fixed)
+            {
+                let c = self.link_index(&fixed.child).expect("checked in Tree::new");
                 stack.push((c, pose.then(&Pose::urdf(fixed.xyz, fixed.rpy))));
             }
         }
         let body = body.ok_or_else(|| ArmError::MissingInertial {
-            place: robot.links[child].place.clone(),
+            place: self.robot.links[child].place.clone(),
             joint: joint.name.clone(),
         })?;
-        model.joint_names.push(joint.name.clone());
-        model.joints.push(chain_joint);
-        model.bodies.push(body);
+        Ok((body, attach))
     }
-    if model.joints.is_empty() {
-        return Err(no_path(&base, &tip, "the path has no moving joint".into()));
+}
+
+/// The chain joint kind of a path joint; `None` for a fixed joint. Floating, planar and
+/// spherical joints and mimic joints are errors.
+fn moving_kind(joint: &UrdfJoint) -> Result<Option<JointKind>, ArmError> {
+    let kind = match joint.kind {
+        JointType::Fixed => return Ok(None),
+        JointType::Revolute | JointType::Continuous => JointKind::Revolute,
+        JointType::Prismatic => JointKind::Prismatic,
+        other => {
+            return Err(ArmError::UnsupportedJoint {
+                place: joint.place.clone(),
+                message: format!(
+                    "joint type {other:?} is not supported: a serial chain has revolute, \
+                     continuous, prismatic and fixed joints"
+                )
+                .to_lowercase(),
+            });
+        }
+    };
+    if let Some(m) = &joint.mimic {
+        return Err(ArmError::UnsupportedJoint {
+            place: joint.place.clone(),
+            message: format!(
+                "a mimic joint (of \"{m}\") is not supported: every joint of the chain \
+                 must be actuated independently"
+            ),
+        });
     }
-    Ok(model)
+    Ok(Some(kind))
+}
+
+/// The chain's joint `index`, of `kind`, placed at `placed` in the previous body's frame,
+/// with `joint`'s axis normalised; checked by `rt_core::Joint::validate`.
+fn placed_joint(
+    joint: &UrdfJoint,
+    kind: JointKind,
+    placed: Pose,
+    index: usize,
+) -> Result<ChainJoint, ArmError> {
+    let chain_joint = ChainJoint {
+        kind,
+        origin_rotation: placed.rot,
+        origin_translation_m: placed.pos,
+        axis: {
+            let a = Vector::<3>::from(joint.axis);
+            let n = a.norm();
+            if n > 0.0 { a / n } else { a }
+        },
+    };
+    chain_joint.validate(index).map_err(|e| ArmError::Model {
+        place: joint.place.clone(),
+        message: format!("{e} (an <axis xyz> must be non-zero)"),
+    })?;
+    Ok(chain_joint)
+}
+
+/// A link's `<inertial>` as a rigid body in the link frame, with its mass and inertia
+/// checked.
+fn link_body(inertial: &Inertial) -> Result<RigidBody, ArmError> {
+    let rb = RigidBody::new(inertial.mass_kg, inertial.com_m, inertial.inertia_com_kgm2);
+    if !inertial.mass_kg.is_finite() || inertial.mass_kg < 0.0 {
+        return Err(ArmError::NegativeMass {
+            place: inertial.mass_place.clone(),
+            value_kg: inertial.mass_kg,
+        });
+    }
+    rb.validate(0).map_err(|e| ArmError::BadInertia {
+        place: inertial.inertia_place.clone(),
+        reason: match e {
+            rt_core::CoreError::InvalidInertia { reason, .. } => reason.to_string(),
+            other => other.to_string(),
+        },
+    })?;
+    Ok(rb)
 }
 
 #[cfg(test)]
