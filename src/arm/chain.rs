@@ -114,10 +114,7 @@ impl Pose {
 }
 
 /// The joints whose parent is `link`.
-fn children_of<'r>(
-    robot: &'r Robot,
-    link: &'r str,
-) -> impl Iterator<Item = &'r UrdfJoint> + 'r {
+fn children_of<'r>(robot: &'r Robot, link: &'r str) -> impl Iterator<Item = &'r UrdfJoint> + 'r {
     robot.joints.iter().filter(move |j| j.parent == link)
 }
 

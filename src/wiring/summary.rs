@@ -249,6 +249,73 @@ fn num(v: f64) -> String {
 /// The summary as a readable table.
 pub fn render_table(s: &Summary) -> String {
     let mut out = String::new();
+    render_header(&mut out, s);
+    let _ = writeln!(out, "  {:<34}{:>14}{:>14}", "", "joint 1", "joint 2");
+    // A run that stopped before the window began has no window metrics: say so rather
+    // than print the zeros of an empty window as if the tracking were perfect.
+    let no_window = s.window_samples == 0;
+    let rows = [
+        ("tracking error RMS", "rad", Some(&s.tracking_rms_rad), ""),
+        (
+            "tracking error mean |e|",
+            "rad",
+            Some(&s.tracking_mean_abs_rad),
+            "",
+        ),
+        (
+            "tracking error max |e|",
+            "rad",
+            Some(&s.tracking_max_rad),
+            "",
+        ),
+        (
+            "chattering (>50 Hz RMS)",
+            "N m",
+            s.torque_hf_rms_nm.as_ref(),
+            "n/a",
+        ),
+        (
+            "torque variation / s",
+            "N m/s",
+            Some(&s.torque_tv_per_s_nm),
+            "",
+        ),
+        ("torque peak (window)", "N m", Some(&s.torque_peak_nm), ""),
+        (WHOLE_RUN_PEAK, "N m", Some(&s.torque_peak_run_nm), ""),
+        ("disturbance d RMS", "N m", Some(&s.disturbance_rms_nm), ""),
+        (
+            "DOB error d - d_hat RMS",
+            "N m",
+            s.dob_error_rms.as_ref(),
+            "no DOB",
+        ),
+    ];
+    for (label, unit, values, none) in rows {
+        render_row(&mut out, no_window, label, unit, values, none);
+    }
+    let _ = writeln!(
+        out,
+        "\n  torque-limit hits {}, controller faults {}{}",
+        s.torque_limit_hits,
+        s.controller_faults,
+        if s.completed {
+            ""
+        } else {
+            ", RUN STOPPED EARLY"
+        }
+    );
+    if let Some(t) = &s.delay_transitions {
+        render_transitions(&mut out, no_window, t);
+    }
+    render_safety(&mut out, &s.safety);
+    out
+}
+
+/// The one row of the table that is not over the metrics window.
+const WHOLE_RUN_PEAK: &str = "torque peak (whole run)";
+
+/// The lines above the table: scenario, run and window.
+fn render_header(out: &mut String, s: &Summary) {
     let _ = writeln!(out, "scenario  {}", s.scenario);
     if !s.description.is_empty() {
         let _ = writeln!(out, "          {}", s.description);
@@ -269,149 +336,69 @@ pub fn render_table(s: &Summary) -> String {
             "delayed reference"
         }
     );
-    let _ = writeln!(out, "  {:<34}{:>14}{:>14}", "", "joint 1", "joint 2");
-    // A run that stopped before the window began has no window metrics: say so rather
-    // than print the zeros of an empty window as if the tracking were perfect.
-    let no_window = s.window_samples == 0;
-    let row = |out: &mut String, label: &str, unit: &str, v: Option<&Vec<f64>>, none: &str| {
-        let windowed = label != "torque peak (whole run)";
-        let cells = match v {
-            Some(_) if no_window && windowed => format!("{:>14}{:>14}", "n/a", "n/a"),
-            Some(v) => v
-                .iter()
-                .map(|x| format!("{:>14}", num(*x)))
-                .collect::<String>(),
-            None => format!("{none:>14}{none:>14}"),
-        };
-        let _ = writeln!(out, "  {:<26}{:<8}{cells}", label, unit);
+}
+
+/// One row of the table: the per-joint `values`, `none` where there are none, and `n/a`
+/// for a windowed row when the window is empty (`no_window`).
+fn render_row(
+    out: &mut String,
+    no_window: bool,
+    label: &str,
+    unit: &str,
+    values: Option<&Vec<f64>>,
+    none: &str,
+) {
+    let windowed = label != WHOLE_RUN_PEAK;
+    let cells = match values {
+        Some(_) if no_window && windowed => format!("{:>14}{:>14}", "n/a", "n/a"),
+        Some(v) => v
+            .iter()
+            .map(|x| format!("{:>14}", num(*x)))
+            .collect::<String>(),
+        None => format!("{none:>14}{none:>14}"),
     };
-    row(
-        &mut out,
-        "tracking error RMS",
-        "rad",
-        Some(&s.tracking_rms_rad),
-        "",
-    );
-    row(
-        &mut out,
-        "tracking error mean |e|",
-        "rad",
-        Some(&s.tracking_mean_abs_rad),
-        "",
-    );
-    row(
-        &mut out,
-        "tracking error max |e|",
-        "rad",
-        Some(&s.tracking_max_rad),
-        "",
-    );
-    row(
-        &mut out,
-        "chattering (>50 Hz RMS)",
-        "N m",
-        s.torque_hf_rms_nm.as_ref(),
-        "n/a",
-    );
-    row(
-        &mut out,
-        "torque variation / s",
-        "N m/s",
-        Some(&s.torque_tv_per_s_nm),
-        "",
-    );
-    row(
-        &mut out,
-        "torque peak (window)",
-        "N m",
-        Some(&s.torque_peak_nm),
-        "",
-    );
-    row(
-        &mut out,
-        "torque peak (whole run)",
-        "N m",
-        Some(&s.torque_peak_run_nm),
-        "",
-    );
-    row(
-        &mut out,
-        "disturbance d RMS",
-        "N m",
-        Some(&s.disturbance_rms_nm),
-        "",
-    );
-    row(
-        &mut out,
-        "DOB error d - d_hat RMS",
-        "N m",
-        s.dob_error_rms.as_ref(),
-        "no DOB",
-    );
+    let _ = writeln!(out, "  {:<26}{:<8}{cells}", label, unit);
+}
+
+/// The `delay_transitions` block: the target, the changes, their rows and settling times.
+fn render_transitions(out: &mut String, no_window: bool, t: &TransitionSummary) {
     let _ = writeln!(
         out,
-        "\n  torque-limit hits {}, controller faults {}{}",
-        s.torque_limit_hits,
-        s.controller_faults,
-        if s.completed {
-            ""
-        } else {
-            ", RUN STOPPED EARLY"
-        }
+        "\n  target {} (e_target = q_s - target), changes at {:?} s, excluded {} s after each:",
+        t.target, t.changes_s, t.settle_s
     );
-    if let Some(t) = &s.delay_transitions {
-        let _ = writeln!(
-            out,
-            "\n  target {} (e_target = q_s - target), changes at {:?} s, excluded {} s after each:",
-            t.target, t.changes_s, t.settle_s
-        );
-        row(
-            &mut out,
-            "e_target RMS (settled)",
-            "rad",
-            Some(&t.e_target_rms_rad),
-            "",
-        );
-        row(
-            &mut out,
-            "e_target max (settled)",
-            "rad",
-            Some(&t.e_target_max_rad),
-            "",
-        );
-        row(
-            &mut out,
+    let rows = [
+        ("e_target RMS (settled)", "rad", &t.e_target_rms_rad),
+        ("e_target max (settled)", "rad", &t.e_target_max_rad),
+        (
             "reference - target, max (run)",
             "rad",
-            Some(&t.reference_deviation_max_rad),
-            "",
-        );
-        row(
-            &mut out,
+            &t.reference_deviation_max_rad,
+        ),
+        (
             "torque peak, transitions",
             "N m",
-            Some(&t.torque_peak_transition_nm),
-            "",
-        );
-        row(
-            &mut out,
-            "torque peak, settled",
-            "N m",
-            Some(&t.torque_peak_settled_nm),
-            "",
-        );
-        let _ = writeln!(
-            out,
-            "  settling to {} rad after each change: {}",
-            t.settling_tolerance_rad,
-            t.settling_s
-                .iter()
-                .map(|s| s.map_or("never".to_string(), |s| format!("{s:.3} s")))
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
+            &t.torque_peak_transition_nm,
+        ),
+        ("torque peak, settled", "N m", &t.torque_peak_settled_nm),
+    ];
+    for (label, unit, values) in rows {
+        render_row(out, no_window, label, unit, Some(values), "");
     }
-    let f = &s.safety;
+    let _ = writeln!(
+        out,
+        "  settling to {} rad after each change: {}",
+        t.settling_tolerance_rad,
+        t.settling_s
+            .iter()
+            .map(|s| s.map_or("never".to_string(), |s| format!("{s:.3} s")))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+}
+
+/// The safety pipeline's counters, on one line.
+fn render_safety(out: &mut String, f: &SafetySummary) {
     let _ = writeln!(
         out,
         "  safety: master samples accepted {}, rejected {}; plant states missed {}; safe-stop ticks {}; brake ticks {}; torque clamped {}, replaced {}",
@@ -423,5 +410,4 @@ pub fn render_table(s: &Summary) -> String {
         f.torque_clamped,
         f.torque_replaced
     );
-    out
 }
