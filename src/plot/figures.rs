@@ -16,7 +16,7 @@
 use std::path::{Path, PathBuf};
 
 use super::axis::snap_to_ticks;
-use super::chart::{PALETTE, render_svg};
+use super::chart::{Chart, PALETTE, render_svg};
 use super::image_file::{self, ImageFormat};
 use super::time_chart::{Signal, TimeChartSpec, time_chart};
 use super::{PlotError, Quantity, Trace};
@@ -136,128 +136,28 @@ pub fn write_trace_figures(
         }
     }
     image_file::create_dir(out_dir)?;
-    let name = &options.title;
-    let mut written = Vec::new();
-    let mut emit = |stem: String, chart| -> Result<(), PlotError> {
-        let path = image_file::path_in(out_dir, &stem, options.format);
-        image_file::write(&render_svg(&chart)?, &path, options.format)?;
-        written.push(path);
-        Ok(())
+    let frame = Frame {
+        name: &options.title,
+        t,
+        full,
+        zoom,
     };
-    let spec = |title: String, q: Quantity, window, hold, band| TimeChartSpec {
-        title,
-        y_name: q.axis_name().to_string(),
-        unit: q.unit(),
-        window,
-        hold,
-        band,
+    let mut out = Figures {
+        dir: out_dir,
+        format: options.format,
+        written: Vec::new(),
     };
     for j in 1..=trace.joints() {
-        let q_s = trace.quantity(Quantity::Q, j)?;
-        let q_ref = trace.quantity(Quantity::QRef, j)?;
-        let chart = time_chart(
-            TimeChartSpec {
-                y_name: format!("Joint {j} position"),
-                ..spec(
-                    format!("{name} — joint {j}: trajectory tracking"),
-                    Quantity::Q,
-                    full,
-                    false,
-                    None,
-                )
-            },
-            &[
-                Signal::new("master, delayed: q_ref = q_m(t − T)", t, &q_ref, PALETTE[0]).width(3),
-                Signal::new("slave: q_s", t, &q_s, PALETTE[1]),
-            ],
-        );
-        emit(format!("joint{j}_tracking"), chart)?;
-
-        let e = trace.quantity(Quantity::Error, j)?;
-        let chart = time_chart(
-            spec(
-                format!("{name} — joint {j}: tracking error"),
-                Quantity::Error,
-                full,
-                false,
-                None,
-            ),
-            &[Signal::new("e = q_s − q_ref", t, &e, PALETTE[0])],
-        );
-        emit(format!("joint{j}_error"), chart)?;
-
-        let tau = trace.quantity(Quantity::Tau, j)?;
-        let band = Some((zoom.0, zoom.1, "zoom".to_string()));
-        let chart = time_chart(
-            spec(
-                format!("{name} — joint {j}: control torque"),
-                Quantity::Tau,
-                full,
-                false,
-                band,
-            ),
-            &[Signal::new("τ (applied)", t, &tau, PALETTE[0])],
-        );
-        emit(format!("joint{j}_torque"), chart)?;
-        let chart = time_chart(
-            spec(
-                format!(
-                    "{name} — joint {j}: control torque, t = {:.2}–{:.2} s",
-                    zoom.0, zoom.1
-                ),
-                Quantity::Tau,
-                zoom,
-                true,
-                None,
-            ),
-            &[Signal::new(
-                "τ (applied, held for one tick)",
-                t,
-                &tau,
-                PALETTE[0],
-            )],
-        );
-        emit(format!("joint{j}_torque_zoom"), chart)?;
-
+        frame.joint_figures(trace, j, &mut out)?;
         if trace.has_d_hat() {
-            let d = trace.quantity(Quantity::D, j)?;
-            let d_hat = trace.quantity(Quantity::DHat, j)?;
-            let chart = time_chart(
-                TimeChartSpec {
-                    y_name: format!("Joint {j} disturbance"),
-                    ..spec(
-                        format!("{name} — joint {j}: disturbance and DOB estimate"),
-                        Quantity::D,
-                        full,
-                        false,
-                        None,
-                    )
-                },
-                &[
-                    Signal::new("disturbance d", t, &d, PALETTE[0]).width(3),
-                    Signal::new("DOB estimate d_hat", t, &d_hat, PALETTE[1]),
-                ],
-            );
-            emit(format!("joint{j}_disturbance"), chart)?;
-            let err = trace.quantity(Quantity::DobError, j)?;
-            let chart = time_chart(
-                spec(
-                    format!("{name} — joint {j}: DOB estimation error"),
-                    Quantity::DobError,
-                    full,
-                    false,
-                    None,
-                ),
-                &[Signal::new("d − d_hat", t, &err, PALETTE[0])],
-            );
-            emit(format!("joint{j}_dob_error"), chart)?;
+            frame.observer_figures(trace, j, &mut out)?;
         }
     }
     for column in &options.extra_columns {
         let y = trace.column(column).unwrap_or(&[]);
         let chart = time_chart(
             TimeChartSpec {
-                title: format!("{name} — {column}"),
+                title: format!("{} — {column}", frame.name),
                 y_name: column.clone(),
                 unit: "",
                 window: full,
@@ -266,9 +166,168 @@ pub fn write_trace_figures(
             },
             &[Signal::new(column.clone(), t, y, PALETTE[0])],
         );
-        emit(format!("column_{}", file_safe(column)), chart)?;
+        out.emit(format!("column_{}", file_safe(column)), &chart)?;
     }
-    Ok(written)
+    Ok(out.written)
+}
+
+/// Where the figures go, and the paths written so far.
+struct Figures<'a> {
+    dir: &'a Path,
+    format: ImageFormat,
+    written: Vec<PathBuf>,
+}
+
+impl Figures<'_> {
+    /// Renders `chart` into the file `stem` of the directory, in the format.
+    fn emit(&mut self, stem: String, chart: &Chart) -> Result<(), PlotError> {
+        let path = image_file::path_in(self.dir, &stem, self.format);
+        image_file::write(&render_svg(chart)?, &path, self.format)?;
+        self.written.push(path);
+        Ok(())
+    }
+}
+
+/// What every figure of one trace shares: the scenario name in the titles, the time axis,
+/// the whole run's window (snapped to round ticks) and the torque zoom's.
+struct Frame<'a> {
+    name: &'a str,
+    t: &'a [f64],
+    full: (f64, f64),
+    zoom: (f64, f64),
+}
+
+impl Frame<'_> {
+    /// A chart titled `{name} — {what}` with `q`'s axis over `window`.
+    fn spec(
+        &self,
+        what: &str,
+        q: Quantity,
+        window: (f64, f64),
+        hold: bool,
+        band: Option<(f64, f64, String)>,
+    ) -> TimeChartSpec<'static> {
+        TimeChartSpec {
+            title: format!("{} — {what}", self.name),
+            y_name: q.axis_name().to_string(),
+            unit: q.unit(),
+            window,
+            hold,
+            band,
+        }
+    }
+
+    /// The whole run of one signal `y` of quantity `q`.
+    fn single(&self, what: &str, q: Quantity, label: &str, y: &[f64]) -> Chart {
+        time_chart(
+            self.spec(what, q, self.full, false, None),
+            &[Signal::new(label, self.t, y, PALETTE[0])],
+        )
+    }
+
+    /// The whole run of a reference (drawn wide) and the signal that should follow it, on
+    /// an axis called `y_name`.
+    fn pair(
+        &self,
+        what: &str,
+        q: Quantity,
+        y_name: String,
+        reference: (&str, &[f64]),
+        follower: (&str, &[f64]),
+    ) -> Chart {
+        time_chart(
+            TimeChartSpec {
+                y_name,
+                ..self.spec(what, q, self.full, false, None)
+            },
+            &[
+                Signal::new(reference.0, self.t, reference.1, PALETTE[0]).width(3),
+                Signal::new(follower.0, self.t, follower.1, PALETTE[1]),
+            ],
+        )
+    }
+
+    /// Joint `j`'s tracking (Figs. 3, 6, 9), error (Figs. 4, 7, 10) and torque with its
+    /// zoom (Figs. 5, 8, 11).
+    fn joint_figures(&self, trace: &Trace, j: usize, out: &mut Figures) -> Result<(), PlotError> {
+        let q_s = trace.quantity(Quantity::Q, j)?;
+        let q_ref = trace.quantity(Quantity::QRef, j)?;
+        let chart = self.pair(
+            &format!("joint {j}: trajectory tracking"),
+            Quantity::Q,
+            format!("Joint {j} position"),
+            ("master, delayed: q_ref = q_m(t − T)", &q_ref),
+            ("slave: q_s", &q_s),
+        );
+        out.emit(format!("joint{j}_tracking"), &chart)?;
+
+        let e = trace.quantity(Quantity::Error, j)?;
+        let chart = self.single(
+            &format!("joint {j}: tracking error"),
+            Quantity::Error,
+            "e = q_s − q_ref",
+            &e,
+        );
+        out.emit(format!("joint{j}_error"), &chart)?;
+
+        let tau = trace.quantity(Quantity::Tau, j)?;
+        let (z0, z1) = self.zoom;
+        let chart = time_chart(
+            self.spec(
+                &format!("joint {j}: control torque"),
+                Quantity::Tau,
+                self.full,
+                false,
+                Some((z0, z1, "zoom".to_string())),
+            ),
+            &[Signal::new("τ (applied)", self.t, &tau, PALETTE[0])],
+        );
+        out.emit(format!("joint{j}_torque"), &chart)?;
+        let chart = time_chart(
+            self.spec(
+                &format!("joint {j}: control torque, t = {z0:.2}–{z1:.2} s"),
+                Quantity::Tau,
+                self.zoom,
+                true,
+                None,
+            ),
+            &[Signal::new(
+                "τ (applied, held for one tick)",
+                self.t,
+                &tau,
+                PALETTE[0],
+            )],
+        );
+        out.emit(format!("joint{j}_torque_zoom"), &chart)
+    }
+
+    /// Joint `j`'s disturbance against the DOB estimate (Fig. 12) and the estimation error
+    /// (Fig. 13).
+    fn observer_figures(
+        &self,
+        trace: &Trace,
+        j: usize,
+        out: &mut Figures,
+    ) -> Result<(), PlotError> {
+        let d = trace.quantity(Quantity::D, j)?;
+        let d_hat = trace.quantity(Quantity::DHat, j)?;
+        let chart = self.pair(
+            &format!("joint {j}: disturbance and DOB estimate"),
+            Quantity::D,
+            format!("Joint {j} disturbance"),
+            ("disturbance d", &d),
+            ("DOB estimate d_hat", &d_hat),
+        );
+        out.emit(format!("joint{j}_disturbance"), &chart)?;
+        let err = trace.quantity(Quantity::DobError, j)?;
+        let chart = self.single(
+            &format!("joint {j}: DOB estimation error"),
+            Quantity::DobError,
+            "d − d_hat",
+            &err,
+        );
+        out.emit(format!("joint{j}_dob_error"), &chart)
+    }
 }
 
 /// `name` with everything but ASCII letters, digits, `_` and `-` replaced by `_`.
