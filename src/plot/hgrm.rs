@@ -143,67 +143,131 @@ pub fn parse_hgrm(
     label: &str,
     us_per_value: f64,
 ) -> Result<PercentileCurve, PlotError> {
-    let err = |line: usize, column: Option<&str>, message: String| PlotError::Parse {
-        file: source.to_string(),
-        line,
-        column: column.map(str::to_string),
-        message,
-    };
-    let mut header: Option<(Vec<String>, usize, usize, usize)> = None;
-    let mut points: Vec<(f64, f64)> = Vec::new();
-    let mut last_count = 0u64;
+    let mut header: Option<Header> = None;
+    let mut rows: Vec<Row> = Vec::new();
     let mut footer_count: Option<u64> = None;
     let mut last_line = 0;
     for (i, raw) in text.lines().enumerate() {
-        let line = i + 1;
-        last_line = line;
+        let at = Line {
+            source,
+            line: i + 1,
+        };
+        last_line = at.line;
         let trimmed = raw.trim();
         if trimmed.is_empty() {
             continue;
         }
         if trimmed.starts_with("#[") {
-            if let Some(rest) = trimmed.split("Total count").nth(1) {
-                let n = rest
-                    .trim_start_matches([' ', '='])
-                    .trim_end_matches(']')
-                    .trim();
-                footer_count = Some(n.parse().map_err(|_| {
-                    err(
-                        line,
-                        None,
-                        format!("footer `Total count` is `{n}`, not a count"),
-                    )
-                })?);
+            if let Some(n) = footer_total_count(trimmed, at)? {
+                footer_count = Some(n);
             }
             continue;
         }
         let fields: Vec<&str> = trimmed.split_whitespace().collect();
-        let Some((names, value_col, pct_col, count_col)) = &header else {
-            let find = |want: &[&str]| fields.iter().position(|f| want.contains(f));
-            match (
-                find(&["Value"]),
-                find(&["Percentile", "QuantileIteration", "Quantile"]),
-                find(&["TotalCount"]),
-            ) {
-                (Some(v), Some(p), Some(c)) => {
-                    header = Some((fields.iter().map(|s| s.to_string()).collect(), v, p, c));
-                    continue;
-                }
-                _ => {
-                    return Err(err(
-                        line,
-                        None,
-                        format!(
-                            "expected the header `Value Percentile TotalCount 1/(1-Percentile)`, found `{trimmed}`"
-                        ),
-                    ));
-                }
-            }
+        let Some(h) = &header else {
+            header = Some(Header::find(&fields).ok_or_else(|| {
+                at.error(
+                    None,
+                    format!(
+                        "expected the header `Value Percentile TotalCount 1/(1-Percentile)`, found `{trimmed}`"
+                    ),
+                )
+            })?);
+            continue;
         };
+        let row = h.row(&fields, us_per_value, at)?;
+        h.check_order(&row, rows.last(), at)?;
+        rows.push(row);
+    }
+    let end = Line {
+        source,
+        line: last_line.max(1),
+    };
+    if header.is_none() {
+        return Err(end.error(
+            None,
+            "the file has no `Value Percentile TotalCount 1/(1-Percentile)` header".into(),
+        ));
+    }
+    let Some(last_count) = rows.last().map(|r| r.count) else {
+        return Err(end.error(None, "the header is followed by no rows".into()));
+    };
+    Ok(PercentileCurve {
+        label: label.to_string(),
+        points: rows.iter().map(|r| (r.pct, r.value_us)).collect(),
+        total_count: footer_count.unwrap_or(last_count),
+        above_range: None,
+    })
+}
+
+/// A line of the text, to name in an error.
+#[derive(Clone, Copy)]
+struct Line<'a> {
+    source: &'a str,
+    line: usize,
+}
+
+impl Line<'_> {
+    /// The parse error `message` at this line, in `column` if it is about one cell.
+    fn error(self, column: Option<&str>, message: String) -> PlotError {
+        PlotError::Parse {
+            file: self.source.to_string(),
+            line: self.line,
+            column: column.map(str::to_string),
+            message,
+        }
+    }
+}
+
+/// The count of a footer line's `Total count`, if the line has one.
+fn footer_total_count(footer: &str, at: Line) -> Result<Option<u64>, PlotError> {
+    let Some(rest) = footer.split("Total count").nth(1) else {
+        return Ok(None);
+    };
+    let n = rest
+        .trim_start_matches([' ', '='])
+        .trim_end_matches(']')
+        .trim();
+    n.parse()
+        .map(Some)
+        .map_err(|_| at.error(None, format!("footer `Total count` is `{n}`, not a count")))
+}
+
+/// The header's column names, and which of them hold the value, the percentile and the
+/// total count.
+struct Header {
+    names: Vec<String>,
+    value_col: usize,
+    pct_col: usize,
+    count_col: usize,
+}
+
+/// One row of the distribution.
+struct Row {
+    pct: f64,
+    value_us: f64,
+    count: u64,
+}
+
+impl Header {
+    /// The header, if `fields` are one (classic or Rust CLI names).
+    fn find(fields: &[&str]) -> Option<Self> {
+        let find = |want: &[&str]| fields.iter().position(|f| want.contains(f));
+        Some(Header {
+            value_col: find(&["Value"])?,
+            pct_col: find(&["Percentile", "QuantileIteration", "Quantile"])?,
+            count_col: find(&["TotalCount"])?,
+            names: fields.iter().map(|s| s.to_string()).collect(),
+        })
+    }
+
+    /// The row of `fields`: every cell a number (the last may be `∞`, and may be missing),
+    /// the percentile in `0..=1`, the count whole.
+    fn row(&self, fields: &[&str], us_per_value: f64, at: Line) -> Result<Row, PlotError> {
+        let names = &self.names;
         let needed = names.len() - 1;
         if fields.len() < needed || fields.len() > names.len() {
-            return Err(err(
-                line,
+            return Err(at.error(
                 None,
                 format!(
                     "{} fields, but the header has {} ({} allowed on the last row)",
@@ -218,7 +282,7 @@ pub fn parse_hgrm(
             cell.parse::<f64>()
                 .ok()
                 .filter(|v| !v.is_nan())
-                .ok_or_else(|| err(line, Some(&names[col]), format!("`{cell}` is not a number")))
+                .ok_or_else(|| at.error(Some(&names[col]), format!("`{cell}` is not a number")))
         };
         for (col, cell) in fields.iter().enumerate() {
             let infinite_ok = col == names.len() - 1 && *cell == "∞";
@@ -226,67 +290,53 @@ pub fn parse_hgrm(
                 number(col)?;
             }
         }
-        let value = number(*value_col)? * us_per_value;
-        let pct = number(*pct_col)?;
-        let count_cell = fields[*count_col];
+        let value_us = number(self.value_col)? * us_per_value;
+        let pct = number(self.pct_col)?;
+        let count_cell = fields[self.count_col];
         let count: u64 = count_cell.parse().map_err(|_| {
-            err(
-                line,
-                Some(&names[*count_col]),
+            at.error(
+                Some(&names[self.count_col]),
                 format!("`{count_cell}` is not a whole count"),
             )
         })?;
         if !(0.0..=1.0).contains(&pct) {
-            return Err(err(
-                line,
-                Some(&names[*pct_col]),
+            return Err(at.error(
+                Some(&names[self.pct_col]),
                 format!("{pct} is outside 0..=1"),
             ));
         }
-        if let Some(&(p_prev, v_prev)) = points.last() {
+        Ok(Row {
+            pct,
+            value_us,
+            count,
+        })
+    }
+
+    /// Checks that percentile, value and count do not fall below the previous row's.
+    fn check_order(&self, row: &Row, previous: Option<&Row>, at: Line) -> Result<(), PlotError> {
+        if let Some(prev) = previous {
+            let (pct, p_prev) = (row.pct, prev.pct);
             if pct < p_prev {
-                return Err(err(
-                    line,
-                    Some(&names[*pct_col]),
+                return Err(at.error(
+                    Some(&self.names[self.pct_col]),
                     format!("{pct} is below the previous row's {p_prev}"),
                 ));
             }
+            let (value, v_prev) = (row.value_us, prev.value_us);
             if value < v_prev {
-                return Err(err(
-                    line,
-                    Some(&names[*value_col]),
+                return Err(at.error(
+                    Some(&self.names[self.value_col]),
                     format!("{value} is below the previous row's {v_prev}"),
                 ));
             }
         }
+        let (count, last_count) = (row.count, previous.map_or(0, |p| p.count));
         if count < last_count {
-            return Err(err(
-                line,
-                Some(&names[*count_col]),
+            return Err(at.error(
+                Some(&self.names[self.count_col]),
                 format!("{count} is below the previous row's {last_count}"),
             ));
         }
-        last_count = count;
-        points.push((pct, value));
+        Ok(())
     }
-    if header.is_none() {
-        return Err(err(
-            last_line.max(1),
-            None,
-            "the file has no `Value Percentile TotalCount 1/(1-Percentile)` header".into(),
-        ));
-    }
-    if points.is_empty() {
-        return Err(err(
-            last_line.max(1),
-            None,
-            "the header is followed by no rows".into(),
-        ));
-    }
-    Ok(PercentileCurve {
-        label: label.to_string(),
-        points,
-        total_count: footer_count.unwrap_or(last_count),
-        above_range: None,
-    })
 }
