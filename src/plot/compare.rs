@@ -15,12 +15,13 @@
 //! )?;
 //! # Ok::<(), teleop::plot::PlotError>(())
 //! ```
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
 use super::axis::snap_to_ticks;
-use super::chart::{PALETTE, render_svg};
+use super::chart::PALETTE;
 use super::figures::{FigureOptions, check_zoom, default_zoom};
-use super::image_file;
+use super::image_file::FigureDir;
 use super::time_chart::{Signal, TimeChartSpec, time_chart};
 use super::{PlotError, Quantity, Trace};
 
@@ -56,6 +57,52 @@ pub fn write_comparison(
             format!("at least two rows (it has {})", r.len()),
         ));
     }
+    let full = full_span(runs);
+    let lines = Lines {
+        runs,
+        data: &data,
+        reference: reference.as_deref(),
+    };
+    let mut out = FigureDir::create(out_dir, options.format)?;
+    let stem = format!("compare_joint{joint}_{}", quantity.name());
+    let title = format!(
+        "{} — joint {joint}: {}",
+        options.title,
+        quantity.axis_name()
+    );
+    let spec = |title: String, window: (f64, f64), hold: bool| TimeChartSpec {
+        title,
+        y_name: quantity.axis_name().to_string(),
+        unit: quantity.unit(),
+        window,
+        hold,
+        band: None,
+    };
+    let chart = time_chart(spec(title.clone(), full, false), &lines.signals(false));
+    out.emit(&stem, &chart)?;
+
+    if options.zoom.is_some() || quantity == Quantity::Tau {
+        let zoom = check_zoom(
+            first.t(),
+            options
+                .zoom
+                .unwrap_or_else(|| default_zoom(first.t()[0], first.t()[first.len() - 1])),
+        )?;
+        let chart = time_chart(
+            spec(
+                format!("{title}, t = {:.2}–{:.2} s", zoom.0, zoom.1),
+                zoom,
+                true,
+            ),
+            &lines.signals(true),
+        );
+        out.emit(&format!("{stem}_zoom"), &chart)?;
+    }
+    Ok(out.written())
+}
+
+/// The time axis over all runs, snapped to round ticks.
+fn full_span(runs: &[(&str, &Trace)]) -> (f64, f64) {
     let t_first = runs
         .iter()
         .map(|(_, r)| r.t()[0])
@@ -64,12 +111,24 @@ pub fn write_comparison(
         .iter()
         .map(|(_, r)| r.t()[r.len() - 1])
         .fold(f64::NEG_INFINITY, f64::max);
-    let full = snap_to_ticks(t_first, t_last, 10);
+    snap_to_ticks(t_first, t_last, 10)
+}
 
-    let signals = |hold: bool| -> Vec<Signal<'_>> {
-        let mut s: Vec<Signal<'_>> = runs
+/// The lines of a comparison: each run's quantity (`data`, in the order of `runs`), and
+/// for positions the first run's delayed reference.
+struct Lines<'a> {
+    runs: &'a [(&'a str, &'a Trace)],
+    data: &'a [Cow<'a, [f64]>],
+    reference: Option<&'a [f64]>,
+}
+
+impl Lines<'_> {
+    /// The signals, the reference first (dashed); `hold` labels them for the zoom.
+    fn signals(&self, hold: bool) -> Vec<Signal<'_>> {
+        let mut s: Vec<Signal<'_>> = self
+            .runs
             .iter()
-            .zip(&data)
+            .zip(self.data)
             .enumerate()
             .map(|(i, ((label, trace), y))| {
                 let label = if hold {
@@ -80,8 +139,9 @@ pub fn write_comparison(
                 Signal::new(label, trace.t(), y, PALETTE[i % PALETTE.len()])
             })
             .collect();
-        if let Some(q_ref) = &reference {
-            let label = format!("master, delayed: q_ref ({})", runs[0].0);
+        if let Some(q_ref) = self.reference {
+            let (label, first) = self.runs[0];
+            let label = format!("master, delayed: q_ref ({label})");
             s.insert(
                 0,
                 Signal::new(label, first.t(), q_ref, PALETTE[6])
@@ -90,52 +150,5 @@ pub fn write_comparison(
             );
         }
         s
-    };
-    image_file::create_dir(out_dir)?;
-    let stem = format!("compare_joint{joint}_{}", quantity.name());
-    let title = format!(
-        "{} — joint {joint}: {}",
-        options.title,
-        quantity.axis_name()
-    );
-    let mut written = Vec::new();
-
-    let path = image_file::path_in(out_dir, &stem, options.format);
-    let chart = time_chart(
-        TimeChartSpec {
-            title: title.clone(),
-            y_name: quantity.axis_name().to_string(),
-            unit: quantity.unit(),
-            window: full,
-            hold: false,
-            band: None,
-        },
-        &signals(false),
-    );
-    image_file::write(&render_svg(&chart)?, &path, options.format)?;
-    written.push(path);
-
-    if options.zoom.is_some() || quantity == Quantity::Tau {
-        let zoom = check_zoom(
-            first.t(),
-            options
-                .zoom
-                .unwrap_or_else(|| default_zoom(first.t()[0], first.t()[first.len() - 1])),
-        )?;
-        let path = image_file::path_in(out_dir, &format!("{stem}_zoom"), options.format);
-        let chart = time_chart(
-            TimeChartSpec {
-                title: format!("{title}, t = {:.2}–{:.2} s", zoom.0, zoom.1),
-                y_name: quantity.axis_name().to_string(),
-                unit: quantity.unit(),
-                window: zoom,
-                hold: true,
-                band: None,
-            },
-            &signals(true),
-        );
-        image_file::write(&render_svg(&chart)?, &path, options.format)?;
-        written.push(path);
     }
-    Ok(written)
 }

@@ -16,8 +16,8 @@
 use std::path::{Path, PathBuf};
 
 use super::axis::snap_to_ticks;
-use super::chart::{Chart, PALETTE, render_svg};
-use super::image_file::{self, ImageFormat};
+use super::chart::{Chart, PALETTE};
+use super::image_file::{FigureDir, ImageFormat};
 use super::time_chart::{Signal, TimeChartSpec, time_chart};
 use super::{PlotError, Quantity, Trace};
 
@@ -135,17 +135,12 @@ pub fn write_trace_figures(
             ));
         }
     }
-    image_file::create_dir(out_dir)?;
+    let mut out = FigureDir::create(out_dir, options.format)?;
     let frame = Frame {
         name: &options.title,
         t,
         full,
         zoom,
-    };
-    let mut out = Figures {
-        dir: out_dir,
-        format: options.format,
-        written: Vec::new(),
     };
     for j in 1..=trace.joints() {
         frame.joint_figures(trace, j, &mut out)?;
@@ -166,26 +161,9 @@ pub fn write_trace_figures(
             },
             &[Signal::new(column.clone(), t, y, PALETTE[0])],
         );
-        out.emit(format!("column_{}", file_safe(column)), &chart)?;
+        out.emit(&format!("column_{}", file_safe(column)), &chart)?;
     }
-    Ok(out.written)
-}
-
-/// Where the figures go, and the paths written so far.
-struct Figures<'a> {
-    dir: &'a Path,
-    format: ImageFormat,
-    written: Vec<PathBuf>,
-}
-
-impl Figures<'_> {
-    /// Renders `chart` into the file `stem` of the directory, in the format.
-    fn emit(&mut self, stem: String, chart: &Chart) -> Result<(), PlotError> {
-        let path = image_file::path_in(self.dir, &stem, self.format);
-        image_file::write(&render_svg(chart)?, &path, self.format)?;
-        self.written.push(path);
-        Ok(())
-    }
+    Ok(out.written())
 }
 
 /// What every figure of one trace shares: the scenario name in the titles, the time axis,
@@ -249,7 +227,7 @@ impl Frame<'_> {
 
     /// Joint `j`'s tracking (Figs. 3, 6, 9), error (Figs. 4, 7, 10) and torque with its
     /// zoom (Figs. 5, 8, 11).
-    fn joint_figures(&self, trace: &Trace, j: usize, out: &mut Figures) -> Result<(), PlotError> {
+    fn joint_figures(&self, trace: &Trace, j: usize, out: &mut FigureDir) -> Result<(), PlotError> {
         let q_s = trace.quantity(Quantity::Q, j)?;
         let q_ref = trace.quantity(Quantity::QRef, j)?;
         let chart = self.pair(
@@ -259,7 +237,7 @@ impl Frame<'_> {
             ("master, delayed: q_ref = q_m(t − T)", &q_ref),
             ("slave: q_s", &q_s),
         );
-        out.emit(format!("joint{j}_tracking"), &chart)?;
+        out.emit(&format!("joint{j}_tracking"), &chart)?;
 
         let e = trace.quantity(Quantity::Error, j)?;
         let chart = self.single(
@@ -268,7 +246,7 @@ impl Frame<'_> {
             "e = q_s − q_ref",
             &e,
         );
-        out.emit(format!("joint{j}_error"), &chart)?;
+        out.emit(&format!("joint{j}_error"), &chart)?;
 
         let tau = trace.quantity(Quantity::Tau, j)?;
         let (z0, z1) = self.zoom;
@@ -282,7 +260,7 @@ impl Frame<'_> {
             ),
             &[Signal::new("τ (applied)", self.t, &tau, PALETTE[0])],
         );
-        out.emit(format!("joint{j}_torque"), &chart)?;
+        out.emit(&format!("joint{j}_torque"), &chart)?;
         let chart = time_chart(
             self.spec(
                 &format!("joint {j}: control torque, t = {z0:.2}–{z1:.2} s"),
@@ -298,7 +276,7 @@ impl Frame<'_> {
                 PALETTE[0],
             )],
         );
-        out.emit(format!("joint{j}_torque_zoom"), &chart)
+        out.emit(&format!("joint{j}_torque_zoom"), &chart)
     }
 
     /// Joint `j`'s disturbance against the DOB estimate (Fig. 12) and the estimation error
@@ -307,7 +285,7 @@ impl Frame<'_> {
         &self,
         trace: &Trace,
         j: usize,
-        out: &mut Figures,
+        out: &mut FigureDir,
     ) -> Result<(), PlotError> {
         let d = trace.quantity(Quantity::D, j)?;
         let d_hat = trace.quantity(Quantity::DHat, j)?;
@@ -318,7 +296,7 @@ impl Frame<'_> {
             ("disturbance d", &d),
             ("DOB estimate d_hat", &d_hat),
         );
-        out.emit(format!("joint{j}_disturbance"), &chart)?;
+        out.emit(&format!("joint{j}_disturbance"), &chart)?;
         let err = trace.quantity(Quantity::DobError, j)?;
         let chart = self.single(
             &format!("joint {j}: DOB estimation error"),
@@ -326,7 +304,7 @@ impl Frame<'_> {
             "d − d_hat",
             &err,
         );
-        out.emit(format!("joint{j}_dob_error"), &chart)
+        out.emit(&format!("joint{j}_dob_error"), &chart)
     }
 }
 

@@ -2,6 +2,7 @@
 //! rasterised by resvg to 1440x810, so PNG and SVG always show the same figure).
 use std::path::{Path, PathBuf};
 
+use super::chart::{Chart, render_svg};
 use super::{PlotError, font};
 
 /// Output image format.
@@ -52,6 +53,39 @@ pub(crate) fn create_dir(dir: &Path) -> Result<(), PlotError> {
         action: "create directory",
         source,
     })
+}
+
+/// The directory one command's figures go into, in one format, and the paths written so
+/// far.
+pub(crate) struct FigureDir<'a> {
+    dir: &'a Path,
+    format: ImageFormat,
+    written: Vec<PathBuf>,
+}
+
+impl<'a> FigureDir<'a> {
+    /// Creates `dir` (and parents) if needed.
+    pub(crate) fn create(dir: &'a Path, format: ImageFormat) -> Result<Self, PlotError> {
+        create_dir(dir)?;
+        Ok(FigureDir {
+            dir,
+            format,
+            written: Vec::new(),
+        })
+    }
+
+    /// Renders `chart` into the file `stem` of the directory.
+    pub(crate) fn emit(&mut self, stem: &str, chart: &Chart) -> Result<(), PlotError> {
+        let path = path_in(self.dir, stem, self.format);
+        write(&render_svg(chart)?, &path, self.format)?;
+        self.written.push(path);
+        Ok(())
+    }
+
+    /// The paths written, in order.
+    pub(crate) fn written(self) -> Vec<PathBuf> {
+        self.written
+    }
 }
 
 fn rasterise(svg: &str) -> Result<Vec<u8>, PlotError> {
