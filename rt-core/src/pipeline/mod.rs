@@ -29,7 +29,7 @@
 //!
 //! No clock, no allocation, no panic. With every sample arriving on time and nothing out
 //! of its limits, the output torque is bit for bit the controller's own
-//! [`Controller::step`] on the delay line's sample (the path `teleop sim` had before).
+//! [`Controller::step`] on the delay line's sample.
 //!
 //! ```
 //! use rt_core::pipeline::{MasterArrival, PipelineConfig, Publish, SlaveMode, SlavePipeline, StateArrival};
@@ -253,18 +253,7 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
             self.events.push(SafetyEvent::PlantState(tr));
         }
 
-        let paper_delay_ns = self.delay.delay_ns(t_ns.saturating_sub(self.start_ns));
-        // The arrival model's view is never behind the last one: the delay it emulates is
-        // how far behind `t` that view is.
-        let delay_ns = match self.delay_model {
-            DelayModel::Paper => paper_delay_ns,
-            DelayModel::Arrival => {
-                let view = DelayModel::Arrival
-                    .view(t_ns.saturating_sub(paper_delay_ns), self.delivered_ns);
-                self.delivered_ns = view;
-                t_ns.saturating_sub(view)
-            }
-        };
+        let delay_ns = self.reference_delay_ns(t_ns);
         let delayed = self.line.sample_at(t_ns.saturating_sub(delay_ns));
         let newest_ns = self.line.newest().map_or(self.start_ns, |s| s.t_ns);
         let state = match plant.command {
@@ -328,64 +317,113 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
             _ => None,
         });
         let (raw, mode) = match stop_cause {
-            Some(cause) => {
-                if self.stop_law != Some(cause) {
-                    if self.stop_law.is_none() {
-                        self.safe_stop.engage(&state.q);
-                    }
-                    self.stop_law = Some(cause);
-                    out.safe_stop_engaged = Some(cause);
-                    self.events
-                        .push(SafetyEvent::SafeStopEngaged { t_ns, cause });
-                }
-                let c = &mut self.counters;
-                c.safe_stop_ticks = c.safe_stop_ticks.saturating_add(1);
-                out.e = state.q - reference.q;
-                // The tracking law did not see this torque: reset it on the way back.
-                self.needs_reset = true;
-                (self.safe_stop.step(&state).tau, SlaveMode::SafeStop(cause))
-            }
-            None => {
-                if self.stop_law.take().is_some() {
-                    self.safe_stop.release();
-                }
-                if self.needs_reset {
-                    self.controller.reset(&state);
-                    self.needs_reset = false;
-                } else if let Some(last) = self.last_tracking_ns {
-                    let periods = t_ns.saturating_sub(last) / self.period_ns.max(1);
-                    self.controller
-                        .set_elapsed_periods(u32::try_from(periods.max(1)).unwrap_or(u32::MAX));
-                }
-                self.last_tracking_ns = Some(t_ns);
-                let ctl = self.controller.step(&state, &reference);
-                let c = &mut self.counters;
-                c.tracking_ticks = c.tracking_ticks.saturating_add(1);
-                if ctl.fault.is_some() {
-                    c.controller_faults = c.controller_faults.saturating_add(1);
-                }
-                out.e = ctl.e;
-                out.fault = ctl.fault;
-                if let Some(shaped) = self.controller.shaped_reference() {
-                    out.reference = shaped;
-                }
-                if ctl.d_hat.is_some() {
-                    self.last_d_hat = ctl.d_hat;
-                    out.d_hat = ctl.d_hat;
-                }
-                let mode = match master.mode {
-                    MasterMode::Live => SlaveMode::Live,
-                    MasterMode::Holding => SlaveMode::Holding,
-                    MasterMode::Resuming => SlaveMode::Resuming,
-                    // Unreachable (SafeStop takes the other arm); the safe reading.
-                    MasterMode::SafeStop => SlaveMode::SafeStop(StopCause::MasterLost),
-                };
-                (ctl.tau, mode)
-            }
+            Some(cause) => (
+                self.safe_stop_tau(t_ns, cause, &state, &mut out),
+                SlaveMode::SafeStop(cause),
+            ),
+            None => (
+                self.tracking_tau(t_ns, &state, &mut out),
+                tracking_mode(master.mode),
+            ),
         };
+        out.tau = self.sanitize(&raw, &state);
+        out.publish = Publish::Torque;
+        out.mode = mode;
+        out
+    }
+
+    /// How far behind `t_ns` the reference is read (eq. 7's `T(t)`): the profile's delay
+    /// with [`DelayModel::Paper`]; with [`DelayModel::Arrival`], how far behind `t` the
+    /// newest sample a FIFO network would have delivered is (that view never moves back).
+    #[inline]
+    fn reference_delay_ns(&mut self, t_ns: i64) -> i64 {
+        let paper_delay_ns = self.delay.delay_ns(t_ns.saturating_sub(self.start_ns));
+        match self.delay_model {
+            DelayModel::Paper => paper_delay_ns,
+            DelayModel::Arrival => {
+                let view = DelayModel::Arrival
+                    .view(t_ns.saturating_sub(paper_delay_ns), self.delivered_ns);
+                self.delivered_ns = view;
+                t_ns.saturating_sub(view)
+            }
+        }
+    }
+
+    /// The safe-stop law's torque for this tick, engaging it (and logging the cause) when
+    /// the cause is new; `out.e` is the error against the watchdog's reference.
+    #[inline]
+    fn safe_stop_tau(
+        &mut self,
+        t_ns: i64,
+        cause: StopCause,
+        state: &JointState<N>,
+        out: &mut SlaveOutput<N>,
+    ) -> Vector<N> {
+        if self.stop_law != Some(cause) {
+            if self.stop_law.is_none() {
+                self.safe_stop.engage(&state.q);
+            }
+            self.stop_law = Some(cause);
+            out.safe_stop_engaged = Some(cause);
+            self.events
+                .push(SafetyEvent::SafeStopEngaged { t_ns, cause });
+        }
+        let c = &mut self.counters;
+        c.safe_stop_ticks = c.safe_stop_ticks.saturating_add(1);
+        out.e = state.q - out.reference.q;
+        // The tracking law did not see this torque: reset it on the way back.
+        self.needs_reset = true;
+        self.safe_stop.step(state).tau
+    }
+
+    /// The tracking law's torque for this tick on `out.reference`: released from a safe
+    /// stop and reset when it did not see the last torque, otherwise told how many periods
+    /// passed since its last step. Fills `out`'s error, fault, estimate and, when the law
+    /// shapes it, reference.
+    #[inline]
+    fn tracking_tau(
+        &mut self,
+        t_ns: i64,
+        state: &JointState<N>,
+        out: &mut SlaveOutput<N>,
+    ) -> Vector<N> {
+        if self.stop_law.take().is_some() {
+            self.safe_stop.release();
+        }
+        if self.needs_reset {
+            self.controller.reset(state);
+            self.needs_reset = false;
+        } else if let Some(last) = self.last_tracking_ns {
+            let periods = t_ns.saturating_sub(last) / self.period_ns.max(1);
+            self.controller
+                .set_elapsed_periods(u32::try_from(periods.max(1)).unwrap_or(u32::MAX));
+        }
+        self.last_tracking_ns = Some(t_ns);
+        let ctl = self.controller.step(state, &out.reference);
+        let c = &mut self.counters;
+        c.tracking_ticks = c.tracking_ticks.saturating_add(1);
+        if ctl.fault.is_some() {
+            c.controller_faults = c.controller_faults.saturating_add(1);
+        }
+        out.e = ctl.e;
+        out.fault = ctl.fault;
+        if let Some(shaped) = self.controller.shaped_reference() {
+            out.reference = shaped;
+        }
+        if ctl.d_hat.is_some() {
+            self.last_d_hat = ctl.d_hat;
+            out.d_hat = ctl.d_hat;
+        }
+        ctl.tau
+    }
+
+    /// `raw` made finite and within the limit by the [`TorqueSanitizer`] (gravity
+    /// compensation at `state` replaces a non-finite torque), counting what it changed.
+    #[inline]
+    fn sanitize(&mut self, raw: &Vector<N>, state: &JointState<N>) -> Vector<N> {
         let safe_tau = self.safe_stop.model().gravity(&state.q);
         let (clamped, replaced) = (self.sanitizer.clamped(), self.sanitizer.replaced());
-        out.tau = self.sanitizer.apply(&raw, &safe_tau);
+        let tau = self.sanitizer.apply(raw, &safe_tau);
         let c = &mut self.counters;
         c.torque_clamped = c
             .torque_clamped
@@ -393,9 +431,7 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
         c.torque_replaced = c
             .torque_replaced
             .saturating_add(self.sanitizer.replaced() - replaced);
-        out.publish = Publish::Torque;
-        out.mode = mode;
-        out
+        tau
     }
 
     /// The oldest event not drained yet.
@@ -452,5 +488,17 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
     pub fn resync_streams(&mut self) {
         self.master_guard.resync();
         self.state_guard.resync();
+    }
+}
+
+/// The slave's mode while the tracking law runs, from the master watchdog's.
+#[inline]
+fn tracking_mode(master: MasterMode) -> SlaveMode {
+    match master {
+        MasterMode::Live => SlaveMode::Live,
+        MasterMode::Holding => SlaveMode::Holding,
+        MasterMode::Resuming => SlaveMode::Resuming,
+        // Unreachable (SafeStop takes the other arm); the safe reading.
+        MasterMode::SafeStop => SlaveMode::SafeStop(StopCause::MasterLost),
     }
 }
