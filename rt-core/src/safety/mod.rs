@@ -31,6 +31,7 @@ pub use plant_watchdog::{
 };
 pub use safe_stop::{SafeStop, SafeStopGains, SafeStopOutput};
 pub use sample_guard::{
-    MasterGuard, RejectCounters, RejectReason, Rejection, SampleLimits, SlaveStateGuard,
-    TorqueCommandGuard, TorqueFix, TorqueSanitizer, sanitize_torque,
+    MasterGuard, MasterSamples, RejectCounters, RejectReason, Rejection, SampleGuard, SampleLimits,
+    SlaveStateGuard, SlaveStates, TorqueCommandGuard, TorqueCommands, TorqueFix, TorqueSanitizer,
+    sanitize_torque,
 };

@@ -1,8 +1,8 @@
 //! Validation of every sample that crosses a process boundary, and the last check on
 //! every torque that leaves the controller.
 //!
-//! Three guards, one per stream, each owning its stream's ordering state and its
-//! rejection counters:
+//! Three guards, one per stream (a [`SampleGuard`] of the stream's kind), each owning its
+//! stream's ordering state and its rejection counters:
 //! - [`MasterGuard`]: master commands `(q_m, q'_m, q''_m)`, at the controller.
 //! - [`SlaveStateGuard`]: slave states `(q_s, q'_s)` and the measured interaction force, at
 //!   the controller.
@@ -32,6 +32,7 @@
 //! ```
 
 use core::fmt;
+use core::marker::PhantomData;
 
 use crate::safety::SafetyConfigError;
 use crate::{JointState, MasterSample, Vector};
@@ -336,7 +337,7 @@ impl StreamOrder {
     }
 }
 
-/// Ordering state plus counters: what the three typed guards share.
+/// Ordering state plus counters: what the guard of every stream keeps.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct StreamGuard {
     order: StreamOrder,
@@ -377,36 +378,40 @@ impl StreamGuard {
     }
 }
 
-macro_rules! guard_common {
-    () => {
-        /// Rejections so far, per reason.
-        pub fn counters(&self) -> &RejectCounters {
-            &self.stream.counters
-        }
-
-        /// The limits checked against.
-        pub fn limits(&self) -> &SampleLimits<N> {
-            &self.limits
-        }
-
-        /// Forgets the last accepted sequence number and stamp, so the next valid sample
-        /// is accepted whatever its number. For the shell, when the peer is known to have
-        /// restarted (its numbering starts again). Counters are kept.
-        pub fn resync(&mut self) {
-            self.stream.order.last = None;
-        }
-    };
+/// A guard for one stream of samples of kind `K` ([`MasterGuard`], [`SlaveStateGuard`],
+/// [`TorqueCommandGuard`]): the limits its values are checked against, the stream's
+/// ordering state and its rejection counters. Each kind has its own `check`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SampleGuard<K, const N: usize> {
+    limits: SampleLimits<N>,
+    stream: StreamGuard,
+    kind: PhantomData<K>,
 }
+
+/// The stream of [`MasterGuard`]: master commands.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MasterSamples {}
+
+/// The stream of [`SlaveStateGuard`]: slave states and the measured force.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SlaveStates {}
+
+/// The stream of [`TorqueCommandGuard`]: torque commands.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TorqueCommands {}
 
 /// Validates master commands `(q_m, q'_m, q''_m)` against positions, `|q'| <= qd_max`,
 /// `|q''| <= qdd_max`, and the stream's ordering.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct MasterGuard<const N: usize> {
-    limits: SampleLimits<N>,
-    stream: StreamGuard,
-}
+pub type MasterGuard<const N: usize> = SampleGuard<MasterSamples, N>;
 
-impl<const N: usize> MasterGuard<N> {
+/// Validates slave states `(q_s, q'_s)` and the measured interaction force magnitude
+/// against positions, `|q'| <= qd_max`, `|force| <= force_max_n`, and the ordering.
+pub type SlaveStateGuard<const N: usize> = SampleGuard<SlaveStates, N>;
+
+/// Validates torque commands at the plant: finite, `|tau| <= tau_max_nm`, and ordered.
+pub type TorqueCommandGuard<const N: usize> = SampleGuard<TorqueCommands, N>;
+
+impl<K, const N: usize> SampleGuard<K, N> {
     /// A guard with no sample seen yet. `future_tolerance_ns >= 0` is how far ahead of the
     /// receiver's clock a send stamp may be (clock granularity; on one machine all
     /// processes share CLOCK_MONOTONIC, so a small value).
@@ -418,9 +423,29 @@ impl<const N: usize> MasterGuard<N> {
         Ok(Self {
             limits,
             stream: StreamGuard::new(future_tolerance_ns)?,
+            kind: PhantomData,
         })
     }
 
+    /// Rejections so far, per reason.
+    pub fn counters(&self) -> &RejectCounters {
+        &self.stream.counters
+    }
+
+    /// The limits checked against.
+    pub fn limits(&self) -> &SampleLimits<N> {
+        &self.limits
+    }
+
+    /// Forgets the last accepted sequence number and stamp, so the next valid sample
+    /// is accepted whatever its number. For the shell, when the peer is known to have
+    /// restarted (its numbering starts again). Counters are kept.
+    pub fn resync(&mut self) {
+        self.stream.order.last = None;
+    }
+}
+
+impl<const N: usize> MasterGuard<N> {
     /// Accepts (`Ok`) or rejects and counts (`Err`) one sample with sequence number `seq`,
     /// sent at `t_send_ns`, received at `now_ns`. Never panics.
     pub fn check(
@@ -449,31 +474,9 @@ impl<const N: usize> MasterGuard<N> {
             });
         self.stream.admit(seq, t_send_ns, now_ns, values)
     }
-
-    guard_common!();
-}
-
-/// Validates slave states `(q_s, q'_s)` and the measured interaction force magnitude
-/// against positions, `|q'| <= qd_max`, `|force| <= force_max_n`, and the ordering.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SlaveStateGuard<const N: usize> {
-    limits: SampleLimits<N>,
-    stream: StreamGuard,
 }
 
 impl<const N: usize> SlaveStateGuard<N> {
-    /// A guard with no sample seen yet; see [`MasterGuard::new`].
-    pub fn new(
-        limits: SampleLimits<N>,
-        future_tolerance_ns: i64,
-    ) -> Result<Self, SafetyConfigError> {
-        limits.validate()?;
-        Ok(Self {
-            limits,
-            stream: StreamGuard::new(future_tolerance_ns)?,
-        })
-    }
-
     /// Accepts or rejects one slave state; `force_n` is the magnitude (or any component)
     /// of the measured interaction force, checked as `|force_n| <= force_max_n`.
     ///
@@ -515,30 +518,9 @@ impl<const N: usize> SlaveStateGuard<N> {
             });
         self.stream.admit(seq, t_send_ns, now_ns, values)
     }
-
-    guard_common!();
-}
-
-/// Validates torque commands at the plant: finite, `|tau| <= tau_max_nm`, and ordered.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TorqueCommandGuard<const N: usize> {
-    limits: SampleLimits<N>,
-    stream: StreamGuard,
 }
 
 impl<const N: usize> TorqueCommandGuard<N> {
-    /// A guard with no command seen yet; see [`MasterGuard::new`].
-    pub fn new(
-        limits: SampleLimits<N>,
-        future_tolerance_ns: i64,
-    ) -> Result<Self, SafetyConfigError> {
-        limits.validate()?;
-        Ok(Self {
-            limits,
-            stream: StreamGuard::new(future_tolerance_ns)?,
-        })
-    }
-
     /// Accepts or rejects one torque command.
     ///
     /// ```
@@ -563,8 +545,6 @@ impl<const N: usize> TorqueCommandGuard<N> {
         );
         self.stream.admit(seq, t_send_ns, now_ns, values)
     }
-
-    guard_common!();
 }
 
 /// What [`sanitize_torque`] had to do.
