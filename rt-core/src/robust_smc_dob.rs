@@ -32,8 +32,8 @@
 //! ```
 
 use crate::cholesky::Cholesky;
-use crate::joint_state::all_finite;
 use crate::sliding_surface::SlidingSurface;
+use crate::smc_dob::DobStage;
 use crate::{
     ControlOutput, Controller, CoreError, Dob, Dynamics, JointState, MasterSample, Matrix,
     ReferenceShaping, SmcGains, SmoothReference, StepFault, TorqueLimit, Vector,
@@ -42,13 +42,10 @@ use crate::{
 /// The delay-robust SMC-DOB on the nominal model `D`.
 #[derive(Clone, Debug)]
 pub struct RobustSmcDob<D, const N: usize> {
-    dob: Dob<D, N>,
+    stage: DobStage<D, N>,
     gains: SmcGains<N>,
     reaching_gain: Vector<N>,
     reference: SmoothReference<N>,
-    limit: TorqueLimit<N>,
-    limit_hits: u64,
-    faults: u64,
 }
 
 impl<D: Dynamics<N>, const N: usize> RobustSmcDob<D, N> {
@@ -84,13 +81,10 @@ impl<D: Dynamics<N>, const N: usize> RobustSmcDob<D, N> {
             });
         }
         Ok(Self {
-            dob: Dob::new(model, x, dt_s)?,
+            stage: DobStage::new(model, x, dt_s, limit)?,
             gains,
             reaching_gain,
             reference: SmoothReference::new(shaping, dt_s)?,
-            limit,
-            limit_hits: 0,
-            faults: 0,
         })
     }
 
@@ -103,7 +97,7 @@ impl<D: Dynamics<N>, const N: usize> RobustSmcDob<D, N> {
     /// assert_eq!(ctl.observer().dt_s(), 1e-3);
     /// ```
     pub fn observer(&self) -> &Dob<D, N> {
-        &self.dob
+        &self.stage.dob
     }
 
     /// The reference generator inside (its last output is the reference tracked).
@@ -129,23 +123,6 @@ impl<D: Dynamics<N>, const N: usize> RobustSmcDob<D, N> {
     pub fn reaching_gain(&self) -> &Vector<N> {
         &self.reaching_gain
     }
-
-    fn faulted(
-        &mut self,
-        surface: &SlidingSurface<N>,
-        d_hat: Vector<N>,
-        fault: StepFault,
-    ) -> ControlOutput<N> {
-        self.faults = self.faults.saturating_add(1);
-        ControlOutput {
-            tau: Vector::zeros(),
-            e: surface.e,
-            s: surface.s,
-            d_hat: Some(d_hat),
-            limited: false,
-            fault: Some(fault),
-        }
-    }
 }
 
 impl<D: Dynamics<N>, const N: usize> Controller<N> for RobustSmcDob<D, N> {
@@ -155,16 +132,20 @@ impl<D: Dynamics<N>, const N: usize> Controller<N> for RobustSmcDob<D, N> {
     fn step(&mut self, state: &JointState<N>, reference: &MasterSample<N>) -> ControlOutput<N> {
         let r = self.reference.update(reference);
         let surface = SlidingSurface::new(&self.gains.lambda, state, &r);
-        let d_hat = self.dob.estimate(&state.qd);
+        let d_hat = self.stage.dob.estimate(&state.qd);
         if !state.is_finite() || !r.is_finite() {
-            return self.faulted(&surface, d_hat, StepFault::NonFiniteInput);
+            return self
+                .stage
+                .faulted(&surface, d_hat, StepFault::NonFiniteInput);
         }
-        let model = self.dob.model();
+        let model = self.stage.dob.model();
         let m = model.inertia(&state.q);
         let c = model.coriolis(&state.q, &state.qd);
         let g = model.gravity(&state.q);
         let Some(inertia) = Cholesky::new(&m) else {
-            return self.faulted(&surface, d_hat, StepFault::InertiaNotPositiveDefinite);
+            return self
+                .stage
+                .faulted(&surface, d_hat, StepFault::InertiaNotPositiveDefinite);
         };
         // Eq. 14 with the reaching term:
         // tau = M q''_sr + C q'_sr + G - K S - delta sw(S) - d_hat.
@@ -172,43 +153,23 @@ impl<D: Dynamics<N>, const N: usize> Controller<N> for RobustSmcDob<D, N> {
             - self.reaching_gain.component_mul(&surface.s)
             - self.gains.switching_term(&surface.s)
             - d_hat;
-        if !all_finite(&tau) {
-            return self.faulted(&surface, d_hat, StepFault::NonFiniteTorque);
-        }
-        let (tau, limited) = self.limit.apply(&tau);
-        if limited {
-            self.limit_hits = self.limit_hits.saturating_add(1);
-        }
-        let fault = self
-            .dob
-            .advance_with(&inertia, &c, &g, &state.qd, &tau)
-            .err();
-        if fault.is_some() {
-            self.faults = self.faults.saturating_add(1);
-        }
-        ControlOutput {
-            tau,
-            e: surface.e,
-            s: surface.s,
-            d_hat: Some(d_hat),
-            limited,
-            fault,
-        }
+        self.stage
+            .apply(&tau, (&inertia, &c, &g), &state.qd, &surface, d_hat)
     }
 
     /// `z(0) = -X^-1 q'_s(0)` (so `d_hat(0) = 0`), and the reference restarts at the
     /// slave's state.
     fn reset(&mut self, state: &JointState<N>) {
-        self.dob.reset(&state.qd);
+        self.stage.dob.reset(&state.qd);
         self.reference.reset(state);
     }
 
     fn torque_limit_hits(&self) -> u64 {
-        self.limit_hits
+        self.stage.limit_hits
     }
 
     fn fault_count(&self) -> u64 {
-        self.faults
+        self.stage.faults
     }
 
     fn shaped_reference(&self) -> Option<MasterSample<N>> {

@@ -29,11 +29,88 @@ use crate::{
 /// SMC-DOB (eq. 14) on the nominal model `D`.
 #[derive(Clone, Debug)]
 pub struct SmcDob<D, const N: usize> {
-    dob: Dob<D, N>,
+    stage: DobStage<D, N>,
     gains: SmcGains<N>,
+}
+
+/// What an eq. 14 law keeps besides its gains, and the end of its step: the observer, the
+/// torque limit and the counts of limit hits and faults. [`SmcDob`] and
+/// [`RobustSmcDob`](crate::RobustSmcDob) hold one.
+#[derive(Clone, Debug)]
+pub(crate) struct DobStage<D, const N: usize> {
+    pub(crate) dob: Dob<D, N>,
     limit: TorqueLimit<N>,
-    limit_hits: u64,
-    faults: u64,
+    pub(crate) limit_hits: u64,
+    pub(crate) faults: u64,
+}
+
+impl<D: Dynamics<N>, const N: usize> DobStage<D, N> {
+    /// The observer on `model` with matrix `x` and tick `dt_s` (eqs. 12-13), and `limit`
+    /// (already validated).
+    pub(crate) fn new(
+        model: D,
+        x: Matrix<N>,
+        dt_s: f64,
+        limit: TorqueLimit<N>,
+    ) -> Result<Self, CoreError> {
+        Ok(Self {
+            dob: Dob::new(model, x, dt_s)?,
+            limit,
+            limit_hits: 0,
+            faults: 0,
+        })
+    }
+
+    /// A faulted step: zero torque, counted.
+    pub(crate) fn faulted(
+        &mut self,
+        surface: &SlidingSurface<N>,
+        d_hat: Vector<N>,
+        fault: StepFault,
+    ) -> ControlOutput<N> {
+        self.faults = self.faults.saturating_add(1);
+        ControlOutput {
+            tau: Vector::zeros(),
+            e: surface.e,
+            s: surface.s,
+            d_hat: Some(d_hat),
+            limited: false,
+            fault: Some(fault),
+        }
+    }
+
+    /// The end of the step once the law's torque `tau` is computed with the `terms`
+    /// `(M, C, G)` at the state of velocity `qd`: a non-finite torque is a fault; else the
+    /// torque limit, then the observer's update (eqs. 11-13, forward Euler) with the torque
+    /// as applied.
+    pub(crate) fn apply(
+        &mut self,
+        tau: &Vector<N>,
+        (inertia, c, g): (&Cholesky<N>, &Matrix<N>, &Vector<N>),
+        qd: &Vector<N>,
+        surface: &SlidingSurface<N>,
+        d_hat: Vector<N>,
+    ) -> ControlOutput<N> {
+        if !all_finite(tau) {
+            return self.faulted(surface, d_hat, StepFault::NonFiniteTorque);
+        }
+        let (tau, limited) = self.limit.apply(tau);
+        if limited {
+            self.limit_hits = self.limit_hits.saturating_add(1);
+        }
+        let fault = self.dob.advance_with(inertia, c, g, qd, &tau).err();
+        if fault.is_some() {
+            self.faults = self.faults.saturating_add(1);
+        }
+        ControlOutput {
+            tau,
+            e: surface.e,
+            s: surface.s,
+            d_hat: Some(d_hat),
+            limited,
+            fault,
+        }
+    }
 }
 
 impl<D: Dynamics<N>, const N: usize> SmcDob<D, N> {
@@ -57,11 +134,8 @@ impl<D: Dynamics<N>, const N: usize> SmcDob<D, N> {
         gains.validate()?;
         limit.validate()?;
         Ok(Self {
-            dob: Dob::new(model, x, dt_s)?,
+            stage: DobStage::new(model, x, dt_s, limit)?,
             gains,
-            limit,
-            limit_hits: 0,
-            faults: 0,
         })
     }
 
@@ -74,7 +148,7 @@ impl<D: Dynamics<N>, const N: usize> SmcDob<D, N> {
     /// assert_eq!(ctl.observer().dt_s(), 1e-3);
     /// ```
     pub fn observer(&self) -> &Dob<D, N> {
-        &self.dob
+        &self.stage.dob
     }
 
     /// The gains the law uses.
@@ -88,23 +162,6 @@ impl<D: Dynamics<N>, const N: usize> SmcDob<D, N> {
     pub fn gains(&self) -> &SmcGains<N> {
         &self.gains
     }
-
-    fn faulted(
-        &mut self,
-        surface: &SlidingSurface<N>,
-        d_hat: Vector<N>,
-        fault: StepFault,
-    ) -> ControlOutput<N> {
-        self.faults = self.faults.saturating_add(1);
-        ControlOutput {
-            tau: Vector::zeros(),
-            e: surface.e,
-            s: surface.s,
-            d_hat: Some(d_hat),
-            limited: false,
-            fault: Some(fault),
-        }
-    }
 }
 
 impl<D: Dynamics<N>, const N: usize> Controller<N> for SmcDob<D, N> {
@@ -112,54 +169,37 @@ impl<D: Dynamics<N>, const N: usize> Controller<N> for SmcDob<D, N> {
     /// not advanced (except [`StepFault::NonFiniteObserverState`], see there).
     fn step(&mut self, state: &JointState<N>, reference: &MasterSample<N>) -> ControlOutput<N> {
         let surface = SlidingSurface::new(&self.gains.lambda, state, reference);
-        let d_hat = self.dob.estimate(&state.qd);
+        let d_hat = self.stage.dob.estimate(&state.qd);
         if !state.is_finite() || !reference.is_finite() {
-            return self.faulted(&surface, d_hat, StepFault::NonFiniteInput);
+            return self
+                .stage
+                .faulted(&surface, d_hat, StepFault::NonFiniteInput);
         }
-        let model = self.dob.model();
+        let model = self.stage.dob.model();
         let (m, c, g) = model.terms(&state.q, &state.qd);
         let Some(inertia) = Cholesky::new(&m) else {
-            return self.faulted(&surface, d_hat, StepFault::InertiaNotPositiveDefinite);
+            return self
+                .stage
+                .faulted(&surface, d_hat, StepFault::InertiaNotPositiveDefinite);
         };
         // Eq. 14: tau = M q''_sr + C q'_sr + G - delta sgn(S) - d_hat.
         let tau = m * surface.qsr_dd + c * surface.qsr_d + g
             - self.gains.switching_term(&surface.s)
             - d_hat;
-        if !all_finite(&tau) {
-            return self.faulted(&surface, d_hat, StepFault::NonFiniteTorque);
-        }
-        let (tau, limited) = self.limit.apply(&tau);
-        if limited {
-            self.limit_hits = self.limit_hits.saturating_add(1);
-        }
-        // Eqs. 11-13, forward Euler, with the torque as applied (after the limit).
-        let fault = self
-            .dob
-            .advance_with(&inertia, &c, &g, &state.qd, &tau)
-            .err();
-        if fault.is_some() {
-            self.faults = self.faults.saturating_add(1);
-        }
-        ControlOutput {
-            tau,
-            e: surface.e,
-            s: surface.s,
-            d_hat: Some(d_hat),
-            limited,
-            fault,
-        }
+        self.stage
+            .apply(&tau, (&inertia, &c, &g), &state.qd, &surface, d_hat)
     }
 
     /// `z(0) = -X^-1 q'_s(0)`, so `d_hat(0) = 0`.
     fn reset(&mut self, state: &JointState<N>) {
-        self.dob.reset(&state.qd);
+        self.stage.dob.reset(&state.qd);
     }
 
     fn torque_limit_hits(&self) -> u64 {
-        self.limit_hits
+        self.stage.limit_hits
     }
 
     fn fault_count(&self) -> u64 {
-        self.faults
+        self.stage.faults
     }
 }
