@@ -10,14 +10,12 @@ use super::decimate::{m4, staircase};
 /// Decimation buckets: about the plot area's width in pixels.
 const BUCKETS: usize = 850;
 
-/// One signal sampled at `t`.
+/// One signal sampled at `t`, and how its line is drawn (a [`Line`] whose points
+/// [`time_chart`] fills in).
 pub(crate) struct Signal<'a> {
-    pub(crate) label: String,
+    pub(crate) line: Line,
     pub(crate) t: &'a [f64],
     pub(crate) y: &'a [f64],
-    pub(crate) color: RGBColor,
-    pub(crate) width: u32,
-    pub(crate) dashed: bool,
 }
 
 impl<'a> Signal<'a> {
@@ -28,22 +26,19 @@ impl<'a> Signal<'a> {
         color: RGBColor,
     ) -> Self {
         Signal {
-            label: label.into(),
+            line: Line::new(label, Vec::new(), color),
             t,
             y,
-            color,
-            width: 1,
-            dashed: false,
         }
     }
 
     pub(crate) fn width(mut self, width: u32) -> Self {
-        self.width = width;
+        self.line = self.line.width(width);
         self
     }
 
     pub(crate) fn dashed(mut self) -> Self {
-        self.dashed = true;
+        self.line = self.line.dashed();
         self
     }
 
@@ -87,7 +82,7 @@ pub(crate) fn time_chart(spec: TimeChartSpec<'_>, signals: &[Signal<'_>]) -> Cha
         if dropped > 0 {
             notes.push(format!(
                 "{}: {dropped} non-finite samples (NaN/inf) not drawn",
-                s.label
+                s.line.label
             ));
         }
         if range.clipped {
@@ -107,7 +102,7 @@ pub(crate) fn time_chart(spec: TimeChartSpec<'_>, signals: &[Signal<'_>]) -> Cha
                     if (beyond == hi && shown > hi) || (beyond == lo && shown < lo) {
                         notes.push(format!(
                             "off scale: {} reaches {} {unit} at t = {:.4} s",
-                            s.label,
+                            s.line.label,
                             significant(shown, 4),
                             s.t[start + i]
                         ));
@@ -124,11 +119,10 @@ pub(crate) fn time_chart(spec: TimeChartSpec<'_>, signals: &[Signal<'_>]) -> Cha
         if spec.hold && !decimated {
             points = staircase(&points);
         }
-        let mut line = Line::new(s.label.clone(), points, s.color).width(s.width);
-        if s.dashed {
-            line = line.dashed();
-        }
-        lines.push(line);
+        lines.push(Line {
+            points,
+            ..s.line.clone()
+        });
     }
 
     let y_desc = if unit.is_empty() {
