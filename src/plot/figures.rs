@@ -143,9 +143,10 @@ pub fn write_trace_figures(
         zoom,
     };
     for j in 1..=trace.joints() {
-        frame.joint_figures(trace, j, &mut out)?;
+        frame.following(trace, j, &TRACKING, &mut out)?;
+        frame.torque_figures(trace, j, &mut out)?;
         if trace.has_d_hat() {
-            frame.observer_figures(trace, j, &mut out)?;
+            frame.following(trace, j, &OBSERVER, &mut out)?;
         }
     }
     for column in &options.extra_columns {
@@ -165,6 +166,46 @@ pub fn write_trace_figures(
     }
     Ok(out.written())
 }
+
+/// A pair of figures of one joint: a reference and the signal that follows it, on an axis
+/// in the follower's unit, then the error between them. Labels are the legend's.
+struct Following {
+    /// The first figure's file stem (after `joint{j}_`) and title (after `joint {j}: `).
+    stem: &'static str,
+    what: &'static str,
+    /// The first figure's axis name, after `Joint {j} `.
+    axis: &'static str,
+    reference: (&'static str, Quantity),
+    follower: (&'static str, Quantity),
+    /// The error figure's file stem, title and signal.
+    error_stem: &'static str,
+    error_what: &'static str,
+    error: (&'static str, Quantity),
+}
+
+/// Trajectory tracking (Figs. 3, 6, 9) and the tracking error (Figs. 4, 7, 10).
+const TRACKING: Following = Following {
+    stem: "tracking",
+    what: "trajectory tracking",
+    axis: "position",
+    reference: ("master, delayed: q_ref = q_m(t − T)", Quantity::QRef),
+    follower: ("slave: q_s", Quantity::Q),
+    error_stem: "error",
+    error_what: "tracking error",
+    error: ("e = q_s − q_ref", Quantity::Error),
+};
+
+/// The disturbance against the DOB estimate (Fig. 12) and the estimation error (Fig. 13).
+const OBSERVER: Following = Following {
+    stem: "disturbance",
+    what: "disturbance and DOB estimate",
+    axis: "disturbance",
+    reference: ("disturbance d", Quantity::D),
+    follower: ("DOB estimate d_hat", Quantity::DHat),
+    error_stem: "dob_error",
+    error_what: "DOB estimation error",
+    error: ("d − d_hat", Quantity::DobError),
+};
 
 /// What every figure of one trace shares: the scenario name in the titles, the time axis,
 /// the whole run's window (snapped to round ticks) and the torque zoom's.
@@ -225,29 +266,44 @@ impl Frame<'_> {
         )
     }
 
-    /// Joint `j`'s tracking (Figs. 3, 6, 9), error (Figs. 4, 7, 10) and torque with its
-    /// zoom (Figs. 5, 8, 11).
-    fn joint_figures(&self, trace: &Trace, j: usize, out: &mut FigureDir) -> Result<(), PlotError> {
-        let q_s = trace.quantity(Quantity::Q, j)?;
-        let q_ref = trace.quantity(Quantity::QRef, j)?;
+    /// A reference and the signal that follows it (`joint{j}_{stem}`), then the error
+    /// between them (`joint{j}_{error_stem}`), as `figures` describes them.
+    fn following(
+        &self,
+        trace: &Trace,
+        j: usize,
+        figures: &Following,
+        out: &mut FigureDir,
+    ) -> Result<(), PlotError> {
+        let (reference_label, reference) = figures.reference;
+        let (follower_label, follower) = figures.follower;
+        let reference = trace.quantity(reference, j)?;
+        let follower = trace.quantity(follower, j)?;
         let chart = self.pair(
-            &format!("joint {j}: trajectory tracking"),
-            Quantity::Q,
-            format!("Joint {j} position"),
-            ("master, delayed: q_ref = q_m(t − T)", &q_ref),
-            ("slave: q_s", &q_s),
+            &format!("joint {j}: {}", figures.what),
+            figures.follower.1,
+            format!("Joint {j} {}", figures.axis),
+            (reference_label, &reference),
+            (follower_label, &follower),
         );
-        out.emit(&format!("joint{j}_tracking"), &chart)?;
-
-        let e = trace.quantity(Quantity::Error, j)?;
+        out.emit(&format!("joint{j}_{}", figures.stem), &chart)?;
+        let (error_label, error) = figures.error;
         let chart = self.single(
-            &format!("joint {j}: tracking error"),
-            Quantity::Error,
-            "e = q_s − q_ref",
-            &e,
+            &format!("joint {j}: {}", figures.error_what),
+            error,
+            error_label,
+            &trace.quantity(error, j)?,
         );
-        out.emit(&format!("joint{j}_error"), &chart)?;
+        out.emit(&format!("joint{j}_{}", figures.error_stem), &chart)
+    }
 
+    /// Joint `j`'s torque (Figs. 5, 8, 11), with the zoom band, and the zoom itself.
+    fn torque_figures(
+        &self,
+        trace: &Trace,
+        j: usize,
+        out: &mut FigureDir,
+    ) -> Result<(), PlotError> {
         let tau = trace.quantity(Quantity::Tau, j)?;
         let (z0, z1) = self.zoom;
         let chart = time_chart(
@@ -277,34 +333,6 @@ impl Frame<'_> {
             )],
         );
         out.emit(&format!("joint{j}_torque_zoom"), &chart)
-    }
-
-    /// Joint `j`'s disturbance against the DOB estimate (Fig. 12) and the estimation error
-    /// (Fig. 13).
-    fn observer_figures(
-        &self,
-        trace: &Trace,
-        j: usize,
-        out: &mut FigureDir,
-    ) -> Result<(), PlotError> {
-        let d = trace.quantity(Quantity::D, j)?;
-        let d_hat = trace.quantity(Quantity::DHat, j)?;
-        let chart = self.pair(
-            &format!("joint {j}: disturbance and DOB estimate"),
-            Quantity::D,
-            format!("Joint {j} disturbance"),
-            ("disturbance d", &d),
-            ("DOB estimate d_hat", &d_hat),
-        );
-        out.emit(&format!("joint{j}_disturbance"), &chart)?;
-        let err = trace.quantity(Quantity::DobError, j)?;
-        let chart = self.single(
-            &format!("joint {j}: DOB estimation error"),
-            Quantity::DobError,
-            "d − d_hat",
-            &err,
-        );
-        out.emit(&format!("joint{j}_dob_error"), &chart)
     }
 }
 
