@@ -135,6 +135,13 @@ impl<const N: usize> SampleLimits<N> {
         }
     }
 
+    /// Positions `q` within their bounds, then velocities `|qd| <= qd_max_radps`.
+    fn check_motion(&self, q: &Vector<N>, qd: &Vector<N>) -> Result<(), Rejection> {
+        self.check_positions(q).and_then(|()| {
+            Self::check_magnitudes(qd, &self.qd_max_radps, RejectReason::VelocityOutOfRange)
+        })
+    }
+
     fn check_magnitudes(
         v: &Vector<N>,
         max: &Vector<N>,
@@ -456,22 +463,13 @@ impl<const N: usize> MasterGuard<N> {
         sample: &MasterSample<N>,
     ) -> Result<(), Rejection> {
         let l = &self.limits;
-        let values = l
-            .check_positions(&sample.q)
-            .and_then(|()| {
-                SampleLimits::check_magnitudes(
-                    &sample.qd,
-                    &l.qd_max_radps,
-                    RejectReason::VelocityOutOfRange,
-                )
-            })
-            .and_then(|()| {
-                SampleLimits::check_magnitudes(
-                    &sample.qdd,
-                    &l.qdd_max_radps2,
-                    RejectReason::AccelerationOutOfRange,
-                )
-            });
+        let values = l.check_motion(&sample.q, &sample.qd).and_then(|()| {
+            SampleLimits::check_magnitudes(
+                &sample.qdd,
+                &l.qdd_max_radps2,
+                RejectReason::AccelerationOutOfRange,
+            )
+        });
         self.stream.admit(seq, t_send_ns, now_ns, values)
     }
 }
@@ -498,24 +496,15 @@ impl<const N: usize> SlaveStateGuard<N> {
         force_n: f64,
     ) -> Result<(), Rejection> {
         let l = &self.limits;
-        let values = l
-            .check_positions(&state.q)
-            .and_then(|()| {
-                SampleLimits::check_magnitudes(
-                    &state.qd,
-                    &l.qd_max_radps,
-                    RejectReason::VelocityOutOfRange,
-                )
-            })
-            .and_then(|()| {
-                if !force_n.is_finite() {
-                    Err(Rejection::whole(RejectReason::NonFinite))
-                } else if force_n.abs() > l.force_max_n {
-                    Err(Rejection::whole(RejectReason::ForceOutOfRange))
-                } else {
-                    Ok(())
-                }
-            });
+        let values = l.check_motion(&state.q, &state.qd).and_then(|()| {
+            if !force_n.is_finite() {
+                Err(Rejection::whole(RejectReason::NonFinite))
+            } else if force_n.abs() > l.force_max_n {
+                Err(Rejection::whole(RejectReason::ForceOutOfRange))
+            } else {
+                Ok(())
+            }
+        });
         self.stream.admit(seq, t_send_ns, now_ns, values)
     }
 }
