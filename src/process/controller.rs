@@ -42,7 +42,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use rt_core::pipeline::{
-    MasterArrival, PipelineCounters, Publish, SlavePipeline, StateArrival, TrackingController,
+    MasterArrival, PipelineCounters, Publish, SlaveOutput, SlavePipeline, StateArrival,
+    TrackingController,
 };
 use rt_core::safety::{SafetyEvent, StopCause};
 use rt_core::{Controller, TwoLinkArm, Vector};
@@ -315,59 +316,8 @@ impl ControllerCycle {
         if let Some(cause) = self.stop_requested.take() {
             record(Entry::SafeStop { k, cause });
         }
-        let tick_ns = |seq: u64| self.t0_ns + seq as i64 * self.period_ns;
-        let p = &mut self.ports;
-        self.masters_silent += 1;
-        while let Some(m) = p.master_rx.receive().map_err(Failure::Bridge)? {
-            self.masters_silent = 0;
-            self.masters.saw(m.seq);
-            if self.master_seq.accept(m.seq) {
-                let arrival = MasterArrival {
-                    seq: m.seq,
-                    t_send_ns: m.t_send_ns,
-                    t_tick_ns: tick_ns(m.seq),
-                    sample: m.sample(),
-                };
-                // Rejections are counted by the pipeline.
-                let now_ns = now_ns();
-                let _ = self.pipeline.offer_master(now_ns, &arrival);
-                record(Entry::Master { k, now_ns, arrival });
-            }
-        }
-        self.states_silent += 1;
-        if let Some(s) = p.state_rx.latest().map_err(Failure::Bridge)? {
-            self.states.saw(s.seq);
-            if self.newest_state.is_none_or(|n| s.seq > n.seq) {
-                self.states_silent = 0;
-                if let Some((cause, plant_tick)) = s.brake_status()
-                    && self.brake_seen.is_none()
-                {
-                    self.pipeline.plant_braked(tick_ns(k), plant_tick);
-                    record(Entry::PlantBraked {
-                        k,
-                        t_ns: tick_ns(k),
-                        plant_tick,
-                    });
-                    self.brake_cause = cause.name();
-                    self.brake_seen = Some(BrakeSeen {
-                        tick: k,
-                        plant_tick,
-                        cause: cause.name().into(),
-                    });
-                }
-                self.newest_state = Some(s);
-                let arrival = StateArrival {
-                    seq: s.seq,
-                    t_send_ns: s.t_send_ns,
-                    t_tick_ns: tick_ns(s.seq),
-                    state: s.state(),
-                    force_n: s.force().norm(),
-                };
-                let now_ns = now_ns();
-                let _ = self.pipeline.offer_state(now_ns, &arrival);
-                record(Entry::State { k, now_ns, arrival });
-            }
-        }
+        self.receive_masters(k, record)?;
+        self.receive_state(k, record)?;
         if self.newest_state.is_some() {
             self.longest_state_silence = self.longest_state_silence.max(self.states_silent);
         }
@@ -379,7 +329,7 @@ impl ControllerCycle {
         if self.newest_state.is_none_or(|s| s.seq != k) {
             self.stale_states += 1;
         }
-        let out = self.pipeline.step(tick_ns(k));
+        let out = self.pipeline.step(self.tick_ns(k));
         record(Entry::step(k, &out));
         for event in step_events(&out) {
             record(Entry::Event { k, event });
@@ -387,33 +337,8 @@ impl ControllerCycle {
         let Some(state_msg) = self.newest_state else {
             return Ok(None);
         };
-        let torque = match out.publish {
-            Publish::Torque => Some(TorqueCommand::answering(&state_msg, &out.tau)),
-            Publish::Brake => Some(TorqueCommand::brake_request(&state_msg)),
-            Publish::Nothing => None,
-        };
-        if !self.faults.stalls(k)
-            && let Some(mut torque) = torque
-        {
-            // An injected corruption of the torque stream (after the sanitizer, as a
-            // corrupted link would do it): the plant's guard must reject it.
-            if let Some(bad) = self.faults.corrupts(k) {
-                torque.tau[0] = bad;
-                self.injected[0].count(bad);
-            }
-            torque.set_stamp(k, now_ns());
-            p.torque_tx.send_as_is(torque).map_err(Failure::Bridge)?;
-        }
         if !self.faults.stalls(k) {
-            let mut feedback = ForceFeedback::from_force(&state_msg.force());
-            if let Some(bad) = self.faults.corrupts(k) {
-                feedback.force[0] = bad;
-                self.injected[1].count(bad);
-            }
-            feedback.set_stamp(k, now_ns());
-            p.feedback_tx
-                .send_as_is(feedback)
-                .map_err(Failure::Bridge)?;
+            self.publish(k, &out, &state_msg)?;
         }
         if let Some(b) = &self.brake_seen {
             // Logged and latched in the pipeline, which publishes nothing from now on.
@@ -443,6 +368,123 @@ impl ControllerCycle {
             mode: out.mode.code(),
             brake: out.brake_request,
         }))
+    }
+
+    /// The time of tick `seq` on the run's grid, ns.
+    fn tick_ns(&self, seq: u64) -> i64 {
+        self.t0_ns + seq as i64 * self.period_ns
+    }
+
+    /// Offers every new master sample to the pipeline (in sequence: duplicates and
+    /// older ones are counted and dropped before it), recording each.
+    fn receive_masters(
+        &mut self,
+        k: u64,
+        record: &mut impl FnMut(Entry<JOINTS>),
+    ) -> Result<(), Failure> {
+        self.masters_silent += 1;
+        while let Some(m) = self.ports.master_rx.receive().map_err(Failure::Bridge)? {
+            self.masters_silent = 0;
+            self.masters.saw(m.seq);
+            if self.master_seq.accept(m.seq) {
+                let arrival = MasterArrival {
+                    seq: m.seq,
+                    t_send_ns: m.t_send_ns,
+                    t_tick_ns: self.tick_ns(m.seq),
+                    sample: m.sample(),
+                };
+                // Rejections are counted by the pipeline.
+                let now_ns = now_ns();
+                let _ = self.pipeline.offer_master(now_ns, &arrival);
+                record(Entry::Master { k, now_ns, arrival });
+            }
+        }
+        Ok(())
+    }
+
+    /// Offers the newest plant state, if newer than the last, to the pipeline, and the
+    /// plant's first brake report; records both.
+    fn receive_state(
+        &mut self,
+        k: u64,
+        record: &mut impl FnMut(Entry<JOINTS>),
+    ) -> Result<(), Failure> {
+        self.states_silent += 1;
+        let Some(s) = self.ports.state_rx.latest().map_err(Failure::Bridge)? else {
+            return Ok(());
+        };
+        self.states.saw(s.seq);
+        if self.newest_state.is_some_and(|n| s.seq <= n.seq) {
+            return Ok(());
+        }
+        self.states_silent = 0;
+        if let Some((cause, plant_tick)) = s.brake_status()
+            && self.brake_seen.is_none()
+        {
+            let t_ns = self.tick_ns(k);
+            self.pipeline.plant_braked(t_ns, plant_tick);
+            record(Entry::PlantBraked {
+                k,
+                t_ns,
+                plant_tick,
+            });
+            self.brake_cause = cause.name();
+            self.brake_seen = Some(BrakeSeen {
+                tick: k,
+                plant_tick,
+                cause: cause.name().into(),
+            });
+        }
+        self.newest_state = Some(s);
+        let arrival = StateArrival {
+            seq: s.seq,
+            t_send_ns: s.t_send_ns,
+            t_tick_ns: self.tick_ns(s.seq),
+            state: s.state(),
+            force_n: s.force().norm(),
+        };
+        let now_ns = now_ns();
+        let _ = self.pipeline.offer_state(now_ns, &arrival);
+        record(Entry::State { k, now_ns, arrival });
+        Ok(())
+    }
+
+    /// Publishes the step's torque command (if any) and the force feedback of
+    /// `state_msg`, with `--fault`'s corruptions.
+    fn publish(
+        &mut self,
+        k: u64,
+        out: &SlaveOutput<JOINTS>,
+        state_msg: &SlaveState<JOINTS>,
+    ) -> Result<(), Failure> {
+        let torque = match out.publish {
+            Publish::Torque => Some(TorqueCommand::answering(state_msg, &out.tau)),
+            Publish::Brake => Some(TorqueCommand::brake_request(state_msg)),
+            Publish::Nothing => None,
+        };
+        if let Some(mut torque) = torque {
+            // An injected corruption of the torque stream (after the sanitizer, as a
+            // corrupted link would do it): the plant's guard must reject it.
+            if let Some(bad) = self.faults.corrupts(k) {
+                torque.tau[0] = bad;
+                self.injected[0].count(bad);
+            }
+            torque.set_stamp(k, now_ns());
+            self.ports
+                .torque_tx
+                .send_as_is(torque)
+                .map_err(Failure::Bridge)?;
+        }
+        let mut feedback = ForceFeedback::from_force(&state_msg.force());
+        if let Some(bad) = self.faults.corrupts(k) {
+            feedback.force[0] = bad;
+            self.injected[1].count(bad);
+        }
+        feedback.set_stamp(k, now_ns());
+        self.ports
+            .feedback_tx
+            .send_as_is(feedback)
+            .map_err(Failure::Bridge)
     }
 
     /// Cycles whose newest plant state was not the tick's own.

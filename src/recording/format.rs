@@ -284,6 +284,11 @@ impl Put<'_> {
         self.0.extend_from_slice(&v.to_le_bytes());
         self
     }
+    /// An arrival's first fields: the tick it was offered at, the clock reading, and the
+    /// sample's `seq`, `t_send_ns` and `t_tick_ns`.
+    fn head(&mut self, k: u64, now_ns: i64, (seq, sent, tick): (u64, i64, i64)) -> &mut Self {
+        self.u64(k).i64(now_ns).u64(seq).i64(sent).i64(tick)
+    }
     fn f64s(&mut self, v: &[f64]) -> &mut Self {
         for x in v {
             self.0.extend_from_slice(&x.to_bits().to_le_bytes());
@@ -312,6 +317,10 @@ impl Take<'_> {
     }
     fn f64(&mut self) -> Option<f64> {
         self.u64().map(f64::from_bits)
+    }
+    /// A sample's `seq`, `t_send_ns` and `t_tick_ns`.
+    fn stamps(&mut self) -> Option<(u64, i64, i64)> {
+        Some((self.u64()?, self.i64()?, self.i64()?))
     }
     fn vector<const N: usize>(&mut self) -> Option<Vector<N>> {
         let mut v = Vector::<N>::zeros();
@@ -403,26 +412,24 @@ pub fn encode_entry<const N: usize>(entry: &Entry<N>, out: &mut Vec<u8>) {
     let tag = match entry {
         Entry::Master { k, now_ns, arrival } => {
             let s = &arrival.sample;
-            p.u64(*k)
-                .i64(*now_ns)
-                .u64(arrival.seq)
-                .i64(arrival.t_send_ns);
-            p.i64(arrival.t_tick_ns)
-                .f64s(s.q.as_slice())
-                .f64s(s.qd.as_slice())
-                .f64s(s.qdd.as_slice());
+            p.head(
+                *k,
+                *now_ns,
+                (arrival.seq, arrival.t_send_ns, arrival.t_tick_ns),
+            );
+            p.f64s(s.q.as_slice()).f64s(s.qd.as_slice());
+            p.f64s(s.qdd.as_slice());
             tag::MASTER
         }
         Entry::State { k, now_ns, arrival } => {
             let s = &arrival.state;
-            p.u64(*k)
-                .i64(*now_ns)
-                .u64(arrival.seq)
-                .i64(arrival.t_send_ns);
-            p.i64(arrival.t_tick_ns)
-                .f64s(s.q.as_slice())
-                .f64s(s.qd.as_slice())
-                .f64s(&[arrival.force_n]);
+            p.head(
+                *k,
+                *now_ns,
+                (arrival.seq, arrival.t_send_ns, arrival.t_tick_ns),
+            );
+            p.f64s(s.q.as_slice()).f64s(s.qd.as_slice());
+            p.f64s(&[arrival.force_n]);
             tag::STATE
         }
         Entry::PlantBraked {
@@ -517,42 +524,35 @@ fn decode_payload<const N: usize>(tag: u8, t: &mut Take<'_>) -> Result<Entry<N>,
     let bad = DecodeError::Malformed(tag);
     let entry = match tag {
         tag::MASTER => (|| {
-            let (k, now_ns, seq, t_send_ns, t_tick_ns) =
-                (t.u64()?, t.i64()?, t.u64()?, t.i64()?, t.i64()?);
+            let (k, now_ns, (seq, t_send_ns, t_tick_ns)) = (t.u64()?, t.i64()?, t.stamps()?);
             let sample = MasterSample {
                 q: t.vector()?,
                 qd: t.vector()?,
                 qdd: t.vector()?,
             };
-            Some(Entry::Master {
-                k,
-                now_ns,
-                arrival: MasterArrival {
-                    seq,
-                    t_send_ns,
-                    t_tick_ns,
-                    sample,
-                },
-            })
+            let arrival = MasterArrival {
+                seq,
+                t_send_ns,
+                t_tick_ns,
+                sample,
+            };
+            Some(Entry::Master { k, now_ns, arrival })
         })(),
         tag::STATE => (|| {
-            let (k, now_ns, seq, t_send_ns, t_tick_ns) =
-                (t.u64()?, t.i64()?, t.u64()?, t.i64()?, t.i64()?);
+            let (k, now_ns, (seq, t_send_ns, t_tick_ns)) = (t.u64()?, t.i64()?, t.stamps()?);
             let state = JointState {
                 q: t.vector()?,
                 qd: t.vector()?,
             };
-            Some(Entry::State {
-                k,
-                now_ns,
-                arrival: StateArrival {
-                    seq,
-                    t_send_ns,
-                    t_tick_ns,
-                    state,
-                    force_n: t.f64()?,
-                },
-            })
+            let force_n = t.f64()?;
+            let arrival = StateArrival {
+                seq,
+                t_send_ns,
+                t_tick_ns,
+                state,
+                force_n,
+            };
+            Some(Entry::State { k, now_ns, arrival })
         })(),
         tag::PLANT_BRAKED => (|| {
             Some(Entry::PlantBraked {
