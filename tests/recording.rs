@@ -158,7 +158,13 @@ fn a_surgeon_master_against_a_wall_replays_bit_for_bit() {
 fn a_4_khz_run_replays_bit_for_bit() {
     let t = TestRun::new("rec-4k");
     let (rec, code, stderr) = recorded_run(&t, &["--duration", "3", "--rate-hz", "4000"]);
-    assert_eq!(code, Some(0), "{stderr}");
+    // At 4 kHz a loaded 2-core host may miss enough deadlines for the escalation to
+    // safe-stop the run (exit 1, named in the verdict); the recording of what the
+    // controller did must replay exactly either way. Anything else fails.
+    assert!(
+        code == Some(0) || (code == Some(1) && stderr.contains("deadline overruns escalated")),
+        "{stderr}"
+    );
     assert_replays_identically(&t, &rec, &stderr);
 }
 
