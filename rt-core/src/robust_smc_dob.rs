@@ -31,12 +31,10 @@
 //! assert!(out.tau.norm() < 200.0);
 //! ```
 
-use crate::cholesky::Cholesky;
-use crate::sliding_surface::SlidingSurface;
 use crate::smc_dob::DobStage;
 use crate::{
     ControlOutput, Controller, CoreError, Dob, Dynamics, JointState, MasterSample, Matrix,
-    ReferenceShaping, SmcGains, SmoothReference, StepFault, TorqueLimit, Vector,
+    ReferenceShaping, SmcGains, SmoothReference, TorqueLimit, Vector,
 };
 
 /// The delay-robust SMC-DOB on the nominal model `D`.
@@ -128,33 +126,20 @@ impl<D: Dynamics<N>, const N: usize> RobustSmcDob<D, N> {
 impl<D: Dynamics<N>, const N: usize> Controller<N> for RobustSmcDob<D, N> {
     /// The smoothed reference, eq. 14 with `-K S`, then the observer update (eqs. 11-13).
     /// On a fault: zero torque, observer not advanced (except
-    /// [`StepFault::NonFiniteObserverState`]).
+    /// [`StepFault::NonFiniteObserverState`](crate::StepFault::NonFiniteObserverState)).
     fn step(&mut self, state: &JointState<N>, reference: &MasterSample<N>) -> ControlOutput<N> {
         let r = self.reference.update(reference);
-        let surface = SlidingSurface::new(&self.gains.lambda, state, &r);
-        let d_hat = self.stage.dob.estimate(&state.qd);
-        if !state.is_finite() || !r.is_finite() {
-            return self
-                .stage
-                .faulted(&surface, d_hat, StepFault::NonFiniteInput);
-        }
-        let model = self.stage.dob.model();
-        let m = model.inertia(&state.q);
-        let c = model.coriolis(&state.q, &state.qd);
-        let g = model.gravity(&state.q);
-        let Some(inertia) = Cholesky::new(&m) else {
-            return self
-                .stage
-                .faulted(&surface, d_hat, StepFault::InertiaNotPositiveDefinite);
+        let t = match self.stage.begin(&self.gains.lambda, state, &r) {
+            Ok(t) => t,
+            Err(faulted) => return faulted,
         };
         // Eq. 14 with the reaching term:
         // tau = M q''_sr + C q'_sr + G - K S - delta sw(S) - d_hat.
-        let tau = m * surface.qsr_dd + c * surface.qsr_d + g
-            - self.reaching_gain.component_mul(&surface.s)
-            - self.gains.switching_term(&surface.s)
-            - d_hat;
-        self.stage
-            .apply(&tau, (&inertia, &c, &g), &state.qd, &surface, d_hat)
+        let tau = t.m * t.surface.qsr_dd + t.c * t.surface.qsr_d + t.g
+            - self.reaching_gain.component_mul(&t.surface.s)
+            - self.gains.switching_term(&t.surface.s)
+            - t.d_hat;
+        self.stage.apply(&tau, &t)
     }
 
     /// `z(0) = -X^-1 q'_s(0)` (so `d_hat(0) = 0`), and the reference restarts at the

@@ -79,20 +79,50 @@ impl<D: Dynamics<N>, const N: usize> DobStage<D, N> {
         }
     }
 
-    /// The end of the step once the law's torque `tau` is computed with the `terms`
-    /// `(M, C, G)` at the state of velocity `qd`: a non-finite torque is a fault; else the
-    /// torque limit, then the observer's update (eqs. 11-13, forward Euler) with the torque
-    /// as applied.
-    pub(crate) fn apply(
+    /// The start of the step: the sliding surface of `lambda` against `reference` at
+    /// `state`, the observer's estimate and the model's terms with `M` factored. `Err` is
+    /// the faulted output of a non-finite input or an `M` that is not positive definite.
+    pub(crate) fn begin(
         &mut self,
-        tau: &Vector<N>,
-        (inertia, c, g): (&Cholesky<N>, &Matrix<N>, &Vector<N>),
-        qd: &Vector<N>,
-        surface: &SlidingSurface<N>,
-        d_hat: Vector<N>,
-    ) -> ControlOutput<N> {
+        lambda: &Vector<N>,
+        state: &JointState<N>,
+        reference: &MasterSample<N>,
+    ) -> Result<StepStart<N>, ControlOutput<N>> {
+        let surface = SlidingSurface::new(lambda, state, reference);
+        let d_hat = self.dob.estimate(&state.qd);
+        if !state.is_finite() || !reference.is_finite() {
+            return Err(self.faulted(&surface, d_hat, StepFault::NonFiniteInput));
+        }
+        let (m, c, g) = self.dob.model().terms(&state.q, &state.qd);
+        let Some(inertia) = Cholesky::new(&m) else {
+            return Err(self.faulted(&surface, d_hat, StepFault::InertiaNotPositiveDefinite));
+        };
+        Ok(StepStart {
+            surface,
+            d_hat,
+            m,
+            c,
+            g,
+            inertia,
+            qd: state.qd,
+        })
+    }
+
+    /// The end of the step once the law's torque `tau` is computed from `start`: a
+    /// non-finite torque is a fault; else the torque limit, then the observer's update
+    /// (eqs. 11-13, forward Euler) with the torque as applied.
+    pub(crate) fn apply(&mut self, tau: &Vector<N>, start: &StepStart<N>) -> ControlOutput<N> {
+        let StepStart {
+            surface,
+            d_hat,
+            c,
+            g,
+            inertia,
+            qd,
+            ..
+        } = start;
         if !all_finite(tau) {
-            return self.faulted(surface, d_hat, StepFault::NonFiniteTorque);
+            return self.faulted(surface, *d_hat, StepFault::NonFiniteTorque);
         }
         let (tau, limited) = self.limit.apply(tau);
         if limited {
@@ -106,11 +136,22 @@ impl<D: Dynamics<N>, const N: usize> DobStage<D, N> {
             tau,
             e: surface.e,
             s: surface.s,
-            d_hat: Some(d_hat),
+            d_hat: Some(*d_hat),
             limited,
             fault,
         }
     }
+}
+
+/// What [`DobStage::begin`] evaluates once per tick for both the law and the observer.
+pub(crate) struct StepStart<const N: usize> {
+    pub(crate) surface: SlidingSurface<N>,
+    pub(crate) d_hat: Vector<N>,
+    pub(crate) m: Matrix<N>,
+    pub(crate) c: Matrix<N>,
+    pub(crate) g: Vector<N>,
+    inertia: Cholesky<N>,
+    qd: Vector<N>,
 }
 
 impl<D: Dynamics<N>, const N: usize> SmcDob<D, N> {
@@ -168,26 +209,15 @@ impl<D: Dynamics<N>, const N: usize> Controller<N> for SmcDob<D, N> {
     /// Eq. 14, then the observer update (eqs. 11-13). On a fault: zero torque, observer
     /// not advanced (except [`StepFault::NonFiniteObserverState`], see there).
     fn step(&mut self, state: &JointState<N>, reference: &MasterSample<N>) -> ControlOutput<N> {
-        let surface = SlidingSurface::new(&self.gains.lambda, state, reference);
-        let d_hat = self.stage.dob.estimate(&state.qd);
-        if !state.is_finite() || !reference.is_finite() {
-            return self
-                .stage
-                .faulted(&surface, d_hat, StepFault::NonFiniteInput);
-        }
-        let model = self.stage.dob.model();
-        let (m, c, g) = model.terms(&state.q, &state.qd);
-        let Some(inertia) = Cholesky::new(&m) else {
-            return self
-                .stage
-                .faulted(&surface, d_hat, StepFault::InertiaNotPositiveDefinite);
+        let t = match self.stage.begin(&self.gains.lambda, state, reference) {
+            Ok(t) => t,
+            Err(faulted) => return faulted,
         };
         // Eq. 14: tau = M q''_sr + C q'_sr + G - delta sgn(S) - d_hat.
-        let tau = m * surface.qsr_dd + c * surface.qsr_d + g
-            - self.gains.switching_term(&surface.s)
-            - d_hat;
-        self.stage
-            .apply(&tau, (&inertia, &c, &g), &state.qd, &surface, d_hat)
+        let tau = t.m * t.surface.qsr_dd + t.c * t.surface.qsr_d + t.g
+            - self.gains.switching_term(&t.surface.s)
+            - t.d_hat;
+        self.stage.apply(&tau, &t)
     }
 
     /// `z(0) = -X^-1 q'_s(0)`, so `d_hat(0) = 0`.
