@@ -49,32 +49,19 @@ impl<const N: usize> SafeStopGains<N> {
     /// Checks every gain's range; the error names the field, joint and value.
     pub fn validate(&self) -> Result<(), SafetyConfigError> {
         for i in 0..N {
-            let kp = self.kp_nm_per_rad[i];
-            if !(kp.is_finite() && kp >= 0.0) {
-                return Err(SafetyConfigError::joint(
-                    "kp_nm_per_rad",
-                    i,
-                    kp,
-                    "finite and >= 0 N m/rad",
-                ));
-            }
-            let kd = self.kd_nm_s_per_rad[i];
-            if !(kd.is_finite() && kd > 0.0) {
-                return Err(SafetyConfigError::joint(
-                    "kd_nm_s_per_rad",
-                    i,
-                    kd,
-                    "finite and > 0 N m s/rad",
-                ));
-            }
-            let l = self.torque_limit_nm[i];
-            if !(l.is_finite() && l > 0.0) {
-                return Err(SafetyConfigError::joint(
-                    "torque_limit_nm",
-                    i,
-                    l,
-                    "finite and > 0 N m",
-                ));
+            let (kp, kd, limit) = (
+                self.kp_nm_per_rad[i],
+                self.kd_nm_s_per_rad[i],
+                self.torque_limit_nm[i],
+            );
+            for (parameter, value, in_range, allowed) in [
+                ("kp_nm_per_rad", kp, kp >= 0.0, "finite and >= 0 N m/rad"),
+                ("kd_nm_s_per_rad", kd, kd > 0.0, "finite and > 0 N m s/rad"),
+                ("torque_limit_nm", limit, limit > 0.0, "finite and > 0 N m"),
+            ] {
+                if !(value.is_finite() && in_range) {
+                    return Err(SafetyConfigError::joint(parameter, i, value, allowed));
+                }
             }
         }
         Ok(())
