@@ -84,3 +84,16 @@ pub(crate) fn require_positive_ns(
         Err(SafetyConfigError::new(parameter, value as f64, "> 0 ns"))
     }
 }
+
+/// `Ok` when `value` is `> 0` (`+inf` included: no bound); `allowed` says so with the unit.
+pub(crate) fn require_positive_or_inf(
+    parameter: &'static str,
+    value: f64,
+    allowed: &'static str,
+) -> Result<(), SafetyConfigError> {
+    if value.is_nan() || value <= 0.0 {
+        Err(SafetyConfigError::new(parameter, value, allowed))
+    } else {
+        Ok(())
+    }
+}

@@ -70,7 +70,8 @@
 //! assert_eq!(out.transition.map(|t| t.t_ns), Some(51_000_000));
 //! ```
 
-use crate::safety::{SafetyConfigError, error::require_positive_ns};
+use crate::safety::SafetyConfigError;
+use crate::safety::error::{require_positive_ns, require_positive_or_inf};
 use crate::{JointState, MasterSample, Stamped, Vector};
 
 /// Peak of `|H0'(s)|` of the quintic Hermite basis (`1 - 10 s^3 + 15 s^4 - 6 s^5`), at
@@ -127,22 +128,16 @@ impl MasterWatchdogConfig {
         require_positive_ns("stop_timeout_ns", self.stop_timeout_ns)?;
         require_positive_ns("ramp_ns", self.ramp_ns)?;
         require_positive_ns("blend_ns", self.blend_ns)?;
-        let v = self.blend_speed_radps;
-        if v.is_nan() || v <= 0.0 {
-            return Err(SafetyConfigError::new(
-                "blend_speed_radps",
-                v,
-                "> 0 rad/s (+inf = no bound)",
-            ));
-        }
-        let a = self.blend_accel_radps2;
-        if a.is_nan() || a <= 0.0 {
-            return Err(SafetyConfigError::new(
-                "blend_accel_radps2",
-                a,
-                "> 0 rad/s^2 (+inf = no bound)",
-            ));
-        }
+        require_positive_or_inf(
+            "blend_speed_radps",
+            self.blend_speed_radps,
+            "> 0 rad/s (+inf = no bound)",
+        )?;
+        require_positive_or_inf(
+            "blend_accel_radps2",
+            self.blend_accel_radps2,
+            "> 0 rad/s^2 (+inf = no bound)",
+        )?;
         Ok(())
     }
 }

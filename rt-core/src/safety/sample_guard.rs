@@ -35,6 +35,7 @@ use core::fmt;
 use core::marker::PhantomData;
 
 use crate::safety::SafetyConfigError;
+use crate::safety::error::require_positive_or_inf;
 use crate::{JointState, MasterSample, Vector};
 
 /// The physical limits a sample must respect, from the scenario.
@@ -116,15 +117,7 @@ impl<const N: usize> SampleLimits<N> {
                 ));
             }
         }
-        let f = self.force_max_n;
-        if f.is_nan() || f <= 0.0 {
-            return Err(SafetyConfigError::new(
-                "force_max_n",
-                f,
-                "> 0 N (+inf = unchecked)",
-            ));
-        }
-        Ok(())
+        require_positive_or_inf("force_max_n", self.force_max_n, "> 0 N (+inf = unchecked)")
     }
 
     fn check_positions(&self, q: &Vector<N>) -> Result<(), Rejection> {
