@@ -16,15 +16,10 @@ const DELAY_NS: i64 = 100_000_000;
 const DT: f64 = 1e-3;
 type Line = DelayLine<Stamped<MasterSample<2>>, 128>;
 
+/// The tests' timings are those of the default: 50 ms hold, 500 ms to safe stop, 200 ms
+/// ramp, blend of at least 200 ms adding at most 0.5 rad/s and 1 rad/s^2.
 fn config() -> MasterWatchdogConfig {
-    MasterWatchdogConfig {
-        hold_timeout_ns: 50_000_000,
-        stop_timeout_ns: 500_000_000,
-        ramp_ns: 200_000_000,
-        blend_ns: 200_000_000,
-        blend_speed_radps: 0.5,
-        blend_accel_radps2: 1.0,
-    }
+    MasterWatchdogConfig::DEFAULT
 }
 
 /// A delay line pre-filled with the master's history over `[-T, 0]`, so the delayed
