@@ -328,27 +328,13 @@ mod tests {
     fn header_comments_and_errors() {
         let ok = "# recorded\ntime,q1,q2\n0,0,0\n0.1,0.1,0\n\n0.2,0.2,0\n0.3,0.3,0\n";
         assert_eq!(TableTrajectory::<2>::from_csv(ok).expect("valid").len(), 4);
-        let back = "0,0\n1,1\n1,2\n3,3\n";
-        let err = TableTrajectory::<1>::from_csv(back)
-            .unwrap_err()
-            .to_string();
+        let error = |csv: &str| TableTrajectory::<1>::from_csv(csv).unwrap_err().to_string();
+        let err = error("0,0\n1,1\n1,2\n3,3\n");
         assert!(
             err.contains("line 3") && err.contains("does not increase"),
             "{err}"
         );
-        let short = "0,0\n1,1\n2,2\n";
-        assert!(
-            TableTrajectory::<1>::from_csv(short)
-                .unwrap_err()
-                .to_string()
-                .contains("at least 4")
-        );
-        let junk = "0,0\n1,x\n";
-        assert!(
-            TableTrajectory::<1>::from_csv(junk)
-                .unwrap_err()
-                .to_string()
-                .contains("q_1 = `x`")
-        );
+        assert!(error("0,0\n1,1\n2,2\n").contains("at least 4"));
+        assert!(error("0,0\n1,x\n").contains("q_1 = `x`"));
     }
 }
