@@ -94,13 +94,12 @@ impl Bridge {
             .publisher_builder()
             .max_loaned_samples(SERVICE_SETTINGS.publisher_max_loaned_samples)
             .create()
-            .map_err(|e| BridgeError::Port {
-                service: service.clone(),
-                port: "publisher",
-                cause: format!("{e:?}"),
-                hint: "each stream has exactly one publisher per instance; is another \
-                       process of this instance already publishing it?",
-            })?;
+            .map_err(port_error(
+                &service,
+                "publisher",
+                "each stream has exactly one publisher per instance; is another process of \
+                 this instance already publishing it?",
+            ))?;
         Ok(Publisher {
             inner,
             factory,
@@ -117,12 +116,11 @@ impl Bridge {
             .subscriber_builder()
             .buffer_size(SERVICE_SETTINGS.subscriber_max_buffer_size)
             .create()
-            .map_err(|e| BridgeError::Port {
-                service: service.clone(),
-                port: "subscriber",
-                cause: format!("{e:?}"),
-                hint: "at most SERVICE_SETTINGS.max_subscribers subscribers per stream",
-            })?;
+            .map_err(port_error(
+                &service,
+                "subscriber",
+                "at most SERVICE_SETTINGS.max_subscribers subscribers per stream",
+            ))?;
         Ok(Subscriber {
             inner,
             factory,
@@ -140,18 +138,8 @@ impl Bridge {
             cause: format!("{e:?}"),
             hint: "the instance name or stream is not a valid iceoryx2 service name",
         })?;
-        let s = SERVICE_SETTINGS;
-        let factory = self
-            .node
-            .service_builder(&name)
-            .publish_subscribe::<M>()
-            .subscriber_max_buffer_size(s.subscriber_max_buffer_size)
-            .history_size(s.history_size)
-            .max_publishers(s.max_publishers)
-            .max_subscribers(s.max_subscribers)
-            .max_nodes(s.max_nodes)
-            .enable_safe_overflow(s.enable_safe_overflow)
-            .subscriber_max_borrowed_samples(s.subscriber_max_borrowed_samples)
+        let factory = SERVICE_SETTINGS
+            .apply(self.node.service_builder(&name).publish_subscribe::<M>())
             .open_or_create()
             .map_err(|e| BridgeError::Service {
                 service: service.clone(),
@@ -159,6 +147,21 @@ impl Bridge {
                 hint: open_hint(&e),
             })?;
         Ok((service, factory))
+    }
+}
+
+/// The error of iceoryx2 failing to create the `port` (`"publisher"`, `"subscriber"`) of
+/// `service`, with the `hint` for the operator.
+fn port_error<E: core::fmt::Debug>(
+    service: &str,
+    port: &'static str,
+    hint: &'static str,
+) -> impl FnOnce(E) -> BridgeError {
+    move |e| BridgeError::Port {
+        service: service.to_owned(),
+        port,
+        cause: format!("{e:?}"),
+        hint,
     }
 }
 

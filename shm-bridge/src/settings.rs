@@ -12,6 +12,12 @@
 //! assert!(SERVICE_SETTINGS.enable_safe_overflow);
 //! ```
 
+use core::fmt::Debug;
+
+use iceoryx2::prelude::ZeroCopySend;
+use iceoryx2::service::Service;
+use iceoryx2::service::builder::publish_subscribe::Builder;
+
 /// The publish-subscribe settings of one stream.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ServiceSettings {
@@ -54,3 +60,25 @@ pub const SERVICE_SETTINGS: ServiceSettings = ServiceSettings {
     subscriber_max_borrowed_samples: 2,
     publisher_max_loaned_samples: 2,
 };
+
+impl ServiceSettings {
+    /// `builder` with the service's settings (all but the publisher's
+    /// `publisher_max_loaned_samples`, a port setting), before `open_or_create`: how the
+    /// [`Bridge`](crate::Bridge) opens every stream, for code that opens a service of its
+    /// own with the same settings (the bare-iceoryx2 side of `benches/bridge_rtt.rs`).
+    pub fn apply<M, H, S>(&self, builder: Builder<M, H, S>) -> Builder<M, H, S>
+    where
+        M: Debug + ?Sized + ZeroCopySend,
+        H: Debug + ZeroCopySend,
+        S: Service,
+    {
+        builder
+            .subscriber_max_buffer_size(self.subscriber_max_buffer_size)
+            .history_size(self.history_size)
+            .max_publishers(self.max_publishers)
+            .max_subscribers(self.max_subscribers)
+            .max_nodes(self.max_nodes)
+            .enable_safe_overflow(self.enable_safe_overflow)
+            .subscriber_max_borrowed_samples(self.subscriber_max_borrowed_samples)
+    }
+}
