@@ -48,6 +48,51 @@ pub fn header(joints: usize, with_observer: bool) -> String {
 /// The columns [`TraceWriter::create_with_mode`] appends.
 pub const MODE_COLUMNS: &str = "mode,brake";
 
+/// One tick's standard columns, in the trace's column order: what
+/// [`TraceWriter::write_row_with_mode`] writes and [`crate::plot::TraceBuilder::push`]
+/// appends. Each slice has one value per joint; `d_hat` is the observer's estimate, given
+/// exactly when the trace has the observer columns.
+#[derive(Clone, Copy, Debug)]
+pub struct TraceRow<'a> {
+    /// The tick's time, s.
+    pub t_s: f64,
+    /// The slave's position, rad.
+    pub q_s: &'a [f64],
+    /// The delayed master position the controller used, rad.
+    pub q_ref: &'a [f64],
+    /// The torque, N m.
+    pub tau: &'a [f64],
+    /// The lumped disturbance acting on the plant, N m.
+    pub d: &'a [f64],
+    /// The observer's estimate, N m, when there is an observer.
+    pub d_hat: Option<&'a [f64]>,
+}
+
+impl<'a> TraceRow<'a> {
+    /// The groups present, in column order (`d_hat` last, when given).
+    fn groups(self) -> impl Iterator<Item = &'a [f64]> {
+        [
+            Some(self.q_s),
+            Some(self.q_ref),
+            Some(self.tau),
+            Some(self.d),
+            self.d_hat,
+        ]
+        .into_iter()
+        .flatten()
+    }
+
+    /// Whether every group present has `joints` values.
+    pub fn groups_have(self, joints: usize) -> bool {
+        self.groups().all(|g| g.len() == joints)
+    }
+
+    /// The values after `t`, in column order.
+    pub fn values(self) -> impl Iterator<Item = f64> + 'a {
+        self.groups().flat_map(|g| g.iter().copied())
+    }
+}
+
 /// A trace being written.
 #[derive(Debug)]
 pub struct TraceWriter {
@@ -88,21 +133,10 @@ impl TraceWriter {
         })
     }
 
-    /// [`write_row`](Self::write_row) plus the pipeline's mode code and the brake
-    /// request, written only if the writer was created with the mode columns.
-    #[allow(clippy::too_many_arguments)]
-    pub fn write_row_with_mode(
-        &mut self,
-        t_s: f64,
-        q_s: &[f64],
-        q_ref: &[f64],
-        tau: &[f64],
-        d: &[f64],
-        d_hat: Option<&[f64]>,
-        mode: u8,
-        brake: bool,
-    ) -> io::Result<()> {
-        self.write_fields(t_s, q_s, q_ref, tau, d, d_hat)?;
+    /// Appends `row` as [`write_row`](Self::write_row) does, plus the pipeline's mode code
+    /// and the brake request, written only if the writer was created with the mode columns.
+    pub fn write_row_with_mode(&mut self, row: &TraceRow, mode: u8, brake: bool) -> io::Result<()> {
+        self.write_fields(row)?;
         if self.with_mode {
             write!(self.out, ",{mode},{}", u8::from(brake))?;
         }
@@ -126,7 +160,14 @@ impl TraceWriter {
                 "trace row: this trace has mode columns: use write_row_with_mode",
             ));
         }
-        self.write_fields(t_s, q_s, q_ref, tau, d, d_hat)?;
+        self.write_fields(&TraceRow {
+            t_s,
+            q_s,
+            q_ref,
+            tau,
+            d,
+            d_hat,
+        })?;
         self.end_row()
     }
 
@@ -136,32 +177,23 @@ impl TraceWriter {
         Ok(())
     }
 
-    fn write_fields(
-        &mut self,
-        t_s: f64,
-        q_s: &[f64],
-        q_ref: &[f64],
-        tau: &[f64],
-        d: &[f64],
-        d_hat: Option<&[f64]>,
-    ) -> io::Result<()> {
-        if d_hat.is_some() != self.with_observer {
+    fn write_fields(&mut self, row: &TraceRow) -> io::Result<()> {
+        if row.d_hat.is_some() != self.with_observer {
             return Err(io::Error::new(
                 io::ErrorKind::InvalidInput,
                 "trace row: d_hat given without an observer column, or missing",
             ));
         }
-        let groups = [Some(q_s), Some(q_ref), Some(tau), Some(d), d_hat];
-        if groups.iter().flatten().any(|g| g.len() != self.joints) {
+        if !row.groups_have(self.joints) {
             return Err(io::Error::new(
                 io::ErrorKind::InvalidInput,
                 format!("trace row: every group needs {} values", self.joints),
             ));
         }
-        write_number(&mut self.out, t_s)?;
-        for v in groups.iter().flatten().flat_map(|g| g.iter()) {
+        write_number(&mut self.out, row.t_s)?;
+        for v in row.values() {
             self.out.write_all(b",")?;
-            write_number(&mut self.out, *v)?;
+            write_number(&mut self.out, v)?;
         }
         Ok(())
     }

@@ -20,6 +20,7 @@
 use std::borrow::Cow;
 
 use super::PlotError;
+use crate::trace::TraceRow;
 
 /// One of the per-joint signals a figure can show.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -366,31 +367,27 @@ impl TraceBuilder {
         Ok(())
     }
 
-    /// Appends one tick of a standard trace built with [`TraceBuilder::new`]; the same
-    /// arguments as the simulator's CSV row writer. Each slice has one value per joint and
-    /// `d_hat` is given exactly when the builder has the observer columns.
+    /// Appends one tick of a standard trace built with [`TraceBuilder::new`]: the row the
+    /// simulator's CSV writer writes ([`crate::trace::TraceWriter::write_row_with_mode`]).
+    /// Each slice has one value per joint and `d_hat` is given exactly when the builder has
+    /// the observer columns.
     ///
     /// ```
+    /// use teleop::trace::TraceRow;
     /// let mut b = teleop::plot::TraceBuilder::new(2, true);
-    /// b.push(0.0, &[0.0, 0.0], &[0.0, 0.0], &[1.0, 2.0], &[0.0, 0.0], Some(&[0.0, 0.0])).unwrap();
-    /// assert!(b.push(0.001, &[0.0], &[0.0], &[1.0], &[0.0], None).is_err());
+    /// let (zero, tau) = ([0.0, 0.0], [1.0, 2.0]);
+    /// let row = TraceRow { t_s: 0.0, q_s: &zero, q_ref: &zero, tau: &tau, d: &zero, d_hat: Some(&zero) };
+    /// b.push(&row).unwrap();
+    /// let short = TraceRow { t_s: 0.001, q_s: &[0.0], q_ref: &[0.0], tau: &[1.0], d: &[0.0], d_hat: None };
+    /// assert!(b.push(&short).is_err());
     /// assert_eq!(b.build().unwrap().len(), 1);
     /// ```
-    pub fn push(
-        &mut self,
-        t_s: f64,
-        q_s: &[f64],
-        q_ref: &[f64],
-        tau: &[f64],
-        d: &[f64],
-        d_hat: Option<&[f64]>,
-    ) -> Result<(), PlotError> {
-        let groups = [Some(q_s), Some(q_ref), Some(tau), Some(d), d_hat];
+    pub fn push(&mut self, tick: &TraceRow) -> Result<(), PlotError> {
         let mut row = Vec::with_capacity(self.names.len());
-        row.push(t_s);
-        row.extend(groups.iter().flatten().flat_map(|g| g.iter().copied()));
-        let joints = q_s.len();
-        if groups.iter().flatten().any(|g| g.len() != joints) {
+        row.push(tick.t_s);
+        row.extend(tick.values());
+        let joints = tick.q_s.len();
+        if !tick.groups_have(joints) {
             return Err(PlotError::Trace {
                 message: format!(
                     "a row's groups (q_s, q_ref, tau, d, d_hat) must all have {joints} values"

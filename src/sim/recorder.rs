@@ -6,7 +6,7 @@ use rt_core::{JointState, Vector};
 
 use crate::plot::TraceBuilder;
 use crate::scenario::{JOINTS, Scenario};
-use crate::trace::TraceWriter;
+use crate::trace::{TraceRow, TraceWriter};
 use crate::wiring::{ContactKind, Record, SimError};
 
 /// One tick of the lockstep loop, as it is recorded.
@@ -97,17 +97,16 @@ impl<'a> Recorder<'a> {
         record.mode.push(out.mode.code());
         record.brake.push(out.brake_request);
         if let Some(w) = self.trace.as_deref_mut() {
-            w.write_row_with_mode(
-                t.t_s,
-                state.q.as_slice(),
-                out.reference.q.as_slice(),
-                applied.as_slice(),
-                d.as_slice(),
-                d_hat.as_ref().map(|v| v.as_slice()),
-                out.mode.code(),
-                out.brake_request,
-            )
-            .map_err(SimError::Trace)?;
+            let row = TraceRow {
+                t_s: t.t_s,
+                q_s: state.q.as_slice(),
+                q_ref: out.reference.q.as_slice(),
+                tau: applied.as_slice(),
+                d: d.as_slice(),
+                d_hat: d_hat.as_ref().map(|v| v.as_slice()),
+            };
+            w.write_row_with_mode(&row, out.mode.code(), out.brake_request)
+                .map_err(SimError::Trace)?;
         }
         if let Some(b) = self.figures.as_deref_mut() {
             // The trace CSV's row, values and column order (see `figure_builder`).

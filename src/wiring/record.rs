@@ -5,7 +5,7 @@ use serde::Serialize;
 
 use super::SimError;
 use crate::scenario::JOINTS;
-use crate::trace::TraceWriter;
+use crate::trace::{TraceRow, TraceWriter};
 
 /// One tick as `teleop run` joins its processes' rows (and the timing replay records
 /// it): the plant's state, applied torque, `d` and brake, the controller's reference,
@@ -31,16 +31,15 @@ pub struct JoinedTick {
 impl JoinedTick {
     /// Its trace row at `t_s`; `d_hat` only `with_observer`.
     pub fn write(&self, w: &mut TraceWriter, t_s: f64, with_observer: bool) -> std::io::Result<()> {
-        w.write_row_with_mode(
+        let row = TraceRow {
             t_s,
-            &self.q_s,
-            &self.q_ref,
-            &self.tau,
-            &self.d,
-            with_observer.then_some(&self.d_hat[..]),
-            self.mode,
-            self.brake,
-        )
+            q_s: &self.q_s,
+            q_ref: &self.q_ref,
+            tau: &self.tau,
+            d: &self.d,
+            d_hat: with_observer.then_some(&self.d_hat[..]),
+        };
+        w.write_row_with_mode(&row, self.mode, self.brake)
     }
 }
 
