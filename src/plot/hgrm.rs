@@ -117,6 +117,28 @@ impl PercentileCurve {
     }
 }
 
+/// A histogram of nanosecond latencies that can be drawn as a [`PercentileCurve`]: what
+/// [`write_percentile_plot`](super::latency::write_percentile_plot) plots.
+pub trait LatencyHistogram {
+    /// Its distribution under `label`.
+    fn percentile_curve(&self, label: &str) -> PercentileCurve;
+}
+
+/// [`PercentileCurve::from_histogram`].
+impl LatencyHistogram for Histogram<u64> {
+    fn percentile_curve(&self, label: &str) -> PercentileCurve {
+        PercentileCurve::from_histogram(label, self)
+    }
+}
+
+/// [`PercentileCurve::from_cycle_histogram`]: clamped samples are kept in
+/// [`above_range`](PercentileCurve::above_range).
+impl LatencyHistogram for CycleHistogram {
+    fn percentile_curve(&self, label: &str) -> PercentileCurve {
+        PercentileCurve::from_cycle_histogram(label, self)
+    }
+}
+
 /// Writes a histogram of nanoseconds as `.hgrm` text with values in microseconds: the
 /// executor's writer, re-exported so the format's reader and writer are found together.
 pub use crate::executor::write_hgrm;

@@ -12,45 +12,28 @@
 //! ```
 use std::path::Path;
 
-use hdrhistogram::Histogram;
-
 use super::PlotError;
 use super::axis::Ticks;
 use super::chart::{Chart, DEADLINE, Line, PALETTE, render_svg};
-use super::hgrm::PercentileCurve;
+use super::hgrm::{LatencyHistogram, PercentileCurve};
 use super::image_file::{self, ImageFormat};
 use super::time_chart::significant;
-use crate::executor::CycleHistogram;
 
-/// Plots histograms of nanosecond values, each with its label, into `path`.
-pub fn write_percentile_plot(
-    series: &[(&str, &Histogram<u64>)],
-    deadline_us: Option<f64>,
-    title: &str,
-    path: &Path,
-    format: ImageFormat,
-) -> Result<(), PlotError> {
-    let curves: Vec<PercentileCurve> = series
-        .iter()
-        .map(|(label, h)| PercentileCurve::from_histogram(*label, h))
-        .collect();
-    write_curves_plot(&curves, deadline_us, title, path, format)
-}
-
-/// Plots the executor's histograms (nanoseconds), each with its label, into `path`; samples
-/// a histogram clamped at its bound are counted in the legend with their exact maximum.
+/// Plots histograms of nanosecond values, each with its label, into `path`: HdrHistogram's
+/// or the executor's ([`CycleHistogram`](crate::executor::CycleHistogram)), whose samples clamped at its bound are counted in
+/// the legend with their exact maximum.
 ///
 /// ```no_run
 /// use teleop::executor::CycleHistogram;
-/// use teleop::plot::{ImageFormat, latency::write_cycle_histogram_plot};
+/// use teleop::plot::{ImageFormat, latency::write_percentile_plot};
 ///
 /// let mut wake = CycleHistogram::new(100_000_000).expect("valid bound");
 /// wake.record(12_345);
-/// write_cycle_histogram_plot(&[("wake-up", &wake)], Some(1000.0), "latency, 1 kHz", "latency.svg".as_ref(), ImageFormat::Svg)?;
+/// write_percentile_plot(&[("wake-up", &wake)], Some(1000.0), "latency, 1 kHz", "latency.svg".as_ref(), ImageFormat::Svg)?;
 /// # Ok::<(), teleop::plot::PlotError>(())
 /// ```
-pub fn write_cycle_histogram_plot(
-    series: &[(&str, &CycleHistogram)],
+pub fn write_percentile_plot<H: LatencyHistogram>(
+    series: &[(&str, &H)],
     deadline_us: Option<f64>,
     title: &str,
     path: &Path,
@@ -58,10 +41,14 @@ pub fn write_cycle_histogram_plot(
 ) -> Result<(), PlotError> {
     let curves: Vec<PercentileCurve> = series
         .iter()
-        .map(|(label, h)| PercentileCurve::from_cycle_histogram(*label, h))
+        .map(|(label, h)| h.percentile_curve(label))
         .collect();
     write_curves_plot(&curves, deadline_us, title, path, format)
 }
+
+/// [`write_percentile_plot`] under the name for the executor's histograms
+/// ([`CycleHistogram`](crate::executor::CycleHistogram)).
+pub use self::write_percentile_plot as write_cycle_histogram_plot;
 
 /// Plots percentile curves (e.g. read from `.hgrm` files) into `path`.
 pub fn write_curves_plot(
