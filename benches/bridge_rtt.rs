@@ -75,16 +75,9 @@ fn bare_service<M: core::fmt::Debug + ZeroCopySend>(
     run: &Instance,
     stream: &str,
 ) -> iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, M, ()> {
-    let s = SERVICE_SETTINGS;
-    node.service_builder(&ServiceName::new(&run.service_name(stream)).expect("service name"))
-        .publish_subscribe::<M>()
-        .subscriber_max_buffer_size(s.subscriber_max_buffer_size)
-        .history_size(s.history_size)
-        .max_publishers(s.max_publishers)
-        .max_subscribers(s.max_subscribers)
-        .max_nodes(s.max_nodes)
-        .enable_safe_overflow(s.enable_safe_overflow)
-        .subscriber_max_borrowed_samples(s.subscriber_max_borrowed_samples)
+    let name = ServiceName::new(&run.service_name(stream)).expect("service name");
+    SERVICE_SETTINGS
+        .apply(node.service_builder(&name).publish_subscribe::<M>())
         .open_or_create()
         .expect("bare service")
 }
