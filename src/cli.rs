@@ -40,3 +40,61 @@ pub enum Command {
     /// through a changed one (`--set`, `--scenario`).
     Replay(crate::recording::command::ReplayArgs),
 }
+
+/// The scenario a command runs and its `[run]` and `[delay]` overrides: `--scenario`,
+/// `--duration`, `--rate-hz` and `--delay`, flattened into `teleop sim`, `teleop run` and
+/// its three processes. The help texts here are `teleop run`'s; a command that says more
+/// about a flag (`teleop sim`, the processes) words it with `mut_arg`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ScenarioArgs {
+    /// Built-in scenario name, or path to a scenario TOML file.
+    #[arg(id = "scenario", long = "scenario", value_name = "NAME|FILE.toml",
+          default_value = crate::scenario::DEFAULT_SCENARIO)]
+    pub name: String,
+    /// Duration, s [default: the scenario's run.duration_s].
+    #[arg(long, value_name = "S")]
+    pub duration: Option<f64>,
+    /// Control rate, Hz (whole number) [default: the scenario's run.rate_hz].
+    #[arg(long, value_name = "R")]
+    pub rate_hz: Option<f64>,
+    /// One-way delay T_m = T_s: `const:SECONDS` or `paper-piecewise`.
+    #[arg(long, value_name = "const:SECONDS|paper-piecewise")]
+    pub delay: Option<crate::scenario::DelayOverride>,
+}
+
+impl ScenarioArgs {
+    /// The default scenario, no override.
+    pub fn default_scenario() -> Self {
+        Self {
+            name: crate::scenario::DEFAULT_SCENARIO.into(),
+            duration: None,
+            rate_hz: None,
+            delay: None,
+        }
+    }
+
+    /// `base` with the overrides these arguments give.
+    pub fn overrides(&self, base: crate::scenario::Overrides) -> crate::scenario::Overrides {
+        crate::scenario::Overrides {
+            rate_hz: self.rate_hz,
+            duration_s: self.duration,
+            delay: self.delay,
+            ..base
+        }
+    }
+
+    /// The same arguments as a command line (for a child process).
+    pub fn to_args(&self) -> Vec<std::ffi::OsString> {
+        let mut v: Vec<std::ffi::OsString> = vec!["--scenario".into(), self.name.clone().into()];
+        if let Some(d) = self.duration {
+            v.extend(["--duration".into(), d.to_string().into()]);
+        }
+        if let Some(r) = self.rate_hz {
+            v.extend(["--rate-hz".into(), r.to_string().into()]);
+        }
+        if let Some(d) = self.delay {
+            v.extend(["--delay".into(), d.to_string().into()]);
+        }
+        v
+    }
+}

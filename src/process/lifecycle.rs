@@ -291,7 +291,7 @@ fn open_recording<P: Process>(
     };
     let overrides = common.overrides();
     let header = header_of(&RunIdentity {
-        scenario_arg: &common.scenario,
+        scenario_arg: &common.scenario.name,
         overrides: &overrides,
         scenario: &setup.scenario,
         t0_ns: setup.t0_ns,

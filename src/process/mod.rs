@@ -45,7 +45,8 @@ use shm_bridge::BridgeError;
 pub(crate) use lifecycle::{CsvRow, Process, RunEnd, Telemetry};
 pub(crate) use setup::{Ports, Setup, check_rate, finish, start};
 
-use crate::scenario::{DelayOverride, JOINTS, Overrides};
+use crate::cli::ScenarioArgs;
+use crate::scenario::{JOINTS, Overrides};
 
 /// The largest delay line (samples) a process keeps: `max_delay * rate + 5` must fit.
 /// 16384 holds 16 s at 1 kHz, 4 s at 4 kHz.
@@ -53,25 +54,26 @@ pub const LINK_CAPACITY: usize = 16_384;
 
 /// The arguments every process takes. `teleop run` passes the same values to all three.
 #[derive(Debug, Clone, clap::Args)]
+#[command(
+    mut_arg("scenario", |a| a.help(
+        "Built-in scenario name or scenario TOML file (the same in all three processes)"
+    )),
+    mut_arg("rate_hz", |a| a.help(
+        "Rate, Hz [default: the scenario's run.rate_hz]; must be a whole number of Hz"
+    )),
+    mut_arg("delay", |a| a.help(
+        "One-way delay override: `const:SECONDS` or `paper-piecewise`"
+    )),
+)]
 pub struct ProcessArgs {
     /// The run's shared-memory namespace (iceoryx2 services and files); A-Z a-z 0-9 '-'.
     #[arg(long, value_name = "NAME")]
     pub instance: String,
-    /// Built-in scenario name or scenario TOML file (the same in all three processes).
-    #[arg(long, value_name = "NAME|FILE.toml", default_value = crate::scenario::DEFAULT_SCENARIO)]
-    pub scenario: String,
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
     /// CLOCK_MONOTONIC time of tick 0, ns: tick k is at t0 + k * period.
     #[arg(long, value_name = "NS", allow_hyphen_values = true)]
     pub t0_ns: i64,
-    /// Duration, s [default: the scenario's run.duration_s].
-    #[arg(long, value_name = "S")]
-    pub duration: Option<f64>,
-    /// Rate, Hz [default: the scenario's run.rate_hz]; must be a whole number of Hz.
-    #[arg(long, value_name = "R")]
-    pub rate_hz: Option<f64>,
-    /// One-way delay override: `const:SECONDS` or `paper-piecewise`.
-    #[arg(long, value_name = "const:SECONDS|paper-piecewise")]
-    pub delay: Option<DelayOverride>,
     /// Directory for ROLE.json and ROLE.csv.
     #[arg(long, value_name = "DIR")]
     pub out_dir: PathBuf,
@@ -97,13 +99,10 @@ pub struct ProcessArgs {
 impl ProcessArgs {
     /// The scenario overrides these arguments ask for.
     pub fn overrides(&self) -> Overrides {
-        Overrides {
-            rate_hz: self.rate_hz,
-            duration_s: self.duration,
-            delay: self.delay,
+        self.scenario.overrides(Overrides {
             safety_profile: self.safety_profile,
-            auto_profile: None,
-        }
+            ..Overrides::default()
+        })
     }
 }
 

@@ -127,8 +127,8 @@ impl Setup {
             eprintln!("teleop {}: {msg}", role.name());
             ExitCode::from(2)
         };
-        let scenario =
-            scenario::load(&args.scenario, &args.overrides()).map_err(|e| fail(e.to_string()))?;
+        let scenario = scenario::load(&args.scenario.name, &args.overrides())
+            .map_err(|e| fail(e.to_string()))?;
         let instance = Instance::new(&args.instance).map_err(|e| fail(e.to_string()))?;
         let period_ns = scenario.run.period_ns;
         check_rate(&scenario).map_err(fail)?;

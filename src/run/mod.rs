@@ -22,29 +22,19 @@ use std::time::{Duration, Instant};
 use serde::{Deserialize, Serialize};
 use shm_bridge::Instance;
 
+use crate::cli::ScenarioArgs;
 use crate::process::report::{
     self, ControllerResults, MasterResults, PlantResults, StreamIn, StreamOut,
 };
-use crate::scenario::DEFAULT_SCENARIO;
-use crate::scenario::{self, DelayOverride, Overrides};
+use crate::scenario::{self, Overrides};
 use crate::wiring::{ContactKind, MasterMode};
 use supervisor::{ChildSpec, Ending, Supervision};
 
 /// Arguments of `teleop run`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct RunArgs {
-    /// Built-in scenario name, or path to a scenario TOML file.
-    #[arg(long, value_name = "NAME|FILE.toml", default_value = DEFAULT_SCENARIO)]
-    pub scenario: String,
-    /// Duration, s [default: the scenario's run.duration_s].
-    #[arg(long, value_name = "S")]
-    pub duration: Option<f64>,
-    /// Control rate, Hz (whole number) [default: the scenario's run.rate_hz].
-    #[arg(long, value_name = "R")]
-    pub rate_hz: Option<f64>,
-    /// One-way delay T_m = T_s: `const:SECONDS` or `paper-piecewise`.
-    #[arg(long, value_name = "const:SECONDS|paper-piecewise")]
-    pub delay: Option<DelayOverride>,
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
     /// Write the summary as JSON here.
     #[arg(long, value_name = "FILE.json")]
     pub json: Option<PathBuf>,
@@ -107,10 +97,7 @@ impl RunArgs {
     /// What `teleop` with no arguments runs: the default scenario, summary only.
     pub fn default_run() -> Self {
         Self {
-            scenario: DEFAULT_SCENARIO.into(),
-            duration: None,
-            rate_hz: None,
-            delay: None,
+            scenario: ScenarioArgs::default_scenario(),
             json: None,
             trace: None,
             plot: None,
@@ -257,14 +244,11 @@ pub fn main(args: &RunArgs) -> ExitCode {
 /// The scenario with the arguments' overrides, checked for `teleop run`; its safety
 /// profile and warnings printed. `Err` is the reason it is unusable.
 fn load_scenario(args: &RunArgs) -> Result<scenario::Scenario, String> {
-    let overrides = Overrides {
-        rate_hz: args.rate_hz,
-        duration_s: args.duration,
-        delay: args.delay,
+    let overrides = args.scenario.overrides(Overrides {
         safety_profile: args.safety_profile,
-        auto_profile: None,
-    };
-    let sc = scenario::load(&args.scenario, &overrides).map_err(|e| e.to_string())?;
+        ..Overrides::default()
+    });
+    let sc = scenario::load(&args.scenario.name, &overrides).map_err(|e| e.to_string())?;
     crate::process::check_rate(&sc)?;
     say(sc.safety.describe(sc.run.rate_hz));
     for w in &sc.warnings {
@@ -342,12 +326,11 @@ fn child_args(
     let mut v: Vec<OsString> = vec![
         "--instance".into(),
         instance.name().into(),
-        "--scenario".into(),
-        args.scenario.clone().into(),
         format!("--t0-ns={t0_ns}").into(),
         "--out-dir".into(),
         out_dir.into(),
     ];
+    v.extend(args.scenario.to_args());
     if let Some(n) = args.stale_periods {
         v.extend(["--stale-periods".into(), n.to_string().into()]);
     }
@@ -358,15 +341,6 @@ fn child_args(
             crate::safety_profile::ProfileChoice::NonRt => "non-rt",
         };
         v.extend(["--safety-profile".into(), name.into()]);
-    }
-    if let Some(d) = args.duration {
-        v.extend(["--duration".into(), d.to_string().into()]);
-    }
-    if let Some(r) = args.rate_hz {
-        v.extend(["--rate-hz".into(), r.to_string().into()]);
-    }
-    if let Some(d) = args.delay {
-        v.extend(["--delay".into(), d.to_string().into()]);
     }
     if args.no_rt {
         v.extend(["--priority".into(), "0".into()]);

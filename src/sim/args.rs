@@ -5,29 +5,31 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
+use crate::cli::ScenarioArgs;
 use crate::plot::ImageFormat;
 use crate::process::report::{ControllerResults, MasterResults, PlantResults};
 use crate::safety_profile::ProfileChoice;
-use crate::scenario::{self, DEFAULT_SCENARIO, DelayOverride, Overrides};
+use crate::scenario::{self, Overrides};
 use crate::wiring::{ContactKind, MasterMode, WorldChoice};
 
 /// Arguments of `teleop sim`.
 #[derive(Debug, Clone, clap::Args)]
-#[command(after_help = builtin_help())]
+#[command(
+    after_help = builtin_help(),
+    mut_arg("duration", |a| a.help(
+        "Simulated duration, s [default: the scenario's run.duration_s]"
+    )),
+    mut_arg("rate_hz", |a| a.help(
+        "Controller rate, Hz [default: the scenario's run.rate_hz]"
+    )),
+    mut_arg("delay", |a| a.help(
+        "One-way delay T_m = T_s: `const:SECONDS` or `paper-piecewise` [default: the \
+         scenario's delay section]"
+    )),
+)]
 pub struct SimArgs {
-    /// Built-in scenario name, or path to a scenario TOML file.
-    #[arg(long, value_name = "NAME|FILE.toml", default_value = DEFAULT_SCENARIO)]
-    pub scenario: String,
-    /// Controller rate, Hz [default: the scenario's run.rate_hz].
-    #[arg(long, value_name = "R")]
-    pub rate_hz: Option<f64>,
-    /// Simulated duration, s [default: the scenario's run.duration_s].
-    #[arg(long, value_name = "S")]
-    pub duration: Option<f64>,
-    /// One-way delay T_m = T_s: `const:SECONDS` or `paper-piecewise` [default: the
-    /// scenario's delay section].
-    #[arg(long, value_name = "const:SECONDS|paper-piecewise")]
-    pub delay: Option<DelayOverride>,
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
     /// Write the per-tick trace CSV here (via FILE.csv.tmp, renamed when done).
     #[arg(long, value_name = "FILE.csv")]
     pub trace: Option<PathBuf>,
@@ -87,12 +89,7 @@ fn builtin_help() -> String {
 
 impl SimArgs {
     pub(super) fn overrides(&self) -> Result<Overrides, String> {
-        let mut o = Overrides {
-            rate_hz: self.rate_hz,
-            duration_s: self.duration,
-            delay: self.delay,
-            ..Overrides::simulated()
-        };
+        let mut o = self.scenario.overrides(Overrides::simulated());
         let recorded = match (&self.timing_of, self.safety_profile) {
             (Some(dir), None) => {
                 let ctl: ControllerResults = crate::process::report::read(dir, "controller")

@@ -343,7 +343,7 @@ pub fn main(args: &SimArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let sc = match scenario::load(&args.scenario, &overrides) {
+    let sc = match scenario::load(&args.scenario.name, &overrides) {
         Ok(sc) => sc,
         Err(e) => {
             eprintln!("teleop sim: {e}");
