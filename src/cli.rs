@@ -98,3 +98,49 @@ impl ScenarioArgs {
         v
     }
 }
+
+/// The safety flags `teleop run` passes on to its three processes: `--stale-periods` and
+/// `--safety-profile`. The help texts here are `teleop run`'s; the processes word
+/// `--safety-profile` with `mut_arg`.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct SafetyArgs {
+    /// Missed samples in a row after which a peer counts as dead or stalled
+    /// [default: the scenario's `[safety] peer_stale_periods`, from its safety profile].
+    #[arg(long, value_name = "N")]
+    pub stale_periods: Option<u64>,
+    /// Safety profile: `rt` (thresholds of a few periods, for a PREEMPT_RT controller
+    /// PC), `non-rt` (sized from the stalls of a normal kernel or VM, each at most 300
+    /// ms) or `auto` (rt on a PREEMPT_RT kernel) [default: the scenario's `[safety]
+    /// profile`, else auto]. The first line of the run names it and its thresholds.
+    #[arg(long, value_enum, value_name = "PROFILE")]
+    pub safety_profile: Option<crate::safety_profile::ProfileChoice>,
+}
+
+impl SafetyArgs {
+    /// The overrides these arguments give: `--safety-profile`, with `auto` resolved by
+    /// this host's kernel.
+    pub fn overrides(&self) -> crate::scenario::Overrides {
+        crate::scenario::Overrides {
+            safety_profile: self.safety_profile,
+            ..crate::scenario::Overrides::default()
+        }
+    }
+
+    /// `--stale-periods`, else the scenario's `[safety] peer_stale_periods`.
+    pub fn stale_periods(&self, sc: &crate::scenario::Scenario) -> u64 {
+        self.stale_periods
+            .unwrap_or(u64::from(sc.safety.peer_stale_periods))
+    }
+
+    /// The same arguments as a command line (for a child process).
+    pub fn to_args(&self) -> Vec<std::ffi::OsString> {
+        let mut v: Vec<std::ffi::OsString> = Vec::new();
+        if let Some(n) = self.stale_periods {
+            v.extend(["--stale-periods".into(), n.to_string().into()]);
+        }
+        if let Some(p) = self.safety_profile {
+            v.extend(["--safety-profile".into(), p.name().into()]);
+        }
+        v
+    }
+}

@@ -60,6 +60,15 @@ impl FromStr for ProfileChoice {
 }
 
 impl ProfileChoice {
+    /// `"auto"`, `"rt"` or `"non-rt"`: the flag's value, as [`FromStr`] parses it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Auto => "auto",
+            Self::Rt => "rt",
+            Self::NonRt => "non-rt",
+        }
+    }
+
     /// The profile this choice means on the running kernel.
     pub fn resolve(self) -> SafetyProfile {
         match self {

@@ -45,7 +45,7 @@ use shm_bridge::BridgeError;
 pub(crate) use lifecycle::{CsvRow, Process, RunEnd, Telemetry};
 pub(crate) use setup::{Ports, Setup, check_rate, finish, start};
 
-use crate::cli::ScenarioArgs;
+use crate::cli::{SafetyArgs, ScenarioArgs};
 use crate::scenario::{JOINTS, Overrides};
 
 /// The largest delay line (samples) a process keeps: `max_delay * rate + 5` must fit.
@@ -64,6 +64,10 @@ pub const LINK_CAPACITY: usize = 16_384;
     mut_arg("delay", |a| a.help(
         "One-way delay override: `const:SECONDS` or `paper-piecewise`"
     )),
+    mut_arg("safety_profile", |a| a.help(
+        "Safety profile whose thresholds the scenario's `[safety]` defaults to \
+         [default: the scenario's `[safety] profile`, else auto]"
+    )),
 )]
 pub struct ProcessArgs {
     /// The run's shared-memory namespace (iceoryx2 services and files); A-Z a-z 0-9 '-'.
@@ -81,14 +85,8 @@ pub struct ProcessArgs {
     /// [default: plant 70, controller 80, master 60].
     #[arg(long, value_name = "P")]
     pub priority: Option<u8>,
-    /// Missed samples in a row after which a peer counts as dead or stalled
-    /// [default: the scenario's `[safety] peer_stale_periods`, from its safety profile].
-    #[arg(long, value_name = "N")]
-    pub stale_periods: Option<u64>,
-    /// Safety profile whose thresholds the scenario's `[safety]` defaults to
-    /// [default: the scenario's `[safety] profile`, else auto].
-    #[arg(long, value_enum, value_name = "PROFILE")]
-    pub safety_profile: Option<crate::safety_profile::ProfileChoice>,
+    #[command(flatten)]
+    pub safety: SafetyArgs,
     /// Test hook: `exit@SECONDS` (exit 1 at that tick), `stall@SECONDS` (stop
     /// publishing), `nan@SECONDS` / `range@SECONDS` (a NaN / out-of-range value in the
     /// process's output stream for [`CORRUPT_TICKS`] ticks from then).
@@ -99,10 +97,7 @@ pub struct ProcessArgs {
 impl ProcessArgs {
     /// The scenario overrides these arguments ask for.
     pub fn overrides(&self) -> Overrides {
-        self.scenario.overrides(Overrides {
-            safety_profile: self.safety_profile,
-            ..Overrides::default()
-        })
+        self.scenario.overrides(self.safety.overrides())
     }
 }
 

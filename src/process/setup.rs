@@ -132,9 +132,7 @@ impl Setup {
         let instance = Instance::new(&args.instance).map_err(|e| fail(e.to_string()))?;
         let period_ns = scenario.run.period_ns;
         check_rate(&scenario).map_err(fail)?;
-        let stale_periods = args
-            .stale_periods
-            .unwrap_or(u64::from(scenario.safety.peer_stale_periods));
+        let stale_periods = args.safety.stale_periods(&scenario);
         if stale_periods == 0 {
             return Err(fail("--stale-periods 0: allowed is 1 or more".into()));
         }

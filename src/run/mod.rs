@@ -22,11 +22,11 @@ use std::time::{Duration, Instant};
 use serde::{Deserialize, Serialize};
 use shm_bridge::Instance;
 
-use crate::cli::ScenarioArgs;
+use crate::cli::{SafetyArgs, ScenarioArgs};
 use crate::process::report::{
     self, ControllerResults, MasterResults, PlantResults, StreamIn, StreamOut,
 };
-use crate::scenario::{self, Overrides};
+use crate::scenario;
 use crate::wiring::{ContactKind, MasterMode};
 use supervisor::{ChildSpec, Ending, Supervision};
 
@@ -77,16 +77,8 @@ pub struct RunArgs {
     /// Run the processes as normal threads instead of SCHED_FIFO.
     #[arg(long)]
     pub no_rt: bool,
-    /// Missed samples in a row after which a peer counts as dead or stalled
-    /// [default: the scenario's `[safety] peer_stale_periods`, from its safety profile].
-    #[arg(long, value_name = "N")]
-    pub stale_periods: Option<u64>,
-    /// Safety profile: `rt` (thresholds of a few periods, for a PREEMPT_RT controller
-    /// PC), `non-rt` (sized from the stalls of a normal kernel or VM, each at most 300
-    /// ms) or `auto` (rt on a PREEMPT_RT kernel) [default: the scenario's `[safety]
-    /// profile`, else auto]. The first line of the run names it and its thresholds.
-    #[arg(long, value_enum, value_name = "PROFILE")]
-    pub safety_profile: Option<crate::safety_profile::ProfileChoice>,
+    #[command(flatten)]
+    pub safety: SafetyArgs,
     /// Test hook: `ROLE:exit@S`, `ROLE:stall@S`, `ROLE:nan@S` or `ROLE:range@S` for one
     /// process (nan/range corrupt its output stream for two ticks).
     #[arg(long, value_name = "ROLE:exit@S", hide = true)]
@@ -110,8 +102,7 @@ impl RunArgs {
             contact: ContactKind::None,
             record: None,
             no_rt: false,
-            stale_periods: None,
-            safety_profile: None,
+            safety: SafetyArgs::default(),
             fault: None,
         }
     }
@@ -244,10 +235,7 @@ pub fn main(args: &RunArgs) -> ExitCode {
 /// The scenario with the arguments' overrides, checked for `teleop run`; its safety
 /// profile and warnings printed. `Err` is the reason it is unusable.
 fn load_scenario(args: &RunArgs) -> Result<scenario::Scenario, String> {
-    let overrides = args.scenario.overrides(Overrides {
-        safety_profile: args.safety_profile,
-        ..Overrides::default()
-    });
+    let overrides = args.scenario.overrides(args.safety.overrides());
     let sc = scenario::load(&args.scenario.name, &overrides).map_err(|e| e.to_string())?;
     crate::process::check_rate(&sc)?;
     say(sc.safety.describe(sc.run.rate_hz));
@@ -282,10 +270,7 @@ fn remove_shared_memory(instance: &Instance) -> Vec<String> {
 /// After a failure the others get this long to notice it on their own (a silent
 /// master is safe-stopped only after the delay plus the hold and stop timeouts), ns.
 fn react_ns(args: &RunArgs, sc: &scenario::Scenario) -> i64 {
-    let stale_ns = args
-        .stale_periods
-        .unwrap_or(u64::from(sc.safety.peer_stale_periods)) as i64
-        * sc.run.period_ns;
+    let stale_ns = args.safety.stale_periods(sc) as i64 * sc.run.period_ns;
     let wd = sc.safety.master_watchdog;
     stale_ns + sc.delay.max_delay_ns() + wd.hold_timeout_ns + wd.stop_timeout_ns + 500_000_000
 }
@@ -331,17 +316,7 @@ fn child_args(
         out_dir.into(),
     ];
     v.extend(args.scenario.to_args());
-    if let Some(n) = args.stale_periods {
-        v.extend(["--stale-periods".into(), n.to_string().into()]);
-    }
-    if let Some(p) = args.safety_profile {
-        let name = match p {
-            crate::safety_profile::ProfileChoice::Auto => "auto",
-            crate::safety_profile::ProfileChoice::Rt => "rt",
-            crate::safety_profile::ProfileChoice::NonRt => "non-rt",
-        };
-        v.extend(["--safety-profile".into(), name.into()]);
-    }
+    v.extend(args.safety.to_args());
     if args.no_rt {
         v.extend(["--priority".into(), "0".into()]);
     }

@@ -234,11 +234,7 @@ fn run_command(exe: &Path, args: &SoakArgs, json_path: &Path) -> Command {
         cmd.arg("--out").arg(out);
     }
     if let Some(p) = args.safety_profile {
-        cmd.arg("--safety-profile").arg(match p {
-            crate::safety_profile::ProfileChoice::Auto => "auto",
-            crate::safety_profile::ProfileChoice::Rt => "rt",
-            crate::safety_profile::ProfileChoice::NonRt => "non-rt",
-        });
+        cmd.arg("--safety-profile").arg(p.name());
     }
     // If this process dies (even by SIGKILL), its `teleop run` gets SIGTERM and stops its
     // three processes: a soak never leaves a run behind.
