@@ -43,8 +43,8 @@ pub enum Command {
 
 /// The scenario a command runs and its `[run]` and `[delay]` overrides: `--scenario`,
 /// `--duration`, `--rate-hz` and `--delay`, flattened into `teleop sim`, `teleop run` and
-/// its three processes. The help texts here are `teleop run`'s; a command that says more
-/// about a flag (`teleop sim`, the processes) words it with `mut_arg`.
+/// its three processes. The help texts here are `teleop run`'s; a command that words a
+/// flag otherwise (`teleop sim`, the processes) sets its text with `mut_arg`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct ScenarioArgs {
     /// Built-in scenario name, or path to a scenario TOML file.
@@ -142,5 +142,54 @@ impl SafetyArgs {
             v.extend(["--safety-profile".into(), p.name().into()]);
         }
         v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::ffi::OsString;
+
+    use clap::{Parser, ValueEnum};
+
+    use super::*;
+    use crate::safety_profile::ProfileChoice;
+
+    #[derive(Debug, Parser)]
+    struct Both {
+        #[command(flatten)]
+        scenario: ScenarioArgs,
+        #[command(flatten)]
+        safety: SafetyArgs,
+    }
+
+    fn parse(args: impl IntoIterator<Item = OsString>) -> Both {
+        let argv = std::iter::once(OsString::from("teleop")).chain(args);
+        Both::try_parse_from(argv).expect("parses")
+    }
+
+    #[test]
+    fn what_to_args_writes_parses_back_to_the_same_arguments() {
+        let given = [
+            "--scenario=s.toml",
+            "--duration=2.5",
+            "--rate-hz=4000",
+            "--delay=const:0.25",
+            "--stale-periods=7",
+            "--safety-profile=non-rt",
+        ];
+        for n in 0..=given.len() {
+            let a = parse(given[..n].iter().map(OsString::from));
+            let b = parse(a.scenario.to_args().into_iter().chain(a.safety.to_args()));
+            assert_eq!(format!("{a:?}"), format!("{b:?}"), "{:?}", &given[..n]);
+        }
+    }
+
+    #[test]
+    fn a_profile_choice_s_name_is_its_flag_value() {
+        for &p in ProfileChoice::value_variants() {
+            let value = p.to_possible_value().expect("not skipped");
+            assert_eq!(p.name(), value.get_name());
+            assert_eq!(p.name().parse::<ProfileChoice>(), Ok(p));
+        }
     }
 }
