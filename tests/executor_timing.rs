@@ -204,36 +204,18 @@ fn too_many_misses_escalate_to_the_safe_state_handler_once_and_every_later_step_
 
 #[test]
 fn invalid_configs_name_the_field_the_value_and_the_range() {
+    // A valid 1 kHz config with one field set by `set`.
+    let at_1khz = |set: fn(&mut ExecutorConfig)| {
+        let mut cfg = ExecutorConfig::new(1_000);
+        set(&mut cfg);
+        cfg
+    };
     let cases = [
         (ExecutorConfig::new(0), "rate_hz"),
-        (
-            ExecutorConfig {
-                priority: Some(0),
-                ..ExecutorConfig::new(1_000)
-            },
-            "priority",
-        ),
-        (
-            ExecutorConfig {
-                cpu: Some(4096),
-                ..ExecutorConfig::new(1_000)
-            },
-            "cpu",
-        ),
-        (
-            ExecutorConfig {
-                require_rt: true,
-                ..ExecutorConfig::new(1_000)
-            },
-            "require_rt",
-        ),
-        (
-            ExecutorConfig {
-                cycles: Some(0),
-                ..ExecutorConfig::new(1_000)
-            },
-            "cycles",
-        ),
+        (at_1khz(|c| c.priority = Some(0)), "priority"),
+        (at_1khz(|c| c.cpu = Some(4096)), "cpu"),
+        (at_1khz(|c| c.require_rt = true), "require_rt"),
+        (at_1khz(|c| c.cycles = Some(0)), "cycles"),
     ];
     for (cfg, field) in cases {
         let err = Executor::new(cfg).err().expect("invalid");

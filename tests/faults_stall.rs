@@ -6,37 +6,44 @@
 mod faults_support;
 mod run_support;
 
+use std::process::Command;
 use std::time::Duration;
 
 use faults_support::{Csv, assert_torques_finite_and_limited, command, scenario_file};
-use run_support::{TestRun, finish_clean, pid_of, read_json, signal, wait_for_children};
+use run_support::{TestRun, finish_clean, pid_of, read_json, signal, start};
 
 /// `rt_core::pipeline::SlaveMode::code`.
 const LIVE: f64 = 1.0;
 const HOLDING: f64 = 2.0;
 
-/// Stops the `role` process of `kids` (SIGSTOP) 1.8 s from now (about 0.8 s into the
-/// run, after the 1 s start-up margin) for `stall_ms`, then lets it go on (SIGCONT).
-fn stall(kids: &[(u32, String)], role: &str, stall_ms: u64) {
-    let pid = pid_of(kids, role);
+/// Runs `cmd` of `t`, stopping its `role` process (SIGSTOP) 1.8 s after all three started
+/// (about 0.8 s into the run, after the 1 s start-up margin) for `stall_ms`, then letting
+/// it go on (SIGCONT); the run must end as [`finish_clean`] asserts, with exit status
+/// `code`. Returns its stdout and stderr.
+fn stalled_run(
+    t: &TestRun,
+    cmd: &mut Command,
+    role: &str,
+    stall_ms: u64,
+    code: i32,
+) -> (String, String) {
+    let (child, kids) = start(cmd);
+    let pid = pid_of(&kids, role);
     std::thread::sleep(Duration::from_millis(1800));
     signal(pid, libc::SIGSTOP);
     std::thread::sleep(Duration::from_millis(stall_ms));
     signal(pid, libc::SIGCONT);
+    finish_clean(t, child, &kids, code)
 }
 
 #[test]
 fn a_master_stalled_for_200_ms_is_held_and_resumed_and_the_run_completes() {
     let t = TestRun::new("stall-master");
     let sc = scenario_file(&t, "");
-    let child = command(&t, &sc, &["--duration", "4"])
-        .spawn()
-        .expect("spawn");
-    let kids = wait_for_children(&child);
     // The stall shows at the controller T = 1 s later, so Holding and the resume both
     // fall inside the 4 s.
-    stall(&kids, "master", 200);
-    let (_stdout, stderr) = finish_clean(&t, child, &kids, 0);
+    let cmd = &mut command(&t, &sc, &["--duration", "4"]);
+    let (_stdout, stderr) = stalled_run(&t, cmd, "master", 200, 0);
     let dir = t.path("out");
     assert_torques_finite_and_limited(&dir);
 
@@ -69,13 +76,9 @@ fn a_controller_stalled_beyond_the_brake_deadline_makes_the_plant_brake_in_time(
     // Studies the brake's deadline, to the tick: a short `brake_after_periods` (20) that
     // the 600 ms stall exceeds by far.
     let sc = scenario_file(&t, "[safety]\nbrake_after_periods = 20\n");
-    let child = command(&t, &sc, &["--duration", "4"])
-        .spawn()
-        .expect("spawn");
-    let kids = wait_for_children(&child);
     // Long enough for the plant's staleness limit (the profile's peer_stale) to end it.
-    stall(&kids, "controller", 600);
-    let (_stdout, stderr) = finish_clean(&t, child, &kids, 1);
+    let cmd = &mut command(&t, &sc, &["--duration", "4"]);
+    let (_stdout, stderr) = stalled_run(&t, cmd, "controller", 600, 1);
     assert!(
         stderr.contains("the controller process is dead or stalled"),
         "stderr:\n{stderr}"
@@ -130,7 +133,7 @@ fn a_300_ms_sigstop_of_the_controller_brakes_the_plant_and_the_run_fails_naming_
     let trace = t.path("trace.csv");
     let json_arg = json.to_str().expect("utf-8").to_string();
     let trace_arg = trace.to_str().expect("utf-8").to_string();
-    let child = command(
+    let cmd = &mut command(
         &t,
         &sc,
         &[
@@ -141,12 +144,8 @@ fn a_300_ms_sigstop_of_the_controller_brakes_the_plant_and_the_run_fails_naming_
             "--trace",
             &trace_arg,
         ],
-    )
-    .spawn()
-    .expect("spawn");
-    let kids = wait_for_children(&child);
-    stall(&kids, "controller", 300);
-    let (stdout, _stderr) = finish_clean(&t, child, &kids, 1);
+    );
+    let (stdout, _stderr) = stalled_run(&t, cmd, "controller", 300, 1);
     // The summary's first lines: FAILED, and the brake with its time and cause.
     let head: Vec<&str> = stdout.lines().take(6).collect();
     assert!(head[0].starts_with("teleop run: FAILED"), "{stdout}");
@@ -199,12 +198,8 @@ fn a_controller_stalled_past_its_overrun_limit_escalates_to_the_safe_stop() {
     // controller's burst limit (the profile's escalation_periods, 150 ms).
     let t = TestRun::new("stall-esc");
     let sc = scenario_file(&t, "[safety]\nbrake_after_periods = 400\n");
-    let child = command(&t, &sc, &["--duration", "4", "--grace", "3"])
-        .spawn()
-        .expect("spawn");
-    let kids = wait_for_children(&child);
-    stall(&kids, "controller", 200);
-    let (stdout, _stderr) = finish_clean(&t, child, &kids, 1);
+    let cmd = &mut command(&t, &sc, &["--duration", "4", "--grace", "3"]);
+    let (stdout, _stderr) = stalled_run(&t, cmd, "controller", 200, 1);
     assert!(stdout.contains("safe stop at t = "), "{stdout}");
     let dir = t.path("out");
     let c = read_json(&dir.join("controller.json"));

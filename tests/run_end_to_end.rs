@@ -4,11 +4,12 @@
 //! realised (`teleop sim --timing-of`; docs/architecture.md, "Agreement with `teleop
 //! sim`"); two runs with different instances in parallel do not interfere.
 
+mod common;
 mod run_support;
 
 use std::process::Command;
 
-use run_support::{BIN, TestRun, assert_gone, finish, read_json, wait_for_children};
+use run_support::{BIN, TestRun, assert_gone, finish, read_json, run_clean, wait_for_children};
 use serde_json::Value;
 
 const DURATION: &str = "3";
@@ -84,23 +85,15 @@ fn a_short_run_completes_leaves_nothing_and_agrees_with_sim() {
     let scenario = t.default_scenario();
     let json = t.path("run.json");
     let trace = t.path("run.csv");
-    let child = t
-        .command(&["--duration", DURATION, "--json"])
-        .arg(&json)
-        .arg("--trace")
-        .arg(&trace)
-        .spawn()
-        .expect("spawn");
-    let kids = wait_for_children(&child);
-    let (out, stdout, stderr) = finish(child);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "stderr:\n{stderr}\nstdout:\n{stdout}"
+    let (stdout, _) = run_clean(
+        &t,
+        t.command(&["--duration", DURATION, "--json"])
+            .arg(&json)
+            .arg("--trace")
+            .arg(&trace),
+        0,
     );
     assert!(stdout.contains("tracking error RMS") && stdout.contains("end-to-end (plant)"));
-    assert_gone(&kids, &t.instance);
-    t.assert_no_shm_left();
 
     let run = read_json(&json);
     assert_agrees(&t, &scenario, DURATION, &[], &run);
@@ -148,22 +141,14 @@ fn the_robust_controller_through_teleop_run_agrees_with_sim() {
     let text = teleop::scenario::builtin_text("robust-sim-tv").expect("built-in");
     std::fs::write(&scenario, text).expect("scenario written");
     let json = t.path("run.json");
-    let child = t
-        .command(&["--duration", DURATION, "--json"])
-        .arg(&json)
-        .arg("--scenario")
-        .arg(&scenario)
-        .spawn()
-        .expect("spawn");
-    let kids = wait_for_children(&child);
-    let (out, stdout, stderr) = finish(child);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "stderr:\n{stderr}\nstdout:\n{stdout}"
+    run_clean(
+        &t,
+        t.command(&["--duration", DURATION, "--json"])
+            .arg(&json)
+            .arg("--scenario")
+            .arg(&scenario),
+        0,
     );
-    assert_gone(&kids, &t.instance);
-    t.assert_no_shm_left();
     let run = read_json(&json);
     assert_eq!(run["controller"], "robust-smc-dob");
     assert_agrees(&t, &scenario, DURATION, &[], &run);
@@ -263,18 +248,14 @@ fn peak_norm(path: &std::path::Path, x: &str, y: &str) -> String {
 /// `|F_e|` and measured `|F|` are `plant.csv`'s.
 fn contact_run_agrees(t: &TestRun, contact: &str, duration: &str) {
     let json = t.path("run.json");
-    let child = t
-        .command(&[])
-        .args(["--duration", duration, "--delay", "const:0.1"])
-        .args(["--contact", contact, "--master-mode", "surgeon", "--json"])
-        .arg(&json)
-        .spawn()
-        .expect("spawn");
-    let kids = wait_for_children(&child);
-    let (out, _, stderr) = finish(child);
-    assert_eq!(out.status.code(), Some(0), "stderr:\n{stderr}");
-    assert_gone(&kids, &t.instance);
-    t.assert_no_shm_left();
+    run_clean(
+        t,
+        t.command(&[])
+            .args(["--duration", duration, "--delay", "const:0.1"])
+            .args(["--contact", contact, "--master-mode", "surgeon", "--json"])
+            .arg(&json),
+        0,
+    );
     let run = read_json(&json);
     let delay = ["--delay", "const:0.1"];
     let replay = assert_agrees(t, &t.default_scenario(), duration, &delay, &run);
@@ -357,25 +338,9 @@ fn a_needle_run_with_the_surgeon_master_agrees_with_its_timing_replay() {
 fn run_plot_writes_the_section_iv_figures_and_the_latency_figure() {
     let t = TestRun::new("plot");
     let dir = t.path("figs");
-    let child = t
-        .command(&["--duration", "2", "--plot"])
-        .arg(&dir)
-        .spawn()
-        .expect("spawn");
-    let kids = wait_for_children(&child);
-    let (out, _, stderr) = finish(child);
-    assert_eq!(out.status.code(), Some(0), "stderr:\n{stderr}");
-    assert_gone(&kids, &t.instance);
-    t.assert_no_shm_left();
+    let (_, stderr) = run_clean(&t, t.command(&["--duration", "2", "--plot"]).arg(&dir), 0);
     for joint in 1..=2 {
-        for name in [
-            "tracking",
-            "error",
-            "torque",
-            "torque_zoom",
-            "disturbance",
-            "dob_error",
-        ] {
+        for name in common::SECTION_IV_FIGURES {
             let path = dir.join(format!("joint{joint}_{name}.svg"));
             let text = std::fs::read_to_string(&path)
                 .unwrap_or_else(|e| panic!("{}: {e}\nstderr:\n{stderr}", path.display()));
@@ -412,20 +377,11 @@ fn run_plot_writes_the_section_iv_figures_and_the_latency_figure() {
 fn the_default_run_exactly_as_a_user_gets_it_completes_and_agrees_with_sim() {
     let t = TestRun::new("default");
     let json = t.path("run.json");
-    let child = t.command(&["--json"]).arg(&json).spawn().expect("spawn");
-    let kids = wait_for_children(&child);
-    let (out, stdout, stderr) = finish(child);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "stderr:\n{stderr}\nstdout:\n{stdout}"
-    );
+    let (stdout, _) = run_clean(&t, t.command(&["--json"]).arg(&json), 0);
     assert!(
         stdout.starts_with("teleop run: ok: completed, no brake, no safe stop, no sample lost"),
         "stdout:\n{stdout}"
     );
-    assert_gone(&kids, &t.instance);
-    t.assert_no_shm_left();
     let run = read_json(&json);
     assert_eq!(run["outcome"]["ok"], Value::Bool(true));
     assert_eq!(run["plant_brake"]["engaged_at_tick"], Value::Null);

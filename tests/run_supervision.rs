@@ -6,17 +6,20 @@ mod run_support;
 
 use std::time::Duration;
 
-use run_support::{TestRun, finish_clean, pid_of, signal, wait_for_children};
+use run_support::{TestRun, finish_clean, pid_of, run_clean, signal, start};
+
+/// A 3 s run (`tag`) whose controller has `--fault controller:FAULT`: it must fail (exit
+/// 1) and leave nothing behind ([`run_clean`]). Its stderr.
+fn failed_by_controller(tag: &str, fault: &str) -> String {
+    let t = TestRun::new(tag);
+    let fault = format!("controller:{fault}");
+    let cmd = &mut t.command(&["--duration", "3", "--fault", &fault]);
+    run_clean(&t, cmd, 1).1
+}
 
 #[test]
 fn a_process_that_exits_1_fails_the_run_and_is_named() {
-    let t = TestRun::new("exit1");
-    let child = t
-        .command(&["--duration", "3", "--fault", "controller:exit@0.3"])
-        .spawn()
-        .expect("spawn");
-    let kids = wait_for_children(&child);
-    let (_stdout, stderr) = finish_clean(&t, child, &kids, 1);
+    let stderr = failed_by_controller("exit1", "exit@0.3");
     assert!(
         stderr.contains("FAILED: the controller process"),
         "stderr:\n{stderr}"
@@ -29,8 +32,7 @@ fn a_process_that_exits_1_fails_the_run_and_is_named() {
 #[test]
 fn a_child_killed_with_sigkill_fails_the_run_and_leaves_nothing() {
     let t = TestRun::new("sigkill");
-    let child = t.command(&["--duration", "4"]).spawn().expect("spawn");
-    let kids = wait_for_children(&child);
+    let (child, kids) = start(&mut t.command(&["--duration", "4"]));
     // Mid-run: after the 1 s start-up margin and some ticks.
     std::thread::sleep(Duration::from_millis(1800));
     signal(pid_of(&kids, "controller"), libc::SIGKILL);
@@ -47,13 +49,7 @@ fn a_child_killed_with_sigkill_fails_the_run_and_leaves_nothing() {
 
 #[test]
 fn a_stalled_controller_is_detected_by_staleness_and_the_plant_brakes() {
-    let t = TestRun::new("stall");
-    let child = t
-        .command(&["--duration", "3", "--fault", "controller:stall@0.3"])
-        .spawn()
-        .expect("spawn");
-    let kids = wait_for_children(&child);
-    let (_stdout, stderr) = finish_clean(&t, child, &kids, 1);
+    let stderr = failed_by_controller("stall", "stall@0.3");
     assert!(
         stderr.contains("stale") && stderr.contains("the controller process is dead or stalled"),
         "stderr:\n{stderr}"
@@ -64,8 +60,7 @@ fn a_stalled_controller_is_detected_by_staleness_and_the_plant_brakes() {
 #[test]
 fn sigterm_to_teleop_run_stops_all_processes() {
     let t = TestRun::new("sigterm");
-    let child = t.command(&["--duration", "20"]).spawn().expect("spawn");
-    let kids = wait_for_children(&child);
+    let (child, kids) = start(&mut t.command(&["--duration", "20"]));
     std::thread::sleep(Duration::from_millis(1500));
     signal(child.id(), libc::SIGTERM);
     let (stdout, stderr) = finish_clean(&t, child, &kids, 130);
@@ -103,8 +98,7 @@ fn bad_input_exits_2_before_starting_anything() {
 #[test]
 fn children_stop_by_themselves_when_teleop_run_is_killed() {
     let t = TestRun::new("orphan");
-    let mut child = t.command(&["--duration", "20"]).spawn().expect("spawn");
-    let kids = wait_for_children(&child);
+    let (mut child, kids) = start(&mut t.command(&["--duration", "20"]));
     // 1.5 s start-up margin, then about 1.5 s of ticks.
     std::thread::sleep(Duration::from_millis(3000));
     // SIGKILL: teleop run gets no chance to stop anything; PR_SET_PDEATHSIG does.

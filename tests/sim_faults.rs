@@ -144,9 +144,12 @@ fn max_dtau(tr: &Trace, from_s: f64, to_s: f64) -> f64 {
 }
 
 /// The torque of the fault run `tr` changes per tick by at most `factor` times what it
-/// does in the fault-free run `base`, from [`FROM_S`] to the end of the 8 s runs.
+/// does in the fault-free run `base`, from [`FROM_S`] to the end of the [`COMPARED_S`] runs.
 fn assert_no_torque_spike(tag: &str, base: &Trace, tr: &Trace, factor: f64) {
-    let (normal_dtau, fault_dtau) = (max_dtau(base, FROM_S, 8.0), max_dtau(tr, FROM_S, 8.0));
+    let (normal_dtau, fault_dtau) = (
+        max_dtau(base, FROM_S, COMPARED_S),
+        max_dtau(tr, FROM_S, COMPARED_S),
+    );
     eprintln!(
         "{tag}: max |dtau| per tick from {FROM_S} s {fault_dtau:.4} N m, {normal_dtau:.4} N m without the fault"
     );
@@ -163,8 +166,17 @@ fn first_tick(tr: &Trace, from_s: f64, mode: u8) -> Option<usize> {
 /// The start-up spike is at t = T = 1 s; compare from 1.5 s on.
 const FROM_S: f64 = 1.5;
 
+/// The length of [`normal`] and of the runs compared with it, s.
+const COMPARED_S: f64 = 8.0;
+
+/// `faults` for [`COMPARED_S`], tick by tick comparable with [`normal`].
+fn faulted(tag: &str, faults: &str) -> (Trace, Summary) {
+    run(tag, faults, COMPARED_S)
+}
+
+/// No fault.
 fn normal() -> (Trace, Summary) {
-    run("normal", "", 8.0)
+    faulted("normal", "")
 }
 
 #[test]
@@ -179,10 +191,9 @@ fn no_fault_run_is_live_throughout_and_within_limits() {
 #[test]
 fn master_stall_of_200_ms_holds_in_time_and_resumes_without_a_torque_spike() {
     let (base, _) = normal();
-    let (tr, _) = run(
+    let (tr, _) = faulted(
         "stall200",
         "master_stall = { start_s = 3.0, duration_s = 0.2 }",
-        8.0,
     );
     // Last sample sent at 2.999 s: Holding at the first tick with now - T - 2.999 > hold.
     let deadline = 2.999 + DELAY_S + HOLD_S + PERIOD_S;
@@ -204,10 +215,9 @@ fn master_stall_of_200_ms_holds_in_time_and_resumes_without_a_torque_spike() {
 
 #[test]
 fn long_master_stall_ends_in_safe_stop_in_time_with_the_arm_held() {
-    let (tr, s) = run(
+    let (tr, s) = faulted(
         "stall2s",
         "master_stall = { start_s = 3.0, duration_s = 10.0 }",
-        8.0,
     );
     let hold = first_tick(&tr, 0.0, HOLDING).expect("holds");
     let stop = first_tick(&tr, 0.0, SAFE_STOP_MASTER).expect("safe stop");
@@ -247,10 +257,9 @@ fn long_master_stall_ends_in_safe_stop_in_time_with_the_arm_held() {
 #[test]
 fn nan_and_out_of_range_master_samples_are_rejected_counted_and_never_reach_the_torque() {
     let (base, _) = normal();
-    let (tr, s) = run(
+    let (tr, s) = faulted(
         "bad",
         "nan_master_ticks = [2500, 2501, 4000]\nout_of_range_master_ticks = [3000, 5000, 5001]",
-        8.0,
     );
     let by = &s.safety.master_rejected_by_reason;
     assert_eq!(by.get("non_finite"), Some(&3), "{by:?}");
@@ -266,10 +275,9 @@ fn nan_and_out_of_range_master_samples_are_rejected_counted_and_never_reach_the_
 #[test]
 fn delay_spike_beyond_the_hold_timeout_holds_then_resumes() {
     let (base, _) = normal();
-    let (tr, _) = run(
+    let (tr, _) = faulted(
         "spike",
         "delay_spike = { start_s = 3.0, duration_s = 0.1, delay_s = 1.3 }",
-        8.0,
     );
     let hold = first_tick(&tr, 0.0, HOLDING).expect("holds");
     // The last on-time sample was sent at 2.999 s.
@@ -296,7 +304,7 @@ fn delay_spike_beyond_the_hold_timeout_holds_then_resumes() {
 #[test]
 fn ten_percent_master_loss_still_tracks_and_is_counted() {
     let (_, base) = normal();
-    let (_, s) = run("loss", "master_loss_rate = 0.1\nseed = 7", 8.0);
+    let (_, s) = faulted("loss", "master_loss_rate = 0.1\nseed = 7");
     let lost = 8000 - s.safety.master_accepted;
     eprintln!(
         "lost {lost} of 8000; tracking RMS {:?} vs {:?} rad without loss",

@@ -254,3 +254,18 @@ pub fn finish_clean(
     t.assert_no_shm_left();
     (stdout, stderr)
 }
+
+/// Spawns `teleop run` (`cmd`, from [`TestRun::command`]) and waits for its three
+/// processes ([`wait_for_children`]).
+pub fn start(cmd: &mut Command) -> (Child, Vec<(u32, String)>) {
+    let child = cmd.spawn().expect("spawn");
+    let kids = wait_for_children(&child);
+    (child, kids)
+}
+
+/// Runs `cmd` of `t` to its end, left alone, and asserts what [`finish_clean`] asserts:
+/// exit status `code`, no panic, nothing of the run left. Returns its stdout and stderr.
+pub fn run_clean(t: &TestRun, cmd: &mut Command, code: i32) -> (String, String) {
+    let (child, kids) = start(cmd);
+    finish_clean(t, child, &kids, code)
+}
