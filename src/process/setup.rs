@@ -127,14 +127,12 @@ impl Setup {
             eprintln!("teleop {}: {msg}", role.name());
             ExitCode::from(2)
         };
-        let scenario =
-            scenario::load(&args.scenario, &args.overrides()).map_err(|e| fail(e.to_string()))?;
+        let scenario = scenario::load(&args.scenario.name, &args.overrides())
+            .map_err(|e| fail(e.to_string()))?;
         let instance = Instance::new(&args.instance).map_err(|e| fail(e.to_string()))?;
         let period_ns = scenario.run.period_ns;
         check_rate(&scenario).map_err(fail)?;
-        let stale_periods = args
-            .stale_periods
-            .unwrap_or(u64::from(scenario.safety.peer_stale_periods));
+        let stale_periods = args.safety.stale_periods(&scenario);
         if stale_periods == 0 {
             return Err(fail("--stale-periods 0: allowed is 1 or more".into()));
         }

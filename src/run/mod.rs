@@ -22,29 +22,19 @@ use std::time::{Duration, Instant};
 use serde::{Deserialize, Serialize};
 use shm_bridge::Instance;
 
+use crate::cli::{SafetyArgs, ScenarioArgs};
 use crate::process::report::{
     self, ControllerResults, MasterResults, PlantResults, StreamIn, StreamOut,
 };
-use crate::scenario::DEFAULT_SCENARIO;
-use crate::scenario::{self, DelayOverride, Overrides};
+use crate::scenario;
 use crate::wiring::{ContactKind, MasterMode};
 use supervisor::{ChildSpec, Ending, Supervision};
 
 /// Arguments of `teleop run`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct RunArgs {
-    /// Built-in scenario name, or path to a scenario TOML file.
-    #[arg(long, value_name = "NAME|FILE.toml", default_value = DEFAULT_SCENARIO)]
-    pub scenario: String,
-    /// Duration, s [default: the scenario's run.duration_s].
-    #[arg(long, value_name = "S")]
-    pub duration: Option<f64>,
-    /// Control rate, Hz (whole number) [default: the scenario's run.rate_hz].
-    #[arg(long, value_name = "R")]
-    pub rate_hz: Option<f64>,
-    /// One-way delay T_m = T_s: `const:SECONDS` or `paper-piecewise`.
-    #[arg(long, value_name = "const:SECONDS|paper-piecewise")]
-    pub delay: Option<DelayOverride>,
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
     /// Write the summary as JSON here.
     #[arg(long, value_name = "FILE.json")]
     pub json: Option<PathBuf>,
@@ -87,16 +77,8 @@ pub struct RunArgs {
     /// Run the processes as normal threads instead of SCHED_FIFO.
     #[arg(long)]
     pub no_rt: bool,
-    /// Missed samples in a row after which a peer counts as dead or stalled
-    /// [default: the scenario's `[safety] peer_stale_periods`, from its safety profile].
-    #[arg(long, value_name = "N")]
-    pub stale_periods: Option<u64>,
-    /// Safety profile: `rt` (thresholds of a few periods, for a PREEMPT_RT controller
-    /// PC), `non-rt` (sized from the stalls of a normal kernel or VM, each at most 300
-    /// ms) or `auto` (rt on a PREEMPT_RT kernel) [default: the scenario's `[safety]
-    /// profile`, else auto]. The first line of the run names it and its thresholds.
-    #[arg(long, value_enum, value_name = "PROFILE")]
-    pub safety_profile: Option<crate::safety_profile::ProfileChoice>,
+    #[command(flatten)]
+    pub safety: SafetyArgs,
     /// Test hook: `ROLE:exit@S`, `ROLE:stall@S`, `ROLE:nan@S` or `ROLE:range@S` for one
     /// process (nan/range corrupt its output stream for two ticks).
     #[arg(long, value_name = "ROLE:exit@S", hide = true)]
@@ -107,10 +89,7 @@ impl RunArgs {
     /// What `teleop` with no arguments runs: the default scenario, summary only.
     pub fn default_run() -> Self {
         Self {
-            scenario: DEFAULT_SCENARIO.into(),
-            duration: None,
-            rate_hz: None,
-            delay: None,
+            scenario: ScenarioArgs::default_scenario(),
             json: None,
             trace: None,
             plot: None,
@@ -123,8 +102,7 @@ impl RunArgs {
             contact: ContactKind::None,
             record: None,
             no_rt: false,
-            stale_periods: None,
-            safety_profile: None,
+            safety: SafetyArgs::default(),
             fault: None,
         }
     }
@@ -257,14 +235,8 @@ pub fn main(args: &RunArgs) -> ExitCode {
 /// The scenario with the arguments' overrides, checked for `teleop run`; its safety
 /// profile and warnings printed. `Err` is the reason it is unusable.
 fn load_scenario(args: &RunArgs) -> Result<scenario::Scenario, String> {
-    let overrides = Overrides {
-        rate_hz: args.rate_hz,
-        duration_s: args.duration,
-        delay: args.delay,
-        safety_profile: args.safety_profile,
-        auto_profile: None,
-    };
-    let sc = scenario::load(&args.scenario, &overrides).map_err(|e| e.to_string())?;
+    let overrides = args.scenario.overrides(args.safety.overrides());
+    let sc = scenario::load(&args.scenario.name, &overrides).map_err(|e| e.to_string())?;
     crate::process::check_rate(&sc)?;
     say(sc.safety.describe(sc.run.rate_hz));
     for w in &sc.warnings {
@@ -298,10 +270,7 @@ fn remove_shared_memory(instance: &Instance) -> Vec<String> {
 /// After a failure the others get this long to notice it on their own (a silent
 /// master is safe-stopped only after the delay plus the hold and stop timeouts), ns.
 fn react_ns(args: &RunArgs, sc: &scenario::Scenario) -> i64 {
-    let stale_ns = args
-        .stale_periods
-        .unwrap_or(u64::from(sc.safety.peer_stale_periods)) as i64
-        * sc.run.period_ns;
+    let stale_ns = args.safety.stale_periods(sc) as i64 * sc.run.period_ns;
     let wd = sc.safety.master_watchdog;
     stale_ns + sc.delay.max_delay_ns() + wd.hold_timeout_ns + wd.stop_timeout_ns + 500_000_000
 }
@@ -342,32 +311,12 @@ fn child_args(
     let mut v: Vec<OsString> = vec![
         "--instance".into(),
         instance.name().into(),
-        "--scenario".into(),
-        args.scenario.clone().into(),
         format!("--t0-ns={t0_ns}").into(),
         "--out-dir".into(),
         out_dir.into(),
     ];
-    if let Some(n) = args.stale_periods {
-        v.extend(["--stale-periods".into(), n.to_string().into()]);
-    }
-    if let Some(p) = args.safety_profile {
-        let name = match p {
-            crate::safety_profile::ProfileChoice::Auto => "auto",
-            crate::safety_profile::ProfileChoice::Rt => "rt",
-            crate::safety_profile::ProfileChoice::NonRt => "non-rt",
-        };
-        v.extend(["--safety-profile".into(), name.into()]);
-    }
-    if let Some(d) = args.duration {
-        v.extend(["--duration".into(), d.to_string().into()]);
-    }
-    if let Some(r) = args.rate_hz {
-        v.extend(["--rate-hz".into(), r.to_string().into()]);
-    }
-    if let Some(d) = args.delay {
-        v.extend(["--delay".into(), d.to_string().into()]);
-    }
+    v.extend(args.scenario.to_args());
+    v.extend(args.safety.to_args());
     if args.no_rt {
         v.extend(["--priority".into(), "0".into()]);
     }
