@@ -309,7 +309,8 @@ fn configuration_errors_name_the_parameter() {
     );
     assert!(matches!(small, Err(PipelineError::Core(_))));
     // (an invalid setting, the name the error must give)
-    let cases: [(fn(&mut PipelineConfig<2>), &str); 3] = [
+    type Spoil = fn(&mut PipelineConfig<2>);
+    let cases: [(Spoil, &str); 3] = [
         (|c| c.master_watchdog.hold_timeout_ns = 0, "hold_timeout_ns"),
         (|c| c.limits.tau_max_nm[1] = f64::INFINITY, "tau_max_nm[1]"),
         (|c| c.max_missed_state_periods = 0, "max_missed_periods"),
