@@ -76,6 +76,7 @@ fn assert_replays_identically(t: &TestRun, rec: &Path, run_stderr: &str) {
     let report = read_json(&json);
     assert_eq!(report["identical"], Value::Bool(true), "{report}");
     assert_eq!(report["first_divergence"], Value::Null, "{report}");
+    assert_eq!(report["first_divergence_tick"], Value::Null, "{report}");
     assert_eq!(report["complete"], Value::Bool(true), "{report}");
 
     let recording: Recording<2> = read(rec).expect("readable");
@@ -247,6 +248,7 @@ fn a_what_if_replay_diverges_at_the_first_tick_its_change_acts_on_and_a_damaged_
     assert_eq!(report["identical"], Value::Bool(false), "{report}");
     let d = &report["first_divergence"];
     assert_eq!(d["tick"], first, "{report}");
+    assert_eq!(report["first_divergence_tick"], first, "{report}");
     assert_eq!(d["signal"], "tau_1", "{report}");
 
     // Cut inside a record half-way through: the prefix replays, exit 1, and the error

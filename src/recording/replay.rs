@@ -63,7 +63,9 @@ pub struct ReplayOutcome {
     pub ticks: u64,
     /// Every step replayed matches the recording, bit for bit.
     pub identical: bool,
-    /// The first mismatch.
+    /// The tick of the first mismatch (`null` when identical).
+    pub first_divergence_tick: Option<u64>,
+    /// The first mismatch: its tick and what differed.
     pub first_divergence: Option<Divergence>,
 }
 
@@ -200,6 +202,7 @@ pub fn replay(
     Ok(ReplayOutcome {
         ticks: check.ticks,
         identical: check.first.is_none(),
+        first_divergence_tick: check.first.as_ref().map(|d| d.tick),
         first_divergence: check.first,
     })
 }
