@@ -16,6 +16,7 @@
 //! commanded at these inputs", and its first divergence is the first tick the change
 //! affects.
 
+use std::collections::VecDeque;
 use std::path::Path;
 
 use rt_core::pipeline::SlaveOutput;
@@ -47,8 +48,7 @@ pub enum Change {
 pub struct Divergence {
     /// The controller tick.
     pub tick: u64,
-    /// What differed: `publish`, `mode`, `tau_J` (joint J, from 1), `event` or
-    /// `step_time_ns`.
+    /// What differed: `publish`, `mode`, `tau_J` (joint J, from 1) or `event`.
     pub signal: String,
     /// The recorded value, as text.
     pub recorded: String,
@@ -186,8 +186,8 @@ pub fn replay(
                 t_ns, plant_tick, ..
             } => pipeline.plant_braked(t_ns, plant_tick),
             Entry::SafeStop { cause, .. } => pipeline.request_safe_stop(cause),
-            Entry::Step { k, .. } => {
-                let out = pipeline.step(entry_t_ns(&entry));
+            Entry::Step { k, t_ns, .. } => {
+                let out = pipeline.step(t_ns);
                 while pipeline.pop_event().is_some() {}
                 check.step(k, &entry, &out);
                 if let Some(w) = trace.as_deref_mut() {
@@ -205,13 +205,6 @@ pub fn replay(
         first_divergence_tick: check.first.as_ref().map(|d| d.tick),
         first_divergence: check.first,
     })
-}
-
-fn entry_t_ns<const N: usize>(e: &Entry<N>) -> i64 {
-    match *e {
-        Entry::Step { t_ns, .. } => t_ns,
-        _ => 0,
-    }
 }
 
 /// The safety events a step's output reports, in the order the pipeline logs them.
@@ -233,7 +226,7 @@ struct Checker {
     ticks: u64,
     first: Option<Divergence>,
     /// The replayed events of the last step not yet matched by a recorded one.
-    pending: Vec<(u64, SafetyEvent)>,
+    pending: VecDeque<(u64, SafetyEvent)>,
 }
 
 impl Checker {
@@ -248,32 +241,25 @@ impl Checker {
         }
     }
 
+    /// Compares the recorded step of tick `k` with the replayed `out` (stepped at the
+    /// recorded tick time).
     fn step<const N: usize>(&mut self, k: u64, recorded: &Entry<N>, out: &SlaveOutput<N>) {
         self.unmatched_events();
         self.ticks += 1;
-        let Entry::Step {
-            t_ns,
-            publish,
-            mode,
-            tau,
-            ..
-        } = *recorded
+        let (
+            Entry::Step {
+                publish, mode, tau, ..
+            },
+            Entry::Step {
+                publish: p2,
+                mode: m2,
+                tau: tau2,
+                ..
+            },
+        ) = (*recorded, Entry::step(k, out))
         else {
             return;
         };
-        let replayed = Entry::step(k, out);
-        let Entry::Step {
-            publish: p2,
-            mode: m2,
-            tau: tau2,
-            ..
-        } = replayed
-        else {
-            return;
-        };
-        if out.t_ns != t_ns {
-            self.diverge(k, "step_time_ns", t_ns.to_string(), out.t_ns.to_string());
-        }
         if p2 != publish {
             self.diverge(k, "publish", publish.to_string(), p2.to_string());
         }
@@ -283,25 +269,15 @@ impl Checker {
         for j in 0..N {
             if tau[j].to_bits() != tau2[j].to_bits() {
                 let signal = format!("tau_{}", j + 1);
-                self.diverge(
-                    k,
-                    &signal,
-                    format!("{:e}", tau[j]),
-                    format!("{:e}", tau2[j]),
-                );
+                let (r, p) = (format!("{:e}", tau[j]), format!("{:e}", tau2[j]));
+                self.diverge(k, &signal, r, p);
             }
         }
-        self.pending.extend(
-            step_events(out)
-                .map(|e| (k, e))
-                .collect::<Vec<_>>()
-                .into_iter()
-                .rev(),
-        );
+        self.pending.extend(step_events(out).map(|e| (k, e)));
     }
 
     fn event(&mut self, k: u64, recorded: &SafetyEvent) {
-        match self.pending.pop() {
+        match self.pending.pop_front() {
             Some((_, replayed)) if replayed == *recorded => {}
             Some((_, replayed)) => {
                 self.diverge(k, "event", format!("{recorded:?}"), format!("{replayed:?}"))
@@ -311,7 +287,7 @@ impl Checker {
     }
 
     fn unmatched_events(&mut self) {
-        if let Some((k, replayed)) = self.pending.pop() {
+        if let Some((k, replayed)) = self.pending.pop_front() {
             self.diverge(k, "event", "none".into(), format!("{replayed:?}"));
             self.pending.clear();
         }
