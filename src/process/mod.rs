@@ -42,7 +42,7 @@ use std::str::FromStr;
 
 use shm_bridge::BridgeError;
 
-pub(crate) use lifecycle::{CsvRow, Process, RunEnd, Telemetry};
+pub(crate) use lifecycle::{CsvRow, Process, RunEnd, Telemetry, write_json};
 pub(crate) use setup::{Ports, Setup, check_rate, finish, start};
 
 use crate::cli::{SafetyArgs, ScenarioArgs};

@@ -116,17 +116,7 @@ fn run(args: &ReplayArgs) -> Result<ExitCode, String> {
     }
     let incomplete = rec.incompleteness();
     let what_if = change != Change::None;
-    println!("{}", headline(&outcome, what_if));
-    if let Some(why) = &incomplete {
-        println!("INCOMPLETE recording: {why}");
-    }
-    println!(
-        "{} steps replayed from {} records ({} bytes) of {}",
-        outcome.ticks,
-        rec.entries.len(),
-        rec.bytes,
-        args.file.display()
-    );
+    // The files first: a reader that closes stdout early loses nothing.
     let report = ReplayReport {
         recording: args.file.display().to_string(),
         bytes: rec.bytes,
@@ -137,18 +127,28 @@ fn run(args: &ReplayArgs) -> Result<ExitCode, String> {
         records: rec.entries.len(),
         complete: incomplete.is_none(),
         incomplete: incomplete.clone(),
-        outcome: outcome.clone(),
+        outcome,
     };
     if let Some(p) = &args.json {
-        let text = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
-        crate::atomic_file::write_atomic(p, format!("{text}\n").as_bytes())
+        crate::process::write_json(p, &report)
             .map_err(|e| format!("--json {}: {e}", p.display()))?;
     }
+    println!("{}", headline(&report.outcome, what_if));
+    if let Some(why) = &incomplete {
+        println!("INCOMPLETE recording: {why}");
+    }
+    println!(
+        "{} steps replayed from {} records ({} bytes) of {}",
+        report.outcome.ticks,
+        rec.entries.len(),
+        rec.bytes,
+        args.file.display()
+    );
     if let Some(d) = &rec.damage {
         eprintln!("teleop replay: {}: {d}", args.file.display());
         return Ok(ExitCode::from(1));
     }
-    let ok = incomplete.is_none() && (what_if || outcome.identical);
+    let ok = incomplete.is_none() && (what_if || report.outcome.identical);
     Ok(if ok {
         ExitCode::SUCCESS
     } else {
