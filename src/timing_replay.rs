@@ -51,12 +51,15 @@ use rt_core::pipeline::{MasterArrival, Publish, SlavePipeline, StateArrival};
 use rt_core::{Controller, JointState, MasterSample, Vector};
 
 use crate::csv_table::Table;
-use crate::scenario::{JOINTS, Scenario};
+use crate::scenario::{ArmDynamics, Scenario};
 use crate::trace::TraceWriter;
 use crate::wiring::{
     ContactKind, ForceSensing, JoinedTick, MasterMode, Record, Run, SafetySummary, SimError,
-    SimMaster, WorldChoice, build_pipeline, build_world_plant,
+    SimMaster, TASK_DIM, WorldChoice, build_pipeline, build_world_plant,
 };
+
+/// `F_e` and its measurement at one tick, task frame, N.
+type Forces = (Vector<TASK_DIM>, Vector<TASK_DIM>);
 pub use crate::wiring::{Divergence, TimingReplay};
 
 /// What the controller's cycle of one tick did.
@@ -168,11 +171,11 @@ impl Schedule {
 
 /// What one controller cycle published and recorded.
 #[derive(Clone, Copy)]
-struct CycleOut {
+struct CycleOut<const N: usize> {
     publish: Publish,
-    tau: Vector<JOINTS>,
-    reference_q: Vector<JOINTS>,
-    d_hat: Option<Vector<JOINTS>>,
+    tau: Vector<N>,
+    reference_q: Vector<N>,
+    d_hat: Option<Vector<N>>,
     mode: u8,
 }
 
@@ -184,12 +187,12 @@ struct CycleOut {
 /// master's samples and carries `d_hat` and the mode forward. The master's cycles that
 /// ran are replayed once the controller needs their samples ([`MasterCycles`]). `CAP` is
 /// the delay line's capacity.
-pub(crate) fn replay<const CAP: usize>(
-    sc: &Scenario,
+pub(crate) fn replay<const CAP: usize, const N: usize, D: ArmDynamics<N>>(
+    sc: &Scenario<N, D>,
     world: WorldChoice,
     schedule: &Schedule,
     trace: Option<&mut TraceWriter>,
-) -> Result<Run, SimError> {
+) -> Result<Run<N>, SimError> {
     if sc.faults.is_some() {
         return Err(SimError::Setup(
             "--timing-of replays scenarios without [faults] (the processes inject them \
@@ -203,7 +206,7 @@ pub(crate) fn replay<const CAP: usize>(
     let mut plant = build_world_plant(sc, world.contact)?;
     let mut sensing = ForceSensing::new(period_ns, world.contact)
         .map_err(|e| SimError::Setup(format!("force sensor: {e}")))?;
-    let mut pipeline = build_pipeline::<CAP>(sc, 0)?;
+    let mut pipeline = build_pipeline::<CAP, _, _>(sc, 0)?;
     let mut masters = MasterCycles::new(sc, world.master_mode, ticks)?;
     let mut done = Replayed {
         states: vec![*plant.state()],
@@ -282,25 +285,25 @@ pub(crate) fn replay<const CAP: usize>(
 /// What the replay has computed so far: `states[k]`, `forces[k]` the true state at
 /// `t_k`, `F_e` and its measurement there; `outputs[k]` controller cycle `k` (`None`:
 /// skipped); the newest state offered to the pipeline.
-struct Replayed {
-    states: Vec<JointState<JOINTS>>,
-    forces: Vec<(Vector<JOINTS>, Vector<JOINTS>)>,
-    outputs: Vec<Option<CycleOut>>,
+struct Replayed<const N: usize> {
+    states: Vec<JointState<N>>,
+    forces: Vec<Forces>,
+    outputs: Vec<Option<CycleOut<N>>>,
     offered_seq: Option<u64>,
 }
 
-impl Replayed {
+impl<const N: usize> Replayed<N> {
     /// Runs every controller cycle whose state exists by now: offers the master samples
     /// and the state, steps the pipeline, forwards the newest state's measured force.
-    fn run_cycles<C, const CAP: usize>(
+    fn run_cycles<C, D: ArmDynamics<N>, const CAP: usize>(
         &mut self,
-        sc: &Scenario,
+        sc: &Scenario<N, D>,
         schedule: &Schedule,
-        pipeline: &mut SlavePipeline<C, rt_core::TwoLinkArm, JOINTS, CAP>,
-        masters: &mut MasterCycles,
+        pipeline: &mut SlavePipeline<C, D, N, CAP>,
+        masters: &mut MasterCycles<N>,
     ) -> Result<(), PlantError>
     where
-        C: Controller<JOINTS>,
+        C: Controller<N>,
     {
         while let Some(cycle) = schedule.cycles.get(self.outputs.len()) {
             let j = self.outputs.len() as u64;
@@ -347,16 +350,20 @@ impl Replayed {
 /// run's master ran (its row in `master.csv`) steps the master to its tick and reads the
 /// feedback that controller cycles before it forwarded; a cycle it skipped sends nothing
 /// and reads nothing, and the arm integrates over it with the feedback held.
-struct MasterCycles {
-    master: SimMaster,
+struct MasterCycles<const N: usize> {
+    master: SimMaster<N>,
     /// The sample of each master cycle replayed so far (`None`: not sent).
-    samples: Vec<Option<MasterSample<JOINTS>>>,
+    samples: Vec<Option<MasterSample<N>>>,
     /// Master samples offered to the pipeline so far.
     offered: u64,
 }
 
-impl MasterCycles {
-    fn new(sc: &Scenario, mode: MasterMode, ticks: usize) -> Result<Self, SimError> {
+impl<const N: usize> MasterCycles<N> {
+    fn new<D: ArmDynamics<N>>(
+        sc: &Scenario<N, D>,
+        mode: MasterMode,
+        ticks: usize,
+    ) -> Result<Self, SimError> {
         Ok(Self {
             master: SimMaster::new(sc, mode)?,
             samples: Vec::with_capacity(ticks),
@@ -380,15 +387,15 @@ impl MasterCycles {
     /// Offers the master samples of ticks up to `j` that the master sent, at controller
     /// cycle `j`: each stamped with its tick time, as in `teleop sim` (the run's clock
     /// readings are not recorded).
-    fn offer<C, const CAP: usize>(
+    fn offer<C, D: ArmDynamics<N>, const CAP: usize>(
         &mut self,
-        sc: &Scenario,
+        sc: &Scenario<N, D>,
         schedule: &Schedule,
-        pipeline: &mut SlavePipeline<C, rt_core::TwoLinkArm, JOINTS, CAP>,
+        pipeline: &mut SlavePipeline<C, D, N, CAP>,
         j: u64,
     ) -> Result<(), PlantError>
     where
-        C: Controller<JOINTS>,
+        C: Controller<N>,
     {
         self.run_to(schedule, j + 1)?;
         while self.offered <= j {
@@ -413,30 +420,30 @@ impl MasterCycles {
 /// What the replay computed, per tick: the true states (and the forces there, with a
 /// contact), the plant's rows (applied torque, `d`), the controller's cycles and the
 /// master's samples.
-struct Ticks<'a> {
-    states: &'a [JointState<JOINTS>],
-    forces: Option<&'a [(Vector<JOINTS>, Vector<JOINTS>)]>,
-    plant_rows: &'a [(Vector<JOINTS>, Vector<JOINTS>)],
-    outputs: &'a [Option<CycleOut>],
-    masters: &'a [Option<MasterSample<JOINTS>>],
+struct Ticks<'a, const N: usize> {
+    states: &'a [JointState<N>],
+    forces: Option<&'a [Forces]>,
+    plant_rows: &'a [(Vector<N>, Vector<N>)],
+    outputs: &'a [Option<CycleOut<N>>],
+    masters: &'a [Option<MasterSample<N>>],
 }
 
 /// The replay's ticks as `teleop run` joins its CSVs ([`crate::run::gather`]), written to
 /// `trace` too if given; with a contact, the forces too.
-fn joined_record(
-    sc: &Scenario,
-    t: &Ticks<'_>,
+fn joined_record<const N: usize, D>(
+    sc: &Scenario<N, D>,
+    t: &Ticks<'_, N>,
     mut trace: Option<&mut TraceWriter>,
-) -> Result<Record, SimError> {
+) -> Result<Record<N>, SimError> {
     let period_ns = sc.run.period_ns;
     let observer = sc.controller.observer_x.is_some();
     let mut record = Record::default();
-    let (mut d_hat, mut mode) = ([0.0; JOINTS], 0u8);
+    let (mut d_hat, mut mode) = ([0.0; N], 0u8);
     for (k, (tau, d)) in t.plant_rows.iter().enumerate() {
         let t_ns = k as i64 * period_ns;
         let q_ref = match t.outputs.get(k).copied().flatten() {
             Some(o) => {
-                d_hat = o.d_hat.map_or([f64::NAN; JOINTS], Vector::into);
+                d_hat = o.d_hat.map_or([f64::NAN; N], Vector::into);
                 mode = o.mode;
                 o.reference_q
             }
@@ -453,7 +460,7 @@ fn joined_record(
         };
         record.push_joined(&tick, observer);
         if let Some((f_e, f_meas)) = t.forces.map(|f| f[k]) {
-            for j in 0..JOINTS {
+            for j in 0..TASK_DIM {
                 record.f_e_n[j].push(f_e[j]);
                 record.f_meas_n[j].push(f_meas[j]);
             }
@@ -469,11 +476,11 @@ fn joined_record(
 /// The reference a cycle skipped at `t_ns` would have read: `q_m` of the newest master
 /// tick sent at or before `t - T(t)`, or the master at rest before the first (as
 /// `teleop run`'s join takes it from `master.csv`).
-fn skipped_reference(
-    sc: &Scenario,
-    masters: &[Option<MasterSample<JOINTS>>],
+fn skipped_reference<const N: usize, D>(
+    sc: &Scenario<N, D>,
+    masters: &[Option<MasterSample<N>>],
     t_ns: i64,
-) -> Vector<JOINTS> {
+) -> Vector<N> {
     let newest = (t_ns - sc.delay.delay_ns(t_ns)).div_euclid(sc.run.period_ns);
     (0..=newest)
         .rev()
@@ -484,7 +491,7 @@ fn skipped_reference(
 /// The first tick and signal at which `sim` and `run` differ (bit for bit; NaN equals
 /// NaN), comparing `e`, the applied torque, `d`, `d_hat` and the mode; `None` if they
 /// are identical (a record that stops early differs at its first missing tick).
-pub fn first_divergence(run: &Record, sim: &Record) -> Option<Divergence> {
+pub fn first_divergence<const N: usize>(run: &Record<N>, sim: &Record<N>) -> Option<Divergence> {
     let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
     let get = |v: &[f64], k: usize| v.get(k).copied().unwrap_or(f64::NAN);
     let ticks = run.len().max(sim.len());
@@ -497,7 +504,7 @@ pub fn first_divergence(run: &Record, sim: &Record) -> Option<Divergence> {
                 sim: sim.len() as f64,
             });
         }
-        for j in 0..JOINTS {
+        for j in 0..N {
             let signals = [
                 ("e", &run.e_rad[j], &sim.e_rad[j]),
                 ("tau", &run.tau_nm[j], &sim.tau_nm[j]),
@@ -534,6 +541,7 @@ pub fn first_divergence(run: &Record, sim: &Record) -> Option<Divergence> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scenario::JOINTS;
 
     fn record(ticks: usize) -> Record {
         let mut r = Record::default();

@@ -55,12 +55,12 @@ const BAD_FILES: [(&str, &str, &str, &[&str]); 6] = [
         "kind = \"friction\"\nvelocity_scale_rad_s = 0.0",
         &["disturbance[0].velocity_scale_rad_s = 0", "(0, 100] rad/s"],
     ),
-    // The now empty [controller.observer] table lacks `x`: a located serde error.
+    // The now empty [controller.observer] table gives neither X nor its scale.
     (
         "observer",
         "x = [0.02, 0.0, -0.02, 0.02]\nx_layout = \"row-major\"\n",
         "",
-        &["missing field `x`"],
+        &["controller.observer: give x = [4 numbers] or x_inverse_inertia_s"],
     ),
     // An observer where the law has none.
     (

@@ -5,7 +5,7 @@
 //! tests (a real run's record is bit-identical to its replay), this is the chain that
 //! makes a run agree with `teleop sim` without a tolerance.
 
-use teleop::scenario::{self, Overrides, Scenario};
+use teleop::scenario::{self, ArmDynamics, Overrides, Scenario};
 use teleop::sim::{self, ContactKind, MasterMode, WorldChoice};
 use teleop::timing_replay::{Cycle, Schedule, first_divergence};
 
@@ -28,26 +28,38 @@ fn load(name: &str, duration_s: f64) -> Scenario {
     scenario::load(name, &o).expect("built-in")
 }
 
+/// Whether `sc` was replayed (not with faults), after checking that its perfect-timing
+/// replay is `teleop sim`'s run bit for bit.
+fn replays_like_sim<const N: usize, D: ArmDynamics<N>>(sc: &Scenario<N, D>) -> bool {
+    if sc.faults.is_some() {
+        // The processes inject faults on their own streams; not replayed.
+        return false;
+    }
+    let name = &sc.name;
+    let plain = sim::run(sc, None).expect("sim runs");
+    let replay = sim::run_with_schedule(sc, WorldChoice::default(), &perfect(sc.run.ticks), None)
+        .expect("replays");
+    assert_eq!(
+        first_divergence(&plain.record, &replay.record),
+        None,
+        "{name}: the perfect-timing replay differs from teleop sim"
+    );
+    assert_eq!(plain.record.len() as u64, sc.run.ticks, "{name}");
+    true
+}
+
 #[test]
 fn a_perfect_timing_replays_every_builtin_scenario_bit_for_bit() {
     let mut replayed = 0;
+    let o = Overrides {
+        duration_s: Some(3.0),
+        ..Overrides::simulated()
+    };
     for name in scenario::builtin_names() {
-        let sc = load(name, 3.0);
-        if sc.faults.is_some() {
-            // The processes inject faults on their own streams; not replayed.
-            continue;
+        let any = scenario::load_any(name, &o).expect("built-in");
+        if teleop::with_scenario!(&any, sc => replays_like_sim(sc)) {
+            replayed += 1;
         }
-        let plain = sim::run(&sc, None).expect("sim runs");
-        let replay =
-            sim::run_with_schedule(&sc, WorldChoice::default(), &perfect(sc.run.ticks), None)
-                .expect("replays");
-        assert_eq!(
-            first_divergence(&plain.record, &replay.record),
-            None,
-            "{name}: the perfect-timing replay differs from teleop sim"
-        );
-        assert_eq!(plain.record.len() as u64, sc.run.ticks, "{name}");
-        replayed += 1;
     }
     assert!(replayed >= 3, "only {replayed} scenarios replayed");
 }

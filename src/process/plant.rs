@@ -270,7 +270,7 @@ impl Process for PlantCycle {
             .contact
             .model()
             .map_err(|e| refuse(format!("--contact: {e}")))?;
-        let world = World::new(sc, contact);
+        let world = World::new(sc, contact).map_err(|e| refuse(e.to_string()))?;
         let sensing = ForceSensing::new(sc.run.period_ns, args.contact)
             .map_err(|e| refuse(format!("force sensor: {e}")))?;
         let plant = Plant::new(sc.arm_true, world, sc.initial, sc.run.rk4_substeps)

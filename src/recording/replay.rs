@@ -164,8 +164,9 @@ pub fn replay(
     sc: &Scenario,
     trace: Option<&mut TraceWriter>,
 ) -> Result<ReplayOutcome, String> {
-    let mut pipeline =
-        Box::new(build_pipeline::<LINK_CAPACITY>(sc, rec.header.t0_ns).map_err(|e| e.to_string())?);
+    let mut pipeline = Box::new(
+        build_pipeline::<LINK_CAPACITY, _, _>(sc, rec.header.t0_ns).map_err(|e| e.to_string())?,
+    );
     let mut check = Checker::default();
     let mut trace = trace;
     let mut newest_state: Option<JointState<JOINTS>> = None;

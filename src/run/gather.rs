@@ -17,16 +17,16 @@ use std::collections::HashMap;
 use std::path::Path;
 
 use crate::csv_table::Table;
-use crate::scenario::{JOINTS, Scenario};
+use crate::scenario::{ArmDynamics, JOINTS, Scenario};
 use crate::trace::TraceWriter;
 use crate::wiring::{self, JoinedTick, Record, Run, SafetySummary, SimError, Summary};
 
 /// The joined run.
-pub struct Gathered {
+pub struct Gathered<const N: usize = JOINTS> {
     /// The `teleop sim` summary of the joined ticks.
     pub summary: Summary,
     /// The joined ticks' signals, as `teleop sim` records them.
-    pub record: Record,
+    pub record: Record<N>,
     /// Ticks of `plant.csv` joined, from tick 0 without a gap.
     pub joined_ticks: u64,
     /// Joined ticks without a controller row (skipped controller cycles).
@@ -51,19 +51,19 @@ pub struct Gathered {
 /// controller row (the controller skipped that cycle after an overrun) takes `q_ref`
 /// from `master.csv` through the delay and carries `d_hat` forward; the plant rows are complete by
 /// construction (the plant integrates every tick, also after a skipped cycle).
-pub fn join(
+pub fn join<const N: usize, D: ArmDynamics<N>>(
     dir: &Path,
-    sc: &Scenario,
+    sc: &Scenario<N, D>,
     counters: (u64, u64),
     safety: SafetySummary,
     stopped: Option<String>,
     trace: Option<&Path>,
-) -> Result<Gathered, String> {
+) -> Result<Gathered<N>, String> {
     let files = Files::read(dir)?;
     let observer = sc.controller.observer_x.is_some();
     let mut trace_writer = match trace {
         Some(path) => Some(
-            TraceWriter::create_with_mode(path, JOINTS, observer, true)
+            TraceWriter::create_with_mode(path, N, observer, true)
                 .map_err(|e| format!("cannot create the trace {}.tmp: {e}", path.display()))?,
         ),
         None => None,
@@ -120,8 +120,8 @@ struct Files {
 }
 
 /// The ticks joined from tick 0 on, and what the join counted in them.
-struct Joined {
-    record: Record,
+struct Joined<const N: usize> {
+    record: Record<N>,
     ticks: u64,
     controller_rows_missing: u64,
     late_torques: u64,
@@ -141,24 +141,24 @@ impl Files {
 
     /// Joins the rows tick by tick (see [`join`]) until the first tick without a plant
     /// row, writing each joined tick to `trace` too.
-    fn join_ticks(
+    fn join_ticks<const N: usize, D>(
         &self,
-        sc: &Scenario,
+        sc: &Scenario<N, D>,
         mut trace: Option<&mut TraceWriter>,
-    ) -> Result<Joined, String> {
+    ) -> Result<Joined<N>, String> {
         let (ctl, plant) = (&self.controller, &self.plant);
         let m_rows = self.master.by_tick()?;
-        let m_q = self.master.cols::<JOINTS>("q_m")?;
+        let m_q = self.master.cols::<N>("q_m")?;
         let c_rows = ctl.by_tick()?;
         let p_rows = plant.by_tick()?;
-        let c_ref = ctl.cols::<JOINTS>("q_ref")?;
-        let c_dhat = ctl.cols::<JOINTS>("d_hat")?;
+        let c_ref = ctl.cols::<N>("q_ref")?;
+        let c_dhat = ctl.cols::<N>("d_hat")?;
         let c_state_seq = ctl.col("state_seq")?;
         let c_mode = ctl.col("mode")?;
         let p_brake = plant.col("brake")?;
-        let p_q = plant.cols::<JOINTS>("q_s")?;
-        let p_tau = plant.cols::<JOINTS>("tau")?;
-        let p_d = plant.cols::<JOINTS>("d")?;
+        let p_q = plant.cols::<N>("q_s")?;
+        let p_tau = plant.cols::<N>("tau")?;
+        let p_d = plant.cols::<N>("d")?;
         let p_on_time = plant.col("on_time")?;
         let observer = sc.controller.observer_x.is_some();
         let mut joined = Joined {
@@ -169,7 +169,7 @@ impl Files {
             stale_states: 0,
         };
         // Before the controller's first row: no estimate, waiting.
-        let mut d_hat = [0.0; JOINTS];
+        let mut d_hat = [0.0; N];
         let mut mode = 0u8;
         while joined.ticks < sc.run.ticks {
             let k = joined.ticks;
@@ -235,12 +235,12 @@ impl Files {
 
 /// The reference the controller would have read at tick `k`, `q_m(t_k - T(t_k))`, from
 /// the master's own record (the latest tick sent by then; the master's rest before any).
-fn delayed_master_q(
-    sc: &Scenario,
+fn delayed_master_q<const N: usize, D>(
+    sc: &Scenario<N, D>,
     k: u64,
     m_rows: &HashMap<u64, &Vec<f64>>,
-    m_q: [usize; JOINTS],
-) -> [f64; JOINTS] {
+    m_q: [usize; N],
+) -> [f64; N] {
     let t_ns = k as i64 * sc.run.period_ns;
     let newest = (t_ns - sc.delay.delay_ns(t_ns)).div_euclid(sc.run.period_ns);
     (0..=newest)
@@ -252,7 +252,10 @@ fn delayed_master_q(
 }
 
 /// The joined record of the results in `dir` (what [`join`] computes its metrics from).
-pub fn read_record(dir: &Path, sc: &Scenario) -> Result<Record, String> {
+pub fn read_record<const N: usize, D: ArmDynamics<N>>(
+    dir: &Path,
+    sc: &Scenario<N, D>,
+) -> Result<Record<N>, String> {
     join(dir, sc, (0, 0), SafetySummary::default(), None, None).map(|g| g.record)
 }
 

@@ -6,24 +6,41 @@ use std::path::Path;
 use rt_core::{DelayModel, JointState, MasterSample, Vector};
 
 use super::check::{Labels, check, check_vector};
-use super::schema::{DelayModelKind, InitialFile, ScenarioFile};
+use super::schema::{DelayModelKind, InitialFile, ScenarioFile, TrajectoryFile};
 use super::{
-    ControllerSettings, JOINTS, MAX_DELAY_LINE_SAMPLES, Overrides, RunSettings, Scenario,
+    ArmDynamics, ControllerSettings, MAX_DELAY_LINE_SAMPLES, Overrides, RunSettings, Scenario,
     ScenarioError, defaults, ranges,
 };
 
+/// What checking a file needs besides the file and its arm.
+pub(super) struct Context<'a> {
+    /// The name when the file has no `name`.
+    pub(super) default_name: String,
+    /// Where relative files are looked up.
+    pub(super) base_dir: Option<&'a Path>,
+    /// The fields set from the command line.
+    pub(super) labels: &'a Labels,
+    /// The command line's overrides.
+    pub(super) overrides: &'a Overrides,
+}
+
 impl ScenarioFile {
-    /// Checks every section; `default_name` when the file has no `name`.
-    pub(super) fn check(
-        self,
-        default_name: String,
-        base_dir: Option<&Path>,
-        labels: &Labels,
-        overrides: &Overrides,
-    ) -> Result<Scenario, ScenarioError> {
+    /// Checks every section for the `N`-joint arm `arm_name` (already resolved from
+    /// `[arm]`: its nominal and true models).
+    pub(super) fn check<const N: usize, D: ArmDynamics<N>>(
+        &self,
+        ctx: &Context<'_>,
+        arm_name: String,
+        arm_nominal: D,
+        arm_true: D,
+    ) -> Result<Scenario<N, D>, ScenarioError> {
+        let labels = ctx.labels;
         let mut warnings = Vec::new();
         let run = self.run.check(labels, &mut warnings)?;
-        let controller = self.controller.check(labels)?;
+        let (initial, q_m) = self.initial.check::<N>(labels)?;
+        let controller = self
+            .controller
+            .check(labels, &arm_nominal.inertia(&initial.q))?;
         warn_unstable_lambda(&run, &controller, &mut warnings);
         let (delay, mut delay_label) = self.delay.check(labels)?;
         let delay_model = match self.delay.model() {
@@ -45,16 +62,12 @@ impl ScenarioFile {
                 )
             })
             .transpose()?;
-        let (initial, q_m) = self.initial.check(labels)?;
-        let master = self.master.trajectory.check(labels, q_m, base_dir)?;
+        let paper = TrajectoryFile::paper(N);
+        let trajectory = self.master.trajectory.as_ref().unwrap_or(&paper);
+        let master = trajectory.check(labels, q_m, ctx.base_dir)?;
         let master_rest =
             MasterSample::at_rest(plant_sim::MasterTrajectory::sample(&master, 0.0).q);
-        let arm_nominal = self
-            .arm
-            .nominal
-            .check(labels, "arm.nominal", &defaults::ARM_NOMINAL)?;
-        let arm_true = self.arm.true_arm.check(labels, "arm.true", &arm_nominal)?;
-        let safety = self.safety.check(labels, run.rate_hz, overrides)?;
+        let safety = self.safety.check(labels, run.rate_hz, ctx.overrides)?;
         check_delay_line(
             labels,
             &run,
@@ -62,8 +75,11 @@ impl ScenarioFile {
             safety.master_lookahead_periods(),
         )?;
         Ok(Scenario {
-            name: self.name.unwrap_or(default_name),
-            description: self.description.unwrap_or_default(),
+            name: self
+                .name
+                .clone()
+                .unwrap_or_else(|| ctx.default_name.clone()),
+            description: self.description.clone().unwrap_or_default(),
             run,
             controller,
             delay,
@@ -73,6 +89,7 @@ impl ScenarioFile {
             master,
             master_rest,
             initial,
+            arm_name,
             arm_nominal,
             arm_true,
             disturbance: super::disturbance::check_all(labels, &self.disturbance)?,
@@ -85,9 +102,9 @@ impl ScenarioFile {
 }
 
 /// `Lambda h >= 2` is allowed but makes the sampled loop unstable: warn.
-fn warn_unstable_lambda(
+fn warn_unstable_lambda<const N: usize>(
     run: &RunSettings,
-    controller: &ControllerSettings,
+    controller: &ControllerSettings<N>,
     warnings: &mut Vec<String>,
 ) {
     let h = run.period_ns as f64 / 1e9;
@@ -126,10 +143,10 @@ fn check_delay_line(
 
 impl InitialFile {
     /// The slave's initial state, and the master's rest position if the file gives one.
-    fn check(
+    fn check<const N: usize>(
         &self,
         labels: &Labels,
-    ) -> Result<(JointState<JOINTS>, Option<Vector<JOINTS>>), ScenarioError> {
+    ) -> Result<(JointState<N>, Option<Vector<N>>), ScenarioError> {
         let zero = Vector::repeat(defaults::INITIAL);
         let q = match &self.q_s_rad {
             Some(v) => check_vector(labels, "initial.q_s_rad", v, ranges::INITIAL_Q)?,

@@ -5,7 +5,7 @@
 pub const DEFAULT_SCENARIO: &str = "paper-sim-smc-dob";
 
 /// The built-in scenarios: name and file text.
-const BUILTIN: [(&str, &str); 12] = [
+const BUILTIN: [(&str, &str); 13] = [
     (
         "paper-sim-smc-low",
         include_str!("../../scenarios/paper-sim-smc-low.toml"),
@@ -53,6 +53,10 @@ const BUILTIN: [(&str, &str); 12] = [
     (
         "robust-sim",
         include_str!("../../scenarios/robust-sim.toml"),
+    ),
+    (
+        "puma560-smc-dob",
+        include_str!("../../scenarios/puma560-smc-dob.toml"),
     ),
 ];
 

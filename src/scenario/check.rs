@@ -3,7 +3,7 @@
 
 use rt_core::Vector;
 
-use super::{JOINTS, ScenarioError};
+use super::ScenarioError;
 
 /// Fields set from the command line, to say so in messages.
 #[derive(Default)]
@@ -102,23 +102,23 @@ pub(super) fn check_or(
     value.map_or(Ok(default), |v| check(labels, field, v, range))
 }
 
-/// One value per joint, each in `range`.
-pub(super) fn check_vector(
+/// One value per joint of the `N`-joint arm, each in `range`.
+pub(super) fn check_vector<const N: usize>(
     labels: &Labels,
     field: &str,
     values: &[f64],
     range: Range,
-) -> Result<Vector<JOINTS>, ScenarioError> {
-    if values.len() != JOINTS {
+) -> Result<Vector<N>, ScenarioError> {
+    if values.len() != N {
         return Err(ScenarioError::Invalid {
             field: labels.name(field),
             reason: format!(
-                "has {} entries: exactly {JOINTS} are needed (one per joint)",
+                "has {} entries: exactly {N} are needed (one per joint: the arm has {N} joints)",
                 values.len()
             ),
         });
     }
-    let mut v = Vector::<JOINTS>::zeros();
+    let mut v = Vector::<N>::zeros();
     for (i, &x) in values.iter().enumerate() {
         v[i] = check(labels, &format!("{field}[{i}]"), x, range)?;
     }
@@ -126,13 +126,13 @@ pub(super) fn check_vector(
 }
 
 /// The checked per-joint `values`, or `default` when the file leaves them out.
-pub(super) fn check_vector_or(
+pub(super) fn check_vector_or<const N: usize>(
     labels: &Labels,
     field: &str,
     values: Option<&[f64]>,
     range: Range,
-    default: Vector<JOINTS>,
-) -> Result<Vector<JOINTS>, ScenarioError> {
+    default: Vector<N>,
+) -> Result<Vector<N>, ScenarioError> {
     values.map_or(Ok(default), |v| check_vector(labels, field, v, range))
 }
 

@@ -6,7 +6,7 @@ use serde::Deserialize;
 
 use super::check::{Labels, check, check_or, check_vector, invalid};
 use super::schema::{ControllerFile, ObserverFile, ReferenceFile, SwitchingKind, XLayout};
-use super::{JOINTS, ScenarioError, defaults, ranges};
+use super::{ScenarioError, defaults, ranges};
 
 /// Which control law.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
@@ -33,24 +33,30 @@ impl ControllerKind {
 
 /// The control law's tuning, ready for `rt-core`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ControllerSettings {
+pub struct ControllerSettings<const N: usize = { super::JOINTS }> {
     /// SMC or SMC-DOB.
     pub kind: ControllerKind,
     /// `Lambda`, the switching gain and function.
-    pub gains: SmcGains<JOINTS>,
+    pub gains: SmcGains<N>,
     /// The observer's `X` (SMC-DOB only), in the layout the file asked for.
-    pub observer_x: Option<Matrix<JOINTS>>,
+    pub observer_x: Option<Matrix<N>>,
     /// The torque limit (off unless the file sets one).
-    pub torque_limit: TorqueLimit<JOINTS>,
+    pub torque_limit: TorqueLimit<N>,
     /// The diagonal of `K` (robust SMC-DOB only), N m s/rad.
-    pub reaching_gain: Option<Vector<JOINTS>>,
+    pub reaching_gain: Option<Vector<N>>,
     /// The reference generator's bounds (robust SMC-DOB only).
     pub shaping: Option<ReferenceShaping>,
 }
 
 impl ControllerFile {
     /// The law, its gains, the observer and the robust law's fields, each only where used.
-    pub(super) fn check(&self, labels: &Labels) -> Result<ControllerSettings, ScenarioError> {
+    /// The settings for an `N`-joint arm whose nominal inertia at the initial state is
+    /// `inertia0` (for `observer.x_inverse_inertia_s`).
+    pub(super) fn check<const N: usize>(
+        &self,
+        labels: &Labels,
+        inertia0: &Matrix<N>,
+    ) -> Result<ControllerSettings<N>, ScenarioError> {
         let lambda = check_vector(labels, "controller.lambda", &self.lambda, ranges::LAMBDA)?;
         let switching_gain = check(
             labels,
@@ -68,7 +74,7 @@ impl ControllerFile {
             )?),
             None => TorqueLimit::off(),
         };
-        let observer_x = self.observer(labels)?;
+        let observer_x = self.observer(labels, inertia0)?;
         let (reaching_gain, shaping) = self.robust(labels)?;
         Ok(ControllerSettings {
             kind: self.kind,
@@ -111,7 +117,11 @@ impl ControllerFile {
     }
 
     /// `[controller.observer]`: required by the DOB laws, not allowed for `smc`.
-    fn observer(&self, labels: &Labels) -> Result<Option<Matrix<JOINTS>>, ScenarioError> {
+    fn observer<const N: usize>(
+        &self,
+        labels: &Labels,
+        inertia0: &Matrix<N>,
+    ) -> Result<Option<Matrix<N>>, ScenarioError> {
         match (self.kind, &self.observer) {
             (ControllerKind::Smc, Some(_)) => Err(invalid(
                 "controller.observer",
@@ -121,22 +131,23 @@ impl ControllerFile {
             (ControllerKind::SmcDob | ControllerKind::RobustSmcDob, None) => Err(invalid(
                 "controller.observer",
                 format!(
-                    "required with kind = \"{}\": give x = [4 numbers] (X of eqs. 12-13)",
-                    self.kind.as_str()
+                    "required with kind = \"{}\": give x = [{} numbers] (X of eqs. 12-13) or x_inverse_inertia_s",
+                    self.kind.as_str(),
+                    N * N
                 ),
             )),
             (ControllerKind::SmcDob | ControllerKind::RobustSmcDob, Some(obs)) => {
-                Some(obs.check(labels)).transpose()
+                Some(obs.check(labels, inertia0)).transpose()
             }
         }
     }
 
     /// `reaching_gain` and `[controller.reference]`: the robust law's, an error elsewhere.
     #[allow(clippy::type_complexity)]
-    fn robust(
+    fn robust<const N: usize>(
         &self,
         labels: &Labels,
-    ) -> Result<(Option<Vector<JOINTS>>, Option<ReferenceShaping>), ScenarioError> {
+    ) -> Result<(Option<Vector<N>>, Option<ReferenceShaping>), ScenarioError> {
         if self.kind != ControllerKind::RobustSmcDob {
             for (present, field) in [
                 (self.reaching_gain.is_some(), "controller.reaching_gain"),
@@ -211,34 +222,68 @@ impl ReferenceFile {
 
 impl ObserverFile {
     /// `X`, 4 entries in `x_layout`, each bounded, invertible.
-    fn check(&self, labels: &Labels) -> Result<Matrix<JOINTS>, ScenarioError> {
+    /// `X`: the numbers of `x`, or `c M_o(q_s(0))^-1` (`inertia0` is `M_o(q_s(0))`).
+    fn check<const N: usize>(
+        &self,
+        labels: &Labels,
+        inertia0: &Matrix<N>,
+    ) -> Result<Matrix<N>, ScenarioError> {
         let field = "controller.observer.x";
-        if self.x.len() != JOINTS * JOINTS {
+        let numbers = match (&self.x, self.x_inverse_inertia_s) {
+            (Some(_), Some(_)) => {
+                return Err(invalid(
+                    "controller.observer",
+                    "give x or x_inverse_inertia_s, not both",
+                ));
+            }
+            (None, None) => {
+                return Err(invalid(
+                    "controller.observer",
+                    format!(
+                        "give x = [{} numbers] or x_inverse_inertia_s = SECONDS",
+                        N * N
+                    ),
+                ));
+            }
+            (None, Some(c)) => {
+                let c = check(
+                    labels,
+                    "controller.observer.x_inverse_inertia_s",
+                    c,
+                    ranges::OBSERVER_X_INVERSE_INERTIA,
+                )?;
+                let inverse = inertia0.try_inverse().ok_or_else(|| {
+                    invalid(
+                        "controller.observer.x_inverse_inertia_s",
+                        "the nominal inertia at initial.q_s_rad is singular",
+                    )
+                })?;
+                return Ok(inverse * c);
+            }
+            (Some(x), None) => x,
+        };
+        if numbers.len() != N * N {
             return Err(invalid(
                 field,
                 format!(
-                    "has {} entries: exactly {} are needed (X is {JOINTS}x{JOINTS}, see x_layout)",
-                    self.x.len(),
-                    JOINTS * JOINTS
+                    "has {} entries: exactly {} are needed (X is {N}x{N}, see x_layout)",
+                    numbers.len(),
+                    N * N
                 ),
             ));
         }
-        for (i, &v) in self.x.iter().enumerate() {
+        for (i, &v) in numbers.iter().enumerate() {
             check(labels, &format!("{field}[{i}]"), v, ranges::OBSERVER_X)?;
         }
         let x = match self.x_layout {
-            XLayout::RowMajor => Matrix::<JOINTS>::from_row_slice(&self.x),
-            XLayout::ColumnMajor => Matrix::<JOINTS>::from_column_slice(&self.x),
+            XLayout::RowMajor => Matrix::<N>::from_row_slice(numbers),
+            XLayout::ColumnMajor => Matrix::<N>::from_column_slice(numbers),
         };
         match x.try_inverse() {
             Some(inv) if inv.iter().all(|v| v.is_finite()) => Ok(x),
             _ => Err(invalid(
                 field,
-                format!(
-                    "{:?} is singular (det = {}): X must be invertible (eqs. 12-13)",
-                    self.x,
-                    x.determinant()
-                ),
+                format!("{numbers:?} is singular: X must be invertible (eqs. 12-13)",),
             )),
         }
     }

@@ -32,6 +32,11 @@ pub const INITIAL: f64 = 0.0;
 /// `[arm.nominal]`: the paper's arm (`[arm.true]` defaults to the nominal one).
 pub const ARM_NOMINAL: TwoLinkArm = TwoLinkArm::PAPER;
 
+/// `arm.gravity_mps2` of a URDF arm: URDF's convention, m/s^2 in the base frame.
+pub const URDF_GRAVITY_MPS2: [f64; 3] = crate::arm::URDF_GRAVITY_MPS2;
+/// `arm.true_mass_scale` of a URDF arm: the true arm is the nominal one.
+pub const TRUE_MASS_SCALE: f64 = 1.0;
+
 /// `phase_rad` of a `sinusoid` disturbance, rad.
 pub const SINUSOID_PHASE_RAD: f64 = 0.0;
 /// `viscous_nm_s_per_rad` and `coulomb_nm` of a `friction` disturbance (every joint).
@@ -47,7 +52,8 @@ pub const FUTURE_TOLERANCE_S: f64 = 0.0;
 pub const SAFE_STOP_KP_NM_PER_RAD: f64 = rt_core::pipeline::DEFAULT_SAFE_STOP_KP_NM_PER_RAD;
 /// `safety.safe_stop_kd_nm_s_per_rad` (every joint), N m s/rad: the core's default.
 pub const SAFE_STOP_KD_NM_S_PER_RAD: f64 = rt_core::pipeline::DEFAULT_SAFE_STOP_KD_NM_S_PER_RAD;
-/// `safety.brake_damping_nm_s_per_rad`, N m s/rad per joint.
+/// `safety.brake_damping_nm_s_per_rad`, N m s/rad per joint, for the paper's arm (a URDF
+/// arm's scenario gives its own).
 pub const BRAKE_DAMPING_NM_S_PER_RAD: [f64; JOINTS] = [50.0, 10.0];
 
 /// `faults.master_loss_rate`.

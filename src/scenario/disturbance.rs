@@ -5,13 +5,13 @@ use rt_core::Vector;
 
 use super::check::{Labels, check, check_vector, check_vector_or, invalid, too_many};
 use super::schema::DisturbanceFile;
-use super::{JOINTS, ScenarioError, defaults, ranges};
+use super::{ScenarioError, defaults, ranges};
 
 /// Every term checked (at most [`MAX_DISTURBANCE_TERMS`]), summed.
-pub(super) fn check_all(
+pub(super) fn check_all<const N: usize>(
     labels: &Labels,
     terms: &[DisturbanceFile],
-) -> Result<DisturbanceSum<JOINTS>, ScenarioError> {
+) -> Result<DisturbanceSum<N>, ScenarioError> {
     if terms.len() > MAX_DISTURBANCE_TERMS {
         return Err(too_many(
             "disturbance",
@@ -29,7 +29,11 @@ pub(super) fn check_all(
 }
 
 impl DisturbanceFile {
-    fn check(&self, labels: &Labels, path: &str) -> Result<DisturbanceTerm<JOINTS>, ScenarioError> {
+    fn check<const N: usize>(
+        &self,
+        labels: &Labels,
+        path: &str,
+    ) -> Result<DisturbanceTerm<N>, ScenarioError> {
         let at = |name: &str| format!("{path}.{name}");
         match self {
             Self::PaperEq46 => Ok(DisturbanceTerm::PaperEq46),

@@ -6,12 +6,15 @@ use rt_core::safety::SampleLimits;
 
 use super::check::{Labels, check_or, check_vector_or, invalid, out_of_range};
 use super::schema::LimitsFile;
-use super::{JOINTS, ScenarioError, ranges};
+use super::{ScenarioError, ranges};
 
 impl LimitsFile {
     /// The limits, over [`unchecked_limits`].
-    pub(super) fn check(&self, labels: &Labels) -> Result<SampleLimits<JOINTS>, ScenarioError> {
-        let mut limits = unchecked_limits::<JOINTS>();
+    pub(super) fn check<const N: usize>(
+        &self,
+        labels: &Labels,
+    ) -> Result<SampleLimits<N>, ScenarioError> {
+        let mut limits = unchecked_limits::<N>();
         for (field, values, limit) in [
             ("limits.q_min_rad", &self.q_min_rad, &mut limits.q_min_rad),
             ("limits.q_max_rad", &self.q_max_rad, &mut limits.q_max_rad),
@@ -19,7 +22,7 @@ impl LimitsFile {
             let position = ranges::LIMIT_POSITION;
             *limit = check_vector_or(labels, field, values.as_deref(), position, *limit)?;
         }
-        for i in 0..JOINTS {
+        for i in 0..N {
             let (lo, hi) = (limits.q_min_rad[i], limits.q_max_rad[i]);
             if hi <= lo {
                 return Err(out_of_range(

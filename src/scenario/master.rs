@@ -7,16 +7,16 @@ use rt_core::Vector;
 
 use super::check::{Labels, check, check_vector, invalid};
 use super::schema::TrajectoryFile;
-use super::{JOINTS, ScenarioError, ranges};
+use super::{ScenarioError, ranges};
 
 impl TrajectoryFile {
     /// The motion; a sine starts at `q_m` (default 0), a CSV must start there if given.
-    pub(super) fn check(
+    pub(super) fn check<const N: usize>(
         &self,
         labels: &Labels,
-        q_m: Option<Vector<JOINTS>>,
+        q_m: Option<Vector<N>>,
         base_dir: Option<&Path>,
-    ) -> Result<Trajectory<JOINTS>, ScenarioError> {
+    ) -> Result<Trajectory<N>, ScenarioError> {
         match self {
             Self::Sine {
                 amplitude_rad,
@@ -44,7 +44,7 @@ impl TrajectoryFile {
                 };
                 let text = std::fs::read_to_string(&path)
                     .map_err(|e| invalid(field, format!("cannot read {}: {e}", path.display())))?;
-                let table = TableTrajectory::<JOINTS>::from_csv(&text)
+                let table = TableTrajectory::<N>::from_csv(&text)
                     .map_err(|e| invalid(field, format!("{}: {e}", path.display())))?;
                 let first = plant_sim::MasterTrajectory::sample(&table, table.time_span_s().0).q;
                 if let Some(q_m) = q_m
@@ -53,12 +53,10 @@ impl TrajectoryFile {
                     return Err(invalid(
                         "initial.q_m_rad",
                         format!(
-                            "[{}, {}] differs from the first row of {} ([{}, {}]): remove it or make them equal",
-                            q_m[0],
-                            q_m[1],
+                            "{} differs from the first row of {} ({}): remove it or make them equal",
+                            list(&q_m),
                             path.display(),
-                            first[0],
-                            first[1]
+                            list(&first),
                         ),
                     ));
                 }
@@ -66,4 +64,10 @@ impl TrajectoryFile {
             }
         }
     }
+}
+
+/// `[a, b, ...]`: a vector as the file writes it.
+fn list<const N: usize>(v: &Vector<N>) -> String {
+    let items: Vec<String> = v.iter().map(f64::to_string).collect();
+    format!("[{}]", items.join(", "))
 }

@@ -59,9 +59,10 @@ use std::path::Path;
 
 use plant_sim::{DisturbanceSum, Trajectory};
 use rt_core::safety::SampleLimits;
-use rt_core::{DelayModel, DelayProfile, JointState, MasterSample, TwoLinkArm};
+use rt_core::{DelayModel, DelayProfile, JointState, MasterSample, SerialChain, TwoLinkArm};
 
 pub use crate::safety_profile::{ProfileChoice, SafetyProfile};
+pub use arm::ArmDynamics;
 pub use builtin::{DEFAULT_SCENARIO, builtin_names, builtin_text};
 pub use controller::{ControllerKind, ControllerSettings};
 pub use error::ScenarioError;
@@ -73,7 +74,8 @@ pub use schema_doc::schema_table;
 
 use schema::ScenarioFile;
 
-/// Joints of the scenarios' arm (the paper's 2-DOF model).
+/// Joints of the paper's 2-DOF arm: a scenario's when its `[arm]` names no URDF arm, and
+/// the default `N` of the types that a run is generic in.
 pub const JOINTS: usize = 2;
 
 /// The largest delay line a run may need, samples: `max_delay * rate` must fit.
@@ -82,9 +84,10 @@ pub const MAX_DELAY_LINE_SAMPLES: usize = 65_536;
 /// The most ticks a run may have (the simulator keeps every tick for the metrics).
 pub const MAX_TICKS: u64 = 4_000_000;
 
-/// A fully checked scenario.
+/// A fully checked scenario of an `N`-joint arm whose model is `D`: by default the
+/// paper's two-link arm. [`AnyScenario`] is one of the joint counts a run dispatches on.
 #[derive(Clone, Debug)]
-pub struct Scenario {
+pub struct Scenario<const N: usize = JOINTS, D = TwoLinkArm> {
     /// Short name (the built-in name, the file's `name`, or its stem).
     pub name: String,
     /// One line on what it reproduces.
@@ -92,7 +95,7 @@ pub struct Scenario {
     /// Rate, duration, integration and metrics window.
     pub run: RunSettings,
     /// The control law and its tuning.
-    pub controller: ControllerSettings,
+    pub controller: ControllerSettings<N>,
     /// The one-way delay `T(t)` (`T_m = T_s`).
     pub delay: DelayProfile,
     /// How the delay was given, e.g. `const:1s` or `paper-piecewise` (`,arrival` appended
@@ -104,32 +107,113 @@ pub struct Scenario {
     /// target `e_paper` outside this long after each delay change, s.
     pub delay_change_settle_s: Option<f64>,
     /// The master's motion.
-    pub master: Trajectory<JOINTS>,
+    pub master: Trajectory<N>,
     /// The master's position before its first sample reaches the slave (held at rest).
-    pub master_rest: MasterSample<JOINTS>,
+    pub master_rest: MasterSample<N>,
     /// The slave's state at t = 0.
-    pub initial: JointState<JOINTS>,
+    pub initial: JointState<N>,
+    /// The arm's name: `paper-2link` for the paper's arm, else `[arm] builtin` or `urdf`.
+    pub arm_name: String,
     /// The model the controller and observer use.
-    pub arm_nominal: TwoLinkArm,
+    pub arm_nominal: D,
     /// The simulated arm (differs from the nominal one when there is model error).
-    pub arm_true: TwoLinkArm,
+    pub arm_true: D,
     /// The external disturbance on the plant.
-    pub disturbance: DisturbanceSum<JOINTS>,
+    pub disturbance: DisturbanceSum<N>,
     /// Limits on samples and torques (`[limits]`; unchecked when absent).
-    pub limits: SampleLimits<JOINTS>,
+    pub limits: SampleLimits<N>,
     /// Watchdog, safe-stop and brake settings (`[safety]`).
-    pub safety: SafetySettings,
+    pub safety: SafetySettings<N>,
     /// Fault injection for the simulator (`[faults]`), if the file has the section.
     pub faults: Option<FaultSettings>,
     /// Things that are allowed but probably not meant (e.g. `Lambda h >= 2`).
     pub warnings: Vec<String>,
 }
 
+/// A checked scenario of one of the joint counts a run dispatches on: the paper's
+/// two-link arm, or a URDF arm of 6 or 7 joints ([`ranges::URDF_JOINTS`]).
+#[derive(Clone, Debug)]
+pub enum AnyScenario {
+    /// The paper's arm (no `[arm] builtin` or `urdf`).
+    Paper(Box<Scenario>),
+    /// A 6-joint URDF arm.
+    Chain6(Box<Scenario<6, SerialChain<6>>>),
+    /// A 7-joint URDF arm.
+    Chain7(Box<Scenario<7, SerialChain<7>>>),
+}
+
+/// `with_scenario!(any, sc => body)`: `body` with `sc` bound to the `&Scenario<N, D>` in
+/// the [`AnyScenario`] `any`, monomorphised once per joint count: the one dispatch of an
+/// entry point.
+#[macro_export]
+macro_rules! with_scenario {
+    ($any:expr, $sc:ident => $body:expr) => {
+        match $any {
+            $crate::scenario::AnyScenario::Paper(b) => {
+                let $sc = &**b;
+                $body
+            }
+            $crate::scenario::AnyScenario::Chain6(b) => {
+                let $sc = &**b;
+                $body
+            }
+            $crate::scenario::AnyScenario::Chain7(b) => {
+                let $sc = &**b;
+                $body
+            }
+        }
+    };
+}
+
+impl AnyScenario {
+    /// The scenario's name.
+    pub fn name(&self) -> &str {
+        with_scenario!(self, sc => &sc.name)
+    }
+
+    /// The scenario's one-line description.
+    pub fn description(&self) -> &str {
+        with_scenario!(self, sc => &sc.description)
+    }
+
+    /// The arm's joint count.
+    pub fn joints(&self) -> usize {
+        match self {
+            Self::Paper(_) => JOINTS,
+            Self::Chain6(_) => 6,
+            Self::Chain7(_) => 7,
+        }
+    }
+
+    /// The paper arm's scenario, or an error naming the arm: for the entry points that
+    /// run the paper's arm only.
+    pub fn into_paper(self, what: &str) -> Result<Scenario, ScenarioError> {
+        match self {
+            Self::Paper(sc) => Ok(*sc),
+            other => Err(ScenarioError::Invalid {
+                field: "arm".to_string(),
+                reason: format!(
+                    "{what} runs the paper's 2-joint arm only; scenario {} has the {}-joint arm {}",
+                    other.name(),
+                    other.joints(),
+                    with_scenario!(&other, sc => sc.arm_name.clone())
+                ),
+            }),
+        }
+    }
+}
+
+/// Loads the paper arm's scenario `name_or_path` (see [`load_any`]); a scenario of another
+/// arm is an error.
+pub fn load(name_or_path: &str, overrides: &Overrides) -> Result<Scenario, ScenarioError> {
+    load_any(name_or_path, overrides)?.into_paper("this entry point")
+}
+
 /// Loads `name_or_path`: a built-in name, or a path to a TOML file (anything ending in
 /// `.toml` or naming an existing file). Overrides are applied before checking.
-pub fn load(name_or_path: &str, overrides: &Overrides) -> Result<Scenario, ScenarioError> {
+pub fn load_any(name_or_path: &str, overrides: &Overrides) -> Result<AnyScenario, ScenarioError> {
     if let Some(text) = builtin_text(name_or_path) {
-        return parse(text, name_or_path, None, overrides);
+        return parse_any(text, name_or_path, None, overrides);
     }
     let path = Path::new(name_or_path);
     if name_or_path.ends_with(".toml") || path.is_file() {
@@ -138,7 +222,7 @@ pub fn load(name_or_path: &str, overrides: &Overrides) -> Result<Scenario, Scena
             reason: e.to_string(),
         })?;
         let origin = path.display().to_string();
-        return parse(&text, &origin, path.parent(), overrides);
+        return parse_any(&text, &origin, path.parent(), overrides);
     }
     Err(ScenarioError::UnknownScenario {
         name: name_or_path.to_string(),
@@ -146,15 +230,25 @@ pub fn load(name_or_path: &str, overrides: &Overrides) -> Result<Scenario, Scena
     })
 }
 
-/// Parses and checks scenario `text`. `origin` names it in messages (and is the default
-/// name); relative trajectory files are looked up in `base_dir` (or the working
-/// directory).
+/// Parses and checks the paper arm's scenario `text` (see [`parse_any`]).
 pub fn parse(
     text: &str,
     origin: &str,
     base_dir: Option<&Path>,
     overrides: &Overrides,
 ) -> Result<Scenario, ScenarioError> {
+    parse_any(text, origin, base_dir, overrides)?.into_paper("this entry point")
+}
+
+/// Parses and checks scenario `text`. `origin` names it in messages (and is the default
+/// name); relative trajectory and URDF files are looked up in `base_dir` (or the working
+/// directory).
+pub fn parse_any(
+    text: &str,
+    origin: &str,
+    base_dir: Option<&Path>,
+    overrides: &Overrides,
+) -> Result<AnyScenario, ScenarioError> {
     let mut file: ScenarioFile = toml::from_str(text).map_err(|e| ScenarioError::Toml {
         origin: origin.to_string(),
         message: e.to_string(),
@@ -163,5 +257,30 @@ pub fn parse(
     let default_name = Path::new(origin)
         .file_stem()
         .map_or_else(|| origin.to_string(), |s| s.to_string_lossy().into_owned());
-    file.check(default_name, base_dir, &labels, overrides)
+    let arm = file.arm.resolve(&labels, base_dir)?;
+    let ctx = assemble::Context {
+        default_name,
+        base_dir,
+        labels: &labels,
+        overrides,
+    };
+    Ok(match (&arm, arm.joints()) {
+        (arm::ArmChoice::Paper { nominal, truth }, _) => {
+            AnyScenario::Paper(Box::new(file.check(&ctx, arm.name(), *nominal, *truth)?))
+        }
+        (_, 6) => {
+            let (nominal, truth) = arm.chains::<6>()?;
+            AnyScenario::Chain6(Box::new(file.check(&ctx, arm.name(), nominal, truth)?))
+        }
+        (_, 7) => {
+            let (nominal, truth) = arm.chains::<7>()?;
+            AnyScenario::Chain7(Box::new(file.check(&ctx, arm.name(), nominal, truth)?))
+        }
+        (_, n) => {
+            return Err(check::invalid(
+                "arm",
+                format!("{n} joints: allowed are {:?}", ranges::URDF_JOINTS),
+            ));
+        }
+    })
 }

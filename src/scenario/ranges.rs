@@ -28,6 +28,7 @@ pub(super) const REFERENCE_MIN_TRANSITION: Range =
 pub(super) const REFERENCE_JUMP_RAD: Range = Range::left_open(0.0, 1.0, "rad");
 pub(super) const REFERENCE_JUMP_RAD_S: Range = Range::left_open(0.0, 100.0, "rad/s");
 pub(super) const OBSERVER_X: Range = Range::closed(-1e6, 1e6, "");
+pub(super) const OBSERVER_X_INVERSE_INERTIA: Range = Range::left_open(0.0, 100.0, "s");
 
 pub(super) const DELAY_S: Range = Range::closed(0.0, MAX_DELAY_S, "s");
 pub(super) const SEGMENT_UNTIL_S: Range = Range::closed(0.0, 1e6, "s");
@@ -41,6 +42,11 @@ pub(super) const INITIAL_QD: Range = Range::closed(-1000.0, 1000.0, "rad/s");
 pub(super) const ARM_MASS: Range = Range::left_open(0.0, 1000.0, "kg");
 pub(super) const ARM_LENGTH: Range = Range::left_open(0.0, 10.0, "m");
 pub(super) const ARM_GRAVITY: Range = Range::closed(0.0, 100.0, "m/s^2");
+pub(super) const ARM_GRAVITY_COMPONENT: Range = Range::closed(-100.0, 100.0, "m/s^2");
+pub(super) const ARM_TRUE_MASS_SCALE: Range = Range::left_open(0.0, 10.0, "");
+/// The joint counts of a URDF arm the shell runs (`[arm] builtin` or `urdf`): each is a
+/// monomorphised copy of the run's code.
+pub const URDF_JOINTS: [usize; 2] = [6, 7];
 
 pub(super) const SINUSOID_AMPLITUDE: Range = Range::closed(-1e4, 1e4, "N m");
 pub(super) const SINUSOID_FREQUENCY: Range = Range::closed(0.0, 1e5, "Hz");

@@ -5,14 +5,15 @@ use rt_core::Vector;
 use rt_core::safety::{MasterWatchdogConfig, SafeStopGains};
 
 use super::check::{
-    Labels, check_or, check_vector_or, count_field, out_of_range, seconds_field, seconds_to_ns,
+    Labels, check_or, check_vector, check_vector_or, count_field, invalid, out_of_range,
+    seconds_field, seconds_to_ns,
 };
 use super::schema::SafetyFile;
-use super::{JOINTS, Overrides, ProfileChoice, SafetyProfile, ScenarioError, defaults, ranges};
+use super::{Overrides, ProfileChoice, SafetyProfile, ScenarioError, defaults, ranges};
 
 /// The `[safety]` section, in the units the core takes.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SafetySettings {
+pub struct SafetySettings<const N: usize = { super::JOINTS }> {
     /// The profile the thresholds default from (resolved: `auto` is gone).
     pub profile: SafetyProfile,
     /// Periods a peer's stream may be silent before the peer counts as dead.
@@ -27,14 +28,14 @@ pub struct SafetySettings {
     /// How far ahead of the receiver a send stamp may be, ns.
     pub future_tolerance_ns: i64,
     /// The safe stop's gains (its torque limit: `[limits] torque_nm`, else unlimited).
-    pub safe_stop: SafeStopGains<JOINTS>,
+    pub safe_stop: SafeStopGains<N>,
     /// The plant's brake: periods without a torque command before it engages.
     pub brake_after_periods: u32,
     /// The plant's brake: viscous damping, N m s/rad.
-    pub brake_damping_nm_s_per_rad: Vector<JOINTS>,
+    pub brake_damping_nm_s_per_rad: Vector<N>,
 }
 
-impl SafetySettings {
+impl<const N: usize> SafetySettings<N> {
     /// The pipeline's master lookahead
     /// (`rt_core::pipeline::PipelineConfig::master_lookahead_periods`): the escalation
     /// threshold plus 4, since a controller cycle later than the threshold has switched
@@ -66,12 +67,12 @@ impl SafetySettings {
 
 impl SafetyFile {
     /// The section, its thresholds defaulting from the resolved profile at `rate_hz`.
-    pub(super) fn check(
+    pub(super) fn check<const N: usize>(
         &self,
         labels: &Labels,
         rate_hz: f64,
         overrides: &Overrides,
-    ) -> Result<SafetySettings, ScenarioError> {
+    ) -> Result<SafetySettings<N>, ScenarioError> {
         let profile = self.profile(labels, overrides)?;
         let thresholds = profile.thresholds(rate_hz);
         let master_watchdog = self.master_watchdog(labels)?;
@@ -83,13 +84,7 @@ impl SafetyFile {
             defaults::FUTURE_TOLERANCE_S,
         )?);
         let safe_stop = self.safe_stop(labels)?;
-        let brake_damping_nm_s_per_rad = check_vector_or(
-            labels,
-            "safety.brake_damping_nm_s_per_rad",
-            self.brake_damping_nm_s_per_rad.as_deref(),
-            ranges::BRAKE_DAMPING,
-            Vector::<JOINTS>::from(defaults::BRAKE_DAMPING_NM_S_PER_RAD),
-        )?;
+        let brake_damping_nm_s_per_rad = self.brake_damping(labels)?;
         let count = |field: &str, value, default, max| {
             count_field(labels, &format!("safety.{field}"), value, default, max)
         };
@@ -189,7 +184,31 @@ impl SafetyFile {
     }
 
     /// The safe stop's gains (its torque limit is `[limits] torque_nm`, applied later).
-    fn safe_stop(&self, labels: &Labels) -> Result<SafeStopGains<JOINTS>, ScenarioError> {
+    /// `safety.brake_damping_nm_s_per_rad`: its default is the paper arm's, so an arm of
+    /// another joint count must give it.
+    fn brake_damping<const N: usize>(&self, labels: &Labels) -> Result<Vector<N>, ScenarioError> {
+        let field = "safety.brake_damping_nm_s_per_rad";
+        match &self.brake_damping_nm_s_per_rad {
+            Some(v) => check_vector(labels, field, v, ranges::BRAKE_DAMPING),
+            None if N == defaults::BRAKE_DAMPING_NM_S_PER_RAD.len() => {
+                Ok(Vector::<N>::from_fn(|i, _| {
+                    defaults::BRAKE_DAMPING_NM_S_PER_RAD[i]
+                }))
+            }
+            None => Err(invalid(
+                field,
+                format!(
+                    "required for an arm of {N} joints (the default {:?} is the paper arm's): one damping per joint",
+                    defaults::BRAKE_DAMPING_NM_S_PER_RAD
+                ),
+            )),
+        }
+    }
+
+    fn safe_stop<const N: usize>(
+        &self,
+        labels: &Labels,
+    ) -> Result<SafeStopGains<N>, ScenarioError> {
         let gain = |field: &str, values: &Option<Vec<f64>>, range, default| {
             let field = format!("safety.safe_stop_{field}");
             check_vector_or(

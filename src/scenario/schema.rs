@@ -4,7 +4,7 @@
 
 use serde::Deserialize;
 
-use super::{ControllerKind, JOINTS, defaults};
+use super::{ControllerKind, defaults};
 
 /// The whole file.
 #[derive(Debug, Deserialize)]
@@ -188,11 +188,13 @@ pub(super) enum SwitchingKind {
     Tanh,
 }
 
-/// `[controller.observer]`.
+/// `[controller.observer]`: `x` or `x_inverse_inertia_s`, one of the two.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct ObserverFile {
-    pub(super) x: Vec<f64>,
+    pub(super) x: Option<Vec<f64>>,
+    /// `X = c M_o(q_s(0))^-1` with `c` this many seconds.
+    pub(super) x_inverse_inertia_s: Option<f64>,
     #[serde(default)]
     pub(super) x_layout: XLayout,
 }
@@ -249,8 +251,8 @@ pub(super) struct SegmentFile {
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct MasterFile {
-    #[serde(default)]
-    pub(super) trajectory: TrajectoryFile,
+    /// Absent: [`TrajectoryFile::paper`] for the arm's joint count.
+    pub(super) trajectory: Option<TrajectoryFile>,
 }
 
 /// `[master.trajectory]`, by `kind`.
@@ -266,10 +268,11 @@ pub(super) enum TrajectoryFile {
     },
 }
 
-impl Default for TrajectoryFile {
-    fn default() -> Self {
+impl TrajectoryFile {
+    /// The default motion of a `joints`-joint master: the paper's sine on every joint.
+    pub(super) fn paper(joints: usize) -> Self {
         Self::Sine {
-            amplitude_rad: vec![defaults::MASTER_AMPLITUDE_RAD; JOINTS],
+            amplitude_rad: vec![defaults::MASTER_AMPLITUDE_RAD; joints],
             omega_rad_s: defaults::MASTER_OMEGA_RAD_S,
         }
     }
@@ -284,14 +287,20 @@ pub(super) struct InitialFile {
     pub(super) q_m_rad: Option<Vec<f64>>,
 }
 
-/// `[arm]`: the nominal and the true arm.
+/// `[arm]`: a URDF arm (`builtin` or `urdf`, with its chain's ends, gravity and the true
+/// arm's mass scale), or the paper's two-link arm (`[arm.nominal]` and `[arm.true]`).
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct ArmsFile {
-    #[serde(default)]
-    pub(super) nominal: ArmFile,
-    #[serde(default, rename = "true")]
-    pub(super) true_arm: ArmFile,
+    pub(super) builtin: Option<String>,
+    pub(super) urdf: Option<String>,
+    pub(super) base_link: Option<String>,
+    pub(super) tip_link: Option<String>,
+    pub(super) gravity_mps2: Option<Vec<f64>>,
+    pub(super) true_mass_scale: Option<f64>,
+    pub(super) nominal: Option<ArmFile>,
+    #[serde(rename = "true")]
+    pub(super) true_arm: Option<ArmFile>,
 }
 
 /// `[arm.nominal]` or `[arm.true]`; absent fields take the defaults.

@@ -10,14 +10,15 @@ use rt_core::MAX_DELAY_SEGMENTS;
 
 use super::check::Range;
 use super::ranges::{MAX_FAULT_SEED, MAX_FAULT_TICKS};
-use super::{JOINTS, MAX_DELAY_LINE_SAMPLES, MAX_TICKS};
+use super::{MAX_DELAY_LINE_SAMPLES, MAX_TICKS};
 use super::{defaults as d, ranges as r};
 use crate::safety_profile as profile;
 
 /// The types of the table.
 const FLOAT: &str = "float";
 const INT: &str = "integer";
-const JOINT: &str = "[float; 2]";
+/// One value per joint: `N` is the arm's joint count (2 for the paper's arm).
+const JOINT: &str = "[float; N]";
 
 /// `1000.0`, `0.01`: a number as TOML writes it.
 fn num(v: f64) -> String {
@@ -30,9 +31,9 @@ fn per_joint(v: &[f64]) -> String {
     format!("[{}]", parts.join(", "))
 }
 
-/// `[v, v]`: the same default on every joint.
+/// `v on every joint`: the same default on every joint.
 fn every_joint(v: f64) -> String {
-    per_joint(&[v; JOINTS])
+    format!("{} on every joint", num(v))
 }
 
 /// A duration of the core in ns, as the file's seconds.
@@ -150,10 +151,15 @@ fn controller(t: &mut Table) {
         );
     }
     let x = format!(
-        "each in {}, invertible; smc-dob and robust-smc-dob (required), not smc",
+        "each in {}, invertible; smc-dob and robust-smc-dob (this or `x_inverse_inertia_s` required), not smc",
         r::OBSERVER_X.describe()
     );
-    t.row("controller.observer.x", "[float; 4]", "required", &x);
+    t.row("controller.observer.x", "[float; N*N]", "required", &x);
+    let c = format!(
+        "{}: `X = c M_o(q_s(0))^-1`; instead of `x`",
+        r::OBSERVER_X_INVERSE_INERTIA.describe()
+    );
+    t.row("controller.observer.x_inverse_inertia_s", FLOAT, "none", &c);
     let layouts = "`\"row-major\"`, `\"column-major\"`";
     t.row(
         "controller.observer.x_layout",
@@ -198,7 +204,7 @@ fn delay_and_master(t: &mut Table) {
         &omega,
         r::MASTER_OMEGA,
     );
-    let csv = "csv only: rows `t, q_1, q_2`, relative to the scenario file";
+    let csv = "csv only: rows `t, q_1, ..., q_N`, relative to the scenario file";
     t.row("master.trajectory.file", "string", "required", csv);
     let zero = every_joint(d::INITIAL);
     t.range("initial.q_s_rad", JOINT, &zero, r::INITIAL_Q);
@@ -211,6 +217,41 @@ fn delay_and_master(t: &mut Table) {
 }
 
 fn arm_and_disturbance(t: &mut Table) {
+    let builtins: Vec<String> = crate::arm::BUILTIN_ARMS
+        .iter()
+        .map(|a| format!("`\"{}\"`", a.name))
+        .collect();
+    let urdf_joints = format!("{:?}", r::URDF_JOINTS);
+    let builtin = format!(
+        "{}; a chain of {urdf_joints} joints; not with `urdf`, `[arm.nominal]`, `[arm.true]`",
+        builtins.join(", ")
+    );
+    let paper = "the paper's arm (`[arm.nominal]`)";
+    t.row("arm.builtin", "string", paper, &builtin);
+    let urdf = format!(
+        "a URDF file, relative to the scenario file; a chain of {urdf_joints} joints; not with `builtin`"
+    );
+    t.row("arm.urdf", "string", paper, &urdf);
+    let link = "a link of the URDF; with `builtin` or `urdf` only";
+    t.row("arm.base_link", "string", "the root link", link);
+    t.row(
+        "arm.tip_link",
+        "string",
+        "the only leaf below the base",
+        link,
+    );
+    let gravity = format!(
+        "each in {}, base frame; with `builtin` or `urdf` only",
+        r::ARM_GRAVITY_COMPONENT.describe()
+    );
+    let g = per_joint(&d::URDF_GRAVITY_MPS2);
+    t.row("arm.gravity_mps2", "[float; 3]", &g, &gravity);
+    let scale = format!(
+        "{}: the true arm's masses and inertias over the nominal's; with `builtin` or `urdf` only",
+        r::ARM_TRUE_MASS_SCALE.describe()
+    );
+    let one = num(d::TRUE_MASS_SCALE);
+    t.row("arm.true_mass_scale", FLOAT, &one, &scale);
     let a = d::ARM_NOMINAL;
     for (key, default, range) in [
         ("m1_kg", a.m1_kg, r::ARM_MASS),
@@ -344,7 +385,10 @@ fn safety(t: &mut Table) {
         &kd,
         r::SAFE_STOP_KD,
     );
-    let brake = per_joint(&d::BRAKE_DAMPING_NM_S_PER_RAD);
+    let brake = format!(
+        "{} (the paper's arm); required for a URDF arm",
+        per_joint(&d::BRAKE_DAMPING_NM_S_PER_RAD)
+    );
     let range = r::BRAKE_DAMPING;
     t.range("safety.brake_damping_nm_s_per_rad", JOINT, &brake, range);
 }
@@ -427,6 +471,7 @@ mod tests {
             "delay",
             "master.trajectory",
             "initial",
+            "arm",
             "arm.nominal",
             "limits",
             "safety",

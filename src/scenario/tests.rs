@@ -27,9 +27,10 @@ fn with(replace: &str, by: &str) -> Result<Scenario, ScenarioError> {
 #[test]
 fn every_builtin_parses() {
     for name in builtin_names() {
-        let s = load(name, &Overrides::default()).expect(name);
-        assert_eq!(s.name, name);
-        assert!(s.warnings.is_empty(), "{name}: {:?}", s.warnings);
+        let any = load_any(name, &Overrides::default()).expect(name);
+        assert_eq!(any.name(), name);
+        let warnings = crate::with_scenario!(&any, s => s.warnings.clone());
+        assert!(warnings.is_empty(), "{name}: {warnings:?}");
     }
 }
 

@@ -74,8 +74,8 @@ pub struct SimArgs {
 fn builtin_help() -> String {
     let mut help = String::from("Built-in scenarios (also shipped as scenarios/NAME.toml):\n");
     for name in scenario::builtin_names() {
-        let s = scenario::load(name, &Overrides::simulated());
-        let description = s.map(|s| s.description).unwrap_or_default();
+        let s = scenario::load_any(name, &Overrides::simulated());
+        let description = s.map(|s| s.description().to_string()).unwrap_or_default();
         let _ = writeln!(help, "  {name:<20} {description}");
     }
     help.push_str(

@@ -7,7 +7,7 @@ use rt_core::{Controller, JointState, MasterSample, Vector};
 
 use super::recorder::{Recorder, Tick};
 use crate::plot::TraceBuilder;
-use crate::scenario::{JOINTS, Scenario};
+use crate::scenario::{ArmDynamics, Scenario};
 use crate::trace::TraceWriter;
 use crate::wiring::{
     FaultLink, ForceSensing, Record, Run, SafetySummary, SimError, SimMaster, WorldChoice,
@@ -16,34 +16,34 @@ use crate::wiring::{
 
 /// The lockstep loop: each tick runs the master's cycle, the controller's (offer, step,
 /// forward the force feedback) and the plant's, in the processes' order.
-pub(super) fn simulate<const CAP: usize>(
-    sc: &Scenario,
+pub(super) fn simulate<const CAP: usize, const N: usize, D: ArmDynamics<N>>(
+    sc: &Scenario<N, D>,
     world: WorldChoice,
     trace: Option<&mut TraceWriter>,
     figures: Option<&mut TraceBuilder>,
-) -> Result<Run, SimError> {
+) -> Result<Run<N>, SimError> {
     let period_ns = sc.run.period_ns;
     let dt_s = crate::ticks::period_s(period_ns);
     let mut plant = build_world_plant(sc, world.contact)?;
     let mut sensing = ForceSensing::new(period_ns, world.contact)
         .map_err(|e| SimError::Setup(format!("force sensor: {e}")))?;
     let mut master = SimMaster::new(sc, world.master_mode)?;
-    let mut pipeline = build_pipeline::<CAP>(sc, 0)?;
+    let mut pipeline = build_pipeline::<CAP, _, _>(sc, 0)?;
     let ticks = usize::try_from(sc.run.ticks).unwrap_or(usize::MAX);
     let mut recorder = Recorder::new(sc, ticks, world.contact, trace, figures);
     let mut view = TargetView::new(sc, ticks);
-    let mut link = FaultLink::<MasterArrival<JOINTS>>::new(sc.faults.as_ref());
+    let mut link = FaultLink::<MasterArrival<N>>::new(sc.faults.as_ref());
     let state_stall = sc.faults.as_ref().and_then(|f| f.plant_state_stall);
     let mut failure = None;
     // What the plant applies: the last published torque (ZOH), zero before the first.
-    let mut applied = Vector::<JOINTS>::zeros();
+    let mut applied = Vector::<N>::zeros();
     // F_e and its measurement at the plant's state; the newest measurement offered.
     let mut force = sensing.sense(plant.disturbance(), plant.state());
     let mut newest_force = None;
     for k in 0..sc.run.ticks {
         let t_ns = k as i64 * period_ns;
         let t_s = crate::ticks::tick_s(k, period_ns);
-        let state: JointState<JOINTS> = *plant.state();
+        let state: JointState<N> = *plant.state();
         let sample = match master.cycle(k) {
             Ok(sample) => sample,
             Err(e) => {
@@ -124,16 +124,16 @@ pub(super) fn simulate<const CAP: usize>(
 /// The delay model's view of the master (for `e_target`), independent of the pipeline:
 /// the latest master tick at or before it, or the master at rest before the first; and
 /// the ticks at which the delay changed or the first sample arrived.
-struct TargetView {
+struct TargetView<const N: usize> {
     with_target: bool,
     view_ns: i64,
     last_delay_ns: Option<i64>,
     /// `q_m` of every tick so far (only with the target).
-    masters_q: Vec<Vector<JOINTS>>,
+    masters_q: Vec<Vector<N>>,
 }
 
-impl TargetView {
-    fn new(sc: &Scenario, ticks: usize) -> Self {
+impl<const N: usize> TargetView<N> {
+    fn new<D>(sc: &Scenario<N, D>, ticks: usize) -> Self {
         let with_target = sc.delay_change_settle_s.is_some();
         Self {
             with_target,
@@ -145,13 +145,13 @@ impl TargetView {
 
     /// The target `q_m(view)` of tick `k`, whose master sample is `sample` (zero without
     /// the target); records the tick in `record.delay_changes` if the view changed so.
-    fn target(
+    fn target<D>(
         &mut self,
-        sc: &Scenario,
+        sc: &Scenario<N, D>,
         k: u64,
-        sample: &MasterSample<JOINTS>,
-        record: &mut Record,
-    ) -> Vector<JOINTS> {
+        sample: &MasterSample<N>,
+        record: &mut Record<N>,
+    ) -> Vector<N> {
         let period_ns = sc.run.period_ns;
         let t_ns = k as i64 * period_ns;
         let delay_ns = sc.delay.delay_ns(t_ns);

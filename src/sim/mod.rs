@@ -59,7 +59,7 @@ use std::time::Instant;
 use rt_core::{MasterSample, Stamped};
 
 use crate::plot::{FigureOptions, ImageFormat, TraceBuilder, write_trace_figures};
-use crate::scenario::{self, JOINTS, Scenario};
+use crate::scenario::{self, ArmDynamics, JOINTS, Scenario};
 use crate::timing_replay::{self, Schedule, TimingReplay};
 use crate::trace::TraceWriter;
 pub use crate::wiring::{
@@ -81,12 +81,15 @@ const SMALL_LINE: usize = 4096;
 const LARGE_LINE: usize = scenario::MAX_DELAY_LINE_SAMPLES;
 
 /// One delay-line slot of the pipeline: the tick stamp and the stamped sample.
-type LineSlot = Stamped<Stamped<MasterSample<JOINTS>>>;
+type LineSlot<const N: usize = JOINTS> = Stamped<Stamped<MasterSample<N>>>;
 
 /// Runs `scenario` to the end (or until the plant diverges), writing trace rows to
 /// `trace` if given: the paper's simulation (the scripted master in free space). `Err`
 /// only when the run cannot start.
-pub fn run(scenario: &Scenario, trace: Option<&mut TraceWriter>) -> Result<Run, SimError> {
+pub fn run<const N: usize, D: ArmDynamics<N>>(
+    scenario: &Scenario<N, D>,
+    trace: Option<&mut TraceWriter>,
+) -> Result<Run<N>, SimError> {
     run_recording(scenario, trace, None)
 }
 
@@ -110,19 +113,19 @@ pub fn run(scenario: &Scenario, trace: Option<&mut TraceWriter>) -> Result<Run, 
 /// let (peak_e, _) = run.record.peak_force_n();
 /// assert!(peak_e > 1.0 && peak_e < 12.0, "{peak_e}");
 /// ```
-pub fn run_in(
-    scenario: &Scenario,
+pub fn run_in<const N: usize, D: ArmDynamics<N>>(
+    scenario: &Scenario<N, D>,
     world: WorldChoice,
     trace: Option<&mut TraceWriter>,
     figures: Option<&mut TraceBuilder>,
-) -> Result<Run, SimError> {
+) -> Result<Run<N>, SimError> {
     run_inner(scenario, world, trace, figures, None)
 }
 
 /// The in-memory trace [`run_recording`] fills: the trace CSV's columns for this scenario
 /// (the standard ones, and `mode,brake` for a scenario with faults).
-pub fn figure_builder(sc: &Scenario) -> TraceBuilder {
-    let builder = TraceBuilder::new(JOINTS, sc.controller.observer_x.is_some());
+pub fn figure_builder<const N: usize, D>(sc: &Scenario<N, D>) -> TraceBuilder {
+    let builder = TraceBuilder::new(N, sc.controller.observer_x.is_some());
     if sc.faults.is_some() {
         builder.extra_columns(&["mode", "brake"])
     } else {
@@ -141,33 +144,33 @@ pub fn figure_builder(sc: &Scenario) -> TraceBuilder {
 /// teleop::sim::run_recording(&s, None, Some(&mut figures)).expect("valid setup");
 /// assert_eq!(figures.build().expect("a valid trace").len(), 500);
 /// ```
-pub fn run_recording(
-    scenario: &Scenario,
+pub fn run_recording<const N: usize, D: ArmDynamics<N>>(
+    scenario: &Scenario<N, D>,
     trace: Option<&mut TraceWriter>,
     figures: Option<&mut TraceBuilder>,
-) -> Result<Run, SimError> {
+) -> Result<Run<N>, SimError> {
     run_in(scenario, WorldChoice::default(), trace, figures)
 }
 
 /// Like [`run_in`], under the timing a `teleop run` realised ([`Schedule`]: its skipped
 /// controller and master cycles, stale states and late torques), recorded as `teleop run`
 /// joins its results (see [`crate::timing_replay`]).
-pub fn run_with_schedule(
-    scenario: &Scenario,
+pub fn run_with_schedule<const N: usize, D: ArmDynamics<N>>(
+    scenario: &Scenario<N, D>,
     world: WorldChoice,
     schedule: &Schedule,
     trace: Option<&mut TraceWriter>,
-) -> Result<Run, SimError> {
+) -> Result<Run<N>, SimError> {
     run_inner(scenario, world, trace, None, Some(schedule))
 }
 
-fn run_inner(
-    scenario: &Scenario,
+fn run_inner<const N: usize, D: ArmDynamics<N>>(
+    scenario: &Scenario<N, D>,
     world: WorldChoice,
     trace: Option<&mut TraceWriter>,
     figures: Option<&mut TraceBuilder>,
     schedule: Option<&Schedule>,
-) -> Result<Run, SimError> {
+) -> Result<Run<N>, SimError> {
     let required = rt_core::pipeline::required_line_capacity(
         scenario.delay.max_delay_ns(),
         scenario.run.period_ns,
@@ -181,16 +184,20 @@ fn run_inner(
     // inlines the arms of the match below into one frame, that frame holds the large line
     // too (measured: a 5 MiB stack overflowed on the small line after an unrelated
     // change elsewhere in the crate). Only the pages touched are committed.
-    let stack = (8 << 20) + 4 * LARGE_LINE * size_of::<LineSlot>();
+    let stack = (8 << 20) + 4 * LARGE_LINE * size_of::<LineSlot<N>>();
     std::thread::scope(|s| {
         let handle = std::thread::Builder::new()
             .name("teleop-sim".into())
             .stack_size(stack)
             .spawn_scoped(s, move || match (schedule, small) {
-                (None, true) => simulate::<SMALL_LINE>(scenario, world, trace, figures),
-                (None, false) => simulate::<LARGE_LINE>(scenario, world, trace, figures),
-                (Some(p), true) => timing_replay::replay::<SMALL_LINE>(scenario, world, p, trace),
-                (Some(p), false) => timing_replay::replay::<LARGE_LINE>(scenario, world, p, trace),
+                (None, true) => simulate::<SMALL_LINE, N, D>(scenario, world, trace, figures),
+                (None, false) => simulate::<LARGE_LINE, N, D>(scenario, world, trace, figures),
+                (Some(p), true) => {
+                    timing_replay::replay::<SMALL_LINE, N, D>(scenario, world, p, trace)
+                }
+                (Some(p), false) => {
+                    timing_replay::replay::<LARGE_LINE, N, D>(scenario, world, p, trace)
+                }
             })
             .map_err(|e| SimError::Setup(format!("cannot start the simulation thread: {e}")))?;
         handle
@@ -201,7 +208,12 @@ fn run_inner(
 
 /// Draws the run's figures into `dir`, listing them on stderr; returns the exit code (0
 /// when written, 1 when not: the trace is the run's own, so a failure is not bad input).
-fn write_figures(sc: &Scenario, builder: TraceBuilder, dir: &Path, format: ImageFormat) -> u8 {
+fn write_figures<const N: usize, D>(
+    sc: &Scenario<N, D>,
+    builder: TraceBuilder,
+    dir: &Path,
+    format: ImageFormat,
+) -> u8 {
     let mut options = FigureOptions::new(&sc.name).format(format);
     if sc.faults.is_some() {
         // The safety pipeline's mode and the brake request over time, beside the rest.
@@ -225,11 +237,11 @@ fn write_figures(sc: &Scenario, builder: TraceBuilder, dir: &Path, format: Image
 }
 
 /// The run in `dir` against `run`, its timing replayed under `schedule`.
-fn compare_with_run(
+fn compare_with_run<const N: usize, D: ArmDynamics<N>>(
     dir: &Path,
-    sc: &Scenario,
+    sc: &Scenario<N, D>,
     schedule: &Schedule,
-    run: &Run,
+    run: &Run<N>,
 ) -> Result<TimingReplay, String> {
     let recorded = crate::run::gather::read_record(dir, sc)?;
     let first_divergence = timing_replay::first_divergence(&recorded, &run.record);
@@ -274,12 +286,15 @@ fn print_timing_replay(r: &TimingReplay, period_ns: i64) -> bool {
 }
 
 /// The `--trace` writer, if asked for (`Err`: the exit code, the reason said).
-fn create_trace(args: &SimArgs, sc: &Scenario) -> Result<Option<TraceWriter>, ExitCode> {
+fn create_trace<const N: usize, D>(
+    args: &SimArgs,
+    sc: &Scenario<N, D>,
+) -> Result<Option<TraceWriter>, ExitCode> {
     let Some(path) = &args.trace else {
         return Ok(None);
     };
     let observer = sc.controller.observer_x.is_some();
-    match TraceWriter::create_with_mode(path, JOINTS, observer, sc.faults.is_some()) {
+    match TraceWriter::create_with_mode(path, N, observer, sc.faults.is_some()) {
         Ok(w) => Ok(Some(w)),
         Err(e) => {
             eprintln!(
@@ -343,13 +358,18 @@ pub fn main(args: &SimArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let sc = match scenario::load(&args.scenario.name, &overrides) {
+    let any = match scenario::load_any(&args.scenario.name, &overrides) {
         Ok(sc) => sc,
         Err(e) => {
             eprintln!("teleop sim: {e}");
             return ExitCode::from(2);
         }
     };
+    crate::with_scenario!(&any, sc => main_with(args, sc))
+}
+
+/// `teleop sim` on the loaded scenario, for its arm's joint count `N`.
+fn main_with<const N: usize, D: ArmDynamics<N>>(args: &SimArgs, sc: &Scenario<N, D>) -> ExitCode {
     for w in &sc.warnings {
         eprintln!("teleop sim: warning: {w}");
     }

@@ -5,30 +5,30 @@ use rt_core::pipeline::SlaveOutput;
 use rt_core::{JointState, Vector};
 
 use crate::plot::TraceBuilder;
-use crate::scenario::{JOINTS, Scenario};
+use crate::scenario::Scenario;
 use crate::trace::{TraceRow, TraceWriter};
-use crate::wiring::{ContactKind, Record, SimError};
+use crate::wiring::{ContactKind, Record, SimError, TASK_DIM};
 
 /// One tick of the lockstep loop, as it is recorded.
-pub(super) struct Tick<'a> {
+pub(super) struct Tick<'a, const N: usize> {
     pub(super) t_s: f64,
     /// The plant's state at `t_k`.
-    pub(super) state: &'a JointState<JOINTS>,
-    pub(super) out: &'a SlaveOutput<JOINTS>,
+    pub(super) state: &'a JointState<N>,
+    pub(super) out: &'a SlaveOutput<N>,
     /// The torque applied on `[t_k, t_{k+1}]`.
-    pub(super) applied: &'a Vector<JOINTS>,
+    pub(super) applied: &'a Vector<N>,
     /// The lumped disturbance at `t_k`.
-    pub(super) d: &'a Vector<JOINTS>,
+    pub(super) d: &'a Vector<N>,
     /// `q_m(view)` of [`super::lockstep`]'s target view (zero without it).
-    pub(super) target_q: &'a Vector<JOINTS>,
-    /// `F_e` and its measurement at `t_k`.
-    pub(super) force: &'a (Vector<JOINTS>, Vector<JOINTS>),
+    pub(super) target_q: &'a Vector<N>,
+    /// `F_e` and its measurement at `t_k` (task frame).
+    pub(super) force: &'a (Vector<TASK_DIM>, Vector<TASK_DIM>),
 }
 
 /// Where the lockstep loop's ticks go: the [`Record`], the trace CSV and the in-memory
 /// trace of the figures.
-pub(super) struct Recorder<'a> {
-    pub(super) record: Record,
+pub(super) struct Recorder<'a, const N: usize> {
+    pub(super) record: Record<N>,
     trace: Option<&'a mut TraceWriter>,
     figures: Option<&'a mut TraceBuilder>,
     /// The figures' row, reused.
@@ -39,9 +39,9 @@ pub(super) struct Recorder<'a> {
     with_force: bool,
 }
 
-impl<'a> Recorder<'a> {
-    pub(super) fn new(
-        sc: &Scenario,
+impl<'a, const N: usize> Recorder<'a, N> {
+    pub(super) fn new<D>(
+        sc: &Scenario<N, D>,
         ticks: usize,
         contact: ContactKind,
         trace: Option<&'a mut TraceWriter>,
@@ -53,7 +53,7 @@ impl<'a> Recorder<'a> {
         let mut row = Vec::new();
         if let Some(b) = figures.as_deref_mut() {
             b.reserve(ticks);
-            row.reserve(1 + 5 * JOINTS + 2);
+            row.reserve(1 + 5 * N + 2);
         }
         Self {
             record: Record::with_capacity(ticks, observer, with_target, with_force),
@@ -67,7 +67,7 @@ impl<'a> Recorder<'a> {
         }
     }
 
-    pub(super) fn push(&mut self, t: &Tick<'_>) -> Result<(), SimError> {
+    pub(super) fn push(&mut self, t: &Tick<'_, N>) -> Result<(), SimError> {
         let (state, out, applied, d) = (t.state, t.out, t.applied, t.d);
         let d_hat = if self.observer {
             Some(out.d_hat.unwrap_or_else(Vector::zeros))
@@ -79,7 +79,7 @@ impl<'a> Recorder<'a> {
             None => state.q - out.reference.q,
         };
         let record = &mut self.record;
-        for j in 0..JOINTS {
+        for j in 0..N {
             record.e_rad[j].push(e[j]);
             if self.with_target {
                 record.e_target_rad[j].push(state.q[j] - t.target_q[j]);
@@ -89,7 +89,9 @@ impl<'a> Recorder<'a> {
             if let Some(d_hat) = &d_hat {
                 record.d_hat_nm[j].push(d_hat[j]);
             }
-            if self.with_force {
+        }
+        if self.with_force {
+            for j in 0..TASK_DIM {
                 record.f_e_n[j].push(t.force.0[j]);
                 record.f_meas_n[j].push(t.force.1[j]);
             }

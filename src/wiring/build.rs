@@ -4,15 +4,15 @@
 //! (their plant is [`super::build_world_plant`]'s).
 
 use rt_core::pipeline::{PipelineConfig, SlavePipeline, TrackingController};
-use rt_core::{RobustSmcDob, Smc, SmcDob, TwoLinkArm};
+use rt_core::{RobustSmcDob, Smc, SmcDob};
 
 use super::SimError;
-use crate::scenario::{ControllerKind, JOINTS, Scenario};
+use crate::scenario::{ArmDynamics, ControllerKind, Scenario};
 
 /// The tracking controller of the scenario.
-pub fn build_controller(
-    sc: &Scenario,
-) -> Result<TrackingController<rt_core::TwoLinkArm, JOINTS>, SimError> {
+pub fn build_controller<const N: usize, D: ArmDynamics<N>>(
+    sc: &Scenario<N, D>,
+) -> Result<TrackingController<D, N>, SimError> {
     let c = &sc.controller;
     let dt_s = crate::ticks::period_s(sc.run.period_ns);
     let setup = |e: rt_core::CoreError| SimError::Setup(format!("controller: {e}"));
@@ -45,7 +45,7 @@ pub fn build_controller(
 
 /// The pipeline configuration of the scenario, for a run whose tick 0 is at `start_ns`:
 /// what `teleop sim` and the controller process both build.
-pub fn pipeline_config(sc: &Scenario, start_ns: i64) -> PipelineConfig<JOINTS> {
+pub fn pipeline_config<const N: usize, D>(sc: &Scenario<N, D>, start_ns: i64) -> PipelineConfig<N> {
     let s = &sc.safety;
     PipelineConfig {
         period_ns: sc.run.period_ns,
@@ -64,11 +64,10 @@ pub fn pipeline_config(sc: &Scenario, start_ns: i64) -> PipelineConfig<JOINTS> {
 
 /// The scenario's safety pipeline around its tracking controller, tick 0 at `start_ns`,
 /// with a delay line of `CAP` samples.
-pub fn build_pipeline<const CAP: usize>(
-    sc: &Scenario,
+pub fn build_pipeline<const CAP: usize, const N: usize, D: ArmDynamics<N>>(
+    sc: &Scenario<N, D>,
     start_ns: i64,
-) -> Result<SlavePipeline<TrackingController<TwoLinkArm, JOINTS>, TwoLinkArm, JOINTS, CAP>, SimError>
-{
+) -> Result<SlavePipeline<TrackingController<D, N>, D, N, CAP>, SimError> {
     SlavePipeline::new(
         pipeline_config(sc, start_ns),
         build_controller(sc)?,

@@ -14,7 +14,7 @@ use rt_core::MasterSample;
 use rt_core::pipeline::MasterArrival;
 use shm_bridge::MasterCommand;
 
-use crate::scenario::{FaultSettings, JOINTS, OUT_OF_RANGE_Q_RAD};
+use crate::scenario::{FaultSettings, OUT_OF_RANGE_Q_RAD};
 
 /// Samples the link holds at most (16 384: 4 s of delay spike at 4 kHz).
 pub const FAULT_LINK_CAPACITY: usize = 16_384;
@@ -25,19 +25,19 @@ pub trait LinkSample: Copy {
     fn q0_mut(&mut self) -> &mut f64;
 }
 
-impl LinkSample for MasterSample<JOINTS> {
+impl<const N: usize> LinkSample for MasterSample<N> {
     fn q0_mut(&mut self) -> &mut f64 {
         &mut self.q[0]
     }
 }
 
-impl LinkSample for MasterArrival<JOINTS> {
+impl<const N: usize> LinkSample for MasterArrival<N> {
     fn q0_mut(&mut self) -> &mut f64 {
         &mut self.sample.q[0]
     }
 }
 
-impl LinkSample for MasterCommand<JOINTS> {
+impl<const N: usize> LinkSample for MasterCommand<N> {
     fn q0_mut(&mut self) -> &mut f64 {
         &mut self.q[0]
     }

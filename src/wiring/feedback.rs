@@ -29,6 +29,7 @@ use rt_core::{CoreError, DelayLine, DelayProfile, Vector};
 use shm_bridge::{ForceFeedback, Message};
 
 use super::SimError;
+use super::world::{TASK_DIM, resize};
 use crate::scenario::{JOINTS, Scenario};
 
 /// Samples the master's feedback link holds at most: 16.4 s at 1 kHz (the processes'
@@ -42,21 +43,24 @@ pub const FEEDBACK_LINK_CAPACITY: usize = 16_384;
 /// does: a master cycle that runs late, when the controller has already forwarded
 /// newer ticks, still reads exactly `F(t_k - T_s(t_k))` (with a line of the delay alone
 /// the sample it needs would be gone, and it would read one too new).
-pub struct FeedbackLink {
-    line: DelayLine<ForceFeedback<JOINTS>, FEEDBACK_LINK_CAPACITY>,
+///
+/// The wire's `force` of an `N`-joint run carries the task-frame force in its first
+/// [`TASK_DIM`] entries (see [`resize`]).
+pub struct FeedbackLink<const N: usize = JOINTS> {
+    line: DelayLine<ForceFeedback<N>, FEEDBACK_LINK_CAPACITY>,
     delay: DelayProfile,
     epoch_ns: i64,
 }
 
-impl FeedbackLink {
+impl<const N: usize> FeedbackLink<N> {
     /// Hands over one feedback sample, stamped with the tick time it stands for (a stamp
     /// not after the newest one is dropped: the master's guard rejects those first).
-    pub fn arrive(&mut self, f: ForceFeedback<JOINTS>) {
+    pub fn arrive(&mut self, f: ForceFeedback<N>) {
         let _ = self.line.push(f.t_send_ns(), f);
     }
 
     /// The feedback the master reads at tick time `now_ns`.
-    pub fn output_at(&self, now_ns: i64) -> ForceFeedback<JOINTS> {
+    pub fn output_at(&self, now_ns: i64) -> ForceFeedback<N> {
         let delay_ns = self.delay.delay_ns(now_ns - self.epoch_ns);
         self.line.sample_at(now_ns.saturating_sub(delay_ns))
     }
@@ -64,12 +68,12 @@ impl FeedbackLink {
 
 /// The feedback link of a run whose tick 0 is at `epoch_ns` with ticks of `period_ns`:
 /// the scenario's delay `T_s`.
-pub fn feedback_link(
-    sc: &Scenario,
+pub fn feedback_link<const N: usize, D>(
+    sc: &Scenario<N, D>,
     period_ns: i64,
     epoch_ns: i64,
-) -> Result<Box<FeedbackLink>, CoreError> {
-    let initial = ForceFeedback::from_force(&Vector::<JOINTS>::zeros());
+) -> Result<Box<FeedbackLink<N>>, CoreError> {
+    let initial = ForceFeedback::from_force(&Vector::<N>::zeros());
     let horizon_ns = line_horizon_ns(
         sc.delay.max_delay_ns(),
         period_ns,
@@ -83,15 +87,15 @@ pub fn feedback_link(
 }
 
 /// The feedback path in one process, on the simulator's tick grid (tick 0 at 0 ns).
-pub struct FeedbackPath {
-    link: Box<FeedbackLink>,
+pub struct FeedbackPath<const N: usize = JOINTS> {
+    link: Box<FeedbackLink<N>>,
     period_ns: i64,
     force_max_n: f64,
 }
 
-impl FeedbackPath {
+impl<const N: usize> FeedbackPath<N> {
     /// The path of the scenario.
-    pub fn new(sc: &Scenario) -> Result<Self, SimError> {
+    pub fn new<D>(sc: &Scenario<N, D>) -> Result<Self, SimError> {
         Ok(Self {
             link: feedback_link(sc, sc.run.period_ns, 0)
                 .map_err(|e| SimError::Setup(format!("delay emulation: {e}")))?,
@@ -103,17 +107,17 @@ impl FeedbackPath {
     /// The controller's cycle `k` forwards `force_n`, the newest state's measurement. The
     /// master keeps it if its guard does: finite and within `[limits] force_n` (the
     /// guard's sequence check always passes here, cycles come in tick order).
-    pub fn forward(&mut self, k: u64, force_n: &Vector<JOINTS>) {
+    pub fn forward(&mut self, k: u64, force_n: &Vector<TASK_DIM>) {
         if force_n.iter().any(|v| !v.is_finite()) || force_n.norm() > self.force_max_n {
             return;
         }
-        let mut f = ForceFeedback::from_force(force_n);
+        let mut f = ForceFeedback::from_force(&resize::<TASK_DIM, N>(force_n));
         f.set_stamp(k, k as i64 * self.period_ns);
         self.link.arrive(f);
     }
 
     /// The master's cycle `k` reads the feedback delayed by `T_s(t_k)`.
-    pub fn read(&mut self, k: u64) -> Vector<JOINTS> {
-        self.link.output_at(k as i64 * self.period_ns).force()
+    pub fn read(&mut self, k: u64) -> Vector<TASK_DIM> {
+        resize(&self.link.output_at(k as i64 * self.period_ns).force())
     }
 }

@@ -26,7 +26,8 @@ use plant_sim::surgeon::{Surgeon, SurgeonGains};
 use plant_sim::{MasterArm, MasterTrajectory, PlantError, Trajectory};
 use rt_core::{MasterSample, TwoLinkArm, Vector};
 
-use crate::scenario::{JOINTS, Scenario};
+use super::world::{TASK_DIM, resize};
+use crate::scenario::{ArmDynamics, JOINTS, Scenario};
 
 /// How the master moves.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
@@ -50,42 +51,58 @@ impl MasterMode {
 
 type Desired = Box<dyn Fn(f64) -> MasterSample<JOINTS> + Send>;
 
-/// The master's motion source.
-enum Source {
-    Scripted(Trajectory<JOINTS>),
+/// The master's motion source: the surgeon's master arm is the paper's (2 joints).
+enum Source<const N: usize> {
+    Scripted(Trajectory<N>),
     Surgeon(Box<MasterArm<TwoLinkArm, Desired, JOINTS, 2>>),
 }
 
 /// The master of a scenario, stepped tick by tick.
-pub struct MasterMotion {
-    source: Source,
+pub struct MasterMotion<const N: usize = JOINTS> {
+    source: Source<N>,
     period_ns: i64,
     /// The tick the master arm's state belongs to.
     arm_tick: u64,
     /// The sample of the last tick stepped to.
-    current: MasterSample<JOINTS>,
+    current: MasterSample<N>,
 }
 
-impl MasterMotion {
+/// A 2-joint sample as one of `N` joints (the identity for the paper's arm, the only one
+/// with a master arm).
+fn widen<const A: usize, const B: usize>(s: &MasterSample<A>) -> MasterSample<B> {
+    MasterSample {
+        q: resize(&s.q),
+        qd: resize(&s.qd),
+        qdd: resize(&s.qdd),
+    }
+}
+
+impl<const N: usize> MasterMotion<N> {
     /// The scenario's master in `mode`; the surgeon's arm starts at rest at the master's
-    /// rest position.
-    pub fn new(sc: &Scenario, mode: MasterMode) -> Result<Self, PlantError> {
-        let source = match mode {
-            MasterMode::Scripted => Source::Scripted(sc.master.clone()),
-            MasterMode::Surgeon => {
+    /// rest position. The surgeon's master arm is the paper's two-link arm: only for a
+    /// scenario of that arm.
+    pub fn new<D: ArmDynamics<N>>(sc: &Scenario<N, D>, mode: MasterMode) -> Result<Self, String> {
+        let source = match (mode, sc.arm_true.paper_arm()) {
+            (MasterMode::Scripted, _) => Source::Scripted(sc.master.clone()),
+            (MasterMode::Surgeon, None) => {
+                return Err(format!(
+                    "--master-mode surgeon: the master arm is the paper's 2-link arm; scenario {} has the {N}-joint arm {} (use --master-mode scripted)",
+                    sc.name, sc.arm_name
+                ));
+            }
+            (MasterMode::Surgeon, Some(arm)) => {
                 let trajectory = sc.master.clone();
-                let desired: Desired = Box::new(move |t| trajectory.sample(t));
-                let surgeon = Surgeon::new(SurgeonGains::DEFAULT, desired)?;
-                Source::Surgeon(Box::new(MasterArm::new(
-                    sc.arm_true,
-                    surgeon,
-                    sc.master_rest.q,
-                )?))
+                let desired: Desired = Box::new(move |t| widen(&trajectory.sample(t)));
+                let surgeon =
+                    Surgeon::new(SurgeonGains::DEFAULT, desired).map_err(|e| e.to_string())?;
+                let rest = resize(&sc.master_rest.q);
+                let arm = MasterArm::new(arm, surgeon, rest).map_err(|e| e.to_string())?;
+                Source::Surgeon(Box::new(arm))
             }
         };
         let current = match &source {
             Source::Scripted(t) => t.sample(0.0),
-            Source::Surgeon(a) => MasterSample::at_rest(a.state().q),
+            Source::Surgeon(a) => MasterSample::at_rest(resize(&a.state().q)),
         };
         Ok(Self {
             source,
@@ -101,8 +118,8 @@ impl MasterMotion {
     pub fn step_to(
         &mut self,
         k: u64,
-        feedback_n: &Vector<2>,
-    ) -> Result<MasterSample<JOINTS>, PlantError> {
+        feedback_n: &Vector<TASK_DIM>,
+    ) -> Result<MasterSample<N>, PlantError> {
         let period_ns = self.period_ns;
         match &mut self.source {
             Source::Scripted(t) => self.current = t.sample(crate::ticks::tick_s(k, period_ns)),
@@ -110,7 +127,7 @@ impl MasterMotion {
                 let dt_s = crate::ticks::period_s(period_ns);
                 while self.arm_tick < k {
                     let t_s = crate::ticks::tick_s(self.arm_tick, period_ns);
-                    self.current = arm.step(t_s, dt_s, feedback_n)?;
+                    self.current = widen(&arm.step(t_s, dt_s, feedback_n)?);
                     self.arm_tick += 1;
                 }
             }

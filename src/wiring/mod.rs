@@ -29,5 +29,7 @@ pub use master_motion::{MasterMode, MasterMotion};
 pub use record::{JoinedTick, Record, Run, SafetySummary};
 pub use replay::{Divergence, TimingReplay};
 pub use sim_master::SimMaster;
-pub use summary::{Summary, TransitionSummary, render_table, summarize};
-pub use world::{ContactKind, ForceSensing, World, WorldChoice, WorldPlant, build_world_plant};
+pub use summary::{ArmSummary, Summary, TransitionSummary, render_table, summarize};
+pub use world::{
+    ContactKind, ForceSensing, TASK_DIM, World, WorldChoice, WorldPlant, build_world_plant, resize,
+};

@@ -11,24 +11,24 @@ use crate::trace::{TraceRow, TraceWriter};
 /// it): the plant's state, applied torque, `d` and brake, the controller's reference,
 /// estimate and mode.
 #[derive(Clone, Copy, Debug)]
-pub struct JoinedTick {
+pub struct JoinedTick<const N: usize = JOINTS> {
     /// The true state's positions at `t_k`, rad.
-    pub q_s: [f64; JOINTS],
+    pub q_s: [f64; N],
     /// The reference the controller tracked, rad.
-    pub q_ref: [f64; JOINTS],
+    pub q_ref: [f64; N],
     /// The torque applied on `[t_k, t_{k+1}]`, N m.
-    pub tau: [f64; JOINTS],
+    pub tau: [f64; N],
     /// The lumped disturbance at `t_k`, N m.
-    pub d: [f64; JOINTS],
+    pub d: [f64; N],
     /// The observer's estimate, N m (NaN before the first).
-    pub d_hat: [f64; JOINTS],
+    pub d_hat: [f64; N],
     /// The controller's mode code.
     pub mode: u8,
     /// Whether a fault's brake held the arm.
     pub brake: bool,
 }
 
-impl JoinedTick {
+impl<const N: usize> JoinedTick<N> {
     /// Its trace row at `t_s`; `d_hat` only `with_observer`.
     pub fn write(&self, w: &mut TraceWriter, t_s: f64, with_observer: bool) -> std::io::Result<()> {
         let row = TraceRow {
@@ -44,26 +44,26 @@ impl JoinedTick {
 }
 
 /// Per-tick signals kept for the metrics, one vector per joint.
-#[derive(Clone, Debug, Default)]
-pub struct Record {
+#[derive(Clone, Debug)]
+pub struct Record<const N: usize = JOINTS> {
     /// Tracking error `e = q_s - q_ref` (eq. 7) against the reference the controller
     /// tracked, rad.
-    pub e_rad: [Vec<f64>; JOINTS],
+    pub e_rad: [Vec<f64>; N],
     /// `q_s - q_m(view)`, rad, with `view` the delay model's: `t - T(t)` for the paper's
     /// (so this is the paper's `e_paper`), the newest delivered sample for the arrival
     /// model. Equal to `e_rad` for the paper's laws. Recorded only when the scenario asks
     /// for the transitions (`[metrics] delay_change_settle_s`); empty otherwise, and in
     /// `teleop run`'s joined record.
-    pub e_target_rad: [Vec<f64>; JOINTS],
+    pub e_target_rad: [Vec<f64>; N],
     /// Ticks at which `T(t)` changed, and the tick at which the master's first sample
     /// reached the slave (the master starting from rest); empty when not recorded.
     pub delay_changes: Vec<u64>,
     /// Applied torque, N m.
-    pub tau_nm: [Vec<f64>; JOINTS],
+    pub tau_nm: [Vec<f64>; N],
     /// Lumped disturbance `d = M_o q'' + C_o q' + G_o - tau` with the true `q''`, N m.
-    pub d_nm: [Vec<f64>; JOINTS],
+    pub d_nm: [Vec<f64>; N],
     /// Observer estimate `d_hat`, N m (empty without an observer).
-    pub d_hat_nm: [Vec<f64>; JOINTS],
+    pub d_hat_nm: [Vec<f64>; N],
     /// The pipeline's mode per tick ([`rt_core::pipeline::SlaveMode::code`]).
     pub mode: Vec<u8>,
     /// Whether the brake was requested, per tick.
@@ -77,9 +77,17 @@ pub struct Record {
     pub f_meas_n: [Vec<f64>; 2],
 }
 
-impl Record {
+impl<const N: usize> Default for Record<N> {
+    fn default() -> Self {
+        Self::with_capacity(0, false, false, false)
+    }
+}
+
+impl<const N: usize> Record<N> {
     pub(crate) fn with_capacity(ticks: usize, observer: bool, target: bool, force: bool) -> Self {
-        let v = |n| [Vec::with_capacity(n), Vec::with_capacity(n)];
+        fn v<const M: usize>(n: usize) -> [Vec<f64>; M] {
+            std::array::from_fn(|_| Vec::with_capacity(n))
+        }
         Self {
             f_e_n: v(if force { ticks } else { 0 }),
             f_meas_n: v(if force { ticks } else { 0 }),
@@ -95,8 +103,8 @@ impl Record {
     }
 
     /// Appends a joined tick: `e = q_s - q_ref`, and `d_hat` only `with_observer`.
-    pub fn push_joined(&mut self, t: &JoinedTick, with_observer: bool) {
-        for j in 0..JOINTS {
+    pub fn push_joined(&mut self, t: &JoinedTick<N>, with_observer: bool) {
+        for j in 0..N {
             self.e_rad[j].push(t.q_s[j] - t.q_ref[j]);
             self.tau_nm[j].push(t.tau[j]);
             self.d_nm[j].push(t.d[j]);
@@ -133,9 +141,9 @@ impl Record {
 
 /// What a run produced.
 #[derive(Debug)]
-pub struct Run {
+pub struct Run<const N: usize = JOINTS> {
     /// Every tick's signals.
-    pub record: Record,
+    pub record: Record<N>,
     /// Steps in which the torque limit clamped.
     pub torque_limit_hits: u64,
     /// Steps the controller faulted on (zero torque).

@@ -22,20 +22,21 @@
 use plant_sim::PlantError;
 use rt_core::{MasterSample, Vector};
 
+use super::world::TASK_DIM;
 use super::{FeedbackPath, MasterMode, MasterMotion, SimError};
-use crate::scenario::{JOINTS, Scenario};
+use crate::scenario::{ArmDynamics, JOINTS, Scenario};
 
 /// The master and its feedback path, stepped in process.
-pub struct SimMaster {
-    motion: MasterMotion,
-    feedback: Option<FeedbackPath>,
-    /// What the last cycle read, held on the arm until the next.
-    held: Vector<JOINTS>,
+pub struct SimMaster<const N: usize = JOINTS> {
+    motion: MasterMotion<N>,
+    feedback: Option<FeedbackPath<N>>,
+    /// What the last cycle read, held on the arm until the next (task frame).
+    held: Vector<TASK_DIM>,
 }
 
-impl SimMaster {
+impl<const N: usize> SimMaster<N> {
     /// The scenario's master in `mode`.
-    pub fn new(sc: &Scenario, mode: MasterMode) -> Result<Self, SimError> {
+    pub fn new<D: ArmDynamics<N>>(sc: &Scenario<N, D>, mode: MasterMode) -> Result<Self, SimError> {
         let motion =
             MasterMotion::new(sc, mode).map_err(|e| SimError::Setup(format!("master arm: {e}")))?;
         let feedback = match mode {
@@ -50,7 +51,7 @@ impl SimMaster {
     }
 
     /// Master cycle `k`: its sample at `t_k`.
-    pub fn cycle(&mut self, k: u64) -> Result<MasterSample<JOINTS>, PlantError> {
+    pub fn cycle(&mut self, k: u64) -> Result<MasterSample<N>, PlantError> {
         let sample = self.motion.step_to(k, &self.held)?;
         if let Some(f) = &mut self.feedback {
             self.held = f.read(k);
@@ -59,7 +60,7 @@ impl SimMaster {
     }
 
     /// Controller cycle `k` forwards `force_n`, the newest state's measured force.
-    pub fn forward(&mut self, k: u64, force_n: &Vector<JOINTS>) {
+    pub fn forward(&mut self, k: u64, force_n: &Vector<TASK_DIM>) {
         if let Some(f) = &mut self.feedback {
             f.forward(k, force_n);
         }

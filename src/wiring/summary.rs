@@ -7,10 +7,10 @@ use serde::Serialize;
 
 use super::{Run, SafetySummary, TimingReplay};
 use crate::metrics::{self, JointMetrics, JointSignals, max_abs};
-use crate::scenario::{ControllerKind, JOINTS, Scenario};
+use crate::scenario::{ControllerKind, Scenario};
 
 /// The run's numbers: what `teleop sim` prints and writes as JSON. Per-joint arrays are
-/// `[joint 1, joint 2]`; metrics are over the window `[window_start_s, end)` unless the
+/// `[joint 1, ..., joint N]`; metrics are over the window `[window_start_s, end)` unless the
 /// name says `run`.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Summary {
@@ -18,6 +18,10 @@ pub struct Summary {
     pub scenario: String,
     /// What it reproduces.
     pub description: String,
+    /// The URDF arm (`[arm] builtin` or `urdf`) and its joint count; absent for the
+    /// paper's two-link arm.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub arm: Option<ArmSummary>,
     /// `"smc"` or `"smc-dob"`.
     pub controller: &'static str,
     /// Requested rate, Hz.
@@ -75,8 +79,17 @@ pub struct Summary {
     pub timing_replay: Option<TimingReplay>,
 }
 
+/// The arm of a URDF scenario (the `arm` object of the JSON).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ArmSummary {
+    /// `[arm] builtin` or `urdf`, as the scenario gives it.
+    pub name: String,
+    /// Its joint count.
+    pub joints: usize,
+}
+
 /// The paper's target and the transitions after each delay change (the `delay_transitions`
-/// object of the JSON). Per-joint arrays are `[joint 1, joint 2]`.
+/// object of the JSON). Per-joint arrays are `[joint 1, ..., joint N]`.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct TransitionSummary {
     /// What `e_target` is measured against: `q_m(t - T(t))` (the paper's model, so
@@ -109,7 +122,10 @@ pub struct TransitionSummary {
 }
 
 /// The metrics of `run` over the scenario's window.
-pub fn summarize(sc: &Scenario, run: &Run) -> Summary {
+pub fn summarize<const N: usize, D: crate::scenario::ArmDynamics<N>>(
+    sc: &Scenario<N, D>,
+    run: &Run<N>,
+) -> Summary {
     let rec = &run.record;
     let period_ns = sc.run.period_ns;
     let start_ns = (sc.run.window_start_s * 1e9).round() as i64;
@@ -118,7 +134,7 @@ pub fn summarize(sc: &Scenario, run: &Run) -> Summary {
         .min(rec.len());
     let rate = sc.run.effective_rate_hz();
     let observer = sc.controller.observer_x.is_some();
-    let joints: Vec<JointMetrics> = (0..JOINTS)
+    let joints: Vec<JointMetrics> = (0..N)
         .map(|j| {
             JointMetrics::compute(
                 &JointSignals {
@@ -137,6 +153,10 @@ pub fn summarize(sc: &Scenario, run: &Run) -> Summary {
     Summary {
         scenario: sc.name.clone(),
         description: sc.description.clone(),
+        arm: sc.arm_true.paper_arm().is_none().then(|| ArmSummary {
+            name: sc.arm_name.clone(),
+            joints: N,
+        }),
         controller: sc.controller.kind.as_str(),
         rate_hz: sc.run.rate_hz,
         period_ns,
@@ -172,7 +192,12 @@ pub fn summarize(sc: &Scenario, run: &Run) -> Summary {
 }
 
 /// The [`TransitionSummary`] of a run that recorded `e_target` (the simulator's).
-fn transitions(sc: &Scenario, run: &Run, k0: usize, settle_s: f64) -> Option<TransitionSummary> {
+fn transitions<const N: usize, D>(
+    sc: &Scenario<N, D>,
+    run: &Run<N>,
+    k0: usize,
+    settle_s: f64,
+) -> Option<TransitionSummary> {
     let rec = &run.record;
     let n = rec.len();
     if rec.e_target_rad.iter().any(|e| e.len() != n) {
@@ -194,14 +219,14 @@ fn transitions(sc: &Scenario, run: &Run, k0: usize, settle_s: f64) -> Option<Tra
             .map(|k| rec.tau_nm[j][k].abs())
             .fold(0.0, f64::max)
     };
-    let settled_e: Vec<Vec<f64>> = (0..JOINTS).map(settled).collect();
+    let settled_e: Vec<Vec<f64>> = (0..N).map(settled).collect();
     let tol = metrics::SETTLING_TOLERANCE_RAD;
     let settling_s = changes
         .iter()
         .enumerate()
         .map(|(i, &c)| {
             let end = changes.get(i + 1).copied().unwrap_or(n);
-            (0..JOINTS)
+            (0..N)
                 .map(|j| metrics::settling_samples(&rec.e_target_rad[j], c, end, tol))
                 .try_fold(0usize, |acc, s| s.map(|s| acc.max(s)))
                 .map(|s| s as f64 * dt_s)
@@ -217,15 +242,15 @@ fn transitions(sc: &Scenario, run: &Run, k0: usize, settle_s: f64) -> Option<Tra
         settled_samples: settled_e[0].len(),
         e_target_rms_rad: settled_e.iter().map(|e| metrics::rms(e)).collect(),
         e_target_max_rad: settled_e.iter().map(|e| max_abs(e)).collect(),
-        reference_deviation_max_rad: (0..JOINTS)
+        reference_deviation_max_rad: (0..N)
             .map(|j| {
                 (0..n)
                     .map(|k| (rec.e_target_rad[j][k] - rec.e_rad[j][k]).abs())
                     .fold(0.0, f64::max)
             })
             .collect(),
-        torque_peak_transition_nm: (0..JOINTS).map(|j| peak(j, true)).collect(),
-        torque_peak_settled_nm: (0..JOINTS).map(|j| peak(j, false)).collect(),
+        torque_peak_transition_nm: (0..N).map(|j| peak(j, true)).collect(),
+        torque_peak_settled_nm: (0..N).map(|j| peak(j, false)).collect(),
         settling_tolerance_rad: tol,
         settling_s,
     })
@@ -250,7 +275,12 @@ fn num(v: f64) -> String {
 pub fn render_table(s: &Summary) -> String {
     let mut out = String::new();
     render_header(&mut out, s);
-    let _ = writeln!(out, "  {:<34}{:>14}{:>14}", "", "joint 1", "joint 2");
+    let joints = s.tracking_rms_rad.len();
+    let _ = write!(out, "  {:<34}", "");
+    for j in 1..=joints {
+        let _ = write!(out, "{:>14}", format!("joint {j}"));
+    }
+    out.push('\n');
     // A run that stopped before the window began has no window metrics: say so rather
     // than print the zeros of an empty window as if the tracking were perfect.
     let no_window = s.window_samples == 0;
@@ -291,7 +321,7 @@ pub fn render_table(s: &Summary) -> String {
         ),
     ];
     for (label, unit, values, none) in rows {
-        render_row(&mut out, no_window, label, unit, values, none);
+        render_row(&mut out, joints, no_window, label, unit, values, none);
     }
     let _ = writeln!(
         out,
@@ -342,6 +372,7 @@ fn render_header(out: &mut String, s: &Summary) {
 /// for a windowed row when the window is empty (`no_window`).
 fn render_row(
     out: &mut String,
+    joints: usize,
     no_window: bool,
     label: &str,
     unit: &str,
@@ -350,12 +381,12 @@ fn render_row(
 ) {
     let windowed = label != WHOLE_RUN_PEAK;
     let cells = match values {
-        Some(_) if no_window && windowed => format!("{:>14}{:>14}", "n/a", "n/a"),
+        Some(v) if no_window && windowed => format!("{:>14}", "n/a").repeat(v.len()),
         Some(v) => v
             .iter()
             .map(|x| format!("{:>14}", num(*x)))
             .collect::<String>(),
-        None => format!("{none:>14}{none:>14}"),
+        None => format!("{none:>14}").repeat(joints),
     };
     let _ = writeln!(out, "  {:<26}{:<8}{cells}", label, unit);
 }
@@ -383,7 +414,7 @@ fn render_transitions(out: &mut String, no_window: bool, t: &TransitionSummary) 
         ("torque peak, settled", "N m", &t.torque_peak_settled_nm),
     ];
     for (label, unit, values) in rows {
-        render_row(out, no_window, label, unit, Some(values), "");
+        render_row(out, values.len(), no_window, label, unit, Some(values), "");
     }
     let _ = writeln!(
         out,

@@ -26,7 +26,19 @@ use plant_sim::{
 use rt_core::{JointState, TwoLinkArm, Vector};
 
 use super::{MasterMode, SimError};
-use crate::scenario::{JOINTS, Scenario};
+use crate::scenario::{ArmDynamics, JOINTS, Scenario};
+
+/// The task frame's dimension: the contact forces, the force sensor and the feedback are
+/// planar, written for the paper's arm.
+pub const TASK_DIM: usize = 2;
+
+/// `v`'s first entries in a vector of `B` (zero beyond `A`): how a run generic in the
+/// joint count `N` hands joint vectors to the paper arm's planar models (contact, master
+/// arm; run only when `N = 2`, where this is the identity) and puts the task-frame force
+/// into the wire's `[f64; N]` (its first two entries; zero for an arm without contact).
+pub fn resize<const A: usize, const B: usize>(v: &Vector<A>) -> Vector<B> {
+    Vector::<B>::from_fn(|i, _| if i < A { v[i] } else { 0.0 })
+}
 
 /// The tissue the instrument tip can meet (`--contact`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
@@ -87,59 +99,83 @@ pub struct WorldChoice {
 /// every RK4 stage. The contact sits in a `RefCell` because the needle model moves its
 /// state on (`commit`) once per tick while the plant holds the world by shared reference;
 /// single-threaded, no lock, no allocation.
-pub struct World {
-    base: DisturbanceSum<2>,
-    arm: TwoLinkArm,
-    contact: RefCell<TissueContact<2>>,
+///
+/// The contact is the paper's arm's (`TwoLinkArm`'s planar kinematics); for any other
+/// arm the world is free space ([`World::new`] refuses a contact for it).
+pub struct World<const N: usize = JOINTS> {
+    base: DisturbanceSum<N>,
+    /// The true arm when it is the paper's (then `N = 2`), for the contact.
+    arm: Option<TwoLinkArm>,
+    contact: RefCell<TissueContact<TASK_DIM>>,
 }
 
-impl Disturbance<2> for World {
-    fn torque(&self, t_s: f64, q: &Vector<2>, qd: &Vector<2>) -> Vector<2> {
+impl<const N: usize> Disturbance<N> for World<N> {
+    fn torque(&self, t_s: f64, q: &Vector<N>, qd: &Vector<N>) -> Vector<N> {
         let base = self.base.torque(t_s, q, qd);
-        match &*self.contact.borrow() {
+        match (&*self.contact.borrow(), &self.arm) {
             // Bit for bit the scenario's disturbance alone.
-            TissueContact::Free => base,
-            contact => base + contact_on_arm(&self.arm, contact, q, qd).joint_torque_nm,
+            (TissueContact::Free, _) | (_, None) => base,
+            (contact, Some(arm)) => {
+                let on_arm = contact_on_arm(arm, contact, &resize(q), &resize(qd));
+                base + resize::<2, N>(&on_arm.joint_torque_nm)
+            }
         }
     }
 }
 
-impl World {
-    /// The scenario's disturbance on its true arm, with `contact` at the tip.
-    pub fn new(sc: &Scenario, contact: TissueContact<2>) -> Self {
-        Self {
-            base: sc.disturbance.clone(),
-            arm: sc.arm_true,
-            contact: RefCell::new(contact),
+impl<const N: usize> World<N> {
+    /// The scenario's disturbance on its true arm, with `contact` at the tip (only on the
+    /// paper's arm).
+    pub fn new<D: ArmDynamics<N>>(
+        sc: &Scenario<N, D>,
+        contact: TissueContact<TASK_DIM>,
+    ) -> Result<Self, SimError> {
+        let arm = sc.arm_true.paper_arm();
+        if arm.is_none() && !matches!(contact, TissueContact::Free) {
+            return Err(SimError::Setup(format!(
+                "--contact: the tissue models are written for the paper's planar 2-link arm; scenario {} has the {N}-joint arm {} (use --contact none)",
+                sc.name, sc.arm_name
+            )));
         }
+        Ok(Self {
+            base: sc.disturbance.clone(),
+            arm,
+            contact: RefCell::new(contact),
+        })
     }
 
     /// Moves the contact model on to `state` and returns `F_e` there, N (task frame).
-    pub fn commit(&self, state: &JointState<2>) -> Vector<2> {
+    pub fn commit(&self, state: &JointState<N>) -> Vector<TASK_DIM> {
         let mut contact = self.contact.borrow_mut();
+        let Some(arm) = &self.arm else {
+            return Vector::zeros();
+        };
         if let TissueContact::Free = &*contact {
             return Vector::zeros();
         }
-        let tip = TipState::of_arm(&self.arm, &state.q, &state.qd);
+        let tip = TipState::of_arm(arm, &resize(&state.q), &resize(&state.qd));
         contact.commit(&tip);
         contact.force(&tip)
     }
 }
 
 /// The true arm in its world.
-pub type WorldPlant = Plant<TwoLinkArm, World, JOINTS>;
+pub type WorldPlant<const N: usize = JOINTS, D = TwoLinkArm> = Plant<D, World<N>, N>;
 
 /// The scenario's true arm with its disturbance and `contact`, from its initial state:
 /// the plant of `teleop sim` and the timing replay (the plant process builds the same).
 /// With [`ContactKind::None`] it integrates, bit for bit, the scenario's disturbance
 /// alone.
-pub fn build_world_plant(sc: &Scenario, contact: ContactKind) -> Result<WorldPlant, SimError> {
+pub fn build_world_plant<const N: usize, D: ArmDynamics<N>>(
+    sc: &Scenario<N, D>,
+    contact: ContactKind,
+) -> Result<WorldPlant<N, D>, SimError> {
     let model = contact
         .model()
         .map_err(|e| SimError::Setup(format!("--contact: {e}")))?;
     Plant::new(
         sc.arm_true,
-        World::new(sc, model),
+        World::new(sc, model)?,
         sc.initial,
         sc.run.rk4_substeps,
     )
@@ -170,7 +206,11 @@ impl ForceSensing {
     /// Commits `world`'s contact to the plant's `state` and measures it: `(F_e, F_meas)`,
     /// task frame, N. Call once per tick, in tick order (the sensor's noise and filter
     /// move on with each reading).
-    pub fn sense(&mut self, world: &World, state: &JointState<2>) -> (Vector<2>, Vector<2>) {
+    pub fn sense<const N: usize>(
+        &mut self,
+        world: &World<N>,
+        state: &JointState<N>,
+    ) -> (Vector<TASK_DIM>, Vector<TASK_DIM>) {
         let f_e = world.commit(state);
         let f_meas = match &mut self.sensor {
             Some(sensor) => sensor.measure(&f_e),
