@@ -42,6 +42,8 @@ use crate::{
 pub struct RobustSmcDob<D, const N: usize> {
     stage: DobStage<D, N>,
     gains: SmcGains<N>,
+    /// Per-joint switching gains replacing `gains.switching_gain` (`None`: the scalar).
+    switching_gains: Option<Vector<N>>,
     reaching_gain: Vector<N>,
     reference: SmoothReference<N>,
 }
@@ -81,9 +83,17 @@ impl<D: Dynamics<N>, const N: usize> RobustSmcDob<D, N> {
         Ok(Self {
             stage: DobStage::new(model, x, dt_s, limit)?,
             gains,
+            switching_gains: None,
             reaching_gain,
             reference: SmoothReference::new(shaping, dt_s)?,
         })
+    }
+
+    /// The law with a switching gain per joint instead of the scalar `delta` (each finite
+    /// and `>= 0`, N m); see [`Smc::with_switching_gains`](crate::Smc::with_switching_gains).
+    pub fn with_switching_gains(mut self, gains: Vector<N>) -> Result<Self, CoreError> {
+        self.switching_gains = Some(crate::smc::checked_switching_gains(gains)?);
+        Ok(self)
     }
 
     /// The observer inside.
@@ -137,7 +147,9 @@ impl<D: Dynamics<N>, const N: usize> Controller<N> for RobustSmcDob<D, N> {
         // tau = M q''_sr + C q'_sr + G - K S - delta sw(S) - d_hat.
         let tau = t.m * t.surface.qsr_dd + t.c * t.surface.qsr_d + t.g
             - self.reaching_gain.component_mul(&t.surface.s)
-            - self.gains.switching_term(&t.surface.s)
+            - self
+                .gains
+                .switching_term(&t.surface.s, self.switching_gains.as_ref())
             - t.d_hat;
         self.stage.apply(&tau, &t)
     }

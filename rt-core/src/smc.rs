@@ -54,9 +54,23 @@ impl<const N: usize> SmcGains<N> {
         self.switching.validate()
     }
 
-    /// `switching_gain * sw(S)`, the robust term of eqs. 10 and 14.
-    pub(crate) fn switching_term(&self, s: &Vector<N>) -> Vector<N> {
-        self.switching.apply_vector(s) * self.switching_gain
+    /// `switching_gain * sw(S)`, the robust term of eqs. 10 and 14; with `per_joint`
+    /// gains (see [`Smc::with_switching_gains`]) `diag(per_joint) sw(S)` instead.
+    pub(crate) fn switching_term(&self, s: &Vector<N>, per_joint: Option<&Vector<N>>) -> Vector<N> {
+        match per_joint {
+            None => self.switching.apply_vector(s) * self.switching_gain,
+            Some(g) => self.switching.apply_vector(s).component_mul(g),
+        }
+    }
+}
+
+/// Checks per-joint switching gains: each finite and `>= 0`, N m.
+pub(crate) fn checked_switching_gains<const N: usize>(
+    gains: Vector<N>,
+) -> Result<Vector<N>, CoreError> {
+    match gains.iter().find(|g| !g.is_finite() || **g < 0.0) {
+        Some(&value) => Err(CoreError::NegativeSwitchingGain { value }),
+        None => Ok(gains),
     }
 }
 
@@ -65,6 +79,8 @@ impl<const N: usize> SmcGains<N> {
 pub struct Smc<D, const N: usize> {
     model: D,
     gains: SmcGains<N>,
+    /// Per-joint switching gains replacing `gains.switching_gain` (`None`: the scalar).
+    switching_gains: Option<Vector<N>>,
     limit: TorqueLimit<N>,
     limit_hits: u64,
     faults: u64,
@@ -84,10 +100,28 @@ impl<D: Dynamics<N>, const N: usize> Smc<D, N> {
         Ok(Self {
             model,
             gains,
+            switching_gains: None,
             limit,
             limit_hits: 0,
             faults: 0,
         })
+    }
+
+    /// The law with a switching gain per joint, `beta_i`, instead of the scalar
+    /// `switching_gain` (each finite and `>= 0`, N m): for an arm whose joint inertias
+    /// differ by orders of magnitude, where one gain is either too small to reach the
+    /// sliding surface on the heavy joints or chatters the light ones.
+    ///
+    /// ```
+    /// use rt_core::{Smc, SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector};
+    /// let gains = SmcGains { lambda: Vector::<2>::new(5.0, 5.0), switching_gain: 3.0, switching: Switching::Sign };
+    /// let smc = Smc::new(TwoLinkArm::PAPER, gains, TorqueLimit::off()).expect("valid");
+    /// assert!(smc.clone().with_switching_gains(Vector::<2>::new(3.0, 0.5)).is_ok());
+    /// assert!(smc.with_switching_gains(Vector::<2>::new(3.0, -0.5)).is_err());
+    /// ```
+    pub fn with_switching_gains(mut self, gains: Vector<N>) -> Result<Self, CoreError> {
+        self.switching_gains = Some(checked_switching_gains(gains)?);
+        Ok(self)
     }
 
     /// The nominal model the law uses.
@@ -136,8 +170,10 @@ impl<D: Dynamics<N>, const N: usize> Controller<N> for Smc<D, N> {
         }
         let (m, c, g) = self.model.terms(&state.q, &state.qd);
         // Eq. 10: tau = M q''_sr + C q'_sr + G - beta sgn(S).
-        let tau =
-            m * surface.qsr_dd + c * surface.qsr_d + g - self.gains.switching_term(&surface.s);
+        let tau = m * surface.qsr_dd + c * surface.qsr_d + g
+            - self
+                .gains
+                .switching_term(&surface.s, self.switching_gains.as_ref());
         if !all_finite(&tau) {
             return self.faulted(&surface, StepFault::NonFiniteTorque);
         }

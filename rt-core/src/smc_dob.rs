@@ -31,6 +31,8 @@ use crate::{
 pub struct SmcDob<D, const N: usize> {
     stage: DobStage<D, N>,
     gains: SmcGains<N>,
+    /// Per-joint switching gains replacing `gains.switching_gain` (`None`: the scalar).
+    switching_gains: Option<Vector<N>>,
 }
 
 /// What an eq. 14 law keeps besides its gains, and the end of its step: the observer, the
@@ -177,7 +179,15 @@ impl<D: Dynamics<N>, const N: usize> SmcDob<D, N> {
         Ok(Self {
             stage: DobStage::new(model, x, dt_s, limit)?,
             gains,
+            switching_gains: None,
         })
+    }
+
+    /// The law with a switching gain per joint, `delta_i`, instead of the scalar `delta`
+    /// (each finite and `>= 0`, N m); see [`Smc::with_switching_gains`](crate::Smc::with_switching_gains).
+    pub fn with_switching_gains(mut self, gains: Vector<N>) -> Result<Self, CoreError> {
+        self.switching_gains = Some(crate::smc::checked_switching_gains(gains)?);
+        Ok(self)
     }
 
     /// The observer inside.
@@ -215,7 +225,9 @@ impl<D: Dynamics<N>, const N: usize> Controller<N> for SmcDob<D, N> {
         };
         // Eq. 14: tau = M q''_sr + C q'_sr + G - delta sgn(S) - d_hat.
         let tau = t.m * t.surface.qsr_dd + t.c * t.surface.qsr_d + t.g
-            - self.gains.switching_term(&t.surface.s)
+            - self
+                .gains
+                .switching_term(&t.surface.s, self.switching_gains.as_ref())
             - t.d_hat;
         self.stage.apply(&tau, &t)
     }

@@ -5,7 +5,9 @@ use rt_core::{Matrix, ReferenceShaping, SmcGains, Switching, TorqueLimit, Vector
 use serde::Deserialize;
 
 use super::check::{Labels, check, check_or, check_vector, invalid};
-use super::schema::{ControllerFile, ObserverFile, ReferenceFile, SwitchingKind, XLayout};
+use super::schema::{
+    ControllerFile, ObserverFile, ReferenceFile, SwitchingGainFile, SwitchingKind, XLayout,
+};
 use super::{ScenarioError, defaults, ranges};
 
 /// Which control law.
@@ -44,6 +46,9 @@ pub struct ControllerSettings<const N: usize = { super::JOINTS }> {
     pub torque_limit: TorqueLimit<N>,
     /// The diagonal of `K` (robust SMC-DOB only), N m s/rad.
     pub reaching_gain: Option<Vector<N>>,
+    /// `switching_gain` as a list: a gain per joint, N m (then `gains.switching_gain` is
+    /// their largest, for the messages).
+    pub switching_gains: Option<Vector<N>>,
     /// The reference generator's bounds (robust SMC-DOB only).
     pub shaping: Option<ReferenceShaping>,
 }
@@ -58,12 +63,16 @@ impl ControllerFile {
         inertia0: &Matrix<N>,
     ) -> Result<ControllerSettings<N>, ScenarioError> {
         let lambda = check_vector(labels, "controller.lambda", &self.lambda, ranges::LAMBDA)?;
-        let switching_gain = check(
-            labels,
-            "controller.switching_gain",
-            self.switching_gain,
-            ranges::SWITCHING_GAIN,
-        )?;
+        let field = "controller.switching_gain";
+        let (switching_gain, switching_gains) = match &self.switching_gain {
+            SwitchingGainFile::Scalar(g) => {
+                (check(labels, field, *g, ranges::SWITCHING_GAIN)?, None)
+            }
+            SwitchingGainFile::PerJoint(g) => {
+                let g = check_vector::<N>(labels, field, g, ranges::SWITCHING_GAIN)?;
+                (g.max(), Some(g))
+            }
+        };
         let switching = self.switching(labels)?;
         let torque_limit = match &self.torque_limit_nm {
             Some(limit) => TorqueLimit::symmetric(check_vector(
@@ -86,6 +95,7 @@ impl ControllerFile {
             observer_x,
             torque_limit,
             reaching_gain,
+            switching_gains,
             shaping,
         })
     }

@@ -168,7 +168,7 @@ impl Default for RunFile {
 pub(super) struct ControllerFile {
     pub(super) kind: ControllerKind,
     pub(super) lambda: Vec<f64>,
-    pub(super) switching_gain: f64,
+    pub(super) switching_gain: SwitchingGainFile,
     #[serde(default)]
     pub(super) switching: SwitchingKind,
     pub(super) boundary: Option<f64>,
@@ -176,6 +176,14 @@ pub(super) struct ControllerFile {
     pub(super) observer: Option<ObserverFile>,
     pub(super) reaching_gain: Option<Vec<f64>>,
     pub(super) reference: Option<ReferenceFile>,
+}
+
+/// `controller.switching_gain`: one gain for every joint, or one per joint.
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+pub(super) enum SwitchingGainFile {
+    Scalar(f64),
+    PerJoint(Vec<f64>),
 }
 
 /// `controller.switching`.

@@ -106,8 +106,12 @@ fn controller(t: &mut Table) {
     let kinds = "`\"smc\"` (eq. 10), `\"smc-dob\"` (eq. 14), `\"robust-smc-dob\"` (eq. 14 + `-K S`, smooth reference)";
     t.row("controller.kind", "string", "required", kinds);
     t.range("controller.lambda", JOINT, "required", r::LAMBDA);
-    let gain = r::SWITCHING_GAIN;
-    t.range("controller.switching_gain", FLOAT, "required", gain);
+    let gain = format!(
+        "{}: one for every joint, or a list of one per joint",
+        r::SWITCHING_GAIN.describe()
+    );
+    let ty = "float or [float; N]";
+    t.row("controller.switching_gain", ty, "required", &gain);
     let switching = "`\"sign\"`, `\"saturation\"` (eq. 47), `\"tanh\"`";
     t.row("controller.switching", "string", "`\"sign\"`", switching);
     let boundary = format!(

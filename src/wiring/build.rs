@@ -16,23 +16,32 @@ pub fn build_controller<const N: usize, D: ArmDynamics<N>>(
     let c = &sc.controller;
     let dt_s = crate::ticks::period_s(sc.run.period_ns);
     let setup = |e: rt_core::CoreError| SimError::Setup(format!("controller: {e}"));
+    // A per-joint switching gain, if the scenario gives one (else the scalar law).
+    macro_rules! per_joint {
+        ($law:expr) => {
+            match c.switching_gains {
+                Some(g) => $law.with_switching_gains(g).map_err(setup)?,
+                None => $law,
+            }
+        };
+    }
     match (c.kind, c.observer_x) {
-        (ControllerKind::Smc, _) => Ok(TrackingController::Smc(
-            Smc::new(sc.arm_nominal, c.gains, c.torque_limit).map_err(setup)?,
-        )),
-        (ControllerKind::SmcDob, Some(x)) => Ok(TrackingController::SmcDob(
-            SmcDob::new(sc.arm_nominal, c.gains, x, dt_s, c.torque_limit).map_err(setup)?,
-        )),
+        (ControllerKind::Smc, _) => Ok(TrackingController::Smc(per_joint!(
+            Smc::new(sc.arm_nominal, c.gains, c.torque_limit).map_err(setup)?
+        ))),
+        (ControllerKind::SmcDob, Some(x)) => Ok(TrackingController::SmcDob(per_joint!(
+            SmcDob::new(sc.arm_nominal, c.gains, x, dt_s, c.torque_limit).map_err(setup)?
+        ))),
         (ControllerKind::RobustSmcDob, Some(x)) => {
             let (Some(k), Some(shaping)) = (c.reaching_gain, c.shaping) else {
                 return Err(SimError::Setup(
                     "controller.reaching_gain: required with kind = \"robust-smc-dob\"".into(),
                 ));
             };
-            Ok(TrackingController::RobustSmcDob(
+            Ok(TrackingController::RobustSmcDob(per_joint!(
                 RobustSmcDob::new(sc.arm_nominal, c.gains, k, x, shaping, dt_s, c.torque_limit)
-                    .map_err(setup)?,
-            ))
+                    .map_err(setup)?
+            )))
         }
         (ControllerKind::SmcDob | ControllerKind::RobustSmcDob, None) => {
             Err(SimError::Setup(format!(
