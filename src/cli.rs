@@ -127,7 +127,7 @@ impl SafetyArgs {
     }
 
     /// `--stale-periods`, else the scenario's `[safety] peer_stale_periods`.
-    pub fn stale_periods(&self, sc: &crate::scenario::Scenario) -> u64 {
+    pub fn stale_periods<const N: usize, D>(&self, sc: &crate::scenario::Scenario<N, D>) -> u64 {
         self.stale_periods
             .unwrap_or(u64::from(sc.safety.peer_stale_periods))
     }

@@ -57,16 +57,15 @@ use super::report::{
     describe_event, safety_record,
 };
 use super::{
-    CsvRow, Failure, FaultPlan, Freshness, LINK_CAPACITY, Process, ProcessArgs, Role, RunEnd,
-    Setup, Telemetry, csv_fields, lifecycle,
+    Body, CsvRow, Failure, FaultPlan, Freshness, LINK_CAPACITY, Process, ProcessArgs, Role,
+    RunEnd, Setup, Telemetry, csv_fields, joint_columns, lifecycle,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
 use crate::executor::{Escalation, ExecutorConfig, ExecutorReport};
 use crate::recording::Entry;
 use crate::recording::replay::step_events;
-use crate::scenario::JOINTS;
-use crate::scenario::Scenario;
+use crate::scenario::{ArmDynamics, JOINTS, Scenario};
 use shm_bridge::Instance;
 
 /// Arguments of `teleop controller`.
@@ -85,33 +84,40 @@ pub struct ControllerArgs {
 
 /// One tick as the controller saw it: a row of `controller.csv`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Row {
+pub struct Row<const N: usize = JOINTS> {
     /// Tick index.
     pub k: u64,
     /// Sequence number of the plant state used (`k` unless the state was stale).
     pub state_seq: u64,
     /// The measured slave position, rad.
-    pub q_s: [f64; JOINTS],
+    pub q_s: [f64; N],
     /// The delayed master position `q_m(t_k - T_m(t_k))`, rad.
-    pub q_ref: [f64; JOINTS],
+    pub q_ref: [f64; N],
     /// The tracking error the controller computed, rad.
-    pub e: [f64; JOINTS],
+    pub e: [f64; N],
     /// The torque sent, N m.
-    pub tau: [f64; JOINTS],
+    pub tau: [f64; N],
     /// The observer's estimate, N m (SMC-DOB only).
-    pub d_hat: Option<[f64; JOINTS]>,
+    pub d_hat: Option<[f64; N]>,
     /// The pipeline's mode (`rt_core::pipeline::SlaveMode::code`).
     pub mode: u8,
     /// Whether the brake was requested (plant state lost).
     pub brake: bool,
 }
 
-/// Header of `controller.csv`.
+/// Header of `controller.csv` for the paper's arm (an `N`-joint run has `N` columns per
+/// joint group).
 pub const CSV_HEADER: &str =
     "k,state_seq,q_s_1,q_s_2,q_ref_1,q_ref_2,e_1,e_2,tau_1,tau_2,d_hat_1,d_hat_2,mode,brake";
 
-impl CsvRow for Row {
-    const HEADER: &'static str = CSV_HEADER;
+impl<const N: usize> CsvRow for Row<N> {
+    fn header() -> String {
+        let groups: Vec<String> = ["q_s", "q_ref", "e", "tau", "d_hat"]
+            .iter()
+            .map(|g| joint_columns(g, N))
+            .collect();
+        format!("k,state_seq,{},mode,brake", groups.join(","))
+    }
 
     fn write(&self, out: &mut AtomicFile, line: &mut String) -> std::io::Result<()> {
         line.clear();
@@ -122,23 +128,23 @@ impl CsvRow for Row {
         csv_fields(line, &self.tau);
         match self.d_hat {
             Some(d) => csv_fields(line, &d),
-            None => line.push_str(",,"),
+            None => (0..N).for_each(|_| line.push(',')),
         }
         let _ = write!(line, ",{},{}", self.mode, u8::from(self.brake));
         out.write_line(line)
     }
 }
 
-struct Ports {
-    master_rx: Subscriber<MasterCommand<JOINTS>>,
-    state_rx: Subscriber<SlaveState<JOINTS>>,
-    torque_tx: Publisher<TorqueCommand<JOINTS>>,
-    feedback_tx: Publisher<ForceFeedback<JOINTS>>,
+struct Ports<const N: usize> {
+    master_rx: Subscriber<MasterCommand<N>>,
+    state_rx: Subscriber<SlaveState<N>>,
+    torque_tx: Publisher<TorqueCommand<N>>,
+    feedback_tx: Publisher<ForceFeedback<N>>,
     /// Last: dropped after its ports.
     _bridge: Bridge,
 }
 
-fn open_ports(instance: &Instance) -> Result<Ports, shm_bridge::BridgeError> {
+fn open_ports<const N: usize>(instance: &Instance) -> Result<Ports<N>, shm_bridge::BridgeError> {
     let bridge = Bridge::open(instance, Role::Controller.name())?;
     Ok(Ports {
         master_rx: bridge.subscriber()?,
@@ -186,8 +192,7 @@ impl SeqCounters {
     }
 }
 
-type Pipeline =
-    SlavePipeline<TrackingController<TwoLinkArm, JOINTS>, TwoLinkArm, JOINTS, LINK_CAPACITY>;
+type Pipeline<const N: usize, D> = SlavePipeline<TrackingController<D, N>, D, N, LINK_CAPACITY>;
 
 /// The controller's work for one tick, with everything it touches allocated up front:
 /// the ports and the slave-side safety pipeline of `rt_core::pipeline` (sample guards,
@@ -195,16 +200,16 @@ type Pipeline =
 /// stop, torque sanitizer), built exactly as `teleop sim` builds it
 /// (`sim::pipeline_config`). [`ControllerCycle::step`] allocates nothing
 /// (`tests/run_controller_alloc.rs` counts).
-pub struct ControllerCycle {
-    ports: Ports,
-    pipeline: Box<Pipeline>,
+pub struct ControllerCycle<const N: usize = JOINTS, D = TwoLinkArm> {
+    ports: Ports<N>,
+    pipeline: Box<Pipeline<N, D>>,
     t0_ns: i64,
     period_ns: i64,
     faults: FaultPlan,
     states: Freshness,
     masters: Freshness,
     master_seq: SeqCounters,
-    newest_state: Option<SlaveState<JOINTS>>,
+    newest_state: Option<SlaveState<N>>,
     stale_states: u64,
     /// Periods without a new plant state, and the longest such run.
     states_silent: u64,
@@ -220,12 +225,12 @@ pub struct ControllerCycle {
     stop_requested: Option<StopCause>,
 }
 
-impl ControllerCycle {
+impl<const N: usize, D: ArmDynamics<N>> ControllerCycle<N, D> {
     /// The cycle of `scenario`'s controller in `instance`, with tick 0 at `t0_ns` and peers
     /// declared dead after `stale_periods` periods without a fresh sample. Opens the
     /// iceoryx2 node `controller` and its four ports.
     pub fn new(
-        scenario: &Scenario,
+        scenario: &Scenario<N, D>,
         instance: &Instance,
         t0_ns: i64,
         stale_periods: u64,
@@ -240,7 +245,7 @@ impl ControllerCycle {
     }
 
     fn with_faults(
-        sc: &Scenario,
+        sc: &Scenario<N, D>,
         instance: &Instance,
         t0_ns: i64,
         stale_periods: u64,
@@ -278,8 +283,8 @@ impl ControllerCycle {
             brake_seen: None,
             brake_cause: "none",
             injected: [
-                InjectedRecord::new(TorqueCommand::<JOINTS>::STREAM),
-                InjectedRecord::new(ForceFeedback::<JOINTS>::STREAM),
+                InjectedRecord::new(TorqueCommand::<N>::STREAM),
+                InjectedRecord::new(ForceFeedback::<N>::STREAM),
             ],
             stop_requested: None,
         })
@@ -300,7 +305,7 @@ impl ControllerCycle {
 
     /// Tick `k`: receive, step the pipeline, publish (see the module docs). `Ok(None)`
     /// while the pipeline waits for its first plant state (nothing is published).
-    pub fn step(&mut self, k: u64) -> Result<Option<Row>, Failure> {
+    pub fn step(&mut self, k: u64) -> Result<Option<Row<N>>, Failure> {
         self.step_recorded(k, &mut |_| {})
     }
 
@@ -311,8 +316,8 @@ impl ControllerCycle {
     pub fn step_recorded(
         &mut self,
         k: u64,
-        record: &mut impl FnMut(Entry<JOINTS>),
-    ) -> Result<Option<Row>, Failure> {
+        record: &mut impl FnMut(Entry<N>),
+    ) -> Result<Option<Row<N>>, Failure> {
         if let Some(cause) = self.stop_requested.take() {
             record(Entry::SafeStop { k, cause });
         }
@@ -380,7 +385,7 @@ impl ControllerCycle {
     fn receive_masters(
         &mut self,
         k: u64,
-        record: &mut impl FnMut(Entry<JOINTS>),
+        record: &mut impl FnMut(Entry<N>),
     ) -> Result<(), Failure> {
         self.masters_silent += 1;
         while let Some(m) = self.ports.master_rx.receive().map_err(Failure::Bridge)? {
@@ -407,7 +412,7 @@ impl ControllerCycle {
     fn receive_state(
         &mut self,
         k: u64,
-        record: &mut impl FnMut(Entry<JOINTS>),
+        record: &mut impl FnMut(Entry<N>),
     ) -> Result<(), Failure> {
         self.states_silent += 1;
         let Some(s) = self.ports.state_rx.latest().map_err(Failure::Bridge)? else {
@@ -454,8 +459,8 @@ impl ControllerCycle {
     fn publish(
         &mut self,
         k: u64,
-        out: &SlaveOutput<JOINTS>,
-        state_msg: &SlaveState<JOINTS>,
+        out: &SlaveOutput<N>,
+        state_msg: &SlaveState<N>,
     ) -> Result<(), Failure> {
         let torque = match out.publish {
             Publish::Torque => Some(TorqueCommand::answering(state_msg, &out.tau)),
@@ -509,21 +514,21 @@ impl ControllerCycle {
         (
             vec![
                 StreamIn::of(
-                    MasterCommand::<JOINTS>::STREAM,
+                    MasterCommand::<N>::STREAM,
                     Role::Master,
                     &p.master_rx.stats(),
                     self.longest_master_silence,
                 ),
                 StreamIn::of(
-                    SlaveState::<JOINTS>::STREAM,
+                    SlaveState::<N>::STREAM,
                     Role::Plant,
                     &p.state_rx.stats(),
                     self.longest_state_silence,
                 ),
             ],
             vec![
-                StreamOut::of(TorqueCommand::<JOINTS>::STREAM, p.torque_tx.sent()),
-                StreamOut::of(ForceFeedback::<JOINTS>::STREAM, p.feedback_tx.sent()),
+                StreamOut::of(TorqueCommand::<N>::STREAM, p.torque_tx.sent()),
+                StreamOut::of(ForceFeedback::<N>::STREAM, p.feedback_tx.sent()),
             ],
         )
     }
@@ -572,18 +577,28 @@ impl ControllerCycle {
 
 /// `teleop controller`.
 pub fn main(args: &ControllerArgs) -> ExitCode {
-    super::start(Role::Controller, &args.common, |setup| {
-        lifecycle::run::<ControllerCycle>(args, setup)
-    })
+    super::start(Role::Controller, &args.common, ControllerMain(args))
+}
+
+/// The controller's body, for the scenario's joint count.
+struct ControllerMain<'a>(&'a ControllerArgs);
+
+impl Body for ControllerMain<'_> {
+    fn run<const N: usize, D: ArmDynamics<N>>(self, setup: Setup<N, D>) -> ExitCode {
+        lifecycle::run::<N, D, ControllerCycle<N, D>>(self.0, setup)
+    }
 }
 
 /// The controller in the process lifecycle: [`ControllerCycle::step`] is its tick.
-impl Process for ControllerCycle {
+impl<const N: usize, D: ArmDynamics<N>> Process<N, D> for ControllerCycle<N, D> {
     type Args = ControllerArgs;
-    type Row = Row;
+    type Row = Row<N>;
     type Results = ControllerResults;
 
-    fn set_up(args: &ControllerArgs, setup: &Setup) -> Result<(Self, ExecutorConfig), ExitCode> {
+    fn set_up(
+        args: &ControllerArgs,
+        setup: &Setup<N, D>,
+    ) -> Result<(Self, ExecutorConfig), ExitCode> {
         if !(0.0..0.9).contains(&args.offset) {
             setup.say(format!(
                 "--offset {}: allowed is 0 <= offset < 0.9 (fraction of the period)",
@@ -608,7 +623,7 @@ impl Process for ControllerCycle {
         Ok((cycle, escalating_config(setup, setup.t0_ns + offset_ns)))
     }
 
-    fn tick(&mut self, k: u64, out: &mut Telemetry<'_, '_, Row>) -> Result<(), Failure> {
+    fn tick(&mut self, k: u64, out: &mut Telemetry<'_, '_, Row<N>, N>) -> Result<(), Failure> {
         if let Some(row) = self.step_recorded(k, &mut |e| out.record(e))? {
             out.row(row);
         }
@@ -631,7 +646,7 @@ impl Process for ControllerCycle {
 
     fn finish(
         mut self,
-        setup: &Setup,
+        setup: &Setup<N, D>,
         report: &ExecutorReport,
         end: &mut RunEnd,
     ) -> ControllerResults {
@@ -662,7 +677,7 @@ impl Process for ControllerCycle {
 }
 
 /// The controller's executor configuration, its first deadline at `start_ns`.
-fn escalating_config(setup: &Setup, start_ns: i64) -> ExecutorConfig {
+fn escalating_config<const N: usize, D>(setup: &Setup<N, D>, start_ns: i64) -> ExecutorConfig {
     // Overrun escalation: more missed deadlines in a burst than `[safety]
     // escalation_periods`, or a sustained rate above 10 %, puts the arm into the safe stop.
     let max_misses = setup.scenario.safety.escalation_periods.max(1);

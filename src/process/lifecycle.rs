@@ -42,15 +42,16 @@ use crate::executor::{
 };
 use crate::recording::header::{RunIdentity, header_of};
 use crate::recording::{Entry, RecordWriter};
-use crate::scenario::JOINTS;
+use crate::scenario::{ArmDynamics, JOINTS};
 
 /// Items (rows and recording entries) the telemetry queue between a process's tick and
 /// the monitor thread holds: at 4 kHz with a recording (a row and three entries a tick),
 /// a second of them.
 pub const TELEMETRY_SLOTS: usize = 16_384;
 
-/// A process's part of the lifecycle: what it builds, does each tick, and reports.
-pub(crate) trait Process: Sized {
+/// A process's part of the lifecycle: what it builds, does each tick, and reports, for a
+/// scenario of `N` joints on the arm model `D`.
+pub(crate) trait Process<const N: usize = JOINTS, D = rt_core::TwoLinkArm>: Sized {
     /// The process's own arguments (with the shared [`super::ProcessArgs`] inside).
     type Args;
     /// One row of `ROLE.csv`, pushed by the tick, written by the monitor thread.
@@ -60,12 +61,12 @@ pub(crate) trait Process: Sized {
 
     /// Everything allocated and connected before tick 0, and the executor's
     /// configuration. `Err` is the exit code, the reason already printed.
-    fn set_up(args: &Self::Args, setup: &Setup) -> Result<(Self, ExecutorConfig), ExitCode>;
+    fn set_up(args: &Self::Args, setup: &Setup<N, D>) -> Result<(Self, ExecutorConfig), ExitCode>;
 
     /// The hot cycle of tick `k` (the executor's grid slot; after an overrun the skipped
     /// ticks are not called): allocation-free, no locks; its rows go to `rows`. `Err`
     /// ends the run with that failure.
-    fn tick(&mut self, k: u64, out: &mut Telemetry<'_, '_, Self::Row>) -> Result<(), Failure>;
+    fn tick(&mut self, k: u64, out: &mut Telemetry<'_, '_, Self::Row, N>) -> Result<(), Failure>;
 
     /// Where the run is recorded (`--record FILE`), with the arguments the scenario was
     /// loaded from (the recording's header holds them); `None`, the default: not recorded.
@@ -83,24 +84,25 @@ pub(crate) trait Process: Sized {
 
     /// The results of a run that ended as `end` says, `report` its executor's; may put a
     /// failure of the process's own in `end` first. Drops the process's ports.
-    fn finish(self, setup: &Setup, report: &ExecutorReport, end: &mut RunEnd) -> Self::Results;
+    fn finish(self, setup: &Setup<N, D>, report: &ExecutorReport, end: &mut RunEnd)
+    -> Self::Results;
 }
 
 /// A row of a process's `ROLE.csv`: the file's header, and how one row is written.
 pub(crate) trait CsvRow: Send {
-    /// The header line.
-    const HEADER: &'static str;
+    /// The header line (built once, before tick 0).
+    fn header() -> String;
 
     /// Formats the row into `line` (cleared first) and writes it to `out`.
     fn write(&self, out: &mut AtomicFile, line: &mut String) -> io::Result<()>;
 }
 
 /// One item of the telemetry queue: a `ROLE.csv` row, or an entry of the recording.
-pub(crate) enum Item<R> {
+pub(crate) enum Item<R, const N: usize = JOINTS> {
     /// A row of `ROLE.csv`.
     Row(R),
     /// An entry of the recording.
-    Record(Entry<JOINTS>),
+    Record(Entry<N>),
 }
 
 /// What a recording's ticks pushed: the counts its end record gives.
@@ -118,16 +120,16 @@ pub(crate) struct RecordCounts {
 /// recorded, the recording's entries, both by copy into the one telemetry queue (two
 /// atomic loads, a copy and an atomic store per item; a full queue drops the item and
 /// counts it, never blocks).
-pub(crate) struct Telemetry<'a, 'q, R> {
-    queue: &'a mut TelemetryProducer<'q, Item<R>>,
+pub(crate) struct Telemetry<'a, 'q, R, const N: usize = JOINTS> {
+    queue: &'a mut TelemetryProducer<'q, Item<R, N>>,
     counts: &'a mut RecordCounts,
     recording: bool,
 }
 
-impl<'a, 'q, R> Telemetry<'a, 'q, R> {
+impl<'a, 'q, R, const N: usize> Telemetry<'a, 'q, R, N> {
     /// `queue`'s producer end; entries are pushed only when `recording`.
     pub(crate) fn new(
-        queue: &'a mut TelemetryProducer<'q, Item<R>>,
+        queue: &'a mut TelemetryProducer<'q, Item<R, N>>,
         counts: &'a mut RecordCounts,
         recording: bool,
     ) -> Self {
@@ -144,7 +146,7 @@ impl<'a, 'q, R> Telemetry<'a, 'q, R> {
     }
 
     /// Pushes an entry of the recording, if the run is recorded, and counts it.
-    pub(crate) fn record(&mut self, entry: Entry<JOINTS>) {
+    pub(crate) fn record(&mut self, entry: Entry<N>) {
         if !self.recording {
             return;
         }
@@ -201,13 +203,16 @@ impl RunEnd {
 }
 
 /// The lifecycle of process `P` (see the module docs); returns its exit code.
-pub(crate) fn run<P: Process>(args: &P::Args, setup: Setup) -> ExitCode {
+pub(crate) fn run<const N: usize, D: ArmDynamics<N>, P: Process<N, D>>(
+    args: &P::Args,
+    setup: Setup<N, D>,
+) -> ExitCode {
     let (process, config) = match P::set_up(args, &setup) {
         Ok(ready) => ready,
         Err(code) => return code,
     };
     let mut process = CycleThreadOnly::new(process);
-    let (mut csv, mut write_errors) = match setup.open_csv(P::Row::HEADER) {
+    let (mut csv, mut write_errors) = match setup.open_csv(&P::Row::header()) {
         Ok(opened) => opened,
         Err(code) => return code,
     };
@@ -218,19 +223,19 @@ pub(crate) fn run<P: Process>(args: &P::Args, setup: Setup) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let mut recording = match open_recording::<P>(args, &setup) {
+    let mut recording = match open_recording::<N, D, P>(args, &setup) {
         Ok(r) => r,
         Err(code) => return code,
     };
     let recorded = recording.is_some();
     let mut counts = RecordCounts::default();
-    let mut queue: Box<TelemetryQueue<Item<P::Row>, TELEMETRY_SLOTS>> = Box::default();
+    let mut queue: Box<TelemetryQueue<Item<P::Row, N>, TELEMETRY_SLOTS>> = Box::default();
     let mut end = RunEnd::default();
     let mut escalated = false;
     let faults = setup.faults;
     let result = executor.run_with_telemetry(
         &mut queue,
-        |item: Item<P::Row>| match item {
+        |item: Item<P::Row, N>| match item {
             Item::Row(row) => csv.write(|out, line| row.write(out, line)),
             Item::Record(entry) => {
                 if let Some((_, w)) = recording.as_mut() {
@@ -282,10 +287,11 @@ pub(crate) fn run<P: Process>(args: &P::Args, setup: Setup) -> ExitCode {
 }
 
 /// The recording `P` asked for, created with its header; exit 2 when it cannot be.
-fn open_recording<P: Process>(
+#[allow(clippy::type_complexity)]
+fn open_recording<const N: usize, D, P: Process<N, D>>(
     args: &P::Args,
-    setup: &Setup,
-) -> Result<Option<(std::path::PathBuf, RecordWriter<JOINTS>)>, ExitCode> {
+    setup: &Setup<N, D>,
+) -> Result<Option<(std::path::PathBuf, RecordWriter<N>)>, ExitCode> {
     let Some((path, common)) = P::recording(args) else {
         return Ok(None);
     };
@@ -310,10 +316,10 @@ fn open_recording<P: Process>(
 
 /// Writes the recording's end record and says what it holds; a write error or a loss
 /// (an incomplete recording) goes to `write_errors`, which fails the run.
-fn close_recording(
-    setup: &Setup,
+fn close_recording<const N: usize, D>(
+    setup: &Setup<N, D>,
     path: &Path,
-    w: RecordWriter<JOINTS>,
+    w: RecordWriter<N>,
     c: RecordCounts,
     write_errors: &mut Vec<String>,
 ) {

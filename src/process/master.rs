@@ -15,20 +15,22 @@
 use std::fmt::Write as _;
 use std::process::ExitCode;
 
-use crate::wiring::{FaultLink, FeedbackLink, MasterMode, MasterMotion, Offered, feedback_link};
+use crate::wiring::{
+    FaultLink, FeedbackLink, MasterMode, MasterMotion, Offered, TASK_DIM, feedback_link, resize,
+};
 use rt_core::MasterSample;
 use rt_core::safety::{RejectCounters, RejectReason};
 use shm_bridge::{ForceFeedback, MasterCommand, Message};
 
 use super::report::{InjectedRecord, MasterResults, RejectRecord, StreamIn, StreamOut, by_reason};
 use super::{
-    CsvRow, Failure, FaultPlan, Freshness, Ports, Process, ProcessArgs, Role, RunEnd, Setup,
-    Telemetry, csv_fields, lifecycle,
+    Body, CsvRow, Failure, FaultPlan, Freshness, Ports, Process, ProcessArgs, Role, RunEnd, Setup,
+    Telemetry, csv_fields, joint_columns, lifecycle,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
 use crate::executor::{ExecutorConfig, ExecutorReport};
-use crate::scenario::JOINTS;
+use crate::scenario::{ArmDynamics, JOINTS};
 
 /// Arguments of `teleop master`.
 #[derive(Debug, Clone, clap::Args)]
@@ -40,20 +42,24 @@ pub struct MasterArgs {
     pub mode: MasterMode,
 }
 
-/// Header of `master.csv`: tick, master position, and the force feedback as the master
-/// receives it, delayed by `T_s(t_k)` (joint space, N m).
+/// Header of `master.csv` for the paper's arm: tick, master position, and the force
+/// feedback as the master receives it, delayed by `T_s(t_k)` (the wire's `force`: the
+/// task-frame force in its first two entries). An `N`-joint run has `q_m_1..q_m_N` and
+/// `f_fb_1..f_fb_N`.
 pub const CSV_HEADER: &str = "k,q_m_1,q_m_2,f_fb_1,f_fb_2";
 
 /// One tick of the master: a row of `master.csv`.
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct Row {
+pub(crate) struct Row<const N: usize = JOINTS> {
     k: u64,
-    q_m: [f64; JOINTS],
-    f_fb: [f64; JOINTS],
+    q_m: [f64; N],
+    f_fb: [f64; N],
 }
 
-impl CsvRow for Row {
-    const HEADER: &'static str = CSV_HEADER;
+impl<const N: usize> CsvRow for Row<N> {
+    fn header() -> String {
+        format!("k,{},{}", joint_columns("q_m", N), joint_columns("f_fb", N))
+    }
 
     fn write(&self, out: &mut AtomicFile, line: &mut String) -> std::io::Result<()> {
         line.clear();
@@ -67,16 +73,16 @@ impl CsvRow for Row {
 /// The master's link: the scenario's faults ([`FaultLink`], the same as `teleop sim`'s)
 /// and the record of every corrupted sample queued for sending (scenario faults and
 /// `--fault`).
-struct InjectedLink {
-    link: FaultLink<MasterCommand<JOINTS>>,
+struct InjectedLink<const N: usize> {
+    link: FaultLink<MasterCommand<N>>,
     injected: InjectedRecord,
 }
 
-impl InjectedLink {
+impl<const N: usize> InjectedLink<N> {
     fn new(faults: Option<&crate::scenario::FaultSettings>) -> Self {
         Self {
             link: FaultLink::new(faults),
-            injected: InjectedRecord::new(MasterCommand::<JOINTS>::STREAM),
+            injected: InjectedRecord::new(MasterCommand::<N>::STREAM),
         }
     }
 
@@ -87,8 +93,8 @@ impl InjectedLink {
         k: u64,
         t_ns: i64,
         now_ns: i64,
-        cmd: MasterCommand<JOINTS>,
-        mut send: impl FnMut(MasterCommand<JOINTS>) -> Result<(), Failure>,
+        cmd: MasterCommand<N>,
+        mut send: impl FnMut(MasterCommand<N>) -> Result<(), Failure>,
     ) -> Result<(), Failure> {
         if let Offered::Queued { q0 } = self.link.send(k, t_ns, now_ns, cmd) {
             if q0.is_nan() {
@@ -113,7 +119,7 @@ struct FeedbackGuard {
 }
 
 impl FeedbackGuard {
-    fn check(&mut self, f: &ForceFeedback<JOINTS>) -> bool {
+    fn check<const N: usize>(&mut self, f: &ForceFeedback<N>) -> bool {
         let reason = if f.force.iter().any(|v| !v.is_finite()) {
             Some(RejectReason::NonFinite)
         } else if f.force().norm() > self.force_max_n {
@@ -139,31 +145,38 @@ impl FeedbackGuard {
 }
 
 /// What the master publishes and receives.
-type MasterPorts = Ports<MasterCommand<JOINTS>, ForceFeedback<JOINTS>>;
+type MasterPorts<const N: usize> = Ports<MasterCommand<N>, ForceFeedback<N>>;
 
 /// `teleop master`.
 pub fn main(args: &MasterArgs) -> ExitCode {
-    super::start(Role::Master, &args.common, |setup| {
-        lifecycle::run::<MasterCycle>(args, setup)
-    })
+    super::start(Role::Master, &args.common, MasterMain(args))
+}
+
+/// The master's body, for the scenario's joint count.
+struct MasterMain<'a>(&'a MasterArgs);
+
+impl Body for MasterMain<'_> {
+    fn run<const N: usize, D: ArmDynamics<N>>(self, setup: Setup<N, D>) -> ExitCode {
+        lifecycle::run::<N, D, MasterCycle<N>>(self.0, setup)
+    }
 }
 
 /// The master's work for one tick (see the module docs), with everything it touches
 /// allocated and its ports connected before tick 0: [`MasterCycle::tick`] allocates
 /// nothing.
-pub(crate) struct MasterCycle {
-    ports: MasterPorts,
+pub(crate) struct MasterCycle<const N: usize = JOINTS> {
+    ports: MasterPorts<N>,
     mode: MasterMode,
-    motion: MasterMotion,
-    /// The feedback acting on the master arm: what the last cycle read.
-    feedback_held: rt_core::Vector<JOINTS>,
+    motion: MasterMotion<N>,
+    /// The feedback acting on the master arm: what the last cycle read (task frame).
+    feedback_held: rt_core::Vector<TASK_DIM>,
     /// The force feedback's delay line.
-    link: Box<FeedbackLink>,
+    link: Box<FeedbackLink<N>>,
     t0_ns: i64,
     period_ns: i64,
     faults: FaultPlan,
     feedback: Freshness,
-    injected: InjectedLink,
+    injected: InjectedLink<N>,
     guard: FeedbackGuard,
     /// Periods without a new feedback sample, the longest such run, and whether any came.
     silent: u64,
@@ -171,12 +184,12 @@ pub(crate) struct MasterCycle {
     heard: bool,
 }
 
-impl Process for MasterCycle {
+impl<const N: usize, D: ArmDynamics<N>> Process<N, D> for MasterCycle<N> {
     type Args = MasterArgs;
-    type Row = Row;
+    type Row = Row<N>;
     type Results = MasterResults;
 
-    fn set_up(args: &MasterArgs, setup: &Setup) -> Result<(Self, ExecutorConfig), ExitCode> {
+    fn set_up(args: &MasterArgs, setup: &Setup<N, D>) -> Result<(Self, ExecutorConfig), ExitCode> {
         let sc = &setup.scenario;
         let motion = MasterMotion::new(sc, args.mode).map_err(|e| {
             setup.say(format!("master arm: {e}"));
@@ -192,7 +205,7 @@ impl Process for MasterCycle {
             ports,
             mode: args.mode,
             motion,
-            feedback_held: rt_core::Vector::<JOINTS>::zeros(),
+            feedback_held: rt_core::Vector::<TASK_DIM>::zeros(),
             link,
             t0_ns: setup.t0_ns,
             period_ns: setup.period_ns,
@@ -213,7 +226,7 @@ impl Process for MasterCycle {
 
     /// Tick `k`: move the master to `t_k`, send its command, take the force feedback and
     /// record it delayed (see the module docs).
-    fn tick(&mut self, k: u64, out: &mut Telemetry<'_, '_, Row>) -> Result<(), Failure> {
+    fn tick(&mut self, k: u64, out: &mut Telemetry<'_, '_, Row<N>, N>) -> Result<(), Failure> {
         // Every tick up to this one, also ticks whose cycle was skipped, with the
         // feedback of the last cycle held.
         let sample = self
@@ -226,7 +239,7 @@ impl Process for MasterCycle {
         self.receive_feedback()?;
         self.feedback.check(k)?;
         let delayed = self.link.output_at(self.t0_ns + k as i64 * self.period_ns);
-        self.feedback_held = delayed.force();
+        self.feedback_held = resize(&delayed.force());
         out.row(Row {
             k,
             q_m: sample.q.into(),
@@ -235,7 +248,7 @@ impl Process for MasterCycle {
         Ok(())
     }
 
-    fn finish(self, setup: &Setup, report: &ExecutorReport, end: &mut RunEnd) -> MasterResults {
+    fn finish(self, setup: &Setup<N, D>, report: &ExecutorReport, end: &mut RunEnd) -> MasterResults {
         MasterResults {
             role: Role::Master.name().into(),
             mode: self.mode.as_str().into(),
@@ -252,13 +265,13 @@ impl Process for MasterCycle {
                 report,
                 (
                     vec![StreamIn::of(
-                        ForceFeedback::<JOINTS>::STREAM,
+                        ForceFeedback::<N>::STREAM,
                         Role::Controller,
                         &self.ports.rx.stats(),
                         self.longest_silence,
                     )],
                     vec![StreamOut::of(
-                        MasterCommand::<JOINTS>::STREAM,
+                        MasterCommand::<N>::STREAM,
                         self.ports.tx.sent(),
                     )],
                 ),
@@ -268,10 +281,10 @@ impl Process for MasterCycle {
     }
 }
 
-impl MasterCycle {
+impl<const N: usize> MasterCycle<N> {
     /// Sends `MasterCommand(seq = k)` of `sample` through the scenario's faults (and
     /// `--fault`'s corruption).
-    fn send(&mut self, k: u64, sample: &MasterSample<JOINTS>) -> Result<(), Failure> {
+    fn send(&mut self, k: u64, sample: &MasterSample<N>) -> Result<(), Failure> {
         let mut cmd = MasterCommand::from_sample(sample);
         if let Some(bad) = self.faults.corrupts(k) {
             cmd.q[0] = bad;

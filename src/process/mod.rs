@@ -43,7 +43,7 @@ use std::str::FromStr;
 use shm_bridge::BridgeError;
 
 pub(crate) use lifecycle::{CsvRow, Process, RunEnd, Telemetry, write_json};
-pub(crate) use setup::{Ports, Setup, check_rate, finish, start};
+pub(crate) use setup::{Body, Ports, Setup, check_rate, finish, start};
 
 use crate::cli::{SafetyArgs, ScenarioArgs};
 use crate::scenario::{JOINTS, Overrides};
@@ -443,8 +443,17 @@ pub(crate) fn csv_fields(out: &mut String, values: &[f64]) {
     }
 }
 
-/// The number of joints every process is built for.
+/// The joints of the paper's arm, the processes' default `N` (each process is built for
+/// its scenario's joint count).
 pub const PROCESS_JOINTS: usize = JOINTS;
+
+/// `name_1,...,name_N`: a per-joint group of CSV columns.
+pub(crate) fn joint_columns(name: &str, joints: usize) -> String {
+    (1..=joints)
+        .map(|j| format!("{name}_{j}"))
+        .collect::<Vec<_>>()
+        .join(",")
+}
 
 /// Moves a group of iceoryx2 objects (a node and its ports) onto the executor's cycle
 /// thread.

@@ -47,7 +47,7 @@ use std::time::Duration;
 use plant_sim::brake::{Brake, BrakeCause, BrakeConfig, BrakeEvent, CommandArrival};
 use plant_sim::{Plant, lumped_disturbance};
 use rt_core::safety::{RejectCounters, TorqueCommandGuard};
-use rt_core::{JointState, TwoLinkArm, Vector};
+use rt_core::{JointState, Vector};
 use shm_bridge::BrakeStatus;
 use shm_bridge::{Message, SlaveState, Subscriber, TorqueCommand};
 
@@ -55,14 +55,14 @@ use super::report::{
     BrakeRecord, InjectedRecord, PlantResults, RejectRecord, StreamIn, StreamOut, by_reason,
 };
 use super::{
-    CsvRow, Failure, FaultPlan, Freshness, LatencyRecord, Ports, Process, ProcessArgs, Role,
-    RunEnd, Setup, Telemetry, csv_fields, lifecycle,
+    Body, CsvRow, Failure, FaultPlan, Freshness, LatencyRecord, Ports, Process, ProcessArgs,
+    Role, RunEnd, Setup, Telemetry, csv_fields, joint_columns, lifecycle,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
 use crate::executor::{CycleHistogram, ExecutorConfig, ExecutorReport};
-use crate::scenario::{JOINTS, Window};
-use crate::wiring::{ContactKind, ForceSensing, World};
+use crate::scenario::{ArmDynamics, JOINTS, Window};
+use crate::wiring::{ContactKind, ForceSensing, TASK_DIM, World, resize};
 
 /// How long the plant spins on `receive()` for the awaited torque before it sleeps
 /// between polls, at most (and at most a fifth of the period).
@@ -99,20 +99,30 @@ pub const CSV_HEADER: &str = "k,q_s_1,q_s_2,qd_s_1,qd_s_2,tau_1,tau_2,d_1,d_2,on
 
 /// One integrated tick: a row of `plant.csv`.
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct Row {
+pub(crate) struct Row<const N: usize = JOINTS> {
     k: u64,
-    state: JointState<JOINTS>,
-    tau: Vector<JOINTS>,
-    d: Vector<JOINTS>,
+    state: JointState<N>,
+    tau: Vector<N>,
+    d: Vector<N>,
     on_time: bool,
     tau_seq: Option<u64>,
-    f_e: Vector<JOINTS>,
-    f_meas: Vector<JOINTS>,
+    f_e: Vector<TASK_DIM>,
+    f_meas: Vector<TASK_DIM>,
     brake: bool,
 }
 
-impl CsvRow for Row {
-    const HEADER: &'static str = CSV_HEADER;
+impl<const N: usize> CsvRow for Row<N> {
+    /// [`CSV_HEADER`], with every joint group of `N` columns.
+    fn header() -> String {
+        let groups: Vec<String> = ["q_s", "qd_s", "tau", "d"]
+            .iter()
+            .map(|g| joint_columns(g, N))
+            .collect();
+        format!(
+            "k,{},on_time,tau_seq,f_e_x,f_e_y,f_meas_x,f_meas_y,brake",
+            groups.join(",")
+        )
+    }
 
     fn write(&self, out: &mut AtomicFile, line: &mut String) -> std::io::Result<()> {
         line.clear();
@@ -136,23 +146,23 @@ impl CsvRow for Row {
 }
 
 /// The torques received so far, and the one being waited for.
-struct Inbox {
-    guard: TorqueCommandGuard<JOINTS>,
+struct Inbox<const N: usize> {
+    guard: TorqueCommandGuard<N>,
     rejected: RejectCounters,
     /// A fresh, accepted command (or brake request) arrived since the last tick.
     fresh: Option<CommandArrival>,
     brake_requests: u64,
     torques: Freshness,
-    newest: Option<TorqueCommand<JOINTS>>,
+    newest: Option<TorqueCommand<N>>,
     /// The state (seq, send time) whose torque is awaited.
     awaited: Option<(u64, i64)>,
     end_to_end: CycleHistogram,
 }
 
-impl Inbox {
+impl<const N: usize> Inbox<N> {
     /// Takes every pending torque, keeps the newest and times the awaited one; `true` if
     /// the awaited one came.
-    fn receive(&mut self, rx: &Subscriber<TorqueCommand<JOINTS>>) -> Result<bool, Failure> {
+    fn receive(&mut self, rx: &Subscriber<TorqueCommand<N>>) -> Result<bool, Failure> {
         let mut answered = false;
         while let Some(t) = rx.receive().map_err(Failure::Bridge)? {
             self.torques.saw(t.answers_seq);
@@ -185,13 +195,20 @@ impl Inbox {
 }
 
 /// What the plant publishes and receives.
-type PlantPorts = Ports<SlaveState<JOINTS>, TorqueCommand<JOINTS>>;
+type PlantPorts<const N: usize> = Ports<SlaveState<N>, TorqueCommand<N>>;
 
 /// `teleop plant`.
 pub fn main(args: &PlantArgs) -> ExitCode {
-    super::start(Role::Plant, &args.common, |setup| {
-        lifecycle::run::<PlantCycle>(args, setup)
-    })
+    super::start(Role::Plant, &args.common, PlantMain(args))
+}
+
+/// The plant's body, for the scenario's joint count.
+struct PlantMain<'a>(&'a PlantArgs);
+
+impl Body for PlantMain<'_> {
+    fn run<const N: usize, D: ArmDynamics<N>>(self, setup: Setup<N, D>) -> ExitCode {
+        lifecycle::run::<N, D, PlantCycle<N, D>>(self.0, setup)
+    }
 }
 
 /// The plant's times on the tick grid, ns.
@@ -211,8 +228,8 @@ struct Timing {
 }
 
 /// The brake and the plant's account of it.
-struct BrakeState {
-    brake: Brake<JOINTS>,
+struct BrakeState<const N: usize> {
+    brake: Brake<N>,
     info: BrakeRecord,
     /// Its cause and tick, once a fault (or the end of the run) engaged it: on the wire in
     /// every later state.
@@ -229,32 +246,32 @@ struct BrakeState {
 /// The plant's work for one tick (see the module docs), with everything it touches
 /// allocated and its ports connected before tick 0: [`PlantCycle::tick`] allocates
 /// nothing.
-pub(crate) struct PlantCycle {
-    ports: PlantPorts,
-    plant: Plant<TwoLinkArm, World, JOINTS>,
+pub(crate) struct PlantCycle<const N: usize = JOINTS, D = rt_core::TwoLinkArm> {
+    ports: PlantPorts<N>,
+    plant: Plant<D, World<N>, N>,
     sensing: ForceSensing,
     contact: ContactKind,
-    nominal: TwoLinkArm,
+    nominal: D,
     timing: Timing,
     faults: FaultPlan,
     state_stall: Option<Window>,
-    brake: BrakeState,
-    inbox: Inbox,
+    brake: BrakeState<N>,
+    inbox: Inbox<N>,
     injected: InjectedRecord,
     /// The tick the plant's state belongs to.
     integrated: u64,
     late_torques: u64,
     after_window: u64,
-    /// F_e and its measurement at the plant's current state.
-    force: (Vector<JOINTS>, Vector<JOINTS>),
+    /// F_e and its measurement at the plant's current state (task frame).
+    force: (Vector<TASK_DIM>, Vector<TASK_DIM>),
 }
 
-impl Process for PlantCycle {
+impl<const N: usize, D: ArmDynamics<N>> Process<N, D> for PlantCycle<N, D> {
     type Args = PlantArgs;
-    type Row = Row;
+    type Row = Row<N>;
     type Results = PlantResults;
 
-    fn set_up(args: &PlantArgs, setup: &Setup) -> Result<(Self, ExecutorConfig), ExitCode> {
+    fn set_up(args: &PlantArgs, setup: &Setup<N, D>) -> Result<(Self, ExecutorConfig), ExitCode> {
         let refuse = |what: String| {
             setup.say(what);
             ExitCode::from(2)
@@ -329,7 +346,7 @@ impl Process for PlantCycle {
                 awaited: None,
                 end_to_end,
             },
-            injected: InjectedRecord::new(SlaveState::<JOINTS>::STREAM),
+            injected: InjectedRecord::new(SlaveState::<N>::STREAM),
             integrated: 0,
             late_torques: 0,
             after_window: 0,
@@ -343,7 +360,7 @@ impl Process for PlantCycle {
 
     /// Tick `k`: take the torques, integrate up to `t_k`, publish the state of tick `k`
     /// and wait for the torque answering it (see the module docs).
-    fn tick(&mut self, k: u64, out: &mut Telemetry<'_, '_, Row>) -> Result<(), Failure> {
+    fn tick(&mut self, k: u64, out: &mut Telemetry<'_, '_, Row<N>, N>) -> Result<(), Failure> {
         let arrival = self.take_commands(k)?;
         self.brake.on_tick(k, arrival, self.timing.period_ns);
         while self.integrated < k.min(self.timing.ticks) {
@@ -365,7 +382,12 @@ impl Process for PlantCycle {
         self.await_torque(k)
     }
 
-    fn finish(mut self, setup: &Setup, report: &ExecutorReport, end: &mut RunEnd) -> PlantResults {
+    fn finish(
+        mut self,
+        setup: &Setup<N, D>,
+        report: &ExecutorReport,
+        end: &mut RunEnd,
+    ) -> PlantResults {
         self.brake.on_stop(self.integrated, self.timing.ticks);
         self.brake.info.requests = self.inbox.brake_requests;
         self.brake.report(setup, end);
@@ -401,10 +423,10 @@ impl Process for PlantCycle {
     }
 }
 
-impl PlantCycle {
+impl<const N: usize, D: ArmDynamics<N>> PlantCycle<N, D> {
     /// `F_e` at the plant's current state (moving the contact model on to it) and its
     /// measurement (zero without contact).
-    fn measure_force(&mut self) -> (Vector<JOINTS>, Vector<JOINTS>) {
+    fn measure_force(&mut self) -> (Vector<TASK_DIM>, Vector<TASK_DIM>) {
         self.sensing
             .sense(self.plant.disturbance(), self.plant.state())
     }
@@ -424,7 +446,7 @@ impl PlantCycle {
 
     /// Integrates the arm over tick `integrated` with the newest torque held (or the
     /// brake's), and returns that tick's row.
-    fn integrate(&mut self) -> Result<Row, Failure> {
+    fn integrate(&mut self) -> Result<Row<N>, Failure> {
         let s = self.integrated;
         let (commanded, on_time, tau_seq) = match self.inbox.newest {
             Some(t) => (t.tau(), t.answers_seq == s, Some(t.seq)),
@@ -471,7 +493,8 @@ impl PlantCycle {
     /// Publishes `SlaveState(seq = k)` (corrupted by `--fault`, with the brake once
     /// engaged) and awaits the torque answering it.
     fn publish(&mut self, k: u64) -> Result<(), Failure> {
-        let mut state = SlaveState::from_state(self.plant.state(), &self.force.1);
+        // The wire's `force`: the task-frame measurement in its first two entries.
+        let mut state = SlaveState::from_state(self.plant.state(), &resize(&self.force.1));
         if let Some(bad) = self.faults.corrupts(k) {
             state.q[0] = bad;
             self.injected.count(bad);
@@ -517,7 +540,7 @@ impl PlantCycle {
     }
 }
 
-impl BrakeState {
+impl<const N: usize> BrakeState<N> {
     /// Counts the periods without a fresh command, from the first one on.
     fn count_silence(&mut self, k: u64, arrival: CommandArrival) {
         if arrival != CommandArrival::Nothing {
@@ -570,7 +593,7 @@ impl BrakeState {
 
     /// Says when the brake engaged, and puts its failure first in `end`: whatever ended
     /// the loop came after it.
-    fn report(&self, setup: &Setup, end: &mut RunEnd) {
+    fn report<D>(&self, setup: &Setup<N, D>, end: &mut RunEnd) {
         if let Some((cause, k)) = self.status {
             setup.say(format!(
                 "brake engaged at tick {k} ({}; last torque command at tick {}), arm held",

@@ -12,7 +12,7 @@ use shm_bridge::{Bridge, BridgeError, Instance, Message, Publisher, Subscriber};
 use super::{Failure, FaultPlan, LINK_CAPACITY, ProcessArgs, Role};
 use crate::atomic_file::AtomicFile;
 use crate::executor::{ExecutorConfig, ExecutorError, ExecutorReport, clock};
-use crate::scenario::{self, Scenario};
+use crate::scenario::{self, ArmDynamics, JOINTS, Scenario};
 
 /// The two ports of the master or of the plant on its own bridge node: the stream it
 /// publishes and the one it receives.
@@ -25,7 +25,7 @@ pub(crate) struct Ports<Out: Message, In: Message> {
 
 impl<Out: Message, In: Message> Ports<Out, In> {
     /// Opens the node of `setup.role` and its two ports.
-    pub(crate) fn open(setup: &Setup) -> Result<Self, BridgeError> {
+    pub(crate) fn open<const N: usize, D>(setup: &Setup<N, D>) -> Result<Self, BridgeError> {
         let bridge = Bridge::open(&setup.instance, setup.role.name())?;
         Ok(Self {
             tx: bridge.publisher()?,
@@ -37,7 +37,7 @@ impl<Out: Message, In: Message> Ports<Out, In> {
     /// Opens the ports ([`Ports::open`]; exit 1, the reason printed, when that fails) and
     /// connects both before tick 0 ([`Setup::connect`]), so that the first cycles
     /// allocate nothing.
-    pub(crate) fn connected(setup: &Setup) -> Result<Self, ExitCode> {
+    pub(crate) fn connected<const N: usize, D>(setup: &Setup<N, D>) -> Result<Self, ExitCode> {
         let ports = Self::open(setup).map_err(|e| {
             setup.say(e);
             ExitCode::from(1)
@@ -89,26 +89,38 @@ impl CsvRows {
     }
 }
 
+/// A process's body, run on the [`Setup`] of its scenario's joint count `N` and arm `D`
+/// (a closure cannot be generic: this is the one dispatch of a process).
+pub(crate) trait Body: Send {
+    /// Runs the process.
+    fn run<const N: usize, D: ArmDynamics<N>>(self, setup: Setup<N, D>) -> ExitCode;
+}
+
 /// A process's `main`: on a thread with a big stack ([`on_big_stack`]), with the
 /// SIGINT/SIGTERM stop flag installed and its [`Setup`] loaded (exit 2, the reason
-/// printed, when the arguments are unusable), runs `body`.
-pub(crate) fn start<F>(role: Role, args: &ProcessArgs, body: F) -> ExitCode
-where
-    F: FnOnce(Setup) -> ExitCode + Send,
-{
+/// printed, when the arguments are unusable), runs `body` for the scenario's arm.
+pub(crate) fn start(role: Role, args: &ProcessArgs, body: impl Body) -> ExitCode {
     on_big_stack(role, || {
         let _ = crate::executor::shutdown::install();
-        match Setup::load(role, args) {
-            Ok(setup) => body(setup),
+        let fail = |msg: String| {
+            eprintln!("teleop {}: {msg}", role.name());
+            ExitCode::from(2)
+        };
+        let any = match scenario::load_any(&args.scenario.name, &args.overrides()) {
+            Ok(any) => any,
+            Err(e) => return fail(e.to_string()),
+        };
+        crate::with_scenario!(&any, sc => match Setup::load(role, args, sc.clone()) {
+            Ok(setup) => body.run(setup),
             Err(code) => code,
-        }
+        })
     })
 }
 
 /// What a process works from, prepared before its cycle starts.
-pub(crate) struct Setup {
+pub(crate) struct Setup<const N: usize = JOINTS, D = rt_core::TwoLinkArm> {
     pub role: Role,
-    pub scenario: Scenario,
+    pub scenario: Scenario<N, D>,
     pub instance: Instance,
     pub t0_ns: i64,
     pub period_ns: i64,
@@ -119,16 +131,18 @@ pub(crate) struct Setup {
     priority: Option<u8>,
 }
 
-impl Setup {
-    /// Loads the scenario and checks the arguments; prints the reason and returns exit
-    /// code 2 when they are unusable.
-    pub(crate) fn load(role: Role, args: &ProcessArgs) -> Result<Self, ExitCode> {
+impl<const N: usize, D> Setup<N, D> {
+    /// Checks the arguments against the loaded `scenario`; prints the reason and returns
+    /// exit code 2 when they are unusable.
+    pub(crate) fn load(
+        role: Role,
+        args: &ProcessArgs,
+        scenario: Scenario<N, D>,
+    ) -> Result<Self, ExitCode> {
         let fail = |msg: String| {
             eprintln!("teleop {}: {msg}", role.name());
             ExitCode::from(2)
         };
-        let scenario = scenario::load(&args.scenario.name, &args.overrides())
-            .map_err(|e| fail(e.to_string()))?;
         let instance = Instance::new(&args.instance).map_err(|e| fail(e.to_string()))?;
         let period_ns = scenario.run.period_ns;
         check_rate(&scenario).map_err(fail)?;
@@ -263,7 +277,7 @@ impl Setup {
 
 /// The executor's period must equal the scenario's, so the rate must be a whole number
 /// of Hz within the executor's range.
-pub(crate) fn check_rate(scenario: &Scenario) -> Result<(), String> {
+pub(crate) fn check_rate<const N: usize, D>(scenario: &Scenario<N, D>) -> Result<(), String> {
     let rate = scenario.run.rate_hz;
     let whole = rate.round();
     if (rate - whole).abs() > 1e-9
@@ -324,8 +338,8 @@ where
 }
 
 /// The outcome of a process: exit code 0, or 1 with the failure printed.
-pub(crate) fn finish(
-    setup: &Setup,
+pub(crate) fn finish<const N: usize, D>(
+    setup: &Setup<N, D>,
     failure: Option<&Failure>,
     write_errors: &[String],
 ) -> ExitCode {

@@ -5,16 +5,16 @@
 use std::path::Path;
 
 use super::format::{BuildId, Header, RecordedScenario};
-use crate::scenario::{Overrides, Scenario, builtin_text};
+use crate::scenario::{JOINTS, Overrides, Scenario, builtin_text};
 
 /// What identifies the run being recorded.
-pub struct RunIdentity<'a> {
+pub struct RunIdentity<'a, const N: usize = JOINTS, D = rt_core::TwoLinkArm> {
     /// `--scenario`: a built-in name or a TOML file.
     pub scenario_arg: &'a str,
     /// The command-line overrides the scenario was loaded with.
     pub overrides: &'a Overrides,
     /// The scenario as loaded (its safety profile is the resolved one).
-    pub scenario: &'a Scenario,
+    pub scenario: &'a Scenario<N, D>,
     /// CLOCK_MONOTONIC time of tick 0, ns.
     pub t0_ns: i64,
     /// Ticks planned.
@@ -24,7 +24,7 @@ pub struct RunIdentity<'a> {
 }
 
 /// The recording header of `run`.
-pub fn header_of(run: &RunIdentity<'_>) -> Result<Header, String> {
+pub fn header_of<const N: usize, D>(run: &RunIdentity<'_, N, D>) -> Result<Header, String> {
     let (origin, text, base_dir) = match builtin_text(run.scenario_arg) {
         Some(text) => (run.scenario_arg.to_string(), text.to_string(), None),
         None => {

@@ -26,7 +26,7 @@ use crate::cli::{SafetyArgs, ScenarioArgs};
 use crate::process::report::{
     self, ControllerResults, MasterResults, PlantResults, StreamIn, StreamOut,
 };
-use crate::scenario;
+use crate::scenario::{self, ArmDynamics};
 use crate::wiring::{ContactKind, MasterMode};
 use supervisor::{ChildSpec, Ending, Supervision};
 
@@ -116,14 +116,28 @@ fn say(msg: impl std::fmt::Display) {
 
 /// `teleop run`.
 pub fn main(args: &RunArgs) -> ExitCode {
+    let overrides = args.scenario.overrides(args.safety.overrides());
+    match scenario::load_any(&args.scenario.name, &overrides) {
+        Ok(any) => crate::with_scenario!(&any, sc => run_scenario(args, sc)),
+        Err(e) => {
+            say(e);
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// `teleop run` of the loaded scenario, for its arm's joint count `N`.
+fn run_scenario<const N: usize, D: ArmDynamics<N>>(
+    args: &RunArgs,
+    sc: &scenario::Scenario<N, D>,
+) -> ExitCode {
     let bad = |msg: String| {
         say(msg);
         ExitCode::from(2)
     };
-    let sc = match load_scenario(args) {
-        Ok(sc) => sc,
-        Err(e) => return bad(e),
-    };
+    if let Err(e) = check_scenario(sc) {
+        return bad(e);
+    }
     if !(0.1..=60.0).contains(&args.startup_margin) {
         return bad(format!(
             "--startup-margin {}: allowed is 0.1 to 60 s",
@@ -206,7 +220,7 @@ pub fn main(args: &RunArgs) -> ExitCode {
         duration_s: run_ns as f64 * 1e-9,
         results_dir: out_dir.clone(),
     };
-    let react_ns = react_ns(args, &sc);
+    let react_ns = react_ns(args, sc);
     let supervision = supervisor::supervise(
         &exe,
         &specs,
@@ -221,7 +235,7 @@ pub fn main(args: &RunArgs) -> ExitCode {
     if let Some(text) = describe_ending(&supervision, &Results::read(&out_dir)) {
         eprint!("{text}");
     }
-    let report = summary::report(args, &sc, &instance, &out_dir, &supervision, &mut problems);
+    let report = summary::report(args, sc, &instance, &out_dir, &supervision, &mut problems);
     for p in &problems {
         say(format!("problem: {p}"));
     }
@@ -232,17 +246,15 @@ pub fn main(args: &RunArgs) -> ExitCode {
     }
 }
 
-/// The scenario with the arguments' overrides, checked for `teleop run`; its safety
-/// profile and warnings printed. `Err` is the reason it is unusable.
-fn load_scenario(args: &RunArgs) -> Result<scenario::Scenario, String> {
-    let overrides = args.scenario.overrides(args.safety.overrides());
-    let sc = scenario::load(&args.scenario.name, &overrides).map_err(|e| e.to_string())?;
-    crate::process::check_rate(&sc)?;
+/// The scenario checked for `teleop run`; its safety profile and warnings printed.
+/// `Err` is the reason it is unusable.
+fn check_scenario<const N: usize, D>(sc: &scenario::Scenario<N, D>) -> Result<(), String> {
+    crate::process::check_rate(sc)?;
     say(sc.safety.describe(sc.run.rate_hz));
     for w in &sc.warnings {
         say(format!("warning: {w}"));
     }
-    Ok(sc)
+    Ok(())
 }
 
 /// Removes the run's shared-memory files; what went wrong, as problems of the run.
@@ -269,7 +281,7 @@ fn remove_shared_memory(instance: &Instance) -> Vec<String> {
 
 /// After a failure the others get this long to notice it on their own (a silent
 /// master is safe-stopped only after the delay plus the hold and stop timeouts), ns.
-fn react_ns(args: &RunArgs, sc: &scenario::Scenario) -> i64 {
+fn react_ns<const N: usize, D>(args: &RunArgs, sc: &scenario::Scenario<N, D>) -> i64 {
     let stale_ns = args.safety.stale_periods(sc) as i64 * sc.run.period_ns;
     let wd = sc.safety.master_watchdog;
     stale_ns + sc.delay.max_delay_ns() + wd.hold_timeout_ns + wd.stop_timeout_ns + 500_000_000

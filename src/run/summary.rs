@@ -13,13 +13,13 @@ use super::{
     EndedEarly, Outcome, ROLES, Results, RunArgs, StreamRecord, culprit, describe_ending, say,
 };
 use crate::process::report;
-use crate::scenario;
+use crate::scenario::{self, ArmDynamics};
 
 /// Gathers, prints and writes the summary; `true` if nothing unsafe happened and
 /// nothing is missing.
-pub(super) fn report(
+pub(super) fn report<const N: usize, D: ArmDynamics<N>>(
     args: &RunArgs,
-    sc: &scenario::Scenario,
+    sc: &scenario::Scenario<N, D>,
     instance: &Instance,
     out_dir: &Path,
     s: &Supervision,
@@ -127,7 +127,11 @@ struct Judged {
 }
 
 /// The findings and notices of the ending, the processes' results and the streams.
-fn judge(sc: &scenario::Scenario, s: &Supervision, results: &Results) -> Judged {
+fn judge<const N: usize, D>(
+    sc: &scenario::Scenario<N, D>,
+    s: &Supervision,
+    results: &Results,
+) -> Judged {
     let period_s = sc.run.period_ns as f64 * 1e-9;
     let at = |tick: u64| format!("t = {:.3} s (tick {tick})", tick as f64 * period_s);
     let mut findings: Vec<String> = Vec::new();
@@ -234,7 +238,7 @@ fn judge(sc: &scenario::Scenario, s: &Supervision, results: &Results) -> Judged 
 }
 
 /// The processes whose rows end before the last tick.
-fn ended_early(gathered: Option<&Gathered>) -> Vec<EndedEarly> {
+fn ended_early<const N: usize>(gathered: Option<&Gathered<N>>) -> Vec<EndedEarly> {
     gathered.map_or_else(Vec::new, |g| {
         g.ended_early
             .iter()
@@ -247,15 +251,15 @@ fn ended_early(gathered: Option<&Gathered>) -> Vec<EndedEarly> {
 }
 
 /// Everything the table, the JSON and the figures are made of.
-struct Summary<'a> {
+struct Summary<'a, const N: usize, D> {
     ok: bool,
-    sc: &'a scenario::Scenario,
+    sc: &'a scenario::Scenario<N, D>,
     instance: &'a Instance,
     out_dir: &'a Path,
     s: &'a Supervision,
     results: &'a Results,
     trace_path: PathBuf,
-    gathered: Option<Gathered>,
+    gathered: Option<Gathered<N>>,
     findings: Vec<String>,
     notices: Vec<String>,
     streams: Vec<StreamRecord>,
@@ -269,7 +273,7 @@ fn pct(r: Option<&report::LatencyRecord>) -> Value {
         .unwrap_or(Value::Null)
 }
 
-impl Summary<'_> {
+impl<const N: usize, D> Summary<'_, N, D> {
     fn misses(&self, role: &str) -> Option<u64> {
         self.results.executor(role).map(|e| e.deadline_misses)
     }
