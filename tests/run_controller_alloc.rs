@@ -4,7 +4,8 @@
 //! that the overrun escalation asks for, and the recording (`teleop run --record`: each
 //! input and step pushed into a telemetry queue), counted by a per-thread counting
 //! allocator over 3000 ticks with real iceoryx2 peers in the same process. The ports are connected
-//! before tick 0 ([`ControllerCycle::connect`]), as the process does.
+//! before tick 0 ([`ControllerCycle::connect`]), as the process does. For the paper's
+//! 2-joint arm and for the 6-joint PUMA 560 of `puma560-smc-dob` (its `SerialChain<6>`).
 //!
 //! Its own test binary: the global allocator below counts for this file only.
 
@@ -13,7 +14,7 @@ use shm_bridge::{Bridge, Instance, MasterCommand, Message, SlaveState, TorqueCom
 use teleop::executor::TelemetryQueue;
 use teleop::process::controller::ControllerCycle;
 use teleop::recording::Entry;
-use teleop::scenario::{self, Overrides};
+use teleop::scenario::{self, AnyScenario, ArmDynamics, Overrides, Scenario};
 
 #[global_allocator]
 static ALLOC: alloc_probe::CountingAllocator = alloc_probe::CountingAllocator::new();
@@ -30,32 +31,50 @@ fn the_counter_sees_an_allocation() {
     drop(v);
 }
 
-#[test]
-fn the_controller_cycle_allocates_nothing_from_its_first_cycle_on() {
-    // The pipeline's delay line (16384 slots, about 1 MB) is built on the stack before it
-    // is boxed; unoptimised builds copy it more than once, more than a test thread's 2 MB.
+/// `body` on a thread with a big stack: the pipeline's delay line (16384 slots, about 1
+/// MB at 2 joints, 3 MB at 6) is built on the stack before it is boxed; unoptimised
+/// builds copy it more than once, more than a test thread's 2 MB.
+fn on_big_stack(body: impl FnOnce() + Send + 'static) {
     std::thread::Builder::new()
-        .stack_size(32 << 20)
-        .spawn(steady_state)
+        .stack_size(64 << 20)
+        .spawn(body)
         .expect("test thread")
         .join()
         .expect("no panic");
 }
 
-fn steady_state() {
-    let sc = scenario::load("paper-sim-smc-dob", &Overrides::default()).expect("built-in");
-    let name = format!("t-ctl-alloc-{}", std::process::id());
+#[test]
+fn the_controller_cycle_allocates_nothing_from_its_first_cycle_on() {
+    on_big_stack(|| {
+        let sc = scenario::load("paper-sim-smc-dob", &Overrides::default()).expect("built-in");
+        steady_state(&sc, "paper");
+    });
+}
+
+#[test]
+fn the_6_joint_controller_cycle_allocates_nothing_from_its_first_cycle_on() {
+    on_big_stack(|| {
+        let any = scenario::load_any("puma560-smc-dob", &Overrides::default()).expect("built-in");
+        let AnyScenario::Chain6(sc) = any else {
+            panic!("puma560-smc-dob has 6 joints");
+        };
+        steady_state(&*sc, "puma");
+    });
+}
+
+fn steady_state<const N: usize, D: ArmDynamics<N>>(sc: &Scenario<N, D>, tag: &str) {
+    let name = format!("t-ctl-alloc-{tag}-{}", std::process::id());
     let instance = Instance::new(&name).expect("valid name");
     let period = sc.run.period_ns;
     {
         // The plant's and the master's ends of the streams, in this process.
         let peers = Bridge::open(&instance, "peers").expect("node");
-        let mut cycle = ControllerCycle::new(&sc, &instance, 0, 20).expect("controller cycle");
-        let state_tx = peers.publisher::<SlaveState<2>>().expect("service");
-        let master_tx = peers.publisher::<MasterCommand<2>>().expect("service");
-        let torque_rx = peers.subscriber::<TorqueCommand<2>>().expect("service");
+        let mut cycle = ControllerCycle::new(sc, &instance, 0, 20).expect("controller cycle");
+        let state_tx = peers.publisher::<SlaveState<N>>().expect("service");
+        let master_tx = peers.publisher::<MasterCommand<N>>().expect("service");
+        let torque_rx = peers.subscriber::<TorqueCommand<N>>().expect("service");
         let feedback_rx = peers
-            .subscriber::<shm_bridge::ForceFeedback<2>>()
+            .subscriber::<shm_bridge::ForceFeedback<N>>()
             .expect("service");
         // As the process does before tick 0: every port sees its peer and connects.
         let missing = cycle
@@ -73,12 +92,12 @@ fn steady_state() {
 
         // The recording's path: entries pushed by copy into a telemetry queue, drained
         // outside the counted region as the monitor thread would.
-        let mut queue: Box<TelemetryQueue<Entry<2>, 16384>> = Box::default();
+        let mut queue: Box<TelemetryQueue<Entry<N>, 16384>> = Box::default();
         let (mut entries_tx, mut entries_rx) = queue.split();
-        let mut recorded: Vec<Entry<2>> = Vec::with_capacity(16_000);
+        let mut recorded: Vec<Entry<N>> = Vec::with_capacity(16_000);
         let mut run = |k: u64| {
             let t_s = k as f64 * period as f64 * 1e-9;
-            let q = Vector::<2>::new(0.5 * t_s.sin(), 0.5 * t_s.sin());
+            let q = Vector::<N>::repeat(0.5 * t_s.sin());
             let mut m = MasterCommand::from_sample(&MasterSample::at_rest(q));
             m.set_stamp(k, k as i64 * period);
             master_tx.send_as_is(m).expect("send");
@@ -124,7 +143,7 @@ fn steady_state() {
         // Every tick recorded its master sample, its state and its step, and the
         // escalation its safe-stop request at tick 2000.
         assert_eq!(entries_tx.lost(), 0);
-        let count = |f: fn(&Entry<2>) -> bool| recorded.iter().filter(|e| f(e)).count();
+        let count = |f: fn(&Entry<N>) -> bool| recorded.iter().filter(|e| f(e)).count();
         assert_eq!(count(|e| matches!(e, Entry::Master { .. })), 3000);
         assert_eq!(count(|e| matches!(e, Entry::State { .. })), 3000);
         assert_eq!(count(|e| matches!(e, Entry::Step { .. })), 3000);

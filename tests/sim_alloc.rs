@@ -64,3 +64,34 @@ fn plant_steps_and_trajectory_samples_allocate_nothing() {
     std::hint::black_box(Vec::<u8>::with_capacity(8));
     assert!(allocations_on_this_thread() > after);
 }
+
+/// The same for the 6-joint world plant of `puma560-smc-dob` (the PUMA 560's
+/// `SerialChain<6>` under the scenario's disturbance), stepped as the plant process steps
+/// it, with the lumped disturbance the plant records.
+#[test]
+fn the_6_joint_world_plant_steps_allocate_nothing() {
+    use teleop::scenario::{self, AnyScenario, Overrides};
+    use teleop::wiring::{ContactKind, ForceSensing, build_world_plant};
+    let any = scenario::load_any("puma560-smc-dob", &Overrides::simulated()).expect("built-in");
+    let AnyScenario::Chain6(sc) = any else {
+        panic!("puma560-smc-dob has 6 joints");
+    };
+    let mut plant = build_world_plant(&*sc, ContactKind::None).expect("valid");
+    let mut sensing = ForceSensing::new(sc.run.period_ns, ContactKind::None).expect("valid");
+    let dt = sc.run.period_ns as f64 * 1e-9;
+    let before = allocations_on_this_thread();
+    let mut checksum = 0.0;
+    for k in 0..4000 {
+        let t = k as f64 * dt;
+        let state = *plant.state();
+        // Gravity compensation on the nominal model: the heavier true arm sinks slowly.
+        let tau = sc.arm_nominal.gravity(&state.q);
+        let qdd = plant.advance(t, &tau, dt).expect("finite");
+        let d = lumped_disturbance(&sc.arm_nominal, &state, &qdd, &tau);
+        let (f_e, _) = sensing.sense(plant.disturbance(), plant.state());
+        checksum += d[1] + f_e[0];
+    }
+    let after = allocations_on_this_thread();
+    assert!(checksum.is_finite());
+    assert_eq!(after - before, 0, "allocations in 4000 6-joint plant steps");
+}
