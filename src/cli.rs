@@ -22,6 +22,12 @@ pub enum Command {
     Compare(crate::plot::CompareArgs),
     /// Run the deployed system: plant, controller and master processes over shared memory.
     Run(crate::run::RunArgs),
+    /// The surgeon's console on its own host: the master and its zenoh gateway
+    /// (`--connect ENDPOINT` or `--listen ENDPOINT`; docs/transport.md).
+    Console(crate::remote::RemoteArgs),
+    /// The patient side on its own host: the controller, the plant and their zenoh
+    /// gateway; prints the run's verdict (docs/transport.md).
+    Patient(crate::remote::RemoteArgs),
     /// One process of `teleop run`: the master (started by `teleop run`).
     #[command(hide = true)]
     Master(crate::process::master::MasterArgs),

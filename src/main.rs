@@ -12,6 +12,8 @@ fn main() -> ExitCode {
         Some(Command::Plot(args)) => teleop::plot::main(&args),
         Some(Command::Compare(args)) => teleop::plot::compare_main(&args),
         Some(Command::Run(args)) => teleop::run::main(&args),
+        Some(Command::Console(args)) => teleop::remote::console_main(&args),
+        Some(Command::Patient(args)) => teleop::remote::patient_main(&args),
         Some(Command::Master(args)) => teleop::process::master::main(&args),
         Some(Command::Controller(args)) => teleop::process::controller::main(&args),
         Some(Command::Plant(args)) => teleop::process::plant::main(&args),

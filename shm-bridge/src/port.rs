@@ -250,6 +250,14 @@ impl<M: Message> Publisher<M> {
     /// advance this publisher's sequence counter; sets [`Message::sent_index`].
     pub fn send_as_is(&self, mut msg: M) -> Result<(), BridgeError> {
         msg.set_sent_index(self.sent.get());
+        self.relay(msg)
+    }
+
+    /// Sends `msg` exactly as given, its [`Message::sent_index`] included: for a relay
+    /// (the zenoh gateway of `teleop`) that forwards another publisher's samples, so that
+    /// the final receiver counts what was lost anywhere on the way. Counts in
+    /// [`Publisher::sent`] like any send.
+    pub fn relay(&self, msg: M) -> Result<(), BridgeError> {
         let sample = self
             .inner
             .loan_uninit()

@@ -83,6 +83,24 @@ pub struct RunArgs {
     /// process (nan/range corrupt its output stream for two ticks).
     #[arg(long, value_name = "ROLE:exit@S", hide = true)]
     pub fault: Option<String>,
+    /// How master commands and force feedback cross between the master and the
+    /// controller: iceoryx2 shared memory, or zenoh through a gateway on each side (both
+    /// on this machine; docs/transport.md).
+    #[arg(long, value_enum, default_value_t = MasterLink::Iceoryx2)]
+    pub master_link: MasterLink,
+    /// With `--master-link zenoh`: the endpoint the console side listens on, so an
+    /// outside zenoh client can connect and watch [default: a free port on 127.0.0.1].
+    #[arg(long, value_name = "ENDPOINT", requires = "master_link")]
+    pub zenoh_listen: Option<String>,
+}
+
+/// The transport of the master link (`--master-link`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum MasterLink {
+    /// iceoryx2 shared memory, as the other streams.
+    Iceoryx2,
+    /// zenoh, through a gateway on each side.
+    Zenoh,
 }
 
 impl RunArgs {
@@ -104,6 +122,8 @@ impl RunArgs {
             no_rt: false,
             safety: SafetyArgs::default(),
             fault: None,
+            master_link: MasterLink::Iceoryx2,
+            zenoh_listen: None,
         }
     }
 }
@@ -114,50 +134,127 @@ fn say(msg: impl std::fmt::Display) {
     eprintln!("teleop run: {msg}");
 }
 
+/// What differs between `teleop run`, `teleop console` and `teleop patient`: which of
+/// the three processes this host starts, under which iceoryx2 instance, and what runs
+/// beside them (the master link's gateways, the handshake with the other host).
+pub(crate) trait Host {
+    /// The roles this host starts, in start order (a subset of [`ROLES`]).
+    fn roles(&self) -> &'static [&'static str] {
+        &ROLES
+    }
+    /// The iceoryx2 instance of `role`'s process.
+    fn instance_of(&self, _role: &str, run: &Instance) -> Instance {
+        run.clone()
+    }
+    /// Before the processes start: returns tick 0 in the local CLOCK_MONOTONIC
+    /// (`proposed_t0_ns` unless the host agrees another with a peer). `Err((why, code))`
+    /// ends the run before anything started.
+    fn start(
+        &mut self,
+        _sc: &scenario::Scenario,
+        _run: &Instance,
+        proposed_t0_ns: i64,
+    ) -> Result<i64, (String, u8)> {
+        Ok(proposed_t0_ns)
+    }
+    /// After every process ended, before the shared memory is removed and the summary
+    /// made: stops what [`Host::start`] started; what went wrong, as problems of the run.
+    fn finish(&mut self, _out_dir: &Path, _s: &Supervision) -> Vec<String> {
+        Vec::new()
+    }
+}
+
+/// `teleop run` over iceoryx2 alone.
+struct OneHost;
+impl Host for OneHost {}
+
 /// `teleop run`.
 pub fn main(args: &RunArgs) -> ExitCode {
+    match args.master_link {
+        MasterLink::Iceoryx2 => deployed(args, &mut OneHost),
+        MasterLink::Zenoh => crate::remote::local::main(args),
+    }
+}
+
+/// A run of `host`'s processes, with the summary of `teleop run`.
+pub(crate) fn deployed(args: &RunArgs, host: &mut dyn Host) -> ExitCode {
+    match launch(args, host) {
+        Ok(mut l) => {
+            let report = summary::report(
+                args,
+                &l.sc,
+                &l.instance,
+                &l.out_dir,
+                &l.supervision,
+                &mut l.problems,
+            );
+            for p in &l.problems {
+                say(format!("problem: {p}"));
+            }
+            l.exit_code(report)
+        }
+        Err(code) => code,
+    }
+}
+
+/// A run whose processes have ended and whose shared memory is removed.
+pub(crate) struct Launched {
+    pub sc: scenario::Scenario,
+    pub instance: Instance,
+    pub out_dir: PathBuf,
+    pub supervision: Supervision,
+    pub problems: Vec<String>,
+}
+
+impl Launched {
+    /// The exit code, given whether the summary found the run ok.
+    pub fn exit_code(&self, ok: bool) -> ExitCode {
+        match self.supervision.ending {
+            Ending::Interrupted => ExitCode::from(130),
+            Ending::Completed if ok => ExitCode::SUCCESS,
+            _ => ExitCode::from(1),
+        }
+    }
+}
+
+/// Checks the arguments, starts `host`'s processes, supervises them until they end and
+/// removes their shared memory; prints how it ended. `Err`: the exit code of a run that
+/// could not start.
+pub(crate) fn launch(args: &RunArgs, host: &mut dyn Host) -> Result<Launched, ExitCode> {
     let bad = |msg: String| {
         say(msg);
         ExitCode::from(2)
     };
-    let sc = match load_scenario(args) {
-        Ok(sc) => sc,
-        Err(e) => return bad(e),
-    };
+    let sc = load_scenario(args).map_err(bad)?;
     if !(0.1..=60.0).contains(&args.startup_margin) {
-        return bad(format!(
+        return Err(bad(format!(
             "--startup-margin {}: allowed is 0.1 to 60 s",
             args.startup_margin
-        ));
+        )));
     }
     if !(0.0..=60.0).contains(&args.grace) {
-        return bad(format!("--grace {}: allowed is 0 to 60 s", args.grace));
+        return Err(bad(format!("--grace {}: allowed is 0 to 60 s", args.grace)));
     }
-    let fault = match args.fault.as_deref().map(parse_fault).transpose() {
-        Ok(f) => f,
-        Err(e) => return bad(e),
-    };
+    let fault = args
+        .fault
+        .as_deref()
+        .map(parse_fault)
+        .transpose()
+        .map_err(bad)?;
     let instance = match &args.instance {
-        Some(name) => match Instance::new(name) {
-            Ok(i) => i,
-            Err(e) => return bad(e.to_string()),
-        },
+        Some(name) => Instance::new(name).map_err(|e| bad(e.to_string()))?,
         None => Instance::unique(),
     };
-    let exe = match std::env::current_exe() {
-        Ok(exe) => exe,
-        Err(e) => {
-            say(format!("cannot find my own executable: {e}"));
-            return ExitCode::from(1);
-        }
-    };
+    let exe = std::env::current_exe().map_err(|e| {
+        say(format!("cannot find my own executable: {e}"));
+        ExitCode::from(1)
+    })?;
     let out_dir = args
         .out
         .clone()
         .unwrap_or_else(|| default_out_dir(instance.name()));
-    if let Err(e) = std::fs::create_dir_all(&out_dir) {
-        return bad(format!("cannot create --out {}: {e}", out_dir.display()));
-    }
+    std::fs::create_dir_all(&out_dir)
+        .map_err(|e| bad(format!("cannot create --out {}: {e}", out_dir.display())))?;
     for role in ROLES {
         for ext in ["json", "csv"] {
             let _ = std::fs::remove_file(out_dir.join(format!("{role}.{ext}")));
@@ -168,29 +265,49 @@ pub fn main(args: &RunArgs) -> ExitCode {
     if cleaned.dead_nodes_removed + cleaned.files_removed > 0 {
         say(format!("cleaned up after earlier runs: {cleaned}"));
     }
-    if !instance.leftover_files().is_empty() {
-        return bad(format!(
-            "instance {:?} is in use (its shared-memory files exist: {}); choose another --instance",
-            instance.name(),
-            instance.leftover_files()[0].display()
-        ));
+    let instances = instances(host, &instance);
+    for i in &instances {
+        if !i.leftover_files().is_empty() {
+            return Err(bad(format!(
+                "instance {:?} is in use (its shared-memory files exist: {}); choose another --instance",
+                i.name(),
+                i.leftover_files()[0].display()
+            )));
+        }
     }
     if let Err(e) = supervisor::install_signal_handlers() {
         say(format!("cannot install the SIGINT/SIGTERM handlers: {e}"));
-        return ExitCode::from(1);
+        return Err(ExitCode::from(1));
     }
 
     let margin_ns = (args.startup_margin * 1e9) as i64;
-    let t0_ns = crate::executor::clock::now_ns() + margin_ns;
+    let proposed = crate::executor::clock::now_ns() + margin_ns;
+    let t0_ns = match host.start(&sc, &instance, proposed) {
+        Ok(t0) => t0,
+        Err((why, code)) => {
+            say(why);
+            let problems = remove_all(&instances);
+            problems.iter().for_each(|p| say(format!("problem: {p}")));
+            return Err(ExitCode::from(code));
+        }
+    };
     let run_ns = (sc.run.ticks as i64 + 1) * sc.run.period_ns;
-    let deadline = Instant::now()
-        + Duration::from_nanos((margin_ns + run_ns) as u64)
-        + Duration::from_secs(10);
-    let specs: Vec<ChildSpec> = ROLES
+    let to_t0 = Duration::from_nanos((t0_ns - crate::executor::clock::now_ns()).max(0) as u64);
+    let deadline =
+        Instant::now() + to_t0 + Duration::from_nanos(run_ns as u64) + Duration::from_secs(10);
+    let specs: Vec<ChildSpec> = host
+        .roles()
         .iter()
         .map(|&role| ChildSpec {
             role,
-            args: child_args(args, &instance, t0_ns, &out_dir, role, fault.as_ref()),
+            args: child_args(
+                args,
+                &host.instance_of(role, &instance),
+                t0_ns,
+                &out_dir,
+                role,
+                fault.as_ref(),
+            ),
         })
         .collect();
     say(format!(
@@ -216,20 +333,36 @@ pub fn main(args: &RunArgs) -> ExitCode {
         &clock,
     );
 
-    let mut problems = remove_shared_memory(&instance);
+    let mut problems = host.finish(&out_dir, &supervision);
+    problems.extend(remove_all(&instances));
 
     if let Some(text) = describe_ending(&supervision, &Results::read(&out_dir)) {
         eprint!("{text}");
     }
-    let report = summary::report(args, &sc, &instance, &out_dir, &supervision, &mut problems);
-    for p in &problems {
-        say(format!("problem: {p}"));
+    Ok(Launched {
+        sc,
+        instance,
+        out_dir,
+        supervision,
+        problems,
+    })
+}
+
+/// The distinct instances of `host`'s processes, the run's own first.
+fn instances(host: &dyn Host, run: &Instance) -> Vec<Instance> {
+    let mut v = vec![run.clone()];
+    for role in ROLES {
+        let i = host.instance_of(role, run);
+        if v.iter().all(|x| x.name() != i.name()) {
+            v.push(i);
+        }
     }
-    match supervision.ending {
-        Ending::Interrupted => ExitCode::from(130),
-        Ending::Completed if report => ExitCode::SUCCESS,
-        _ => ExitCode::from(1),
-    }
+    v
+}
+
+/// Removes the shared memory of every instance in `instances`; what went wrong.
+fn remove_all(instances: &[Instance]) -> Vec<String> {
+    instances.iter().flat_map(remove_shared_memory).collect()
 }
 
 /// The scenario with the arguments' overrides, checked for `teleop run`; its safety
@@ -275,7 +408,7 @@ fn react_ns(args: &RunArgs, sc: &scenario::Scenario) -> i64 {
     stale_ns + sc.delay.max_delay_ns() + wd.hold_timeout_ns + wd.stop_timeout_ns + 500_000_000
 }
 
-fn default_out_dir(instance: &str) -> PathBuf {
+pub(crate) fn default_out_dir(instance: &str) -> PathBuf {
     let target = Path::new("target");
     let base = if target.is_dir() {
         target.join("teleop-runs")

@@ -389,6 +389,7 @@ impl Summary<'_> {
             self.out_dir.display(),
             self.trace_path.display()
         );
+        table.push_str(&crate::gateway::summary::table_lines(self.out_dir));
         table
     }
 
@@ -467,6 +468,7 @@ impl Summary<'_> {
             })
             .collect();
         out.insert("processes".into(), Value::Object(processes));
+        out.extend(crate::gateway::summary::json_fields(self.out_dir));
         out.insert("outcome".into(), json!(outcome));
         Value::Object(out)
     }

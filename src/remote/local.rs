@@ -1,0 +1,117 @@
+//! `teleop run --master-link zenoh`: both sides on this machine, the master link through
+//! zenoh. The master runs under its own iceoryx2 instance (`<instance>-c`), the
+//! controller and plant under the run's; a console gateway (listening on
+//! `--zenoh-listen`, so an outside client can connect and watch) and a patient gateway
+//! (connected to it) relay between them. One clock: tick 0 is the run's.
+
+use std::path::Path;
+use std::process::ExitCode;
+
+use shm_bridge::Instance;
+
+use crate::gateway::{self, Endpoints, Keys, Side, wire::Clock};
+use crate::run::supervisor::Supervision;
+use crate::run::{Host, RunArgs};
+use crate::scenario::{JOINTS, Scenario};
+
+/// The link name of a local run: `teleop/local/<stream>`.
+pub const LOCAL_LINK: &str = "local";
+
+struct LocalZenoh {
+    listen: String,
+    gateways: Vec<gateway::Running>,
+}
+
+/// `teleop run --master-link zenoh`.
+pub fn main(args: &RunArgs) -> ExitCode {
+    let listen = match &args.zenoh_listen {
+        Some(e) => e.clone(),
+        None => match free_local_endpoint() {
+            Ok(e) => e,
+            Err(e) => {
+                eprintln!("teleop run: {e}");
+                return ExitCode::from(1);
+            }
+        },
+    };
+    let endpoints = Endpoints {
+        listen: vec![listen.clone()],
+        connect: vec![],
+    };
+    if let Err(e) = endpoints.validate() {
+        eprintln!("teleop run: --zenoh-listen: {e}");
+        return ExitCode::from(2);
+    }
+    let mut host = LocalZenoh {
+        listen,
+        gateways: Vec::new(),
+    };
+    crate::run::deployed(args, &mut host)
+}
+
+/// `tcp/127.0.0.1:PORT` with a port the kernel had free a moment ago.
+fn free_local_endpoint() -> Result<String, String> {
+    let l = std::net::TcpListener::bind("127.0.0.1:0")
+        .map_err(|e| format!("cannot find a free TCP port for zenoh: {e}"))?;
+    let port = l.local_addr().map_err(|e| e.to_string())?.port();
+    Ok(format!("tcp/127.0.0.1:{port}"))
+}
+
+/// The console side's instance of a run whose own is `run`.
+pub fn console_instance(run: &Instance) -> Instance {
+    let name = format!("{}-c", run.name());
+    Instance::new(&name).unwrap_or_else(|_| {
+        // Too long with the suffix: the last characters make room.
+        let keep = &run.name()[..shm_bridge::MAX_INSTANCE_NAME_LEN - 2];
+        Instance::new(&format!("{keep}-c")).expect("a shortened valid name stays valid")
+    })
+}
+
+impl Host for LocalZenoh {
+    fn instance_of(&self, role: &str, run: &Instance) -> Instance {
+        if role == "master" {
+            console_instance(run)
+        } else {
+            run.clone()
+        }
+    }
+
+    fn start(&mut self, sc: &Scenario, run: &Instance, t0: i64) -> Result<i64, (String, u8)> {
+        let keys = Keys::new(LOCAL_LINK).map_err(|e| (e, 2))?;
+        let sides = [
+            (Side::Console, console_instance(run), Endpoints {
+                listen: vec![self.listen.clone()],
+                connect: vec![],
+            }),
+            (Side::Patient, run.clone(), Endpoints {
+                listen: vec![],
+                connect: vec![self.listen.clone()],
+            }),
+        ];
+        for (side, instance, endpoints) in sides {
+            let session = gateway::session::open(&endpoints).map_err(|e| (e, 1))?;
+            let g = gateway::Gateway {
+                side,
+                session,
+                keys: keys.clone(),
+                instance,
+                clock: Clock::Monotonic,
+                profile: sc.delay.clone(),
+            };
+            let running = gateway::start::<JOINTS>(g).map_err(|e| (e, 1))?;
+            running.shared.set_t0(t0);
+            self.gateways.push(running);
+        }
+        eprintln!(
+            "teleop run: master link over zenoh: console gateway listening on {}, key expressions teleop/{LOCAL_LINK}/*",
+            self.listen
+        );
+        crate::remote::handshake::wait_for_offset(&self.gateways[1].shared, t0)
+            .map_err(|e| (e, 1))?;
+        Ok(t0)
+    }
+
+    fn finish(&mut self, out_dir: &Path, _s: &Supervision) -> Vec<String> {
+        crate::remote::stop_gateways(std::mem::take(&mut self.gateways), out_dir)
+    }
+}
