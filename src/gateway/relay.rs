@@ -82,7 +82,11 @@ fn open<Out: Message + OnWire, In: Message + OnWire>(
     let to_zenoh = g
         .session
         .declare_publisher(g.keys.key(Out::STREAM))
-        .congestion_control(CongestionControl::Drop)
+        // Block, not Drop: zenoh's Drop gives up on a sample when its queue is not
+        // served within a millisecond (measured: 26 of 2966 lost on a loaded 2-core
+        // VM); blocking costs this non-RT thread the wait, and a dead link still shows
+        // as silence to the receiving process's watchdogs.
+        .congestion_control(CongestionControl::Block)
         .priority(Priority::RealTime)
         .express(true)
         .wait()

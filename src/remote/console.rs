@@ -109,6 +109,8 @@ impl Host for Console<'_> {
             "teleop console: link {:?} on {:?}, waiting for the patient ({})",
             self.keys.name, self.endpoints, hello.digest
         );
+        let _beacon = handshake::Beacon::start(&session, &self.keys, &hello).map_err(|e| (e, 1))?;
+        self.session = Some(session.clone());
         handshake::exchange_hello(&session, &self.keys, &hello, self.args.handshake_timeout())?;
         let g = gateway::Gateway {
             side: Side::Console,
@@ -121,8 +123,7 @@ impl Host for Console<'_> {
         let running = gateway::start::<JOINTS>(g).map_err(|e| (e, 1))?;
         let shared = std::sync::Arc::clone(&running.shared);
         self.gateway = Some(running);
-        self.session = Some(session.clone());
-        let start = handshake::receive_start(&session, &self.keys, &hello, self.args.handshake_timeout())
+        let start = handshake::receive_start(&session, &self.keys, self.args.handshake_timeout())
             .map_err(|e| (e, 1))?;
         let offset = match self.args.clock {
             Clock::Monotonic => start.offset_ns,
@@ -148,6 +149,12 @@ impl Host for Console<'_> {
             lead as f64 * 1e-9
         );
         Ok(t0)
+    }
+
+    fn abort(&mut self) {
+        if let Some(g) = self.gateway.take() {
+            g.stop();
+        }
     }
 
     fn finish(&mut self, out_dir: &Path, _s: &Supervision) -> Vec<String> {

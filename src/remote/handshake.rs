@@ -1,7 +1,7 @@
 //! What the two hosts agree on before tick 0, over zenoh (JSON payloads, non-RT):
 //!
-//! 1. **hello** (`teleop/<link>/hello/console`, `.../hello/patient`, every 100 ms until
-//!    the other's arrives): the scenario's name and digest (of the whole resolved
+//! 1. **hello** (`teleop/<link>/hello/console`, `.../hello/patient`, every 100 ms from
+//!    the session's start until tick 0 is agreed): the scenario's name and digest (of the whole resolved
 //!    scenario, overrides included: `--duration`, `--rate-hz`, `--delay`, the safety
 //!    thresholds), its ticks and rate, the joint count and the stamp clock. If they
 //!    differ, both refuse to start (exit 2), each naming both sides' scenarios; each
@@ -12,6 +12,8 @@
 //!    clock. Both tick grids then start at the same instant, to within the estimate's
 //!    uncertainty.
 
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
@@ -95,7 +97,45 @@ fn put_json(session: &zenoh::Session, key: &str, value: &impl Serialize) {
     }
 }
 
-/// Sends `ours` until the other side's hello arrives (or `timeout`), and compares.
+/// A side's hello, said every 100 ms from a thread of its own until dropped (the start
+/// of the run): whenever the other side comes, and whatever step it is at, it hears it.
+pub struct Beacon {
+    stop: Arc<AtomicBool>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Beacon {
+    pub fn start(session: &zenoh::Session, keys: &Keys, hello: &Hello) -> Result<Self, String> {
+        let stop = Arc::new(AtomicBool::new(false));
+        let (session, key, hello) = (session.clone(), hello_key(keys, hello), hello.clone());
+        let flag = Arc::clone(&stop);
+        let thread = std::thread::Builder::new()
+            .name("hello".into())
+            .spawn(move || {
+                while !flag.load(Ordering::Relaxed) {
+                    put_json(&session, &key, &hello);
+                    std::thread::sleep(Duration::from_millis(100));
+                }
+            })
+            .map_err(|e| format!("cannot start the hello thread: {e}"))?;
+        Ok(Self {
+            stop,
+            thread: Some(thread),
+        })
+    }
+}
+
+impl Drop for Beacon {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+/// Waits for the other side's hello (or `timeout`; `ours` is said by a [`Beacon`]), and
+/// compares.
 pub fn exchange_hello(
     session: &zenoh::Session,
     keys: &Keys,
@@ -107,10 +147,8 @@ pub fn exchange_hello(
         .declare_subscriber(keys.key(&format!("hello/{peer_side}")))
         .wait()
         .map_err(|e| (format!("zenoh subscriber hello: {e}"), 1))?;
-    let own_key = hello_key(keys, ours);
     let until = Instant::now() + timeout;
     let theirs = loop {
-        put_json(session, &own_key, ours);
         if let Ok(Some(s)) = sub.recv_timeout(Duration::from_millis(100))
             && let Ok(h) = serde_json::from_slice::<Hello>(&s.payload().to_bytes())
         {
@@ -128,11 +166,8 @@ pub fn exchange_hello(
         }
     };
     if !ours.agrees(&theirs) {
-        // Keep saying hello a little, so the other side sees the mismatch too.
-        for _ in 0..10 {
-            put_json(session, &own_key, ours);
-            std::thread::sleep(Duration::from_millis(100));
-        }
+        // The beacon goes on a little, so the other side sees the mismatch too.
+        std::thread::sleep(Duration::from_secs(1));
         return Err((
             format!(
                 "refusing to start: the two sides run different scenarios: this {} runs {}; the {peer_side} runs {}",
@@ -171,12 +206,10 @@ fn hello_key(keys: &Keys, hello: &Hello) -> String {
     keys.key(&format!("hello/{}", hello.side))
 }
 
-/// The patient: sends `start` (and its hello, for a console that has not seen it yet)
-/// until the console acknowledges it.
+/// The patient: sends `start` until the console acknowledges it.
 pub fn send_start(
     session: &zenoh::Session,
     keys: &Keys,
-    hello: &Hello,
     start: &Start,
     timeout: Duration,
 ) -> Result<(), String> {
@@ -186,7 +219,6 @@ pub fn send_start(
         .map_err(|e| format!("zenoh subscriber start/ack: {e}"))?;
     let until = Instant::now() + timeout;
     while Instant::now() < until {
-        put_json(session, &hello_key(keys, hello), hello);
         put_json(session, &keys.key("start"), start);
         if let Ok(Some(_)) = ack.recv_timeout(Duration::from_millis(50)) {
             return Ok(());
@@ -198,12 +230,10 @@ pub fn send_start(
     ))
 }
 
-/// The console: waits for `start` (saying its hello meanwhile, for a patient that has
-/// not seen it yet) and acknowledges it.
+/// The console: waits for `start` and acknowledges it.
 pub fn receive_start(
     session: &zenoh::Session,
     keys: &Keys,
-    hello: &Hello,
     timeout: Duration,
 ) -> Result<Start, String> {
     let sub = session
@@ -212,7 +242,6 @@ pub fn receive_start(
         .map_err(|e| format!("zenoh subscriber start: {e}"))?;
     let until = Instant::now() + timeout;
     let start = loop {
-        put_json(session, &hello_key(keys, hello), hello);
         if let Ok(Some(s)) = sub.recv_timeout(Duration::from_millis(100)) {
             break serde_json::from_slice::<Start>(&s.payload().to_bytes())
                 .map_err(|e| format!("a malformed start message: {e}"))?;

@@ -111,6 +111,12 @@ impl Host for LocalZenoh {
         Ok(t0)
     }
 
+    fn abort(&mut self) {
+        for g in self.gateways.drain(..) {
+            g.stop();
+        }
+    }
+
     fn finish(&mut self, out_dir: &Path, _s: &Supervision) -> Vec<String> {
         crate::remote::stop_gateways(std::mem::take(&mut self.gateways), out_dir)
     }

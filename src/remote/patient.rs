@@ -57,6 +57,8 @@ impl Host for Patient<'_> {
             "teleop patient: link {:?} on {:?}, waiting for the console ({})",
             self.keys.name, self.endpoints, hello.digest
         );
+        let _beacon = handshake::Beacon::start(&session, &self.keys, &hello).map_err(|e| (e, 1))?;
+        self.session = Some(session.clone());
         handshake::exchange_hello(&session, &self.keys, &hello, self.args.handshake_timeout())?;
         self.results = Some(results::Receiver::declare(&session, &self.keys).map_err(|e| (e, 1))?);
         let g = gateway::Gateway {
@@ -70,7 +72,6 @@ impl Host for Patient<'_> {
         let running = gateway::start::<JOINTS>(g).map_err(|e| (e, 1))?;
         let shared = std::sync::Arc::clone(&running.shared);
         self.gateway = Some(running);
-        self.session = Some(session.clone());
         let now = crate::executor::clock::now_ns();
         handshake::wait_for_offset(&shared, now + 5_000_000_000).map_err(|e| (e, 1))?;
         let margin_ns = (self.args.run.startup_margin * 1e9) as i64;
@@ -85,7 +86,6 @@ impl Host for Patient<'_> {
         handshake::send_start(
             &session,
             &self.keys,
-            &hello,
             &start,
             Duration::from_nanos(margin_ns as u64 / 2),
         )
@@ -98,6 +98,12 @@ impl Host for Patient<'_> {
             (t0 - crate::executor::clock::now_ns()) as f64 * 1e-9
         );
         Ok(t0)
+    }
+
+    fn abort(&mut self) {
+        if let Some(g) = self.gateway.take() {
+            g.stop();
+        }
     }
 
     fn finish(&mut self, out_dir: &Path, _s: &Supervision) -> Vec<String> {

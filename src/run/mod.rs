@@ -157,6 +157,8 @@ pub(crate) trait Host {
     ) -> Result<i64, (String, u8)> {
         Ok(proposed_t0_ns)
     }
+    /// When [`Host::start`] failed: stops what it started (nothing of the run remains).
+    fn abort(&mut self) {}
     /// After every process ended, before the shared memory is removed and the summary
     /// made: stops what [`Host::start`] started; what went wrong, as problems of the run.
     fn finish(&mut self, _out_dir: &Path, _s: &Supervision) -> Vec<String> {
@@ -286,6 +288,7 @@ pub(crate) fn launch(args: &RunArgs, host: &mut dyn Host) -> Result<Launched, Ex
         Ok(t0) => t0,
         Err((why, code)) => {
             say(why);
+            host.abort();
             let problems = remove_all(&instances);
             problems.iter().for_each(|p| say(format!("problem: {p}")));
             return Err(ExitCode::from(code));
