@@ -96,13 +96,26 @@ pub(crate) fn start<F>(role: Role, args: &ProcessArgs, body: F) -> ExitCode
 where
     F: FnOnce(Setup) -> ExitCode + Send,
 {
-    on_big_stack(role, || {
+    // SAFETY: getppid cannot fail.
+    let parent = unsafe { libc::getppid() };
+    let code = on_big_stack(role, || {
         let _ = crate::executor::shutdown::install();
         match Setup::load(role, args) {
             Ok(setup) => body(setup),
             Err(code) => code,
         }
-    })
+    });
+    // An orphan (its supervisor died, even by SIGKILL, and PR_SET_PDEATHSIG stopped it)
+    // may be the last of its host's run: nobody else will remove what iceoryx2 keeps of
+    // the instance (the dead supervisor's nodes, the node counter). `remove` leaves
+    // everything while another node of the instance lives.
+    // SAFETY: getppid cannot fail.
+    if unsafe { libc::getppid() } != parent
+        && let Ok(instance) = Instance::new(&args.instance)
+    {
+        let _ = instance.remove();
+    }
+    code
 }
 
 /// What a process works from, prepared before its cycle starts.
