@@ -115,7 +115,9 @@ pub fn join(
 /// The processes' CSVs of one run.
 struct Files {
     controller: Table,
-    master: Table,
+    /// `None` when the master left no rows here (`teleop patient` whose console was
+    /// lost before it handed them over).
+    master: Option<Table>,
     plant: Table,
 }
 
@@ -130,11 +132,17 @@ struct Joined {
 
 impl Files {
     /// Reads `dir/controller.csv`, `dir/master.csv` and `dir/plant.csv` (or what a killed
-    /// process left in its `.tmp`).
+    /// process left in its `.tmp`); a missing master file is `None` (the join then has
+    /// no reference for a skipped controller cycle: NaN, and the run has failed anyway,
+    /// its master having left no results).
     fn read(dir: &Path) -> Result<Self, String> {
+        let master_csv = dir.join("master.csv");
+        let master_tmp = dir.join("master.csv.tmp");
         Ok(Self {
             controller: Table::read(&dir.join("controller.csv"))?,
-            master: Table::read(&dir.join("master.csv"))?,
+            master: (master_csv.exists() || master_tmp.exists())
+                .then(|| Table::read(&master_csv))
+                .transpose()?,
             plant: Table::read(&dir.join("plant.csv"))?,
         })
     }
@@ -147,8 +155,11 @@ impl Files {
         mut trace: Option<&mut TraceWriter>,
     ) -> Result<Joined, String> {
         let (ctl, plant) = (&self.controller, &self.plant);
-        let m_rows = self.master.by_tick()?;
-        let m_q = self.master.cols::<JOINTS>("q_m")?;
+        let m_rows = self.master.as_ref().map(Table::by_tick).transpose()?;
+        let m_q = match &self.master {
+            Some(m) => m.cols::<JOINTS>("q_m")?,
+            None => [0; JOINTS],
+        };
         let c_rows = ctl.by_tick()?;
         let p_rows = plant.by_tick()?;
         let c_ref = ctl.cols::<JOINTS>("q_ref")?;
@@ -189,7 +200,10 @@ impl Files {
                 // estimate stands.
                 None => {
                     joined.controller_rows_missing += 1;
-                    delayed_master_q(sc, k, &m_rows, m_q)
+                    match &m_rows {
+                        Some(rows) => delayed_master_q(sc, k, rows, m_q),
+                        None => [f64::NAN; JOINTS],
+                    }
                 }
             };
             if p[p_on_time] == 0.0 {
@@ -219,10 +233,14 @@ impl Files {
     fn ended_early(&self, ticks: u64) -> Result<Vec<(&'static str, Option<u64>)>, String> {
         let mut ended_early = Vec::new();
         for (role, table) in [
-            ("controller", &self.controller),
-            ("plant", &self.plant),
-            ("master", &self.master),
+            ("controller", Some(&self.controller)),
+            ("plant", Some(&self.plant)),
+            ("master", self.master.as_ref()),
         ] {
+            let Some(table) = table else {
+                ended_early.push((role, None));
+                continue;
+            };
             let k = table.col("k")?;
             let last = table.rows().iter().map(|r| r[k] as u64).max();
             if last.is_none_or(|l| l + 1 < ticks) {
