@@ -4,8 +4,14 @@
 //! whose only work is
 //! an atomic store (async-signal-safe: no allocation, no lock, no I/O). The executor's
 //! loop reads [`requested`] once per cycle and ends cleanly, so the statistics of the
-//! cycles that ran are still reported. A *second* signal while the first is pending
-//! exits at once (`_exit(128 + signal)`), for a loop that does not come back.
+//! cycles that ran are still reported. A *second* SIGINT while the first is pending
+//! exits at once (`_exit(128 + signal)`), for a loop that does not come back (a second
+//! Ctrl-C). A repeated SIGTERM is ignored: a supervisor that wants a process gone sends
+//! SIGKILL after its grace period, and the kernel's parent-death SIGTERM comes more than
+//! once, the second possibly before the orphan is reparented (its parent dying thread by
+//! thread: measured with strace on `teleop console`, whose zenoh runtime has many
+//! threads, killed by SIGKILL: two SIGTERMs to two threads of its master, both seeing
+//! the old parent, and `_exit(143)` without results in 2 of 4 runs).
 //!
 //! If the process's parent has died by the time the signal arrives (a child of
 //! `teleop run` gets SIGTERM through `PR_SET_PDEATHSIG` when `teleop run` is killed), its
@@ -49,7 +55,7 @@ extern "C" fn on_signal(signal: libc::c_int) {
             }
         }
     }
-    if REQUESTED.swap(true, Ordering::SeqCst) && !orphaned {
+    if REQUESTED.swap(true, Ordering::SeqCst) && !orphaned && signal == libc::SIGINT {
         // SAFETY: _exit is async-signal-safe.
         unsafe { libc::_exit(128 + signal) };
     }
