@@ -57,8 +57,8 @@ use super::report::{
     describe_event, safety_record,
 };
 use super::{
-    Body, CsvRow, Failure, FaultPlan, Freshness, LINK_CAPACITY, Process, ProcessArgs, Role,
-    RunEnd, Setup, Telemetry, csv_fields, joint_columns, lifecycle,
+    Body, CsvRow, Failure, FaultPlan, Freshness, LINK_CAPACITY, Process, ProcessArgs, Role, RunEnd,
+    Setup, Telemetry, csv_fields, joint_columns, lifecycle,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
@@ -409,11 +409,7 @@ impl<const N: usize, D: ArmDynamics<N>> ControllerCycle<N, D> {
 
     /// Offers the newest plant state, if newer than the last, to the pipeline, and the
     /// plant's first brake report; records both.
-    fn receive_state(
-        &mut self,
-        k: u64,
-        record: &mut impl FnMut(Entry<N>),
-    ) -> Result<(), Failure> {
+    fn receive_state(&mut self, k: u64, record: &mut impl FnMut(Entry<N>)) -> Result<(), Failure> {
         self.states_silent += 1;
         let Some(s) = self.ports.state_rx.latest().map_err(Failure::Bridge)? else {
             return Ok(());

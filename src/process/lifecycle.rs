@@ -84,8 +84,12 @@ pub(crate) trait Process<const N: usize = JOINTS, D = rt_core::TwoLinkArm>: Size
 
     /// The results of a run that ended as `end` says, `report` its executor's; may put a
     /// failure of the process's own in `end` first. Drops the process's ports.
-    fn finish(self, setup: &Setup<N, D>, report: &ExecutorReport, end: &mut RunEnd)
-    -> Self::Results;
+    fn finish(
+        self,
+        setup: &Setup<N, D>,
+        report: &ExecutorReport,
+        end: &mut RunEnd,
+    ) -> Self::Results;
 }
 
 /// A row of a process's `ROLE.csv`: the file's header, and how one row is written.

@@ -248,7 +248,12 @@ impl<const N: usize, D: ArmDynamics<N>> Process<N, D> for MasterCycle<N> {
         Ok(())
     }
 
-    fn finish(self, setup: &Setup<N, D>, report: &ExecutorReport, end: &mut RunEnd) -> MasterResults {
+    fn finish(
+        self,
+        setup: &Setup<N, D>,
+        report: &ExecutorReport,
+        end: &mut RunEnd,
+    ) -> MasterResults {
         MasterResults {
             role: Role::Master.name().into(),
             mode: self.mode.as_str().into(),

@@ -55,8 +55,8 @@ use super::report::{
     BrakeRecord, InjectedRecord, PlantResults, RejectRecord, StreamIn, StreamOut, by_reason,
 };
 use super::{
-    Body, CsvRow, Failure, FaultPlan, Freshness, LatencyRecord, Ports, Process, ProcessArgs,
-    Role, RunEnd, Setup, Telemetry, csv_fields, joint_columns, lifecycle,
+    Body, CsvRow, Failure, FaultPlan, Freshness, LatencyRecord, Ports, Process, ProcessArgs, Role,
+    RunEnd, Setup, Telemetry, csv_fields, joint_columns, lifecycle,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;

@@ -100,7 +100,9 @@ pub(crate) trait Body: Send {
 /// SIGINT/SIGTERM stop flag installed and its [`Setup`] loaded (exit 2, the reason
 /// printed, when the arguments are unusable), runs `body` for the scenario's arm.
 pub(crate) fn start(role: Role, args: &ProcessArgs, body: impl Body) -> ExitCode {
-    on_big_stack(role, || {
+    // SAFETY: getppid cannot fail.
+    let parent = unsafe { libc::getppid() };
+    let code = on_big_stack(role, || {
         let _ = crate::executor::shutdown::install();
         let fail = |msg: String| {
             eprintln!("teleop {}: {msg}", role.name());
@@ -114,7 +116,18 @@ pub(crate) fn start(role: Role, args: &ProcessArgs, body: impl Body) -> ExitCode
             Ok(setup) => body.run(setup),
             Err(code) => code,
         })
-    })
+    });
+    // An orphan (its supervisor died, even by SIGKILL, and PR_SET_PDEATHSIG stopped it)
+    // may be the last of its host's run: nobody else will remove what iceoryx2 keeps of
+    // the instance (the dead supervisor's nodes, the node counter). `remove` leaves
+    // everything while another node of the instance lives.
+    // SAFETY: getppid cannot fail.
+    if unsafe { libc::getppid() } != parent
+        && let Ok(instance) = Instance::new(&args.instance)
+    {
+        let _ = instance.remove();
+    }
+    code
 }
 
 /// What a process works from, prepared before its cycle starts.

@@ -393,6 +393,7 @@ impl<const N: usize, D> Summary<'_, N, D> {
             self.out_dir.display(),
             self.trace_path.display()
         );
+        table.push_str(&crate::gateway::summary::table_lines(self.out_dir));
         table
     }
 
@@ -471,6 +472,7 @@ impl<const N: usize, D> Summary<'_, N, D> {
             })
             .collect();
         out.insert("processes".into(), Value::Object(processes));
+        out.extend(crate::gateway::summary::json_fields(self.out_dir));
         out.insert("outcome".into(), json!(outcome));
         Value::Object(out)
     }
