@@ -291,15 +291,14 @@ fn open_recording<P: Process>(
     };
     let overrides = common.overrides();
     let header = header_of(&RunIdentity {
-        scenario_arg: &common.scenario.name,
+        source: &setup.source,
         overrides: &overrides,
         scenario: &setup.scenario,
         t0_ns: setup.t0_ns,
         ticks: setup.ticks,
         instance: &common.instance,
-    })
-    .and_then(|h| RecordWriter::create(path, &h));
-    match header {
+    });
+    match RecordWriter::create(path, &header) {
         Ok(w) => Ok(Some((path.to_path_buf(), w))),
         Err(e) => {
             setup.say(format!("--record: {e}"));

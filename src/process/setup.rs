@@ -109,6 +109,8 @@ where
 pub(crate) struct Setup {
     pub role: Role,
     pub scenario: Scenario,
+    /// The scenario's TOML as read, which `scenario` was parsed from.
+    pub source: scenario::Source,
     pub instance: Instance,
     pub t0_ns: i64,
     pub period_ns: i64,
@@ -127,7 +129,10 @@ impl Setup {
             eprintln!("teleop {}: {msg}", role.name());
             ExitCode::from(2)
         };
-        let scenario = scenario::load(&args.scenario.name, &args.overrides())
+        let source =
+            scenario::Source::read(&args.scenario.name).map_err(|e| fail(e.to_string()))?;
+        let scenario = source
+            .parse(&args.overrides())
             .map_err(|e| fail(e.to_string()))?;
         let instance = Instance::new(&args.instance).map_err(|e| fail(e.to_string()))?;
         let period_ns = scenario.run.period_ns;
@@ -153,6 +158,7 @@ impl Setup {
             role,
             ticks: scenario.run.ticks,
             scenario,
+            source,
             instance,
             t0_ns: args.t0_ns,
             period_ns,

@@ -2,15 +2,13 @@
 //! overrides, which `scenario::parse` resolves again to the same scenario), the tick
 //! grid and the build.
 
-use std::path::Path;
-
 use super::format::{BuildId, Header, RecordedScenario};
-use crate::scenario::{Overrides, Scenario, builtin_text};
+use crate::scenario::{Overrides, Scenario, Source};
 
 /// What identifies the run being recorded.
 pub struct RunIdentity<'a> {
-    /// `--scenario`: a built-in name or a TOML file.
-    pub scenario_arg: &'a str,
+    /// `--scenario` as it was read: the text `scenario` was parsed from.
+    pub source: &'a Source,
     /// The command-line overrides the scenario was loaded with.
     pub overrides: &'a Overrides,
     /// The scenario as loaded (its safety profile is the resolved one).
@@ -24,25 +22,16 @@ pub struct RunIdentity<'a> {
 }
 
 /// The recording header of `run`.
-pub fn header_of(run: &RunIdentity<'_>) -> Result<Header, String> {
-    let (origin, text, base_dir) = match builtin_text(run.scenario_arg) {
-        Some(text) => (run.scenario_arg.to_string(), text.to_string(), None),
-        None => {
-            let path = Path::new(run.scenario_arg);
-            let text =
-                std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-            let base = path.parent().map(|p| p.display().to_string());
-            (path.display().to_string(), text, base)
-        }
-    };
+pub fn header_of(run: &RunIdentity<'_>) -> Header {
     let o = run.overrides;
-    Ok(Header {
+    let source = run.source;
+    Header {
         format: "teleop-recording".into(),
         build: BuildId::current(),
         scenario: RecordedScenario {
-            origin,
-            text,
-            base_dir,
+            origin: source.origin.clone(),
+            text: source.text.clone(),
+            base_dir: source.base_dir.as_ref().map(|p| p.display().to_string()),
             rate_hz: o.rate_hz,
             duration_s: o.duration_s,
             delay: o.delay.map(|d| d.to_string()),
@@ -52,5 +41,5 @@ pub fn header_of(run: &RunIdentity<'_>) -> Result<Header, String> {
         period_ns: run.scenario.run.period_ns,
         ticks: run.ticks,
         instance: run.instance.into(),
-    })
+    }
 }

@@ -55,7 +55,7 @@ mod schema_doc;
 #[cfg(test)]
 mod tests;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use plant_sim::{DisturbanceSum, Trajectory};
 use rt_core::safety::SampleLimits;
@@ -125,25 +125,62 @@ pub struct Scenario {
     pub warnings: Vec<String>,
 }
 
-/// Loads `name_or_path`: a built-in name, or a path to a TOML file (anything ending in
-/// `.toml` or naming an existing file). Overrides are applied before checking.
+/// A scenario's TOML as it was read: the text that was parsed, where it came from, and
+/// the folder its relative paths are resolved in. A recording's header keeps this text, so
+/// it is the one `load` parsed, not a second read of a file that may have changed since.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Source {
+    /// The built-in name, or the file's path as given.
+    pub origin: String,
+    /// The TOML text.
+    pub text: String,
+    /// The file's folder (`None` for a built-in scenario).
+    pub base_dir: Option<PathBuf>,
+}
+
+impl Source {
+    /// Reads `name_or_path`: a built-in name, or a path to a TOML file (anything ending in
+    /// `.toml` or naming an existing file).
+    pub fn read(name_or_path: &str) -> Result<Self, ScenarioError> {
+        if let Some(text) = builtin_text(name_or_path) {
+            return Ok(Self {
+                origin: name_or_path.to_string(),
+                text: text.to_string(),
+                base_dir: None,
+            });
+        }
+        let path = Path::new(name_or_path);
+        if name_or_path.ends_with(".toml") || path.is_file() {
+            let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Read {
+                path: path.to_path_buf(),
+                reason: e.to_string(),
+            })?;
+            return Ok(Self {
+                origin: path.display().to_string(),
+                text,
+                base_dir: path.parent().map(Path::to_path_buf),
+            });
+        }
+        Err(ScenarioError::UnknownScenario {
+            name: name_or_path.to_string(),
+            known: builtin_names().collect(),
+        })
+    }
+
+    /// Parses and checks the text with `overrides` applied.
+    pub fn parse(&self, overrides: &Overrides) -> Result<Scenario, ScenarioError> {
+        parse(
+            &self.text,
+            &self.origin,
+            self.base_dir.as_deref(),
+            overrides,
+        )
+    }
+}
+
+/// Loads `name_or_path` (see [`Source::read`]). Overrides are applied before checking.
 pub fn load(name_or_path: &str, overrides: &Overrides) -> Result<Scenario, ScenarioError> {
-    if let Some(text) = builtin_text(name_or_path) {
-        return parse(text, name_or_path, None, overrides);
-    }
-    let path = Path::new(name_or_path);
-    if name_or_path.ends_with(".toml") || path.is_file() {
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Read {
-            path: path.to_path_buf(),
-            reason: e.to_string(),
-        })?;
-        let origin = path.display().to_string();
-        return parse(&text, &origin, path.parent(), overrides);
-    }
-    Err(ScenarioError::UnknownScenario {
-        name: name_or_path.to_string(),
-        known: builtin_names().collect(),
-    })
+    Source::read(name_or_path)?.parse(overrides)
 }
 
 /// Parses and checks scenario `text`. `origin` names it in messages (and is the default
