@@ -108,11 +108,13 @@ pub(crate) fn start(role: Role, args: &ProcessArgs, body: impl Body) -> ExitCode
             eprintln!("teleop {}: {msg}", role.name());
             ExitCode::from(2)
         };
-        let any = match scenario::load_any(&args.scenario.name, &args.overrides()) {
-            Ok(any) => any,
+        let loaded = scenario::Source::read(&args.scenario.name)
+            .and_then(|source| Ok((source.parse_any(&args.overrides())?, source)));
+        let (any, source) = match loaded {
+            Ok(loaded) => loaded,
             Err(e) => return fail(e.to_string()),
         };
-        crate::with_scenario!(&any, sc => match Setup::load(role, args, sc.clone()) {
+        crate::with_scenario!(&any, sc => match Setup::load(role, args, sc.clone(), source) {
             Ok(setup) => body.run(setup),
             Err(code) => code,
         })
@@ -134,6 +136,8 @@ pub(crate) fn start(role: Role, args: &ProcessArgs, body: impl Body) -> ExitCode
 pub(crate) struct Setup<const N: usize = JOINTS, D = rt_core::TwoLinkArm> {
     pub role: Role,
     pub scenario: Scenario<N, D>,
+    /// The scenario's TOML as read, which `scenario` was parsed from.
+    pub source: scenario::Source,
     pub instance: Instance,
     pub t0_ns: i64,
     pub period_ns: i64,
@@ -145,12 +149,13 @@ pub(crate) struct Setup<const N: usize = JOINTS, D = rt_core::TwoLinkArm> {
 }
 
 impl<const N: usize, D> Setup<N, D> {
-    /// Checks the arguments against the loaded `scenario`; prints the reason and returns
-    /// exit code 2 when they are unusable.
+    /// Checks the arguments against the loaded `scenario` (parsed from `source`); prints
+    /// the reason and returns exit code 2 when they are unusable.
     pub(crate) fn load(
         role: Role,
         args: &ProcessArgs,
         scenario: Scenario<N, D>,
+        source: scenario::Source,
     ) -> Result<Self, ExitCode> {
         let fail = |msg: String| {
             eprintln!("teleop {}: {msg}", role.name());
@@ -180,6 +185,7 @@ impl<const N: usize, D> Setup<N, D> {
             role,
             ticks: scenario.run.ticks,
             scenario,
+            source,
             instance,
             t0_ns: args.t0_ns,
             period_ns,
