@@ -113,10 +113,10 @@ impl Host for Patient<'_> {
 
     fn finish(&mut self, out_dir: &Path, _s: &Supervision) -> Vec<String> {
         let mut problems = Vec::new();
-        if let (Some(r), Some(session)) = (self.results.take(), &self.session) {
-            if let Err(e) = r.take(session, &self.keys, out_dir) {
-                problems.push(e);
-            }
+        if let (Some(r), Some(session)) = (self.results.take(), &self.session)
+            && let Err(e) = r.take(session, &self.keys, out_dir)
+        {
+            problems.push(e);
         }
         problems.extend(super::stop_gateways(
             self.gateway.take().into_iter().collect(),

@@ -10,6 +10,7 @@
 //! out, or its results are incomplete; 2 for bad input; 130 when interrupted.
 
 pub mod gather;
+mod host;
 mod summary;
 pub mod supervisor;
 
@@ -28,6 +29,8 @@ use crate::process::report::{
 };
 use crate::scenario::{self, ArmDynamics};
 use crate::wiring::{ContactKind, MasterMode};
+pub(crate) use host::{Host, Launched};
+use host::{instances, remove_all};
 use supervisor::{ChildSpec, Ending, Supervision};
 
 /// Arguments of `teleop run`.
@@ -128,43 +131,10 @@ impl RunArgs {
     }
 }
 
-const ROLES: [&str; 3] = ["plant", "controller", "master"];
+pub(crate) const ROLES: [&str; 3] = ["plant", "controller", "master"];
 
 fn say(msg: impl std::fmt::Display) {
     eprintln!("teleop run: {msg}");
-}
-
-/// What differs between `teleop run`, `teleop console` and `teleop patient`: which of
-/// the three processes this host starts, under which iceoryx2 instance, and what runs
-/// beside them (the master link's gateways, the handshake with the other host).
-pub(crate) trait Host {
-    /// The roles this host starts, in start order (a subset of [`ROLES`]).
-    fn roles(&self) -> &'static [&'static str] {
-        &ROLES
-    }
-    /// The iceoryx2 instance of `role`'s process.
-    fn instance_of(&self, _role: &str, run: &Instance) -> Instance {
-        run.clone()
-    }
-    /// Before the processes start: returns tick 0 in the local CLOCK_MONOTONIC
-    /// (`proposed_t0_ns` unless the host agrees another with a peer). `Err((why, code))`
-    /// ends the run before anything started. Generic in the scenario's arm: the gateways
-    /// carry its `N` joints.
-    fn start<const N: usize, D: ArmDynamics<N>>(
-        &mut self,
-        _sc: &scenario::Scenario<N, D>,
-        _run: &Instance,
-        proposed_t0_ns: i64,
-    ) -> Result<i64, (String, u8)> {
-        Ok(proposed_t0_ns)
-    }
-    /// When [`Host::start`] failed: stops what it started (nothing of the run remains).
-    fn abort(&mut self) {}
-    /// After every process ended, before the shared memory is removed and the summary
-    /// made: stops what [`Host::start`] started; what went wrong, as problems of the run.
-    fn finish(&mut self, _out_dir: &Path, _s: &Supervision) -> Vec<String> {
-        Vec::new()
-    }
 }
 
 /// `teleop run` over iceoryx2 alone.
@@ -200,26 +170,6 @@ pub(crate) fn deployed(args: &RunArgs, host: &mut impl Host) -> ExitCode {
     }
 }
 
-/// A run whose processes have ended and whose shared memory is removed.
-pub(crate) struct Launched {
-    pub scenario: scenario::AnyScenario,
-    pub instance: Instance,
-    pub out_dir: PathBuf,
-    pub supervision: Supervision,
-    pub problems: Vec<String>,
-}
-
-impl Launched {
-    /// The exit code, given whether the summary found the run ok.
-    pub fn exit_code(&self, ok: bool) -> ExitCode {
-        match self.supervision.ending {
-            Ending::Interrupted => ExitCode::from(130),
-            Ending::Completed if ok => ExitCode::SUCCESS,
-            _ => ExitCode::from(1),
-        }
-    }
-}
-
 /// Loads and checks the scenario, starts `host`'s processes, supervises them until they
 /// end and removes their shared memory; prints how it ended. `Err`: the exit code of a
 /// run that could not start.
@@ -251,21 +201,7 @@ fn launch_scenario<const N: usize, D: ArmDynamics<N>>(
         ExitCode::from(2)
     };
     check_scenario(sc).map_err(bad)?;
-    if !(0.1..=60.0).contains(&args.startup_margin) {
-        return Err(bad(format!(
-            "--startup-margin {}: allowed is 0.1 to 60 s",
-            args.startup_margin
-        )));
-    }
-    if !(0.0..=60.0).contains(&args.grace) {
-        return Err(bad(format!("--grace {}: allowed is 0 to 60 s", args.grace)));
-    }
-    let fault = args
-        .fault
-        .as_deref()
-        .map(parse_fault)
-        .transpose()
-        .map_err(bad)?;
+    let fault = check_args(args).map_err(bad)?;
     let instance = match &args.instance {
         Some(name) => Instance::new(name).map_err(|e| bad(e.to_string()))?,
         None => Instance::unique(),
@@ -368,21 +304,18 @@ fn launch_scenario<const N: usize, D: ArmDynamics<N>>(
     Ok((instance, out_dir, supervision, problems))
 }
 
-/// The distinct instances of `host`'s processes, the run's own first.
-fn instances(host: &impl Host, run: &Instance) -> Vec<Instance> {
-    let mut v = vec![run.clone()];
-    for role in ROLES {
-        let i = host.instance_of(role, run);
-        if v.iter().all(|x| x.name() != i.name()) {
-            v.push(i);
-        }
+/// The timing arguments checked; the `--fault` asked for. `Err` names the bad one.
+fn check_args(args: &RunArgs) -> Result<Option<(String, String)>, String> {
+    if !(0.1..=60.0).contains(&args.startup_margin) {
+        return Err(format!(
+            "--startup-margin {}: allowed is 0.1 to 60 s",
+            args.startup_margin
+        ));
     }
-    v
-}
-
-/// Removes the shared memory of every instance in `instances`; what went wrong.
-fn remove_all(instances: &[Instance]) -> Vec<String> {
-    instances.iter().flat_map(remove_shared_memory).collect()
+    if !(0.0..=60.0).contains(&args.grace) {
+        return Err(format!("--grace {}: allowed is 0 to 60 s", args.grace));
+    }
+    args.fault.as_deref().map(parse_fault).transpose()
 }
 
 /// The scenario checked for `teleop run`; its safety profile and warnings printed.
@@ -397,7 +330,7 @@ fn check_scenario<const N: usize, D>(sc: &scenario::Scenario<N, D>) -> Result<()
 }
 
 /// Removes the run's shared-memory files; what went wrong, as problems of the run.
-fn remove_shared_memory(instance: &Instance) -> Vec<String> {
+pub(crate) fn remove_shared_memory(instance: &Instance) -> Vec<String> {
     let mut problems: Vec<String> = Vec::new();
     match instance.remove() {
         Ok(_) => {}

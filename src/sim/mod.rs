@@ -373,11 +373,11 @@ fn main_with<const N: usize, D: ArmDynamics<N>>(args: &SimArgs, sc: &Scenario<N,
     for w in &sc.warnings {
         eprintln!("teleop sim: warning: {w}");
     }
-    let mut trace = match create_trace(args, &sc) {
+    let mut trace = match create_trace(args, sc) {
         Ok(t) => t,
         Err(code) => return code,
     };
-    let mut figures = args.plot.as_ref().map(|_| figure_builder(&sc));
+    let mut figures = args.plot.as_ref().map(|_| figure_builder(sc));
     let schedule = match &args.timing_of {
         Some(dir) => match Schedule::load(dir, sc.run.ticks) {
             Ok(s) => Some(s),
@@ -397,7 +397,7 @@ fn main_with<const N: usize, D: ArmDynamics<N>>(args: &SimArgs, sc: &Scenario<N,
     };
     let started = Instant::now();
     let result = run_inner(
-        &sc,
+        sc,
         world,
         trace.as_mut(),
         figures.as_mut(),
@@ -412,9 +412,9 @@ fn main_with<const N: usize, D: ArmDynamics<N>>(args: &SimArgs, sc: &Scenario<N,
             return ExitCode::from(e.exit_code());
         }
     };
-    let mut summary = summarize(&sc, &run);
+    let mut summary = summarize(sc, &run);
     if let (Some(dir), Some(schedule)) = (&args.timing_of, &schedule) {
-        match compare_with_run(dir, &sc, schedule, &run) {
+        match compare_with_run(dir, sc, schedule, &run) {
             Ok(replay) => summary.timing_replay = Some(replay),
             Err(e) => {
                 eprintln!("teleop sim: --timing-of {}: {e}", dir.display());
@@ -446,7 +446,7 @@ fn main_with<const N: usize, D: ArmDynamics<N>>(args: &SimArgs, sc: &Scenario<N,
         code = code.max(write_json(path, &summary));
     }
     if let (Some(dir), Some(builder)) = (&args.plot, figures) {
-        code = code.max(write_figures(&sc, builder, dir, args.format));
+        code = code.max(write_figures(sc, builder, dir, args.format));
     }
     if let Some(e) = &run.failure {
         eprintln!("teleop sim: the run stopped early: {e}");
