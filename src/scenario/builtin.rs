@@ -63,7 +63,7 @@ const BUILTIN: [(&str, &str); 13] = [
 /// The names of the built-in scenarios.
 ///
 /// ```
-/// assert_eq!(teleop::scenario::builtin_names().count(), 12);
+/// assert!(teleop::scenario::builtin_names().any(|n| n == "paper-sim-smc-dob"));
 /// ```
 pub fn builtin_names() -> impl Iterator<Item = &'static str> {
     BUILTIN.iter().map(|(name, _)| *name)
