@@ -1,0 +1,51 @@
+//! The 6-joint PUMA 560 scenario through the deployed system: `teleop run --scenario
+//! puma560-smc-dob` on its defaults (4 kHz, three processes over iceoryx2) completes with
+//! nothing unsafe and tracks every joint within the sliding mode's chattering bound.
+
+mod common;
+
+use common::{scratch, teleop_ok};
+use rt_core::Dynamics;
+use serde_json::Value;
+use teleop::scenario::{self, AnyScenario, Overrides};
+
+/// The bound is the one of tests/arm_scenario.rs (`|e| <= delta_i h / (M_ii lambda)` in
+/// sliding mode, a factor 2 for `M_ii` along the path), on the RMS rather than the
+/// maximum: a deployed run skips a few cycles on a loaded machine (the plant holds the
+/// last torque one more tick), which moves a maximum but not the RMS over 32000 ticks.
+#[test]
+fn puma560_smc_dob_runs_deployed_at_4_khz_and_tracks_every_joint() {
+    let dir = scratch("puma-run");
+    let json = dir.join("run.json");
+    teleop_ok(&[
+        "run",
+        "--scenario",
+        "puma560-smc-dob",
+        "--json",
+        common::arg(&json),
+    ]);
+    let run: Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).expect("the JSON")).expect("JSON");
+    assert_eq!(run["outcome"]["ok"], true, "{}", run["outcome"]);
+    assert_eq!(run["completed"], true);
+    assert_eq!(run["rate_hz"], 4000.0);
+    assert_eq!(run["samples_lost"], 0);
+    assert_eq!(run["telemetry_lost"], 0);
+    assert_eq!(run["safety"]["safe_stop_ticks"], 0);
+    assert_eq!(run["safety"]["brake_ticks"], 0);
+    let Ok(AnyScenario::Chain6(sc)) = scenario::load_any("puma560-smc-dob", &Overrides::default())
+    else {
+        panic!("a 6-joint scenario");
+    };
+    let m0 = sc.arm_nominal.inertia(&sc.initial.q);
+    let h = sc.run.period_ns as f64 / 1e9;
+    let gains = sc.controller.switching_gains.expect("a gain per joint");
+    let lambda = sc.controller.gains.lambda;
+    let rms = run["tracking_rms_rad"].as_array().expect("per joint");
+    assert_eq!(rms.len(), 6);
+    for j in 0..6 {
+        let bound = 2.0 * gains[j] * h / (m0[(j, j)] * lambda[j]);
+        let e = rms[j].as_f64().expect("a number");
+        assert!(e < bound, "joint {}: RMS e {e:e} rad > {bound:e}", j + 1);
+    }
+}
