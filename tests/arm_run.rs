@@ -5,13 +5,10 @@
 mod common;
 
 use common::{scratch, teleop_ok};
-use rt_core::Dynamics;
 use serde_json::Value;
-use teleop::scenario::{self, AnyScenario, Overrides};
 
-/// The bound is the one of tests/arm_scenario.rs (`|e| <= delta_i h / (M_ii lambda)` in
-/// sliding mode, a factor 2 for `M_ii` along the path), on the RMS rather than the
-/// maximum: a deployed run skips a few cycles on a loaded machine (the plant holds the
+/// The bound is [`common::puma560_chattering_bound_rad`], as in tests/arm_scenario.rs, on
+/// the RMS rather than the maximum: a deployed run skips a few cycles on a loaded machine (the plant holds the
 /// last torque one more tick), which moves a maximum but not the RMS over 32000 ticks.
 #[test]
 fn puma560_smc_dob_runs_deployed_at_4_khz_and_tracks_every_joint() {
@@ -33,19 +30,16 @@ fn puma560_smc_dob_runs_deployed_at_4_khz_and_tracks_every_joint() {
     assert_eq!(run["telemetry_lost"], 0);
     assert_eq!(run["safety"]["safe_stop_ticks"], 0);
     assert_eq!(run["safety"]["brake_ticks"], 0);
-    let Ok(AnyScenario::Chain6(sc)) = scenario::load_any("puma560-smc-dob", &Overrides::default())
-    else {
-        panic!("a 6-joint scenario");
-    };
-    let m0 = sc.arm_nominal.inertia(&sc.initial.q);
-    let h = sc.run.period_ns as f64 / 1e9;
-    let gains = sc.controller.switching_gains.expect("a gain per joint");
-    let lambda = sc.controller.gains.lambda;
+    let bound = common::puma560_chattering_bound_rad();
     let rms = run["tracking_rms_rad"].as_array().expect("per joint");
     assert_eq!(rms.len(), 6);
     for j in 0..6 {
-        let bound = 2.0 * gains[j] * h / (m0[(j, j)] * lambda[j]);
         let e = rms[j].as_f64().expect("a number");
-        assert!(e < bound, "joint {}: RMS e {e:e} rad > {bound:e}", j + 1);
+        assert!(
+            e < bound[j],
+            "joint {}: RMS e {e:e} rad > {:e}",
+            j + 1,
+            bound[j]
+        );
     }
 }

@@ -7,9 +7,7 @@ mod common;
 use std::path::Path;
 
 use common::{scratch, teleop_exit_2, teleop_ok};
-use rt_core::Dynamics;
 use serde_json::Value;
-use teleop::scenario::{self, AnyScenario, Overrides};
 
 const PUMA: &str = include_str!("../scenarios/puma560-smc-dob.toml");
 
@@ -24,13 +22,11 @@ fn edited(dir: &Path, name: &str, replace: &str, by: &str) -> String {
     path.to_str().expect("utf-8").to_owned()
 }
 
-/// In sliding mode `S` chatters by one tick of the switching term, at most
-/// `delta_i h / M_ii` (the wrist's inertias are 1e-4 of the shoulder's, so the bound is
-/// per joint), and `e` follows `S` through `e' = -lambda e + S`: `|e| <= delta_i h /
-/// (M_ii lambda)`. `M_ii` is taken at `q_s(0)`; along the trajectory the diagonal changes
-/// by less than the factor 2 allowed here. A law that does not slide (a wrong model term,
+/// In sliding mode `|e| <= delta_i h / (M_ii lambda)` per joint
+/// ([`common::puma560_chattering_bound_rad`]; the wrist's inertias are 1e-4 of the
+/// shoulder's, so the bound is per joint). A law that does not slide (a wrong model term,
 /// a switching gain too small to reach the surface) is far outside: one scalar gain of
-/// 0.1 N m left 1.2e-2 rad on joint 1 (docs/arms.md).
+/// 0.1 N m took 9 s to reach the surface on joint 1 (scenarios/puma560-smc-dob.toml).
 #[test]
 fn puma560_smc_dob_tracks_within_the_chattering_bound_on_every_joint() {
     let dir = scratch("puma-sim");
@@ -48,20 +44,16 @@ fn puma560_smc_dob_tracks_within_the_chattering_bound_on_every_joint() {
     assert_eq!(summary["arm"]["name"], "puma560");
     assert_eq!(summary["arm"]["joints"], 6);
     assert_eq!(summary["safety"]["safe_stop_ticks"], 0);
-    let Ok(AnyScenario::Chain6(sc)) =
-        scenario::load_any("puma560-smc-dob", &Overrides::simulated())
-    else {
-        panic!("a 6-joint scenario");
-    };
-    let m0 = sc.arm_nominal.inertia(&sc.initial.q);
-    let h = sc.run.period_ns as f64 / 1e9;
-    let gains = sc.controller.switching_gains.expect("a gain per joint");
-    let lambda = sc.controller.gains.lambda;
+    let bound = common::puma560_chattering_bound_rad();
     let max = &summary["tracking_max_rad"];
     for j in 0..6 {
-        let bound = 2.0 * gains[j] * h / (m0[(j, j)] * lambda[j]);
         let e = max[j].as_f64().expect("a number");
-        assert!(e < bound, "joint {}: max |e| {e:e} rad > {bound:e}", j + 1);
+        assert!(
+            e < bound[j],
+            "joint {}: max |e| {e:e} rad > {:e}",
+            j + 1,
+            bound[j]
+        );
     }
     assert_eq!(
         summary["tracking_rms_rad"].as_array().map(Vec::len),

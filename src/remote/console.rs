@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use serde_json::json;
 use shm_bridge::Instance;
 
-use super::handshake::{self, Hello};
+use super::handshake;
 use super::{RemoteArgs, results};
 use crate::gateway::{self, Endpoints, Keys, Side, wire::Clock};
 use crate::process::report::{self, MasterResults};
@@ -108,26 +108,17 @@ impl Host for Console<'_> {
         run: &Instance,
         _t0: i64,
     ) -> Result<i64, (String, u8)> {
-        let session = gateway::session::open(&self.endpoints).map_err(|e| (e, 1))?;
-        let hello = Hello::new(sc, Side::Console, self.args.clock);
-        eprintln!(
-            "teleop console: link {:?} on {:?}, waiting for the patient ({})",
-            self.keys.name, self.endpoints, hello.digest
-        );
-        let _beacon = handshake::Beacon::start(&session, &self.keys, &hello).map_err(|e| (e, 1))?;
-        self.session = Some(session.clone());
-        handshake::exchange_hello(&session, &self.keys, &hello, self.args.handshake_timeout())?;
-        let g = gateway::Gateway {
-            side: Side::Console,
-            session: session.clone(),
-            keys: self.keys.clone(),
-            instance: run.clone(),
-            clock: self.args.clock,
-            profile: sc.delay.clone(),
-        };
-        let running = gateway::start::<N>(g).map_err(|e| (e, 1))?;
-        let shared = std::sync::Arc::clone(&running.shared);
-        self.gateway = Some(running);
+        let met = super::meet(
+            self.args,
+            (&self.endpoints, &self.keys),
+            sc,
+            run,
+            Side::Console,
+        )?;
+        let session = met.session.clone();
+        self.session = Some(met.session.clone());
+        let shared = std::sync::Arc::clone(&met.gateway.shared);
+        self.gateway = Some(met.gateway);
         let start = handshake::receive_start(&session, &self.keys, self.args.handshake_timeout())
             .map_err(|e| (e, 1))?;
         let offset = match self.args.clock {

@@ -18,8 +18,11 @@ mod results;
 use std::path::Path;
 use std::time::Duration;
 
-use crate::gateway::{self, Endpoints, Keys, wire::Clock};
+use shm_bridge::Instance;
+
+use crate::gateway::{self, Endpoints, Keys, Side, wire::Clock};
 use crate::run::{MasterLink, RunArgs};
+use crate::scenario::{ArmDynamics, Scenario};
 
 pub use console::main as console_main;
 pub use patient::main as patient_main;
@@ -74,6 +77,56 @@ impl RemoteArgs {
     fn handshake_timeout(&self) -> Duration {
         Duration::from_secs_f64(self.handshake_timeout)
     }
+}
+
+/// What [`meet`] leaves running: the zenoh session, the hello beacon (saying hello until
+/// dropped, when tick 0 is agreed) and the gateway of this side.
+struct Met {
+    session: zenoh::Session,
+    _beacon: handshake::Beacon,
+    gateway: gateway::Running,
+}
+
+/// The first steps of both sides' [`crate::run::Host::start`]: opens the zenoh session,
+/// says hello until the other side answers with the same scenario, and starts this
+/// `side`'s gateway on the local instance `run`.
+fn meet<const N: usize, D: ArmDynamics<N>>(
+    args: &RemoteArgs,
+    (endpoints, keys): (&Endpoints, &Keys),
+    sc: &Scenario<N, D>,
+    run: &Instance,
+    side: Side,
+) -> Result<Met, (String, u8)> {
+    let session = gateway::session::open(endpoints).map_err(|e| (e, 1))?;
+    let hello = handshake::Hello::new(sc, side, args.clock);
+    let other = match side {
+        Side::Console => Side::Patient,
+        Side::Patient => Side::Console,
+    };
+    eprintln!(
+        "teleop {}: link {:?} on {:?}, waiting for the {} ({})",
+        gateway::side_name(side),
+        keys.name,
+        endpoints,
+        gateway::side_name(other),
+        hello.digest
+    );
+    let beacon = handshake::Beacon::start(&session, keys, &hello).map_err(|e| (e, 1))?;
+    handshake::exchange_hello(&session, keys, &hello, args.handshake_timeout())?;
+    let g = gateway::Gateway {
+        side,
+        session: session.clone(),
+        keys: keys.clone(),
+        instance: run.clone(),
+        clock: args.clock,
+        profile: sc.delay.clone(),
+    };
+    let gateway = gateway::start::<N>(g).map_err(|e| (e, 1))?;
+    Ok(Met {
+        session,
+        _beacon: beacon,
+        gateway,
+    })
 }
 
 /// Stops `gateways`, writes their reports into `out_dir`; a gateway that failed, as a

@@ -9,7 +9,7 @@ use std::time::Duration;
 
 use shm_bridge::Instance;
 
-use super::handshake::{self, Hello, Start};
+use super::handshake::{self, Start};
 use super::{RemoteArgs, results};
 use crate::gateway::{self, Endpoints, Keys, Side};
 use crate::run::Host;
@@ -56,27 +56,18 @@ impl Host for Patient<'_> {
         run: &Instance,
         _t0: i64,
     ) -> Result<i64, (String, u8)> {
-        let session = gateway::session::open(&self.endpoints).map_err(|e| (e, 1))?;
-        let hello = Hello::new(sc, Side::Patient, self.args.clock);
-        eprintln!(
-            "teleop patient: link {:?} on {:?}, waiting for the console ({})",
-            self.keys.name, self.endpoints, hello.digest
-        );
-        let _beacon = handshake::Beacon::start(&session, &self.keys, &hello).map_err(|e| (e, 1))?;
-        self.session = Some(session.clone());
-        handshake::exchange_hello(&session, &self.keys, &hello, self.args.handshake_timeout())?;
+        let met = super::meet(
+            self.args,
+            (&self.endpoints, &self.keys),
+            sc,
+            run,
+            Side::Patient,
+        )?;
+        let session = met.session.clone();
+        self.session = Some(met.session.clone());
+        let shared = std::sync::Arc::clone(&met.gateway.shared);
+        self.gateway = Some(met.gateway);
         self.results = Some(results::Receiver::declare(&session, &self.keys).map_err(|e| (e, 1))?);
-        let g = gateway::Gateway {
-            side: Side::Patient,
-            session: session.clone(),
-            keys: self.keys.clone(),
-            instance: run.clone(),
-            clock: self.args.clock,
-            profile: sc.delay.clone(),
-        };
-        let running = gateway::start::<N>(g).map_err(|e| (e, 1))?;
-        let shared = std::sync::Arc::clone(&running.shared);
-        self.gateway = Some(running);
         let now = crate::executor::clock::now_ns();
         handshake::wait_for_offset(&shared, now + 5_000_000_000).map_err(|e| (e, 1))?;
         let margin_ns = (self.args.run.startup_margin * 1e9) as i64;

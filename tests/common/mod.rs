@@ -175,3 +175,22 @@ impl Svg {
             .collect()
     }
 }
+
+/// The bound on `|e|` of `puma560-smc-dob` in sliding mode, per joint: `S` chatters by
+/// one tick of the switching term, at most `delta_i h / M_ii`, and `e` follows `S`
+/// through `e' = -lambda e + S`, so `|e| <= delta_i h / (M_ii lambda)`; `M_ii` is taken
+/// at `q_s(0)`, and along the trajectory the diagonal changes by less than the factor 2
+/// allowed here.
+pub fn puma560_chattering_bound_rad() -> [f64; 6] {
+    use rt_core::Dynamics;
+    use teleop::scenario::{self, AnyScenario, Overrides};
+    let Ok(AnyScenario::Chain6(sc)) = scenario::load_any("puma560-smc-dob", &Overrides::default())
+    else {
+        panic!("puma560-smc-dob is a 6-joint scenario");
+    };
+    let m0 = sc.arm_nominal.inertia(&sc.initial.q);
+    let h = sc.run.period_ns as f64 / 1e9;
+    let gains = sc.controller.switching_gains.expect("a gain per joint");
+    let lambda = sc.controller.gains.lambda;
+    std::array::from_fn(|j| 2.0 * gains[j] * h / (m0[(j, j)] * lambda[j]))
+}
