@@ -266,24 +266,41 @@ fn console_and_patient_in_two_network_namespaces_run_the_default_scenario() {
     assert_offset_is_zero(&s);
     assert_eq!(read_json(&cjson)["outcome"]["ok"], true);
 
-    // Tracking within 1.5x of the simulator's (the bar): the emulated delay is
-    // keyed on the agreed tick grid, so the network's own delay (well under the 1 s
-    // profile) changes nothing but the ticks the machine's timing perturbed.
+    // Tracking within 1.5x of the simulator's (the bar), the simulator run under
+    // the timing this run realised (`--timing-of`: its late torques, stale states and
+    // skipped cycles). Against the plain `teleop sim` the bar measures the machine, not
+    // the link: under the parallel test load of CI's 2 cores one run skipped 108
+    // controller cycles and had 1722 late torques, and joint 2's RMS, 5.5e-6 rad in the
+    // simulator, was 9.2e-5 in the run and in its timing replay alike. The replay must
+    // also find the patient's record bit-identical: the link delivered what the master
+    // sent, on the agreed tick grid.
     let sim_json = t.path("sim.json");
     let st = Command::new(BIN)
         .args(["sim", "--json"])
         .arg(&sim_json)
+        .arg("--timing-of")
+        .arg(&pout)
         .output()
         .expect("sim");
-    assert!(st.status.success());
+    assert!(
+        st.status.success(),
+        "the timing replay diverges:\n{}\n{}",
+        String::from_utf8_lossy(&st.stdout),
+        String::from_utf8_lossy(&st.stderr)
+    );
     let sim = read_json(&sim_json);
+    assert_eq!(
+        sim["timing_replay"]["identical"], true,
+        "{}",
+        sim["timing_replay"]
+    );
     for (run, sim) in numbers(&s["tracking_rms_rad"])
         .iter()
         .zip(numbers(&sim["tracking_rms_rad"]))
     {
         assert!(
             *run <= 1.5 * sim,
-            "tracking RMS {run} against the simulator's {sim}"
+            "tracking RMS {run} against the simulator's {sim} under the run's timing"
         );
     }
     drop(ns);
