@@ -34,7 +34,9 @@
 //! master sample and each force feedback arrived (the replay offers a master sample at
 //! the first controller cycle at or after its tick, and has the master read the feedback
 //! of every controller cycle before its own; both delay lines key a sample by its tick
-//! stamp, so only a sample later than the emulated delay would change what is read) and
+//! stamp, so only a sample later than the emulated delay would change what is read; with
+//! `[delay] kind = "network"` there is no emulated delay, and a sample that reached the
+//! controller after its tick's cycle shows up as a divergence) and
 //! the clock readings the sample guards
 //! compare: the replay stamps a master sample with its tick time and a state with the
 //! time it is offered (the plant publishes a state when it has integrated up to it, so

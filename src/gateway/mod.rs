@@ -54,8 +54,9 @@ pub struct Gateway {
     pub instance: Instance,
     /// The clock of the stamps on zenoh.
     pub clock: Clock,
-    /// The scenario's delay `T(t)`: arrivals later than it are counted.
-    pub profile: DelayProfile,
+    /// The scenario's emulated delay `T(t)`: arrivals later than it are counted (`None`
+    /// with `[delay] kind = "network"`, whose delay is the link's own).
+    pub profile: Option<DelayProfile>,
 }
 
 /// What the gateway thread and its callbacks share with the supervisor.
@@ -135,7 +136,8 @@ impl Gateway {
     /// `T` at the local send time `local_ns`, once tick 0 is known.
     fn profile_delay_ns(&self, local_ns: i64, shared: &Shared) -> Option<i64> {
         let t0 = shared.t0_ns.load(Ordering::Relaxed);
-        (t0 != 0).then(|| self.profile.delay_ns(local_ns - t0))
+        let profile = self.profile.as_ref()?;
+        (t0 != 0).then(|| profile.delay_ns(local_ns - t0))
     }
 }
 

@@ -52,9 +52,10 @@ use shm_bridge::{
     TorqueCommand,
 };
 
+use super::delay_meter::DelayMeter;
 use super::report::{
-    BrakeSeen, ControllerResults, EscalationRecord, InjectedRecord, SeqRecord, StreamIn, StreamOut,
-    describe_event, safety_record,
+    BrakeSeen, ControllerResults, EscalationRecord, InjectedRecord, LatencyRecord, SeqRecord,
+    StreamIn, StreamOut, describe_event, safety_record,
 };
 use super::{
     Body, CsvRow, Failure, FaultPlan, Freshness, LINK_CAPACITY, Process, ProcessArgs, Role, RunEnd,
@@ -65,7 +66,7 @@ use crate::executor::clock::now_ns;
 use crate::executor::{Escalation, ExecutorConfig, ExecutorReport};
 use crate::recording::Entry;
 use crate::recording::replay::step_events;
-use crate::scenario::{ArmDynamics, JOINTS, Scenario};
+use crate::scenario::{ArmDynamics, DelayMode, JOINTS, Scenario};
 use shm_bridge::Instance;
 
 /// Arguments of `teleop controller`.
@@ -223,6 +224,8 @@ pub struct ControllerCycle<const N: usize = JOINTS, D = TwoLinkArm> {
     injected: [InjectedRecord; 2],
     /// A safe stop requested since the last step, for the recording.
     stop_requested: Option<StopCause>,
+    /// `T(t)` measured, with `[delay] kind = "network"`.
+    delay_meter: Option<Box<DelayMeter>>,
 }
 
 impl<const N: usize, D: ArmDynamics<N>> ControllerCycle<N, D> {
@@ -287,6 +290,10 @@ impl<const N: usize, D: ArmDynamics<N>> ControllerCycle<N, D> {
                 InjectedRecord::new(ForceFeedback::<N>::STREAM),
             ],
             stop_requested: None,
+            delay_meter: match sc.delay_mode {
+                DelayMode::Network => Some(Box::new(DelayMeter::new()?)),
+                DelayMode::Emulated => None,
+            },
         })
     }
 
@@ -335,6 +342,9 @@ impl<const N: usize, D: ArmDynamics<N>> ControllerCycle<N, D> {
             self.stale_states += 1;
         }
         let out = self.pipeline.step(self.tick_ns(k));
+        if let Some(meter) = &mut self.delay_meter {
+            meter.at_step(k, now_ns());
+        }
         record(Entry::step(k, &out));
         for event in step_events(&out) {
             record(Entry::Event { k, event });
@@ -400,7 +410,10 @@ impl<const N: usize, D: ArmDynamics<N>> ControllerCycle<N, D> {
                 };
                 // Rejections are counted by the pipeline.
                 let now_ns = now_ns();
-                let _ = self.pipeline.offer_master(now_ns, &arrival);
+                let accepted = self.pipeline.offer_master(now_ns, &arrival).is_ok();
+                if let (true, Some(meter)) = (accepted, &mut self.delay_meter) {
+                    meter.accepted(m.seq, m.t_send_ns);
+                }
                 record(Entry::Master { k, now_ns, arrival });
             }
         }
@@ -667,6 +680,10 @@ impl<const N: usize, D: ArmDynamics<N>> Process<N, D> for ControllerCycle<N, D> 
                 missed_total: e.missed_total,
             }),
             plant_brake: self.brake_seen().cloned(),
+            measured_delay: self
+                .delay_meter
+                .as_ref()
+                .map(|m| LatencyRecord::of(m.histogram())),
             record: end.record(report, self.streams(), self.injected()),
         }
     }

@@ -30,6 +30,7 @@
 //! from the top-level help but each has its own `--help`.
 
 pub mod controller;
+mod delay_meter;
 mod lifecycle;
 pub mod master;
 pub mod plant;

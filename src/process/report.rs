@@ -274,6 +274,10 @@ pub struct ControllerResults {
     pub csv_rows: u64,
     pub escalation: Option<EscalationRecord>,
     pub plant_brake: Option<BrakeSeen>,
+    /// With `[delay] kind = "network"`: `T(t)` at each cycle, the age of the master
+    /// sample tracked (now minus its send stamp); absent for an emulated delay.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub measured_delay: Option<LatencyRecord>,
     /// Streams, injected samples, executor and failure (last in the file).
     #[serde(flatten)]
     pub record: ProcessRecord,

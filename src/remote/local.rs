@@ -109,7 +109,7 @@ impl Host for LocalZenoh {
                 keys: keys.clone(),
                 instance,
                 clock: Clock::Monotonic,
-                profile: sc.delay.clone(),
+                profile: sc.emulated_delay().cloned(),
             };
             let running = gateway::start::<N>(g).map_err(|e| (e, 1))?;
             running.shared.set_t0(t0);

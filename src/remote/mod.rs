@@ -119,7 +119,7 @@ fn meet<const N: usize, D: ArmDynamics<N>>(
         keys: keys.clone(),
         instance: run.clone(),
         clock: args.clock,
-        profile: sc.delay.clone(),
+        profile: sc.emulated_delay().cloned(),
     };
     let gateway = gateway::start::<N>(g).map_err(|e| (e, 1))?;
     Ok(Met {

@@ -13,7 +13,7 @@ use super::{
     EndedEarly, Outcome, ROLES, Results, RunArgs, StreamRecord, culprit, describe_ending, say,
 };
 use crate::process::report;
-use crate::scenario::{self, ArmDynamics};
+use crate::scenario::{self, ArmDynamics, DelayMode};
 
 /// Gathers, prints and writes the summary; `true` if nothing unsafe happened and
 /// nothing is missing.
@@ -284,6 +284,8 @@ impl<const N: usize, D> Summary<'_, N, D> {
             "wakeup": pct(exec("controller").map(|e| &e.wakeup)),
             "compute": pct(exec("controller").map(|e| &e.compute)),
             "end_to_end": pct(self.results.plant.as_ref().ok().map(|p| &p.end_to_end)),
+            // `[delay] kind = "network"` only: T(t), the age of the master sample tracked.
+            "measured_delay": pct(self.results.controller.as_ref().ok().and_then(|c| c.measured_delay.as_ref())),
         })
     }
 
@@ -332,11 +334,15 @@ impl<const N: usize, D> Summary<'_, N, D> {
             "\n  latency (µs)              {:>10}{:>10}{:>10}{:>10}",
             "p50", "p99", "p99.9", "max"
         );
-        for (label, key) in [
+        let mut rows = vec![
             ("wake-up (controller)", "wakeup"),
             ("compute (controller)", "compute"),
             ("end-to-end (plant)", "end_to_end"),
-        ] {
+        ];
+        if sc.delay_mode == DelayMode::Network {
+            rows.push(("T(t) measured (controller)", "measured_delay"));
+        }
+        for (label, key) in rows {
             let l = &latency[key];
             let _ = writeln!(
                 table,
@@ -492,19 +498,36 @@ impl<const N: usize, D> Summary<'_, N, D> {
         let wake = hgrm(exec("controller").map(|e| &e.wakeup));
         let comp = hgrm(exec("controller").map(|e| &e.compute));
         let e2e = hgrm(plant.map(|p| &p.end_to_end));
+        let ctl = self.results.controller.as_ref().ok();
+        let delay = hgrm(ctl.and_then(|c| c.measured_delay.as_ref()));
         let latencies = [
             ("wake-up (controller)", &wake),
             ("compute (controller)", &comp),
             ("end-to-end (plant)", &e2e),
         ];
-        write_run_figures(
+        let mut written = write_run_figures(
             dir,
             format,
             &sc.name,
             Some(self.trace_path.as_path()).filter(|_| self.gathered.is_some()),
             &latencies,
             period_us,
-        )
+        )?;
+        // T(t) is not held to the period: its own figure, without the deadline line.
+        if let Some(text) = delay["hgrm"].as_str() {
+            let label = "T(t) measured (controller)";
+            let curve = crate::plot::hgrm::parse_hgrm(text, label, label, 1.0)?;
+            let path = dir.join(format!("measured_delay.{}", format.extension()));
+            crate::plot::latency::write_curves_plot(
+                &[curve],
+                None,
+                &format!("{}: delay T(t) the controller tracked under", sc.name),
+                &path,
+                format,
+            )?;
+            written.push(path);
+        }
+        Ok(written)
     }
 }
 

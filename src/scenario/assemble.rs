@@ -6,10 +6,10 @@ use std::path::Path;
 use rt_core::{DelayModel, JointState, MasterSample, Vector};
 
 use super::check::{Labels, check, check_vector};
-use super::schema::{DelayModelKind, InitialFile, ScenarioFile, TrajectoryFile};
+use super::schema::{DelayFile, DelayModelKind, InitialFile, ScenarioFile, TrajectoryFile};
 use super::{
-    ArmDynamics, ControllerSettings, MAX_DELAY_LINE_SAMPLES, Overrides, RunSettings, Scenario,
-    ScenarioError, defaults, ranges,
+    ArmDynamics, ControllerSettings, DelayMode, MAX_DELAY_LINE_SAMPLES, Overrides, RunSettings,
+    Scenario, ScenarioError, defaults, ranges,
 };
 
 /// What checking a file needs besides the file and its arm.
@@ -43,6 +43,10 @@ impl ScenarioFile {
             .check(labels, &arm_nominal.inertia(&initial.q))?;
         warn_unstable_lambda(&run, &controller, &mut warnings);
         let (delay, mut delay_label) = self.delay.check(labels)?;
+        let delay_mode = match self.delay {
+            DelayFile::Network {} => DelayMode::Network,
+            _ => DelayMode::Emulated,
+        };
         let delay_model = match self.delay.model() {
             DelayModelKind::Paper => DelayModel::Paper,
             DelayModelKind::Arrival => {
@@ -85,6 +89,7 @@ impl ScenarioFile {
             delay,
             delay_label,
             delay_model,
+            delay_mode,
             delay_change_settle_s,
             master,
             master_rest,

@@ -1,5 +1,6 @@
 //! `[delay]`: the one-way delay `T(t)` (`T_m = T_s`), constant, the paper's piecewise
-//! profile, or steps.
+//! profile, or steps, emulated on the patient side; or `network`: none emulated, the
+//! samples used as they arrive and `T(t)` measured.
 
 use rt_core::{DelayProfile, DelaySegment, MAX_DELAY_SEGMENTS};
 
@@ -8,7 +9,8 @@ use super::schema::DelayFile;
 use super::{ScenarioError, ranges};
 
 impl DelayFile {
-    /// The profile and its label (`const:1s`, `paper-piecewise`, `steps(N)`).
+    /// The profile and its label (`const:1s`, `paper-piecewise`, `steps(N)`, `network`:
+    /// no emulated delay, the profile is 0 and the view is the newest sample arrived).
     pub(super) fn check(&self, labels: &Labels) -> Result<(DelayProfile, String), ScenarioError> {
         let range = ranges::DELAY_S;
         match self {
@@ -21,6 +23,7 @@ impl DelayFile {
                     format!("const:{delay_s}s"),
                 ))
             }
+            Self::Network {} => Ok((DelayProfile::Constant { delay_ns: 0 }, "network".into())),
             Self::PaperPiecewise { .. } => {
                 Ok((DelayProfile::PaperPiecewise, "paper-piecewise".into()))
             }

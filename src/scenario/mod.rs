@@ -78,6 +78,27 @@ use schema::ScenarioFile;
 /// the default `N` of the types that a run is generic in.
 pub const JOINTS: usize = 2;
 
+impl<const N: usize, D> Scenario<N, D> {
+    /// The delay profile the patient side emulates; `None` with `[delay] kind =
+    /// "network"`.
+    pub fn emulated_delay(&self) -> Option<&DelayProfile> {
+        (self.delay_mode == DelayMode::Emulated).then_some(&self.delay)
+    }
+}
+
+/// Where the delay `T(t)` comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DelayMode {
+    /// The patient side holds each master sample back until the profile's `T(t)` has
+    /// passed since its tick (a sample the link made later is used as it arrives).
+    Emulated,
+    /// `[delay] kind = "network"`: nothing is held back; the controller tracks the newest
+    /// master sample that has arrived, and measures `T(t)`, the age of that sample's send
+    /// stamp (mapped through the clock offset) at each cycle. `teleop sim` has no network:
+    /// its `T(t)` is 0.
+    Network,
+}
+
 /// The largest delay line a run may need, samples: `max_delay * rate` must fit.
 pub const MAX_DELAY_LINE_SAMPLES: usize = 65_536;
 
@@ -103,6 +124,9 @@ pub struct Scenario<const N: usize = JOINTS, D = TwoLinkArm> {
     pub delay_label: String,
     /// The paper's `q_m(t - T(t))` or a FIFO network's arrivals (`[delay] model`).
     pub delay_model: DelayModel,
+    /// Whether the delay is emulated from the profile or is the network's own (`[delay]
+    /// kind = "network"`).
+    pub delay_mode: DelayMode,
     /// `[metrics] delay_change_settle_s`: when set, the summary reports the paper's
     /// target `e_paper` outside this long after each delay change, s.
     pub delay_change_settle_s: Option<f64>,
@@ -278,6 +302,16 @@ pub fn parse(
     parse_any(text, origin, base_dir, overrides)?.into_paper("this entry point")
 }
 
+/// Whether `text` has a `[delay] mode` key (the issue tracker's name for `kind =
+/// "network"`), which a user may well write.
+fn has_delay_mode_key(text: &str) -> bool {
+    toml::from_str::<toml::Table>(text).is_ok_and(|t| {
+        t.get("delay")
+            .and_then(toml::Value::as_table)
+            .is_some_and(|d| d.contains_key("mode"))
+    })
+}
+
 /// Parses and checks scenario `text`. `origin` names it in messages (and is the default
 /// name); relative trajectory and URDF files are looked up in `base_dir` (or the working
 /// directory).
@@ -287,9 +321,17 @@ pub fn parse_any(
     base_dir: Option<&Path>,
     overrides: &Overrides,
 ) -> Result<AnyScenario, ScenarioError> {
-    let mut file: ScenarioFile = toml::from_str(text).map_err(|e| ScenarioError::Toml {
-        origin: origin.to_string(),
-        message: e.to_string(),
+    let mut file: ScenarioFile = toml::from_str(text).map_err(|e| {
+        if has_delay_mode_key(text) {
+            return check::invalid(
+                "delay.mode",
+                "not a key: `[delay] kind` chooses the delay (\"constant\", \"paper-piecewise\", \"steps\", or \"network\" for the network's own, measured)",
+            );
+        }
+        ScenarioError::Toml {
+            origin: origin.to_string(),
+            message: e.to_string(),
+        }
     })?;
     let labels = overrides.apply(&mut file);
     let default_name = Path::new(origin)

@@ -234,6 +234,9 @@ pub(super) enum DelayFile {
         #[serde(default)]
         model: DelayModelKind,
     },
+    /// No emulated delay: the controller uses the master's samples as they arrive, and
+    /// the delay they had is measured from their stamps.
+    Network {},
 }
 
 impl DelayFile {
@@ -243,6 +246,7 @@ impl DelayFile {
             Self::Constant { model, .. }
             | Self::PaperPiecewise { model }
             | Self::Steps { model, .. } => *model,
+            Self::Network {} => DelayModelKind::Paper,
         }
     }
 }

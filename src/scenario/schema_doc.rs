@@ -178,7 +178,7 @@ fn delay_and_master(t: &mut Table) {
         "the largest delay at `run.rate_hz` fits a delay line of {MAX_DELAY_LINE_SAMPLES} samples"
     );
     t.row("delay", "table", "required", &line);
-    let kinds = "`\"constant\"`, `\"paper-piecewise\"`, `\"steps\"`";
+    let kinds = "`\"constant\"`, `\"paper-piecewise\"`, `\"steps\"`, `\"network\"` (none emulated: samples used as they arrive, `T(t)` measured)";
     t.row("delay.kind", "string", "required", kinds);
     let constant = format!("{}; constant only", r::DELAY_S.describe());
     t.row("delay.delay_s", FLOAT, "required", &constant);
