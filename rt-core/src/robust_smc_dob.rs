@@ -139,19 +139,15 @@ impl<D: Dynamics<N>, const N: usize> Controller<N> for RobustSmcDob<D, N> {
     /// [`StepFault::NonFiniteObserverState`](crate::StepFault::NonFiniteObserverState)).
     fn step(&mut self, state: &JointState<N>, reference: &MasterSample<N>) -> ControlOutput<N> {
         let r = self.reference.update(reference);
-        let t = match self.stage.begin(&self.gains.lambda, state, &r) {
-            Ok(t) => t,
-            Err(faulted) => return faulted,
-        };
         // Eq. 14 with the reaching term:
         // tau = M q''_sr + C q'_sr + G - K S - delta sw(S) - d_hat.
-        let tau = t.m * t.surface.qsr_dd + t.c * t.surface.qsr_d + t.g
-            - self.reaching_gain.component_mul(&t.surface.s)
-            - self
-                .gains
-                .switching_term(&t.surface.s, self.switching_gains.as_ref())
-            - t.d_hat;
-        self.stage.apply(&tau, &t)
+        self.stage.step(
+            &self.gains,
+            self.switching_gains.as_ref(),
+            Some(&self.reaching_gain),
+            state,
+            &r,
+        )
     }
 
     /// `z(0) = -X^-1 q'_s(0)` (so `d_hat(0) = 0`), and the reference restarts at the

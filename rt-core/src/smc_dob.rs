@@ -84,7 +84,7 @@ impl<D: Dynamics<N>, const N: usize> DobStage<D, N> {
     /// The start of the step: the sliding surface of `lambda` against `reference` at
     /// `state`, the observer's estimate and the model's terms with `M` factored. `Err` is
     /// the faulted output of a non-finite input or an `M` that is not positive definite.
-    pub(crate) fn begin(
+    fn begin(
         &mut self,
         lambda: &Vector<N>,
         state: &JointState<N>,
@@ -113,7 +113,7 @@ impl<D: Dynamics<N>, const N: usize> DobStage<D, N> {
     /// The end of the step once the law's torque `tau` is computed from `start`: a
     /// non-finite torque is a fault; else the torque limit, then the observer's update
     /// (eqs. 11-13, forward Euler) with the torque as applied.
-    pub(crate) fn apply(&mut self, tau: &Vector<N>, start: &StepStart<N>) -> ControlOutput<N> {
+    fn apply(&mut self, tau: &Vector<N>, start: &StepStart<N>) -> ControlOutput<N> {
         let StepStart {
             surface,
             d_hat,
@@ -143,15 +143,39 @@ impl<D: Dynamics<N>, const N: usize> DobStage<D, N> {
             fault,
         }
     }
+
+    /// One step of the eq. 14 law of `gains` (`delta` per joint where `switching_gains`
+    /// are given): [`Self::begin`], the torque
+    /// `M q''_sr + C q'_sr + G - K S - delta sw(S) - d_hat` (the term `K S` only where
+    /// `reaching_gain`, the diagonal of `K`, is given), then [`Self::apply`].
+    pub(crate) fn step(
+        &mut self,
+        gains: &SmcGains<N>,
+        switching_gains: Option<&Vector<N>>,
+        reaching_gain: Option<&Vector<N>>,
+        state: &JointState<N>,
+        reference: &MasterSample<N>,
+    ) -> ControlOutput<N> {
+        let t = match self.begin(&gains.lambda, state, reference) {
+            Ok(t) => t,
+            Err(faulted) => return faulted,
+        };
+        let mut tau = t.m * t.surface.qsr_dd + t.c * t.surface.qsr_d + t.g;
+        if let Some(k) = reaching_gain {
+            tau -= k.component_mul(&t.surface.s);
+        }
+        let tau = tau - gains.switching_term(&t.surface.s, switching_gains) - t.d_hat;
+        self.apply(&tau, &t)
+    }
 }
 
 /// What [`DobStage::begin`] evaluates once per tick for both the law and the observer.
-pub(crate) struct StepStart<const N: usize> {
-    pub(crate) surface: SlidingSurface<N>,
-    pub(crate) d_hat: Vector<N>,
-    pub(crate) m: Matrix<N>,
-    pub(crate) c: Matrix<N>,
-    pub(crate) g: Vector<N>,
+struct StepStart<const N: usize> {
+    surface: SlidingSurface<N>,
+    d_hat: Vector<N>,
+    m: Matrix<N>,
+    c: Matrix<N>,
+    g: Vector<N>,
     inertia: Cholesky<N>,
     qd: Vector<N>,
 }
@@ -219,17 +243,14 @@ impl<D: Dynamics<N>, const N: usize> Controller<N> for SmcDob<D, N> {
     /// Eq. 14, then the observer update (eqs. 11-13). On a fault: zero torque, observer
     /// not advanced (except [`StepFault::NonFiniteObserverState`], see there).
     fn step(&mut self, state: &JointState<N>, reference: &MasterSample<N>) -> ControlOutput<N> {
-        let t = match self.stage.begin(&self.gains.lambda, state, reference) {
-            Ok(t) => t,
-            Err(faulted) => return faulted,
-        };
         // Eq. 14: tau = M q''_sr + C q'_sr + G - delta sgn(S) - d_hat.
-        let tau = t.m * t.surface.qsr_dd + t.c * t.surface.qsr_d + t.g
-            - self
-                .gains
-                .switching_term(&t.surface.s, self.switching_gains.as_ref())
-            - t.d_hat;
-        self.stage.apply(&tau, &t)
+        self.stage.step(
+            &self.gains,
+            self.switching_gains.as_ref(),
+            None,
+            state,
+            reference,
+        )
     }
 
     /// `z(0) = -X^-1 q'_s(0)`, so `d_hat(0) = 0`.
