@@ -37,7 +37,11 @@ pub const LONG_ABOUT: &str = "Print an arm's rigid-body dynamics at one state.\n
     Examples:\n  \
     teleop arm --arm puma560 --q 0,0.5,-0.3,0,0.2,0 --qd 0.1,0,0,0,0,0 --qdd 0,0,0,0,0,0\n  \
     teleop arm --arm paper-2link --q 0.3,-0.2 --qd 1,0 --qdd 0,0 --gravity 0,0,-9.8\n  \
-    teleop arm --arm my_arm.urdf --base-link base_link --tip-link tool0 --q ... --json out.json"
+    teleop arm --arm my_arm.urdf --base-link base_link --tip-link tool0 --q ... --json out.json",
+    mut_arg("q", per_joint),
+    mut_arg("qd", per_joint),
+    mut_arg("qdd", per_joint),
+    mut_arg("gravity", numbers)
 )]
 pub struct ArmArgs {
     /// A built-in arm (paper-2link, puma560) or a path to a URDF file.
@@ -50,44 +54,32 @@ pub struct ArmArgs {
     #[arg(long, value_name = "LINK")]
     pub tip_link: Option<String>,
     /// Joint positions, comma-separated, one per moving joint (rad or m).
-    #[arg(
-        long,
-        value_name = "A,B,...",
-        allow_negative_numbers = true,
-        value_delimiter = ',',
-        required = true
-    )]
+    #[arg(long)]
     pub q: Vec<f64>,
     /// Joint velocities (rad/s or m/s).
-    #[arg(
-        long,
-        value_name = "A,B,...",
-        allow_negative_numbers = true,
-        value_delimiter = ',',
-        required = true
-    )]
+    #[arg(long)]
     pub qd: Vec<f64>,
     /// Joint accelerations for the inverse dynamics (rad/s^2 or m/s^2).
-    #[arg(
-        long,
-        value_name = "A,B,...",
-        allow_negative_numbers = true,
-        value_delimiter = ',',
-        required = true
-    )]
+    #[arg(long)]
     pub qdd: Vec<f64>,
     /// Gravitational acceleration in the base frame, m/s^2 [default: 0,0,-9.81, URDF's].
-    #[arg(
-        long,
-        value_name = "X,Y,Z",
-        allow_negative_numbers = true,
-        value_delimiter = ','
-    )]
+    #[arg(long, value_name = "X,Y,Z")]
     pub gravity: Option<Vec<f64>>,
     /// Also write the result as JSON to FILE (keys M, C: lists of rows; C_qd, G, tau_id:
     /// lists; plus arm, base_link, tip_link, joints, gravity, q, qd, qdd).
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
+}
+
+/// `--gravity` and, through [`per_joint`], `--q`, `--qd`, `--qdd`: comma-separated
+/// numbers, negative ones allowed.
+fn numbers(arg: clap::Arg) -> clap::Arg {
+    arg.allow_negative_numbers(true).value_delimiter(',')
+}
+
+/// `--q`, `--qd`, `--qdd`: required, one number per moving joint.
+fn per_joint(arg: clap::Arg) -> clap::Arg {
+    numbers(arg).value_name("A,B,...").required(true)
 }
 
 /// What `teleop arm --json` writes.
