@@ -139,9 +139,10 @@ impl Gateway {
     }
 }
 
-/// The network delay of the samples that arrived, and what else the thread counted.
-pub struct DelayStats {
-    hist: CycleHistogram,
+/// What a gateway's thread counts besides the network delay (in `gateway.json` as they
+/// are named here).
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct LinkCounters {
     /// Samples whose network delay alone was above the scenario's `T(t)`: delivered late
     /// and used as they arrived.
     pub later_than_profile: u64,
@@ -157,24 +158,26 @@ pub struct DelayStats {
     pub relayed_in: u64,
 }
 
+/// The network delay of the samples that arrived, and what else the thread counted.
+pub struct DelayStats {
+    hist: CycleHistogram,
+    /// The thread's counts.
+    pub counters: LinkCounters,
+}
+
 impl DelayStats {
     fn new() -> Self {
         Self {
             // Bounded at 60 s: a larger one-way delay is clamped and counted.
             hist: CycleHistogram::new(60_000_000_000).expect("a 60 s bound is valid"),
-            later_than_profile: 0,
-            malformed: 0,
-            put_errors: 0,
-            sent_out: 0,
-            lost_locally: 0,
-            relayed_in: 0,
+            counters: LinkCounters::default(),
         }
     }
 
     fn record(&mut self, delay_ns: i64, profile_ns: Option<i64>) {
         self.hist.record(delay_ns);
         if profile_ns.is_some_and(|t| delay_ns > t) {
-            self.later_than_profile += 1;
+            self.counters.later_than_profile += 1;
         }
     }
 }
@@ -192,12 +195,9 @@ pub struct GatewayReport {
     pub network_delay_us: Option<PercentileSummary>,
     /// Arrivals mapped to before their send time (an offset error larger than the delay).
     pub negative_delays: u64,
-    pub later_than_profile: u64,
-    pub malformed: u64,
-    pub put_errors: u64,
-    pub sent_out: u64,
-    pub lost_locally: u64,
-    pub relayed_in: u64,
+    /// The thread's counts, each a key of its own.
+    #[serde(flatten)]
+    pub counters: LinkCounters,
     /// `console - patient`, µs: `{estimate, uncertainty, rtt, samples, max_abs_estimate}`.
     pub clock_offset_us: Option<OffsetReport>,
     /// Why the thread stopped early, if it did.
@@ -295,12 +295,7 @@ impl Running {
             stream_in,
             network_delay_us: None,
             negative_delays: 0,
-            later_than_profile: 0,
-            malformed: 0,
-            put_errors: 0,
-            sent_out: 0,
-            lost_locally: 0,
-            relayed_in: 0,
+            counters: LinkCounters::default(),
             clock_offset_us: offset,
             error: None,
         };
@@ -308,12 +303,7 @@ impl Running {
             Ok(s) => {
                 report.network_delay_us = (!s.hist.is_empty()).then(|| s.hist.summary_us());
                 report.negative_delays = s.hist.clamped_low();
-                report.later_than_profile = s.later_than_profile;
-                report.malformed = s.malformed;
-                report.put_errors = s.put_errors;
-                report.sent_out = s.sent_out;
-                report.lost_locally = s.lost_locally;
-                report.relayed_in = s.relayed_in;
+                report.counters = s.counters;
             }
             Err(e) => report.error = Some(e),
         }

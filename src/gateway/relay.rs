@@ -147,7 +147,7 @@ fn pump<Out: Message + OnWire, In: Message + OnWire>(
             let (seq, t) = (m.seq(), m.t_send_ns());
             m.set_stamp(seq, t + to_wire);
             if s.to_zenoh.put(m.encode(g.clock)).wait().is_err() {
-                stats.put_errors += 1;
+                stats.counters.put_errors += 1;
             }
         }
         while let Ok(Some(sample)) = s.from_zenoh.try_recv() {
@@ -160,7 +160,7 @@ fn pump<Out: Message + OnWire, In: Message + OnWire>(
                     stats.record(arrival - local, g.profile_delay_ns(local, shared));
                     s.to_local.relay(m).map_err(|e| e.to_string())?;
                 }
-                _ => stats.malformed += 1,
+                _ => stats.counters.malformed += 1,
             }
         }
         if let Some(ping) = &ping_pub
@@ -178,9 +178,9 @@ fn pump<Out: Message + OnWire, In: Message + OnWire>(
         }
         std::thread::sleep(POLL);
     }
-    stats.sent_out = s.from_local.stats().received;
-    stats.lost_locally = s.from_local.stats().lost;
-    stats.relayed_in = s.to_local.sent();
+    stats.counters.sent_out = s.from_local.stats().received;
+    stats.counters.lost_locally = s.from_local.stats().lost;
+    stats.counters.relayed_in = s.to_local.sent();
     Ok(stats)
 }
 

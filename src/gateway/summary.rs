@@ -22,6 +22,11 @@ fn reports(dir: &Path) -> Vec<(&'static str, Value)> {
         .collect()
 }
 
+/// `pick(v)`, or null where `v` is null.
+fn unless_null(v: &Value, pick: impl FnOnce(&Value) -> Value) -> Value {
+    if v.is_null() { Value::Null } else { pick(v) }
+}
+
 /// The summary JSON's keys for the link (empty without gateways).
 pub fn json_fields(dir: &Path) -> Map<String, Value> {
     let reports = reports(dir);
@@ -34,24 +39,19 @@ pub fn json_fields(dir: &Path) -> Map<String, Value> {
         .find(|(s, _)| *s == "patient")
         .map(|(_, r)| r);
     if let Some(r) = patient {
-        let d = &r["network_delay_us"];
         out.insert(
             "network_delay_us".into(),
-            if d.is_null() {
-                Value::Null
-            } else {
-                json!({"p50": d["p50"], "p99": d["p99"], "max": d["max"]})
-            },
+            unless_null(
+                &r["network_delay_us"],
+                |d| json!({"p50": d["p50"], "p99": d["p99"], "max": d["max"]}),
+            ),
         );
-        let o = &r["clock_offset_us"];
         out.insert(
             "clock_offset_us".into(),
-            if o.is_null() {
-                Value::Null
-            } else {
+            unless_null(&r["clock_offset_us"], |o| {
                 json!({"estimate": o["estimate"], "uncertainty": o["uncertainty"],
                        "rtt": o["rtt"], "clock": r["clock"]})
-            },
+            }),
         );
     }
     let gateways: Map<String, Value> = reports.into_iter().map(|(s, r)| (s.into(), r)).collect();
