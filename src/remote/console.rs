@@ -10,8 +10,8 @@ use serde_json::json;
 use shm_bridge::Instance;
 
 use super::handshake;
-use super::{RemoteArgs, results};
-use crate::gateway::{self, Endpoints, Keys, Side, wire::Clock};
+use super::{Link, RemoteArgs, results};
+use crate::gateway::{self, Side, wire::Clock};
 use crate::process::report::{self, MasterResults};
 use crate::run::Host;
 use crate::run::supervisor::{Ending, Supervision};
@@ -19,10 +19,7 @@ use crate::scenario::{ArmDynamics, Scenario};
 
 struct Console<'a> {
     args: &'a RemoteArgs,
-    endpoints: Endpoints,
-    keys: Keys,
-    gateway: Option<gateway::Running>,
-    session: Option<zenoh::Session>,
+    link: Link,
 }
 
 /// `teleop console`.
@@ -34,20 +31,14 @@ pub fn main(args: &RemoteArgs) -> ExitCode {
             Ok(l)
         }
     });
-    let (endpoints, keys) = match checked {
-        Ok(l) => l,
+    let link = match checked {
+        Ok(l) => Link::new(l),
         Err(e) => {
             eprintln!("teleop console: {e}");
             return ExitCode::from(2);
         }
     };
-    let mut host = Console {
-        args,
-        endpoints,
-        keys,
-        gateway: None,
-        session: None,
-    };
+    let mut host = Console { args, link };
     let mut l = match crate::run::launch(&args.run, &mut host) {
         Ok(l) => l,
         Err(code) => return code,
@@ -108,19 +99,10 @@ impl Host for Console<'_> {
         run: &Instance,
         _t0: i64,
     ) -> Result<i64, (String, u8)> {
-        let met = super::meet(
-            self.args,
-            (&self.endpoints, &self.keys),
-            sc,
-            run,
-            Side::Console,
-        )?;
-        let session = met.session.clone();
-        self.session = Some(met.session.clone());
-        let shared = std::sync::Arc::clone(&met.gateway.shared);
-        self.gateway = Some(met.gateway);
-        let start = handshake::receive_start(&session, &self.keys, self.args.handshake_timeout())
-            .map_err(|e| (e, 1))?;
+        let met = self.link.meet(self.args, sc, run, Side::Console)?;
+        let start =
+            handshake::receive_start(&met.session, &self.link.keys, self.args.handshake_timeout())
+                .map_err(|e| (e, 1))?;
         let offset = match self.args.clock {
             Clock::Monotonic => start.offset_ns,
             Clock::Realtime | Clock::Tai => 0,
@@ -136,7 +118,7 @@ impl Host for Console<'_> {
                 1,
             ));
         }
-        shared.set_t0(t0);
+        met.shared.set_t0(t0);
         eprintln!(
             "teleop console: the patient runs the same scenario; clock offset {:.1} +- {:.1} us ({}); tick 0 in {:.2} s",
             start.offset_ns as f64 * 1e-3,
@@ -148,22 +130,17 @@ impl Host for Console<'_> {
     }
 
     fn abort(&mut self) {
-        if let Some(g) = self.gateway.take() {
-            g.stop();
-        }
+        self.link.abort();
     }
 
     fn finish(&mut self, out_dir: &Path, _s: &Supervision) -> Vec<String> {
         let mut problems = Vec::new();
-        if let Some(session) = &self.session
-            && let Err(e) = results::send(session, &self.keys, out_dir)
+        if let Some(session) = &self.link.session
+            && let Err(e) = results::send(session, &self.link.keys, out_dir)
         {
             problems.push(e);
         }
-        problems.extend(super::stop_gateways(
-            self.gateway.take().into_iter().collect(),
-            out_dir,
-        ));
+        problems.extend(self.link.stop(out_dir));
         problems
     }
 }

@@ -16,6 +16,7 @@ mod patient;
 mod results;
 
 use std::path::Path;
+use std::sync::Arc;
 use std::time::Duration;
 
 use shm_bridge::Instance;
@@ -79,54 +80,92 @@ impl RemoteArgs {
     }
 }
 
-/// What [`meet`] leaves running: the zenoh session, the hello beacon (saying hello until
-/// dropped, when tick 0 is agreed) and the gateway of this side.
-struct Met {
-    session: zenoh::Session,
-    _beacon: handshake::Beacon,
-    gateway: gateway::Running,
+/// One host's end of the link: its endpoints and key expressions and, once
+/// [`Link::meet`] has run, the zenoh session and this side's gateway.
+struct Link {
+    endpoints: Endpoints,
+    keys: Keys,
+    session: Option<zenoh::Session>,
+    gateway: Option<gateway::Running>,
 }
 
-/// The first steps of both sides' [`crate::run::Host::start`]: opens the zenoh session,
-/// says hello until the other side answers with the same scenario, and starts this
-/// `side`'s gateway on the local instance `run`.
-fn meet<const N: usize, D: ArmDynamics<N>>(
-    args: &RemoteArgs,
-    (endpoints, keys): (&Endpoints, &Keys),
-    sc: &Scenario<N, D>,
-    run: &Instance,
-    side: Side,
-) -> Result<Met, (String, u8)> {
-    let session = gateway::session::open(endpoints).map_err(|e| (e, 1))?;
-    let hello = handshake::Hello::new(sc, side, args.clock);
-    let other = match side {
-        Side::Console => Side::Patient,
-        Side::Patient => Side::Console,
-    };
-    eprintln!(
-        "teleop {}: link {:?} on {:?}, waiting for the {} ({})",
-        gateway::side_name(side),
-        keys.name,
-        endpoints,
-        gateway::side_name(other),
-        hello.digest
-    );
-    let beacon = handshake::Beacon::start(&session, keys, &hello).map_err(|e| (e, 1))?;
-    handshake::exchange_hello(&session, keys, &hello, args.handshake_timeout())?;
-    let g = gateway::Gateway {
-        side,
-        session: session.clone(),
-        keys: keys.clone(),
-        instance: run.clone(),
-        clock: args.clock,
-        profile: sc.delay.clone(),
-    };
-    let gateway = gateway::start::<N>(g).map_err(|e| (e, 1))?;
-    Ok(Met {
-        session,
-        _beacon: beacon,
-        gateway,
-    })
+/// What [`Link::meet`] hands the rest of `start`: the zenoh session, the gateway's shared
+/// state and the hello beacon (saying hello until dropped, when tick 0 is agreed).
+struct Met {
+    session: zenoh::Session,
+    shared: Arc<gateway::Shared>,
+    _beacon: handshake::Beacon,
+}
+
+impl Link {
+    /// The link of `endpoints` and `keys`, not met yet.
+    fn new((endpoints, keys): (Endpoints, Keys)) -> Self {
+        Self {
+            endpoints,
+            keys,
+            session: None,
+            gateway: None,
+        }
+    }
+
+    /// The first steps of both sides' [`crate::run::Host::start`]: opens the zenoh
+    /// session, says hello until the other side answers with the same scenario, and
+    /// starts this `side`'s gateway on the local instance `run` (both kept in `self`).
+    fn meet<const N: usize, D: ArmDynamics<N>>(
+        &mut self,
+        args: &RemoteArgs,
+        sc: &Scenario<N, D>,
+        run: &Instance,
+        side: Side,
+    ) -> Result<Met, (String, u8)> {
+        let (endpoints, keys) = (&self.endpoints, &self.keys);
+        let session = gateway::session::open(endpoints).map_err(|e| (e, 1))?;
+        let hello = handshake::Hello::new(sc, side, args.clock);
+        let other = match side {
+            Side::Console => Side::Patient,
+            Side::Patient => Side::Console,
+        };
+        eprintln!(
+            "teleop {}: link {:?} on {:?}, waiting for the {} ({})",
+            gateway::side_name(side),
+            keys.name,
+            endpoints,
+            gateway::side_name(other),
+            hello.digest
+        );
+        let beacon = handshake::Beacon::start(&session, keys, &hello).map_err(|e| (e, 1))?;
+        handshake::exchange_hello(&session, keys, &hello, args.handshake_timeout())?;
+        let g = gateway::Gateway {
+            side,
+            session: session.clone(),
+            keys: keys.clone(),
+            instance: run.clone(),
+            clock: args.clock,
+            profile: sc.delay.clone(),
+        };
+        let gateway = gateway::start::<N>(g).map_err(|e| (e, 1))?;
+        let shared = Arc::clone(&gateway.shared);
+        self.session = Some(session.clone());
+        self.gateway = Some(gateway);
+        Ok(Met {
+            session,
+            shared,
+            _beacon: beacon,
+        })
+    }
+
+    /// Stops the gateway, if one runs ([`crate::run::Host::abort`]).
+    fn abort(&mut self) {
+        if let Some(g) = self.gateway.take() {
+            g.stop();
+        }
+    }
+
+    /// Stops the gateway, if one runs, and writes its report into `out_dir`; what failed,
+    /// as problems of the run.
+    fn stop(&mut self, out_dir: &Path) -> Vec<String> {
+        stop_gateways(self.gateway.take().into_iter().collect(), out_dir)
+    }
 }
 
 /// Stops `gateways`, writes their reports into `out_dir`; a gateway that failed, as a

@@ -10,25 +10,22 @@ use std::time::Duration;
 use shm_bridge::Instance;
 
 use super::handshake::{self, Start};
-use super::{RemoteArgs, results};
-use crate::gateway::{self, Endpoints, Keys, Side};
+use super::{Link, RemoteArgs, results};
+use crate::gateway::Side;
 use crate::run::Host;
 use crate::run::supervisor::Supervision;
 use crate::scenario::{ArmDynamics, Scenario};
 
 struct Patient<'a> {
     args: &'a RemoteArgs,
-    endpoints: Endpoints,
-    keys: Keys,
-    gateway: Option<gateway::Running>,
-    session: Option<zenoh::Session>,
+    link: Link,
     results: Option<results::Receiver>,
 }
 
 /// `teleop patient`.
 pub fn main(args: &RemoteArgs) -> ExitCode {
-    let (endpoints, keys) = match args.link("patient") {
-        Ok(l) => l,
+    let link = match args.link("patient") {
+        Ok(l) => Link::new(l),
         Err(e) => {
             eprintln!("teleop patient: {e}");
             return ExitCode::from(2);
@@ -36,10 +33,7 @@ pub fn main(args: &RemoteArgs) -> ExitCode {
     };
     let mut host = Patient {
         args,
-        endpoints,
-        keys,
-        gateway: None,
-        session: None,
+        link,
         results: None,
     };
     crate::run::deployed(&args.run, &mut host)
@@ -56,20 +50,12 @@ impl Host for Patient<'_> {
         run: &Instance,
         _t0: i64,
     ) -> Result<i64, (String, u8)> {
-        let met = super::meet(
-            self.args,
-            (&self.endpoints, &self.keys),
-            sc,
-            run,
-            Side::Patient,
-        )?;
-        let session = met.session.clone();
-        self.session = Some(met.session.clone());
-        let shared = std::sync::Arc::clone(&met.gateway.shared);
-        self.gateway = Some(met.gateway);
-        self.results = Some(results::Receiver::declare(&session, &self.keys).map_err(|e| (e, 1))?);
+        let met = self.link.meet(self.args, sc, run, Side::Patient)?;
+        let (session, shared) = (&met.session, &met.shared);
+        self.results =
+            Some(results::Receiver::declare(session, &self.link.keys).map_err(|e| (e, 1))?);
         let now = crate::executor::clock::now_ns();
-        handshake::wait_for_offset(&shared, now + 5_000_000_000).map_err(|e| (e, 1))?;
+        handshake::wait_for_offset(shared, now + 5_000_000_000).map_err(|e| (e, 1))?;
         let margin_ns = (self.args.run.startup_margin * 1e9) as i64;
         let t0 = crate::executor::clock::now_ns() + margin_ns;
         shared.set_t0(t0);
@@ -80,8 +66,8 @@ impl Host for Patient<'_> {
             uncertainty_ns,
         };
         handshake::send_start(
-            &session,
-            &self.keys,
+            session,
+            &self.link.keys,
             &start,
             Duration::from_nanos(margin_ns as u64 / 2),
         )
@@ -97,22 +83,17 @@ impl Host for Patient<'_> {
     }
 
     fn abort(&mut self) {
-        if let Some(g) = self.gateway.take() {
-            g.stop();
-        }
+        self.link.abort();
     }
 
     fn finish(&mut self, out_dir: &Path, _s: &Supervision) -> Vec<String> {
         let mut problems = Vec::new();
-        if let (Some(r), Some(session)) = (self.results.take(), &self.session)
-            && let Err(e) = r.take(session, &self.keys, out_dir)
+        if let (Some(r), Some(session)) = (self.results.take(), &self.link.session)
+            && let Err(e) = r.take(session, &self.link.keys, out_dir)
         {
             problems.push(e);
         }
-        problems.extend(super::stop_gateways(
-            self.gateway.take().into_iter().collect(),
-            out_dir,
-        ));
+        problems.extend(self.link.stop(out_dir));
         problems
     }
 }
