@@ -40,6 +40,20 @@ fn teleop(prefix: &[&str], sub: &str, args: &[&str]) -> Command {
     cmd
 }
 
+/// `teleop SIDE` spawned (after `prefix`, e.g. `ip netns exec NS`) on the link at
+/// `endpoint` (the patient listens there, the console connects) with its instance
+/// `instance` and further `args`.
+fn spawn_side(prefix: &[&str], side: &str, endpoint: &str, instance: &str, args: &[&str]) -> Child {
+    let flag = if side == "patient" {
+        "--listen"
+    } else {
+        "--connect"
+    };
+    let mut all = vec![flag, endpoint, "--instance", instance];
+    all.extend_from_slice(args);
+    teleop(prefix, side, &all).spawn().expect(side)
+}
+
 /// Waits (up to 10 s) until nothing of `instance` is left in /dev/shm or the iceoryx2
 /// root (an orphaned process may still be finishing its cleanup).
 fn assert_no_shm_left(instance: &str) {
@@ -125,38 +139,12 @@ fn console_and_patient_with_different_scenarios_both_refuse() {
     let t = TestRun::new("zmismatch");
     let ep = format!("tcp/127.0.0.1:{}", free_port());
     let (pi, ci) = (format!("{}-p", t.instance), format!("{}-c", t.instance));
-    let patient = teleop(
-        &[],
-        "patient",
-        &[
-            "--listen",
-            &ep,
-            "--duration",
-            "2",
-            "--instance",
-            &pi,
-            "--handshake-timeout",
-            "20",
-        ],
-    )
-    .spawn()
-    .expect("patient");
-    let console = teleop(
-        &[],
-        "console",
-        &[
-            "--connect",
-            &ep,
-            "--duration",
-            "3",
-            "--instance",
-            &ci,
-            "--handshake-timeout",
-            "20",
-        ],
-    )
-    .spawn()
-    .expect("console");
+    let side = |side, instance, duration| {
+        let args = ["--duration", duration, "--handshake-timeout", "20"];
+        spawn_side(&[], side, &ep, instance, &args)
+    };
+    let patient = side("patient", &pi, "2");
+    let console = side("console", &ci, "3");
     for (side, child) in [("console", console), ("patient", patient)] {
         let (out, stdout, stderr) = finish(child);
         assert_eq!(out.status.code(), Some(2), "{side}: {stdout}\n{stderr}");
@@ -219,38 +207,22 @@ fn console_and_patient_in_two_network_namespaces_run_the_default_scenario() {
     let cjson = t.path("console.json");
     let pout = t.path("pout");
     let cout = t.path("cout");
-    let patient = teleop(
-        &["ip", "netns", "exec", &ns.names[1]],
-        "patient",
-        &[
-            "--listen",
+    let side = |n: usize, side, instance, json: &Path, out: &Path| {
+        spawn_side(
+            &["ip", "netns", "exec", &ns.names[n]],
+            side,
             "tcp/10.77.0.2:7447",
-            "--instance",
-            &pi,
-            "--json",
-            pjson.to_str().unwrap(),
-            "--out",
-            pout.to_str().unwrap(),
-        ],
-    )
-    .spawn()
-    .expect("patient");
-    let console = teleop(
-        &["ip", "netns", "exec", &ns.names[0]],
-        "console",
-        &[
-            "--connect",
-            "tcp/10.77.0.2:7447",
-            "--instance",
-            &ci,
-            "--json",
-            cjson.to_str().unwrap(),
-            "--out",
-            cout.to_str().unwrap(),
-        ],
-    )
-    .spawn()
-    .expect("console");
+            instance,
+            &[
+                "--json",
+                json.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ],
+        )
+    };
+    let patient = side(1, "patient", &pi, &pjson, &pout);
+    let console = side(0, "console", &ci, &cjson, &cout);
     let (cst, cstdout, cstderr) = finish(console);
     let (pst, pstdout, pstderr) = finish(patient);
     assert_eq!(cst.status.code(), Some(0), "console:\n{cstdout}\n{cstderr}");
@@ -324,38 +296,13 @@ fn a_console_killed_mid_run_makes_the_patient_hold_then_safe_stop() {
     let ep = format!("tcp/127.0.0.1:{}", free_port());
     let (pi, ci) = (format!("{}-p", t.instance), format!("{}-c", t.instance));
     let pout = t.path("pout");
-    let patient = teleop(
-        &[],
-        "patient",
-        &[
-            "--listen",
-            &ep,
-            "--duration",
-            "8",
-            "--instance",
-            &pi,
-            "--out",
-            pout.to_str().unwrap(),
-        ],
-    )
-    .spawn()
-    .expect("patient");
-    let mut console = teleop(
-        &[],
-        "console",
-        &[
-            "--connect",
-            &ep,
-            "--duration",
-            "8",
-            "--instance",
-            &ci,
-            "--out",
-            t.path("cout").to_str().unwrap(),
-        ],
-    )
-    .spawn()
-    .expect("console");
+    let cout = t.path("cout");
+    let side = |side, instance, out: &Path| {
+        let args = ["--duration", "8", "--out", out.to_str().unwrap()];
+        spawn_side(&[], side, &ep, instance, &args)
+    };
+    let patient = side("patient", &pi, &pout);
+    let mut console = side("console", &ci, &cout);
     let master = child_of(&console);
     // The master starts 1.5 s before tick 0: this is about 2.5 s into the 8 s run.
     std::thread::sleep(Duration::from_secs(4));
