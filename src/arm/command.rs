@@ -38,10 +38,7 @@ pub const LONG_ABOUT: &str = "Print an arm's rigid-body dynamics at one state.\n
     teleop arm --arm puma560 --q 0,0.5,-0.3,0,0.2,0 --qd 0.1,0,0,0,0,0 --qdd 0,0,0,0,0,0\n  \
     teleop arm --arm paper-2link --q 0.3,-0.2 --qd 1,0 --qdd 0,0 --gravity 0,0,-9.8\n  \
     teleop arm --arm my_arm.urdf --base-link base_link --tip-link tool0 --q ... --json out.json",
-    mut_arg("q", per_joint),
-    mut_arg("qd", per_joint),
-    mut_arg("qdd", per_joint),
-    mut_arg("gravity", numbers)
+    mut_args(number_lists)
 )]
 pub struct ArmArgs {
     /// A built-in arm (paper-2link, puma560) or a path to a URDF file.
@@ -71,15 +68,15 @@ pub struct ArmArgs {
     pub json: Option<PathBuf>,
 }
 
-/// `--gravity` and, through [`per_joint`], `--q`, `--qd`, `--qdd`: comma-separated
-/// numbers, negative ones allowed.
-fn numbers(arg: clap::Arg) -> clap::Arg {
-    arg.allow_negative_numbers(true).value_delimiter(',')
-}
-
-/// `--q`, `--qd`, `--qdd`: required, one number per moving joint.
-fn per_joint(arg: clap::Arg) -> clap::Arg {
-    numbers(arg).value_name("A,B,...").required(true)
+/// The settings `--q`, `--qd`, `--qdd` and `--gravity` share: comma-separated numbers,
+/// negative ones allowed; on the first three required, one per moving joint.
+fn number_lists(arg: clap::Arg) -> clap::Arg {
+    let numbers = |a: clap::Arg| a.allow_negative_numbers(true).value_delimiter(',');
+    match arg.get_id().as_str() {
+        "q" | "qd" | "qdd" => numbers(arg).value_name("A,B,...").required(true),
+        "gravity" => numbers(arg),
+        _ => arg,
+    }
 }
 
 /// What `teleop arm --json` writes.
