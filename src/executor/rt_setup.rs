@@ -229,6 +229,18 @@ pub struct RtStatus {
 }
 
 impl RtStatus {
+    /// What `result`, the answer to `request`, holds when granted; a refusal is recorded in
+    /// `failures` (and is `None`).
+    fn granted<T>(&mut self, request: RtRequest, result: Result<T, i32>) -> Option<T> {
+        match result {
+            Ok(v) => Some(v),
+            Err(errno) => {
+                self.failures.push(RtFailure { request, errno });
+                None
+            }
+        }
+    }
+
     /// True when everything that was requested was granted.
     pub fn all_granted(&self) -> bool {
         self.failures.is_empty()
@@ -295,45 +307,30 @@ pub(crate) fn apply(ops: &dyn SchedulerOps, plan: RtPlan) -> (RtStatus, Option<F
         ..RtStatus::default()
     };
     if plan.lock_memory {
-        match ops.lock_memory() {
-            Ok(()) => status.memory_locked = true,
-            Err(errno) => status.failures.push(RtFailure {
-                request: RtRequest::LockMemory,
-                errno,
-            }),
-        }
+        status.memory_locked = status
+            .granted(RtRequest::LockMemory, ops.lock_memory())
+            .is_some();
     }
     if let Some(cpu) = plan.cpu {
-        match ops.pin_to_cpu(cpu) {
-            Ok(()) => status.pinned = true,
-            Err(errno) => status.failures.push(RtFailure {
-                request: RtRequest::Affinity { cpu },
-                errno,
-            }),
-        }
+        status.pinned = status
+            .granted(RtRequest::Affinity { cpu }, ops.pin_to_cpu(cpu))
+            .is_some();
     }
     if let Some(priority) = plan.priority {
-        match ops.set_fifo_priority(priority) {
-            Ok(()) => status.fifo_granted = true,
-            Err(errno) => status.failures.push(RtFailure {
-                request: RtRequest::Fifo { priority },
-                errno,
-            }),
-        }
+        status.fifo_granted = status
+            .granted(
+                RtRequest::Fifo { priority },
+                ops.set_fifo_priority(priority),
+            )
+            .is_some();
     }
-    let mut dma = None;
-    if let Some(us) = plan.cpu_dma_latency_us {
-        match ops.hold_cpu_dma_latency(us) {
-            Ok(file) => {
-                status.cpu_dma_latency_held = true;
-                dma = Some(file);
-            }
-            Err(errno) => status.failures.push(RtFailure {
-                request: RtRequest::CpuDmaLatency { us },
-                errno,
-            }),
-        }
-    }
+    let dma = plan.cpu_dma_latency_us.and_then(|us| {
+        status.granted(
+            RtRequest::CpuDmaLatency { us },
+            ops.hold_cpu_dma_latency(us),
+        )
+    });
+    status.cpu_dma_latency_held = dma.is_some();
     (status, dma)
 }
 
