@@ -16,7 +16,7 @@ use crate::executor::{
     CycleControl, CycleHistogram, Executor, ExecutorConfig, ExecutorReport, SimulatedRefusal,
     StopReason, shutdown,
 };
-use crate::plot::{ImageFormat, latency::write_cycle_histogram_plot};
+use crate::plot::{ImageFormat, PlotOutput, latency::write_cycle_histogram_plot};
 use crate::progress::Progress;
 
 /// Runs longer than this show a progress line (on a terminal, outside CI).
@@ -31,7 +31,11 @@ const PROGRESS_AFTER_S: f64 = 2.0;
     overruns and the cycles. Compare with `cyclictest -m -p 80 -i 250 -a 1 -q -D 60` on the \
     same machine. Ctrl-C ends early and prints the statistics of the cycles that ran.",
     after_help = "Example: teleop latency --rate-hz 4000 --duration 60 --priority 80 --cpu 1 \
-    --hgrm wakeup.hgrm --json wakeup.json --plot figures"
+    --hgrm wakeup.hgrm --json wakeup.json --plot figures",
+    mut_arg("plot", |a| a.help(
+        "Write the latency figure DIR/latency.svg (or .png): the wake-up lateness and compute \
+         time percentile distributions on HdrHistogram's log axis, the period as the deadline"
+    ))
 )]
 pub struct LatencyArgs {
     /// Loop rate in Hz; the period is 1e9/rate ns (cyclictest -i 250 is 4000 Hz).
@@ -69,13 +73,8 @@ pub struct LatencyArgs {
     /// p99,p999,p9999,max}, compute_us, period_us, rt, ...).
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
-    /// Write the latency figure DIR/latency.svg (or .png): the wake-up lateness and compute
-    /// time percentile distributions on HdrHistogram's log axis, the period as the deadline.
-    #[arg(long, value_name = "DIR")]
-    pub plot: Option<PathBuf>,
-    /// Image format of --plot.
-    #[arg(long, value_enum, default_value_t = ImageFormat::Svg, requires = "plot")]
-    pub format: ImageFormat,
+    #[command(flatten)]
+    pub plot: PlotOutput,
     /// Upper bound of the histograms in microseconds; larger samples are recorded at the
     /// bound and counted as clamped (the exact max is still reported).
     #[arg(long, value_name = "US", default_value_t = 100_000)]
@@ -107,7 +106,7 @@ pub fn main(args: &LatencyArgs) -> ExitCode {
     } else {
         executor
     };
-    if let Some(dir) = &args.plot
+    if let Some(dir) = &args.plot.dir
         && let Err(e) = std::fs::create_dir_all(dir)
     {
         eprintln!(
@@ -155,9 +154,9 @@ pub fn main(args: &LatencyArgs) -> ExitCode {
         );
         status = ExitCode::FAILURE;
     }
-    if let Some(dir) = &args.plot {
-        let path = dir.join(format!("latency.{}", args.format.extension()));
-        match write_plot(&report, &path, args.format) {
+    if let Some(dir) = &args.plot.dir {
+        let path = dir.join(format!("latency.{}", args.plot.format.extension()));
+        match write_plot(&report, &path, args.plot.format) {
             Ok(()) => eprintln!("teleop latency: figure {}", path.display()),
             Err(e) => {
                 eprintln!(

@@ -35,6 +35,21 @@ pub use image_file::ImageFormat;
 pub use trace::{Quantity, Trace, TraceBuilder};
 pub use trace_csv::{parse_trace, read_trace};
 
+/// `--plot DIR` and its `--format`, flattened into `teleop run`, `teleop sim` and
+/// `teleop latency`. The `--plot` help here is `teleop run`'s; `teleop sim` and
+/// `teleop latency`, which draw other figures, set theirs with `mut_arg("plot", ...)`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct PlotOutput {
+    /// Write figures of the run into DIR: the paper's Section IV figures per joint (as
+    /// `teleop sim --plot`), and `latency` — the controller's wake-up and compute time and
+    /// the plant's end-to-end latency on HdrHistogram's percentile axis, against the period.
+    #[arg(id = "plot", long = "plot", value_name = "DIR")]
+    pub dir: Option<PathBuf>,
+    /// Image format of --plot.
+    #[arg(long, value_enum, default_value_t = ImageFormat::Svg, requires = "plot")]
+    pub format: ImageFormat,
+}
+
 /// Arguments of `teleop plot`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct PlotArgs {

@@ -25,7 +25,7 @@ struct Console<'a> {
 /// `teleop console`.
 pub fn main(args: &RemoteArgs) -> ExitCode {
     let checked = args.link("console").and_then(|l| {
-        if args.run.trace.is_some() || args.run.plot.is_some() {
+        if args.run.trace.is_some() || args.run.plot.dir.is_some() {
             Err("--trace and --plot are the patient's: the joined trace is made there".into())
         } else {
             Ok(l)

@@ -44,14 +44,8 @@ pub struct RunArgs {
     /// Write the joined per-tick trace CSV here (the `teleop sim` trace format).
     #[arg(long, value_name = "FILE.csv")]
     pub trace: Option<PathBuf>,
-    /// Write figures of the run into DIR: the paper's Section IV figures per joint (as
-    /// `teleop sim --plot`), and `latency` — the controller's wake-up and compute time and
-    /// the plant's end-to-end latency on HdrHistogram's percentile axis, against the period.
-    #[arg(long, value_name = "DIR")]
-    pub plot: Option<PathBuf>,
-    /// Image format of --plot.
-    #[arg(long, value_enum, default_value_t = crate::plot::ImageFormat::Svg, requires = "plot")]
-    pub format: crate::plot::ImageFormat,
+    #[command(flatten)]
+    pub plot: crate::plot::PlotOutput,
     /// Directory for the processes' result files [default:
     /// target/teleop-runs/INSTANCE if ./target exists, else $TMPDIR/teleop-runs/INSTANCE].
     #[arg(long, value_name = "DIR")]
@@ -113,8 +107,10 @@ impl RunArgs {
             scenario: ScenarioArgs::default_scenario(),
             json: None,
             trace: None,
-            plot: None,
-            format: crate::plot::ImageFormat::Svg,
+            plot: crate::plot::PlotOutput {
+                dir: None,
+                format: crate::plot::ImageFormat::Svg,
+            },
             out: None,
             instance: None,
             startup_margin: 1.5,

@@ -100,8 +100,8 @@ pub(super) fn report<const N: usize, D: ArmDynamics<N>>(
             problems.push(format!("cannot write {}: {e}", path.display()));
         }
     }
-    if let Some(dir) = &args.plot {
-        match summary.figures(dir, args.format) {
+    if let Some(dir) = &args.plot.dir {
+        match summary.figures(dir, args.plot.format) {
             Ok(paths) => {
                 for p in paths {
                     say(format!("figure {}", p.display()));

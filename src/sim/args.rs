@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use crate::cli::ScenarioArgs;
-use crate::plot::ImageFormat;
+use crate::plot::PlotOutput;
 use crate::process::report::{ControllerResults, MasterResults, PlantResults};
 use crate::safety_profile::ProfileChoice;
 use crate::scenario::{self, Overrides};
@@ -26,6 +26,10 @@ use crate::wiring::{ContactKind, MasterMode, WorldChoice};
         "One-way delay T_m = T_s: `const:SECONDS` or `paper-piecewise` [default: the \
          scenario's delay section]"
     )),
+    mut_arg("plot", |a| a.help(
+        "Write the paper's Section IV figures of the run into DIR, per joint (tracking, \
+         error, torque and its zoom; disturbance and DOB error with an observer)"
+    )),
 )]
 pub struct SimArgs {
     #[command(flatten)]
@@ -36,13 +40,8 @@ pub struct SimArgs {
     /// Write the summary as JSON here.
     #[arg(long, value_name = "FILE.json")]
     pub json: Option<PathBuf>,
-    /// Write the paper's Section IV figures of the run into DIR, per joint (tracking,
-    /// error, torque and its zoom; disturbance and DOB error with an observer).
-    #[arg(long, value_name = "DIR")]
-    pub plot: Option<PathBuf>,
-    /// Image format of --plot.
-    #[arg(long, value_enum, default_value_t = ImageFormat::Svg, requires = "plot")]
-    pub format: ImageFormat,
+    #[command(flatten)]
+    pub plot: PlotOutput,
     /// Replay the timing of a `teleop run` results directory (its `--out`): simulate the
     /// scenario with the run's skipped controller cycles, stale states and late torques,
     /// and check that the run's joined record is bit-identical to the replay's (exit 1

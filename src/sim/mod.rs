@@ -377,7 +377,7 @@ fn main_with<const N: usize, D: ArmDynamics<N>>(args: &SimArgs, sc: &Scenario<N,
         Ok(t) => t,
         Err(code) => return code,
     };
-    let mut figures = args.plot.as_ref().map(|_| figure_builder(sc));
+    let mut figures = args.plot.dir.as_ref().map(|_| figure_builder(sc));
     let schedule = match &args.timing_of {
         Some(dir) => match Schedule::load(dir, sc.run.ticks) {
             Ok(s) => Some(s),
@@ -445,8 +445,8 @@ fn main_with<const N: usize, D: ArmDynamics<N>>(args: &SimArgs, sc: &Scenario<N,
     if let Some(path) = &args.json {
         code = code.max(write_json(path, &summary));
     }
-    if let (Some(dir), Some(builder)) = (&args.plot, figures) {
-        code = code.max(write_figures(sc, builder, dir, args.format));
+    if let (Some(dir), Some(builder)) = (&args.plot.dir, figures) {
+        code = code.max(write_figures(sc, builder, dir, args.plot.format));
     }
     if let Some(e) = &run.failure {
         eprintln!("teleop sim: the run stopped early: {e}");
