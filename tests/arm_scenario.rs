@@ -6,8 +6,7 @@ mod common;
 
 use std::path::Path;
 
-use common::{scratch, teleop_exit_2, teleop_ok};
-use serde_json::Value;
+use common::{scratch, teleop_exit_2, teleop_json, teleop_ok};
 
 const PUMA: &str = include_str!("../scenarios/puma560-smc-dob.toml");
 
@@ -30,16 +29,7 @@ fn edited(dir: &Path, name: &str, replace: &str, by: &str) -> String {
 #[test]
 fn puma560_smc_dob_tracks_within_the_chattering_bound_on_every_joint() {
     let dir = scratch("puma-sim");
-    let json = dir.join("summary.json");
-    teleop_ok(&[
-        "sim",
-        "--scenario",
-        "puma560-smc-dob",
-        "--json",
-        common::arg(&json),
-    ]);
-    let summary: Value =
-        serde_json::from_str(&std::fs::read_to_string(&json).expect("the JSON")).expect("JSON");
+    let summary = teleop_json(&dir, &["sim", "--scenario", "puma560-smc-dob"]);
     assert_eq!(summary["completed"], true);
     assert_eq!(summary["arm"]["name"], "puma560");
     assert_eq!(summary["arm"]["joints"], 6);

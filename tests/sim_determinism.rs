@@ -145,8 +145,7 @@ fn a_diverging_run_exits_1_and_still_finishes_its_trace() {
     );
     let text = std::fs::read_to_string(&trace).expect("the trace was renamed into place");
     assert!(text.lines().count() > 1);
-    let summary: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(&json).expect("json")).expect("valid JSON");
+    let summary = common::read_json(&json);
     assert_eq!(summary["completed"], false);
     assert!(
         summary["error"]

@@ -49,6 +49,19 @@ pub fn teleop_exit_2(args: &[&str]) -> String {
     err
 }
 
+/// The JSON file at `path`.
+pub fn read_json(path: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// `teleop args --json DIR/summary.json`, which must succeed; the JSON it wrote.
+pub fn teleop_json(dir: &Path, args: &[&str]) -> serde_json::Value {
+    let json = dir.join("summary.json");
+    teleop_ok(&[args, &["--json", arg(&json)]].concat());
+    read_json(&json)
+}
+
 /// A temporary directory removed when the test ends.
 pub struct Scratch(pub PathBuf);
 
