@@ -34,17 +34,7 @@ fn puma560_smc_dob_tracks_within_the_chattering_bound_on_every_joint() {
     assert_eq!(summary["arm"]["name"], "puma560");
     assert_eq!(summary["arm"]["joints"], 6);
     assert_eq!(summary["safety"]["safe_stop_ticks"], 0);
-    let bound = common::puma560_chattering_bound_rad();
-    let max = &summary["tracking_max_rad"];
-    for j in 0..6 {
-        let e = max[j].as_f64().expect("a number");
-        assert!(
-            e < bound[j],
-            "joint {}: max |e| {e:e} rad > {:e}",
-            j + 1,
-            bound[j]
-        );
-    }
+    common::assert_within_puma560_chattering_bound(&summary["tracking_max_rad"], "max |e|");
     assert_eq!(
         summary["tracking_rms_rad"].as_array().map(Vec::len),
         Some(6)

@@ -207,3 +207,13 @@ pub fn puma560_chattering_bound_rad() -> [f64; 6] {
     let lambda = sc.controller.gains.lambda;
     std::array::from_fn(|j| 2.0 * gains[j] * h / (m0[(j, j)] * lambda[j]))
 }
+
+/// Each joint's `errors[j]` (a summary's per-joint list, rad) below
+/// [`puma560_chattering_bound_rad`]; `what` names the figure in the message (`max |e|`,
+/// `RMS e`).
+pub fn assert_within_puma560_chattering_bound(errors: &serde_json::Value, what: &str) {
+    for (j, bound) in puma560_chattering_bound_rad().iter().enumerate() {
+        let e = errors[j].as_f64().expect("a number");
+        assert!(e < *bound, "joint {}: {what} {e:e} rad > {bound:e}", j + 1);
+    }
+}
