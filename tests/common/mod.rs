@@ -49,6 +49,19 @@ pub fn teleop_exit_2(args: &[&str]) -> String {
     err
 }
 
+/// The JSON file at `path`.
+pub fn read_json(path: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// `teleop args --json DIR/summary.json`, which must succeed; the JSON it wrote.
+pub fn teleop_json(dir: &Path, args: &[&str]) -> serde_json::Value {
+    let json = dir.join("summary.json");
+    teleop_ok(&[args, &["--json", arg(&json)]].concat());
+    read_json(&json)
+}
+
 /// A temporary directory removed when the test ends.
 pub struct Scratch(pub PathBuf);
 
@@ -193,4 +206,14 @@ pub fn puma560_chattering_bound_rad() -> [f64; 6] {
     let gains = sc.controller.switching_gains.expect("a gain per joint");
     let lambda = sc.controller.gains.lambda;
     std::array::from_fn(|j| 2.0 * gains[j] * h / (m0[(j, j)] * lambda[j]))
+}
+
+/// Each joint's `errors[j]` (a summary's per-joint list, rad) below
+/// [`puma560_chattering_bound_rad`]; `what` names the figure in the message (`max |e|`,
+/// `RMS e`).
+pub fn assert_within_puma560_chattering_bound(errors: &serde_json::Value, what: &str) {
+    for (j, bound) in puma560_chattering_bound_rad().iter().enumerate() {
+        let e = errors[j].as_f64().expect("a number");
+        assert!(e < *bound, "joint {}: {what} {e:e} rad > {bound:e}", j + 1);
+    }
 }
