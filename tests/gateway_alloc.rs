@@ -1,0 +1,306 @@
+//! The controller's cycle allocates nothing with the zenoh gateways as its master-side
+//! peers, as in `teleop run --master-link zenoh`: a console and a patient gateway
+//! (`teleop::gateway`, started as `src/remote/local.rs` starts them: two zenoh sessions
+//! on a localhost TCP port, the console listening, `Clock::Monotonic`) relay between two
+//! iceoryx2 instances in this process. The master's commands are published on the
+//! console instance, cross zenoh and reach the controller on the patient instance; its
+//! force feedback crosses back. A per-thread counting allocator counts the allocations
+//! of the controller's thread in `ControllerCycle::step_recorded` over 3000 ticks paced
+//! in real time (plus the few ticks that take the last samples still crossing): zero,
+//! while zenoh and the gateways allocate on their own threads. The test also checks that
+//! every master sample crossed and was used (received in sequence, accepted by the
+//! guards, tracking live after the delay), that the force feedback arrived on the console
+//! instance, and that the gateways' reports count what crossed. For the paper's 2-joint
+//! arm and for the 6-joint PUMA 560 of `puma560-smc-dob` (4 kHz).
+//!
+//! Its own test binary: the global allocator below counts for this file only.
+
+use std::time::Duration;
+
+use rt_core::pipeline::SlaveMode;
+use rt_core::{JointState, MasterSample, Vector};
+use shm_bridge::{
+    Bridge, ForceFeedback, Instance, MasterCommand, Message, Port, SlaveState, TorqueCommand,
+    monotonic_ns,
+};
+use teleop::gateway::{self, Endpoints, GatewayReport, Keys, Side, wire::Clock};
+use teleop::process::controller::{ControllerCycle, Row};
+use teleop::recording::Entry;
+use teleop::scenario::{self, AnyScenario, ArmDynamics, Overrides, Scenario};
+
+#[global_allocator]
+static ALLOC: alloc_probe::CountingAllocator = alloc_probe::CountingAllocator::new();
+
+fn allocations_on_this_thread() -> u64 {
+    alloc_probe::allocations_on_this_thread()
+}
+
+/// Ticks with a master sample each.
+const TICKS: u64 = 3000;
+
+/// How long, at most, the controller goes on stepping after the last master sample was
+/// sent, for the samples still crossing: 100 ms, 50 times the slowest crossing measured
+/// on this VM under `teleop run --master-link zenoh` (2.07 ms, docs/transport.md).
+const DRAIN_NS: i64 = 100_000_000;
+
+#[test]
+fn the_counter_sees_an_allocation() {
+    let before = allocations_on_this_thread();
+    let v = std::hint::black_box(vec![1u8; 16]);
+    assert!(allocations_on_this_thread() > before);
+    drop(v);
+}
+
+/// `body` on a thread with a big stack (the pipeline's delay line is built on the stack
+/// before it is boxed, as in tests/run_controller_alloc.rs).
+fn on_big_stack(body: impl FnOnce() + Send + 'static) {
+    std::thread::Builder::new()
+        .stack_size(64 << 20)
+        .spawn(body)
+        .expect("test thread")
+        .join()
+        .expect("no panic");
+}
+
+#[test]
+fn the_controller_cycle_allocates_nothing_with_the_gateways_as_its_peers() {
+    on_big_stack(|| {
+        let sc = scenario::load("paper-sim-smc-dob", &Overrides::default()).expect("built-in");
+        through_gateways(&sc, "paper");
+    });
+}
+
+#[test]
+fn the_6_joint_controller_cycle_allocates_nothing_with_the_gateways_as_its_peers() {
+    on_big_stack(|| {
+        let any = scenario::load_any("puma560-smc-dob", &Overrides::default()).expect("built-in");
+        let AnyScenario::Chain6(sc) = any else {
+            panic!("puma560-smc-dob has 6 joints");
+        };
+        through_gateways(&*sc, "puma");
+    });
+}
+
+/// `tcp/127.0.0.1:PORT` with a port the kernel had free a moment ago.
+fn free_local_endpoint() -> String {
+    let l = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
+    format!("tcp/127.0.0.1:{}", l.local_addr().expect("addr").port())
+}
+
+/// The console gateway on `console` (listening on `listen`) and the patient gateway on
+/// `patient` (connecting to it), as `LocalZenoh::start` starts them.
+fn start_gateways<const N: usize, D: ArmDynamics<N>>(
+    sc: &Scenario<N, D>,
+    keys: &Keys,
+    console: &Instance,
+    patient: &Instance,
+    listen: &str,
+    t0: i64,
+) -> [gateway::Running; 2] {
+    let sides = [
+        (
+            Side::Console,
+            console.clone(),
+            Endpoints {
+                listen: vec![listen.to_string()],
+                connect: vec![],
+            },
+        ),
+        (
+            Side::Patient,
+            patient.clone(),
+            Endpoints {
+                listen: vec![],
+                connect: vec![listen.to_string()],
+            },
+        ),
+    ];
+    sides.map(|(side, instance, endpoints)| {
+        let session = gateway::session::open(&endpoints).expect("zenoh session");
+        let g = gateway::Gateway {
+            side,
+            session,
+            keys: keys.clone(),
+            instance,
+            clock: Clock::Monotonic,
+            profile: sc.delay.clone(),
+        };
+        let running = gateway::start::<N>(g).expect("gateway");
+        running.shared.set_t0(t0);
+        running
+    })
+}
+
+fn sleep_until(t_ns: i64) {
+    let d = t_ns - monotonic_ns();
+    if d > 0 {
+        std::thread::sleep(Duration::from_nanos(d as u64));
+    }
+}
+
+fn through_gateways<const N: usize, D: ArmDynamics<N>>(sc: &Scenario<N, D>, tag: &str) {
+    let name = format!("t-gw-alloc-{tag}-{}", std::process::id());
+    let patient = Instance::new(&name).expect("valid name");
+    let console = teleop::remote::local::console_instance(&patient);
+    let keys = Keys::new(&name).expect("valid link name");
+    let period = sc.run.period_ns;
+    // Tick 0 ahead, as a run picks it before it starts its gateways: time for the
+    // sessions to connect and for the clock probes.
+    let t0 = monotonic_ns() + 3_000_000_000;
+    let gateways = start_gateways(sc, &keys, &console, &patient, &free_local_endpoint(), t0);
+    {
+        // The master's ends on the console instance, the plant's on the patient's.
+        let console_peers = Bridge::open(&console, "master").expect("node");
+        let patient_peers = Bridge::open(&patient, "plant").expect("node");
+        let mut cycle = ControllerCycle::new(sc, &patient, t0, 20).expect("controller cycle");
+        let master_tx = console_peers
+            .publisher::<MasterCommand<N>>()
+            .expect("service");
+        let feedback_rx = console_peers
+            .subscriber::<ForceFeedback<N>>()
+            .expect("service");
+        let state_tx = patient_peers.publisher::<SlaveState<N>>().expect("service");
+        let torque_rx = patient_peers
+            .subscriber::<TorqueCommand<N>>()
+            .expect("service");
+        // The controller's master_cmd publisher and force_feedback subscriber are the
+        // patient gateway's; the master's peers are the console gateway's.
+        let deadline = monotonic_ns() + 5_000_000_000;
+        let missing = cycle.connect(deadline).expect("connect");
+        assert!(
+            missing.is_empty(),
+            "the controller has no peer on {missing:?}"
+        );
+        let ports = [&master_tx as &dyn Port, &feedback_rx, &state_tx, &torque_rx];
+        let missing = shm_bridge::connect_all(&ports, deadline).expect("connect");
+        assert!(missing.is_empty(), "the peers have no peer on {missing:?}");
+        // As the run does before tick 0: the zenoh link carries the clock probes.
+        teleop::remote::handshake::wait_for_offset(&gateways[1].shared, t0)
+            .expect("clock probes answered over zenoh");
+
+        let mut masters_recorded = 0u64;
+        let mut feedback_seen = 0u64;
+        let mut total = 0u64;
+        // Tick k at t0 + k period (late if the thread is late: then more has crossed):
+        // the master's sample k on the console instance, the plant's state k on the
+        // patient's, then the counted step, which takes every master sample relayed by
+        // now.
+        let mut tick = |cycle: &mut ControllerCycle<N, D>, k: u64, master: bool| -> Row<N> {
+            sleep_until(t0 + k as i64 * period);
+            let t_s = k as f64 * period as f64 * 1e-9;
+            let q = Vector::<N>::repeat(0.5 * t_s.sin());
+            if master {
+                let mut m = MasterCommand::from_sample(&MasterSample::at_rest(q));
+                m.set_stamp(k, monotonic_ns());
+                master_tx.send_as_is(m).expect("send");
+            }
+            let mut s = SlaveState::from_state(&JointState::at_rest(q * 0.99), &Vector::zeros());
+            s.set_stamp(k, monotonic_ns());
+            state_tx.send_as_is(s).expect("send");
+            let before = allocations_on_this_thread();
+            let row = cycle
+                .step_recorded(k, &mut |e| {
+                    if matches!(e, Entry::Master { .. }) {
+                        masters_recorded += 1;
+                    }
+                })
+                .expect("fresh peers");
+            total += allocations_on_this_thread() - before;
+            while feedback_rx.receive().expect("receive").is_some() {
+                feedback_seen += 1;
+            }
+            let tau = torque_rx.receive().expect("receive").expect("a torque");
+            assert_eq!(tau.answers_seq, k);
+            row.expect("a state")
+        };
+        let mut modes = Vec::with_capacity(TICKS as usize);
+        for k in 0..TICKS {
+            let row = tick(&mut cycle, k, true);
+            assert_eq!(row.k, k);
+            modes.push(row.mode);
+        }
+        // Missing now are only the samples still crossing (zenoh blocks rather than
+        // drops, and an iceoryx2 queue holds 2048 samples, seconds of a starved gateway):
+        // the controller steps on, without new master samples, until it has them all
+        // or DRAIN_NS has passed. So none may be missing at the end.
+        let mut k = TICKS;
+        while cycle.master_seq().received < TICKS && k < TICKS + (DRAIN_NS / period) as u64 {
+            tick(&mut cycle, k, false);
+            k += 1;
+        }
+        let steps = k;
+        assert_eq!(
+            total, 0,
+            "the controller cycle allocated {total} times in {steps} ticks with the gateways as its peers"
+        );
+
+        let seq = cycle.master_seq();
+        assert_eq!(
+            (seq.received, seq.gaps, seq.duplicates, seq.out_of_order),
+            (TICKS, 0, 0, 0),
+            "every master sample crossed zenoh once, in order ({steps} ticks stepped)"
+        );
+        assert_eq!(masters_recorded, TICKS);
+        let counters = cycle.pipeline_counters();
+        assert_eq!(counters.master_rejected.total(), 0, "{counters:?}");
+        assert_eq!(counters.master_accepted, TICKS, "{counters:?}");
+        // The relayed samples drove the tracking: live from the scenario's delay on
+        // (plus a margin for the start).
+        let delay_ticks = (sc.delay.max_delay_ns() / period) as usize;
+        let live_from = delay_ticks + 500;
+        assert!(live_from < TICKS as usize);
+        assert!(
+            modes[live_from..]
+                .iter()
+                .all(|&m| m == SlaveMode::Live.code()),
+            "live from tick {live_from}: {:?}",
+            &modes[live_from..live_from + 10]
+        );
+
+        // The force feedback of every step crosses back to the console instance.
+        let (_, out) = cycle.streams();
+        let feedback_sent = out[1].sent;
+        assert_eq!(out[1].stream, ForceFeedback::<N>::STREAM);
+        assert_eq!(feedback_sent, steps, "one feedback per step");
+        let until = monotonic_ns() + 1_000_000_000;
+        while feedback_seen < feedback_sent && monotonic_ns() < until {
+            while feedback_rx.receive().expect("receive").is_some() {
+                feedback_seen += 1;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        assert_eq!(
+            feedback_seen, feedback_sent,
+            "force feedback on the console"
+        );
+        assert_eq!(feedback_rx.stats().lost, 0);
+
+        let [c, p]: [GatewayReport; 2] = gateways.map(gateway::Running::stop);
+        for r in [&c, &p] {
+            assert_eq!(r.error, None, "{r:?}");
+            assert_eq!(
+                (r.malformed, r.put_errors, r.lost_locally),
+                (0, 0, 0),
+                "{r:?}"
+            );
+            assert!(r.network_delay_us.is_some(), "{r:?}");
+        }
+        assert_eq!((c.sent_out, p.relayed_in), (TICKS, TICKS), "master_cmd");
+        assert_eq!(
+            (p.sent_out, c.relayed_in),
+            (feedback_sent, feedback_sent),
+            "force_feedback"
+        );
+        let o = p.clock_offset_us.expect("the patient's clock estimate");
+        println!(
+            "{tag}: {steps} ticks, 0 allocations; master_cmd p99 {:?} us; clock offset {:.1} +- {:.1} us",
+            p.network_delay_us.map(|d| d.p99),
+            o.estimate,
+            o.uncertainty
+        );
+    }
+    for i in [&console, &patient] {
+        i.remove().expect("cleanup");
+        assert!(i.leftover_files().is_empty(), "{:?}", i.leftover_files());
+    }
+}
