@@ -38,10 +38,16 @@ fn allocations_on_this_thread() -> u64 {
 /// Ticks with a master sample each.
 const TICKS: u64 = 3000;
 
-/// How long, at most, the controller goes on stepping after the last master sample was
-/// sent, for the samples still crossing: 100 ms, 50 times the slowest crossing measured
-/// on this VM under `teleop run --master-link zenoh` (2.07 ms, docs/transport.md).
-const DRAIN_NS: i64 = 100_000_000;
+/// Ticks, at most, the controller goes on stepping after the last master sample was
+/// sent, for the samples still crossing, one every [`DRAIN_PACE_NS`]: about 1 s, against
+/// a crossing of 2.07 ms at most in `teleop run --master-link zenoh` on this VM
+/// (docs/transport.md) and a p99 of 41 ms seen here on the 2 cores under a load average
+/// of 6. Fewer ticks than the controller's master freshness allows without a new sample
+/// (its 20 stale periods plus the 1 s or 0.1 s delay, the 50 ms hold and the 500 ms stop:
+/// 1570 ticks at 1 kHz, 2620 at 4 kHz).
+const DRAIN_TICKS: u64 = 1000;
+/// The pace of those ticks, ns.
+const DRAIN_PACE_NS: i64 = 1_000_000;
 
 #[test]
 fn the_counter_sees_an_allocation() {
@@ -181,12 +187,12 @@ fn through_gateways<const N: usize, D: ArmDynamics<N>>(sc: &Scenario<N, D>, tag:
         let mut masters_recorded = 0u64;
         let mut feedback_seen = 0u64;
         let mut total = 0u64;
-        // Tick k at t0 + k period (late if the thread is late: then more has crossed):
-        // the master's sample k on the console instance, the plant's state k on the
+        // Tick k at `at` (late if the thread is late: then more has crossed): the
+        // master's sample k on the console instance, the plant's state k on the
         // patient's, then the counted step, which takes every master sample relayed by
         // now.
-        let mut tick = |cycle: &mut ControllerCycle<N, D>, k: u64, master: bool| -> Row<N> {
-            sleep_until(t0 + k as i64 * period);
+        let mut tick = |cycle: &mut ControllerCycle<N, D>, k: u64, at: i64, master: bool| {
+            sleep_until(at);
             let t_s = k as f64 * period as f64 * 1e-9;
             let q = Vector::<N>::repeat(0.5 * t_s.sin());
             if master {
@@ -215,17 +221,17 @@ fn through_gateways<const N: usize, D: ArmDynamics<N>>(sc: &Scenario<N, D>, tag:
         };
         let mut modes = Vec::with_capacity(TICKS as usize);
         for k in 0..TICKS {
-            let row = tick(&mut cycle, k, true);
+            let row: Row<N> = tick(&mut cycle, k, t0 + k as i64 * period, true);
             assert_eq!(row.k, k);
             modes.push(row.mode);
         }
         // Missing now are only the samples still crossing (zenoh blocks rather than
         // drops, and an iceoryx2 queue holds 2048 samples, seconds of a starved gateway):
         // the controller steps on, without new master samples, until it has them all
-        // or DRAIN_NS has passed. So none may be missing at the end.
+        // or DRAIN_TICKS have passed. So none may be missing at the end.
         let mut k = TICKS;
-        while cycle.master_seq().received < TICKS && k < TICKS + (DRAIN_NS / period) as u64 {
-            tick(&mut cycle, k, false);
+        while cycle.master_seq().received < TICKS && k < TICKS + DRAIN_TICKS {
+            tick(&mut cycle, k, monotonic_ns() + DRAIN_PACE_NS, false);
             k += 1;
         }
         let steps = k;
