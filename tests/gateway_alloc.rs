@@ -129,7 +129,7 @@ fn start_gateways<const N: usize, D: ArmDynamics<N>>(
             keys: keys.clone(),
             instance,
             clock: Clock::Monotonic,
-            profile: sc.delay.clone(),
+            profile: sc.emulated_delay().cloned(),
         };
         let running = gateway::start::<N>(g).expect("gateway");
         running.shared.set_t0(t0);
