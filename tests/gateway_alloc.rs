@@ -285,15 +285,23 @@ fn through_gateways<const N: usize, D: ArmDynamics<N>>(sc: &Scenario<N, D>, tag:
         for r in [&c, &p] {
             assert_eq!(r.error, None, "{r:?}");
             assert_eq!(
-                (r.malformed, r.put_errors, r.lost_locally),
+                (
+                    r.counters.malformed,
+                    r.counters.put_errors,
+                    r.counters.lost_locally
+                ),
                 (0, 0, 0),
                 "{r:?}"
             );
             assert!(r.network_delay_us.is_some(), "{r:?}");
         }
-        assert_eq!((c.sent_out, p.relayed_in), (TICKS, TICKS), "master_cmd");
         assert_eq!(
-            (p.sent_out, c.relayed_in),
+            (c.counters.sent_out, p.counters.relayed_in),
+            (TICKS, TICKS),
+            "master_cmd"
+        );
+        assert_eq!(
+            (p.counters.sent_out, c.counters.relayed_in),
             (feedback_sent, feedback_sent),
             "force_feedback"
         );
