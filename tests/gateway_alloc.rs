@@ -23,9 +23,10 @@ use shm_bridge::{
     Bridge, ForceFeedback, Instance, MasterCommand, Message, Port, SlaveState, TorqueCommand,
     monotonic_ns,
 };
-use teleop::gateway::{self, Endpoints, GatewayReport, Keys, Side, wire::Clock};
+use teleop::gateway::{self, GatewayReport, Keys};
 use teleop::process::controller::{ControllerCycle, Row};
 use teleop::recording::Entry;
+use teleop::remote::local;
 use teleop::scenario::{self, AnyScenario, ArmDynamics, Overrides, Scenario};
 
 #[global_allocator]
@@ -57,20 +58,9 @@ fn the_counter_sees_an_allocation() {
     drop(v);
 }
 
-/// `body` on a thread with a big stack (the pipeline's delay line is built on the stack
-/// before it is boxed, as in tests/run_controller_alloc.rs).
-fn on_big_stack(body: impl FnOnce() + Send + 'static) {
-    std::thread::Builder::new()
-        .stack_size(64 << 20)
-        .spawn(body)
-        .expect("test thread")
-        .join()
-        .expect("no panic");
-}
-
 #[test]
 fn the_controller_cycle_allocates_nothing_with_the_gateways_as_its_peers() {
-    on_big_stack(|| {
+    alloc_probe::on_big_stack(|| {
         let sc = scenario::load("paper-sim-smc-dob", &Overrides::default()).expect("built-in");
         through_gateways(&sc, "paper");
     });
@@ -78,63 +68,13 @@ fn the_controller_cycle_allocates_nothing_with_the_gateways_as_its_peers() {
 
 #[test]
 fn the_6_joint_controller_cycle_allocates_nothing_with_the_gateways_as_its_peers() {
-    on_big_stack(|| {
+    alloc_probe::on_big_stack(|| {
         let any = scenario::load_any("puma560-smc-dob", &Overrides::default()).expect("built-in");
         let AnyScenario::Chain6(sc) = any else {
             panic!("puma560-smc-dob has 6 joints");
         };
         through_gateways(&*sc, "puma");
     });
-}
-
-/// `tcp/127.0.0.1:PORT` with a port the kernel had free a moment ago.
-fn free_local_endpoint() -> String {
-    let l = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
-    format!("tcp/127.0.0.1:{}", l.local_addr().expect("addr").port())
-}
-
-/// The console gateway on `console` (listening on `listen`) and the patient gateway on
-/// `patient` (connecting to it), as `LocalZenoh::start` starts them.
-fn start_gateways<const N: usize, D: ArmDynamics<N>>(
-    sc: &Scenario<N, D>,
-    keys: &Keys,
-    console: &Instance,
-    patient: &Instance,
-    listen: &str,
-    t0: i64,
-) -> [gateway::Running; 2] {
-    let sides = [
-        (
-            Side::Console,
-            console.clone(),
-            Endpoints {
-                listen: vec![listen.to_string()],
-                connect: vec![],
-            },
-        ),
-        (
-            Side::Patient,
-            patient.clone(),
-            Endpoints {
-                listen: vec![],
-                connect: vec![listen.to_string()],
-            },
-        ),
-    ];
-    sides.map(|(side, instance, endpoints)| {
-        let session = gateway::session::open(&endpoints).expect("zenoh session");
-        let g = gateway::Gateway {
-            side,
-            session,
-            keys: keys.clone(),
-            instance,
-            clock: Clock::Monotonic,
-            profile: sc.emulated_delay().cloned(),
-        };
-        let running = gateway::start::<N>(g).expect("gateway");
-        running.shared.set_t0(t0);
-        running
-    })
 }
 
 fn sleep_until(t_ns: i64) {
@@ -147,13 +87,22 @@ fn sleep_until(t_ns: i64) {
 fn through_gateways<const N: usize, D: ArmDynamics<N>>(sc: &Scenario<N, D>, tag: &str) {
     let name = format!("t-gw-alloc-{tag}-{}", std::process::id());
     let patient = Instance::new(&name).expect("valid name");
-    let console = teleop::remote::local::console_instance(&patient);
+    let console = local::console_instance(&patient);
     let keys = Keys::new(&name).expect("valid link name");
     let period = sc.run.period_ns;
     // Tick 0 ahead, as a run picks it before it starts its gateways: time for the
     // sessions to connect and for the clock probes.
     let t0 = monotonic_ns() + 3_000_000_000;
-    let gateways = start_gateways(sc, &keys, &console, &patient, &free_local_endpoint(), t0);
+    let listen = local::free_local_endpoint().expect("a free port");
+    let mut gateways = Vec::new();
+    local::start_gateways(
+        sc,
+        &keys,
+        (&console, &patient),
+        (&listen, t0),
+        &mut gateways,
+    )
+    .expect("the gateways start");
     {
         // The master's ends on the console instance, the plant's on the patient's.
         let console_peers = Bridge::open(&console, "master").expect("node");
@@ -281,7 +230,9 @@ fn through_gateways<const N: usize, D: ArmDynamics<N>>(sc: &Scenario<N, D>, tag:
         );
         assert_eq!(feedback_rx.stats().lost, 0);
 
-        let [c, p]: [GatewayReport; 2] = gateways.map(gateway::Running::stop);
+        let reports: Vec<GatewayReport> =
+            gateways.into_iter().map(gateway::Running::stop).collect();
+        let [c, p]: [GatewayReport; 2] = reports.try_into().expect("two gateways");
         for r in [&c, &p] {
             assert_eq!(r.error, None, "{r:?}");
             assert_eq!(

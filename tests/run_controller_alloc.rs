@@ -31,21 +31,9 @@ fn the_counter_sees_an_allocation() {
     drop(v);
 }
 
-/// `body` on a thread with a big stack: the pipeline's delay line (16384 slots, about 1
-/// MB at 2 joints, 3 MB at 6) is built on the stack before it is boxed; unoptimised
-/// builds copy it more than once, more than a test thread's 2 MB.
-fn on_big_stack(body: impl FnOnce() + Send + 'static) {
-    std::thread::Builder::new()
-        .stack_size(64 << 20)
-        .spawn(body)
-        .expect("test thread")
-        .join()
-        .expect("no panic");
-}
-
 #[test]
 fn the_controller_cycle_allocates_nothing_from_its_first_cycle_on() {
-    on_big_stack(|| {
+    alloc_probe::on_big_stack(|| {
         let sc = scenario::load("paper-sim-smc-dob", &Overrides::default()).expect("built-in");
         steady_state(&sc, "paper");
     });
@@ -53,7 +41,7 @@ fn the_controller_cycle_allocates_nothing_from_its_first_cycle_on() {
 
 #[test]
 fn the_6_joint_controller_cycle_allocates_nothing_from_its_first_cycle_on() {
-    on_big_stack(|| {
+    alloc_probe::on_big_stack(|| {
         let any = scenario::load_any("puma560-smc-dob", &Overrides::default()).expect("built-in");
         let AnyScenario::Chain6(sc) = any else {
             panic!("puma560-smc-dob has 6 joints");

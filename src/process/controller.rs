@@ -53,6 +53,7 @@ use shm_bridge::{
 };
 
 use super::delay_meter::DelayMeter;
+use super::master_seq::SeqCounters;
 use super::report::{
     BrakeSeen, ControllerResults, EscalationRecord, InjectedRecord, LatencyRecord, SeqRecord,
     StreamIn, StreamOut, describe_event, safety_record,
@@ -154,43 +155,6 @@ fn open_ports<const N: usize>(instance: &Instance) -> Result<Ports<N>, shm_bridg
         feedback_tx: bridge.publisher()?,
         _bridge: bridge,
     })
-}
-
-/// Sequence bookkeeping of the master stream: gaps are samples never seen (e.g. a
-/// skipped master cycle), repeats and older numbers are counted and not offered.
-#[derive(Clone, Copy, Debug, Default)]
-struct SeqCounters {
-    newest: Option<u64>,
-    received: u64,
-    lost: u64,
-    duplicates: u64,
-    out_of_order: u64,
-}
-
-impl SeqCounters {
-    /// Counts `seq`; `false` if it is not newer than the newest seen.
-    fn accept(&mut self, seq: u64) -> bool {
-        self.received += 1;
-        match self.newest {
-            Some(n) if seq == n => {
-                self.duplicates += 1;
-                false
-            }
-            Some(n) if seq < n => {
-                self.out_of_order += 1;
-                false
-            }
-            Some(n) => {
-                self.lost += seq - n - 1;
-                self.newest = Some(seq);
-                true
-            }
-            None => {
-                self.newest = Some(seq);
-                true
-            }
-        }
-    }
 }
 
 type Pipeline<const N: usize, D> = SlavePipeline<TrackingController<D, N>, D, N, LINK_CAPACITY>;

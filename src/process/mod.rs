@@ -33,6 +33,7 @@ pub mod controller;
 mod delay_meter;
 mod lifecycle;
 pub mod master;
+mod master_seq;
 pub mod plant;
 pub mod report;
 mod setup;

@@ -49,8 +49,40 @@ pub fn main(args: &RunArgs) -> ExitCode {
     crate::run::deployed(args, &mut host)
 }
 
+/// The two gateways of a link on this machine, with `keys` and tick 0 at `t0`: the
+/// console's on the instance `console`, listening on `listen`, and the patient's on
+/// `patient`, connected to it. Each is pushed into `into` as it starts, so that after a
+/// failure the caller stops those that did.
+pub fn start_gateways<const N: usize, D: ArmDynamics<N>>(
+    sc: &Scenario<N, D>,
+    keys: &Keys,
+    (console, patient): (&Instance, &Instance),
+    (listen, t0): (&str, i64),
+    into: &mut Vec<gateway::Running>,
+) -> Result<(), String> {
+    let sides = [
+        (Side::Console, console, vec![listen.to_string()], vec![]),
+        (Side::Patient, patient, vec![], vec![listen.to_string()]),
+    ];
+    for (side, instance, listen, connect) in sides {
+        let session = gateway::session::open(&Endpoints { listen, connect })?;
+        let g = gateway::Gateway {
+            side,
+            session,
+            keys: keys.clone(),
+            instance: instance.clone(),
+            clock: Clock::Monotonic,
+            profile: sc.emulated_delay().cloned(),
+        };
+        let running = gateway::start::<N>(g)?;
+        running.shared.set_t0(t0);
+        into.push(running);
+    }
+    Ok(())
+}
+
 /// `tcp/127.0.0.1:PORT` with a port the kernel had free a moment ago.
-fn free_local_endpoint() -> Result<String, String> {
+pub fn free_local_endpoint() -> Result<String, String> {
     let l = std::net::TcpListener::bind("127.0.0.1:0")
         .map_err(|e| format!("cannot find a free TCP port for zenoh: {e}"))?;
     let port = l.local_addr().map_err(|e| e.to_string())?.port();
@@ -83,38 +115,15 @@ impl Host for LocalZenoh {
         t0: i64,
     ) -> Result<i64, (String, u8)> {
         let keys = Keys::new(LOCAL_LINK).map_err(|e| (e, 2))?;
-        let sides = [
-            (
-                Side::Console,
-                console_instance(run),
-                Endpoints {
-                    listen: vec![self.listen.clone()],
-                    connect: vec![],
-                },
-            ),
-            (
-                Side::Patient,
-                run.clone(),
-                Endpoints {
-                    listen: vec![],
-                    connect: vec![self.listen.clone()],
-                },
-            ),
-        ];
-        for (side, instance, endpoints) in sides {
-            let session = gateway::session::open(&endpoints).map_err(|e| (e, 1))?;
-            let g = gateway::Gateway {
-                side,
-                session,
-                keys: keys.clone(),
-                instance,
-                clock: Clock::Monotonic,
-                profile: sc.emulated_delay().cloned(),
-            };
-            let running = gateway::start::<N>(g).map_err(|e| (e, 1))?;
-            running.shared.set_t0(t0);
-            self.gateways.push(running);
-        }
+        let console = console_instance(run);
+        start_gateways(
+            sc,
+            &keys,
+            (&console, run),
+            (&self.listen, t0),
+            &mut self.gateways,
+        )
+        .map_err(|e| (e, 1))?;
         eprintln!(
             "teleop run: master link over zenoh: console gateway listening on {}, key expressions teleop/{LOCAL_LINK}/*",
             self.listen

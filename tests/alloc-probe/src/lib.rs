@@ -145,3 +145,16 @@ pub fn count<R>(f: impl FnOnce() -> R) -> (R, u64) {
     let result = f();
     (result, allocations_on_this_thread() - before)
 }
+
+/// Runs `body` on a thread with a 64 MiB stack and waits for it, panicking if it did.
+/// For the tests of the controller's cycle: its pipeline's delay line (16384 slots, about
+/// 1 MB at 2 joints, 3 MB at 6) is built on the stack before it is boxed, and unoptimised
+/// builds copy it more than once, more than a test thread's 2 MB.
+pub fn on_big_stack(body: impl FnOnce() + Send + 'static) {
+    std::thread::Builder::new()
+        .stack_size(64 << 20)
+        .spawn(body)
+        .expect("test thread")
+        .join()
+        .expect("no panic");
+}
