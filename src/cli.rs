@@ -63,8 +63,10 @@ pub struct ScenarioArgs {
     /// Control rate, Hz (whole number) [default: the scenario's run.rate_hz].
     #[arg(long, value_name = "R")]
     pub rate_hz: Option<f64>,
-    /// One-way delay T_m = T_s: `const:SECONDS` or `paper-piecewise`.
-    #[arg(long, value_name = "const:SECONDS|paper-piecewise")]
+    /// One-way delay T_m = T_s: `const:SECONDS` or `paper-piecewise` (emulated), or
+    /// `network` (none emulated: the link's own, measured) [default: the scenario's
+    /// [delay]].
+    #[arg(long, value_name = "const:SECONDS|paper-piecewise|network")]
     pub delay: Option<crate::scenario::DelayOverride>,
 }
 

@@ -92,13 +92,22 @@ fn an_emulated_delay_reports_no_measured_delay() {
     );
 }
 
+/// The example file, and the default scenario with `--delay network`.
 #[test]
 fn teleop_sim_runs_a_network_scenario_and_says_t_is_zero() {
-    let o = common::teleop_ok(&["sim", "--scenario", NETWORK, "--duration", "1"]);
-    let err = common::stderr(&o);
-    assert!(err.contains("the simulator has no network"), "{err}");
-    let out = String::from_utf8_lossy(&o.stdout);
-    assert!(out.contains("delay network"), "{out}");
+    for args in [
+        ["sim", "--scenario", NETWORK, "--duration", "1"],
+        ["sim", "--delay", "network", "--duration", "1"],
+    ] {
+        let o = common::teleop_ok(&args);
+        let err = common::stderr(&o);
+        assert!(
+            err.contains("the simulator has no network"),
+            "{args:?}: {err}"
+        );
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert!(out.contains("delay network"), "{args:?}: {out}");
+    }
 }
 
 #[test]

@@ -42,6 +42,7 @@ impl Overrides {
             file.delay = match delay {
                 DelayOverride::ConstantS(delay_s) => DelayFile::Constant { delay_s, model },
                 DelayOverride::PaperPiecewise => DelayFile::PaperPiecewise { model },
+                DelayOverride::Network => DelayFile::Network {},
             };
             labels.0.push(("delay.delay_s", "--delay"));
         }
@@ -58,21 +59,25 @@ impl Overrides {
     }
 }
 
-/// `--delay const:SECONDS | paper-piecewise`.
+/// `--delay const:SECONDS | paper-piecewise | network`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum DelayOverride {
     /// A constant delay, s.
     ConstantS(f64),
     /// The experiment section's piecewise profile.
     PaperPiecewise,
+    /// None emulated: the link's own, measured (`[delay] kind = "network"`).
+    Network,
 }
 
 impl std::fmt::Display for DelayOverride {
-    /// The command-line form [`FromStr`] reads: `const:SECONDS` or `paper-piecewise`.
+    /// The command-line form [`FromStr`] reads: `const:SECONDS`, `paper-piecewise` or
+    /// `network`.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Self::ConstantS(s) => write!(f, "const:{s}"),
             Self::PaperPiecewise => write!(f, "paper-piecewise"),
+            Self::Network => write!(f, "network"),
         }
     }
 }
@@ -84,14 +89,20 @@ impl FromStr for DelayOverride {
     /// use teleop::scenario::DelayOverride;
     /// assert_eq!("const:0.5".parse(), Ok(DelayOverride::ConstantS(0.5)));
     /// assert_eq!("paper-piecewise".parse(), Ok(DelayOverride::PaperPiecewise));
+    /// assert_eq!("network".parse(), Ok(DelayOverride::Network));
     /// assert!("1s".parse::<DelayOverride>().is_err());
     /// ```
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        if s == "paper-piecewise" {
-            return Ok(Self::PaperPiecewise);
+        match s {
+            "paper-piecewise" => return Ok(Self::PaperPiecewise),
+            "network" => return Ok(Self::Network),
+            _ => {}
         }
-        let bad =
-            || format!("`{s}`: expected `const:SECONDS` (e.g. const:1.0) or `paper-piecewise`");
+        let bad = || {
+            format!(
+                "`{s}`: expected `const:SECONDS` (e.g. const:1.0), `paper-piecewise` or `network`"
+            )
+        };
         let seconds = s.strip_prefix("const:").ok_or_else(bad)?;
         seconds
             .trim_end_matches('s')

@@ -23,8 +23,8 @@ use crate::wiring::{ContactKind, MasterMode, WorldChoice};
         "Controller rate, Hz [default: the scenario's run.rate_hz]"
     )),
     mut_arg("delay", |a| a.help(
-        "One-way delay T_m = T_s: `const:SECONDS` or `paper-piecewise` [default: the \
-         scenario's delay section]"
+        "One-way delay T_m = T_s: `const:SECONDS` or `paper-piecewise`, or `network` \
+         (T = 0 here: the simulator has no network) [default: the scenario's delay section]"
     )),
     mut_arg("plot", |a| a.help(
         "Write the paper's Section IV figures of the run into DIR, per joint (tracking, \
