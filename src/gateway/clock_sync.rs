@@ -154,3 +154,86 @@ mod tests {
         assert_eq!((sync.rejected, sync.estimate(0)), (1, None));
     }
 }
+
+/// How fast the offset a gateway maps stamps with may follow a new estimate: by at most
+/// 1 / `SLEW_DIVISOR` of the time between the stamps it maps (5 %).
+pub const SLEW_DIVISOR: i64 = 20;
+
+/// The offset a gateway maps one stream's stamps with: the estimate, slewed.
+///
+/// Each new probe can move the estimate by up to its uncertainty (about 100 µs on a loaded
+/// machine), more than the 250 µs between two samples at 4 kHz is safe from: mapped
+/// through a stepping offset, a stamp could come out earlier than the one before, which
+/// the receiver's guard rejects as a timestamp going backwards. So the offset applied
+/// moves toward the estimate by at most [`SLEW_DIVISOR`]`^-1` of the wire time since the
+/// last stamp (as NTP slews a clock instead of stepping it): mapped stamps keep the
+/// order, and at least 95 % of the spacing, of the wire stamps, and a 100 µs correction is
+/// taken up within 2 ms of stamps. The first stamp takes the estimate as it is (it was
+/// agreed before tick 0).
+///
+/// ```
+/// use teleop::gateway::clock_sync::OffsetSlew;
+/// let mut s = OffsetSlew::default();
+/// assert_eq!(s.offset_for(1_000_000, 500), 500);
+/// // The estimate steps by 300 µs; 250 µs later the applied offset moves 12.5 µs.
+/// assert_eq!(s.offset_for(1_250_000, 300_500), 13_000);
+/// // A stamp that is not later than the last one moves nothing.
+/// assert_eq!(s.offset_for(1_250_000, 300_500), 13_000);
+/// ```
+#[derive(Clone, Copy, Debug, Default)]
+pub struct OffsetSlew {
+    /// The applied offset and the wire stamp it was applied to.
+    last: Option<(i64, i64)>,
+}
+
+impl OffsetSlew {
+    /// The offset to map the wire stamp `wire_ns` with, given the estimate `target_ns`.
+    pub fn offset_for(&mut self, wire_ns: i64, target_ns: i64) -> i64 {
+        let applied = match self.last {
+            None => target_ns,
+            Some((offset, last_wire)) => {
+                let step = (wire_ns.saturating_sub(last_wire)).max(0) / SLEW_DIVISOR;
+                offset + (target_ns - offset).clamp(-step, step)
+            }
+        };
+        if self.last.is_none_or(|(_, w)| wire_ns > w) {
+            self.last = Some((applied, wire_ns));
+        }
+        applied
+    }
+}
+
+#[cfg(test)]
+mod slew_tests {
+    use super::*;
+
+    #[test]
+    fn mapped_stamps_keep_their_order_whatever_the_estimate_does() {
+        let mut s = OffsetSlew::default();
+        let mut last_mapped = None;
+        // 4 kHz stamps; the estimate jumps by +-400 µs every 7 samples.
+        for k in 0..10_000_i64 {
+            let wire = k * 250_000;
+            let target = if (k / 7) % 2 == 0 { 400_000 } else { -400_000 };
+            let mapped = wire - s.offset_for(wire, target);
+            if let Some(last) = last_mapped {
+                assert!(
+                    mapped - last >= 250_000 * 19 / 20,
+                    "k {k}: {last} then {mapped}"
+                );
+            }
+            last_mapped = Some(mapped);
+        }
+    }
+
+    #[test]
+    fn a_steady_estimate_is_reached() {
+        let mut s = OffsetSlew::default();
+        s.offset_for(0, 0);
+        let mut applied = 0;
+        for k in 1..=100_i64 {
+            applied = s.offset_for(k * 250_000, 100_000);
+        }
+        assert_eq!(applied, 100_000, "8 samples (2 ms) suffice for 100 µs");
+    }
+}

@@ -120,11 +120,18 @@ impl Shared {
 
 impl Gateway {
     /// A stamp of the other host (wire clock) in the local CLOCK_MONOTONIC. With
-    /// `Monotonic` through the offset estimate; with `Realtime`/`Tai` the two clocks are
-    /// taken as synchronised (PTP), and the estimate is only reported.
-    fn to_local_ns(&self, wire_ns: i64, shared: &Shared, to_wire: i64) -> i64 {
+    /// `Monotonic` through the offset estimate, slewed by `slew` (so that the stamps of
+    /// one stream keep their order); with `Realtime`/`Tai` the two clocks are taken as
+    /// synchronised (PTP), and the estimate is only reported.
+    fn to_local_ns(
+        &self,
+        wire_ns: i64,
+        shared: &Shared,
+        slew: &mut clock_sync::OffsetSlew,
+        to_wire: i64,
+    ) -> i64 {
         let offset = match self.clock {
-            Clock::Monotonic => shared.offset().0,
+            Clock::Monotonic => slew.offset_for(wire_ns, shared.offset().0),
             Clock::Realtime | Clock::Tai => 0,
         };
         match self.side {

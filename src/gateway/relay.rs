@@ -6,8 +6,9 @@
 //! iceoryx2 with [`shm_bridge::Publisher::relay`], which keeps the sample's `seq` and
 //! `sent_index`, so the receiving process counts a sample lost on zenoh as lost, and its
 //! guards, delay line and watchdogs see exactly what crossed. The stamp `t_send_ns` is
-//! mapped into the local CLOCK_MONOTONIC on the way in (through the offset estimate), so
-//! every stamp a process reads is its own host's clock.
+//! mapped into the local CLOCK_MONOTONIC on the way in (through the offset estimate,
+//! slewed: [`super::clock_sync::OffsetSlew`]), so every stamp a process reads is its own
+//! host's clock, in the order it was sent.
 //!
 //! A normal thread (never SCHED_FIFO): zenoh allocates, and the polling costs up to
 //! [`POLL`] of latency per crossing (docs/transport.md has the measured cost).
@@ -24,6 +25,7 @@ use zenoh::handlers::FifoChannelHandler;
 use zenoh::qos::{CongestionControl, Priority};
 use zenoh::sample::Sample;
 
+use super::clock_sync::OffsetSlew;
 use super::wire::{Clock, OnWire, Ping, Pong};
 use super::{DelayStats, Gateway, Shared, Side};
 
@@ -122,6 +124,7 @@ fn pump<Out: Message + OnWire, In: Message + OnWire>(
     s: &Streams<Out, In>,
 ) -> Result<DelayStats, String> {
     let mut stats = DelayStats::new();
+    let mut slew = OffsetSlew::default();
     let mut next_ping = 0;
     let mut next_connect = 0;
     let ping_pub = match g.side {
@@ -154,7 +157,7 @@ fn pump<Out: Message + OnWire, In: Message + OnWire>(
             let arrival = monotonic_ns();
             match In::decode(&sample.payload().to_bytes()) {
                 Ok((mut m, clock)) if clock == g.clock => {
-                    let local = g.to_local_ns(m.t_send_ns(), shared, to_wire);
+                    let local = g.to_local_ns(m.t_send_ns(), shared, &mut slew, to_wire);
                     let seq = m.seq();
                     m.set_stamp(seq, local);
                     stats.record(arrival - local, g.profile_delay_ns(local, shared));
