@@ -8,12 +8,8 @@
 
 mod common;
 
-use common::scratch;
+use common::{read_json, scratch};
 use serde_json::Value;
-
-fn read_json(path: &std::path::Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(path).expect("the JSON")).expect("JSON")
-}
 
 /// Why the tracking is not held to a bound here: the sliding mode's chattering bound
 /// ([`common::puma560_chattering_bound_rad`]) assumes the torque answers each tick's own
