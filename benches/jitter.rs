@@ -4,7 +4,8 @@
 //! overrun count.
 //!
 //! The cycle is the default scenario's (`teleop::sim::DEFAULT_SCENARIO`, loaded as the
-//! processes load it, `--rate-hz 4000` for the second run), built by
+//! processes load it, `--rate-hz 4000` for the second run), and then the 6-joint
+//! `puma560-smc-dob`'s on its own 4 kHz, built by
 //! [`ControllerCycle::new`] exactly as `teleop controller` builds it: iceoryx2 receive of
 //! the master commands and the newest plant state, the slave-side safety pipeline
 //! (sample guards, delay line keyed by tick time, watchdogs, torque sanitizer), the
@@ -34,7 +35,8 @@
 //! the end; the bench fails if any of its files are left in `/dev/shm`.
 //!
 //! `cargo bench --bench jitter` (SCHED_FIFO 80 where permitted; `JITTER_PRIORITY=0` for a
-//! normal thread, `JITTER_CPU=1` to pin); a filter argument (`1khz`, `4khz`) selects one.
+//! normal thread, `JITTER_CPU=1` to pin); a filter argument (`1khz`, `4khz`, `puma`)
+//! selects the runs whose name contains it.
 
 use plant_sim::{MasterTrajectory, Plant};
 use rt_core::Vector;
@@ -48,7 +50,7 @@ use teleop::executor::{
 };
 use teleop::process::Failure;
 use teleop::process::controller::{ControllerCycle, Row};
-use teleop::scenario::{self, Overrides, Scenario};
+use teleop::scenario::{self, ArmDynamics, Overrides, Scenario};
 
 #[global_allocator]
 static ALLOC: alloc_probe::CountingAllocator = alloc_probe::CountingAllocator::new();
@@ -61,39 +63,43 @@ fn env_number<T: std::str::FromStr>(name: &str) -> Option<T> {
 }
 
 /// The plant's and the master's ends of the controller's four streams, on their own node.
-struct Peers {
-    state_tx: Publisher<SlaveState<2>>,
-    master_tx: Publisher<MasterCommand<2>>,
-    torque_rx: Subscriber<TorqueCommand<2>>,
-    feedback_rx: Subscriber<ForceFeedback<2>>,
+struct Peers<const N: usize> {
+    state_tx: Publisher<SlaveState<N>>,
+    master_tx: Publisher<MasterCommand<N>>,
+    torque_rx: Subscriber<TorqueCommand<N>>,
+    feedback_rx: Subscriber<ForceFeedback<N>>,
     /// Last: dropped after its ports.
     _bridge: Bridge,
 }
 
 /// Every iceoryx2 object of one run: the controller's cycle and its peers.
-struct Ports {
-    cycle: ControllerCycle,
-    peers: Peers,
+struct Ports<const N: usize, D> {
+    cycle: ControllerCycle<N, D>,
+    peers: Peers<N>,
 }
 
 /// Moves [`Ports`] onto the executor's cycle thread. iceoryx2's objects share state
 /// through `Rc` and are not `Send`.
-struct CycleThreadOnly(Ports);
+struct CycleThreadOnly<const N: usize, D>(Ports<N, D>);
 
 // SAFETY: as `teleop::process::CycleThreadOnly`: the wrapper holds all iceoryx2 objects
 // of the run (nothing else keeps a clone), is built on the main thread before the cycle
 // thread exists, is used only by that thread while it runs, and is dropped after the
 // executor joined it; spawn and join order the accesses.
-unsafe impl Send for CycleThreadOnly {}
+unsafe impl<const N: usize, D> Send for CycleThreadOnly<N, D> {}
 
-impl CycleThreadOnly {
+impl<const N: usize, D> CycleThreadOnly<N, D> {
     /// A method, so that the closure captures the whole wrapper.
-    fn get(&mut self) -> &mut Ports {
+    fn get(&mut self) -> &mut Ports<N, D> {
         &mut self.0
     }
 }
 
-fn open(sc: &Scenario, instance: &Instance, t0_ns: i64) -> Ports {
+fn open<const N: usize, D: ArmDynamics<N>>(
+    sc: &Scenario<N, D>,
+    instance: &Instance,
+    t0_ns: i64,
+) -> Ports<N, D> {
     let bridge = Bridge::open(instance, "peers").expect("peers' node");
     let cycle = ControllerCycle::new(sc, instance, t0_ns, STALE_PERIODS).expect("controller");
     let peers = Peers {
@@ -122,6 +128,8 @@ fn open(sc: &Scenario, instance: &Instance, t0_ns: i64) -> Ports {
 /// What one run measured besides the executor's report.
 struct Run {
     report: ExecutorReport,
+    rate_hz: u32,
+    joints: usize,
     step_alone: CycleHistogram,
     /// Rows the monitor thread received (cycles in which the pipeline commanded), and the
     /// first failure.
@@ -134,13 +142,9 @@ struct Run {
     torque_limit_hits: u64,
 }
 
-fn run(rate_hz: u32, cycles: u64) -> Run {
-    let overrides = Overrides {
-        rate_hz: Some(f64::from(rate_hz)),
-        ..Overrides::default()
-    };
-    let sc = scenario::load(teleop::sim::DEFAULT_SCENARIO, &overrides).expect("built-in");
+fn run<const N: usize, D: ArmDynamics<N>>(sc: &Scenario<N, D>, cycles: u64) -> Run {
     let period_ns = sc.run.period_ns;
+    let rate_hz = sc.run.rate_hz as u32;
     let priority = match env_number::<u8>("JITTER_PRIORITY") {
         Some(0) => None,
         Some(p) => Some(p),
@@ -171,16 +175,16 @@ fn run(rate_hz: u32, cycles: u64) -> Run {
     let mut modes = [0u64; 9];
     let mut allocations = 0u64;
     let mut failure = None;
-    let mut queue: Box<TelemetryQueue<Row, 8192>> = Box::default();
+    let mut queue: Box<TelemetryQueue<Row<N>, 8192>> = Box::default();
     let mut plant_slot = 0u64;
-    let mut tau = Vector::<2>::zeros();
+    let mut tau = Vector::<N>::zeros();
     let (report, torque_limit_hits) = {
-        let mut ports = CycleThreadOnly(open(&sc, &instance, t0_ns));
+        let mut ports = CycleThreadOnly(open(sc, &instance, t0_ns));
         let report = Executor::new(cfg)
             .expect("valid bench config")
             .run_with_telemetry(
                 &mut queue,
-                |row: Row| {
+                |row: Row<N>| {
                     rows += 1;
                     if let Some(n) = modes.get_mut(usize::from(row.mode)) {
                         *n += 1;
@@ -240,6 +244,8 @@ fn run(rate_hz: u32, cycles: u64) -> Run {
     assert!(left.is_empty(), "left in shared memory: {left:?}");
     Run {
         report,
+        rate_hz,
+        joints: N,
         step_alone,
         rows,
         modes,
@@ -258,45 +264,70 @@ fn line(name: &str, h: &CycleHistogram) {
 }
 
 fn main() {
-    // `cargo bench` passes `--bench`; a filter argument selects one rate.
+    // `cargo bench` passes `--bench`; a filter argument selects runs by name.
     let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with('-'));
-    for (rate_hz, cycles) in [(1_000u32, 5_000u64), (4_000, 20_000)] {
-        let name = format!("jitter_{}khz", rate_hz / 1_000);
+    let runs = [
+        (
+            "jitter_1khz",
+            teleop::sim::DEFAULT_SCENARIO,
+            Some(1_000.0),
+            5_000u64,
+        ),
+        (
+            "jitter_4khz",
+            teleop::sim::DEFAULT_SCENARIO,
+            Some(4_000.0),
+            20_000,
+        ),
+        // The 6-joint PUMA 560 on its own defaults (4 kHz).
+        ("jitter_puma560_4khz", "puma560-smc-dob", None, 20_000),
+    ];
+    for (name, scenario_name, rate_hz, cycles) in runs {
         if filter.as_deref().is_some_and(|f| !name.contains(f)) {
             continue;
         }
-        let run = run(rate_hz, cycles);
-        let r = &run.report;
-        println!(
-            "{name}: {} cycles of ControllerCycle::step ({}) at {rate_hz} Hz, {}; \
-             overruns {} ({} periods skipped), clamped {}; commanded {} cycles \
-             (telemetry lost {}), torque limit hit {}, allocations in the cycles {}",
-            r.cycles,
-            teleop::sim::DEFAULT_SCENARIO,
-            r.rt.describe(),
-            r.overruns,
-            r.skipped_periods,
-            r.clamped_samples(),
-            run.rows,
-            r.telemetry_lost,
-            run.torque_limit_hits,
-            run.allocations,
-        );
-        let by_mode: Vec<String> = (0..run.modes.len())
-            .filter(|&m| run.modes[m] > 0)
-            .map(|m| format!("{}: {}", m, run.modes[m]))
-            .collect();
-        println!(
-            "  rows by pipeline mode (SlaveMode::code; 0 waiting, 1 live, 2 holding): {}",
-            by_mode.join(", ")
-        );
-        if let Some((k, f)) = &run.failure {
-            println!("  the controller stopped at tick {k}: {f}");
-        }
-        line("wake-up lateness", &r.wakeup);
-        line("compute (cycle)", &r.compute);
-        line("step alone", &run.step_alone);
-        line("period", &r.period);
-        assert_eq!(run.allocations, 0, "the measured cycles allocated");
+        let overrides = Overrides {
+            rate_hz,
+            ..Overrides::default()
+        };
+        let any = scenario::load_any(scenario_name, &overrides).expect("built-in");
+        teleop::with_scenario!(&any, sc => report(name, scenario_name, &run(sc, cycles)));
     }
+}
+
+/// Prints one run's lines; fails on an allocation in the measured cycles.
+fn report(name: &str, scenario_name: &str, run: &Run) {
+    let r = &run.report;
+    println!(
+        "{name}: {} cycles of ControllerCycle::step ({scenario_name}, {} joints) at {} Hz, {}; \
+         overruns {} ({} periods skipped), clamped {}; commanded {} cycles \
+         (telemetry lost {}), torque limit hit {}, allocations in the cycles {}",
+        r.cycles,
+        run.joints,
+        run.rate_hz,
+        r.rt.describe(),
+        r.overruns,
+        r.skipped_periods,
+        r.clamped_samples(),
+        run.rows,
+        r.telemetry_lost,
+        run.torque_limit_hits,
+        run.allocations,
+    );
+    let by_mode: Vec<String> = (0..run.modes.len())
+        .filter(|&m| run.modes[m] > 0)
+        .map(|m| format!("{}: {}", m, run.modes[m]))
+        .collect();
+    println!(
+        "  rows by pipeline mode (SlaveMode::code; 0 waiting, 1 live, 2 holding): {}",
+        by_mode.join(", ")
+    );
+    if let Some((k, f)) = &run.failure {
+        println!("  the controller stopped at tick {k}: {f}");
+    }
+    line("wake-up lateness", &r.wakeup);
+    line("compute (cycle)", &r.compute);
+    line("step alone", &run.step_alone);
+    line("period", &r.period);
+    assert_eq!(run.allocations, 0, "the measured cycles allocated");
 }

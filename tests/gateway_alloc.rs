@@ -27,7 +27,10 @@ use teleop::gateway::{self, GatewayReport, Keys};
 use teleop::process::controller::{ControllerCycle, Row};
 use teleop::recording::Entry;
 use teleop::remote::local;
-use teleop::scenario::{self, AnyScenario, ArmDynamics, Overrides, Scenario};
+use teleop::scenario::{self, ArmDynamics, Overrides, Scenario};
+
+#[path = "common/arm.rs"]
+mod arm;
 
 #[global_allocator]
 static ALLOC: alloc_probe::CountingAllocator = alloc_probe::CountingAllocator::new();
@@ -52,10 +55,7 @@ const DRAIN_PACE_NS: i64 = 1_000_000;
 
 #[test]
 fn the_counter_sees_an_allocation() {
-    let before = allocations_on_this_thread();
-    let v = std::hint::black_box(vec![1u8; 16]);
-    assert!(allocations_on_this_thread() > before);
-    drop(v);
+    alloc_probe::assert_counting();
 }
 
 #[test]
@@ -69,10 +69,7 @@ fn the_controller_cycle_allocates_nothing_with_the_gateways_as_its_peers() {
 #[test]
 fn the_6_joint_controller_cycle_allocates_nothing_with_the_gateways_as_its_peers() {
     alloc_probe::on_big_stack(|| {
-        let any = scenario::load_any("puma560-smc-dob", &Overrides::default()).expect("built-in");
-        let AnyScenario::Chain6(sc) = any else {
-            panic!("puma560-smc-dob has 6 joints");
-        };
+        let sc = arm::puma560_scenario(&Overrides::default());
         through_gateways(&*sc, "puma");
     });
 }

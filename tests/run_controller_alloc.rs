@@ -14,7 +14,10 @@ use shm_bridge::{Bridge, Instance, MasterCommand, Message, SlaveState, TorqueCom
 use teleop::executor::TelemetryQueue;
 use teleop::process::controller::ControllerCycle;
 use teleop::recording::Entry;
-use teleop::scenario::{self, AnyScenario, ArmDynamics, Overrides, Scenario};
+use teleop::scenario::{self, ArmDynamics, Overrides, Scenario};
+
+#[path = "common/arm.rs"]
+mod arm;
 
 #[global_allocator]
 static ALLOC: alloc_probe::CountingAllocator = alloc_probe::CountingAllocator::new();
@@ -25,10 +28,7 @@ fn allocations_on_this_thread() -> u64 {
 
 #[test]
 fn the_counter_sees_an_allocation() {
-    let before = allocations_on_this_thread();
-    let v = std::hint::black_box(vec![1u8; 16]);
-    assert!(allocations_on_this_thread() > before);
-    drop(v);
+    alloc_probe::assert_counting();
 }
 
 #[test]
@@ -42,10 +42,7 @@ fn the_controller_cycle_allocates_nothing_from_its_first_cycle_on() {
 #[test]
 fn the_6_joint_controller_cycle_allocates_nothing_from_its_first_cycle_on() {
     alloc_probe::on_big_stack(|| {
-        let any = scenario::load_any("puma560-smc-dob", &Overrides::default()).expect("built-in");
-        let AnyScenario::Chain6(sc) = any else {
-            panic!("puma560-smc-dob has 6 joints");
-        };
+        let sc = arm::puma560_scenario(&Overrides::default());
         steady_state(&*sc, "puma");
     });
 }

@@ -11,6 +11,9 @@ use plant_sim::{
 };
 use rt_core::{Dynamics, JointState, TwoLinkArm, Vector};
 
+#[path = "common/arm.rs"]
+mod arm;
+
 #[global_allocator]
 static ALLOC: alloc_probe::CountingAllocator = alloc_probe::CountingAllocator::new();
 
@@ -70,12 +73,9 @@ fn plant_steps_and_trajectory_samples_allocate_nothing() {
 /// it, with the lumped disturbance the plant records.
 #[test]
 fn the_6_joint_world_plant_steps_allocate_nothing() {
-    use teleop::scenario::{self, AnyScenario, Overrides};
+    use teleop::scenario::Overrides;
     use teleop::wiring::{ContactKind, ForceSensing, build_world_plant};
-    let any = scenario::load_any("puma560-smc-dob", &Overrides::simulated()).expect("built-in");
-    let AnyScenario::Chain6(sc) = any else {
-        panic!("puma560-smc-dob has 6 joints");
-    };
+    let sc = arm::puma560_scenario(&Overrides::simulated());
     let mut plant = build_world_plant(&*sc, ContactKind::None).expect("valid");
     let mut sensing = ForceSensing::new(sc.run.period_ns, ContactKind::None).expect("valid");
     let dt = sc.run.period_ns as f64 * 1e-9;

@@ -443,10 +443,7 @@ impl<const N: usize, D: ArmDynamics<N>> ControllerCycle<N, D> {
         if let Some(mut torque) = torque {
             // An injected corruption of the torque stream (after the sanitizer, as a
             // corrupted link would do it): the plant's guard must reject it.
-            if let Some(bad) = self.faults.corrupts(k) {
-                torque.tau[0] = bad;
-                self.injected[0].count(bad);
-            }
+            self.inject(k, 0, &mut torque.tau[0]);
             torque.set_stamp(k, now_ns());
             self.ports
                 .torque_tx
@@ -454,15 +451,21 @@ impl<const N: usize, D: ArmDynamics<N>> ControllerCycle<N, D> {
                 .map_err(Failure::Bridge)?;
         }
         let mut feedback = ForceFeedback::from_force(&state_msg.force());
-        if let Some(bad) = self.faults.corrupts(k) {
-            feedback.force[0] = bad;
-            self.injected[1].count(bad);
-        }
+        self.inject(k, 1, &mut feedback.force[0]);
         feedback.set_stamp(k, now_ns());
         self.ports
             .feedback_tx
             .send_as_is(feedback)
             .map_err(Failure::Bridge)
+    }
+
+    /// `--fault controller:...`: replaces `value` with the plan's corruption if tick `k`
+    /// has one, counting it for stream `stream` (0 torque, 1 force feedback).
+    fn inject(&mut self, k: u64, stream: usize, value: &mut f64) {
+        if let Some(bad) = self.faults.corrupts(k) {
+            *value = bad;
+            self.injected[stream].count(bad);
+        }
     }
 
     /// Cycles whose newest plant state was not the tick's own.

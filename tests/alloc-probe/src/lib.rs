@@ -126,6 +126,28 @@ pub fn deallocations_on_this_thread() -> u64 {
     DEALLOCATIONS.with(Cell::get)
 }
 
+/// Panics unless the calling thread's allocations are counted: a test that proves zero
+/// allocations calls it, so that its zero cannot come from a counter that is not
+/// installed.
+///
+/// ```
+/// #[global_allocator]
+/// static ALLOC: alloc_probe::CountingAllocator = alloc_probe::CountingAllocator::new();
+///
+/// fn main() {
+///     alloc_probe::assert_counting();
+/// }
+/// ```
+pub fn assert_counting() {
+    let before = allocations_on_this_thread();
+    let v = std::hint::black_box(vec![1u8; 16]);
+    assert!(
+        allocations_on_this_thread() > before,
+        "the counting allocator is not the global allocator"
+    );
+    drop(v);
+}
+
 /// Runs `f` and returns its result with the allocations and reallocations it made on the
 /// calling thread.
 ///
