@@ -21,7 +21,7 @@ const DT_S: f64 = 2.5e-4;
 
 /// [`support::bench`], per call, with this binary's column width.
 fn bench(name: &str, step: impl FnMut(usize)) {
-    support::bench(name, 34, "call", step);
+    support::bench(name, 40, "call", step);
 }
 
 fn main() {
@@ -63,6 +63,10 @@ fn main() {
     bench("M, C, G by terms() (what laws call)", |i| {
         let (q, qd, _) = &states[i];
         black_box(arm.terms(black_box(q), black_box(qd)));
+    });
+    bench("forward dynamics (what the plant calls)", |i| {
+        let (q, qd, tau) = &states[i];
+        black_box(arm.acceleration(black_box(q), black_box(qd), black_box(tau)));
     });
 
     // Around a working pose: X = c M(q0)^-1 with c = 0.01 s, the observer design of

@@ -457,4 +457,18 @@ impl<const N: usize> Dynamics<N> for SerialChain<N> {
             self.gravity_vector(&p),
         )
     }
+
+    /// Forward dynamics by CRBA and RNEA: `q'' = M^-1 (f - RNEA(q, q', 0))`, the bias
+    /// `C q' + G` from one recursion rather than the `O(N^2)` `C` times `q'`
+    /// (Featherstone 2008, sec. 6.1). What the plant integrates.
+    fn acceleration(
+        &self,
+        q: &Vector<N>,
+        qd: &Vector<N>,
+        generalized_force: &Vector<N>,
+    ) -> Option<Vector<N>> {
+        let bias = self.newton_euler(q, qd, None, &Vector::zeros());
+        let rhs = generalized_force - bias;
+        self.inertia(q).cholesky().map(|chol| chol.solve(&rhs))
+    }
 }

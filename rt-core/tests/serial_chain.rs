@@ -290,6 +290,14 @@ fn inverse_then_forward_dynamics_returns_the_acceleration() {
             (back - qdd).abs().max() < 1e-8 * 10.0,
             "{name}: {back:?} vs {qdd:?}"
         );
+        // The chain's forward dynamics takes its bias from the RNEA; the dense route
+        // `M^-1 (tau - C q' - G)` must give the same, to the same solve error.
+        let rhs = tau - arm.coriolis(&q, &qd) * qd - arm.gravity(&q);
+        let dense = arm.inertia(&q).cholesky().expect("SPD").solve(&rhs);
+        assert!(
+            (back - dense).abs().max() < 1e-8 * 10.0,
+            "{name}: {back:?} vs the dense {dense:?}"
+        );
     });
 }
 
