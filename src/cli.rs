@@ -24,10 +24,20 @@ pub enum Command {
     Run(crate::run::RunArgs),
     /// The surgeon's console on its own host: the master and its zenoh gateway
     /// (`--connect ENDPOINT` or `--listen ENDPOINT`; docs/transport.md).
+    #[cfg(feature = "zenoh")]
     Console(crate::remote::RemoteArgs),
     /// The patient side on its own host: the controller, the plant and their zenoh
     /// gateway; prints the run's verdict (docs/transport.md).
+    #[cfg(feature = "zenoh")]
     Patient(crate::remote::RemoteArgs),
+    /// `teleop console` in a build without the cargo feature `zenoh`: says so, exit 2.
+    #[cfg(not(feature = "zenoh"))]
+    #[command(hide = true)]
+    Console(WithoutZenoh),
+    /// `teleop patient` in a build without the cargo feature `zenoh`: says so, exit 2.
+    #[cfg(not(feature = "zenoh"))]
+    #[command(hide = true)]
+    Patient(WithoutZenoh),
     /// One process of `teleop run`: the master (started by `teleop run`).
     #[command(hide = true)]
     Master(crate::process::master::MasterArgs),
@@ -151,6 +161,25 @@ impl SafetyArgs {
         }
         v
     }
+}
+
+/// Whatever follows `teleop console` or `teleop patient` in a build without zenoh.
+#[cfg(not(feature = "zenoh"))]
+#[derive(Debug, Clone, clap::Args)]
+pub struct WithoutZenoh {
+    #[arg(trailing_var_arg = true, allow_hyphen_values = true, hide = true)]
+    pub args: Vec<String>,
+}
+
+/// What `what` (a command or option of the zenoh link) does in a build without the cargo
+/// feature `zenoh`: an error naming the feature, exit 2.
+#[cfg(not(feature = "zenoh"))]
+pub fn without_zenoh(what: &str) -> std::process::ExitCode {
+    eprintln!(
+        "teleop: {what}: this teleop was built without its cargo feature `zenoh` (on by \
+         default; `cargo build --release` builds it)"
+    );
+    std::process::ExitCode::from(2)
 }
 
 #[cfg(test)]

@@ -9,6 +9,7 @@ pub mod child_process;
 pub mod cli;
 mod csv_table;
 pub mod executor;
+#[cfg(feature = "zenoh")]
 pub mod gateway;
 pub mod latency;
 pub mod metrics;
@@ -16,6 +17,7 @@ pub mod plot;
 pub mod process;
 pub mod progress;
 pub mod recording;
+#[cfg(feature = "zenoh")]
 pub mod remote;
 pub mod run;
 pub mod safety_profile;

@@ -12,8 +12,14 @@ fn main() -> ExitCode {
         Some(Command::Plot(args)) => teleop::plot::main(&args),
         Some(Command::Compare(args)) => teleop::plot::compare_main(&args),
         Some(Command::Run(args)) => teleop::run::main(&args),
+        #[cfg(feature = "zenoh")]
         Some(Command::Console(args)) => teleop::remote::console_main(&args),
+        #[cfg(feature = "zenoh")]
         Some(Command::Patient(args)) => teleop::remote::patient_main(&args),
+        #[cfg(not(feature = "zenoh"))]
+        Some(Command::Console(_)) => teleop::cli::without_zenoh("console"),
+        #[cfg(not(feature = "zenoh"))]
+        Some(Command::Patient(_)) => teleop::cli::without_zenoh("patient"),
         Some(Command::Master(args)) => teleop::process::master::main(&args),
         Some(Command::Controller(args)) => teleop::process::controller::main(&args),
         Some(Command::Plant(args)) => teleop::process::plant::main(&args),

@@ -14,6 +14,7 @@
 //! arm and for the 6-joint PUMA 560 of `puma560-smc-dob` (4 kHz).
 //!
 //! Its own test binary: the global allocator below counts for this file only.
+#![cfg(feature = "zenoh")] // the master link over zenoh; on by default
 
 use std::time::Duration;
 

@@ -9,14 +9,14 @@ mod run_support;
 
 use common::teleop_exit_2;
 use run_support::{TestRun, read_json, run_clean};
-use serde_json::Value;
 
 const NETWORK: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/scenarios/examples/paper-sim-smc-dob-network.toml"
 );
 
-fn f64_at(v: &Value, path: &[&str]) -> f64 {
+#[cfg(feature = "zenoh")]
+fn f64_at(v: &serde_json::Value, path: &[&str]) -> f64 {
     let mut x = v;
     for p in path {
         x = &x[*p];
@@ -32,6 +32,7 @@ fn f64_at(v: &Value, path: &[&str]) -> f64 {
 /// runs a quarter period after the tick the master sends at, so `T(t)` has a floor of
 /// about that offset, minus the master's own lateness; its median above a tenth of the
 /// period is a conservative form of that (the default offset is a quarter).
+#[cfg(feature = "zenoh")]
 #[test]
 fn over_zenoh_the_run_measures_t_as_a_histogram() {
     let t = TestRun::new("netdelay");
@@ -61,7 +62,7 @@ fn over_zenoh_the_run_measures_t_as_a_histogram() {
     // Nothing is counted late against a profile: there is none.
     let patient = &run["master_link"]["gateways"]["patient"];
     assert_eq!(patient["later_than_profile"], 0, "{patient}");
-    let ctl: Value = read_json(&t.dir.join("out/controller.json"));
+    let ctl: serde_json::Value = read_json(&t.dir.join("out/controller.json"));
     let hgrm = ctl["measured_delay"]["hgrm"]
         .as_str()
         .expect("the histogram");

@@ -4,6 +4,7 @@
 //! tests as root, so the test fails rather than skips without it); a console killed
 //! mid-run; and an outside client (examples/zenoh_watch.py, the official zenoh Python
 //! API) decoding the master stream from the documented bytes.
+#![cfg(feature = "zenoh")] // the master link over zenoh; on by default
 
 mod run_support;
 

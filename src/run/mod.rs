@@ -141,7 +141,10 @@ impl Host for OneHost {}
 pub fn main(args: &RunArgs) -> ExitCode {
     match args.master_link {
         MasterLink::Iceoryx2 => deployed(args, &mut OneHost),
+        #[cfg(feature = "zenoh")]
         MasterLink::Zenoh => crate::remote::local::main(args),
+        #[cfg(not(feature = "zenoh"))]
+        MasterLink::Zenoh => crate::cli::without_zenoh("run --master-link zenoh"),
     }
 }
 

@@ -399,6 +399,8 @@ impl<const N: usize, D> Summary<'_, N, D> {
             self.out_dir.display(),
             self.trace_path.display()
         );
+        // The master link's lines when the run had gateways (none without zenoh).
+        #[cfg(feature = "zenoh")]
         table.push_str(&crate::gateway::summary::table_lines(self.out_dir));
         table
     }
@@ -478,6 +480,7 @@ impl<const N: usize, D> Summary<'_, N, D> {
             })
             .collect();
         out.insert("processes".into(), Value::Object(processes));
+        #[cfg(feature = "zenoh")]
         out.extend(crate::gateway::summary::json_fields(self.out_dir));
         out.insert("outcome".into(), json!(outcome));
         Value::Object(out)
