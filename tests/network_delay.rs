@@ -1,8 +1,9 @@
-//! `[delay] kind = "network"`: no emulated delay, the controller tracks the master's
-//! samples as they arrive, and `T(t)` is measured from their stamps. Through zenoh
-//! (`teleop run --master-link zenoh`) the run reports `T(t)` as a histogram that is at
-//! least the link's own delay; with an emulated delay the run reports none; `teleop sim`
-//! says it has no network; and `[delay] mode = ...` is refused naming the field.
+//! `[delay] kind = "network"` (or `mode = "network"`, the same): no emulated delay, the
+//! controller tracks the master's samples as they arrive, and `T(t)` is measured from
+//! their stamps. Through zenoh (`teleop run --master-link zenoh`) the run reports `T(t)`
+//! as a histogram that is at least the link's own delay; with an emulated delay the run
+//! reports none; `teleop sim` says it has no network; a bad or contradicting `mode` is
+//! refused naming the field.
 
 mod common;
 mod run_support;
@@ -111,12 +112,55 @@ fn teleop_sim_runs_a_network_scenario_and_says_t_is_zero() {
     }
 }
 
+/// `[delay] mode = "network"` (the words) is `kind = "network"`: the same
+/// scenario, to the bit in `teleop sim`.
 #[test]
-fn a_delay_mode_key_and_a_network_delay_with_a_value_are_refused_naming_the_field() {
+fn delay_mode_network_is_kind_network() {
+    let dir = common::scratch("netdelay-mode");
+    let text = std::fs::read_to_string(NETWORK).expect("the example");
+    let mut summaries = Vec::new();
+    for (name, by) in [
+        ("kind", "kind = \"network\""),
+        ("mode", "mode = \"network\""),
+        ("both", "kind = \"network\"\nmode = \"network\""),
+    ] {
+        let path = dir.join(format!("{name}.toml"));
+        std::fs::write(&path, text.replacen("kind = \"network\"", by, 1)).expect("write");
+        let json = dir.join(format!("{name}.json"));
+        common::teleop_ok(&[
+            "sim",
+            "--scenario",
+            common::arg(&path),
+            "--duration",
+            "1",
+            "--json",
+            common::arg(&json),
+        ]);
+        let mut v = read_json(&json);
+        v.as_object_mut().expect("an object").remove("scenario");
+        summaries.push((name, v));
+    }
+    for (name, v) in &summaries[1..] {
+        assert_eq!(v, &summaries[0].1, "{name} differs from kind = \"network\"");
+    }
+}
+
+#[test]
+fn a_bad_delay_mode_and_a_network_delay_with_a_value_are_refused_naming_the_field() {
     let dir = common::scratch("netdelay-errors");
     let text = std::fs::read_to_string(NETWORK).expect("the example");
     for (name, by, want) in [
-        ("mode", "mode = \"network\"", "delay.mode"),
+        ("mode-value", "mode = \"lan\"", "delay.mode"),
+        (
+            "mode-contradicts-kind",
+            "mode = \"network\"\nkind = \"constant\"\ndelay_s = 0.1",
+            "delay.mode",
+        ),
+        (
+            "emulated-network",
+            "mode = \"emulated\"\nkind = \"network\"",
+            "delay.mode",
+        ),
         ("value", "kind = \"network\"\ndelay_s = 0.1", "delay_s"),
     ] {
         let path = dir.join(format!("{name}.toml"));

@@ -302,14 +302,50 @@ pub fn parse(
     parse_any(text, origin, base_dir, overrides)?.into_paper("this entry point")
 }
 
-/// Whether `text` has a `[delay] mode` key (the issue tracker's name for `kind =
-/// "network"`), which a user may well write.
-fn has_delay_mode_key(text: &str) -> bool {
-    toml::from_str::<toml::Table>(text).is_ok_and(|t| {
-        t.get("delay")
-            .and_then(toml::Value::as_table)
-            .is_some_and(|d| d.contains_key("mode"))
-    })
+/// `[delay] mode`, if `text` has it, folded into `kind`: `mode = "network"` is `kind =
+/// "network"` (and then needs no `kind`), `mode = "emulated"` (the default) leaves `kind`'s
+/// profile. Returns the file as a table without the key, or `None` when there is no such
+/// key (or no valid TOML: the caller's parse reports that, with the line).
+fn fold_delay_mode(text: &str) -> Result<Option<toml::Table>, ScenarioError> {
+    let Ok(mut file) = toml::from_str::<toml::Table>(text) else {
+        return Ok(None);
+    };
+    let Some(delay) = file.get_mut("delay").and_then(toml::Value::as_table_mut) else {
+        return Ok(None);
+    };
+    let Some(mode) = delay.remove("mode") else {
+        return Ok(None);
+    };
+    let kind = delay.get("kind").and_then(toml::Value::as_str);
+    match (mode.as_str(), kind) {
+        (Some("network"), None | Some("network")) => {
+            delay.insert("kind".into(), "network".into());
+        }
+        (Some("network"), Some(kind)) => {
+            return Err(check::invalid(
+                "delay.mode",
+                format!(
+                    "\"network\" emulates no delay, but delay.kind = \"{kind}\" is a profile to emulate: give one of the two"
+                ),
+            ));
+        }
+        (Some("emulated"), Some("network")) => {
+            return Err(check::invalid(
+                "delay.mode",
+                "\"emulated\" needs a profile, but delay.kind = \"network\" has none: give one of the two",
+            ));
+        }
+        (Some("emulated"), _) => {}
+        _ => {
+            return Err(check::invalid(
+                "delay.mode",
+                format!(
+                    "{mode}: allowed are \"emulated\" (the default: the profile of delay.kind) and \"network\" (none emulated, T(t) measured)"
+                ),
+            ));
+        }
+    }
+    Ok(Some(file))
 }
 
 /// Parses and checks scenario `text`. `origin` names it in messages (and is the default
@@ -321,18 +357,14 @@ pub fn parse_any(
     base_dir: Option<&Path>,
     overrides: &Overrides,
 ) -> Result<AnyScenario, ScenarioError> {
-    let mut file: ScenarioFile = toml::from_str(text).map_err(|e| {
-        if has_delay_mode_key(text) {
-            return check::invalid(
-                "delay.mode",
-                "not a key: `[delay] kind` chooses the delay (\"constant\", \"paper-piecewise\", \"steps\", or \"network\" for the network's own, measured)",
-            );
-        }
-        ScenarioError::Toml {
-            origin: origin.to_string(),
-            message: e.to_string(),
-        }
-    })?;
+    let toml_error = |e: toml::de::Error| ScenarioError::Toml {
+        origin: origin.to_string(),
+        message: e.to_string(),
+    };
+    let mut file: ScenarioFile = match fold_delay_mode(text)? {
+        None => toml::from_str(text).map_err(toml_error)?,
+        Some(table) => toml::Value::Table(table).try_into().map_err(toml_error)?,
+    };
     let labels = overrides.apply(&mut file);
     let default_name = Path::new(origin)
         .file_stem()

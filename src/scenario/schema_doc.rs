@@ -179,7 +179,15 @@ fn delay_and_master(t: &mut Table) {
     );
     t.row("delay", "table", "required", &line);
     let kinds = "`\"constant\"`, `\"paper-piecewise\"`, `\"steps\"`, `\"network\"` (none emulated: samples used as they arrive, `T(t)` measured)";
-    t.row("delay.kind", "string", "required", kinds);
+    t.row(
+        "delay.kind",
+        "string",
+        "required unless `mode = \"network\"`",
+        kinds,
+    );
+    let modes =
+        "`\"emulated\"` (the profile of `kind`), `\"network\"` (the same as `kind = \"network\"`)";
+    t.row("delay.mode", "string", "`\"emulated\"`", modes);
     let constant = format!("{}; constant only", r::DELAY_S.describe());
     t.row("delay.delay_s", FLOAT, "required", &constant);
     let segments = format!(
