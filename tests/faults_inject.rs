@@ -88,34 +88,69 @@ fn nan_and_out_of_range_master_commands_are_rejected_by_the_controller() {
     assert_eq!(s["safe_stop_ticks"], 0, "{s}");
 }
 
+/// The corrupted states (`--fault plant:KIND@1.0`: ticks 1000 and 1001 of the 1 kHz
+/// scenario, `teleop::process::CORRUPT_TICKS`) that the controller read: the distinct
+/// `state_seq` of its rows in that window. The controller reads only the newest state
+/// each tick, so a corrupted state that a newer one overtook (the controller's cycle was
+/// late, or skipped) is never read, and never checked.
+fn corrupted_states_read(dir: &std::path::Path) -> u64 {
+    let first = 1000.0;
+    let last = first + teleop::process::CORRUPT_TICKS as f64 - 1.0;
+    let mut read: Vec<f64> = Csv::read(&dir.join("controller.csv"))
+        .column("state_seq")
+        .into_iter()
+        .filter(|seq| (first..=last).contains(seq))
+        .collect();
+    read.dedup();
+    read.len() as u64
+}
+
+/// Corrupted slave states `fault` (`plant:nan@1.0` or `plant:range@1.0`) are rejected by
+/// the controller's guard for `reason`, exactly as many as it read, and never reach a
+/// torque. The guard is what this studies, not the host's timing: a run in which the
+/// controller read none of them (its cycle late or skipped over those ticks, as on a
+/// loaded VM) did not exercise it, and is made again, up to four attempts.
+fn corrupted_states_are_rejected(tag: &str, fault: &str, reason: &str) {
+    for attempt in 1..=4 {
+        let t = TestRun::new(&format!("{tag}-{attempt}"));
+        run(&t, "", &["--fault", fault], "2", 0);
+        let dir = t.path("out");
+        assert_torques_finite_and_limited(&dir);
+        let (nan, range) = injected(&dir, "plant", "slave_state");
+        let sent = if reason == "non_finite" { nan } else { range };
+        assert!(
+            (1..=2).contains(&sent),
+            "{tag}: {sent} corrupted states sent"
+        );
+        let c = read_json(&dir.join("controller.json"));
+        let s = &c["safety"];
+        let rejected = count(&s["states_rejected_by_reason"][reason]);
+        let read = corrupted_states_read(&dir);
+        assert_eq!(
+            rejected, read,
+            "{tag}: rejected {rejected}, read {read}: {s}"
+        );
+        // Missing states are bridged by extrapolation (the plant watchdog stops
+        // commanding only after `[safety] plant_missed_periods`): no brake.
+        assert_eq!(s["brake_ticks"], 0, "{s}");
+        if read > 0 {
+            return;
+        }
+        eprintln!(
+            "{tag}: attempt {attempt}: the controller read none of the {sent} corrupted states"
+        );
+    }
+    panic!("{tag}: in four runs the controller never read a corrupted state");
+}
+
 #[test]
 fn nan_and_out_of_range_slave_states_are_rejected_by_the_controller() {
-    let t = TestRun::new("inj-state");
-    run(&t, "", &["--fault", "plant:nan@1.0"], "2", 0);
-    let dir = t.path("out");
-    assert_torques_finite_and_limited(&dir);
-    let c = read_json(&dir.join("controller.json"));
-    let s = &c["safety"];
-    let (nan, _) = injected(&dir, "plant", "slave_state");
-    assert!((1..=2).contains(&nan), "{nan} NaN states sent");
-    // The controller reads only the newest state each tick: a NaN state that a newer
-    // one overtook (the controller's cycle was late) is never checked.
-    let rejected = count(&s["states_rejected_by_reason"]["non_finite"]);
-    assert!(rejected <= nan && rejected >= 1, "{rejected} of {nan}: {s}");
-    // Two states missing in a row are bridged by extrapolation (the plant watchdog
-    // stops commanding only after `[safety] plant_missed_periods`): no brake.
-    assert_eq!(s["brake_ticks"], 0, "{s}");
-    let t2 = TestRun::new("inj-state-range");
-    run(&t2, "", &["--fault", "plant:range@1.0"], "2", 0);
-    let c = read_json(&t2.path("out").join("controller.json"));
-    let (_, range) = injected(&t2.path("out"), "plant", "slave_state");
-    let rejected = count(&c["safety"]["states_rejected_by_reason"]["position_out_of_range"]);
-    assert!(
-        (1..=range).contains(&rejected),
-        "{rejected} of {range}: {}",
-        c["safety"]
+    corrupted_states_are_rejected("inj-state", "plant:nan@1.0", "non_finite");
+    corrupted_states_are_rejected(
+        "inj-state-range",
+        "plant:range@1.0",
+        "position_out_of_range",
     );
-    assert_torques_finite_and_limited(&t2.path("out"));
 }
 
 #[test]
