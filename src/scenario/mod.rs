@@ -361,9 +361,14 @@ pub fn parse_any(
         origin: origin.to_string(),
         message: e.to_string(),
     };
-    let mut file: ScenarioFile = match fold_delay_mode(text)? {
-        None => toml::from_str(text).map_err(toml_error)?,
-        Some(table) => toml::Value::Table(table).try_into().map_err(toml_error)?,
+    // One parse of a file without `[delay] mode` (its errors keep their line numbers);
+    // the schema has no such key, so only a file that fails is looked at for it.
+    let mut file: ScenarioFile = match toml::from_str(text) {
+        Ok(file) => file,
+        Err(e) => match fold_delay_mode(text)? {
+            Some(table) => toml::Value::Table(table).try_into().map_err(toml_error)?,
+            None => return Err(toml_error(e)),
+        },
     };
     let labels = overrides.apply(&mut file);
     let default_name = Path::new(origin)
