@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 use rt_core::{Dynamics, RigidBody, SerialChain, TwoLinkArm};
 
-use super::check::{Labels, Range, check, check_or, invalid};
+use super::check::{Labels, Range, check, check_or, invalid, refuse_present};
 use super::schema::{ArmFile, ArmsFile};
 use super::{ScenarioError, defaults, ranges};
 use crate::arm::{ArmModel, ArmSpec, BUILTIN_ARMS};
@@ -113,17 +113,13 @@ impl ArmsFile {
                 (path.display().to_string(), file.clone())
             }
         };
-        for (present, field) in [
-            (self.nominal.is_some(), "arm.nominal"),
-            (self.true_arm.is_some(), "arm.true"),
-        ] {
-            if present {
-                return Err(invalid(
-                    field,
-                    "is the paper's two-link arm: not used with arm.builtin or arm.urdf (the true URDF arm is arm.true_mass_scale)",
-                ));
-            }
-        }
+        refuse_present(
+            &[
+                (self.nominal.is_some(), "arm.nominal"),
+                (self.true_arm.is_some(), "arm.true"),
+            ],
+            "is the paper's two-link arm: not used with arm.builtin or arm.urdf (the true URDF arm is arm.true_mass_scale)",
+        )?;
         let gravity = match &self.gravity_mps2 {
             Some(g) => Some(gravity(labels, g)?),
             None => Some(defaults::URDF_GRAVITY_MPS2),
@@ -172,19 +168,15 @@ impl ArmsFile {
 
     /// The paper's arm; the URDF fields must be absent.
     fn paper(&self, labels: &Labels) -> Result<ArmChoice, ScenarioError> {
-        for (present, field) in [
-            (self.base_link.is_some(), "arm.base_link"),
-            (self.tip_link.is_some(), "arm.tip_link"),
-            (self.gravity_mps2.is_some(), "arm.gravity_mps2"),
-            (self.true_mass_scale.is_some(), "arm.true_mass_scale"),
-        ] {
-            if present {
-                return Err(invalid(
-                    field,
-                    "only used with arm.builtin or arm.urdf (the paper's arm is [arm.nominal] and [arm.true])",
-                ));
-            }
-        }
+        refuse_present(
+            &[
+                (self.base_link.is_some(), "arm.base_link"),
+                (self.tip_link.is_some(), "arm.tip_link"),
+                (self.gravity_mps2.is_some(), "arm.gravity_mps2"),
+                (self.true_mass_scale.is_some(), "arm.true_mass_scale"),
+            ],
+            "only used with arm.builtin or arm.urdf (the paper's arm is [arm.nominal] and [arm.true])",
+        )?;
         let empty = ArmFile::default();
         let nominal = self.nominal.as_ref().unwrap_or(&empty).check(
             labels,

@@ -190,6 +190,15 @@ pub(super) fn invalid(field: &str, reason: impl Into<String>) -> ScenarioError {
     }
 }
 
+/// `Err(invalid(field, reason))` for the first of `fields` that is present: fields the
+/// chosen variant does not use, all refused for the same `reason`.
+pub(super) fn refuse_present(fields: &[(bool, &str)], reason: &str) -> Result<(), ScenarioError> {
+    match fields.iter().find(|(present, _)| *present) {
+        Some((_, field)) => Err(invalid(field, reason)),
+        None => Ok(()),
+    }
+}
+
 /// `field: N what: at most max are allowed` (a list that is too long).
 pub(super) fn too_many(field: &str, what: &str, n: usize, max: usize) -> ScenarioError {
     invalid(field, format!("{n} {what}: at most {max} are allowed"))

@@ -4,7 +4,7 @@
 use rt_core::{Matrix, ReferenceShaping, SmcGains, Switching, TorqueLimit, Vector};
 use serde::Deserialize;
 
-use super::check::{Labels, check, check_or, check_vector, invalid};
+use super::check::{Labels, check, check_or, check_vector, invalid, refuse_present};
 use super::schema::{
     ControllerFile, ObserverFile, ReferenceFile, SwitchingGainFile, SwitchingKind, XLayout,
 };
@@ -159,17 +159,13 @@ impl ControllerFile {
         labels: &Labels,
     ) -> Result<(Option<Vector<N>>, Option<ReferenceShaping>), ScenarioError> {
         if self.kind != ControllerKind::RobustSmcDob {
-            for (present, field) in [
-                (self.reaching_gain.is_some(), "controller.reaching_gain"),
-                (self.reference.is_some(), "controller.reference"),
-            ] {
-                if present {
-                    return Err(invalid(
-                        field,
-                        "only used with kind = \"robust-smc-dob\"; remove it or change controller.kind",
-                    ));
-                }
-            }
+            refuse_present(
+                &[
+                    (self.reaching_gain.is_some(), "controller.reaching_gain"),
+                    (self.reference.is_some(), "controller.reference"),
+                ],
+                "only used with kind = \"robust-smc-dob\"; remove it or change controller.kind",
+            )?;
             return Ok((None, None));
         }
         let k = self.reaching_gain.as_ref().ok_or_else(|| {
