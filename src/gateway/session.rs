@@ -5,6 +5,8 @@
 //! other through the endpoints only, so two links on one network do not mix). A peer that
 //! connects retries in the background until the other side is there.
 
+use std::time::{Duration, Instant};
+
 use zenoh::Wait;
 
 /// Where a session listens and where it connects.
@@ -85,6 +87,31 @@ pub fn open(endpoints: &Endpoints) -> Result<zenoh::Session, String> {
     zenoh::open(config)
         .wait()
         .map_err(|e| format!("cannot open the zenoh session ({endpoints:?}): {e}"))
+}
+
+/// Puts `payload` on `teleop/<link>/<leaf>` every `every` until a message comes on
+/// `<ack_leaf>`, for at most `timeout`: whether it was acknowledged. `Err` when the
+/// acknowledgement's subscriber cannot be declared.
+pub fn put_until_acked(
+    session: &zenoh::Session,
+    keys: &Keys,
+    (leaf, ack_leaf): (&str, &str),
+    payload: &[u8],
+    every: Duration,
+    timeout: Duration,
+) -> Result<bool, String> {
+    let ack = session
+        .declare_subscriber(keys.key(ack_leaf))
+        .wait()
+        .map_err(|e| format!("zenoh subscriber {ack_leaf}: {e}"))?;
+    let until = Instant::now() + timeout;
+    while Instant::now() < until {
+        let _ = session.put(keys.key(leaf), payload.to_vec()).wait();
+        if let Ok(Some(_)) = ack.recv_timeout(every) {
+            return Ok(true);
+        }
+    }
+    Ok(false)
 }
 
 #[cfg(test)]

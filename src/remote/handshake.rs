@@ -19,6 +19,7 @@ use std::time::{Duration, Instant};
 use serde::{Deserialize, Serialize};
 use zenoh::Wait;
 
+use crate::gateway::session::put_until_acked;
 use crate::gateway::{Keys, Shared, Side, side_name, wire::Clock};
 use crate::scenario::{ArmDynamics, Scenario};
 
@@ -227,21 +228,23 @@ pub fn send_start(
     start: &Start,
     timeout: Duration,
 ) -> Result<(), String> {
-    let ack = session
-        .declare_subscriber(keys.key("start/ack"))
-        .wait()
-        .map_err(|e| format!("zenoh subscriber start/ack: {e}"))?;
-    let until = Instant::now() + timeout;
-    while Instant::now() < until {
-        put_json(session, &keys.key("start"), start);
-        if let Ok(Some(_)) = ack.recv_timeout(Duration::from_millis(50)) {
-            return Ok(());
-        }
+    let payload = serde_json::to_vec(start).map_err(|e| format!("cannot encode start: {e}"))?;
+    let every = Duration::from_millis(50);
+    if put_until_acked(
+        session,
+        keys,
+        ("start", "start/ack"),
+        &payload,
+        every,
+        timeout,
+    )? {
+        Ok(())
+    } else {
+        Err(format!(
+            "the console did not acknowledge tick 0 within {:.1} s",
+            timeout.as_secs_f64()
+        ))
     }
-    Err(format!(
-        "the console did not acknowledge tick 0 within {:.1} s",
-        timeout.as_secs_f64()
-    ))
 }
 
 /// The console: waits for `start` and acknowledges it.

@@ -16,6 +16,7 @@ use zenoh::handlers::FifoChannelHandler;
 use zenoh::sample::Sample;
 
 use crate::gateway::Keys;
+use crate::gateway::session::put_until_acked;
 
 /// How long the console offers the results.
 pub const SEND_FOR: Duration = Duration::from_secs(10);
@@ -91,21 +92,16 @@ pub fn send(session: &zenoh::Session, keys: &Keys, dir: &Path) -> Result<(), Str
     payload.extend_from_slice(&(json.len() as u32).to_le_bytes());
     payload.extend_from_slice(&json);
     payload.extend_from_slice(&csv);
-    let ack = session
-        .declare_subscriber(keys.key("results/ack"))
-        .wait()
-        .map_err(|e| format!("zenoh subscriber results/ack: {e}"))?;
-    let until = Instant::now() + SEND_FOR;
-    while Instant::now() < until {
-        let _ = session
-            .put(keys.key("results/master"), payload.clone())
-            .wait();
-        if let Ok(Some(_)) = ack.recv_timeout(Duration::from_millis(500)) {
-            return Ok(());
-        }
+    let (leaves, every) = (
+        ("results/master", "results/ack"),
+        Duration::from_millis(500),
+    );
+    if put_until_acked(session, keys, leaves, &payload, every, SEND_FOR)? {
+        Ok(())
+    } else {
+        Err(format!(
+            "the patient did not take the master's results within {} s",
+            SEND_FOR.as_secs()
+        ))
     }
-    Err(format!(
-        "the patient did not take the master's results within {} s",
-        SEND_FOR.as_secs()
-    ))
 }
