@@ -82,6 +82,32 @@ fn bare_service<M: core::fmt::Debug + ZeroCopySend>(
         .expect("bare service")
 }
 
+/// A bare publisher on `stream` with the bridge's settings.
+fn bare_publisher<M: core::fmt::Debug + ZeroCopySend>(
+    node: &Node<ipc::Service>,
+    run: &Instance,
+    stream: &str,
+) -> IoxPublisher<ipc::Service, M, ()> {
+    bare_service::<M>(node, run, stream)
+        .publisher_builder()
+        .max_loaned_samples(SERVICE_SETTINGS.publisher_max_loaned_samples)
+        .create()
+        .expect("publisher")
+}
+
+/// A bare subscriber on `stream` with the bridge's settings.
+fn bare_subscriber<M: core::fmt::Debug + ZeroCopySend>(
+    node: &Node<ipc::Service>,
+    run: &Instance,
+    stream: &str,
+) -> IoxSubscriber<ipc::Service, M, ()> {
+    bare_service::<M>(node, run, stream)
+        .subscriber_builder()
+        .buffer_size(SERVICE_SETTINGS.subscriber_max_buffer_size)
+        .create()
+        .expect("subscriber")
+}
+
 fn bare_node(run: &Instance, name: &str) -> Node<ipc::Service> {
     NodeBuilder::new()
         .name(&NodeName::new(name).expect("node name"))
@@ -111,18 +137,8 @@ fn controller(mode: Mode, run: Instance, ready: Arc<AtomicBool>, stop: Arc<Atomi
         }
         Mode::Bare => {
             let node = bare_node(&run, "controller");
-            let rx: IoxSubscriber<ipc::Service, BareState, ()> =
-                bare_service::<BareState>(&node, &run, "bare_state")
-                    .subscriber_builder()
-                    .buffer_size(SERVICE_SETTINGS.subscriber_max_buffer_size)
-                    .create()
-                    .expect("subscriber");
-            let tx: IoxPublisher<ipc::Service, BareTorque, ()> =
-                bare_service::<BareTorque>(&node, &run, "bare_torque")
-                    .publisher_builder()
-                    .max_loaned_samples(SERVICE_SETTINGS.publisher_max_loaned_samples)
-                    .create()
-                    .expect("publisher");
+            let rx = bare_subscriber::<BareState>(&node, &run, "bare_state");
+            let tx = bare_publisher::<BareTorque>(&node, &run, "bare_torque");
             let mut seq = 0;
             ready.store(true, Ordering::Release);
             while !stop.load(Ordering::Relaxed) {
@@ -215,18 +231,8 @@ fn block(mode: Mode, run: &Instance, n: usize, hist: &mut Histogram<u64>) {
         }
         Mode::Bare => {
             let node = bare_node(run, "plant");
-            let tx: IoxPublisher<ipc::Service, BareState, ()> =
-                bare_service::<BareState>(&node, run, "bare_state")
-                    .publisher_builder()
-                    .max_loaned_samples(SERVICE_SETTINGS.publisher_max_loaned_samples)
-                    .create()
-                    .expect("publisher");
-            let rx: IoxSubscriber<ipc::Service, BareTorque, ()> =
-                bare_service::<BareTorque>(&node, run, "bare_torque")
-                    .subscriber_builder()
-                    .buffer_size(SERVICE_SETTINGS.subscriber_max_buffer_size)
-                    .create()
-                    .expect("subscriber");
+            let tx = bare_publisher::<BareState>(&node, run, "bare_state");
+            let rx = bare_subscriber::<BareTorque>(&node, run, "bare_torque");
             let mut poll = || rx.receive().expect("receive").map(|t| t.answers_seq);
             let mut seq = 0u64;
             let send = |seq: u64| {
