@@ -82,30 +82,28 @@ fn bare_service<M: core::fmt::Debug + ZeroCopySend>(
         .expect("bare service")
 }
 
-/// A bare publisher on `stream` with the bridge's settings.
-fn bare_publisher<M: core::fmt::Debug + ZeroCopySend>(
+/// One side's ends of the bare streams, with the bridge's settings: a publisher on
+/// `tx_stream` and a subscriber on `rx_stream`.
+fn bare_ports<Tx: core::fmt::Debug + ZeroCopySend, Rx: core::fmt::Debug + ZeroCopySend>(
     node: &Node<ipc::Service>,
     run: &Instance,
-    stream: &str,
-) -> IoxPublisher<ipc::Service, M, ()> {
-    bare_service::<M>(node, run, stream)
+    tx_stream: &str,
+    rx_stream: &str,
+) -> (
+    IoxPublisher<ipc::Service, Tx, ()>,
+    IoxSubscriber<ipc::Service, Rx, ()>,
+) {
+    let tx = bare_service::<Tx>(node, run, tx_stream)
         .publisher_builder()
         .max_loaned_samples(SERVICE_SETTINGS.publisher_max_loaned_samples)
         .create()
-        .expect("publisher")
-}
-
-/// A bare subscriber on `stream` with the bridge's settings.
-fn bare_subscriber<M: core::fmt::Debug + ZeroCopySend>(
-    node: &Node<ipc::Service>,
-    run: &Instance,
-    stream: &str,
-) -> IoxSubscriber<ipc::Service, M, ()> {
-    bare_service::<M>(node, run, stream)
+        .expect("publisher");
+    let rx = bare_service::<Rx>(node, run, rx_stream)
         .subscriber_builder()
         .buffer_size(SERVICE_SETTINGS.subscriber_max_buffer_size)
         .create()
-        .expect("subscriber")
+        .expect("subscriber");
+    (tx, rx)
 }
 
 fn bare_node(run: &Instance, name: &str) -> Node<ipc::Service> {
@@ -137,8 +135,8 @@ fn controller(mode: Mode, run: Instance, ready: Arc<AtomicBool>, stop: Arc<Atomi
         }
         Mode::Bare => {
             let node = bare_node(&run, "controller");
-            let rx = bare_subscriber::<BareState>(&node, &run, "bare_state");
-            let tx = bare_publisher::<BareTorque>(&node, &run, "bare_torque");
+            let (tx, rx) =
+                bare_ports::<BareTorque, BareState>(&node, &run, "bare_torque", "bare_state");
             let mut seq = 0;
             ready.store(true, Ordering::Release);
             while !stop.load(Ordering::Relaxed) {
@@ -231,8 +229,8 @@ fn block(mode: Mode, run: &Instance, n: usize, hist: &mut Histogram<u64>) {
         }
         Mode::Bare => {
             let node = bare_node(run, "plant");
-            let tx = bare_publisher::<BareState>(&node, run, "bare_state");
-            let rx = bare_subscriber::<BareTorque>(&node, run, "bare_torque");
+            let (tx, rx) =
+                bare_ports::<BareState, BareTorque>(&node, run, "bare_state", "bare_torque");
             let mut poll = || rx.receive().expect("receive").map(|t| t.answers_seq);
             let mut seq = 0u64;
             let send = |seq: u64| {
