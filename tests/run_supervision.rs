@@ -6,7 +6,7 @@ mod run_support;
 
 use std::time::Duration;
 
-use run_support::{TestRun, finish_clean, pid_of, run_clean, signal, start};
+use run_support::{TestRun, assert_contains, finish_clean, pid_of, run_clean, signal, start};
 
 /// A 3 s run (`tag`) whose controller has `--fault controller:FAULT`: it must fail (exit
 /// 1) and leave nothing behind ([`run_clean`]). Its stderr.
@@ -20,13 +20,10 @@ fn failed_by_controller(tag: &str, fault: &str) -> String {
 #[test]
 fn a_process_that_exits_1_fails_the_run_and_is_named() {
     let stderr = failed_by_controller("exit1", "exit@0.3");
-    assert!(
-        stderr.contains("FAILED: the controller process"),
-        "stderr:\n{stderr}"
-    );
-    assert!(stderr.contains("exited with status 1"), "stderr:\n{stderr}");
+    assert_contains(&stderr, "FAILED: the controller process");
+    assert_contains(&stderr, "exited with status 1");
     // Its own last words are part of the report.
-    assert!(stderr.contains("injected fault"), "stderr:\n{stderr}");
+    assert_contains(&stderr, "injected fault");
 }
 
 #[test]
@@ -37,24 +34,16 @@ fn a_child_killed_with_sigkill_fails_the_run_and_leaves_nothing() {
     std::thread::sleep(Duration::from_millis(1800));
     signal(pid_of(&kids, "controller"), libc::SIGKILL);
     let (_stdout, stderr) = finish_clean(&t, child, &kids, 1);
-    assert!(
-        stderr.contains("FAILED: the controller process"),
-        "stderr:\n{stderr}"
-    );
-    assert!(
-        stderr.contains("killed by signal 9 (SIGKILL)"),
-        "stderr:\n{stderr}"
-    );
+    assert_contains(&stderr, "FAILED: the controller process");
+    assert_contains(&stderr, "killed by signal 9 (SIGKILL)");
 }
 
 #[test]
 fn a_stalled_controller_is_detected_by_staleness_and_the_plant_brakes() {
     let stderr = failed_by_controller("stall", "stall@0.3");
-    assert!(
-        stderr.contains("stale") && stderr.contains("the controller process is dead or stalled"),
-        "stderr:\n{stderr}"
-    );
-    assert!(stderr.contains("brake engaged"), "stderr:\n{stderr}");
+    assert_contains(&stderr, "stale");
+    assert_contains(&stderr, "the controller process is dead or stalled");
+    assert_contains(&stderr, "brake engaged");
 }
 
 #[test]
@@ -64,14 +53,11 @@ fn sigterm_to_teleop_run_stops_all_processes() {
     std::thread::sleep(Duration::from_millis(1500));
     signal(child.id(), libc::SIGTERM);
     let (stdout, stderr) = finish_clean(&t, child, &kids, 130);
-    assert!(stderr.contains("interrupted"), "stderr:\n{stderr}");
+    assert_contains(&stderr, "interrupted");
     // The processes stopped cleanly (exit 0 after SIGTERM) and wrote their results,
     // so the partial run is still summarised.
-    assert!(
-        stderr.contains("plant: exited with status 0 after SIGTERM"),
-        "stderr:\n{stderr}"
-    );
-    assert!(stdout.contains("latency (µs)"), "stdout:\n{stdout}");
+    assert_contains(&stderr, "plant: exited with status 0 after SIGTERM");
+    assert_contains(&stdout, "latency (µs)");
 }
 
 #[test]
@@ -89,7 +75,7 @@ fn bad_input_exits_2_before_starting_anything() {
         .expect("ran");
     assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains("unknown scenario"), "stderr:\n{stderr}");
+    assert_contains(&stderr, "unknown scenario");
     let out = t.command(&["--rate-hz", "999.5"]).output().expect("ran");
     assert_eq!(out.status.code(), Some(2));
     t.assert_no_shm_left();

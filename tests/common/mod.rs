@@ -3,6 +3,9 @@
 #![allow(dead_code)] // each test binary uses a different subset
 
 pub mod arm;
+pub mod text;
+
+pub use text::assert_contains;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
