@@ -2,9 +2,13 @@
 //! the expected series; bad input exits with 2 and a message naming line and column.
 mod common;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::process::Output;
 
-use common::{SECTION_IV_FIGURES, arg, read_png, read_svg, scratch, teleop_exit_2, teleop_ok};
+use common::{
+    SECTION_IV_FIGURES, Scratch, arg, assert_contains, read_png, read_svg, scratch, teleop_exit_2,
+    teleop_ok,
+};
 
 /// The arguments of `teleop {command} {inputs..} --out {out} {extra..}`.
 fn args<'a>(
@@ -47,12 +51,35 @@ fn write_trace(path: &Path, dob: bool, chatter: f64) {
     std::fs::write(path, s).unwrap();
 }
 
+/// A trace and its figures, from [`plot_a_trace`].
+struct Plotted {
+    /// Removed when the test ends.
+    _dir: Scratch,
+    csv: PathBuf,
+    out: PathBuf,
+    /// `teleop plot`'s output; it succeeded.
+    output: Output,
+}
+
+/// A [`write_trace`] trace (`dob`, `chatter`) written as `trace` into a scratch directory
+/// `tag`, and `teleop plot` of it with `extra` into the directory's `fig`, which must succeed.
+fn plot_a_trace(tag: &str, trace: &str, dob: bool, chatter: f64, extra: &[&str]) -> Plotted {
+    let dir = scratch(tag);
+    let (csv, out) = (dir.join(trace), dir.join("fig"));
+    write_trace(&csv, dob, chatter);
+    let output = teleop_ok(&args("plot", &[&csv], &out, extra));
+    Plotted {
+        _dir: dir,
+        csv,
+        out,
+        output,
+    }
+}
+
 #[test]
 fn plot_writes_every_section_iv_figure_as_well_formed_svg() {
-    let dir = scratch("svg");
-    let (csv, out) = (dir.join("exp3.csv"), dir.join("fig"));
-    write_trace(&csv, true, 0.2);
-    let o = teleop_ok(&args("plot", &[&csv], &out, &["--column", "f_z"]));
+    let plotted = plot_a_trace("svg", "exp3.csv", true, 0.2, &["--column", "f_z"]);
+    let out = &plotted.out;
     for j in 1..=2 {
         for kind in SECTION_IV_FIGURES {
             let svg = read_svg(&out.join(format!("joint{j}_{kind}.svg")));
@@ -91,7 +118,7 @@ fn plot_writes_every_section_iv_figure_as_well_formed_svg() {
     }
     let extra = read_svg(&out.join("column_f_z.svg"));
     assert_eq!(extra.data_lines(), 1);
-    let listed = String::from_utf8(o.stdout).unwrap();
+    let listed = String::from_utf8(plotted.output.stdout).unwrap();
     assert_eq!(
         listed.lines().count(),
         13,
@@ -101,25 +128,22 @@ fn plot_writes_every_section_iv_figure_as_well_formed_svg() {
 
 #[test]
 fn without_an_observer_there_are_no_dob_figures() {
-    let dir = scratch("smc");
-    let (csv, out) = (dir.join("exp2.csv"), dir.join("fig"));
-    write_trace(&csv, false, 7.0);
-    teleop_ok(&args(
-        "plot",
-        &[&csv],
-        &out,
+    let plotted = plot_a_trace(
+        "smc",
+        "exp2.csv",
+        false,
+        7.0,
         &["--title", "Exp. 2 (SMC, β = 7)", "--zoom", "1.0:1.05"],
-    ));
+    );
+    let (csv, out) = (&plotted.csv, &plotted.out);
     assert!(out.join("joint1_torque.svg").exists());
     assert!(!out.join("joint1_disturbance.svg").exists());
     assert!(!out.join("joint1_dob_error.svg").exists());
     let zoom = read_svg(&out.join("joint1_torque_zoom.svg"));
     assert!(zoom.has_text("Exp. 2 (SMC, β = 7)"));
-    let err = teleop_exit_2(&args("plot", &[&csv], &out, &["--column", "f_x"]));
-    assert!(
-        err.contains("column = `f_x`") && err.contains("f_z"),
-        "{err}"
-    );
+    let err = teleop_exit_2(&args("plot", &[csv], out, &["--column", "f_x"]));
+    assert_contains(&err, "column = `f_x`");
+    assert_contains(&err, "f_z");
     assert!(zoom.has_text("1.00–1.05 s"));
     // 50 ticks held for one tick each: a staircase of about 2 points per tick.
     let longest = zoom.polylines.iter().max().copied().unwrap_or(0);
@@ -131,10 +155,8 @@ fn without_an_observer_there_are_no_dob_figures() {
 
 #[test]
 fn png_output_is_a_real_png() {
-    let dir = scratch("png");
-    let (csv, out) = (dir.join("run.csv"), dir.join("fig"));
-    write_trace(&csv, true, 0.2);
-    teleop_ok(&args("plot", &[&csv], &out, &["--format", "png"]));
+    let plotted = plot_a_trace("png", "run.csv", true, 0.2, &["--format", "png"]);
+    let out = &plotted.out;
     let png = read_png(&out.join("joint1_tracking.png"));
     assert!(
         png.len() > 20_000,
@@ -180,7 +202,8 @@ fn compare_overlays_runs_on_one_figure() {
         &out,
         &["--quantity", "dob_error"],
     ));
-    assert!(err.contains("smc") && err.contains("d_hat"), "{err}");
+    assert_contains(&err, "smc");
+    assert_contains(&err, "d_hat");
 
     teleop_exit_2(&args("compare", &[&a], &out, &["--labels", "x,y"]));
 }
