@@ -182,21 +182,33 @@ fn blend_ticks(log: &[Tick], from: usize) -> i64 {
     blend
 }
 
+/// The watchdog's transitions in `log` are `episode` (from Live into the stall), then at
+/// tick `resume` from the episode's last mode into Resuming, and a blend back to Live that
+/// lasts what the docs say ([`blend_ticks`]). Returns the blend's length in ticks.
+fn assert_episode_then_blend(
+    log: &[Tick],
+    episode: &[(i64, MasterMode, MasterMode)],
+    resume: i64,
+) -> i64 {
+    let blend = blend_ticks(log, resume as usize);
+    let (_, _, stalled) = *episode
+        .last()
+        .expect("an episode of one transition or more");
+    let mut expected = episode.to_vec();
+    expected.push((resume, stalled, MasterMode::Resuming));
+    expected.push((resume + blend, MasterMode::Resuming, MasterMode::Live));
+    assert_eq!(transitions(log), expected);
+    blend
+}
+
 #[test]
 fn a_200_ms_stall_holds_then_blends_back_at_the_right_ticks() {
     // Master silent for ticks 2000..2200 (its last sample is stamped 1.999 s).
     let log = run(4000, Some((2000, 2200)));
     // Hold: (now - T) - 1.999 s > 50 ms first at now = 2.150 s.
     // Resume: the view reaches the first post-stall sample (2.200 s) at now = 2.300 s.
-    let blend = blend_ticks(&log, 2300);
-    assert_eq!(
-        transitions(&log),
-        vec![
-            (2150, MasterMode::Live, MasterMode::Holding),
-            (2300, MasterMode::Holding, MasterMode::Resuming),
-            (2300 + blend, MasterMode::Resuming, MasterMode::Live),
-        ]
-    );
+    let blend =
+        assert_episode_then_blend(&log, &[(2150, MasterMode::Live, MasterMode::Holding)], 2300);
     let t = log[2150].transition.expect("a transition at 2150");
     assert_eq!(t.t_ns, 2150 * PERIOD_NS);
     // The blend lasts what the docs say (checked by blend_ticks), longer than blend_ns
@@ -214,15 +226,13 @@ fn a_200_ms_stall_holds_then_blends_back_at_the_right_ticks() {
 #[test]
 fn a_long_stall_escalates_to_safe_stop_and_resumes_from_it() {
     let log = run(6000, Some((2000, 3000)));
-    let blend = blend_ticks(&log, 3100);
-    assert_eq!(
-        transitions(&log),
-        vec![
+    let blend = assert_episode_then_blend(
+        &log,
+        &[
             (2150, MasterMode::Live, MasterMode::Holding),
             (2650, MasterMode::Holding, MasterMode::SafeStop),
-            (3100, MasterMode::SafeStop, MasterMode::Resuming),
-            (3100 + blend, MasterMode::Resuming, MasterMode::Live),
-        ]
+        ],
+        3100,
     );
     // After a 1 s stall the master is ~0.3 rad away: the speed bound rules the blend.
     let offset = (log[3100].raw.q - log[3100].out.q).amax();
