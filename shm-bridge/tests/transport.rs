@@ -150,50 +150,63 @@ fn two_instances_in_parallel_do_not_interfere() {
     finish(&b);
 }
 
+/// The error with which node `two` of `run` fails to open `second`, while node `one` holds
+/// the port `first` opened; `accepted` is the panic message should `second` succeed.
+fn second_port_refused<A, B>(
+    run: &Instance,
+    first: impl FnOnce(&Bridge) -> Result<A, BridgeError>,
+    second: impl FnOnce(&Bridge) -> Result<B, BridgeError>,
+    accepted: &str,
+) -> BridgeError {
+    let one = Bridge::open(run, "one").expect("node");
+    let two = Bridge::open(run, "two").expect("node");
+    let _first = first(&one).expect("the first port opens");
+    let Err(err) = second(&two) else {
+        panic!("{accepted}");
+    };
+    err
+}
+
 #[test]
 fn a_second_publisher_of_a_stream_is_refused_with_the_service_named() {
     let run = instance("twopub");
-    {
-        let one = Bridge::open(&run, "one").expect("node");
-        let two = Bridge::open(&run, "two").expect("node");
-        let _first = one.publisher::<SlaveState<2>>().expect("publisher");
-        let Err(err) = two.publisher::<SlaveState<2>>() else {
-            panic!("a second publisher was accepted");
-        };
-        assert!(
-            matches!(
-                err,
-                BridgeError::Port {
-                    port: "publisher",
-                    ..
-                }
-            ),
-            "{err:?}"
-        );
-        let message = err.to_string();
-        assert!(
-            message.contains(&run.service_name("slave_state")),
-            "{message}"
-        );
-        assert!(message.contains("exactly one publisher"), "{message}");
-    }
+    let err = second_port_refused(
+        &run,
+        |node| node.publisher::<SlaveState<2>>(),
+        |node| node.publisher::<SlaveState<2>>(),
+        "a second publisher was accepted",
+    );
+    assert!(
+        matches!(
+            err,
+            BridgeError::Port {
+                port: "publisher",
+                ..
+            }
+        ),
+        "{err:?}"
+    );
+    let message = err.to_string();
+    assert!(
+        message.contains(&run.service_name("slave_state")),
+        "{message}"
+    );
+    assert!(message.contains("exactly one publisher"), "{message}");
     finish(&run);
 }
 
 #[test]
 fn a_joint_count_mismatch_is_an_explicit_type_error() {
     let run = instance("mismatch");
-    {
-        let two = Bridge::open(&run, "two").expect("node");
-        let six = Bridge::open(&run, "six").expect("node");
-        let _rx = two.subscriber::<MasterCommand<2>>().expect("subscriber");
-        let Err(err) = six.publisher::<MasterCommand<6>>() else {
-            panic!("N = 6 opened an N = 2 service");
-        };
-        let message = err.to_string();
-        assert!(message.contains("IncompatibleTypes"), "{message}");
-        assert!(message.contains("joint count"), "{message}");
-    }
+    let err = second_port_refused(
+        &run,
+        |node| node.subscriber::<MasterCommand<2>>(),
+        |node| node.publisher::<MasterCommand<6>>(),
+        "N = 6 opened an N = 2 service",
+    );
+    let message = err.to_string();
+    assert!(message.contains("IncompatibleTypes"), "{message}");
+    assert!(message.contains("joint count"), "{message}");
     finish(&run);
 }
 
