@@ -292,10 +292,16 @@ fn a_gap_that_ended_before_the_view_reached_it_is_still_held() {
     check_smooth(&log);
 }
 
+/// A master at rest at q = (0.1, 0.2), and a watchdog started on that sample at t = 0.
+fn a_watchdog_on_a_master_at_rest() -> (MasterSample<2>, MasterWatchdog<2>) {
+    let initial = MasterSample::at_rest(Vector::<2>::new(0.1, 0.2));
+    let dog = MasterWatchdog::new(config(), 0, initial).expect("valid config");
+    (initial, dog)
+}
+
 #[test]
 fn a_non_finite_delayed_sample_is_treated_as_stale() {
-    let initial = MasterSample::at_rest(Vector::<2>::new(0.1, 0.2));
-    let mut dog = MasterWatchdog::new(config(), 0, initial).expect("valid config");
+    let (initial, mut dog) = a_watchdog_on_a_master_at_rest();
     let bad = Stamped {
         t_ns: 0,
         value: MasterSample::at_rest(Vector::<2>::new(f64::NAN, 0.0)),
@@ -307,8 +313,7 @@ fn a_non_finite_delayed_sample_is_treated_as_stale() {
 
 #[test]
 fn a_master_that_never_starts_ends_in_safe_stop() {
-    let initial = MasterSample::at_rest(Vector::<2>::new(0.1, 0.2));
-    let mut dog = MasterWatchdog::new(config(), 0, initial).expect("valid config");
+    let (initial, mut dog) = a_watchdog_on_a_master_at_rest();
     let start = Stamped {
         t_ns: 0,
         value: initial,
