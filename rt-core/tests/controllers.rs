@@ -257,21 +257,34 @@ fn non_finite_input_gives_zero_torque_a_fault_and_leaves_the_observer_intact() {
     );
 }
 
-#[test]
-fn smc_dob_reports_a_non_positive_definite_model() {
+/// The SMC-DOB on one joint of `ConstantInertia(inertia)`: `lambda` and `switching_gain`
+/// with `sgn` switching, the observer gain `X = [x]`, the step `dt_s`, no torque limit.
+/// The parameters must be valid (the model itself is not checked).
+fn one_joint_smc_dob(
+    inertia: f64,
+    lambda: f64,
+    switching_gain: f64,
+    x: f64,
+    dt_s: f64,
+) -> SmcDob<ConstantInertia, 1> {
     let gains = SmcGains {
-        lambda: Vector::<1>::new(10.0),
-        switching_gain: 0.1,
+        lambda: Vector::<1>::new(lambda),
+        switching_gain,
         switching: Switching::Sign,
     };
-    let mut ctl = SmcDob::new(
-        ConstantInertia(-1.0),
+    SmcDob::new(
+        ConstantInertia(inertia),
         gains,
-        Matrix::<1>::identity(),
-        1e-3,
+        Matrix::<1>::new(x),
+        dt_s,
         TorqueLimit::off(),
     )
-    .expect("parameters are valid; the model is not checked here");
+    .expect("parameters are valid; the model is not checked here")
+}
+
+#[test]
+fn smc_dob_reports_a_non_positive_definite_model() {
+    let mut ctl = one_joint_smc_dob(-1.0, 10.0, 0.1, 1.0, 1e-3);
     let out = ctl.step(
         &JointState::at_rest(Vector::<1>::zeros()),
         &MasterSample::at_rest(Vector::<1>::new(1.0)),
@@ -286,14 +299,7 @@ fn smc_dob_reports_a_non_positive_definite_model() {
 #[test]
 fn an_overflowing_observer_update_is_rejected_and_reported_with_the_torque() {
     // X^-1 = 1e300 and dt = 1e10 s: valid parameters whose Euler step overflows.
-    let gains = SmcGains {
-        lambda: Vector::<1>::new(1.0),
-        switching_gain: 0.0,
-        switching: Switching::Sign,
-    };
-    let x = Matrix::<1>::new(1e-300);
-    let mut ctl =
-        SmcDob::new(ConstantInertia(1.0), gains, x, 1e10, TorqueLimit::off()).expect("valid");
+    let mut ctl = one_joint_smc_dob(1.0, 1.0, 0.0, 1e-300, 1e10);
     let state = JointState::at_rest(Vector::<1>::zeros());
     ctl.reset(&state);
     let reference = MasterSample {
