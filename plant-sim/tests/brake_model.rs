@@ -27,6 +27,11 @@ fn friction_brake(after: u32) -> BrakeConfig<2> {
     }
 }
 
+/// What [`Brake::on_tick`] reports when the brake engages at `tick` for `cause`.
+fn engaged(tick: u64, cause: BrakeCause) -> Option<BrakeEvent> {
+    Some(BrakeEvent::Engaged { tick, cause })
+}
+
 #[test]
 fn engages_after_the_configured_periods_and_reports_the_tick() {
     let mut b = Brake::new(friction_brake(5)).expect("valid config");
@@ -51,10 +56,7 @@ fn engages_after_the_configured_periods_and_reports_the_tick() {
     }
     assert_eq!(
         b.on_tick(15, CommandArrival::Nothing),
-        Some(BrakeEvent::Engaged {
-            tick: 15,
-            cause: BrakeCause::StaleCommand { missed_periods: 5 }
-        })
+        engaged(15, BrakeCause::StaleCommand { missed_periods: 5 })
     );
     assert_eq!(
         b.on_tick(16, CommandArrival::Nothing),
@@ -81,10 +83,7 @@ fn a_brake_request_engages_at_once_and_release_on_fresh_torque_is_opt_in() {
     b.on_tick(0, CommandArrival::Torque);
     assert_eq!(
         b.on_tick(1, CommandArrival::BrakeRequest),
-        Some(BrakeEvent::Engaged {
-            tick: 1,
-            cause: BrakeCause::Requested
-        })
+        engaged(1, BrakeCause::Requested)
     );
     assert_eq!(b.on_tick(2, CommandArrival::BrakeRequest), None);
     assert_eq!(
@@ -98,10 +97,7 @@ fn a_brake_request_during_power_on_latches() {
     let mut b = Brake::new(friction_brake(5)).expect("valid config");
     assert_eq!(
         b.on_tick(0, CommandArrival::BrakeRequest),
-        Some(BrakeEvent::Engaged {
-            tick: 0,
-            cause: BrakeCause::Requested
-        })
+        engaged(0, BrakeCause::Requested)
     );
     assert_eq!(b.on_tick(1, CommandArrival::Torque), None);
     assert!(b.is_engaged());
