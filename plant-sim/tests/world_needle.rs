@@ -3,6 +3,10 @@
 use plant_sim::{Contact, NeedleInsertion, NeedleParams, NeedlePhase, Surface, TipState};
 use rt_core::Vector;
 
+#[path = "../../tests/common/text.rs"]
+mod text;
+use text::assert_error_names;
+
 const P: NeedleParams = NeedleParams::SOFT_TISSUE;
 
 /// Drives the tip along a depth profile (depth below the surface at y = 0, normal +y,
@@ -251,12 +255,10 @@ fn invalid_parameters_are_named() {
         stick_velocity_mps: 0.0,
         ..P
     };
-    let err = NeedleInsertion::new(surface, bad)
-        .expect_err("zero stick band")
-        .to_string();
-    assert!(
-        err.contains("stick_velocity_mps = 0") && err.contains("> 0"),
-        "{err}"
+    assert_error_names(
+        NeedleInsertion::new(surface, bad),
+        "zero stick band",
+        &["stick_velocity_mps = 0", "> 0"],
     );
     let bad = NeedleParams {
         coulomb_friction_n_per_m: f64::INFINITY,

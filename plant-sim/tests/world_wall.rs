@@ -3,6 +3,10 @@
 use plant_sim::{Contact, Surface, TipState, Wall, WallLaw, Xoshiro256StarStar, contact_on_arm};
 use rt_core::{TwoLinkArm, Vector};
 
+#[path = "../../tests/common/text.rs"]
+mod text;
+use text::assert_error_names;
+
 const LAWS: [WallLaw; 3] = [
     WallLaw::SOFT_TISSUE_KELVIN_VOIGT,
     WallLaw::SOFT_TISSUE_HUNT_CROSSLEY,
@@ -190,21 +194,14 @@ fn invalid_laws_are_rejected_with_the_parameter_named() {
         exponent: 0.5,
         damping_s_per_m: 1.0,
     };
-    let err = Wall::new(surface, bad)
-        .expect_err("exponent < 1")
-        .to_string();
-    assert!(
-        err.contains("exponent = 0.5") && err.contains(">= 1"),
-        "{err}"
+    assert_error_names(
+        Wall::new(surface, bad),
+        "exponent < 1",
+        &["exponent = 0.5", ">= 1"],
     );
     let bad = WallLaw::KelvinVoigt {
         stiffness_n_per_m: 1.0,
         damping_ns_per_m: -2.0,
     };
-    assert!(
-        Wall::new(surface, bad)
-            .expect_err("b < 0")
-            .to_string()
-            .contains("damping_ns_per_m = -2")
-    );
+    assert_error_names(Wall::new(surface, bad), "b < 0", &["damping_ns_per_m = -2"]);
 }

@@ -1,9 +1,27 @@
-//! Checks on the text a command printed (`tests/common/mod.rs` re-exports them; the
-//! `teleop run` tests' `run_support` includes this file by path).
+//! Checks on the text a command or an error printed (`tests/common/mod.rs` re-exports
+//! them; the `teleop run` tests' `run_support` and some of plant-sim's tests include this
+//! file by path).
 #![allow(dead_code)] // each includer uses a different subset
+
+use std::fmt::{Debug, Display};
 
 /// `text` contains `needle`; on failure the message shows the needle and all of `text`.
 #[track_caller]
 pub fn assert_contains(text: &str, needle: &str) {
     assert!(text.contains(needle), "expected `{needle}` in:\n{text}");
+}
+
+/// `result` is an error (`why`, the panic's message if it is not) whose message contains
+/// each of `needles` ([`assert_contains`]); returns that message.
+#[track_caller]
+pub fn assert_error_names<T: Debug, E: Display>(
+    result: Result<T, E>,
+    why: &str,
+    needles: &[&str],
+) -> String {
+    let err = result.expect_err(why).to_string();
+    for needle in needles {
+        assert_contains(&err, needle);
+    }
+    err
 }
