@@ -179,6 +179,22 @@ fn normal() -> (Trace, Summary) {
     faulted("normal", "")
 }
 
+/// After the hold that starts at tick `hold`, `tr` resumes: Resuming first at `at_s` (to
+/// within 1.5 periods), then Live from the first Live tick after it to the end, and never
+/// the master's safe stop. The ticks of Resuming and of that Live.
+fn assert_resumes_at(tr: &Trace, hold: usize, at_s: f64) -> (usize, usize) {
+    let resume = first_tick(tr, tr.t[hold], RESUMING).expect("resumes");
+    assert!(
+        (tr.t[resume] - at_s).abs() < 1.5 * PERIOD_S,
+        "Resuming at {} s, expected {at_s} s",
+        tr.t[resume]
+    );
+    let live = first_tick(tr, tr.t[resume], LIVE).expect("back to live");
+    assert!(tr.mode[live..].iter().all(|&m| m == LIVE));
+    assert!(!tr.mode.contains(&SAFE_STOP_MASTER));
+    (resume, live)
+}
+
 #[test]
 fn no_fault_run_is_live_throughout_and_within_limits() {
     let (tr, s) = normal();
@@ -205,11 +221,7 @@ fn master_stall_of_200_ms_holds_in_time_and_resumes_without_a_torque_spike() {
     );
     assert!(tr.mode[..hold].iter().all(|&m| m == LIVE));
     // The first post-stall sample (3.2 s) reaches the view at 4.2 s: Resuming, then Live.
-    let resume = first_tick(&tr, 0.0, RESUMING).expect("resumes");
-    assert!((tr.t[resume] - (3.2 + DELAY_S)).abs() < 1.5 * PERIOD_S);
-    let live = first_tick(&tr, tr.t[resume], LIVE).expect("back to live");
-    assert!(tr.mode[live..].iter().all(|&m| m == LIVE));
-    assert!(!tr.mode.contains(&SAFE_STOP_MASTER));
+    assert_resumes_at(&tr, hold, 3.2 + DELAY_S);
     assert_no_torque_spike("stall200", &base, &tr, 3.0);
 }
 
@@ -287,13 +299,9 @@ fn delay_spike_beyond_the_hold_timeout_holds_then_resumes() {
         .map(|k| (tr.t[k], tr.mode[k]))
         .collect();
     eprintln!("delay spike mode changes: {modes:?}");
-    let resume = first_tick(&tr, tr.t[hold], RESUMING).expect("resumes");
     // Samples of [3.0, 3.1) arrive 1.3 s after sending, the later ones queue behind: the
     // backlog is through at 3.099 + 1.3 s, and the view is fresh again from then on.
-    assert!((tr.t[resume] - (3.099 + 1.3)).abs() < 1.5 * PERIOD_S);
-    let live = first_tick(&tr, tr.t[resume], LIVE).expect("back to live");
-    assert!(tr.mode[live..].iter().all(|&m| m == LIVE));
-    assert!(!tr.mode.contains(&SAFE_STOP_MASTER));
+    let (resume, live) = assert_resumes_at(&tr, hold, 3.099 + 1.3);
     eprintln!(
         "delay spike: Holding {} s, Resuming {} s, Live {} s",
         tr.t[hold], tr.t[resume], tr.t[live]
