@@ -17,6 +17,25 @@ fn failed_by_controller(tag: &str, fault: &str) -> String {
     run_clean(&t, cmd, 1).1
 }
 
+/// A run (`tag`) of `duration_s` seconds whose `role` process (`None`: `teleop run` itself)
+/// is sent `sig` `after` its three processes started: it must exit with `code` and leave
+/// nothing behind ([`finish_clean`]). Its stdout and stderr.
+fn signalled_run(
+    tag: &str,
+    duration_s: &str,
+    after: Duration,
+    role: Option<&str>,
+    sig: libc::c_int,
+    code: i32,
+) -> (String, String) {
+    let t = TestRun::new(tag);
+    let (child, kids) = start(&mut t.command(&["--duration", duration_s]));
+    std::thread::sleep(after);
+    let pid = role.map_or(child.id(), |role| pid_of(&kids, role));
+    signal(pid, sig);
+    finish_clean(&t, child, &kids, code)
+}
+
 #[test]
 fn a_process_that_exits_1_fails_the_run_and_is_named() {
     let stderr = failed_by_controller("exit1", "exit@0.3");
@@ -28,12 +47,15 @@ fn a_process_that_exits_1_fails_the_run_and_is_named() {
 
 #[test]
 fn a_child_killed_with_sigkill_fails_the_run_and_leaves_nothing() {
-    let t = TestRun::new("sigkill");
-    let (child, kids) = start(&mut t.command(&["--duration", "4"]));
     // Mid-run: after the 1 s start-up margin and some ticks.
-    std::thread::sleep(Duration::from_millis(1800));
-    signal(pid_of(&kids, "controller"), libc::SIGKILL);
-    let (_stdout, stderr) = finish_clean(&t, child, &kids, 1);
+    let (_stdout, stderr) = signalled_run(
+        "sigkill",
+        "4",
+        Duration::from_millis(1800),
+        Some("controller"),
+        libc::SIGKILL,
+        1,
+    );
     assert_contains(&stderr, "FAILED: the controller process");
     assert_contains(&stderr, "killed by signal 9 (SIGKILL)");
 }
@@ -48,11 +70,14 @@ fn a_stalled_controller_is_detected_by_staleness_and_the_plant_brakes() {
 
 #[test]
 fn sigterm_to_teleop_run_stops_all_processes() {
-    let t = TestRun::new("sigterm");
-    let (child, kids) = start(&mut t.command(&["--duration", "20"]));
-    std::thread::sleep(Duration::from_millis(1500));
-    signal(child.id(), libc::SIGTERM);
-    let (stdout, stderr) = finish_clean(&t, child, &kids, 130);
+    let (stdout, stderr) = signalled_run(
+        "sigterm",
+        "20",
+        Duration::from_millis(1500),
+        None,
+        libc::SIGTERM,
+        130,
+    );
     assert_contains(&stderr, "interrupted");
     // The processes stopped cleanly (exit 0 after SIGTERM) and wrote their results,
     // so the partial run is still summarised.
