@@ -10,7 +10,7 @@ use std::process::Command;
 use std::time::Duration;
 
 use faults_support::{Csv, assert_torques_finite_and_limited, command, scenario_file};
-use run_support::{TestRun, finish_clean, pid_of, read_json, signal, start};
+use run_support::{TestRun, assert_contains, finish_clean, pid_of, read_json, signal, start};
 
 /// `rt_core::pipeline::SlaveMode::code`.
 const LIVE: f64 = 1.0;
@@ -79,10 +79,7 @@ fn a_controller_stalled_beyond_the_brake_deadline_makes_the_plant_brake_in_time(
     // Long enough for the plant's staleness limit (the profile's peer_stale) to end it.
     let cmd = &mut command(&t, &sc, &["--duration", "4"]);
     let (_stdout, stderr) = stalled_run(&t, cmd, "controller", 600, 1);
-    assert!(
-        stderr.contains("the controller process is dead or stalled"),
-        "stderr:\n{stderr}"
-    );
+    assert_contains(&stderr, "the controller process is dead or stalled");
     let dir = t.path("out");
     let plant = read_json(&dir.join("plant.json"));
     let brake = &plant["brake"];
@@ -200,7 +197,7 @@ fn a_controller_stalled_past_its_overrun_limit_escalates_to_the_safe_stop() {
     let sc = scenario_file(&t, "[safety]\nbrake_after_periods = 400\n");
     let cmd = &mut command(&t, &sc, &["--duration", "4", "--grace", "3"]);
     let (stdout, _stderr) = stalled_run(&t, cmd, "controller", 200, 1);
-    assert!(stdout.contains("safe stop at t = "), "{stdout}");
+    assert_contains(&stdout, "safe stop at t = ");
     let dir = t.path("out");
     let c = read_json(&dir.join("controller.json"));
     let esc = c["escalation"]["tick"].as_u64().expect("escalated");
