@@ -32,6 +32,24 @@ const ATTEMPTS: usize = 4;
 /// The pause between two attempts, so that a second one does not fall into the same stall.
 const PAUSE: std::time::Duration = std::time::Duration::from_secs(5);
 
+/// `teleop {subcommand} --scenario puma560-smc-dob --json {json} {flag} {path}`.
+fn teleop_puma560(
+    subcommand: &str,
+    json: &std::path::Path,
+    flag: &str,
+    path: &std::path::Path,
+) -> std::process::Output {
+    common::teleop(&[
+        subcommand,
+        "--scenario",
+        "puma560-smc-dob",
+        "--json",
+        common::arg(json),
+        flag,
+        common::arg(path),
+    ])
+}
+
 /// The run on the scenario's defaults until one is not stopped by the host's timing (or
 /// the last attempt); its JSON and results directory.
 fn deployed_run(dir: &std::path::Path) -> (Value, std::path::PathBuf) {
@@ -39,15 +57,7 @@ fn deployed_run(dir: &std::path::Path) -> (Value, std::path::PathBuf) {
     loop {
         let json = dir.join(format!("run-{attempt}.json"));
         let out = dir.join(format!("out-{attempt}"));
-        let o = common::teleop(&[
-            "run",
-            "--scenario",
-            "puma560-smc-dob",
-            "--json",
-            common::arg(&json),
-            "--out",
-            common::arg(&out),
-        ]);
+        let o = teleop_puma560("run", &json, "--out", &out);
         let run = read_json(&json);
         if o.status.success() {
             return (run, out);
@@ -74,15 +84,7 @@ fn deployed_run(dir: &std::path::Path) -> (Value, std::path::PathBuf) {
 fn replay_of(dir: &std::path::Path, out: &std::path::Path) -> Value {
     let json = dir.join("replay.json");
     // Exit 1 when the records differ; the JSON says where.
-    let _ = common::teleop(&[
-        "sim",
-        "--scenario",
-        "puma560-smc-dob",
-        "--json",
-        common::arg(&json),
-        "--timing-of",
-        common::arg(out),
-    ]);
+    let _ = teleop_puma560("sim", &json, "--timing-of", out);
     read_json(&json)
 }
 
