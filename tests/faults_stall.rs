@@ -5,12 +5,15 @@
 
 mod faults_support;
 mod run_support;
+#[path = "common/text.rs"]
+mod text;
 
 use std::process::Command;
 use std::time::Duration;
 
 use faults_support::{Csv, assert_torques_finite_and_limited, command, scenario_file};
-use run_support::{TestRun, assert_contains, finish_clean, pid_of, read_json, signal, start};
+use run_support::{TestRun, finish_clean, pid_of, read_json, signal, start};
+use text::assert_contains;
 
 /// `rt_core::pipeline::SlaveMode::code`.
 const LIVE: f64 = 1.0;

@@ -5,9 +5,9 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
+use common::text::assert_contains;
 use common::{
-    SECTION_IV_FIGURES, Scratch, arg, assert_contains, read_png, read_svg, scratch, teleop_exit_2,
-    teleop_ok,
+    SECTION_IV_FIGURES, Scratch, arg, read_png, read_svg, scratch, teleop_exit_2, teleop_ok,
 };
 
 /// The arguments of `teleop {command} {inputs..} --out {out} {extra..}`.

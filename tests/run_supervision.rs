@@ -3,10 +3,13 @@
 //! file of the run survives in any case.
 
 mod run_support;
+#[path = "common/text.rs"]
+mod text;
 
 use std::time::Duration;
 
-use run_support::{TestRun, assert_contains, finish_clean, pid_of, run_clean, signal, start};
+use run_support::{TestRun, finish_clean, pid_of, run_clean, signal, start};
+use text::assert_contains;
 
 /// A 3 s run (`tag`) whose controller has `--fault controller:FAULT`: it must fail (exit
 /// 1) and leave nothing behind ([`run_clean`]). Its stderr.

@@ -5,8 +5,6 @@
 pub mod arm;
 pub mod text;
 
-pub use text::assert_contains;
-
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 

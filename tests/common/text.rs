@@ -1,6 +1,5 @@
-//! Checks on the text a command or an error printed (`tests/common/mod.rs` re-exports
-//! them; the `teleop run` tests' `run_support` and some of plant-sim's tests include this
-//! file by path).
+//! Checks on the text a command or an error printed (`common::text`; the test binaries
+//! without `mod common;`, and some of plant-sim's, include this file by path).
 #![allow(dead_code)] // each includer uses a different subset
 
 use std::fmt::{Debug, Display};

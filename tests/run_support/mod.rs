@@ -7,10 +7,6 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-#[path = "../common/text.rs"]
-mod text;
-pub use text::assert_contains;
-
 pub const BIN: &str = env!("CARGO_BIN_EXE_teleop");
 
 /// A unique instance name and a fresh output directory for one test.
