@@ -104,9 +104,11 @@ pub fn put_until_acked(
         .declare_subscriber(keys.key(ack_leaf))
         .wait()
         .map_err(|e| format!("zenoh subscriber {ack_leaf}: {e}"))?;
+    // One copy of the payload; each put shares it (a `ZBytes` clone is a reference count).
+    let bytes = zenoh::bytes::ZBytes::from(payload.to_vec());
     let until = Instant::now() + timeout;
     while Instant::now() < until {
-        let _ = session.put(keys.key(leaf), payload.to_vec()).wait();
+        let _ = session.put(keys.key(leaf), bytes.clone()).wait();
         if let Ok(Some(_)) = ack.recv_timeout(every) {
             return Ok(true);
         }

@@ -92,10 +92,8 @@ pub fn send(session: &zenoh::Session, keys: &Keys, dir: &Path) -> Result<(), Str
     payload.extend_from_slice(&(json.len() as u32).to_le_bytes());
     payload.extend_from_slice(&json);
     payload.extend_from_slice(&csv);
-    let (leaves, every) = (
-        ("results/master", "results/ack"),
-        Duration::from_millis(500),
-    );
+    let leaves = ("results/master", "results/ack");
+    let every = Duration::from_millis(500);
     if put_until_acked(session, keys, leaves, &payload, every, SEND_FOR)? {
         Ok(())
     } else {
