@@ -2,35 +2,14 @@
 //! puma560-smc-dob` on its defaults (4 kHz, three processes over iceoryx2) completes with
 //! nothing unsafe, and computes exactly what `teleop sim` computes under the timing the
 //! run realised (`teleop sim --timing-of`). A run the host's timing stops (the controller's
-//! overrun escalation, a FAILED verdict) is made again, up to [`ATTEMPTS`] in all; when
-//! every attempt is stopped so, the test checks the safe stop and the record up to it
-//! instead, and says so.
+//! overrun escalation, a FAILED verdict) is made again, up to [`host_timing::ATTEMPTS`] in
+//! all; when every attempt is stopped so, the test checks the safe stop and the record up
+//! to it instead, and says so.
 
 mod common;
 
-use common::{read_json, scratch};
+use common::{host_timing, read_json, scratch};
 use serde_json::Value;
-
-/// Why the tracking is not held to a bound here: the sliding mode's chattering bound
-/// ([`common::puma560_chattering_bound_rad`]) assumes the torque answers each tick's own
-/// state, which tests/arm_scenario.rs checks in `teleop sim`. A deployed run on a shared
-/// machine does not have that timing: CI's 2 cores once gave joint 1 an RMS of 9.5e-6 rad
-/// against 3.3e-7 in `teleop sim` (bound 8.3e-6), and a run here beside a compiler, with
-/// 428 late torques and 46 skipped cycles of 40000 ticks, 4.1e-7. What the deployment
-/// itself must get right is checked instead, to the bit: the record of the three processes
-/// is the simulator's under the run's own late torques, stale states and skipped cycles,
-/// so the tracking is the law's under that timing and nothing of the wiring's.
-/// Attempts at the deployed run. An attempt whose controller escalated deadline overruns
-/// into the safe stop (the run's `escalation`, its verdict FAILED, as it must be) is the
-/// host's timing, not the deployment's: CI's 2-vCPU VM once stalled all three processes
-/// for 232 ms at 4 kHz (928 deadlines missed, over the non-rt profile's 150 ms), in a run
-/// that was otherwise clean, and in another hour escalated four runs in a row while the
-/// hypervisor took 10 % of the CPU time (`steal` in /proc/stat). Such an attempt is
-/// reported and the run made again, [`PAUSE`] later; any other failure fails at once.
-const ATTEMPTS: usize = 4;
-
-/// The pause between two attempts, so that a second one does not fall into the same stall.
-const PAUSE: std::time::Duration = std::time::Duration::from_secs(5);
 
 /// `teleop {subcommand} --scenario puma560-smc-dob --json {json} {flag} {path}`.
 fn teleop_puma560(
@@ -50,17 +29,17 @@ fn teleop_puma560(
     ])
 }
 
-/// The run on the scenario's defaults until one is not stopped by the host's timing (or
-/// the last attempt); its JSON and results directory.
+/// The run on the scenario's defaults until one is not stopped by the host's timing
+/// ([`host_timing::retried`]; any other failure fails here), or the last attempt: its JSON
+/// and results directory.
 fn deployed_run(dir: &std::path::Path) -> (Value, std::path::PathBuf) {
-    let mut attempt = 1;
-    loop {
+    let run = host_timing::retried(|attempt| {
         let json = dir.join(format!("run-{attempt}.json"));
         let out = dir.join(format!("out-{attempt}"));
         let o = teleop_puma560("run", &json, "--out", &out);
         let run = read_json(&json);
         if o.status.success() {
-            return (run, out);
+            return Ok((run, out));
         }
         assert!(
             !run["escalation"].is_null(),
@@ -72,12 +51,9 @@ fn deployed_run(dir: &std::path::Path) -> (Value, std::path::PathBuf) {
             "attempt {attempt}: the host's timing escalated to the safe stop ({})",
             run["escalation"]
         );
-        if attempt == ATTEMPTS {
-            return (run, out);
-        }
-        attempt += 1;
-        std::thread::sleep(PAUSE);
-    }
+        Err((run, out))
+    });
+    run.unwrap_or_else(|stopped| stopped)
 }
 
 /// `teleop sim --timing-of out`: the replay's JSON.
@@ -115,6 +91,15 @@ fn check_the_safe_stop(run: &Value, dir: &std::path::Path, out: &std::path::Path
     );
 }
 
+/// Why the tracking is not held to a bound here: the sliding mode's chattering bound
+/// ([`common::puma560_chattering_bound_rad`]) assumes the torque answers each tick's own
+/// state, which tests/arm_scenario.rs checks in `teleop sim`. A deployed run on a shared
+/// machine does not have that timing: CI's 2 cores once gave joint 1 an RMS of 9.5e-6 rad
+/// against 3.3e-7 in `teleop sim` (bound 8.3e-6), and a run here beside a compiler, with
+/// 428 late torques and 46 skipped cycles of 40000 ticks, 4.1e-7. What the deployment
+/// itself must get right is checked instead, to the bit: the record of the three processes
+/// is the simulator's under the run's own late torques, stale states and skipped cycles,
+/// so the tracking is the law's under that timing and nothing of the wiring's.
 #[test]
 fn puma560_smc_dob_runs_deployed_at_4_khz_and_computes_what_the_simulator_does() {
     let dir = scratch("puma-run");

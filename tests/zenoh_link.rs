@@ -6,6 +6,8 @@
 //! API) decoding the master stream from the documented bytes.
 #![cfg(feature = "zenoh")] // the master link over zenoh; on by default
 
+#[path = "common/host_timing.rs"]
+mod host_timing;
 mod run_support;
 
 use std::path::Path;
@@ -199,26 +201,15 @@ impl Drop for Namespaces {
     }
 }
 
-/// Attempts at the two-namespace run. An attempt whose patient escalated deadline overruns
-/// into the safe stop (its JSON's `escalation`, its verdict FAILED, as it must be) is the
-/// host's timing, not the link's: a CI rehearsal's patient on this 2-vCPU VM missed 1685
-/// deadlines with a wake-up p99 of 4 ms. Such an attempt is
-/// reported and made again, [`NETNS_PAUSE`] later; any other failure fails at once. When
-/// every attempt is stopped so, the test has checked those safe stops and says so (as
-/// tests/arm_run.rs does).
-const NETNS_ATTEMPTS: usize = 4;
-
-/// The pause between two attempts, so that a second one does not fall into the same stall.
-const NETNS_PAUSE: Duration = Duration::from_secs(5);
-
 /// One console-and-patient run across the namespaces, on the default scenario: the
-/// patient's JSON and results directory, or `None` when the host's timing escalated the
-/// patient to the safe stop (checked: the verdict FAILED and the escalation recorded).
+/// patient's JSON and results directory, or `Err` when the host's timing escalated the
+/// patient to the safe stop (checked: the verdict FAILED and the escalation recorded; see
+/// [`host_timing`]). Any other failure fails here.
 fn netns_attempt(
     t: &TestRun,
     ns: &Namespaces,
     attempt: usize,
-) -> Option<(serde_json::Value, std::path::PathBuf)> {
+) -> Result<(serde_json::Value, std::path::PathBuf), ()> {
     let (pi, ci) = (
         format!("{}-p{attempt}", t.instance),
         format!("{}-c{attempt}", t.instance),
@@ -257,7 +248,7 @@ fn netns_attempt(
             "attempt {attempt}: the host's timing escalated the patient to the safe stop ({})",
             s["escalation"]
         );
-        return None;
+        return Err(());
     }
     assert_eq!(cst.status.code(), Some(0), "console:\n{cstdout}\n{cstderr}");
     assert_eq!(pst.status.code(), Some(0), "patient:\n{pstdout}\n{pstderr}");
@@ -265,30 +256,23 @@ fn netns_attempt(
     assert_delay_reported(&s);
     assert_offset_is_zero(&s);
     assert_eq!(read_json(&cjson)["outcome"]["ok"], true);
-    Some((s, pout))
+    Ok((s, pout))
 }
 
 #[test]
 fn console_and_patient_in_two_network_namespaces_run_the_default_scenario() {
     let t = TestRun::new("znetns");
     let ns = Namespaces::new(&format!("tz{}", std::process::id() % 10000));
-    let mut attempt = 1;
-    let (s, pout) = loop {
-        if let Some(run) = netns_attempt(&t, &ns, attempt) {
-            break run;
-        }
-        if attempt == NETNS_ATTEMPTS {
-            // As tests/arm_run.rs does: each attempt's safe stop was checked (verdict
-            // FAILED, escalation recorded, nothing left behind); the link's numbers cannot
-            // be checked on a machine that cannot hold the deadlines now.
-            eprintln!(
-                "every one of {NETNS_ATTEMPTS} attempts was stopped by the host's timing: \
-                 checked their safe stops, not the link's numbers"
-            );
-            return;
-        }
-        attempt += 1;
-        std::thread::sleep(NETNS_PAUSE);
+    let Ok((s, pout)) = host_timing::retried(|attempt| netns_attempt(&t, &ns, attempt)) else {
+        // As tests/arm_run.rs does: each attempt's safe stop was checked (verdict FAILED,
+        // escalation recorded, nothing left behind); the link's numbers cannot be checked
+        // on a machine that cannot hold the deadlines now.
+        eprintln!(
+            "every one of {} attempts was stopped by the host's timing: checked their safe \
+             stops, not the link's numbers",
+            host_timing::ATTEMPTS
+        );
+        return;
     };
 
     // Tracking within 1.5x of the simulator's (the issue's bar), the simulator run under

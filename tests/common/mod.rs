@@ -3,6 +3,7 @@
 #![allow(dead_code)] // each test binary uses a different subset
 
 pub mod arm;
+pub mod host_timing;
 pub mod text;
 
 use std::path::{Path, PathBuf};
