@@ -2,7 +2,8 @@
 //! `rt_core::SerialChain<6>`) and the SMC-DOB step on it.
 //!
 //! `cargo bench --bench arm_dynamics`. Targets: inverse dynamics (RNEA) median <= 400 ns,
-//! the SmcDob step (which evaluates M, C and G) median <= 1.5 µs. Each clock read times a
+//! the SmcDob step (which evaluates `law_terms`: M, C q' + G and M q''_r + C q'_r + G)
+//! median <= 1.5 µs. Each clock read times a
 //! batch of 64 calls (`benches/support`): the percentiles are of 64-call means. With a
 //! command-line word (`cargo bench --bench arm_dynamics -- RNEA`), only the benches whose
 //! name contains it run.
@@ -60,9 +61,13 @@ fn main() {
         let (q, qd) = (black_box(q), black_box(qd));
         black_box((arm.inertia(q), arm.coriolis(q, qd), arm.gravity(q)));
     });
-    bench("M, C, G by terms() (what laws call)", |i| {
+    bench("M, C, G by terms()", |i| {
         let (q, qd, _) = &states[i];
         black_box(arm.terms(black_box(q), black_box(qd)));
+    });
+    bench("law_terms() (what SmcDob calls)", |i| {
+        let (q, qd, qdd) = &states[i];
+        black_box(arm.law_terms(black_box(q), black_box(qd), black_box(qd), black_box(qdd)));
     });
     bench("forward dynamics (what the plant calls)", |i| {
         let (q, qd, tau) = &states[i];

@@ -127,22 +127,22 @@ impl<D: Dynamics<N>, const N: usize> Dob<D, N> {
         }
         let (m, c, g) = self.model.terms(q, qd);
         let inertia = Cholesky::new(&m).ok_or(StepFault::InertiaNotPositiveDefinite)?;
-        self.advance_with(&inertia, &c, &g, qd, tau_applied)
+        self.advance_with(&inertia, &(c * qd + g), qd, tau_applied)
     }
 
-    /// [`advance`](Self::advance) with `M`, `C`, `G` already evaluated at this tick's state
-    /// (the SMC-DOB evaluates them once for the law and the observer).
+    /// [`advance`](Self::advance) with `M` (factorised) and the bias `C q' + G` already
+    /// evaluated at this tick's state (the SMC-DOB evaluates them once for the law and the
+    /// observer, by [`Dynamics::law_terms`]).
     pub(crate) fn advance_with(
         &mut self,
         inertia: &Cholesky<N>,
-        c: &Matrix<N>,
-        g: &Vector<N>,
+        bias: &Vector<N>,
         qd: &Vector<N>,
         tau_applied: &Vector<N>,
     ) -> Result<(), StepFault> {
         let d_hat = self.estimate(qd);
         // Eqs. 11-12: z' = X^-1 M^-1 (C q' + G - tau - d_hat).
-        let z_dot = self.x_inv * inertia.solve(&(c * qd + g - tau_applied - d_hat));
+        let z_dot = self.x_inv * inertia.solve(&(bias - tau_applied - d_hat));
         let z = self.z + z_dot * self.dt_s;
         if !all_finite(&z) {
             return Err(StepFault::NonFiniteObserverState);

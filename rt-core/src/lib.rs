@@ -62,7 +62,7 @@ pub use controller::{ControlOutput, Controller, StepFault};
 pub use delay_line::{DelayLine, Stamped};
 pub use delay_profile::{DelayModel, DelayProfile, DelaySegment, MAX_DELAY_SEGMENTS};
 pub use dob::Dob;
-pub use dynamics::{Dynamics, TwoLinkArm};
+pub use dynamics::{Dynamics, LawTerms, TwoLinkArm};
 pub use error::CoreError;
 pub use joint::{Joint, JointKind, rotation_from_rpy};
 pub use joint_state::{JointState, MasterSample};

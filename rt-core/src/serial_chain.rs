@@ -25,10 +25,13 @@
 //! `M' - 2C` is skew-symmetric (the paper's Property 1), because
 //! `M' - 2C = sum_k J_k'^T I_k J_k - J_k^T I_k J_k' - J_k^T ((I_k v_k) xbar*) J_k` and each
 //! of the three terms is skew. With `q'_r = q'` the modified RNEA is plain RNEA
-//! (`B(v) v = v x* I v`), i.e. the inverse dynamics. The two RNEAs run the same
-//! recursion in link frames instead (each body's inertia is constant there, so only
-//! vectors are transformed, which is cheaper than moving six inertias to the base); the
-//! tests check both routes against each other and against Pinocchio.
+//! (`B(v) v = v x* I v`), i.e. the inverse dynamics. The two public RNEAs
+//! ([`inverse_dynamics`](SerialChain::inverse_dynamics),
+//! [`slotine_li`](SerialChain::slotine_li)) run the same recursion in link frames instead
+//! (each body's inertia is constant there, so only vectors are transformed, which is
+//! cheaper than moving six inertias to the base). [`Dynamics::law_terms`], which needs the
+//! base-frame inertias for `M` anyway, runs it in the base frame, where the backward pass
+//! only adds. The tests check the routes against each other and against Pinocchio.
 //!
 //! References: R. Featherstone, *Rigid Body Dynamics Algorithms*, Springer 2008, ch. 5-6;
 //! G. Niemeyer and J.-J. E. Slotine, "Performance in adaptive manipulator control", IJRR
@@ -50,7 +53,7 @@
 //! ```
 
 use crate::spatial::{Force, Inertia, Motion};
-use crate::{CoreError, Dynamics, Joint, JointKind, Matrix, RigidBody, Vector};
+use crate::{CoreError, Dynamics, Joint, JointKind, LawTerms, Matrix, RigidBody, Vector};
 
 /// A serial chain of `N` revolute or prismatic joints, each carrying one rigid body.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -397,6 +400,49 @@ impl<const N: usize> SerialChain<N> {
         g
     }
 
+    /// The modified RNEA in the base frame, on a [`placement`](Self::placement) that the
+    /// CRBA shares: `(C q' + G, M q''_r + C q'_r + G)`, the two sums of the module docs for
+    /// `(q'_r, q''_r) = (q', 0)` and for the given pair. In the base frame no vector is
+    /// transformed and the backward pass only adds.
+    fn base_frame_rnea(
+        &self,
+        p: &Placement<N>,
+        qd: &Vector<N>,
+        qd_r: &Vector<N>,
+        qdd_r: &Vector<N>,
+    ) -> (Vector<N>, Vector<N>) {
+        let a0 = Motion {
+            ang: Vector::<3>::zeros(),
+            lin: -self.gravity_mps2,
+        };
+        let (mut v, mut w, mut a_bias, mut a) = (Motion::ZERO, Motion::ZERO, a0, a0);
+        let mut f_bias = [Force::ZERO; N];
+        let mut f = [Force::ZERO; N];
+        for k in 0..N {
+            let (s, inertia) = (&p.s[k], &p.inertia[k]);
+            let s_qd = s.scaled(qd[k]);
+            let s_qd_r = s.scaled(qd_r[k]);
+            v = v.plus(&s_qd);
+            w = w.plus(&s_qd_r);
+            a_bias = a_bias.plus(&v.cross_motion(&s_qd));
+            a = a.plus(&s.scaled(qdd_r[k])).plus(&v.cross_motion(&s_qd_r));
+            let momentum = inertia.mul(&v);
+            f_bias[k] = inertia.mul(&a_bias).plus(&v.cross_force(&momentum));
+            f[k] = inertia
+                .mul(&a)
+                .plus(&inertia.coriolis_force(&v, &momentum, &w));
+        }
+        let (mut bias, mut model) = (Vector::<N>::zeros(), Vector::<N>::zeros());
+        let (mut sum_bias, mut sum) = (Force::ZERO, Force::ZERO);
+        for k in (0..N).rev() {
+            sum_bias = sum_bias.plus(&f_bias[k]);
+            sum = sum.plus(&f[k]);
+            bias[k] = p.s[k].dot(&sum_bias);
+            model[k] = p.s[k].dot(&sum);
+        }
+        (bias, model)
+    }
+
     /// Column `j` of `C` is the modified RNEA's output for `q'_r = e_j`, `q''_r = 0`, no
     /// gravity: `w_k = S_j` and `a_k = v_j x S_j` for every `k >= j`, zero before.
     fn coriolis_matrix(p: &Placement<N>, qd: &Vector<N>) -> Matrix<N> {
@@ -456,6 +502,35 @@ impl<const N: usize> Dynamics<N> for SerialChain<N> {
             Self::coriolis_matrix(&p, qd),
             self.gravity_vector(&p),
         )
+    }
+
+    /// [`slotine_li`](Self::slotine_li): one modified RNEA, no dense `M` or `C`.
+    fn model_torque(
+        &self,
+        q: &Vector<N>,
+        qd: &Vector<N>,
+        qd_r: &Vector<N>,
+        qdd_r: &Vector<N>,
+    ) -> Vector<N> {
+        self.slotine_li(q, qd, qd_r, qdd_r)
+    }
+
+    /// One forward pass: `M` by CRBA, and the observer's bias and the law's torque by the
+    /// modified RNEA in the base frame (`O(N)` each), so `C` is never formed.
+    fn law_terms(
+        &self,
+        q: &Vector<N>,
+        qd: &Vector<N>,
+        qd_r: &Vector<N>,
+        qdd_r: &Vector<N>,
+    ) -> LawTerms<N> {
+        let p = self.placement(q);
+        let (bias, model_torque) = self.base_frame_rnea(&p, qd, qd_r, qdd_r);
+        LawTerms {
+            inertia: Self::mass_matrix(&p),
+            bias,
+            model_torque,
+        }
     }
 
     /// Forward dynamics by CRBA and RNEA: `q'' = M^-1 (f - RNEA(q, q', 0))`, the bias

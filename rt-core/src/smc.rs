@@ -168,9 +168,10 @@ impl<D: Dynamics<N>, const N: usize> Controller<N> for Smc<D, N> {
         if !state.is_finite() || !reference.is_finite() {
             return self.faulted(&surface, StepFault::NonFiniteInput);
         }
-        let (m, c, g) = self.model.terms(&state.q, &state.qd);
         // Eq. 10: tau = M q''_sr + C q'_sr + G - beta sgn(S).
-        let tau = m * surface.qsr_dd + c * surface.qsr_d + g
+        let tau = self
+            .model
+            .model_torque(&state.q, &state.qd, &surface.qsr_d, &surface.qsr_dd)
             - self
                 .gains
                 .switching_term(&surface.s, self.switching_gains.as_ref());

@@ -5,7 +5,8 @@
 //! `d_hat = z + X^-1 q'_s` (eqs. 11, 13);
 //! `tau = M q''_sr + C q'_sr + G - delta sw(S) - d_hat` (eq. 14); the torque limit; then
 //! the observer's forward-Euler update with the torque actually applied (eqs. 11-12).
-//! `M`, `C`, `G` are evaluated once per tick for both.
+//! The model is evaluated once per tick for both, by [`Dynamics::law_terms`]: `M`, the
+//! observer's bias `C q' + G` and the law's `M q''_sr + C q'_sr + G`.
 //!
 //! ```
 //! use rt_core::{Controller, JointState, MasterSample, Matrix, SmcDob, SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector};
@@ -95,16 +96,18 @@ impl<D: Dynamics<N>, const N: usize> DobStage<D, N> {
         if !state.is_finite() || !reference.is_finite() {
             return Err(self.faulted(&surface, d_hat, StepFault::NonFiniteInput));
         }
-        let (m, c, g) = self.dob.model().terms(&state.q, &state.qd);
-        let Some(inertia) = Cholesky::new(&m) else {
+        let terms =
+            self.dob
+                .model()
+                .law_terms(&state.q, &state.qd, &surface.qsr_d, &surface.qsr_dd);
+        let Some(inertia) = Cholesky::new(&terms.inertia) else {
             return Err(self.faulted(&surface, d_hat, StepFault::InertiaNotPositiveDefinite));
         };
         Ok(StepStart {
             surface,
             d_hat,
-            m,
-            c,
-            g,
+            model_torque: terms.model_torque,
+            bias: terms.bias,
             inertia,
             qd: state.qd,
         })
@@ -117,8 +120,7 @@ impl<D: Dynamics<N>, const N: usize> DobStage<D, N> {
         let StepStart {
             surface,
             d_hat,
-            c,
-            g,
+            bias,
             inertia,
             qd,
             ..
@@ -130,7 +132,7 @@ impl<D: Dynamics<N>, const N: usize> DobStage<D, N> {
         if limited {
             self.limit_hits = self.limit_hits.saturating_add(1);
         }
-        let fault = self.dob.advance_with(inertia, c, g, qd, &tau).err();
+        let fault = self.dob.advance_with(inertia, bias, qd, &tau).err();
         if fault.is_some() {
             self.faults = self.faults.saturating_add(1);
         }
@@ -160,7 +162,7 @@ impl<D: Dynamics<N>, const N: usize> DobStage<D, N> {
             Ok(t) => t,
             Err(faulted) => return faulted,
         };
-        let mut tau = t.m * t.surface.qsr_dd + t.c * t.surface.qsr_d + t.g;
+        let mut tau = t.model_torque;
         if let Some(k) = reaching_gain {
             tau -= k.component_mul(&t.surface.s);
         }
@@ -173,9 +175,10 @@ impl<D: Dynamics<N>, const N: usize> DobStage<D, N> {
 struct StepStart<const N: usize> {
     surface: SlidingSurface<N>,
     d_hat: Vector<N>,
-    m: Matrix<N>,
-    c: Matrix<N>,
-    g: Vector<N>,
+    /// `M q''_sr + C q'_sr + G` (eq. 14).
+    model_torque: Vector<N>,
+    /// `C q' + G`, the observer's bias (eq. 11).
+    bias: Vector<N>,
     inertia: Cholesky<N>,
     qd: Vector<N>,
 }

@@ -227,7 +227,7 @@ fn coriolis_is_christoffel_consistent() {
 
 #[test]
 fn rnea_and_modified_rnea_match_m_c_g() {
-    // Two computations of the same sums in different orders: agreement to rounding,
+    // Two (three, for law_terms) computations of the same sums in different orders: agreement to rounding,
     // 1e-12 of the torque scale (|M| |q''| + |C| |q'| + |G| ~ 1e2).
     for_each_arm_and_draw(9, 300, |name, arm, rng| {
         let q = rng.vector::<6>(-PI, PI);
@@ -250,6 +250,19 @@ fn rnea_and_modified_rnea_match_m_c_g() {
             (m, c, g),
             (arm.inertia(&q), arm.coriolis(&q, &qd), arm.gravity(&q)),
             "{name}: terms() and the Dynamics methods compute the same way"
+        );
+        // What the laws call: the link-frame and base-frame recursions, against the
+        // dense products.
+        assert_eq!(arm.model_torque(&q, &qd, &qd_r, &qdd_r), sl, "{name}");
+        let t = arm.law_terms(&q, &qd, &qd_r, &qdd_r);
+        assert_eq!(t.inertia, m, "{name}: law_terms' M is the CRBA's");
+        assert!(
+            (t.bias - (c * qd + g)).abs().max() < 1e-12 * scale,
+            "{name}: law_terms' C q' + G"
+        );
+        assert!(
+            (t.model_torque - (m * qdd_r + c * qd_r + g)).abs().max() < 1e-12 * scale,
+            "{name}: law_terms' M q''_r + C q'_r + G"
         );
     });
 }
