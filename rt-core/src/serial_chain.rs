@@ -60,36 +60,111 @@ use crate::{CoreError, Dynamics, Joint, JointKind, LawTerms, Matrix, RigidBody, 
 pub struct SerialChain<const N: usize> {
     joints: [Joint; N],
     bodies: [RigidBody; N],
-    /// Per joint, what the forward pass needs, computed once.
-    frames: [JointFrame; N],
-    /// `bodies` as spatial inertias about their link frames' origins (for RNEA, which
-    /// works in link frames).
+    /// Per joint, its placement in aligned frames (see [`AlignedJoint`]), computed once.
+    aligned: [AlignedJoint; N],
+    /// `bodies` in their aligned link frames, as spatial inertias about the frames'
+    /// origins (for the link-frame RNEA).
     local: [Inertia; N],
+    /// `bodies` in their aligned link frames (for the base-frame placement).
+    aligned_bodies: [RigidBody; N],
     gravity_mps2: Vector<3>,
 }
 
-/// A joint's constant matrices: `E Rot(a, q) = E + sin q (E K) + (1 - cos q) (E K^2)`
-/// (Rodrigues' formula) with `E` the origin rotation and `K = [a]x`, so the forward pass
-/// does one 3x3 product per joint; `E a` is the axis in the parent frame.
+/// Joint `k` in aligned frames. Each link frame `k` is turned by a constant rotation
+/// `A_k` with `A_k e_z = axis_k` (the base frame is not turned), so that every joint
+/// rotates about, or slides along, its own `z`: `Rot(a, q) = A Rz(q) A^T` gives
+/// `T_(k-1)'k'(q) = E'_k Rz(q)` at `A_(k-1)^T p_k` (revolute) and `E'_k` at
+/// `A_(k-1)^T p_k + E'_k e_z q` (prismatic), with `E'_k = A_(k-1)^T E_k A_k`. A joint's
+/// motion subspace is then `(e_z, 0)` or `(0, e_z)`: the recursions add one number where a
+/// general axis takes a 3-vector product, and `Rz(q)` costs 12 products where Rodrigues'
+/// formula for a general axis takes 18 and the sums. With every axis along `z` already
+/// (URDF from DH parameters, such as the PUMA's), `A_k = 1` and `E'_k = E_k` exactly.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct JointFrame {
+struct AlignedJoint {
+    kind: JointKind,
+    /// `E'_k`: the aligned child frame's orientation in the aligned parent frame at
+    /// `q = 0`.
     e: Matrix<3>,
-    ek: Matrix<3>,
-    ek2: Matrix<3>,
-    e_axis: Vector<3>,
+    /// The joint origin in the aligned parent frame, m.
+    origin: Vector<3>,
 }
 
-impl JointFrame {
-    fn new(joint: &Joint) -> Self {
-        let k = joint.axis.cross_matrix();
-        let e = joint.origin_rotation;
-        Self {
-            e,
-            ek: e * k,
-            ek2: e * k * k,
-            e_axis: e * joint.axis,
+impl AlignedJoint {
+    /// The child's orientation in the parent and its origin there, at `q`.
+    #[inline]
+    fn transform(&self, q: f64) -> (Matrix<3>, Vector<3>) {
+        let e = &self.e;
+        match self.kind {
+            JointKind::Revolute => {
+                let (sin, cos) = libm::sincos(q);
+                let (x, y) = (e.column(0), e.column(1));
+                let rot = Matrix::<3>::from_columns(&[
+                    x * cos + y * sin,
+                    y * cos - x * sin,
+                    e.column(2).into_owned(),
+                ]);
+                (rot, self.origin)
+            }
+            JointKind::Prismatic => (*e, self.origin + e.column(2) * q),
         }
     }
+
+    /// `m + S rate`, with `S = (e_z, 0)` (revolute) or `(0, e_z)` (prismatic).
+    #[inline]
+    fn plus_motion(&self, m: &Motion, rate: f64) -> Motion {
+        let mut out = *m;
+        match self.kind {
+            JointKind::Revolute => out.ang.z += rate,
+            JointKind::Prismatic => out.lin.z += rate,
+        }
+        out
+    }
+
+    /// `v x S rate` (eq. 2.31 with one half of `S` zero and the other `e_z`).
+    #[inline]
+    fn cross(&self, v: &Motion, rate: f64) -> Motion {
+        let z_cross = |u: &Vector<3>| Vector::<3>::new(u.y * rate, -u.x * rate, 0.0);
+        match self.kind {
+            JointKind::Revolute => Motion {
+                ang: z_cross(&v.ang),
+                lin: z_cross(&v.lin),
+            },
+            JointKind::Prismatic => Motion {
+                ang: Vector::<3>::zeros(),
+                lin: z_cross(&v.ang),
+            },
+        }
+    }
+
+    /// `S . f`: the joint's share of a force.
+    #[inline]
+    fn project(&self, f: &Force) -> f64 {
+        match self.kind {
+            JointKind::Revolute => f.ang.z,
+            JointKind::Prismatic => f.lin.z,
+        }
+    }
+}
+
+/// A rotation `A` with `A e_z = axis / |axis|`: the axis's frame ([`Joint::validate`]
+/// allows an axis `1e-9` off unit length; `A` is orthonormal to rounding all the same).
+/// Exactly the identity when the axis is `e_z`.
+fn axis_frame(axis: &Vector<3>) -> Matrix<3> {
+    if *axis == Vector::<3>::z() {
+        return Matrix::<3>::identity();
+    }
+    let axis = &axis.normalize();
+    // The coordinate axis least aligned with `axis` gives a well-conditioned cross product.
+    let helper = if axis.x.abs() <= axis.y.abs() && axis.x.abs() <= axis.z.abs() {
+        Vector::<3>::x()
+    } else if axis.y.abs() <= axis.z.abs() {
+        Vector::<3>::y()
+    } else {
+        Vector::<3>::z()
+    };
+    let x = helper.cross(axis).normalize();
+    let y = axis.cross(&x);
+    Matrix::<3>::from_columns(&[x, y, *axis])
 }
 
 /// Base-frame quantities at one configuration: joint motion subspaces and body inertias.
@@ -125,13 +200,35 @@ impl<const N: usize> SerialChain<N> {
         if !gravity_mps2.iter().all(|g| g.is_finite()) {
             return Err(CoreError::NonFiniteGravity);
         }
-        let frames = joints.map(|j| JointFrame::new(&j));
-        let local = bodies.map(|b| Inertia::from_com(b.mass_kg, &b.com_m, &b.inertia_com_kgm2));
+        let frames = joints.map(|j| axis_frame(&j.axis));
+        let aligned = core::array::from_fn(|k| {
+            let parent_t = if k == 0 {
+                Matrix::<3>::identity()
+            } else {
+                frames[k - 1].transpose()
+            };
+            AlignedJoint {
+                kind: joints[k].kind,
+                e: parent_t * joints[k].origin_rotation * frames[k],
+                origin: parent_t * joints[k].origin_translation_m,
+            }
+        });
+        let aligned_bodies = core::array::from_fn(|k| {
+            let (a, b) = (&frames[k], &bodies[k]);
+            RigidBody::new(
+                b.mass_kg,
+                a.tr_mul(&b.com_m),
+                a.transpose() * b.inertia_com_kgm2 * a,
+            )
+        });
+        let local = aligned_bodies
+            .map(|b: RigidBody| Inertia::from_com(b.mass_kg, &b.com_m, &b.inertia_com_kgm2));
         Ok(Self {
             joints,
             bodies,
-            frames,
+            aligned,
             local,
+            aligned_bodies,
             gravity_mps2,
         })
     }
@@ -254,27 +351,22 @@ impl<const N: usize> SerialChain<N> {
         let mut rot = Matrix::<3>::identity();
         let mut pos = Vector::<3>::zeros();
         for k in 0..N {
-            let (joint, frame, body) = (&self.joints[k], &self.frames[k], &self.bodies[k]);
-            pos += rot * joint.origin_translation_m;
-            let axis = rot * frame.e_axis;
-            match joint.kind {
-                JointKind::Revolute => {
-                    let (sin, cos) = libm::sincos(q[k]);
-                    rot *= frame.e + frame.ek * sin + frame.ek2 * (1.0 - cos);
-                    s[k] = Motion {
-                        ang: axis,
-                        lin: pos.cross(&axis),
-                    };
-                }
-                JointKind::Prismatic => {
-                    rot *= frame.e;
-                    pos += axis * q[k];
-                    s[k] = Motion {
-                        ang: Vector::<3>::zeros(),
-                        lin: axis,
-                    };
-                }
-            }
+            let (joint, body) = (&self.aligned[k], &self.aligned_bodies[k]);
+            let (r, p) = joint.transform(q[k]);
+            pos += rot * p;
+            rot *= r;
+            // The joint's axis in the base frame is the aligned frame's z.
+            let axis = rot.column(2).into_owned();
+            s[k] = match joint.kind {
+                JointKind::Revolute => Motion {
+                    ang: axis,
+                    lin: pos.cross(&axis),
+                },
+                JointKind::Prismatic => Motion {
+                    ang: Vector::<3>::zeros(),
+                    lin: axis,
+                },
+            };
             // The body in the base frame: centre of mass `p + R c`, inertia `R I_c R^T`.
             let com = pos + rot * body.com_m;
             let i_com = rot * body.inertia_com_kgm2 * rot.transpose();
@@ -283,11 +375,12 @@ impl<const N: usize> SerialChain<N> {
         Placement { s, inertia }
     }
 
-    /// The modified RNEA of the module docs, run in link frames (Featherstone's RNEA, Table
-    /// 5.1, with `B(v) w` for `v x* I v`): the same sums as in the base frame, but each
-    /// body's inertia stays constant in its own frame and only motion and force vectors
-    /// are transformed. `qd_r = None` means `q'_r = q'` (plain RNEA, whose
-    /// velocity-product force `v x* I v` is cheaper than `B(v) w`).
+    /// The modified RNEA of the module docs, run in the aligned link frames
+    /// ([`AlignedJoint`]; Featherstone's RNEA, Table 5.1, with `B(v) w` for `v x* I v`):
+    /// the same sums as in the base frame, but each body's inertia stays constant in its
+    /// own frame and only motion and force vectors are transformed. `qd_r = None` means
+    /// `q'_r = q'` (plain RNEA, whose velocity-product force `v x* I v` is cheaper than
+    /// `B(v) w`).
     fn newton_euler(
         &self,
         q: &Vector<N>,
@@ -306,50 +399,20 @@ impl<const N: usize> SerialChain<N> {
             lin: -self.gravity_mps2,
         };
         for k in 0..N {
-            let (joint, frame) = (&self.joints[k], &self.frames[k]);
-            let axis = joint.axis;
-            let s = match joint.kind {
-                JointKind::Revolute => {
-                    let (sin, cos) = libm::sincos(q[k]);
-                    rot[k] = frame.e + frame.ek * sin + frame.ek2 * (1.0 - cos);
-                    pos[k] = joint.origin_translation_m;
-                    Motion {
-                        ang: axis,
-                        lin: Vector::<3>::zeros(),
-                    }
-                }
-                JointKind::Prismatic => {
-                    rot[k] = frame.e;
-                    pos[k] = joint.origin_translation_m + frame.e_axis * q[k];
-                    Motion {
-                        ang: Vector::<3>::zeros(),
-                        lin: axis,
-                    }
-                }
-            };
-            v = v.in_child(&rot[k], &pos[k]).plus(&s.scaled(qd[k]));
-            let s_qd_r = s.scaled(qd_r.map_or(qd[k], |r| r[k]));
-            // v x S q'_r with one half of S zero: two cross products, not three.
-            let v_cross_s = match joint.kind {
-                JointKind::Revolute => Motion {
-                    ang: v.ang.cross(&s_qd_r.ang),
-                    lin: v.lin.cross(&s_qd_r.ang),
-                },
-                JointKind::Prismatic => Motion {
-                    ang: Vector::<3>::zeros(),
-                    lin: v.ang.cross(&s_qd_r.lin),
-                },
-            };
-            a = a
-                .in_child(&rot[k], &pos[k])
-                .plus(&s.scaled(qdd_r[k]))
-                .plus(&v_cross_s);
+            let joint = &self.aligned[k];
+            (rot[k], pos[k]) = joint.transform(q[k]);
+            let (r, p) = (&rot[k], &pos[k]);
+            let rate_r = qd_r.map_or(qd[k], |r| r[k]);
+            v = joint.plus_motion(&v.in_child(r, p), qd[k]);
+            a = joint
+                .plus_motion(&a.in_child(r, p), qdd_r[k])
+                .plus(&joint.cross(&v, rate_r));
             let inertia = &self.local[k];
             let momentum = inertia.mul(&v);
             let bias = match qd_r {
                 None => v.cross_force(&momentum),
                 Some(_) => {
-                    w = w.in_child(&rot[k], &pos[k]).plus(&s_qd_r);
+                    w = joint.plus_motion(&w.in_child(r, p), rate_r);
                     inertia.coriolis_force(&v, &momentum, &w)
                 }
             };
@@ -357,11 +420,7 @@ impl<const N: usize> SerialChain<N> {
         }
         let mut tau = Vector::<N>::zeros();
         for k in (0..N).rev() {
-            let joint = &self.joints[k];
-            tau[k] = match joint.kind {
-                JointKind::Revolute => joint.axis.dot(&f[k].ang),
-                JointKind::Prismatic => joint.axis.dot(&f[k].lin),
-            };
+            tau[k] = self.aligned[k].project(&f[k]);
             if k > 0 {
                 f[k - 1] = f[k - 1].plus(&f[k].in_parent(&rot[k], &pos[k]));
             }
