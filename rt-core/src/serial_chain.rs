@@ -381,6 +381,11 @@ impl<const N: usize> SerialChain<N> {
     /// own frame and only motion and force vectors are transformed. `qd_r = None` means
     /// `q'_r = q'` (plain RNEA, whose velocity-product force `v x* I v` is cheaper than
     /// `B(v) w`).
+    ///
+    /// Inlined into each of its three callers, so that `qd_r = None` (plain RNEA) is
+    /// folded away at compile time rather than tested in the loop (`cargo bench --bench
+    /// arm_dynamics`: the RNEA's median went from 417 to about 355 ns on 2026-12-23).
+    #[inline(always)]
     fn newton_euler(
         &self,
         q: &Vector<N>,
