@@ -65,7 +65,7 @@ fn main() {
         let (q, qd, _) = &states[i];
         black_box(arm.terms(black_box(q), black_box(qd)));
     });
-    bench("law_terms() (what SmcDob calls)", |i| {
+    bench("law_terms() (what the laws call)", |i| {
         let (q, qd, qdd) = &states[i];
         black_box(arm.law_terms(black_box(q), black_box(qd), black_box(qd), black_box(qdd)));
     });

@@ -27,8 +27,8 @@ pub trait Dynamics<const N: usize> {
     /// Gravity vector `G(q)`.
     fn gravity(&self, q: &Vector<N>) -> Vector<N>;
 
-    /// `(M(q), C(q, q'), G(q))` at once, what the defaults of [`model_torque`](Self::model_torque)
-    /// and [`law_terms`](Self::law_terms) build on. The default
+    /// `(M(q), C(q, q'), G(q))` at once, what the default [`law_terms`](Self::law_terms)
+    /// builds on. The default
     /// calls the three methods; a model whose three terms share work (the forward
     /// kinematics of a [`SerialChain`](crate::SerialChain)) overrides it. Must equal the
     /// three methods' results.
@@ -42,36 +42,13 @@ pub trait Dynamics<const N: usize> {
         (self.inertia(q), self.coriolis(q, qd), self.gravity(q))
     }
 
-    /// `M(q) q''_r + C(q, q') q'_r + G(q)`: the model part of the sliding-mode law (eq. 10,
-    /// with `q'_r = q'_sr`, `q''_r = q''_sr`). The default evaluates [`terms`](Self::terms)
-    /// and the dense products; a [`SerialChain`](crate::SerialChain) runs one modified
-    /// RNEA instead. Must equal the default up to rounding.
-    ///
-    /// ```
-    /// use rt_core::{Dynamics, TwoLinkArm, Vector};
-    /// let (arm, q, qd) = (TwoLinkArm::PAPER, Vector::<2>::new(0.1, 0.2), Vector::<2>::new(1.0, -1.0));
-    /// let (qd_r, qdd_r) = (Vector::<2>::new(0.5, 0.3), Vector::<2>::new(1.0, -2.0));
-    /// let (m, c, g) = arm.terms(&q, &qd);
-    /// assert_eq!(arm.model_torque(&q, &qd, &qd_r, &qdd_r), m * qdd_r + c * qd_r + g);
-    /// ```
-    fn model_torque(
-        &self,
-        q: &Vector<N>,
-        qd: &Vector<N>,
-        qd_r: &Vector<N>,
-        qdd_r: &Vector<N>,
-    ) -> Vector<N> {
-        let (m, c, g) = self.terms(q, qd);
-        m * qdd_r + c * qd_r + g
-    }
-
-    /// What one tick of the SMC-DOB evaluates (eqs. 11, 12 and 14): `M(q)` for the
-    /// observer's `M^-1`, its bias `C(q, q') q' + G(q)`, and the law's
-    /// [`model_torque`](Self::model_torque). The default evaluates [`terms`](Self::terms)
-    /// and the dense products, in the order the laws always have (so the paper's arm gives
-    /// the same bits); a [`SerialChain`](crate::SerialChain) computes `M` by CRBA and both
-    /// vectors by one recursion, without forming `C`. Must equal the default up to
-    /// rounding.
+    /// What one tick of the laws evaluates (eqs. 10, 11, 12 and 14): `M(q)` for the
+    /// observer's `M^-1`, its bias `C(q, q') q' + G(q)`, and the model part of the sliding
+    /// mode law, `M(q) q''_r + C(q, q') q'_r + G(q)` with `q'_r = q'_sr`, `q''_r = q''_sr`.
+    /// The default evaluates [`terms`](Self::terms) and the dense products, in the order
+    /// the laws always have (so the paper's arm gives the same bits); a
+    /// [`SerialChain`](crate::SerialChain) computes `M` by CRBA and both vectors by one
+    /// recursion, without forming `C`. Must equal the default up to rounding.
     ///
     /// ```
     /// use rt_core::{Dynamics, TwoLinkArm, Vector};
@@ -80,7 +57,7 @@ pub trait Dynamics<const N: usize> {
     /// let t = arm.law_terms(&q, &qd, &qd_r, &qdd_r);
     /// let (m, c, g) = arm.terms(&q, &qd);
     /// assert_eq!((t.inertia, t.bias), (m, c * qd + g));
-    /// assert_eq!(t.model_torque, arm.model_torque(&q, &qd, &qd_r, &qdd_r));
+    /// assert_eq!(t.model_torque, m * qdd_r + c * qd_r + g);
     /// ```
     fn law_terms(
         &self,
@@ -119,7 +96,7 @@ pub struct LawTerms<const N: usize> {
     pub inertia: Matrix<N>,
     /// `C(q, q') q' + G(q)`, the observer's model of the bias (eq. 11).
     pub bias: Vector<N>,
-    /// `M(q) q''_r + C(q, q') q'_r + G(q)`, the model part of the law (eq. 14).
+    /// `M(q) q''_r + C(q, q') q'_r + G(q)`, the model part of the law (eqs. 10, 14).
     pub model_torque: Vector<N>,
 }
 

@@ -568,17 +568,6 @@ impl<const N: usize> Dynamics<N> for SerialChain<N> {
         )
     }
 
-    /// [`slotine_li`](Self::slotine_li): one modified RNEA, no dense `M` or `C`.
-    fn model_torque(
-        &self,
-        q: &Vector<N>,
-        qd: &Vector<N>,
-        qd_r: &Vector<N>,
-        qdd_r: &Vector<N>,
-    ) -> Vector<N> {
-        self.slotine_li(q, qd, qd_r, qdd_r)
-    }
-
     /// One forward pass: `M` by CRBA, and the observer's bias and the law's torque by the
     /// modified RNEA in the base frame (`O(N)` each), so `C` is never formed.
     fn law_terms(

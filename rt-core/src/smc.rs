@@ -171,7 +171,8 @@ impl<D: Dynamics<N>, const N: usize> Controller<N> for Smc<D, N> {
         // Eq. 10: tau = M q''_sr + C q'_sr + G - beta sgn(S).
         let tau = self
             .model
-            .model_torque(&state.q, &state.qd, &surface.qsr_d, &surface.qsr_dd)
+            .law_terms(&state.q, &state.qd, &surface.qsr_d, &surface.qsr_dd)
+            .model_torque
             - self
                 .gains
                 .switching_term(&surface.s, self.switching_gains.as_ref());

@@ -251,9 +251,7 @@ fn rnea_and_modified_rnea_match_m_c_g() {
             (arm.inertia(&q), arm.coriolis(&q, &qd), arm.gravity(&q)),
             "{name}: terms() and the Dynamics methods compute the same way"
         );
-        // What the laws call: the link-frame and base-frame recursions, against the
-        // dense products.
-        assert_eq!(arm.model_torque(&q, &qd, &qd_r, &qdd_r), sl, "{name}");
+        // What the laws call: the base-frame recursion, against the dense products.
         let t = arm.law_terms(&q, &qd, &qd_r, &qdd_r);
         assert_eq!(t.inertia, m, "{name}: law_terms' M is the CRBA's");
         assert!(
