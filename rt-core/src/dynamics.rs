@@ -89,7 +89,7 @@ pub trait Dynamics<const N: usize> {
     }
 }
 
-/// What [`Dynamics::law_terms`] returns: the model quantities of one SMC-DOB tick.
+/// What [`Dynamics::law_terms`] returns: the model quantities of one tick of the laws.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LawTerms<const N: usize> {
     /// `M(q)`, for the observer's `M^-1` (eq. 12).
