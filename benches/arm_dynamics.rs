@@ -3,10 +3,9 @@
 //!
 //! `cargo bench --bench arm_dynamics`. Targets: inverse dynamics (RNEA) median <= 400 ns,
 //! the SmcDob step (which evaluates `law_terms`: M, C q' + G and M q''_r + C q'_r + G)
-//! median <= 1.5 µs. Each clock read times a
-//! batch of 64 calls (`benches/support`): the percentiles are of 64-call means. With a
-//! command-line word (`cargo bench --bench arm_dynamics -- RNEA`), only the benches whose
-//! name contains it run.
+//! median <= 1.5 µs. Each clock read times a batch of 64 calls (`benches/support`): the
+//! percentiles are of 64-call means. With a command-line word (`cargo bench --bench
+//! arm_dynamics -- RNEA`), only the benches whose name contains it run.
 
 #[path = "../tests/common/arm.rs"]
 mod arm;

@@ -344,6 +344,15 @@ impl<const N: usize> SerialChain<N> {
             .sum::<f64>()
     }
 
+    /// `a_0 = (0, -g)`: the base's acceleration that stands in for gravity in every
+    /// recursion.
+    fn base_acceleration(&self) -> Motion {
+        Motion {
+            ang: Vector::<3>::zeros(),
+            lin: -self.gravity_mps2,
+        }
+    }
+
     /// Forward kinematics: `S_k` and `I_k` in the base frame at `q`.
     fn placement(&self, q: &Vector<N>) -> Placement<N> {
         let mut s = [Motion::ZERO; N];
@@ -384,7 +393,7 @@ impl<const N: usize> SerialChain<N> {
     ///
     /// Inlined into each of its three callers, so that `qd_r = None` (plain RNEA) is
     /// folded away at compile time rather than tested in the loop (`cargo bench --bench
-    /// arm_dynamics`: the RNEA's median went from 417 to about 355 ns on 2026-12-23).
+    /// arm_dynamics`: the RNEA's median went from 417 to 332-341 ns on 2026-12-23).
     #[inline(always)]
     fn newton_euler(
         &self,
@@ -399,10 +408,7 @@ impl<const N: usize> SerialChain<N> {
         let mut f = [Force::ZERO; N];
         let mut v = Motion::ZERO;
         let mut w = Motion::ZERO;
-        let mut a = Motion {
-            ang: Vector::<3>::zeros(),
-            lin: -self.gravity_mps2,
-        };
+        let mut a = self.base_acceleration();
         for k in 0..N {
             let joint = &self.aligned[k];
             (rot[k], pos[k]) = joint.transform(q[k]);
@@ -451,10 +457,7 @@ impl<const N: usize> SerialChain<N> {
 
     /// `G_i = S_i . Ic_i a_0`.
     fn gravity_vector(&self, p: &Placement<N>) -> Vector<N> {
-        let a0 = Motion {
-            ang: Vector::<3>::zeros(),
-            lin: -self.gravity_mps2,
-        };
+        let a0 = self.base_acceleration();
         let mut g = Vector::<N>::zeros();
         let mut composite = Inertia::ZERO;
         for i in (0..N).rev() {
@@ -475,10 +478,7 @@ impl<const N: usize> SerialChain<N> {
         qd_r: &Vector<N>,
         qdd_r: &Vector<N>,
     ) -> (Vector<N>, Vector<N>) {
-        let a0 = Motion {
-            ang: Vector::<3>::zeros(),
-            lin: -self.gravity_mps2,
-        };
+        let a0 = self.base_acceleration();
         let (mut v, mut w, mut a_bias, mut a) = (Motion::ZERO, Motion::ZERO, a0, a0);
         let mut f_bias = [Force::ZERO; N];
         let mut f = [Force::ZERO; N];

@@ -227,8 +227,9 @@ fn coriolis_is_christoffel_consistent() {
 
 #[test]
 fn rnea_and_modified_rnea_match_m_c_g() {
-    // Two (three, for law_terms) computations of the same sums in different orders: agreement to rounding,
-    // 1e-12 of the torque scale (|M| |q''| + |C| |q'| + |G| ~ 1e2).
+    // The same sums computed in different orders (link-frame RNEAs, the base-frame
+    // law_terms, the dense products): agreement to rounding, 1e-12 of the torque scale
+    // (|M| |q''| + |C| |q'| + |G| ~ 1e2).
     for_each_arm_and_draw(9, 300, |name, arm, rng| {
         let q = rng.vector::<6>(-PI, PI);
         let qd = rng.vector::<6>(-3.0, 3.0);
