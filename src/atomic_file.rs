@@ -7,10 +7,12 @@
 //! is kept, and read as such ([`read_partial`]).
 //!
 //! ```
-//! use teleop::atomic_file::{AtomicFile, write_atomic};
+//! use teleop::atomic_file::{AtomicFile, write_atomic, write_json};
 //! let dir = std::env::temp_dir().join(format!("results-doc-{}", std::process::id()));
 //! std::fs::create_dir_all(&dir).expect("temp dir");
 //! write_atomic(&dir.join("a.json"), b"{}\n").expect("write");
+//! write_json(&dir.join("c.json"), &[1.5, 2.0]).expect("write");
+//! assert_eq!(std::fs::read_to_string(dir.join("c.json")).expect("read"), "[\n  1.5,\n  2.0\n]\n");
 //! let mut csv = AtomicFile::create(&dir.join("b.csv")).expect("create");
 //! csv.write_line("k,x").expect("write");
 //! assert!(!dir.join("b.csv").exists()); // only b.csv.tmp so far
@@ -56,6 +58,14 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
     let mut f = AtomicFile::create(path)?;
     f.write_all(bytes)?;
     f.finish().map(|_| ())
+}
+
+/// Writes `value` to `path` as pretty-printed JSON with a final newline, atomically as
+/// [`write_atomic`] does: every JSON result file goes through here. A value that does not
+/// serialise is an error, and nothing is written.
+pub fn write_json(path: &Path, value: &impl serde::Serialize) -> io::Result<()> {
+    let text = serde_json::to_string_pretty(value).map_err(io::Error::other)?;
+    write_atomic(path, format!("{text}\n").as_bytes())
 }
 
 /// A file being written under `NAME.tmp`; [`AtomicFile::finish`] publishes it as `NAME`.

@@ -1,6 +1,11 @@
-//! The command line: one subcommand per module.
+//! The command line: one subcommand per module, and [`main`], which runs the one given.
+//! The top of the crate: no other module imports it outside tests (docs/architecture.md).
+
+use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+
+use crate::run::{MasterLink, RunArgs};
 
 /// Real-time SMC-DOB control for delayed bilateral surgical teleoperation.
 #[derive(Debug, Parser)]
@@ -57,109 +62,42 @@ pub enum Command {
     Replay(crate::recording::command::ReplayArgs),
 }
 
-/// The scenario a command runs and its `[run]` and `[delay]` overrides: `--scenario`,
-/// `--duration`, `--rate-hz` and `--delay`, flattened into `teleop sim`, `teleop run` and
-/// its three processes. The help texts here are `teleop run`'s; a command that words a
-/// flag otherwise (`teleop sim`, the processes) sets its text with `mut_arg`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct ScenarioArgs {
-    /// Built-in scenario name, or path to a scenario TOML file.
-    #[arg(id = "scenario", long = "scenario", value_name = "NAME|FILE.toml",
-          default_value = crate::scenario::DEFAULT_SCENARIO)]
-    pub name: String,
-    /// Duration, s [default: the scenario's run.duration_s].
-    #[arg(long, value_name = "S")]
-    pub duration: Option<f64>,
-    /// Control rate, Hz (whole number) [default: the scenario's run.rate_hz].
-    #[arg(long, value_name = "R")]
-    pub rate_hz: Option<f64>,
-    /// One-way delay T_m = T_s: `const:SECONDS` or `paper-piecewise` (emulated), or
-    /// `network` (none emulated: the link's own, measured) [default: the scenario's
-    /// [delay]].
-    #[arg(long, value_name = "const:SECONDS|paper-piecewise|network")]
-    pub delay: Option<crate::scenario::DelayOverride>,
-}
-
-impl ScenarioArgs {
-    /// The default scenario, no override.
-    pub fn default_scenario() -> Self {
-        Self {
-            name: crate::scenario::DEFAULT_SCENARIO.into(),
-            duration: None,
-            rate_hz: None,
-            delay: None,
-        }
-    }
-
-    /// `base` with the overrides these arguments give.
-    pub fn overrides(&self, base: crate::scenario::Overrides) -> crate::scenario::Overrides {
-        crate::scenario::Overrides {
-            rate_hz: self.rate_hz,
-            duration_s: self.duration,
-            delay: self.delay,
-            ..base
-        }
-    }
-
-    /// The same arguments as a command line (for a child process).
-    pub fn to_args(&self) -> Vec<std::ffi::OsString> {
-        let mut v: Vec<std::ffi::OsString> = vec!["--scenario".into(), self.name.clone().into()];
-        if let Some(d) = self.duration {
-            v.extend(["--duration".into(), d.to_string().into()]);
-        }
-        if let Some(r) = self.rate_hz {
-            v.extend(["--rate-hz".into(), r.to_string().into()]);
-        }
-        if let Some(d) = self.delay {
-            v.extend(["--delay".into(), d.to_string().into()]);
-        }
-        v
+/// Runs the command `cli` names; `teleop` with no arguments runs the main job, `teleop run`
+/// of the default scenario.
+pub fn main(cli: Cli) -> ExitCode {
+    match cli.command {
+        Some(Command::Sim(args)) => crate::sim::main(&args),
+        Some(Command::Latency(args)) => crate::latency::main(&args),
+        Some(Command::Plot(args)) => crate::plot::main(&args),
+        Some(Command::Compare(args)) => crate::plot::compare_main(&args),
+        Some(Command::Run(args)) => run(&args),
+        #[cfg(feature = "zenoh")]
+        Some(Command::Console(args)) => crate::remote::console_main(&args),
+        #[cfg(feature = "zenoh")]
+        Some(Command::Patient(args)) => crate::remote::patient_main(&args),
+        #[cfg(not(feature = "zenoh"))]
+        Some(Command::Console(_)) => without_zenoh("console"),
+        #[cfg(not(feature = "zenoh"))]
+        Some(Command::Patient(_)) => without_zenoh("patient"),
+        Some(Command::Master(args)) => crate::process::master::main(&args),
+        Some(Command::Controller(args)) => crate::process::controller::main(&args),
+        Some(Command::Plant(args)) => crate::process::plant::main(&args),
+        Some(Command::Soak(args)) => crate::soak::main(&args),
+        Some(Command::Arm(args)) => crate::arm::command::main(&args),
+        Some(Command::Replay(args)) => crate::recording::command::main(&args),
+        None => run(&RunArgs::default_run()),
     }
 }
 
-/// The safety flags `teleop run` passes on to its three processes: `--stale-periods` and
-/// `--safety-profile`. The help texts here are `teleop run`'s; the processes word
-/// `--safety-profile` with `mut_arg`.
-#[derive(Debug, Clone, Default, clap::Args)]
-pub struct SafetyArgs {
-    /// Missed samples in a row after which a peer counts as dead or stalled
-    /// [default: the scenario's `[safety] peer_stale_periods`, from its safety profile].
-    #[arg(long, value_name = "N")]
-    pub stale_periods: Option<u64>,
-    /// Safety profile: `rt` (thresholds of a few periods, for a PREEMPT_RT controller
-    /// PC), `non-rt` (sized from the stalls of a normal kernel or VM, each at most 300
-    /// ms) or `auto` (rt on a PREEMPT_RT kernel) [default: the scenario's `[safety]
-    /// profile`, else auto]. The first line of the run names it and its thresholds.
-    #[arg(long, value_enum, value_name = "PROFILE")]
-    pub safety_profile: Option<crate::safety_profile::ProfileChoice>,
-}
-
-impl SafetyArgs {
-    /// The overrides these arguments give: `--safety-profile`, with `auto` resolved by
-    /// this host's kernel.
-    pub fn overrides(&self) -> crate::scenario::Overrides {
-        crate::scenario::Overrides {
-            safety_profile: self.safety_profile,
-            ..crate::scenario::Overrides::default()
-        }
-    }
-
-    /// `--stale-periods`, else the scenario's `[safety] peer_stale_periods`.
-    pub fn stale_periods<const N: usize, D>(&self, sc: &crate::scenario::Scenario<N, D>) -> u64 {
-        self.stale_periods
-            .unwrap_or(u64::from(sc.safety.peer_stale_periods))
-    }
-
-    /// The same arguments as a command line (for a child process).
-    pub fn to_args(&self) -> Vec<std::ffi::OsString> {
-        let mut v: Vec<std::ffi::OsString> = Vec::new();
-        if let Some(n) = self.stale_periods {
-            v.extend(["--stale-periods".into(), n.to_string().into()]);
-        }
-        if let Some(p) = self.safety_profile {
-            v.extend(["--safety-profile".into(), p.name().into()]);
-        }
-        v
+/// `teleop run`: its processes over iceoryx2 alone, or with `--master-link zenoh` the
+/// master's link through the two zenoh gateways.
+fn run(args: &RunArgs) -> ExitCode {
+    match args.master_link {
+        MasterLink::Iceoryx2 => crate::run::main(args),
+        #[cfg(feature = "zenoh")]
+        MasterLink::Zenoh => crate::remote::local::main(args),
+        #[cfg(not(feature = "zenoh"))]
+        MasterLink::Zenoh => without_zenoh("run --master-link zenoh"),
     }
 }
 
@@ -174,59 +112,10 @@ pub struct WithoutZenoh {
 /// What `what` (a command or option of the zenoh link) does in a build without the cargo
 /// feature `zenoh`: an error naming the feature, exit 2.
 #[cfg(not(feature = "zenoh"))]
-pub fn without_zenoh(what: &str) -> std::process::ExitCode {
+fn without_zenoh(what: &str) -> ExitCode {
     eprintln!(
         "teleop: {what}: this teleop was built without its cargo feature `zenoh` (on by \
          default; `cargo build --release` builds it)"
     );
-    std::process::ExitCode::from(2)
-}
-
-#[cfg(test)]
-mod tests {
-    use std::ffi::OsString;
-
-    use clap::{Parser, ValueEnum};
-
-    use super::*;
-    use crate::safety_profile::ProfileChoice;
-
-    #[derive(Debug, Parser)]
-    struct Both {
-        #[command(flatten)]
-        scenario: ScenarioArgs,
-        #[command(flatten)]
-        safety: SafetyArgs,
-    }
-
-    fn parse(args: impl IntoIterator<Item = OsString>) -> Both {
-        let argv = std::iter::once(OsString::from("teleop")).chain(args);
-        Both::try_parse_from(argv).expect("parses")
-    }
-
-    #[test]
-    fn what_to_args_writes_parses_back_to_the_same_arguments() {
-        let given = [
-            "--scenario=s.toml",
-            "--duration=2.5",
-            "--rate-hz=4000",
-            "--delay=const:0.25",
-            "--stale-periods=7",
-            "--safety-profile=non-rt",
-        ];
-        for n in 0..=given.len() {
-            let a = parse(given[..n].iter().map(OsString::from));
-            let b = parse(a.scenario.to_args().into_iter().chain(a.safety.to_args()));
-            assert_eq!(format!("{a:?}"), format!("{b:?}"), "{:?}", &given[..n]);
-        }
-    }
-
-    #[test]
-    fn a_profile_choice_s_name_is_its_flag_value() {
-        for &p in ProfileChoice::value_variants() {
-            let value = p.to_possible_value().expect("not skipped");
-            assert_eq!(p.name(), value.get_name());
-            assert_eq!(p.name().parse::<ProfileChoice>(), Ok(p));
-        }
-    }
+    ExitCode::from(2)
 }

@@ -7,8 +7,15 @@
 //! brace, found by matching braces in the code with comments, string literals (raw strings
 //! too) and char literals blanked out, so that a `'{'` or a `"}"` does not move the count.
 //! The counter has its own tests on small fixtures at the end of this file.
+//!
+//! And the `teleop` crate's modules stand in layers, as docs/architecture.md's layout tree
+//! draws them: each top-level module of `src/` has an entry there, which ends with the
+//! list of modules it imports, `(a, b)` or `(none)`. The code (outside test
+//! modules) imports exactly those (`crate::name` and `super::` paths that reach the crate
+//! root), and each is listed before it in the tree (the lowest layer comes first), so no
+//! two modules depend on each other.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 const MAX_FILE_LINES: usize = 700;
@@ -370,6 +377,325 @@ fn no_function_is_over_120_lines() {
         list.len(),
         list.join("\n")
     );
+}
+
+/// The layout tree of docs/architecture.md: each module's name, line and imports, in the
+/// tree's order. An entry starts with a line `  name.rs` or `  name/` (two spaces in),
+/// goes on over the lines indented further, and ends with the parenthesised list; the
+/// text after a `;` in it (`; feature zenoh`) is a remark.
+fn layout_entries(doc: &str) -> Vec<(String, usize, BTreeSet<String>)> {
+    let lines: Vec<&str> = doc.lines().collect();
+    let section = lines
+        .iter()
+        .position(|l| *l == "## Layout")
+        .expect("docs/architecture.md has a ## Layout section");
+    let open = section
+        + lines[section..]
+            .iter()
+            .position(|l| l.starts_with("```"))
+            .expect("the layout tree in a ``` block");
+    // Each entry's first line and its whole text (continuation lines joined).
+    let mut entries: Vec<(usize, String)> = Vec::new();
+    for (i, line) in lines.iter().enumerate().skip(open + 1) {
+        if line.starts_with("```") {
+            break;
+        }
+        match line.strip_prefix("  ") {
+            Some(rest) if rest.starts_with(is_ident) => entries.push((i + 1, rest.to_string())),
+            Some(rest) if rest.starts_with(' ') => {
+                if let Some((_, text)) = entries.last_mut() {
+                    text.push(' ');
+                    text.push_str(rest.trim());
+                }
+            }
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    for (line, text) in entries {
+        let name: String = text.chars().take_while(|&c| is_ident(c)).collect();
+        let after = &text[name.len()..];
+        assert!(
+            after.starts_with(".rs ") || after.starts_with("/ "),
+            "architecture.md:{line}: {text:?}: a module is `name.rs` or `name/`"
+        );
+        let list = text
+            .trim_end()
+            .strip_suffix(')')
+            .and_then(|l| l.rsplit_once('('))
+            .map(|(_, list)| list)
+            .unwrap_or_else(|| panic!("architecture.md:{line}: {text:?}: no (imports) at its end"));
+        let list = list.split(';').next().unwrap_or_default().trim();
+        let imports = if list == "none" {
+            BTreeSet::new()
+        } else {
+            list.split(',').map(|m| m.trim().to_string()).collect()
+        };
+        out.push((name, line, imports));
+    }
+    out
+}
+
+/// The modules `lib.rs` declares.
+fn declared_modules(lib: &str) -> BTreeSet<String> {
+    let toks = tokens(&code_only(lib));
+    toks.windows(3)
+        .filter(|w| w[0].1 == "mod" && w[2].1 == ";")
+        .map(|w| w[1].1.clone())
+        .collect()
+}
+
+/// The crate-root items that the code of `src/...` file `path` names, each with its line:
+/// `crate::name`, `crate::{a, b::c}`, and `super::` chains that reach the crate root.
+/// Test modules are skipped.
+fn root_paths(path: &str, src: &str) -> Vec<(usize, String)> {
+    let toks = tokens(&code_only(src));
+    let (test_blocks, _) = test_modules(&toks);
+    let text = |k: usize| toks.get(k).map_or("", |(_, t)| t.as_str());
+    // How many `super`s from this file's module reach the crate root.
+    let parts: Vec<&str> = path.trim_start_matches("src/").split('/').collect();
+    let depth = parts.len() - usize::from(parts.last() == Some(&"mod.rs"));
+    let mut out = Vec::new();
+    for k in 0..toks.len() {
+        // A path is read from its first segment: `a::super` or `a::crate` is not one.
+        let mid_path = k > 0 && text(k - 1) == ":";
+        if mid_path || test_blocks.iter().any(|&(a, b)| (a..=b).contains(&k)) {
+            continue;
+        }
+        let after_root = match text(k) {
+            "crate" if text(k + 1) == ":" && text(k + 2) == ":" => k + 3,
+            "super" => {
+                let mut j = k;
+                let mut n = 0;
+                while text(j) == "super" && text(j + 1) == ":" && text(j + 2) == ":" {
+                    n += 1;
+                    j += 3;
+                }
+                if n < depth {
+                    continue;
+                }
+                j
+            }
+            _ => continue,
+        };
+        let line = toks[k].0;
+        if text(after_root) != "{" {
+            out.push((line, text(after_root).to_string()));
+            continue;
+        }
+        let close = matching_close(&toks, after_root).expect("a closed use group");
+        let mut depth = 0usize;
+        for j in after_root..close {
+            match text(j) {
+                "{" => depth += 1,
+                "}" => depth -= 1,
+                _ => {}
+            }
+            if depth == 1 && matches!(text(j), "{" | ",") && text(j + 1).starts_with(is_ident) {
+                out.push((toks[j + 1].0, text(j + 1).to_string()));
+            }
+        }
+    }
+    out
+}
+
+/// What `layering` finds wrong: `tree` is the layout's entries, `sources` the crate's files
+/// (`src/...` paths); lib.rs declares the modules and main.rs is not one.
+fn layering_problems(
+    tree: &[(String, usize, BTreeSet<String>)],
+    sources: &[(String, String)],
+) -> Vec<String> {
+    let mut problems = Vec::new();
+    let mut position = BTreeMap::new();
+    for (k, (name, line, _)) in tree.iter().enumerate() {
+        if position.insert(name.clone(), k).is_some() {
+            problems.push(format!(
+                "architecture.md:{line}: `{name}` has a second entry"
+            ));
+        }
+    }
+    let lib = sources
+        .iter()
+        .find(|(p, _)| p == "src/lib.rs")
+        .expect("src/lib.rs");
+    let declared = declared_modules(&lib.1);
+    for name in declared.iter().filter(|m| !position.contains_key(*m)) {
+        problems.push(format!(
+            "src/lib.rs declares `{name}`, which has no entry in the layout tree"
+        ));
+    }
+    for (name, line, _) in tree.iter().filter(|(m, ..)| !declared.contains(m)) {
+        problems.push(format!(
+            "architecture.md:{line}: `{name}` is not a module of src/lib.rs"
+        ));
+    }
+    // Macros exported at the crate root belong to the module that defines them.
+    let mut owner: BTreeMap<String, String> =
+        declared.iter().map(|m| (m.clone(), m.clone())).collect();
+    let module_of = |path: &str| -> String {
+        let first = path
+            .trim_start_matches("src/")
+            .split('/')
+            .next()
+            .unwrap_or_default();
+        first.trim_end_matches(".rs").to_string()
+    };
+    for (path, text) in sources {
+        let toks = tokens(&code_only(text));
+        for w in toks
+            .windows(3)
+            .filter(|w| w[0].1 == "macro_rules" && w[1].1 == "!")
+        {
+            owner.insert(w[2].1.clone(), module_of(path));
+        }
+    }
+    let test_files = test_module_files(sources);
+    let mut imports: BTreeMap<String, BTreeMap<String, String>> = BTreeMap::new();
+    for (path, text) in sources {
+        if matches!(path.as_str(), "src/lib.rs" | "src/main.rs") || test_files.contains(path) {
+            continue;
+        }
+        let module = module_of(path);
+        for (line, item) in root_paths(path, text) {
+            let Some(target) = owner.get(&item) else {
+                problems.push(format!("{path}:{line}: `crate::{item}` is not a module"));
+                continue;
+            };
+            if *target != module {
+                imports
+                    .entry(module.clone())
+                    .or_default()
+                    .entry(target.clone())
+                    .or_insert(format!("{path}:{line}"));
+            }
+        }
+    }
+    for (name, line, listed) in tree {
+        let used = imports.remove(name).unwrap_or_default();
+        for (target, at) in &used {
+            if !listed.contains(target) {
+                problems.push(format!(
+                    "{at}: `{name}` imports `{target}`, which its entry (architecture.md:{line}) does not list"
+                ));
+            }
+        }
+        for target in listed {
+            if !used.contains_key(target) {
+                problems.push(format!(
+                    "architecture.md:{line}: `{name}` lists `{target}`, which it does not import"
+                ));
+            }
+            if position.get(target).is_none_or(|&p| p >= position[name]) {
+                problems.push(format!(
+                    "architecture.md:{line}: `{name}` lists `{target}`, which is not listed before it"
+                ));
+            }
+        }
+    }
+    problems
+}
+
+#[test]
+fn each_module_imports_exactly_what_the_layout_lists_above_it() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let doc = std::fs::read_to_string(root.join("docs/architecture.md")).expect("architecture.md");
+    let tree = layout_entries(&doc);
+    assert!(
+        tree.len() > 20,
+        "the layout tree has only {} entries",
+        tree.len()
+    );
+    let crate_sources: Vec<_> = sources()
+        .into_iter()
+        .filter(|(p, _)| p.starts_with("src/"))
+        .collect();
+    let problems = layering_problems(&tree, &crate_sources);
+    assert!(
+        problems.is_empty(),
+        "the layers of docs/architecture.md do not hold:\n{}",
+        problems.join("\n")
+    );
+}
+
+/// The layering check itself, on a three-module fixture.
+mod layers {
+    use super::*;
+
+    const DOC: &str = "# x\n\n## Layout\n\n```\nrt-core/   not a module\n  a.rs       leaf (none)\n  \
+                       b/         uses a, (the a)\n             on two lines      (a; a remark)\n  \
+                       c.rs       the top           (a, b)\n```\n";
+
+    fn files(c: &str) -> Vec<(String, String)> {
+        [
+            ("src/lib.rs", "pub mod a;\n#[cfg(feature = \"f\")]\npub mod b;\nmod c;\n"),
+            ("src/a.rs", "#[macro_export]\nmacro_rules! m { () => {} }\n// crate::c in a comment\nconst S: &str = \"crate::c\";\n#[cfg(test)]\nmod tests {\n    use crate::c;\n}\n"),
+            ("src/b/mod.rs", "use super::a;\nmod inner;\n"),
+            ("src/b/inner.rs", "fn f() { crate::m!(); super::super::a::g(); }\n"),
+            ("src/c.rs", c),
+        ]
+        .map(|(p, t)| (p.to_string(), t.to_string()))
+        .into()
+    }
+
+    #[test]
+    fn the_tree_gives_each_module_its_imports_in_order() {
+        let names: Vec<_> = layout_entries(DOC)
+            .into_iter()
+            .map(|(n, l, i)| format!("{n}:{l}:{i:?}"))
+            .collect();
+        assert_eq!(names, [r#"a:7:{}"#, r#"b:8:{"a"}"#, r#"c:10:{"a", "b"}"#]);
+    }
+
+    #[test]
+    fn imports_that_match_the_tree_pass() {
+        let tree = layout_entries(DOC);
+        assert_eq!(
+            layering_problems(&tree, &files("use crate::{a::x, b::{self, y}};\n")),
+            Vec::<String>::new()
+        );
+    }
+
+    #[test]
+    fn an_unlisted_a_stale_and_an_upward_import_are_each_named() {
+        let tree = layout_entries(DOC);
+        // c drops b and imports nothing new: b is listed but not imported.
+        let p = layering_problems(&tree, &files("use crate::a;\n"));
+        assert_eq!(
+            p,
+            ["architecture.md:10: `c` lists `b`, which it does not import"]
+        );
+        // a imports c: unlisted, and c stands below it.
+        let mut f = files("use crate::{a, b};\n");
+        f[1].1.push_str("fn g() { crate::c::h(); }\n");
+        let p = layering_problems(&tree, &f);
+        assert_eq!(
+            p,
+            ["src/a.rs:9: `a` imports `c`, which its entry (architecture.md:7) does not list"]
+        );
+        let mut upward = tree.clone();
+        upward[0].2.insert("c".into());
+        let p = layering_problems(&upward, &f);
+        assert_eq!(
+            p,
+            ["architecture.md:7: `a` lists `c`, which is not listed before it"]
+        );
+    }
+
+    #[test]
+    fn a_module_missing_from_the_tree_or_from_lib_rs_is_named() {
+        let mut f = files("use crate::{a, b};\n");
+        f[0].1.push_str("mod d;\n");
+        let mut tree = layout_entries(DOC);
+        tree.push(("e".into(), 11, BTreeSet::new()));
+        let p = layering_problems(&tree, &f);
+        assert_eq!(
+            p,
+            [
+                "src/lib.rs declares `d`, which has no entry in the layout tree",
+                "architecture.md:11: `e` is not a module of src/lib.rs",
+            ]
+        );
+    }
 }
 
 /// The counter itself, on fixtures whose lengths are known by construction.

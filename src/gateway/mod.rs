@@ -324,8 +324,7 @@ impl GatewayReport {
     /// Writes `dir/gateway-SIDE.json`.
     pub fn write(&self, dir: &Path) -> Result<(), String> {
         let name = format!("gateway-{}.json", side_name(self.side));
-        let text = serde_json::to_string_pretty(self).map_err(|e| e.to_string())?;
-        crate::atomic_file::write_atomic(&dir.join(&name), format!("{text}\n").as_bytes())
+        crate::atomic_file::write_json(&dir.join(&name), self)
             .map_err(|e| format!("cannot write {name}: {e}"))
     }
 }

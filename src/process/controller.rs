@@ -59,8 +59,8 @@ use super::report::{
     StreamIn, StreamOut, describe_event, safety_record,
 };
 use super::{
-    Body, CsvRow, Failure, FaultPlan, Freshness, LINK_CAPACITY, Process, ProcessArgs, Role, RunEnd,
-    Setup, Telemetry, csv_fields, joint_columns, lifecycle,
+    Body, CsvRow, Failure, FaultPlan, Freshness, Process, ProcessArgs, Role, RunEnd, Setup,
+    Telemetry, csv_fields, joint_columns, lifecycle,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
@@ -68,6 +68,7 @@ use crate::executor::{Escalation, ExecutorConfig, ExecutorReport};
 use crate::recording::Entry;
 use crate::recording::replay::step_events;
 use crate::scenario::{ArmDynamics, DelayMode, JOINTS, Scenario};
+use crate::wiring::LINK_CAPACITY;
 use shm_bridge::Instance;
 
 /// Arguments of `teleop controller`.

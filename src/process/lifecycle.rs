@@ -24,7 +24,7 @@
 //! 5. `P::finish` turns the process's counters into its typed results (and may put a
 //!    failure of its own first), and drops its iceoryx2 node and ports, so that peers see
 //!    it leave before the results are written;
-//! 6. `ROLE.json` written ([`write_json`]), and the exit code ([`finish`]): 0, or 1 with
+//! 6. `ROLE.json` written ([`write_json`], the one JSON writer), and the exit code ([`finish`]): 0, or 1 with
 //!    the failure or a write error printed.
 
 use std::io;
@@ -35,7 +35,7 @@ use serde::Serialize;
 
 use super::report::{ExecutorRecord, InjectedRecord, ProcessRecord, StreamIn, StreamOut};
 use super::{CycleThreadOnly, Failure, ProcessArgs, Setup, finish};
-use crate::atomic_file::{AtomicFile, write_atomic};
+use crate::atomic_file::{AtomicFile, write_json};
 use crate::executor::{
     CycleControl, Escalation, Executor, ExecutorConfig, ExecutorReport, TelemetryProducer,
     TelemetryQueue,
@@ -342,12 +342,6 @@ fn close_recording<const N: usize, D>(
         )),
         Err(e) => write_errors.push(format!("--record: {e}")),
     }
-}
-
-/// Writes `value` as pretty JSON to `path` atomically.
-pub(crate) fn write_json(path: &Path, value: &impl Serialize) -> io::Result<()> {
-    let text = serde_json::to_string_pretty(value).map_err(io::Error::other)?;
-    write_atomic(path, format!("{text}\n").as_bytes())
 }
 
 #[cfg(test)]

@@ -44,15 +44,10 @@ use std::str::FromStr;
 
 use shm_bridge::BridgeError;
 
-pub(crate) use lifecycle::{CsvRow, Process, RunEnd, Telemetry, write_json};
+pub(crate) use lifecycle::{CsvRow, Process, RunEnd, Telemetry};
 pub(crate) use setup::{Body, Ports, Setup, check_rate, finish, start};
 
-use crate::cli::{SafetyArgs, ScenarioArgs};
-use crate::scenario::{JOINTS, Overrides};
-
-/// The largest delay line (samples) a process keeps: `max_delay * rate + 5` must fit.
-/// 16384 holds 16 s at 1 kHz, 4 s at 4 kHz.
-pub const LINK_CAPACITY: usize = 16_384;
+use crate::scenario::{JOINTS, Overrides, SafetyArgs, ScenarioArgs};
 
 /// The arguments every process takes. `teleop run` passes the same values to all three.
 #[derive(Debug, Clone, clap::Args)]

@@ -9,10 +9,11 @@ use std::time::Duration;
 
 use shm_bridge::{Bridge, BridgeError, Instance, Message, Publisher, Subscriber};
 
-use super::{Failure, FaultPlan, LINK_CAPACITY, ProcessArgs, Role};
+use super::{Failure, FaultPlan, ProcessArgs, Role};
 use crate::atomic_file::AtomicFile;
 use crate::executor::{ExecutorConfig, ExecutorError, ExecutorReport, clock};
 use crate::scenario::{self, ArmDynamics, JOINTS, Scenario};
+use crate::wiring::LINK_CAPACITY;
 
 /// The two ports of the master or of the plant on its own bridge node: the stream it
 /// publishes and the one it receives.

@@ -130,7 +130,7 @@ fn run(args: &ReplayArgs) -> Result<ExitCode, String> {
         outcome,
     };
     if let Some(p) = &args.json {
-        crate::process::write_json(p, &report)
+        crate::atomic_file::write_json(p, &report)
             .map_err(|e| format!("--json {}: {e}", p.display()))?;
     }
     println!("{}", headline(&report.outcome, what_if));

@@ -26,10 +26,9 @@ use serde::Serialize;
 
 use super::format::{Entry, Header, RecordedScenario};
 use super::reader::Recording;
-use crate::process::LINK_CAPACITY;
 use crate::scenario::{self, DelayOverride, JOINTS, Overrides, ProfileChoice, Scenario};
 use crate::trace::TraceWriter;
-use crate::wiring::build_pipeline;
+use crate::wiring::{LINK_CAPACITY, build_pipeline};
 
 /// How a what-if replay changes the recorded scenario.
 #[derive(Clone, Debug, Default, PartialEq)]

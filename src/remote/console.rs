@@ -79,8 +79,7 @@ fn summarize(args: &RemoteArgs, dir: &Path, s: &Supervision, problems: &mut Vec<
         if let Some(m) = out.as_object_mut() {
             m.extend(gateway::summary::json_fields(dir));
         }
-        let text = serde_json::to_string_pretty(&out).unwrap_or_default();
-        if let Err(e) = crate::atomic_file::write_atomic(path, format!("{text}\n").as_bytes()) {
+        if let Err(e) = crate::atomic_file::write_json(path, &out) {
             eprintln!("teleop console: cannot write {}: {e}", path.display());
             return false;
         }

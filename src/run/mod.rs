@@ -23,11 +23,10 @@ use std::time::{Duration, Instant};
 use serde::{Deserialize, Serialize};
 use shm_bridge::Instance;
 
-use crate::cli::{SafetyArgs, ScenarioArgs};
 use crate::process::report::{
     self, ControllerResults, MasterResults, PlantResults, StreamIn, StreamOut,
 };
-use crate::scenario::{self, ArmDynamics};
+use crate::scenario::{self, ArmDynamics, SafetyArgs, ScenarioArgs};
 use crate::wiring::{ContactKind, MasterMode};
 pub(crate) use host::{Host, Launched};
 use host::{instances, remove_all};
@@ -137,15 +136,10 @@ fn say(msg: impl std::fmt::Display) {
 struct OneHost;
 impl Host for OneHost {}
 
-/// `teleop run`.
+/// `teleop run` with the master link over iceoryx2; the command line
+/// ([`crate::cli::main`]) sends `--master-link zenoh` to the zenoh gateways instead.
 pub fn main(args: &RunArgs) -> ExitCode {
-    match args.master_link {
-        MasterLink::Iceoryx2 => deployed(args, &mut OneHost),
-        #[cfg(feature = "zenoh")]
-        MasterLink::Zenoh => crate::remote::local::main(args),
-        #[cfg(not(feature = "zenoh"))]
-        MasterLink::Zenoh => crate::cli::without_zenoh("run --master-link zenoh"),
-    }
+    deployed(args, &mut OneHost)
 }
 
 /// A run of `host`'s processes, with the summary of `teleop run`.

@@ -94,11 +94,10 @@ pub(super) fn report<const N: usize, D: ArmDynamics<N>>(
         ended_early,
     };
     print!("{}", summary.table());
-    if let Some(path) = &args.json {
-        let text = serde_json::to_string_pretty(&summary.json()).unwrap_or_default();
-        if let Err(e) = crate::atomic_file::write_atomic(path, format!("{text}\n").as_bytes()) {
-            problems.push(format!("cannot write {}: {e}", path.display()));
-        }
+    if let Some(path) = &args.json
+        && let Err(e) = crate::atomic_file::write_json(path, &summary.json())
+    {
+        problems.push(format!("cannot write {}: {e}", path.display()));
     }
     if let Some(dir) = &args.plot.dir {
         match summary.figures(dir, args.plot.format) {

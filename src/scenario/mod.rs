@@ -34,6 +34,7 @@
 //! assert!(err.to_string().contains("paper-sim-smc-low"));
 //! ```
 
+mod args;
 mod arm;
 mod assemble;
 pub mod builtin;
@@ -62,6 +63,7 @@ use rt_core::safety::SampleLimits;
 use rt_core::{DelayModel, DelayProfile, JointState, MasterSample, SerialChain, TwoLinkArm};
 
 pub use crate::safety_profile::{ProfileChoice, SafetyProfile};
+pub use args::{SafetyArgs, ScenarioArgs};
 pub use arm::ArmDynamics;
 pub use builtin::{DEFAULT_SCENARIO, builtin_names, builtin_text};
 pub use controller::{ControllerKind, ControllerSettings};

@@ -5,11 +5,10 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use crate::cli::ScenarioArgs;
 use crate::plot::PlotOutput;
 use crate::process::report::{ControllerResults, MasterResults, PlantResults};
 use crate::safety_profile::ProfileChoice;
-use crate::scenario::{self, Overrides};
+use crate::scenario::{self, Overrides, ScenarioArgs};
 use crate::wiring::{ContactKind, MasterMode, WorldChoice};
 
 /// Arguments of `teleop sim`.

@@ -334,13 +334,7 @@ fn finish_trace(trace: Option<TraceWriter>, started: bool) -> u8 {
 
 /// Writes the summary as JSON to `path`; the exit code (1 if it could not).
 fn write_json(path: &Path, summary: &Summary) -> u8 {
-    let written = serde_json::to_string_pretty(summary)
-        .map_err(|e| e.to_string())
-        .and_then(|text| {
-            crate::atomic_file::write_atomic(path, (text + "\n").as_bytes())
-                .map_err(|e| e.to_string())
-        });
-    match written {
+    match crate::atomic_file::write_json(path, summary) {
         Ok(()) => 0,
         Err(e) => {
             eprintln!("teleop sim: cannot write {}: {e}", path.display());

@@ -160,13 +160,10 @@ fn soak(args: &SoakArgs) -> Result<ExitCode, ExitCode> {
         }),
     );
     if args.json.is_some() {
-        let text = serde_json::to_string_pretty(&Value::Object(out)).unwrap_or_default();
-        crate::atomic_file::write_atomic(&json_path, format!("{text}\n").as_bytes()).map_err(
-            |e| {
-                say(format!("cannot write {}: {e}", json_path.display()));
-                ExitCode::from(1)
-            },
-        )?;
+        crate::atomic_file::write_json(&json_path, &Value::Object(out)).map_err(|e| {
+            say(format!("cannot write {}: {e}", json_path.display()));
+            ExitCode::from(1)
+        })?;
     } else {
         let _ = std::fs::remove_file(&json_path);
     }

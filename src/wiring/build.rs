@@ -71,6 +71,10 @@ pub fn pipeline_config<const N: usize, D>(sc: &Scenario<N, D>, start_ns: i64) ->
     }
 }
 
+/// The delay line (samples) of the controller process's pipeline, and of a replay of its
+/// recording: `max_delay * rate + 5` must fit. 16384 holds 16 s at 1 kHz, 4 s at 4 kHz.
+pub const LINK_CAPACITY: usize = 16_384;
+
 /// The scenario's safety pipeline around its tracking controller, tick 0 at `start_ns`,
 /// with a delay line of `CAP` samples.
 pub fn build_pipeline<const CAP: usize, const N: usize, D: ArmDynamics<N>>(

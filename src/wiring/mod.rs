@@ -21,7 +21,7 @@ mod sim_master;
 mod summary;
 mod world;
 
-pub use build::{build_controller, build_pipeline, pipeline_config};
+pub use build::{LINK_CAPACITY, build_controller, build_pipeline, pipeline_config};
 pub use error::SimError;
 pub use fault_link::{FAULT_LINK_CAPACITY, FaultLink, LinkSample, Offered};
 pub use feedback::{FEEDBACK_LINK_CAPACITY, FeedbackLink, FeedbackPath, feedback_link};
