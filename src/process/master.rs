@@ -22,7 +22,7 @@ use rt_core::MasterSample;
 use rt_core::safety::{RejectCounters, RejectReason};
 use shm_bridge::{ForceFeedback, MasterCommand, Message};
 
-use super::report::{InjectedRecord, MasterResults, RejectRecord, StreamIn, StreamOut, by_reason};
+use super::report::{InjectedRecord, MasterResults, RejectRecord, StreamIn, StreamOut};
 use super::{
     Body, CsvRow, Failure, FaultPlan, Freshness, Ports, Process, ProcessArgs, Role, RunEnd, Setup,
     Telemetry, csv_fields, joint_columns, lifecycle,
@@ -31,6 +31,7 @@ use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
 use crate::executor::{ExecutorConfig, ExecutorReport};
 use crate::scenario::{ArmDynamics, JOINTS};
+use crate::wiring::by_reason;
 
 /// Arguments of `teleop master`.
 #[derive(Debug, Clone, clap::Args)]

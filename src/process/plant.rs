@@ -51,9 +51,7 @@ use rt_core::{JointState, Vector};
 use shm_bridge::BrakeStatus;
 use shm_bridge::{Message, SlaveState, Subscriber, TorqueCommand};
 
-use super::report::{
-    BrakeRecord, InjectedRecord, PlantResults, RejectRecord, StreamIn, StreamOut, by_reason,
-};
+use super::report::{BrakeRecord, InjectedRecord, PlantResults, RejectRecord, StreamIn, StreamOut};
 use super::{
     Body, CsvRow, Failure, FaultPlan, Freshness, LatencyRecord, Ports, Process, ProcessArgs, Role,
     RunEnd, Setup, Telemetry, csv_fields, joint_columns, lifecycle,
@@ -62,7 +60,7 @@ use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
 use crate::executor::{CycleHistogram, ExecutorConfig, ExecutorReport};
 use crate::scenario::{ArmDynamics, JOINTS, Window};
-use crate::wiring::{ContactKind, ForceSensing, TASK_DIM, World, resize};
+use crate::wiring::{ContactKind, ForceSensing, TASK_DIM, World, by_reason, resize};
 
 /// How long the plant spins on `receive()` for the awaited torque before it sleeps
 /// between polls, at most (and at most a fifth of the period).

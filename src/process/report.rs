@@ -12,12 +12,12 @@
 //! assert!(serde_json::from_str::<StreamIn>(r#"{"stream": "x"}"#).is_err());
 //! ```
 
-use std::collections::BTreeMap;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
 use crate::executor::{CycleHistogram, ExecutorReport, PercentileSummary};
+use crate::wiring::{ByReason, SafetySummary, by_reason};
 
 /// Percentiles (µs) and the full histogram (`.hgrm` text, µs) of one latency.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -173,17 +173,6 @@ impl InjectedRecord {
     }
 }
 
-/// Counts per reason (rejections), by name.
-pub type ByReason = BTreeMap<String, u64>;
-
-/// `rejected.iter()` of a guard's counters, as names.
-pub fn by_reason(c: &rt_core::safety::RejectCounters) -> ByReason {
-    c.iter()
-        .filter(|(_, n)| *n > 0)
-        .map(|(r, n)| (r.name().to_string(), n))
-        .collect()
-}
-
 /// One safety event at simulated time `t_s` (tick `tick`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EventRecord {
@@ -195,22 +184,16 @@ pub struct EventRecord {
     pub event: String,
 }
 
-/// The controller's safety pipeline counters, with the names of `teleop sim`'s `safety`.
+/// The controller's safety pipeline counters: `teleop sim`'s `safety` object (its fields
+/// flattened in), and what only the process reports.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SafetyRecord {
-    pub master_accepted: u64,
-    pub master_rejected: u64,
-    pub master_rejected_by_reason: ByReason,
-    pub states_rejected: u64,
+    /// As `teleop sim` counts them; `brake_ticks` are the controller's brake requests.
+    #[serde(flatten)]
+    pub counters: SafetySummary,
     pub states_rejected_by_reason: ByReason,
-    pub states_missed: u64,
-    pub states_extrapolated: u64,
-    pub safe_stop_ticks: u64,
-    pub brake_ticks: u64,
     /// Ticks after the plant reported its brake (nothing commanded, observer frozen).
     pub plant_braked_ticks: u64,
-    pub torque_clamped: u64,
-    pub torque_replaced: u64,
     /// Safety events (master watchdog modes, plant state lost, safe stops, the plant's
     /// brake), oldest first.
     pub events: Vec<EventRecord>,
@@ -419,18 +402,9 @@ pub(crate) fn safety_record(
     events_dropped: u64,
 ) -> SafetyRecord {
     SafetyRecord {
-        master_accepted: c.master_accepted,
-        master_rejected: c.master_rejected.total(),
-        master_rejected_by_reason: by_reason(&c.master_rejected),
-        states_rejected: c.states_rejected.total(),
+        counters: SafetySummary::of(c),
         states_rejected_by_reason: by_reason(&c.states_rejected),
-        states_missed: c.states_missed,
-        states_extrapolated: c.states_extrapolated,
-        safe_stop_ticks: c.safe_stop_ticks,
-        brake_ticks: c.brake_ticks,
         plant_braked_ticks: c.plant_braked_ticks,
-        torque_clamped: c.torque_clamped,
-        torque_replaced: c.torque_replaced,
         events,
         events_dropped,
     }

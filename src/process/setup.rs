@@ -317,11 +317,7 @@ pub(crate) fn check_rate<const N: usize, D>(scenario: &Scenario<N, D>) -> Result
             scenario.run.period_ns
         ));
     }
-    let required = rt_core::pipeline::required_line_capacity(
-        scenario.delay.max_delay_ns(),
-        scenario.run.period_ns,
-        scenario.safety.master_lookahead_periods(),
-    );
+    let required = scenario.delay_line_samples();
     if required > LINK_CAPACITY {
         return Err(format!(
             "delay {} at {rate} Hz needs a delay line of {required} samples; teleop run holds \

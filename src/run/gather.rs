@@ -283,24 +283,9 @@ pub fn safety_summary(
     ctl: &crate::process::report::ControllerResults,
     plant_braked_ticks: u64,
 ) -> SafetySummary {
-    let s = &ctl.safety;
     SafetySummary {
-        master_accepted: s.master_accepted,
-        master_rejected: s.master_rejected,
-        master_rejected_by_reason: rt_core::safety::RejectReason::ALL
-            .iter()
-            .filter_map(|r| {
-                let v = s.master_rejected_by_reason.get(r.name()).copied()?;
-                (v > 0).then_some((r.name(), v))
-            })
-            .collect(),
-        states_rejected: s.states_rejected,
-        states_missed: s.states_missed,
-        states_extrapolated: s.states_extrapolated,
-        safe_stop_ticks: s.safe_stop_ticks,
         brake_ticks: plant_braked_ticks,
-        torque_clamped: s.torque_clamped,
-        torque_replaced: s.torque_replaced,
+        ..ctl.safety.counters.clone()
     }
 }
 

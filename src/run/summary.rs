@@ -194,7 +194,7 @@ fn judge<const N: usize, D>(
                 ));
             }
         }
-        let rejected = c.safety.master_rejected + c.safety.states_rejected;
+        let rejected = c.safety.counters.master_rejected + c.safety.counters.states_rejected;
         if rejected > 0 {
             notices.push(format!(
                 "{rejected} samples rejected by the controller's guards"

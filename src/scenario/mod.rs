@@ -86,6 +86,17 @@ impl<const N: usize, D> Scenario<N, D> {
     pub fn emulated_delay(&self) -> Option<&DelayProfile> {
         (self.delay_mode == DelayMode::Emulated).then_some(&self.delay)
     }
+
+    /// The samples the pipeline's delay line needs for the largest delay at this rate,
+    /// with the master watchdog's lookahead ([`rt_core::pipeline::required_line_capacity`]);
+    /// at most [`MAX_DELAY_LINE_SAMPLES`] in a checked scenario.
+    pub fn delay_line_samples(&self) -> usize {
+        rt_core::pipeline::required_line_capacity(
+            self.delay.max_delay_ns(),
+            self.run.period_ns,
+            self.safety.master_lookahead_periods(),
+        )
+    }
 }
 
 /// Where the delay `T(t)` comes from.

@@ -171,11 +171,7 @@ fn run_inner<const N: usize, D: ArmDynamics<N>>(
     figures: Option<&mut TraceBuilder>,
     schedule: Option<&Schedule>,
 ) -> Result<Run<N>, SimError> {
-    let required = rt_core::pipeline::required_line_capacity(
-        scenario.delay.max_delay_ns(),
-        scenario.run.period_ns,
-        scenario.safety.master_lookahead_periods(),
-    );
+    let required = scenario.delay_line_samples();
     let small = required <= SMALL_LINE;
     // The pipeline's delay line lives on the stack (it is a fixed-size heapless ring, the
     // same type the controller process uses), so give the loop a thread whose stack holds

@@ -1,7 +1,7 @@
 //! What a run records per tick, and what it produced.
 
 use rt_core::pipeline::PipelineCounters;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::SimError;
 use crate::scenario::JOINTS;
@@ -154,15 +154,28 @@ pub struct Run<const N: usize = JOINTS> {
     pub failure: Option<SimError>,
 }
 
-/// What the safety pipeline counted over a run (the `safety` object of the JSON).
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+/// Counts per reason (rejections), by name.
+pub type ByReason = std::collections::BTreeMap<String, u64>;
+
+/// `rejected.iter()` of a guard's counters, as names (only reasons that occurred).
+pub fn by_reason(c: &rt_core::safety::RejectCounters) -> ByReason {
+    c.iter()
+        .filter(|(_, n)| *n > 0)
+        .map(|(r, n)| (r.name().to_string(), n))
+        .collect()
+}
+
+/// What the safety pipeline counted over a run: the `safety` object of `teleop sim`'s and
+/// `teleop run`'s JSON, and (flattened) of the controller process's
+/// ([`crate::process::report::SafetyRecord`]).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct SafetySummary {
     /// Master samples accepted into the delay line.
     pub master_accepted: u64,
     /// Master samples rejected, total.
     pub master_rejected: u64,
     /// Master samples rejected, by reason (only reasons that occurred).
-    pub master_rejected_by_reason: std::collections::BTreeMap<&'static str, u64>,
+    pub master_rejected_by_reason: ByReason,
     /// Slave states rejected, total.
     pub states_rejected: u64,
     /// Ticks without a fresh slave state.
@@ -184,12 +197,7 @@ impl SafetySummary {
         Self {
             master_accepted: c.master_accepted,
             master_rejected: c.master_rejected.total(),
-            master_rejected_by_reason: c
-                .master_rejected
-                .iter()
-                .filter(|(_, n)| *n > 0)
-                .map(|(r, n)| (r.name(), n))
-                .collect(),
+            master_rejected_by_reason: by_reason(&c.master_rejected),
             states_rejected: c.states_rejected.total(),
             states_missed: c.states_missed,
             states_extrapolated: c.states_extrapolated,
