@@ -484,14 +484,14 @@ fn root_paths(path: &str, src: &str) -> Vec<(usize, String)> {
             continue;
         }
         let close = matching_close(&toks, after_root).expect("a closed use group");
-        let mut depth = 0usize;
+        let mut nesting = 0usize;
         for j in after_root..close {
             match text(j) {
-                "{" => depth += 1,
-                "}" => depth -= 1,
+                "{" => nesting += 1,
+                "}" => nesting -= 1,
                 _ => {}
             }
-            if depth == 1 && matches!(text(j), "{" | ",") && text(j + 1).starts_with(is_ident) {
+            if nesting == 1 && matches!(text(j), "{" | ",") && text(j + 1).starts_with(is_ident) {
                 out.push((toks[j + 1].0, text(j + 1).to_string()));
             }
         }
@@ -499,8 +499,8 @@ fn root_paths(path: &str, src: &str) -> Vec<(usize, String)> {
     out
 }
 
-/// What `layering` finds wrong: `tree` is the layout's entries, `sources` the crate's files
-/// (`src/...` paths); lib.rs declares the modules and main.rs is not one.
+/// Where the code and the layout tree disagree: `tree` is the tree's entries, `sources`
+/// the crate's files (`src/...` paths); lib.rs declares the modules and main.rs is not one.
 fn layering_problems(
     tree: &[(String, usize, BTreeSet<String>)],
     sources: &[(String, String)],
@@ -596,7 +596,7 @@ fn layering_problems(
 }
 
 #[test]
-fn each_module_imports_exactly_what_the_layout_lists_above_it() {
+fn each_module_imports_exactly_what_the_layout_lists_before_it() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let doc = std::fs::read_to_string(root.join("docs/architecture.md")).expect("architecture.md");
     let tree = layout_entries(&doc);
@@ -664,7 +664,7 @@ mod layers {
             p,
             ["architecture.md:10: `c` lists `b`, which it does not import"]
         );
-        // a imports c: unlisted, and c stands below it.
+        // a imports c, which its entry does not list (and which comes after it).
         let mut f = files("use crate::{a, b};\n");
         f[1].1.push_str("fn g() { crate::c::h(); }\n");
         let p = layering_problems(&tree, &f);

@@ -24,8 +24,8 @@
 //! 5. `P::finish` turns the process's counters into its typed results (and may put a
 //!    failure of its own first), and drops its iceoryx2 node and ports, so that peers see
 //!    it leave before the results are written;
-//! 6. `ROLE.json` written ([`write_json`], the one JSON writer), and the exit code ([`finish`]): 0, or 1 with
-//!    the failure or a write error printed.
+//! 6. `ROLE.json` written ([`write_json`], the one JSON writer), and the exit code
+//!    ([`finish`]): 0, or 1 with the failure or a write error printed.
 
 use std::io;
 use std::path::Path;
