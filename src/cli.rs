@@ -5,6 +5,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+use crate::process::Launch;
 use crate::run::{MasterLink, RunArgs};
 
 /// Real-time SMC-DOB control for delayed bilateral surgical teleoperation.
@@ -79,9 +80,9 @@ pub fn main(cli: Cli) -> ExitCode {
         Some(Command::Console(_)) => without_zenoh("console"),
         #[cfg(not(feature = "zenoh"))]
         Some(Command::Patient(_)) => without_zenoh("patient"),
-        Some(Command::Master(args)) => crate::process::master::main(&args),
-        Some(Command::Controller(args)) => crate::process::controller::main(&args),
-        Some(Command::Plant(args)) => crate::process::plant::main(&args),
+        Some(Command::Master(args)) => crate::process::main(Launch::Master(&args)),
+        Some(Command::Controller(args)) => crate::process::main(Launch::Controller(&args)),
+        Some(Command::Plant(args)) => crate::process::main(Launch::Plant(&args)),
         Some(Command::Soak(args)) => crate::soak::main(&args),
         Some(Command::Arm(args)) => crate::arm::command::main(&args),
         Some(Command::Replay(args)) => crate::recording::command::main(&args),

@@ -59,8 +59,8 @@ use super::report::{
     StreamIn, StreamOut, describe_event, safety_record,
 };
 use super::{
-    Body, CsvRow, Failure, FaultPlan, Freshness, Process, ProcessArgs, Role, RunEnd, Setup,
-    Telemetry, csv_fields, joint_columns, lifecycle,
+    CsvRow, Failure, FaultPlan, Freshness, Process, ProcessArgs, Role, RunEnd, Setup, Telemetry,
+    csv_fields, joint_columns,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
@@ -549,20 +549,6 @@ impl<const N: usize, D: ArmDynamics<N>> ControllerCycle<N, D> {
     /// Steps the control law faulted on.
     pub fn controller_faults(&self) -> u64 {
         self.pipeline.controller().fault_count()
-    }
-}
-
-/// `teleop controller`.
-pub fn main(args: &ControllerArgs) -> ExitCode {
-    super::start(Role::Controller, &args.common, ControllerMain(args))
-}
-
-/// The controller's body, for the scenario's joint count.
-struct ControllerMain<'a>(&'a ControllerArgs);
-
-impl Body for ControllerMain<'_> {
-    fn run<const N: usize, D: ArmDynamics<N>>(self, setup: Setup<N, D>) -> ExitCode {
-        lifecycle::run::<N, D, ControllerCycle<N, D>>(self.0, setup)
     }
 }
 

@@ -24,8 +24,8 @@ use shm_bridge::{ForceFeedback, MasterCommand, Message};
 
 use super::report::{InjectedRecord, MasterResults, RejectRecord, StreamIn, StreamOut};
 use super::{
-    Body, CsvRow, Failure, FaultPlan, Freshness, Ports, Process, ProcessArgs, Role, RunEnd, Setup,
-    Telemetry, csv_fields, joint_columns, lifecycle,
+    CsvRow, Failure, FaultPlan, Freshness, Ports, Process, ProcessArgs, Role, RunEnd, Setup,
+    Telemetry, csv_fields, joint_columns,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
@@ -147,20 +147,6 @@ impl FeedbackGuard {
 
 /// What the master publishes and receives.
 type MasterPorts<const N: usize> = Ports<MasterCommand<N>, ForceFeedback<N>>;
-
-/// `teleop master`.
-pub fn main(args: &MasterArgs) -> ExitCode {
-    super::start(Role::Master, &args.common, MasterMain(args))
-}
-
-/// The master's body, for the scenario's joint count.
-struct MasterMain<'a>(&'a MasterArgs);
-
-impl Body for MasterMain<'_> {
-    fn run<const N: usize, D: ArmDynamics<N>>(self, setup: Setup<N, D>) -> ExitCode {
-        lifecycle::run::<N, D, MasterCycle<N>>(self.0, setup)
-    }
-}
 
 /// The master's work for one tick (see the module docs), with everything it touches
 /// allocated and its ports connected before tick 0: [`MasterCycle::tick`] allocates

@@ -40,14 +40,15 @@ mod setup;
 
 use std::fmt;
 use std::path::PathBuf;
+use std::process::ExitCode;
 use std::str::FromStr;
 
 use shm_bridge::BridgeError;
 
 pub(crate) use lifecycle::{CsvRow, Process, RunEnd, Telemetry};
-pub(crate) use setup::{Body, Ports, Setup, check_rate, finish, start};
+pub(crate) use setup::{Ports, Setup, check_rate, finish};
 
-use crate::scenario::{JOINTS, Overrides, SafetyArgs, ScenarioArgs};
+use crate::scenario::{ArmDynamics, JOINTS, Overrides, SafetyArgs, ScenarioArgs};
 
 /// The arguments every process takes. `teleop run` passes the same values to all three.
 #[derive(Debug, Clone, clap::Args)]
@@ -128,6 +129,57 @@ impl Role {
             Self::Plant => 70,
         }
     }
+}
+
+/// `teleop master`, `teleop controller` or `teleop plant`, with its arguments: the one
+/// dispatch of a process on its scenario's joint count and arm.
+#[derive(Clone, Copy, Debug)]
+pub enum Launch<'a> {
+    /// `teleop master`: [`master::MasterCycle`].
+    Master(&'a master::MasterArgs),
+    /// `teleop controller`: [`controller::ControllerCycle`].
+    Controller(&'a controller::ControllerArgs),
+    /// `teleop plant`: [`plant::PlantCycle`].
+    Plant(&'a plant::PlantArgs),
+}
+
+impl Launch<'_> {
+    /// The process this starts.
+    pub fn role(self) -> Role {
+        match self {
+            Self::Master(_) => Role::Master,
+            Self::Controller(_) => Role::Controller,
+            Self::Plant(_) => Role::Plant,
+        }
+    }
+
+    /// The arguments all three take.
+    pub fn common(&self) -> &ProcessArgs {
+        match self {
+            Self::Master(args) => &args.common,
+            Self::Controller(args) => &args.common,
+            Self::Plant(args) => &args.common,
+        }
+    }
+
+    /// Runs the process's cycle in its lifecycle on the scenario's arm (a closure cannot
+    /// be generic: this is where `N` and `D` meet the process).
+    fn run<const N: usize, D: ArmDynamics<N>>(self, setup: Setup<N, D>) -> ExitCode {
+        match self {
+            Self::Master(args) => lifecycle::run::<N, D, master::MasterCycle<N>>(args, setup),
+            Self::Controller(args) => {
+                lifecycle::run::<N, D, controller::ControllerCycle<N, D>>(args, setup)
+            }
+            Self::Plant(args) => lifecycle::run::<N, D, plant::PlantCycle<N, D>>(args, setup),
+        }
+    }
+}
+
+/// Runs the process `launch` names until its run ends. The exit code is 0 for a run that
+/// completed or was stopped by a signal, 1 for a failed one, and 2 for unusable
+/// arguments.
+pub fn main(launch: Launch<'_>) -> ExitCode {
+    setup::start(launch)
 }
 
 /// Ticks a `nan@S` or `range@S` fault corrupts, from the first one at `S`.

@@ -53,8 +53,8 @@ use shm_bridge::{Message, SlaveState, Subscriber, TorqueCommand};
 
 use super::report::{BrakeRecord, InjectedRecord, PlantResults, RejectRecord, StreamIn, StreamOut};
 use super::{
-    Body, CsvRow, Failure, FaultPlan, Freshness, LatencyRecord, Ports, Process, ProcessArgs, Role,
-    RunEnd, Setup, Telemetry, csv_fields, joint_columns, lifecycle,
+    CsvRow, Failure, FaultPlan, Freshness, LatencyRecord, Ports, Process, ProcessArgs, Role,
+    RunEnd, Setup, Telemetry, csv_fields, joint_columns,
 };
 use crate::atomic_file::AtomicFile;
 use crate::executor::clock::now_ns;
@@ -194,20 +194,6 @@ impl<const N: usize> Inbox<N> {
 
 /// What the plant publishes and receives.
 type PlantPorts<const N: usize> = Ports<SlaveState<N>, TorqueCommand<N>>;
-
-/// `teleop plant`.
-pub fn main(args: &PlantArgs) -> ExitCode {
-    super::start(Role::Plant, &args.common, PlantMain(args))
-}
-
-/// The plant's body, for the scenario's joint count.
-struct PlantMain<'a>(&'a PlantArgs);
-
-impl Body for PlantMain<'_> {
-    fn run<const N: usize, D: ArmDynamics<N>>(self, setup: Setup<N, D>) -> ExitCode {
-        lifecycle::run::<N, D, PlantCycle<N, D>>(self.0, setup)
-    }
-}
 
 /// The plant's times on the tick grid, ns.
 #[derive(Clone, Copy, Debug)]

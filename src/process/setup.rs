@@ -9,10 +9,10 @@ use std::time::Duration;
 
 use shm_bridge::{Bridge, BridgeError, Instance, Message, Publisher, Subscriber};
 
-use super::{Failure, FaultPlan, ProcessArgs, Role};
+use super::{Failure, FaultPlan, Launch, ProcessArgs, Role};
 use crate::atomic_file::AtomicFile;
 use crate::executor::{ExecutorConfig, ExecutorError, ExecutorReport, clock};
-use crate::scenario::{self, ArmDynamics, JOINTS, Scenario};
+use crate::scenario::{self, JOINTS, Scenario};
 use crate::wiring::LINK_CAPACITY;
 
 /// The two ports of the master or of the plant on its own bridge node: the stream it
@@ -90,17 +90,12 @@ impl CsvRows {
     }
 }
 
-/// A process's body, run on the [`Setup`] of its scenario's joint count `N` and arm `D`
-/// (a closure cannot be generic: this is the one dispatch of a process).
-pub(crate) trait Body: Send {
-    /// Runs the process.
-    fn run<const N: usize, D: ArmDynamics<N>>(self, setup: Setup<N, D>) -> ExitCode;
-}
-
 /// A process's `main`: on a thread with a big stack ([`on_big_stack`]), with the
 /// SIGINT/SIGTERM stop flag installed and its [`Setup`] loaded (exit 2, the reason
-/// printed, when the arguments are unusable), runs `body` for the scenario's arm.
-pub(crate) fn start(role: Role, args: &ProcessArgs, body: impl Body) -> ExitCode {
+/// printed, when the arguments are unusable), runs `launch`'s cycle for the scenario's
+/// arm.
+pub(crate) fn start(launch: Launch<'_>) -> ExitCode {
+    let (role, args) = (launch.role(), launch.common());
     // SAFETY: getppid cannot fail.
     let parent = unsafe { libc::getppid() };
     let code = on_big_stack(role, || {
@@ -116,7 +111,7 @@ pub(crate) fn start(role: Role, args: &ProcessArgs, body: impl Body) -> ExitCode
             Err(e) => return fail(e.to_string()),
         };
         crate::with_scenario!(&any, sc => match Setup::load(role, args, sc.clone(), source) {
-            Ok(setup) => body.run(setup),
+            Ok(setup) => launch.run(setup),
             Err(code) => code,
         })
     });
