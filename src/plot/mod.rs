@@ -58,15 +58,8 @@ pub struct PlotArgs {
     /// Directory the figures are written to (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-    /// Image format.
-    #[arg(long, value_enum, default_value_t = ImageFormat::Svg)]
-    pub format: ImageFormat,
-    /// Time window of the torque zoom, in seconds (default: 0.2 s at 3/4 of the run).
-    #[arg(long, value_name = "T0:T1", value_parser = parse_window)]
-    pub zoom: Option<(f64, f64)>,
-    /// Scenario name for the titles (default: the trace's file stem).
-    #[arg(long)]
-    pub title: Option<String>,
+    #[command(flatten)]
+    pub figures: FigureArgs,
     /// Also plot this extra trace column against time (repeatable).
     #[arg(long = "column", value_name = "NAME")]
     pub columns: Vec<String>,
@@ -117,15 +110,36 @@ pub struct CompareArgs {
     /// Legend labels, one per trace, comma separated (default: the file stems).
     #[arg(long, value_delimiter = ',')]
     pub labels: Vec<String>,
+    #[command(flatten)]
+    pub figures: FigureArgs,
+}
+
+/// How `teleop plot` and `teleop compare` draw their figures.
+#[derive(Debug, Clone, clap::Args)]
+pub struct FigureArgs {
     /// Image format.
     #[arg(long, value_enum, default_value_t = ImageFormat::Svg)]
     pub format: ImageFormat,
-    /// Time window of the zoom figure, in seconds (always drawn for tau).
+    /// Time window of the zoom figures, in seconds (default: 0.2 s at 3/4 of the run;
+    /// `teleop compare` draws one for tau, or for any quantity when this is given).
     #[arg(long, value_name = "T0:T1", value_parser = parse_window)]
     pub zoom: Option<(f64, f64)>,
-    /// Title prefix (default: "compare").
+    /// Title, or title prefix (default: the trace's file stem for `teleop plot`, "compare"
+    /// for `teleop compare`).
     #[arg(long)]
     pub title: Option<String>,
+}
+
+impl FigureArgs {
+    /// The figure options these give, titled `default_title` unless `--title` is given.
+    fn options(&self, default_title: impl FnOnce() -> String) -> FigureOptions {
+        FigureOptions {
+            title: self.title.clone().unwrap_or_else(default_title),
+            format: self.format,
+            zoom: self.zoom,
+            extra_columns: Vec::new(),
+        }
+    }
 }
 
 /// Parses `T0:T1` (seconds).
@@ -184,10 +198,8 @@ fn run_plot(args: &PlotArgs) -> Result<Vec<PathBuf>, PlotError> {
     if let Some(path) = &args.trace {
         let trace = read_trace(path)?;
         let options = FigureOptions {
-            title: args.title.clone().unwrap_or_else(|| stem(path)),
-            format: args.format,
-            zoom: args.zoom,
             extra_columns: args.columns.clone(),
+            ..args.figures.options(|| stem(path))
         };
         written.extend(write_trace_figures(&trace, &args.out, &options)?);
     }
@@ -197,14 +209,17 @@ fn run_plot(args: &PlotArgs) -> Result<Vec<PathBuf>, PlotError> {
             .iter()
             .map(|p| hgrm::read_hgrm(p, args.hgrm_unit.us_per_value()))
             .collect::<Result<Vec<_>, _>>()?;
-        let title = args
-            .title
-            .clone()
-            .unwrap_or_else(|| "Latency distribution".into());
+        let figures = args.figures.options(|| "Latency distribution".into());
         let path = args
             .out
-            .join(format!("latency.{}", args.format.extension()));
-        latency::write_curves_plot(&curves, args.deadline_us, &title, &path, args.format)?;
+            .join(format!("latency.{}", figures.format.extension()));
+        latency::write_curves_plot(
+            &curves,
+            args.deadline_us,
+            &figures.title,
+            &path,
+            figures.format,
+        )?;
         written.push(path);
     }
     Ok(written)
@@ -234,11 +249,6 @@ fn run_compare(args: &CompareArgs) -> Result<Vec<PathBuf>, PlotError> {
         args.labels.clone()
     };
     let runs: Vec<(&str, &Trace)> = labels.iter().map(String::as_str).zip(&traces).collect();
-    let options = FigureOptions {
-        title: args.title.clone().unwrap_or_else(|| "compare".into()),
-        format: args.format,
-        zoom: args.zoom,
-        extra_columns: Vec::new(),
-    };
+    let options = args.figures.options(|| "compare".into());
     write_comparison(&runs, args.quantity, args.joint, &args.out, &options)
 }
