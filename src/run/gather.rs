@@ -31,16 +31,6 @@ pub struct Gathered<const N: usize = JOINTS> {
     pub joined_ticks: u64,
     /// Joined ticks without a controller row (skipped controller cycles).
     pub controller_rows_missing: u64,
-    /// Ticks whose torque did not answer the tick's own state, within the joined ones.
-    pub late_torques_joined: u64,
-    /// Ticks where the controller used an older state, within the joined ones.
-    pub stale_states_joined: u64,
-    /// The first tick with the brake request (the pipeline lost the plant state).
-    pub first_brake_tick: Option<u64>,
-    /// The first tick of the safe stop (the pipeline lost the master).
-    pub first_safe_stop_tick: Option<u64>,
-    /// Its mode code (4 master lost, 5 deadline overruns, 6 requested).
-    pub first_safe_stop_mode: Option<u8>,
     /// The processes whose rows end before the run's last tick, with their last tick
     /// (`None`: no row at all).
     pub ended_early: Vec<(&'static str, Option<u64>)>,
@@ -82,14 +72,6 @@ pub fn join<const N: usize, D: ArmDynamics<N>>(
         None => None,
     };
     let record = joined.record;
-    let first_brake_tick = record.brake.iter().position(|b| *b).map(|k| k as u64);
-    // Modes 4-6 are the safe stop (rt_core::pipeline::SlaveMode::code).
-    let first_safe_stop_tick = record
-        .mode
-        .iter()
-        .position(|m| (4..=6).contains(m))
-        .map(|k| k as u64);
-    let first_safe_stop_mode = first_safe_stop_tick.map(|k| record.mode[k as usize]);
     let ended_early = files.ended_early(sc.run.ticks)?;
     let run = Run {
         record,
@@ -103,11 +85,6 @@ pub fn join<const N: usize, D: ArmDynamics<N>>(
         record: run.record,
         joined_ticks: k,
         controller_rows_missing: joined.controller_rows_missing,
-        late_torques_joined: joined.late_torques,
-        stale_states_joined: joined.stale_states,
-        first_brake_tick,
-        first_safe_stop_tick,
-        first_safe_stop_mode,
         ended_early,
     })
 }
@@ -126,8 +103,6 @@ struct Joined<const N: usize> {
     record: Record<N>,
     ticks: u64,
     controller_rows_missing: u64,
-    late_torques: u64,
-    stale_states: u64,
 }
 
 impl Files {
@@ -164,20 +139,16 @@ impl Files {
         let p_rows = plant.by_tick()?;
         let c_ref = ctl.cols::<N>("q_ref")?;
         let c_dhat = ctl.cols::<N>("d_hat")?;
-        let c_state_seq = ctl.col("state_seq")?;
         let c_mode = ctl.col("mode")?;
         let p_brake = plant.col("brake")?;
         let p_q = plant.cols::<N>("q_s")?;
         let p_tau = plant.cols::<N>("tau")?;
         let p_d = plant.cols::<N>("d")?;
-        let p_on_time = plant.col("on_time")?;
         let observer = sc.controller.observer_x.is_some();
         let mut joined = Joined {
             record: Record::default(),
             ticks: 0,
             controller_rows_missing: 0,
-            late_torques: 0,
-            stale_states: 0,
         };
         // Before the controller's first row: no estimate, waiting.
         let mut d_hat = [0.0; N];
@@ -191,9 +162,6 @@ impl Files {
                 Some(c) => {
                     d_hat = std::array::from_fn(|j| c[c_dhat[j]]);
                     mode = c[c_mode] as u8;
-                    if c[c_state_seq] as u64 != k {
-                        joined.stale_states += 1;
-                    }
                     std::array::from_fn(|j| c[c_ref[j]])
                 }
                 // A skipped controller cycle: the plant held the last torque and the last
@@ -206,9 +174,6 @@ impl Files {
                     }
                 }
             };
-            if p[p_on_time] == 0.0 {
-                joined.late_torques += 1;
-            }
             let tick = JoinedTick {
                 q_s: std::array::from_fn(|j| p[p_q[j]]),
                 q_ref,
