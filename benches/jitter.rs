@@ -162,7 +162,7 @@ fn run<const N: usize, D: ArmDynamics<N>>(sc: &Scenario<N, D>, cycles: u64) -> R
     };
     assert_eq!(cfg.period_ns(), period_ns, "scenario and executor agree");
     let mut plant = Plant::new(
-        sc.arm_true,
+        sc.arm.truth,
         sc.disturbance.clone(),
         sc.initial,
         sc.run.rk4_substeps,

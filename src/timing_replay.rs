@@ -254,7 +254,7 @@ pub(crate) fn replay<const CAP: usize, const N: usize, D: ArmDynamics<N>>(
         };
         plant_rows.push((
             tau,
-            lumped_disturbance(&sc.arm_nominal, &before, &qdd, &tau),
+            lumped_disturbance(&sc.arm.nominal, &before, &qdd, &tau),
         ));
         done.states.push(*plant.state());
         done.forces
@@ -483,7 +483,7 @@ fn skipped_reference<const N: usize, D>(
     masters: &[Option<MasterSample<N>>],
     t_ns: i64,
 ) -> Vector<N> {
-    let newest = (t_ns - sc.delay.delay_ns(t_ns)).div_euclid(sc.run.period_ns);
+    let newest = (t_ns - sc.delay.profile.delay_ns(t_ns)).div_euclid(sc.run.period_ns);
     (0..=newest)
         .rev()
         .find_map(|m| masters.get(m as usize).copied().flatten())

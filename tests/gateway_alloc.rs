@@ -199,7 +199,7 @@ fn through_gateways<const N: usize, D: ArmDynamics<N>>(sc: &Scenario<N, D>, tag:
         assert_eq!(counters.master_accepted, TICKS, "{counters:?}");
         // The relayed samples drove the tracking: live from the scenario's delay on
         // (plus a margin for the start).
-        let delay_ticks = (sc.delay.max_delay_ns() / period) as usize;
+        let delay_ticks = (sc.delay.profile.max_delay_ns() / period) as usize;
         let live_from = delay_ticks + 500;
         assert!(live_from < TICKS as usize);
         assert!(

@@ -239,7 +239,7 @@ fn dob_compensates_model_error() {
                 1,
             );
         let s = scenario::parse(&text, name, None, &Overrides::default()).expect("valid");
-        assert!(s.disturbance.terms().is_empty() && s.arm_true != s.arm_nominal);
+        assert!(s.disturbance.terms().is_empty() && s.arm.truth != s.arm.nominal);
         run_scenario(&s)
     };
     let dob = no_disturbance("paper-sim-smc-dob");

@@ -85,9 +85,9 @@ fn the_6_joint_world_plant_steps_allocate_nothing() {
         let t = k as f64 * dt;
         let state = *plant.state();
         // Gravity compensation on the nominal model: the heavier true arm sinks slowly.
-        let tau = sc.arm_nominal.gravity(&state.q);
+        let tau = sc.arm.nominal.gravity(&state.q);
         let qdd = plant.advance(t, &tau, dt).expect("finite");
-        let d = lumped_disturbance(&sc.arm_nominal, &state, &qdd, &tau);
+        let d = lumped_disturbance(&sc.arm.nominal, &state, &qdd, &tau);
         let (f_e, _) = sensing.sense(plant.disturbance(), plant.state());
         checksum += d[1] + f_e[0];
     }

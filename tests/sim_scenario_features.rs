@@ -66,9 +66,9 @@ fn a_scenario_using_every_section_parses_and_runs() {
     let s = scenario::parse(FILE, "features.toml", None, &Overrides::default()).expect("valid");
     assert_eq!(s.name, "features");
     assert_eq!(s.disturbance.terms().len(), 2);
-    assert_eq!(s.arm_true.m1_kg, 10.5);
-    assert_eq!(s.arm_nominal.m1_kg, 10.0);
-    assert_eq!(s.delay.delay_ns(3_000_000_000), 300_000_000);
+    assert_eq!(s.arm.truth.m1_kg, 10.5);
+    assert_eq!(s.arm.nominal.m1_kg, 10.0);
+    assert_eq!(s.delay.profile.delay_ns(3_000_000_000), 300_000_000);
     let run = sim::run(&s, None).expect("starts");
     assert!(run.failure.is_none(), "{:?}", run.failure);
     let summary = sim::summarize(&s, &run);
@@ -109,7 +109,7 @@ delay_s = 1.0
         ),
         (1000.0, 20.0, 4, 2.0)
     );
-    assert_eq!(s.arm_true, rt_core::TwoLinkArm::PAPER);
+    assert_eq!(s.arm.truth, rt_core::TwoLinkArm::PAPER);
     assert!(s.disturbance.terms().is_empty());
     assert!(s.controller.torque_limit.limit_nm.is_none());
 }

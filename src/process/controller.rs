@@ -223,13 +223,13 @@ impl<const N: usize, D: ArmDynamics<N>> ControllerCycle<N, D> {
         let pipeline = Pipeline::new(
             crate::wiring::pipeline_config(sc, t0_ns),
             controller,
-            sc.arm_nominal,
+            sc.arm.nominal,
         )
         .map_err(|e| format!("safety pipeline: {e}"))?;
         // A silent master is held, then safe-stopped by the pipeline; only after that (the
         // emulated delay plus the hold and stop timeouts) is it declared dead.
         let wd = sc.safety.master_watchdog;
-        let grace_ns = sc.delay.max_delay_ns() + wd.hold_timeout_ns + wd.stop_timeout_ns;
+        let grace_ns = sc.delay.profile.max_delay_ns() + wd.hold_timeout_ns + wd.stop_timeout_ns;
         let master_periods = stale_periods + (grace_ns / sc.run.period_ns.max(1)) as u64;
         let ports = open_ports(instance).map_err(|e| e.to_string())?;
         Ok(Self {
@@ -255,7 +255,7 @@ impl<const N: usize, D: ArmDynamics<N>> ControllerCycle<N, D> {
                 InjectedRecord::new(ForceFeedback::<N>::STREAM),
             ],
             stop_requested: None,
-            delay_meter: match sc.delay_mode {
+            delay_meter: match sc.delay.mode {
                 DelayMode::Network => Some(Box::new(DelayMeter::new()?)),
                 DelayMode::Emulated => None,
             },

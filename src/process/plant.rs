@@ -274,7 +274,7 @@ impl<const N: usize, D: ArmDynamics<N>> Process<N, D> for PlantCycle<N, D> {
         let world = World::new(sc, contact).map_err(|e| refuse(e.to_string()))?;
         let sensing = ForceSensing::new(sc.run.period_ns, args.contact)
             .map_err(|e| refuse(format!("force sensor: {e}")))?;
-        let plant = Plant::new(sc.arm_true, world, sc.initial, sc.run.rk4_substeps)
+        let plant = Plant::new(sc.arm.truth, world, sc.initial, sc.run.rk4_substeps)
             .map_err(|e| refuse(format!("plant: {e}")))?;
         let end_to_end = CycleHistogram::new(10_000_000_000).map_err(|e| refuse(e.to_string()))?;
         let brake = Brake::new(BrakeConfig::viscous(
@@ -304,7 +304,7 @@ impl<const N: usize, D: ArmDynamics<N>> Process<N, D> for PlantCycle<N, D> {
             plant,
             sensing,
             contact: args.contact,
-            nominal: sc.arm_nominal,
+            nominal: sc.arm.nominal,
             timing,
             faults: setup.faults,
             state_stall: sc.faults.as_ref().and_then(|f| f.plant_state_stall),

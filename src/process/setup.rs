@@ -317,7 +317,7 @@ pub(crate) fn check_rate<const N: usize, D>(scenario: &Scenario<N, D>) -> Result
         return Err(format!(
             "delay {} at {rate} Hz needs a delay line of {required} samples; teleop run holds \
              at most {LINK_CAPACITY} (use a shorter delay or a lower rate, or teleop sim)",
-            scenario.delay_label
+            scenario.delay.label
         ));
     }
     Ok(())

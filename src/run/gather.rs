@@ -225,7 +225,7 @@ fn delayed_master_q<const N: usize, D>(
     m_q: [usize; N],
 ) -> [f64; N] {
     let t_ns = k as i64 * sc.run.period_ns;
-    let newest = (t_ns - sc.delay.delay_ns(t_ns)).div_euclid(sc.run.period_ns);
+    let newest = (t_ns - sc.delay.profile.delay_ns(t_ns)).div_euclid(sc.run.period_ns);
     (0..=newest)
         .rev()
         .find_map(|j| m_rows.get(&(j as u64)))

@@ -349,7 +349,11 @@ pub(crate) fn remove_shared_memory(instance: &Instance) -> Vec<String> {
 fn react_ns<const N: usize, D>(args: &RunArgs, sc: &scenario::Scenario<N, D>) -> i64 {
     let stale_ns = args.safety.stale_periods(sc) as i64 * sc.run.period_ns;
     let wd = sc.safety.master_watchdog;
-    stale_ns + sc.delay.max_delay_ns() + wd.hold_timeout_ns + wd.stop_timeout_ns + 500_000_000
+    stale_ns
+        + sc.delay.profile.max_delay_ns()
+        + wd.hold_timeout_ns
+        + wd.stop_timeout_ns
+        + 500_000_000
 }
 
 pub(crate) fn default_out_dir(instance: &str) -> PathBuf {

@@ -338,7 +338,7 @@ impl<const N: usize, D> Summary<'_, N, D> {
             ("compute (controller)", "compute"),
             ("end-to-end (plant)", "end_to_end"),
         ];
-        if sc.delay_mode == DelayMode::Network {
+        if sc.delay.mode == DelayMode::Network {
             rows.push(("T(t) measured (controller)", "measured_delay"));
         }
         for (label, key) in rows {

@@ -8,8 +8,8 @@ use rt_core::{DelayModel, JointState, MasterSample, Vector};
 use super::check::{Labels, check, check_vector};
 use super::schema::{DelayFile, DelayModelKind, InitialFile, ScenarioFile, TrajectoryFile};
 use super::{
-    ArmDynamics, ControllerSettings, DelayMode, MAX_DELAY_LINE_SAMPLES, Overrides, RunSettings,
-    Scenario, ScenarioError, defaults, ranges,
+    ArmDynamics, ArmPair, ControllerSettings, DelayMode, DelaySettings, MAX_DELAY_LINE_SAMPLES,
+    Overrides, RunSettings, Scenario, ScenarioError, defaults, ranges,
 };
 
 /// What checking a file needs besides the file and its arm.
@@ -25,14 +25,12 @@ pub(super) struct Context<'a> {
 }
 
 impl ScenarioFile {
-    /// Checks every section for the `N`-joint arm `arm_name` (already resolved from
-    /// `[arm]`: its nominal and true models).
+    /// Checks every section for the `N`-joint `arm` (already resolved from `[arm]`: its
+    /// nominal and true models).
     pub(super) fn check<const N: usize, D: ArmDynamics<N>>(
         &self,
         ctx: &Context<'_>,
-        arm_name: String,
-        arm_nominal: D,
-        arm_true: D,
+        arm: ArmPair<D>,
     ) -> Result<Scenario<N, D>, ScenarioError> {
         let labels = ctx.labels;
         let mut warnings = Vec::new();
@@ -40,7 +38,7 @@ impl ScenarioFile {
         let (initial, q_m) = self.initial.check::<N>(labels)?;
         let controller = self
             .controller
-            .check(labels, &arm_nominal.inertia(&initial.q))?;
+            .check(labels, &arm.nominal.inertia(&initial.q))?;
         warn_unstable_lambda(&run, &controller, &mut warnings);
         let (delay, mut delay_label) = self.delay.check(labels)?;
         let delay_mode = match self.delay {
@@ -86,17 +84,17 @@ impl ScenarioFile {
             description: self.description.clone().unwrap_or_default(),
             run,
             controller,
-            delay,
-            delay_label,
-            delay_model,
-            delay_mode,
+            delay: DelaySettings {
+                profile: delay,
+                label: delay_label,
+                model: delay_model,
+                mode: delay_mode,
+            },
             delay_change_settle_s,
             master,
             master_rest,
             initial,
-            arm_name,
-            arm_nominal,
-            arm_true,
+            arm,
             disturbance: super::disturbance::check_all(labels, &self.disturbance)?,
             limits: self.limits.check(labels)?,
             safety,

@@ -84,7 +84,7 @@ impl<const N: usize, D> Scenario<N, D> {
     /// The delay profile the patient side emulates; `None` with `[delay] kind =
     /// "network"`.
     pub fn emulated_delay(&self) -> Option<&DelayProfile> {
-        (self.delay_mode == DelayMode::Emulated).then_some(&self.delay)
+        (self.delay.mode == DelayMode::Emulated).then_some(&self.delay.profile)
     }
 
     /// The samples the pipeline's delay line needs for the largest delay at this rate,
@@ -92,7 +92,7 @@ impl<const N: usize, D> Scenario<N, D> {
     /// at most [`MAX_DELAY_LINE_SAMPLES`] in a checked scenario.
     pub fn delay_line_samples(&self) -> usize {
         rt_core::pipeline::required_line_capacity(
-            self.delay.max_delay_ns(),
+            self.delay.profile.max_delay_ns(),
             self.run.period_ns,
             self.safety.master_lookahead_periods(),
         )
@@ -130,16 +130,8 @@ pub struct Scenario<const N: usize = JOINTS, D = TwoLinkArm> {
     pub run: RunSettings,
     /// The control law and its tuning.
     pub controller: ControllerSettings<N>,
-    /// The one-way delay `T(t)` (`T_m = T_s`).
-    pub delay: DelayProfile,
-    /// How the delay was given, e.g. `const:1s` or `paper-piecewise` (`,arrival` appended
-    /// for the arrival model).
-    pub delay_label: String,
-    /// The paper's `q_m(t - T(t))` or a FIFO network's arrivals (`[delay] model`).
-    pub delay_model: DelayModel,
-    /// Whether the delay is emulated from the profile or is the network's own (`[delay]
-    /// kind = "network"`).
-    pub delay_mode: DelayMode,
+    /// The one-way delay and how it is applied.
+    pub delay: DelaySettings,
     /// `[metrics] delay_change_settle_s`: when set, the summary reports the paper's
     /// target `e_paper` outside this long after each delay change, s.
     pub delay_change_settle_s: Option<f64>,
@@ -149,12 +141,8 @@ pub struct Scenario<const N: usize = JOINTS, D = TwoLinkArm> {
     pub master_rest: MasterSample<N>,
     /// The slave's state at t = 0.
     pub initial: JointState<N>,
-    /// The arm's name: `paper-2link` for the paper's arm, else `[arm] builtin` or `urdf`.
-    pub arm_name: String,
-    /// The model the controller and observer use.
-    pub arm_nominal: D,
-    /// The simulated arm (differs from the nominal one when there is model error).
-    pub arm_true: D,
+    /// The arm: its name, and the model the controller uses beside the simulated one.
+    pub arm: ArmPair<D>,
     /// The external disturbance on the plant.
     pub disturbance: DisturbanceSum<N>,
     /// Limits on samples and torques (`[limits]`; unchecked when absent).
@@ -165,6 +153,33 @@ pub struct Scenario<const N: usize = JOINTS, D = TwoLinkArm> {
     pub faults: Option<FaultSettings>,
     /// Things that are allowed but probably not meant (e.g. `Lambda h >= 2`).
     pub warnings: Vec<String>,
+}
+
+/// The one-way delay `T(t)` of a scenario (`T_m = T_s`).
+#[derive(Clone, Debug)]
+pub struct DelaySettings {
+    /// `T(t)`.
+    pub profile: DelayProfile,
+    /// How the delay was given, e.g. `const:1s` or `paper-piecewise` (`,arrival` appended
+    /// for the arrival model).
+    pub label: String,
+    /// The paper's `q_m(t - T(t))` or a FIFO network's arrivals (`[delay] model`).
+    pub model: DelayModel,
+    /// Whether the delay is emulated from the profile or is the network's own (`[delay]
+    /// kind = "network"`).
+    pub mode: DelayMode,
+}
+
+/// The arm of a scenario: the model the controller and observer use, and the simulated
+/// one (they differ when there is model error).
+#[derive(Clone, Debug)]
+pub struct ArmPair<D> {
+    /// `paper-2link` for the paper's arm, else `[arm] builtin` or `urdf`.
+    pub name: String,
+    /// The controller's and observer's model.
+    pub nominal: D,
+    /// The simulated arm.
+    pub truth: D,
 }
 
 /// A checked scenario of one of the joint counts a run dispatches on: the paper's
@@ -233,7 +248,7 @@ impl AnyScenario {
                     "{what} runs the paper's 2-joint arm only; scenario {} has the {}-joint arm {}",
                     other.name(),
                     other.joints(),
-                    with_scenario!(&other, sc => sc.arm_name.clone())
+                    with_scenario!(&other, sc => sc.arm.name.clone())
                 ),
             }),
         }
@@ -395,16 +410,35 @@ pub fn parse_any(
         overrides,
     };
     Ok(match (&arm, arm.joints()) {
-        (arm::ArmChoice::Paper { nominal, truth }, _) => {
-            AnyScenario::Paper(Box::new(file.check(&ctx, arm.name(), *nominal, *truth)?))
-        }
+        (arm::ArmChoice::Paper { nominal, truth }, _) => AnyScenario::Paper(Box::new(file.check(
+            &ctx,
+            ArmPair {
+                name: arm.name(),
+                nominal: *nominal,
+                truth: *truth,
+            },
+        )?)),
         (_, 6) => {
             let (nominal, truth) = arm.chains::<6>()?;
-            AnyScenario::Chain6(Box::new(file.check(&ctx, arm.name(), nominal, truth)?))
+            AnyScenario::Chain6(Box::new(file.check(
+                &ctx,
+                ArmPair {
+                    name: arm.name(),
+                    nominal,
+                    truth,
+                },
+            )?))
         }
         (_, 7) => {
             let (nominal, truth) = arm.chains::<7>()?;
-            AnyScenario::Chain7(Box::new(file.check(&ctx, arm.name(), nominal, truth)?))
+            AnyScenario::Chain7(Box::new(file.check(
+                &ctx,
+                ArmPair {
+                    name: arm.name(),
+                    nominal,
+                    truth,
+                },
+            )?))
         }
         (_, n) => {
             return Err(check::invalid(

@@ -83,7 +83,7 @@ fn overrides_are_checked_and_labelled() {
         ..Overrides::default()
     };
     let s = parse(text, "x", None, &o).expect("valid");
-    assert_eq!(s.delay, DelayProfile::PaperPiecewise);
+    assert_eq!(s.delay.profile, DelayProfile::PaperPiecewise);
     assert_eq!((s.run.period_ns, s.run.ticks), (250_000, 160_000));
 }
 
@@ -131,7 +131,7 @@ fn safety_sections_default_and_are_range_checked() {
 fn true_arm_defaults_to_nominal_field_by_field() {
     let s = with("g_mps2 = 9.8\n", "g_mps2 = 9.8\n[arm.true]\nm2_kg = 6.0\n").expect("valid");
     assert_eq!(
-        s.arm_true,
+        s.arm.truth,
         TwoLinkArm {
             m2_kg: 6.0,
             ..TwoLinkArm::PAPER
@@ -194,8 +194,8 @@ fn robust_fields_are_range_checked_and_only_allowed_where_used() {
         "kind = \"paper-piecewise\"\nmodel = \"arrival\"",
     )
     .expect("valid");
-    assert_eq!(arrival.delay_model, DelayModel::Arrival);
-    assert_eq!(arrival.delay_label, "paper-piecewise,arrival");
+    assert_eq!(arrival.delay.model, DelayModel::Arrival);
+    assert_eq!(arrival.delay.label, "paper-piecewise,arrival");
     // The robust law's fields on a paper law are an error, not ignored.
     let on_paper = with(
         "switching = \"sign\"",

@@ -99,7 +99,7 @@ pub(super) fn simulate<const CAP: usize, const N: usize, D: ArmDynamics<N>>(
             state: &state,
             out: &out,
             applied: &applied,
-            d: &lumped_disturbance(&sc.arm_nominal, &state, &qdd, &applied),
+            d: &lumped_disturbance(&sc.arm.nominal, &state, &qdd, &applied),
             target_q: &target_q,
             force: &force,
         };
@@ -154,10 +154,11 @@ impl<const N: usize> TargetView<N> {
     ) -> Vector<N> {
         let period_ns = sc.run.period_ns;
         let t_ns = k as i64 * period_ns;
-        let delay_ns = sc.delay.delay_ns(t_ns);
+        let delay_ns = sc.delay.profile.delay_ns(t_ns);
         let previous_view_ns = self.view_ns;
         self.view_ns = sc
-            .delay_model
+            .delay
+            .model
             .view(t_ns.saturating_sub(delay_ns), self.view_ns);
         let first_arrival = self.view_ns >= 0 && previous_view_ns < 0;
         if self.last_delay_ns.is_some_and(|d| d != delay_ns) || first_arrival {

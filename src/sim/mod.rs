@@ -363,7 +363,7 @@ fn main_with<const N: usize, D: ArmDynamics<N>>(args: &SimArgs, sc: &Scenario<N,
     for w in &sc.warnings {
         eprintln!("teleop sim: warning: {w}");
     }
-    if sc.delay_mode == scenario::DelayMode::Network {
+    if sc.delay.mode == scenario::DelayMode::Network {
         eprintln!(
             "teleop sim: note: [delay] kind = \"network\": the simulator has no network, so \
              T(t) = 0 here (teleop run and teleop patient measure it)"

@@ -27,10 +27,10 @@ pub fn build_controller<const N: usize, D: ArmDynamics<N>>(
     }
     match (c.kind, c.observer_x) {
         (ControllerKind::Smc, _) => Ok(TrackingController::Smc(per_joint!(
-            Smc::new(sc.arm_nominal, c.gains, c.torque_limit).map_err(setup)?
+            Smc::new(sc.arm.nominal, c.gains, c.torque_limit).map_err(setup)?
         ))),
         (ControllerKind::SmcDob, Some(x)) => Ok(TrackingController::SmcDob(per_joint!(
-            SmcDob::new(sc.arm_nominal, c.gains, x, dt_s, c.torque_limit).map_err(setup)?
+            SmcDob::new(sc.arm.nominal, c.gains, x, dt_s, c.torque_limit).map_err(setup)?
         ))),
         (ControllerKind::RobustSmcDob, Some(x)) => {
             let (Some(k), Some(shaping)) = (c.reaching_gain, c.shaping) else {
@@ -39,7 +39,7 @@ pub fn build_controller<const N: usize, D: ArmDynamics<N>>(
                 ));
             };
             Ok(TrackingController::RobustSmcDob(per_joint!(
-                RobustSmcDob::new(sc.arm_nominal, c.gains, k, x, shaping, dt_s, c.torque_limit)
+                RobustSmcDob::new(sc.arm.nominal, c.gains, k, x, shaping, dt_s, c.torque_limit)
                     .map_err(setup)?
             )))
         }
@@ -59,8 +59,8 @@ pub fn pipeline_config<const N: usize, D>(sc: &Scenario<N, D>, start_ns: i64) ->
     PipelineConfig {
         period_ns: sc.run.period_ns,
         start_ns,
-        delay: sc.delay.clone(),
-        delay_model: sc.delay_model,
+        delay: sc.delay.profile.clone(),
+        delay_model: sc.delay.model,
         master_rest: sc.master_rest,
         limits: sc.limits,
         future_tolerance_ns: s.future_tolerance_ns,
@@ -84,7 +84,7 @@ pub fn build_pipeline<const CAP: usize, const N: usize, D: ArmDynamics<N>>(
     SlavePipeline::new(
         pipeline_config(sc, start_ns),
         build_controller(sc)?,
-        sc.arm_nominal,
+        sc.arm.nominal,
     )
     .map_err(|e| SimError::Setup(format!("pipeline: {e}")))
 }

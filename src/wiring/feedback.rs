@@ -75,13 +75,13 @@ pub fn feedback_link<const N: usize, D>(
 ) -> Result<Box<FeedbackLink<N>>, CoreError> {
     let initial = ForceFeedback::from_force(&Vector::<N>::zeros());
     let horizon_ns = line_horizon_ns(
-        sc.delay.max_delay_ns(),
+        sc.delay.profile.max_delay_ns(),
         period_ns,
         sc.safety.master_lookahead_periods(),
     );
     Ok(Box::new(FeedbackLink {
         line: DelayLine::new(initial, horizon_ns, period_ns)?,
-        delay: sc.delay.clone(),
+        delay: sc.delay.profile.clone(),
         epoch_ns,
     }))
 }

@@ -82,12 +82,12 @@ impl<const N: usize> MasterMotion<N> {
     /// rest position. The surgeon's master arm is the paper's two-link arm: only for a
     /// scenario of that arm.
     pub fn new<D: ArmDynamics<N>>(sc: &Scenario<N, D>, mode: MasterMode) -> Result<Self, String> {
-        let source = match (mode, sc.arm_true.paper_arm()) {
+        let source = match (mode, sc.arm.truth.paper_arm()) {
             (MasterMode::Scripted, _) => Source::Scripted(sc.master.clone()),
             (MasterMode::Surgeon, None) => {
                 return Err(format!(
                     "--master-mode surgeon: the master arm is the paper's 2-link arm; scenario {} has the {N}-joint arm {} (use --master-mode scripted)",
-                    sc.name, sc.arm_name
+                    sc.name, sc.arm.name
                 ));
             }
             (MasterMode::Surgeon, Some(arm)) => {

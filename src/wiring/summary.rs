@@ -153,8 +153,8 @@ pub fn summarize<const N: usize, D: crate::scenario::ArmDynamics<N>>(
     Summary {
         scenario: sc.name.clone(),
         description: sc.description.clone(),
-        arm: sc.arm_true.paper_arm().is_none().then(|| ArmSummary {
-            name: sc.arm_name.clone(),
+        arm: sc.arm.truth.paper_arm().is_none().then(|| ArmSummary {
+            name: sc.arm.name.clone(),
             joints: N,
         }),
         controller: sc.controller.kind.as_str(),
@@ -163,7 +163,7 @@ pub fn summarize<const N: usize, D: crate::scenario::ArmDynamics<N>>(
         duration_s: sc.run.duration_s,
         ticks: rec.len() as u64,
         rk4_substeps: sc.run.rk4_substeps,
-        delay: sc.delay_label.clone(),
+        delay: sc.delay.label.clone(),
         window_start_s: sc.run.window_start_s,
         window_samples: rec.len() - k0,
         tracking_rms_rad: per(|m| m.tracking_rms_rad),
@@ -233,7 +233,7 @@ fn transitions<const N: usize, D>(
         })
         .collect();
     Some(TransitionSummary {
-        target: match sc.delay_model {
+        target: match sc.delay.model {
             DelayModel::Paper => "q_m(t - T(t))",
             DelayModel::Arrival => "q_m(newest delivered)",
         },

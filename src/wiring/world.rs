@@ -130,11 +130,11 @@ impl<const N: usize> World<N> {
         sc: &Scenario<N, D>,
         contact: TissueContact<TASK_DIM>,
     ) -> Result<Self, SimError> {
-        let arm = sc.arm_true.paper_arm();
+        let arm = sc.arm.truth.paper_arm();
         if arm.is_none() && !matches!(contact, TissueContact::Free) {
             return Err(SimError::Setup(format!(
                 "--contact: the tissue models are written for the paper's planar 2-link arm; scenario {} has the {N}-joint arm {} (use --contact none)",
-                sc.name, sc.arm_name
+                sc.name, sc.arm.name
             )));
         }
         Ok(Self {
@@ -174,7 +174,7 @@ pub fn build_world_plant<const N: usize, D: ArmDynamics<N>>(
         .model()
         .map_err(|e| SimError::Setup(format!("--contact: {e}")))?;
     Plant::new(
-        sc.arm_true,
+        sc.arm.truth,
         World::new(sc, model)?,
         sc.initial,
         sc.run.rk4_substeps,

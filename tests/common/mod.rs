@@ -203,7 +203,7 @@ pub fn puma560_chattering_bound_rad() -> [f64; 6] {
     else {
         panic!("puma560-smc-dob is a 6-joint scenario");
     };
-    let m0 = sc.arm_nominal.inertia(&sc.initial.q);
+    let m0 = sc.arm.nominal.inertia(&sc.initial.q);
     let h = sc.run.period_ns as f64 / 1e9;
     let gains = sc.controller.switching_gains.expect("a gain per joint");
     let lambda = sc.controller.gains.lambda;
