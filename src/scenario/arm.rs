@@ -11,7 +11,7 @@ use rt_core::{Dynamics, RigidBody, SerialChain, TwoLinkArm};
 
 use super::check::{Labels, Range, check, check_or, invalid, refuse_present};
 use super::schema::{ArmFile, ArmsFile};
-use super::{ScenarioError, defaults, ranges};
+use super::{ArmPair, ScenarioError, defaults, ranges};
 use crate::arm::{ArmModel, ArmSpec, BUILTIN_ARMS};
 
 /// A dynamics model a scenario runs on: the paper's [`TwoLinkArm`] (`N = 2`) or a
@@ -58,13 +58,15 @@ impl ArmChoice {
         }
     }
 
-    /// The nominal and the true `SerialChain<N>` of a URDF arm with `N` joints.
-    pub(super) fn chains<const N: usize>(
-        &self,
-    ) -> Result<(SerialChain<N>, SerialChain<N>), ScenarioError> {
+    /// The nominal and the true `SerialChain<N>` of a URDF arm with `N` joints, named.
+    pub(super) fn chains<const N: usize>(&self) -> Result<ArmPair<SerialChain<N>>, ScenarioError> {
         let chain = |m: &ArmModel| m.to_chain::<N>().map_err(|e| invalid("arm", e.to_string()));
         match self {
-            Self::Urdf { nominal, truth, .. } => Ok((chain(nominal)?, chain(truth)?)),
+            Self::Urdf { nominal, truth, .. } => Ok(ArmPair {
+                name: self.name(),
+                nominal: chain(nominal)?,
+                truth: chain(truth)?,
+            }),
             Self::Paper { .. } => Err(invalid("arm", "the paper's arm is not a URDF chain")),
         }
     }

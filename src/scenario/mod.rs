@@ -418,28 +418,8 @@ pub fn parse_any(
                 truth: *truth,
             },
         )?)),
-        (_, 6) => {
-            let (nominal, truth) = arm.chains::<6>()?;
-            AnyScenario::Chain6(Box::new(file.check(
-                &ctx,
-                ArmPair {
-                    name: arm.name(),
-                    nominal,
-                    truth,
-                },
-            )?))
-        }
-        (_, 7) => {
-            let (nominal, truth) = arm.chains::<7>()?;
-            AnyScenario::Chain7(Box::new(file.check(
-                &ctx,
-                ArmPair {
-                    name: arm.name(),
-                    nominal,
-                    truth,
-                },
-            )?))
-        }
+        (_, 6) => AnyScenario::Chain6(Box::new(file.check(&ctx, arm.chains::<6>()?)?)),
+        (_, 7) => AnyScenario::Chain7(Box::new(file.check(&ctx, arm.chains::<7>()?)?)),
         (_, n) => {
             return Err(check::invalid(
                 "arm",
