@@ -108,13 +108,7 @@ impl<const N: usize> BrakeConfig<N> {
     /// assert_eq!(err.parameter, "brake_after_periods");
     /// ```
     pub fn validate(&self) -> Result<(), SafetyConfigError> {
-        if self.brake_after_periods == 0 {
-            return Err(SafetyConfigError::new(
-                "brake_after_periods",
-                0.0,
-                ">= 1 period",
-            ));
-        }
+        SafetyConfigError::require_periods("brake_after_periods", self.brake_after_periods)?;
         for i in 0..N {
             let b = self.damping_nm_s_per_rad[i];
             if !(b.is_finite() && b > 0.0) {

@@ -38,6 +38,22 @@ impl SafetyConfigError {
         }
     }
 
+    /// `Ok` when a count of periods is at least 1.
+    ///
+    /// ```
+    /// use rt_core::safety::SafetyConfigError;
+    /// assert!(SafetyConfigError::require_periods("max_missed_periods", 1).is_ok());
+    /// let err = SafetyConfigError::require_periods("max_missed_periods", 0).unwrap_err();
+    /// assert_eq!(err.to_string(), "max_missed_periods = 0: must be >= 1 period");
+    /// ```
+    pub const fn require_periods(parameter: &'static str, periods: u32) -> Result<(), Self> {
+        if periods >= 1 {
+            Ok(())
+        } else {
+            Err(Self::new(parameter, 0.0, ">= 1 period"))
+        }
+    }
+
     /// An error for one joint of a per-joint parameter.
     pub const fn joint(
         parameter: &'static str,

@@ -55,13 +55,7 @@ pub struct PlantWatchdogConfig {
 impl PlantWatchdogConfig {
     /// Checks every field's range.
     pub fn validate(&self) -> Result<(), SafetyConfigError> {
-        if self.max_missed_periods == 0 {
-            return Err(SafetyConfigError::new(
-                "max_missed_periods",
-                0.0,
-                ">= 1 period",
-            ));
-        }
+        SafetyConfigError::require_periods("max_missed_periods", self.max_missed_periods)?;
         require_positive_ns("period_ns", self.period_ns)
     }
 }
