@@ -50,6 +50,21 @@ pub struct PlotOutput {
     pub format: ImageFormat,
 }
 
+/// Where a run of a scenario writes its summary, its trace and its figures: the result
+/// flags `teleop sim` and `teleop run` share (their `--plot` help is their own).
+#[derive(Debug, Clone, clap::Args)]
+pub struct RunOutput {
+    /// Write the summary as JSON here.
+    #[arg(long, value_name = "FILE.json")]
+    pub json: Option<PathBuf>,
+    /// Write the per-tick trace CSV here, via FILE.csv.tmp renamed when done (`teleop run`
+    /// writes its joined ticks in the same format).
+    #[arg(long, value_name = "FILE.csv")]
+    pub trace: Option<PathBuf>,
+    #[command(flatten)]
+    pub plot: PlotOutput,
+}
+
 /// Arguments of `teleop plot`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct PlotArgs {

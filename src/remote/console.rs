@@ -25,7 +25,7 @@ struct Console<'a> {
 /// `teleop console`.
 pub fn main(args: &RemoteArgs) -> ExitCode {
     let checked = args.link("console").and_then(|l| {
-        if args.run.trace.is_some() || args.run.plot.dir.is_some() {
+        if args.run.output.trace.is_some() || args.run.output.plot.dir.is_some() {
             Err("--trace and --plot are the patient's: the joined trace is made there".into())
         } else {
             Ok(l)
@@ -70,7 +70,7 @@ fn summarize(args: &RemoteArgs, dir: &Path, s: &Supervision, problems: &mut Vec<
     for p in problems.iter() {
         eprintln!("teleop console: problem: {p}");
     }
-    if let Some(path) = &args.run.json {
+    if let Some(path) = &args.run.output.json {
         let mut out = json!({
             "side": "console",
             "outcome": {"ok": ok, "ending": format!("{:?}", s.ending), "reason": why, "problems": problems},

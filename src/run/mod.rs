@@ -37,14 +37,8 @@ use supervisor::{ChildSpec, Ending, Supervision};
 pub struct RunArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
-    /// Write the summary as JSON here.
-    #[arg(long, value_name = "FILE.json")]
-    pub json: Option<PathBuf>,
-    /// Write the joined per-tick trace CSV here (the `teleop sim` trace format).
-    #[arg(long, value_name = "FILE.csv")]
-    pub trace: Option<PathBuf>,
     #[command(flatten)]
-    pub plot: crate::plot::PlotOutput,
+    pub output: crate::plot::RunOutput,
     /// Directory for the processes' result files [default:
     /// target/teleop-runs/INSTANCE if ./target exists, else $TMPDIR/teleop-runs/INSTANCE].
     #[arg(long, value_name = "DIR")]
@@ -104,11 +98,13 @@ impl RunArgs {
     pub fn default_run() -> Self {
         Self {
             scenario: ScenarioArgs::default_scenario(),
-            json: None,
-            trace: None,
-            plot: crate::plot::PlotOutput {
-                dir: None,
-                format: crate::plot::ImageFormat::Svg,
+            output: crate::plot::RunOutput {
+                json: None,
+                trace: None,
+                plot: crate::plot::PlotOutput {
+                    dir: None,
+                    format: crate::plot::ImageFormat::Svg,
+                },
             },
             out: None,
             instance: None,

@@ -44,6 +44,7 @@ pub(super) fn report<const N: usize, D: ArmDynamics<N>>(
         .map(|l| l.trim_start_matches("teleop run: ").to_string());
     // The joined trace is written on every ending; --plot draws from it.
     let trace_path = args
+        .output
         .trace
         .clone()
         .unwrap_or_else(|| out_dir.join("trace.csv"));
@@ -94,13 +95,13 @@ pub(super) fn report<const N: usize, D: ArmDynamics<N>>(
         ended_early,
     };
     print!("{}", summary.table());
-    if let Some(path) = &args.json
+    if let Some(path) = &args.output.json
         && let Err(e) = crate::atomic_file::write_json(path, &summary.json())
     {
         problems.push(format!("cannot write {}: {e}", path.display()));
     }
-    if let Some(dir) = &args.plot.dir {
-        match summary.figures(dir, args.plot.format) {
+    if let Some(dir) = &args.output.plot.dir {
+        match summary.figures(dir, args.output.plot.format) {
             Ok(paths) => {
                 for p in paths {
                     say(format!("figure {}", p.display()));

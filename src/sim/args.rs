@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use crate::plot::PlotOutput;
+use crate::plot::RunOutput;
 use crate::process::report::{ControllerResults, MasterResults, PlantResults};
 use crate::safety_profile::ProfileChoice;
 use crate::scenario::{self, Overrides, ScenarioArgs};
@@ -33,14 +33,8 @@ use crate::wiring::{ContactKind, MasterMode, WorldChoice};
 pub struct SimArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
-    /// Write the per-tick trace CSV here (via FILE.csv.tmp, renamed when done).
-    #[arg(long, value_name = "FILE.csv")]
-    pub trace: Option<PathBuf>,
-    /// Write the summary as JSON here.
-    #[arg(long, value_name = "FILE.json")]
-    pub json: Option<PathBuf>,
     #[command(flatten)]
-    pub plot: PlotOutput,
+    pub output: RunOutput,
     /// Replay the timing of a `teleop run` results directory (its `--out`): simulate the
     /// scenario with the run's skipped controller cycles, stale states and late torques,
     /// and check that the run's joined record is bit-identical to the replay's (exit 1

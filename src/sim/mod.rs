@@ -286,7 +286,7 @@ fn create_trace<const N: usize, D>(
     args: &SimArgs,
     sc: &Scenario<N, D>,
 ) -> Result<Option<TraceWriter>, ExitCode> {
-    let Some(path) = &args.trace else {
+    let Some(path) = &args.output.trace else {
         return Ok(None);
     };
     let observer = sc.controller.observer_x.is_some();
@@ -373,7 +373,7 @@ fn main_with<const N: usize, D: ArmDynamics<N>>(args: &SimArgs, sc: &Scenario<N,
         Ok(t) => t,
         Err(code) => return code,
     };
-    let mut figures = args.plot.dir.as_ref().map(|_| figure_builder(sc));
+    let mut figures = args.output.plot.dir.as_ref().map(|_| figure_builder(sc));
     let schedule = match &args.timing_of {
         Some(dir) => match Schedule::load(dir, sc.run.ticks) {
             Ok(s) => Some(s),
@@ -438,11 +438,11 @@ fn main_with<const N: usize, D: ArmDynamics<N>>(args: &SimArgs, sc: &Scenario<N,
         wall_s * 1e3,
         simulated_s / wall_s.max(1e-9)
     );
-    if let Some(path) = &args.json {
+    if let Some(path) = &args.output.json {
         code = code.max(write_json(path, &summary));
     }
-    if let (Some(dir), Some(builder)) = (&args.plot.dir, figures) {
-        code = code.max(write_figures(sc, builder, dir, args.plot.format));
+    if let (Some(dir), Some(builder)) = (&args.output.plot.dir, figures) {
+        code = code.max(write_figures(sc, builder, dir, args.output.plot.format));
     }
     if let Some(e) = &run.failure {
         eprintln!("teleop sim: the run stopped early: {e}");
