@@ -28,7 +28,7 @@ use teleop::gateway::{self, GatewayReport, Keys};
 use teleop::process::controller::{ControllerCycle, Row};
 use teleop::recording::Entry;
 use teleop::remote::local;
-use teleop::scenario::{self, ArmDynamics, Overrides, Scenario};
+use teleop::scenario::{ArmDynamics, Scenario};
 
 #[path = "common/arm.rs"]
 mod arm;
@@ -54,25 +54,10 @@ const DRAIN_TICKS: u64 = 1000;
 /// The pace of those ticks, ns.
 const DRAIN_PACE_NS: i64 = 1_000_000;
 
-#[test]
-fn the_counter_sees_an_allocation() {
-    alloc_probe::assert_counting();
-}
-
-#[test]
-fn the_controller_cycle_allocates_nothing_with_the_gateways_as_its_peers() {
-    alloc_probe::on_big_stack(|| {
-        let sc = scenario::load("paper-sim-smc-dob", &Overrides::default()).expect("built-in");
-        through_gateways(&sc, "paper");
-    });
-}
-
-#[test]
-fn the_6_joint_controller_cycle_allocates_nothing_with_the_gateways_as_its_peers() {
-    alloc_probe::on_big_stack(|| {
-        let sc = arm::puma560_scenario(&Overrides::default());
-        through_gateways(&*sc, "puma");
-    });
+arm::zero_allocation_tests! {
+    check: through_gateways,
+    paper: the_controller_cycle_allocates_nothing_with_the_gateways_as_its_peers,
+    puma: the_6_joint_controller_cycle_allocates_nothing_with_the_gateways_as_its_peers,
 }
 
 fn sleep_until(t_ns: i64) {

@@ -14,7 +14,7 @@ use shm_bridge::{Bridge, Instance, MasterCommand, Message, SlaveState, TorqueCom
 use teleop::executor::TelemetryQueue;
 use teleop::process::controller::ControllerCycle;
 use teleop::recording::Entry;
-use teleop::scenario::{self, ArmDynamics, Overrides, Scenario};
+use teleop::scenario::{ArmDynamics, Scenario};
 
 #[path = "common/arm.rs"]
 mod arm;
@@ -26,25 +26,10 @@ fn allocations_on_this_thread() -> u64 {
     alloc_probe::allocations_on_this_thread()
 }
 
-#[test]
-fn the_counter_sees_an_allocation() {
-    alloc_probe::assert_counting();
-}
-
-#[test]
-fn the_controller_cycle_allocates_nothing_from_its_first_cycle_on() {
-    alloc_probe::on_big_stack(|| {
-        let sc = scenario::load("paper-sim-smc-dob", &Overrides::default()).expect("built-in");
-        steady_state(&sc, "paper");
-    });
-}
-
-#[test]
-fn the_6_joint_controller_cycle_allocates_nothing_from_its_first_cycle_on() {
-    alloc_probe::on_big_stack(|| {
-        let sc = arm::puma560_scenario(&Overrides::default());
-        steady_state(&*sc, "puma");
-    });
+arm::zero_allocation_tests! {
+    check: steady_state,
+    paper: the_controller_cycle_allocates_nothing_from_its_first_cycle_on,
+    puma: the_6_joint_controller_cycle_allocates_nothing_from_its_first_cycle_on,
 }
 
 fn steady_state<const N: usize, D: ArmDynamics<N>>(sc: &Scenario<N, D>, tag: &str) {

@@ -3,13 +3,12 @@
 
 mod common;
 
-use common::Rng;
+use common::{Rng, central_difference};
 use rt_core::{Dynamics, Matrix, TwoLinkArm, Vector};
 
 /// `M'` along the motion, by central differences of `M(q + s q')` in `s`.
 fn inertia_rate(arm: &TwoLinkArm, q: &Vector<2>, qd: &Vector<2>) -> Matrix<2> {
-    let h = 1e-6;
-    (arm.inertia(&(q + qd * h)) - arm.inertia(&(q - qd * h))) / (2.0 * h)
+    central_difference(|q| arm.inertia(q), q, qd, 1e-6)
 }
 
 #[test]
@@ -78,10 +77,8 @@ fn gravity_is_the_gradient_of_the_potential_energy() {
     let mut rng = Rng::new(3);
     for _ in 0..200 {
         let q = rng.vector::<2>(-3.0, 3.0);
-        let h = 1e-6;
         let grad = Vector::<2>::from_fn(|i, _| {
-            let dq = Vector::<2>::from_fn(|j, _| if i == j { h } else { 0.0 });
-            (potential(&(q + dq)) - potential(&(q - dq))) / (2.0 * h)
+            central_difference(potential, &q, &Vector::ith(i, 1.0), 1e-6)
         });
         assert!(
             (grad - arm.gravity(&q)).norm() < 1e-6,

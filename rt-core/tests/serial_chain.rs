@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::Rng;
+use common::{Rng, central_difference};
 use rt_core::{
     Controller, Dynamics, Joint, JointKind, JointState, MasterSample, Matrix, RigidBody,
     SerialChain, SmcDob, SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector,
@@ -132,17 +132,19 @@ fn arms() -> Vec<(String, SerialChain<6>)> {
     arms
 }
 
-/// `check(name, arm, rng)` for each of the [`arms`], `draws` times, with one generator per
-/// arm seeded with `seed` (each arm sees the same draws).
+/// `check(name, arm, q, rng)` for each of the [`arms`], `draws` times: at a configuration
+/// `q` drawn uniform in `[-PI, PI)` per joint, with `rng` for the rest of the draw. One
+/// generator per arm, seeded with `seed` (each arm sees the same draws).
 fn for_each_arm_and_draw(
     seed: u64,
     draws: usize,
-    mut check: impl FnMut(&str, &SerialChain<6>, &mut Rng),
+    mut check: impl FnMut(&str, &SerialChain<6>, Vector<6>, &mut Rng),
 ) {
     for (name, arm) in arms() {
         let mut rng = Rng::new(seed);
         for _ in 0..draws {
-            check(&name, &arm, &mut rng);
+            let q = rng.vector::<6>(-PI, PI);
+            check(&name, &arm, q, &mut rng);
         }
     }
 }
@@ -176,8 +178,7 @@ fn two_links_give_the_papers_closed_form() {
 
 #[test]
 fn inertia_is_symmetric_positive_definite() {
-    for_each_arm_and_draw(3, 500, |name, arm, rng| {
-        let q = rng.vector::<6>(-PI, PI);
+    for_each_arm_and_draw(3, 500, |name, arm, q, _rng| {
         let m = arm.inertia(&q);
         assert_eq!(m, m.transpose(), "{name}: M not symmetric at {q:?}");
         let eig = m.symmetric_eigenvalues();
@@ -195,11 +196,9 @@ fn mdot_minus_2c_is_skew_symmetric() {
     // 1e-9; the tolerance 1e-7 |M| is two orders above, an order below the smallest C
     // entries a sign error would leave behind (checked on the printed C12 in
     // dynamics_properties.rs).
-    let h = 1e-5;
-    for_each_arm_and_draw(5, 300, |name, arm, rng| {
-        let q = rng.vector::<6>(-PI, PI);
+    for_each_arm_and_draw(5, 300, |name, arm, q, rng| {
         let qd = rng.vector::<6>(-2.0, 2.0);
-        let m_dot = (arm.inertia(&(q + qd * h)) - arm.inertia(&(q - qd * h))) / (2.0 * h);
+        let m_dot = central_difference(|q| arm.inertia(q), &q, &qd, 1e-5);
         let n = m_dot - arm.coriolis(&q, &qd) * 2.0;
         let scale = max_abs(&arm.inertia(&q));
         assert!(
@@ -213,8 +212,7 @@ fn mdot_minus_2c_is_skew_symmetric() {
 fn coriolis_is_christoffel_consistent() {
     // C(q, x) y = C(q, y) x: the factorisation from the Christoffel symbols of M, the one
     // with both this symmetry and a skew M' - 2C. Bilinear sums of O(10) terms: 1e-12.
-    for_each_arm_and_draw(7, 300, |name, arm, rng| {
-        let q = rng.vector::<6>(-PI, PI);
+    for_each_arm_and_draw(7, 300, |name, arm, q, rng| {
         let (x, y) = (rng.vector::<6>(-2.0, 2.0), rng.vector::<6>(-2.0, 2.0));
         let lhs = arm.coriolis(&q, &x) * y;
         let rhs = arm.coriolis(&q, &y) * x;
@@ -230,8 +228,7 @@ fn rnea_and_modified_rnea_match_m_c_g() {
     // The same sums computed in different orders (link-frame RNEAs, the base-frame
     // law_terms, the dense products): agreement to rounding, 1e-12 of the torque scale
     // (|M| |q''| + |C| |q'| + |G| ~ 1e2).
-    for_each_arm_and_draw(9, 300, |name, arm, rng| {
-        let q = rng.vector::<6>(-PI, PI);
+    for_each_arm_and_draw(9, 300, |name, arm, q, rng| {
         let qd = rng.vector::<6>(-3.0, 3.0);
         let qd_r = rng.vector::<6>(-3.0, 3.0);
         let qdd_r = rng.vector::<6>(-10.0, 10.0);
@@ -270,14 +267,11 @@ fn rnea_and_modified_rnea_match_m_c_g() {
 fn gravity_is_the_gradient_of_the_potential_energy() {
     // Central differences, h = 1e-6: truncation h^2 |V'''| ~ 1e-12 * 1e2, rounding
     // EPS |V| / h ~ 1e-10 * 1e2; tolerance 1e-6 of the largest G entry.
-    let h = 1e-6;
-    for_each_arm_and_draw(13, 100, |name, arm, rng| {
-        let q = rng.vector::<6>(-PI, PI);
+    for_each_arm_and_draw(13, 100, |name, arm, q, _rng| {
         let g = arm.gravity(&q);
-        let grad = Vector::<6>::from_fn(|i, _| {
-            let e = Vector::<6>::from_fn(|k, _| if k == i { h } else { 0.0 });
-            (arm.potential_energy_j(&(q + e)) - arm.potential_energy_j(&(q - e))) / (2.0 * h)
-        });
+        let v = |q: &Vector<6>| arm.potential_energy_j(q);
+        let grad =
+            Vector::<6>::from_fn(|i, _| central_difference(v, &q, &Vector::ith(i, 1.0), 1e-6));
         assert!(
             (g - grad).abs().max() < 1e-6 * (g.abs().max() + 1.0),
             "{name}: G != dV/dq"
@@ -290,8 +284,7 @@ fn inverse_then_forward_dynamics_returns_the_acceleration() {
     // q'' = M^-1 (tau - C q' - G): the solve loses about cond(M) EPS relative; cond(M) of
     // these arms is below 1e5 (the PUMA's wrist inertias are 1e-4 of its shoulder's), so
     // 1e-8 of |q''| leaves an order of margin.
-    for_each_arm_and_draw(17, 300, |name, arm, rng| {
-        let q = rng.vector::<6>(-PI, PI);
+    for_each_arm_and_draw(17, 300, |name, arm, q, rng| {
         let qd = rng.vector::<6>(-3.0, 3.0);
         let qdd = rng.vector::<6>(-10.0, 10.0);
         let tau = arm.inverse_dynamics(&q, &qd, &qdd);

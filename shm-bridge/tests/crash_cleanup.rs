@@ -9,7 +9,7 @@ use shm_bridge::{Bridge, Instance, SlaveState, TorqueCommand, cleanup_stale_runs
 
 mod common;
 
-use common::{child_instance, child_test};
+use common::{child_test, in_child};
 
 const CHILD_ENV: &str = "SHM_BRIDGE_CRASH_CHILD_INSTANCE";
 
@@ -17,18 +17,16 @@ const CHILD_ENV: &str = "SHM_BRIDGE_CRASH_CHILD_INSTANCE";
 /// (variable unset) it has nothing to do.
 #[test]
 fn crashing_child() {
-    let Some(run) = child_instance(CHILD_ENV) else {
-        return;
-    };
-    let plant = Bridge::open(&run, "plant").expect("node");
-    let mut tx = plant.publisher::<SlaveState<2>>().expect("publisher");
-    let _rx = plant.subscriber::<TorqueCommand<2>>().expect("subscriber");
-    tx.send(SlaveState::from_state(
-        &JointState::at_rest(Vector::zeros()),
-        &Vector::zeros(),
-    ))
-    .expect("send");
-    std::process::abort();
+    in_child(CHILD_ENV, "plant", |plant| {
+        let mut tx = plant.publisher::<SlaveState<2>>().expect("publisher");
+        let _rx = plant.subscriber::<TorqueCommand<2>>().expect("subscriber");
+        tx.send(SlaveState::from_state(
+            &JointState::at_rest(Vector::zeros()),
+            &Vector::zeros(),
+        ))
+        .expect("send");
+        std::process::abort();
+    });
 }
 
 fn crash_a_child(run: &Instance) {

@@ -7,7 +7,7 @@ use shm_bridge::{
 };
 
 mod common;
-use common::{child_instance, child_test, finish, slave_loop};
+use common::{child_test, finish, in_child, slave_loop};
 
 fn instance(test: &str) -> Instance {
     common::instance("transport", test)
@@ -261,30 +261,29 @@ const CHILD_SAMPLES: u64 = 300;
 /// subscriber is connected, then exit normally. Nothing to do in a normal test run.
 #[test]
 fn publishing_child() {
-    let Some(run) = child_instance(CHILD_ENV) else {
-        return;
-    };
-    let master = Bridge::open(&run, "master").expect("node");
-    let mut tx = master.publisher::<MasterCommand<2>>().expect("publisher");
-    let ack = master.subscriber::<ForceFeedback<2>>().expect("subscriber");
-    // The parent answers every sample with a feedback; wait for the first answer so that
-    // no sample is sent before the parent's subscriber is connected.
-    let first = MasterCommand::from_sample(&MasterSample::at_rest(Vector::<2>::repeat(-1.0)));
-    loop {
-        tx.send_as_is(first).expect("send");
-        std::thread::sleep(std::time::Duration::from_millis(1));
-        if ack.receive().expect("receive").is_some() {
-            break;
+    in_child(CHILD_ENV, "master", |master| {
+        let mut tx = master.publisher::<MasterCommand<2>>().expect("publisher");
+        let ack = master.subscriber::<ForceFeedback<2>>().expect("subscriber");
+        // The parent answers every sample with a feedback; wait for the first answer so that
+        // no sample is sent before the parent's subscriber is connected.
+        let first = MasterCommand::from_sample(&MasterSample::at_rest(Vector::<2>::repeat(-1.0)));
+        loop {
+            tx.send_as_is(first).expect("send");
+            std::thread::sleep(std::time::Duration::from_millis(1));
+            if ack.receive().expect("receive").is_some() {
+                break;
+            }
         }
-    }
-    for k in 0..CHILD_SAMPLES {
-        let cmd = MasterCommand::from_sample(&MasterSample::at_rest(Vector::<2>::repeat(k as f64)));
-        tx.send(cmd).expect("send");
-        // Pace the child so the parent's 256-sample queue never overflows.
-        while ack.receive().expect("receive").is_none() {
-            std::thread::yield_now();
+        for k in 0..CHILD_SAMPLES {
+            let cmd =
+                MasterCommand::from_sample(&MasterSample::at_rest(Vector::<2>::repeat(k as f64)));
+            tx.send(cmd).expect("send");
+            // Pace the child so the parent's 256-sample queue never overflows.
+            while ack.receive().expect("receive").is_none() {
+                std::thread::yield_now();
+            }
         }
-    }
+    });
 }
 
 #[test]

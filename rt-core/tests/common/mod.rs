@@ -1,6 +1,7 @@
-//! Shared test helpers: a deterministic PRNG, an RK4 plant with zero-order-hold torque, the
-//! paper's master and its Exp. 3 SMC-DOB, a constant-inertia model, the pipeline's inputs as a link without delay delivers them, and (in
-//! [`wild`]) arbitrary `f64` inputs for property tests.
+//! Shared test helpers: a deterministic PRNG, central differences, an RK4 plant with
+//! zero-order-hold torque, the paper's master and its Exp. 3 SMC-DOB, a constant-inertia
+//! model, the pipeline's inputs as a link without delay delivers them, and (in [`wild`])
+//! arbitrary `f64` inputs for property tests.
 #![allow(dead_code)]
 
 pub mod wild;
@@ -36,6 +37,21 @@ impl Rng {
     pub fn vector<const N: usize>(&mut self, lo: f64, hi: f64) -> Vector<N> {
         Vector::<N>::from_fn(|_, _| self.uniform(lo, hi))
     }
+}
+
+/// The derivative of `f` at `q` along `dir` by central differences with step `h`:
+/// `(f(q + h dir) - f(q - h dir)) / 2h`, off by `O(h^2)` (truncation) plus about
+/// `EPS |f| / h` (rounding).
+pub fn central_difference<const N: usize, T>(
+    f: impl Fn(&Vector<N>) -> T,
+    q: &Vector<N>,
+    dir: &Vector<N>,
+    h: f64,
+) -> T
+where
+    T: std::ops::Sub<Output = T> + std::ops::Div<f64, Output = T>,
+{
+    (f(&(q + dir * h)) - f(&(q - dir * h))) / (2.0 * h)
 }
 
 /// A model with the same constant inertia on every joint, no Coriolis and no gravity:

@@ -53,7 +53,7 @@ pub fn slave_loop(run: &Instance) -> SlaveLoop {
 }
 
 /// This test binary running only its test `test`, as a child process, with the name of
-/// `run` in the environment variable `var` (read back there by [`child_instance`]).
+/// `run` in the environment variable `var` (read back there by [`in_child`]).
 pub fn child_test(test: &str, var: &str, run: &Instance) -> Command {
     let mut cmd = Command::new(std::env::current_exe().expect("test binary path"));
     cmd.args(["--exact", test, "--nocapture", "--test-threads=1"])
@@ -61,9 +61,13 @@ pub fn child_test(test: &str, var: &str, run: &Instance) -> Command {
     cmd
 }
 
-/// In a child started by [`child_test`], the run named in `var`; `None` in a normal test
-/// run, where the child's test has nothing to do.
-pub fn child_instance(var: &str) -> Option<Instance> {
-    let name = std::env::var(var).ok()?;
-    Some(Instance::new(&name).expect("valid name"))
+/// The child's side of [`child_test`]: `body` with the node `node` opened on the run named
+/// in `var`. In a normal test run (`var` unset) the child's test has nothing to do, and
+/// `body` does not run.
+pub fn in_child(var: &str, node: &str, body: impl FnOnce(Bridge)) {
+    let Ok(name) = std::env::var(var) else {
+        return;
+    };
+    let run = Instance::new(&name).expect("valid name");
+    body(Bridge::open(&run, node).expect("node"));
 }
