@@ -26,6 +26,7 @@
 pub mod disturbance;
 pub mod error;
 pub mod plant;
+mod rk4;
 pub mod trajectory;
 
 pub use disturbance::{

@@ -47,6 +47,7 @@
 
 use crate::PlantError;
 use crate::kinematics::Kinematics;
+use crate::rk4::rk4_step;
 use crate::surgeon::{Surgeon, SurgeonTorque};
 use rt_core::{Dynamics, JointState, MasterSample, Vector};
 
@@ -183,22 +184,6 @@ where
         Some((qdd, surgeon))
     }
 
-    /// One RK4 stage: `q''_m`, or why it cannot be computed.
-    fn stage(
-        &self,
-        t_s: f64,
-        q: &Vector<N>,
-        qd: &Vector<N>,
-        f_n: &Vector<M>,
-    ) -> Result<Vector<N>, PlantError> {
-        if !q_is_finite(q, qd) {
-            return Err(PlantError::MasterArmNonFiniteState { t_s });
-        }
-        self.acceleration(t_s, q, qd, f_n)
-            .map(|(qdd, _)| qdd)
-            .ok_or(PlantError::MasterArmInertiaNotPositiveDefinite { t_s })
-    }
-
     /// Integrates the master from `t_s` to `t_s + dt_s` with the feedback force
     /// `feedback_force_n` (N, task frame, the delayed `F_e(t - T_s(t))` in the sign of
     /// [`crate::contact`]) held, and returns the master sample at `t_s + dt_s`: `q_m`,
@@ -239,22 +224,23 @@ where
         }
         let h = dt_s / f64::from(self.substeps);
         let (mut q, mut qd) = (self.state.q, self.state.qd);
-        let f = feedback_force_n;
+        // One RK4 stage: `q''_m`, or why it cannot be computed.
+        let stage = |t_s: f64, q: &Vector<N>, qd: &Vector<N>| {
+            if !q_is_finite(q, qd) {
+                return Err(PlantError::MasterArmNonFiniteState { t_s });
+            }
+            self.acceleration(t_s, q, qd, feedback_force_n)
+                .map(|(qdd, _)| qdd)
+                .ok_or(PlantError::MasterArmInertiaNotPositiveDefinite { t_s })
+        };
         for i in 0..self.substeps {
             let t = t_s + f64::from(i) * h;
-            let a1 = self.stage(t, &q, &qd, f)?;
-            let (q2, v2) = (q + qd * (0.5 * h), qd + a1 * (0.5 * h));
-            let a2 = self.stage(t + 0.5 * h, &q2, &v2, f)?;
-            let (q3, v3) = (q + v2 * (0.5 * h), qd + a2 * (0.5 * h));
-            let a3 = self.stage(t + 0.5 * h, &q3, &v3, f)?;
-            let (q4, v4) = (q + v3 * h, qd + a3 * h);
-            let a4 = self.stage(t + h, &q4, &v4, f)?;
-            q += (qd + v2 * 2.0 + v3 * 2.0 + v4) * (h / 6.0);
-            qd += (a1 + a2 * 2.0 + a3 * 2.0 + a4) * (h / 6.0);
+            let a1 = stage(t, &q, &qd)?;
+            (q, qd) = rk4_step(t, &q, &qd, &a1, h, stage)?;
         }
         let t_end = t_s + dt_s;
         let (qdd, surgeon) =
-            self.acceleration(t_end, &q, &qd, f)
+            self.acceleration(t_end, &q, &qd, feedback_force_n)
                 .ok_or(if q_is_finite(&q, &qd) {
                     PlantError::MasterArmInertiaNotPositiveDefinite { t_s: t_end }
                 } else {

@@ -21,6 +21,7 @@
 
 use rt_core::{Dynamics, JointState, Vector};
 
+use crate::rk4::rk4_step;
 use crate::{Disturbance, PlantError};
 
 /// The most RK4 sub-steps per tick [`Plant::new`] accepts.
@@ -144,39 +145,15 @@ impl<D: Dynamics<N>, W: Disturbance<N>, const N: usize> Plant<D, W, N> {
             if i > 0 {
                 k1v = self.derivative(t, &q, &qd, tau)?;
             }
-            (q, qd) = self.rk4_step(t, &q, &qd, &k1v, tau, h)?;
+            (q, qd) = rk4_step(t, &q, &qd, &k1v, h, |t, q, qd| {
+                self.derivative(t, q, qd, tau)
+            })?;
         }
         if !finite(&q) || !finite(&qd) {
             return Err(PlantError::NonFiniteState { t_s: t_s + dt_s });
         }
         self.state = JointState { q, qd };
         Ok(qdd0)
-    }
-
-    /// One classical RK4 step of `x' = (q', q'')` from `(t, q, qd)` with step `h`, given
-    /// the first stage's acceleration `k1v`.
-    fn rk4_step(
-        &self,
-        t: f64,
-        q: &Vector<N>,
-        qd: &Vector<N>,
-        k1v: &Vector<N>,
-        tau: &Vector<N>,
-        h: f64,
-    ) -> Result<(Vector<N>, Vector<N>), PlantError> {
-        let half = 0.5 * h;
-        let (k1q, k1v) = (*qd, *k1v);
-        let (q2, v2) = (q + k1q * half, qd + k1v * half);
-        let (k2q, k2v) = (v2, self.derivative(t + half, &q2, &v2, tau)?);
-        let (q3, v3) = (q + k2q * half, qd + k2v * half);
-        let (k3q, k3v) = (v3, self.derivative(t + half, &q3, &v3, tau)?);
-        let (q4, v4) = (q + k3q * h, qd + k3v * h);
-        let (k4q, k4v) = (v4, self.derivative(t + h, &q4, &v4, tau)?);
-        let sixth = h / 6.0;
-        Ok((
-            q + (k1q + (k2q + k3q) * 2.0 + k4q) * sixth,
-            qd + (k1v + (k2v + k3v) * 2.0 + k4v) * sixth,
-        ))
     }
 
     /// `q'' = M^-1 (tau + d_ext(t, q, q') - C q' - G)` of the true arm.
