@@ -1,14 +1,19 @@
 //! The control step path allocates nothing: 100k ticks of SMC, SMC-DOB and the
 //! delay-robust SMC-DOB (N = 2; the paper's delay profile, so the robust law's reference
-//! goes through its transitions) plus the delay line's push / sample_at, counted by a
-//! global allocator.
+//! goes through its transitions) plus the delay line's push / sample_at, and 20k steps of
+//! the SMC-DOB on the PUMA 560 with its inverse dynamics and Slotine-Li product, counted
+//! by a global allocator. The PUMA's URDF is loaded before counting: loading allocates,
+//! ticking must not.
 //!
 //! The counter is per thread, so allocations by the test harness's other threads cannot
 //! mask or fake a result.
 
+mod common;
+
 use std::hint::black_box;
 
 use alloc_probe::allocations_on_this_thread;
+use common::arm::puma560;
 
 use rt_core::{
     Controller, DelayLine, DelayProfile, Dynamics, JointState, MasterSample, Matrix,
@@ -107,4 +112,37 @@ fn control_step_and_delay_line_allocate_nothing() {
     // The master starting at t = T(0) = 0.6 s and the delay steps at 10, 15, 25 and 30 s.
     assert_eq!(robust.reference().transitions(), 5);
     assert!(state.q.iter().all(|q| q.is_finite()));
+}
+
+#[test]
+fn the_6_joint_model_and_law_allocate_nothing_per_tick() {
+    let arm = puma560();
+    let q0 = Vector::<6>::new(0.1, -0.4, 0.3, 0.2, 0.5, -0.3);
+    let x = arm.inertia(&q0).try_inverse().expect("invertible") * 0.01;
+    let gains = SmcGains {
+        lambda: Vector::<6>::repeat(20.0),
+        switching_gain: 0.01,
+        switching: Switching::Saturation { boundary: 0.05 },
+    };
+    let mut ctl = SmcDob::new(arm, gains, x, 2.5e-4, TorqueLimit::off()).expect("valid");
+    ctl.reset(&JointState::at_rest(q0));
+    let before = alloc_probe::allocations_on_this_thread();
+    for k in 0..20_000 {
+        let t = k as f64 * 2.5e-4;
+        let state = JointState {
+            q: q0 + Vector::<6>::repeat(0.1 * t.sin()),
+            qd: Vector::<6>::repeat(0.1 * t.cos()),
+        };
+        let reference = MasterSample {
+            q: q0,
+            qd: Vector::zeros(),
+            qdd: Vector::zeros(),
+        };
+        black_box(ctl.step(black_box(&state), black_box(&reference)));
+        black_box(arm.inverse_dynamics(&state.q, &state.qd, &reference.qdd));
+        black_box(arm.slotine_li(&state.q, &state.qd, &reference.qd, &reference.qdd));
+    }
+    let allocated = alloc_probe::allocations_on_this_thread() - before;
+    assert_eq!(allocated, 0, "{allocated} allocations in 20k ticks");
+    assert_eq!(ctl.fault_count(), 0);
 }
