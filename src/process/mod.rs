@@ -23,8 +23,9 @@
 //!    `.tmp`, which `teleop run` joins too.
 //!
 //! Each process file holds its cycle (`MasterCycle`, [`controller::ControllerCycle`],
-//! `PlantCycle`) and its part of the lifecycle; `setup.rs` the start-up, the ports, the
-//! CSV and the exit code; `lifecycle.rs` the driver; `report.rs` the results.
+//! `PlantCycle`) and its part of the lifecycle; [`Launch`] is the one place that picks
+//! the cycle for the command and the scenario's arm; `setup.rs` holds the start-up, the
+//! ports, the CSV and the exit code; `lifecycle.rs` the driver; `report.rs` the results.
 //!
 //! `teleop run` starts the three and gathers their files; the subcommands are hidden
 //! from the top-level help but each has its own `--help`.
@@ -143,7 +144,7 @@ pub enum Launch<'a> {
     Plant(&'a plant::PlantArgs),
 }
 
-impl Launch<'_> {
+impl<'a> Launch<'a> {
     /// The process this starts.
     pub fn role(self) -> Role {
         match self {
@@ -154,7 +155,7 @@ impl Launch<'_> {
     }
 
     /// The arguments all three take.
-    pub fn common(&self) -> &ProcessArgs {
+    pub fn common(self) -> &'a ProcessArgs {
         match self {
             Self::Master(args) => &args.common,
             Self::Controller(args) => &args.common,
