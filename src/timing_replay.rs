@@ -24,7 +24,7 @@
 //! the surgeon's arm are replayed too.
 //!
 //! [`Schedule`] reads these, the simulator runs the scenario under them
-//! ([`crate::sim::run_with_schedule`], [`replay`]), and [`first_divergence`] compares the result with
+//! ([`crate::sim::run_with_schedule`], `replay`), and [`first_divergence`] compares the result with
 //! the run's own joined record ([`crate::run::gather::read_record`]) value by value, to
 //! the bit. Identical records prove that the three processes computed what the
 //! simulator computes, whatever the scheduling did to them; a divergence names the first

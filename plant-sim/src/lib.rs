@@ -37,7 +37,6 @@ pub use error::PlantError;
 pub use plant::{Plant, lumped_disturbance};
 pub use trajectory::{MasterTrajectory, SineTrajectory, TableTrajectory, Trajectory};
 
-/// The plant's holding brake, engaged when the torque command goes stale.
 pub mod brake;
 
 // World models around the arms: tissue contact, force sensor, simulated master arm

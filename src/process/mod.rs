@@ -136,11 +136,11 @@ impl Role {
 /// dispatch of a process on its scenario's joint count and arm.
 #[derive(Clone, Copy, Debug)]
 pub enum Launch<'a> {
-    /// `teleop master`: [`master::MasterCycle`].
+    /// `teleop master`: its `MasterCycle`.
     Master(&'a master::MasterArgs),
     /// `teleop controller`: [`controller::ControllerCycle`].
     Controller(&'a controller::ControllerArgs),
-    /// `teleop plant`: [`plant::PlantCycle`].
+    /// `teleop plant`: its `PlantCycle`.
     Plant(&'a plant::PlantArgs),
 }
 

@@ -9,7 +9,7 @@
 //! on those inputs and checks every step bit for bit; `--set` and `--scenario` replay
 //! them through a changed controller.
 //!
-//! - [`format`]: the byte layout (docs/recording.md), encoding and decoding;
+//! - [`mod@format`]: the byte layout (docs/recording.md), encoding and decoding;
 //! - [`header`]: the header a controller writes;
 //! - [`writer`]: writing on the non-real-time side;
 //! - [`reader`]: reading, with the byte offset where a damaged file stops;

@@ -3,11 +3,11 @@
 //! between them over zenoh ([`crate::gateway`]); and `teleop run --master-link zenoh`,
 //! both sides on one machine through zenoh ([`local`]).
 //!
-//! Each is a [`crate::run::Host`] of `teleop run`'s supervisor: the same start-up,
+//! Each is a `Host` (`src/run/host.rs`) of `teleop run`'s supervisor: the same start-up,
 //! supervision, shared-memory cleanup and (on the patient) the same summary and verdict;
 //! what differs is which processes it starts, the gateway beside them, the handshake
 //! before tick 0 ([`handshake`]) and, at the end, the master's results crossing from the
-//! console to the patient ([`results`]), whose summary joins them as `teleop run` does.
+//! console to the patient (`results.rs`), whose summary joins them as `teleop run` does.
 
 mod console;
 pub mod handshake;

@@ -25,7 +25,7 @@ pub struct ScenarioArgs {
     pub rate_hz: Option<f64>,
     /// One-way delay T_m = T_s: `const:SECONDS` or `paper-piecewise` (emulated), or
     /// `network` (none emulated: the link's own, measured) [default: the scenario's
-    /// [delay]].
+    /// `[delay]`].
     #[arg(long, value_name = "const:SECONDS|paper-piecewise|network")]
     pub delay: Option<DelayOverride>,
 }

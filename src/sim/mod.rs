@@ -1,7 +1,7 @@
 //! `teleop sim`: the in-process, lockstep, deterministic simulator.
 //!
 //! One scenario, one thread, no clock: tick `k` is at `t_k = k * period_ns`, and each tick
-//! ([`lockstep`]) does what the three processes do in it, in their order:
+//! (`lockstep.rs`) does what the three processes do in it, in their order:
 //!
 //! 1. reads the plant's state (the encoders) and the force sensor's reading there,
 //! 2. runs the master's cycle (`wiring::SimMaster`): its sample of `t_k`, the scripted
@@ -24,7 +24,7 @@
 //!    state,
 //! 7. records the tick (and writes a trace row) from the state read in 1, with the
 //!    lumped disturbance `d = M_o q'' + C_o q' + G_o - tau` of the true `q''` at `t_k`
-//!    ([`recorder`]; with a contact, `F_e` and its measurement too, whose peaks the
+//!    (`recorder.rs`; with a contact, `F_e` and its measurement too, whose peaks the
 //!    output prints).
 //!
 //! The defaults (`--master-mode scripted --contact none`) are the paper's simulation:
