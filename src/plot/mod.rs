@@ -6,6 +6,9 @@
 //! - [`latency::write_cycle_histogram_plot`] / [`latency::write_percentile_plot`]: latency
 //!   distributions (HdrHistogram style) against the deadline, from the executor's or any
 //!   histograms, or from `.hgrm` files ([`hgrm`]).
+//! - The command-line faces: [`PlotOutput`] (`--plot`, `--format` of sim, run and
+//!   latency), [`RunOutput`] (the result flags sim and run share) and [`FigureArgs`]
+//!   (`--format`, `--zoom`, `--title` of plot and compare).
 //!
 //! Figures are drawn once, as SVG, by plotters; PNG is that SVG rasterised by resvg. Both
 //! use the vendored DejaVu Sans (`assets/fonts/`), so no system font library is needed and
