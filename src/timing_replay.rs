@@ -483,8 +483,7 @@ fn skipped_reference<const N: usize, D>(
     masters: &[Option<MasterSample<N>>],
     t_ns: i64,
 ) -> Vector<N> {
-    let newest = (t_ns - sc.delay.profile.delay_ns(t_ns)).div_euclid(sc.run.period_ns);
-    (0..=newest)
+    (0..=sc.newest_delayed_tick(t_ns))
         .rev()
         .find_map(|m| masters.get(m as usize).copied().flatten())
         .map_or(sc.master_rest.q, |m| m.q)

@@ -225,8 +225,7 @@ fn delayed_master_q<const N: usize, D>(
     m_q: [usize; N],
 ) -> [f64; N] {
     let t_ns = k as i64 * sc.run.period_ns;
-    let newest = (t_ns - sc.delay.profile.delay_ns(t_ns)).div_euclid(sc.run.period_ns);
-    (0..=newest)
+    (0..=sc.newest_delayed_tick(t_ns))
         .rev()
         .find_map(|j| m_rows.get(&(j as u64)))
         .map_or(sc.master_rest.q.into(), |m| {

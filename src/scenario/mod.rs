@@ -87,6 +87,14 @@ impl<const N: usize, D> Scenario<N, D> {
         (self.delay.mode == DelayMode::Emulated).then_some(&self.delay.profile)
     }
 
+    /// The newest master tick the delayed reference `q_m(t - T(t))` can show at `t_ns`:
+    /// the latest tick sent at or before `t - T(t)` (negative before the first). A
+    /// skipped controller cycle is given this tick's sample by `teleop run`'s join and by
+    /// `teleop sim --timing-of` alike.
+    pub fn newest_delayed_tick(&self, t_ns: i64) -> i64 {
+        (t_ns - self.delay.profile.delay_ns(t_ns)).div_euclid(self.run.period_ns)
+    }
+
     /// The samples the pipeline's delay line needs for the largest delay at this rate,
     /// with the master watchdog's lookahead ([`rt_core::pipeline::required_line_capacity`]);
     /// at most [`MAX_DELAY_LINE_SAMPLES`] in a checked scenario.
