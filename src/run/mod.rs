@@ -94,31 +94,15 @@ pub enum MasterLink {
 }
 
 impl RunArgs {
-    /// What `teleop` with no arguments runs: the default scenario, summary only.
+    /// What `teleop` with no arguments runs: `teleop run` with every flag at its default
+    /// (the default scenario, summary only), parsed from an empty command line so that
+    /// the two cannot drift apart.
     pub fn default_run() -> Self {
-        Self {
-            scenario: ScenarioArgs::default_scenario(),
-            output: crate::plot::RunOutput {
-                json: None,
-                trace: None,
-                plot: crate::plot::PlotOutput {
-                    dir: None,
-                    format: crate::plot::ImageFormat::Svg,
-                },
-            },
-            out: None,
-            instance: None,
-            startup_margin: 1.5,
-            grace: 2.0,
-            master_mode: MasterMode::Scripted,
-            contact: ContactKind::None,
-            record: None,
-            no_rt: false,
-            safety: SafetyArgs::default(),
-            fault: None,
-            master_link: MasterLink::Iceoryx2,
-            zenoh_listen: None,
-        }
+        use clap::{Args as _, FromArgMatches as _};
+        let matches = Self::augment_args(clap::Command::new("run"))
+            .try_get_matches_from(["run"])
+            .expect("`teleop run` without a flag parses");
+        Self::from_arg_matches(&matches).expect("`teleop run` without a flag parses")
     }
 }
 

@@ -31,16 +31,6 @@ pub struct ScenarioArgs {
 }
 
 impl ScenarioArgs {
-    /// The default scenario, no override.
-    pub fn default_scenario() -> Self {
-        Self {
-            name: DEFAULT_SCENARIO.into(),
-            duration: None,
-            rate_hz: None,
-            delay: None,
-        }
-    }
-
     /// `base` with the overrides these arguments give.
     pub fn overrides(&self, base: Overrides) -> Overrides {
         Overrides {
