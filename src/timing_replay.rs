@@ -279,7 +279,7 @@ pub(crate) fn replay<const CAP: usize, const N: usize, D: ArmDynamics<N>>(
         record,
         torque_limit_hits: ctl.torque_limit_hits(),
         controller_faults: ctl.fault_count(),
-        safety: SafetySummary::of(&pipeline.counters()),
+        safety: SafetySummary::of(&pipeline),
         failure,
     })
 }

@@ -64,6 +64,31 @@ pub trait Controller<const N: usize> {
     /// smc.set_elapsed_periods(3); // no effect on eq. 10
     /// ```
     fn set_elapsed_periods(&mut self, _periods: u32) {}
+
+    /// Freezes (`true`) or releases (`false`) the observer, for the pipeline's blind
+    /// ticks (no fresh plant state; the state given to [`step`](Self::step) is the
+    /// model's prediction). While frozen, `d_hat` is held at the last step's estimate and
+    /// the observer's state does not advance: it would otherwise wind up against a state
+    /// that never answered. On release the next step resumes from the frozen estimate,
+    /// with no jump. Call it before every step; the paper's SMC (no observer) ignores it.
+    ///
+    /// ```
+    /// use rt_core::{Controller, JointState, MasterSample, Matrix, SmcDob, SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector};
+    /// let gains = SmcGains { lambda: Vector::<2>::repeat(150.0), switching_gain: 0.2, switching: Switching::Sign };
+    /// let mut ctl = SmcDob::new(TwoLinkArm::PAPER, gains, Matrix::<2>::identity() * 0.02, 1e-3, TorqueLimit::off()).expect("valid");
+    /// let rest = JointState::at_rest(Vector::<2>::zeros());
+    /// ctl.reset(&rest);
+    /// let reference = MasterSample::at_rest(Vector::<2>::new(0.1, 0.0));
+    /// let last = ctl.step(&rest, &reference).d_hat;
+    /// ctl.hold_observer(true);
+    /// let moving = JointState { q: Vector::zeros(), qd: Vector::<2>::new(0.5, -0.5) };
+    /// assert_eq!(ctl.step(&moving, &reference).d_hat, last); // held
+    /// assert_eq!(ctl.step(&moving, &reference).d_hat, last); // not advanced
+    /// ctl.hold_observer(false);
+    /// let resumed = ctl.step(&moving, &reference).d_hat.expect("an observer");
+    /// assert!((resumed - last.expect("an observer")).norm() < 1e-12); // no jump
+    /// ```
+    fn hold_observer(&mut self, _hold: bool) {}
 }
 
 /// What one step produced.

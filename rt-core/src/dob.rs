@@ -88,6 +88,24 @@ impl<D: Dynamics<N>, const N: usize> Dob<D, N> {
         self.z = if all_finite(&z) { z } else { Vector::zeros() };
     }
 
+    /// Sets `z` so that the estimate at `qd` is `d_hat` (`z = d_hat - X^-1 q'`): the
+    /// observer resumes from a held estimate without a jump. Non-finite inputs leave `z`
+    /// unchanged.
+    ///
+    /// ```
+    /// use rt_core::{Dob, Matrix, TwoLinkArm, Vector};
+    /// let mut dob = Dob::new(TwoLinkArm::PAPER, Matrix::<2>::identity() * 0.5, 1e-3).expect("valid");
+    /// let (d_hat, qd) = (Vector::<2>::new(1.0, -2.0), Vector::<2>::new(0.3, 0.1));
+    /// dob.anchor(&d_hat, &qd);
+    /// assert!((dob.estimate(&qd) - d_hat).norm() < 1e-12);
+    /// ```
+    pub fn anchor(&mut self, d_hat: &Vector<N>, qd: &Vector<N>) {
+        let z = d_hat - self.x_inv * qd;
+        if all_finite(&z) {
+            self.z = z;
+        }
+    }
+
     /// `d_hat = z + X^-1 q'` (eqs. 11 and 13), N m.
     ///
     /// ```

@@ -46,6 +46,7 @@ pub mod error;
 pub mod joint;
 pub mod joint_state;
 pub mod pipeline;
+pub mod predictor;
 pub mod rigid_body;
 pub mod robust_smc_dob;
 pub mod safety;

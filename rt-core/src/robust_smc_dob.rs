@@ -150,11 +150,15 @@ impl<D: Dynamics<N>, const N: usize> Controller<N> for RobustSmcDob<D, N> {
         )
     }
 
-    /// `z(0) = -X^-1 q'_s(0)` (so `d_hat(0) = 0`), and the reference restarts at the
-    /// slave's state.
+    /// `z(0) = -X^-1 q'_s(0)` (so `d_hat(0) = 0`, not frozen), and the reference restarts
+    /// at the slave's state.
     fn reset(&mut self, state: &JointState<N>) {
-        self.stage.dob.reset(&state.qd);
+        self.stage.reset(&state.qd);
         self.reference.reset(state);
+    }
+
+    fn hold_observer(&mut self, hold: bool) {
+        self.stage.hold_observer(hold);
     }
 
     fn torque_limit_hits(&self) -> u64 {

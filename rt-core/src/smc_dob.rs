@@ -45,6 +45,13 @@ pub(crate) struct DobStage<D, const N: usize> {
     limit: TorqueLimit<N>,
     pub(crate) limit_hits: u64,
     pub(crate) faults: u64,
+    /// The estimate of the last step that ran the observer (`d_hat(0) = 0`).
+    last_d_hat: Vector<N>,
+    /// The estimate frozen by [`Controller::hold_observer`]; kept after the release
+    /// until the next step re-anchors the observer on it.
+    held: Option<Vector<N>>,
+    /// Whether the observer is frozen.
+    holding: bool,
 }
 
 impl<D: Dynamics<N>, const N: usize> DobStage<D, N> {
@@ -61,7 +68,43 @@ impl<D: Dynamics<N>, const N: usize> DobStage<D, N> {
             limit,
             limit_hits: 0,
             faults: 0,
+            last_d_hat: Vector::zeros(),
+            held: None,
+            holding: false,
         })
+    }
+
+    /// `z(0) = -X^-1 q'_s(0)` (so `d_hat(0) = 0`), not frozen.
+    pub(crate) fn reset(&mut self, qd: &Vector<N>) {
+        self.dob.reset(qd);
+        self.last_d_hat = Vector::zeros();
+        self.held = None;
+        self.holding = false;
+    }
+
+    /// [`Controller::hold_observer`]: freezes the last estimate, or releases it.
+    pub(crate) fn hold_observer(&mut self, hold: bool) {
+        if hold && self.held.is_none() {
+            self.held = Some(self.last_d_hat);
+        }
+        self.holding = hold;
+    }
+
+    /// This step's estimate: the frozen one while holding; after a release, the observer
+    /// re-anchored on the frozen one at this step's `q'` (no jump), then its own.
+    fn estimate(&mut self, qd: &Vector<N>) -> Vector<N> {
+        if self.holding {
+            if let Some(d) = self.held {
+                return d;
+            }
+        } else if let Some(d) = self.held.take() {
+            self.dob.anchor(&d, qd);
+        }
+        let d_hat = self.dob.estimate(qd);
+        if all_finite(&d_hat) {
+            self.last_d_hat = d_hat;
+        }
+        d_hat
     }
 
     /// A faulted step: zero torque, counted.
@@ -92,7 +135,7 @@ impl<D: Dynamics<N>, const N: usize> DobStage<D, N> {
         reference: &MasterSample<N>,
     ) -> Result<StepStart<N>, ControlOutput<N>> {
         let surface = SlidingSurface::new(lambda, state, reference);
-        let d_hat = self.dob.estimate(&state.qd);
+        let d_hat = self.estimate(&state.qd);
         if !state.is_finite() || !reference.is_finite() {
             return Err(self.faulted(&surface, d_hat, StepFault::NonFiniteInput));
         }
@@ -132,7 +175,12 @@ impl<D: Dynamics<N>, const N: usize> DobStage<D, N> {
         if limited {
             self.limit_hits = self.limit_hits.saturating_add(1);
         }
-        let fault = self.dob.advance_with(inertia, bias, qd, &tau).err();
+        // Frozen (a blind tick): the observer does not advance.
+        let fault = if self.holding {
+            None
+        } else {
+            self.dob.advance_with(inertia, bias, qd, &tau).err()
+        };
         if fault.is_some() {
             self.faults = self.faults.saturating_add(1);
         }
@@ -256,9 +304,13 @@ impl<D: Dynamics<N>, const N: usize> Controller<N> for SmcDob<D, N> {
         )
     }
 
-    /// `z(0) = -X^-1 q'_s(0)`, so `d_hat(0) = 0`.
+    /// `z(0) = -X^-1 q'_s(0)`, so `d_hat(0) = 0`; the observer is not frozen.
     fn reset(&mut self, state: &JointState<N>) {
-        self.stage.dob.reset(&state.qd);
+        self.stage.reset(&state.qd);
+    }
+
+    fn hold_observer(&mut self, hold: bool) {
+        self.stage.hold_observer(hold);
     }
 
     fn torque_limit_hits(&self) -> u64 {

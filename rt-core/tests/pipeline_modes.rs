@@ -203,7 +203,7 @@ fn a_lost_plant_state_stops_commanding_with_the_brake_request_latched() {
     }
     assert!(p.plant_lost());
     let c = p.counters();
-    assert_eq!(c.states_extrapolated, 2);
+    assert_eq!(c.states_predicted, 2);
     assert_eq!(c.brake_ticks, 1500 - 1002);
 }
 

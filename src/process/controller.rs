@@ -625,7 +625,7 @@ impl<const N: usize, D: ArmDynamics<N>> Process<N, D> for ControllerCycle<N, D> 
             ticks_run: end.ticks_run,
             stale_states: self.stale_states(),
             master_seq: self.master_seq(),
-            safety: safety_record(&self.pipeline_counters(), events, self.events_dropped()),
+            safety: safety_record(&self.pipeline, events, self.events_dropped()),
             torque_limit_hits: self.torque_limit_hits(),
             controller_faults: self.controller_faults(),
             csv_rows: end.csv_rows,

@@ -396,13 +396,18 @@ pub(crate) fn describe_event(
 }
 
 /// The controller's safety counters and events as recorded.
-pub(crate) fn safety_record(
-    c: &rt_core::pipeline::PipelineCounters,
+pub(crate) fn safety_record<C, D, const N: usize, const CAP: usize>(
+    p: &rt_core::pipeline::SlavePipeline<C, D, N, CAP>,
     events: Vec<EventRecord>,
     events_dropped: u64,
-) -> SafetyRecord {
+) -> SafetyRecord
+where
+    C: rt_core::Controller<N>,
+    D: rt_core::Dynamics<N>,
+{
+    let c = &p.counters();
     SafetyRecord {
-        counters: SafetySummary::of(c),
+        counters: SafetySummary::of(p),
         states_rejected_by_reason: by_reason(&c.states_rejected),
         plant_braked_ticks: c.plant_braked_ticks,
         events,

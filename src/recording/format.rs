@@ -233,6 +233,7 @@ const fn stop_code(c: StopCause) -> u8 {
         StopCause::MasterLost => 0,
         StopCause::DeadlineOverruns => 1,
         StopCause::Requested => 2,
+        StopCause::FollowingError => 3,
     }
 }
 
@@ -241,6 +242,7 @@ fn stop_of(code: u8) -> Option<StopCause> {
         0 => StopCause::MasterLost,
         1 => StopCause::DeadlineOverruns,
         2 => StopCause::Requested,
+        3 => StopCause::FollowingError,
         _ => return None,
     })
 }

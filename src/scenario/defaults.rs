@@ -56,6 +56,12 @@ pub const SAFE_STOP_KD_NM_S_PER_RAD: f64 = rt_core::pipeline::DEFAULT_SAFE_STOP_
 /// arm's scenario gives its own).
 pub const BRAKE_DAMPING_NM_S_PER_RAD: [f64; JOINTS] = [50.0, 10.0];
 
+/// `safety.following_error_rad` (every joint), rad: see docs/safety.md, "Following
+/// error", for the argument.
+pub const FOLLOWING_ERROR_RAD: f64 = 0.02;
+/// `safety.following_error_s`, s: see docs/safety.md, "Following error".
+pub const FOLLOWING_ERROR_S: f64 = 0.005;
+
 /// `faults.master_loss_rate`.
 pub const MASTER_LOSS_RATE: f64 = 0.0;
 /// `faults.seed`.

@@ -70,6 +70,8 @@ pub(super) const BLEND_ACCEL: Range = Range::left_open(0.0, 1e5, "rad/s^2");
 pub(super) const FUTURE_TOLERANCE: Range = Range::closed(0.0, 1.0, "s");
 pub(super) const SAFE_STOP_KP: Range = Range::closed(0.0, 1e6, "N m/rad");
 pub(super) const SAFE_STOP_KD: Range = Range::left_open(0.0, 1e6, "N m s/rad");
+pub(super) const FOLLOWING_ERROR: Range = Range::left_open(0.0, 100.0, "rad");
+pub(super) const FOLLOWING_ERROR_TIME: Range = Range::closed(0.0, 10.0, "s");
 pub(super) const BRAKE_DAMPING: Range = Range::left_open(0.0, 1e6, "N m s/rad");
 /// The most periods of `peer_stale_periods` and `escalation_periods`.
 pub(super) const MAX_PEER_PERIODS: u32 = 100_000;

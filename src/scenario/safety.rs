@@ -2,7 +2,7 @@
 //! default from the safety profile (`teleop::safety_profile`).
 
 use rt_core::Vector;
-use rt_core::safety::{MasterWatchdogConfig, SafeStopGains};
+use rt_core::safety::{FollowingErrorConfig, MasterWatchdogConfig, SafeStopGains};
 
 use super::check::{
     Labels, check_or, check_vector, check_vector_or, count_field, invalid, out_of_range,
@@ -33,6 +33,9 @@ pub struct SafetySettings<const N: usize = { super::JOINTS }> {
     pub brake_after_periods: u32,
     /// The plant's brake: viscous damping, N m s/rad.
     pub brake_damping_nm_s_per_rad: Vector<N>,
+    /// Following-error supervision: per joint the window, and how long the measured
+    /// error may stay beyond it.
+    pub following_error: FollowingErrorConfig<N>,
 }
 
 impl<const N: usize> SafetySettings<N> {
@@ -85,6 +88,7 @@ impl SafetyFile {
         )?);
         let safe_stop = self.safe_stop(labels)?;
         let brake_damping_nm_s_per_rad = self.brake_damping(labels)?;
+        let following_error = self.following_error(labels)?;
         let count = |field: &str, value, default, max| {
             count_field(labels, &format!("safety.{field}"), value, default, max)
         };
@@ -118,6 +122,34 @@ impl SafetyFile {
                 ranges::MAX_PLANT_PERIODS,
             )?,
             brake_damping_nm_s_per_rad,
+            following_error,
+        })
+    }
+
+    /// `safety.following_error_rad` (one window per joint, or `inf` to leave a joint
+    /// unchecked) and `safety.following_error_s`, over [`defaults::FOLLOWING_ERROR_RAD`]
+    /// and [`defaults::FOLLOWING_ERROR_S`].
+    fn following_error<const N: usize>(
+        &self,
+        labels: &Labels,
+    ) -> Result<FollowingErrorConfig<N>, ScenarioError> {
+        let window_rad = check_vector_or(
+            labels,
+            "safety.following_error_rad",
+            self.following_error_rad.as_deref(),
+            ranges::FOLLOWING_ERROR,
+            Vector::repeat(defaults::FOLLOWING_ERROR_RAD),
+        )?;
+        let time_ns = seconds_to_ns(check_or(
+            labels,
+            "safety.following_error_s",
+            self.following_error_s,
+            ranges::FOLLOWING_ERROR_TIME,
+            defaults::FOLLOWING_ERROR_S,
+        )?);
+        Ok(FollowingErrorConfig {
+            window_rad,
+            time_ns,
         })
     }
 

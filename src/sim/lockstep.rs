@@ -110,13 +110,12 @@ pub(super) fn simulate<const CAP: usize, const N: usize, D: ArmDynamics<N>>(
         force = sensing.sense(plant.disturbance(), plant.state());
         while pipeline.pop_event().is_some() {}
     }
-    let counters = pipeline.counters();
     let ctl = pipeline.controller();
     Ok(Run {
         record: recorder.record,
         torque_limit_hits: ctl.torque_limit_hits(),
         controller_faults: ctl.fault_count(),
-        safety: SafetySummary::of(&counters),
+        safety: SafetySummary::of(&pipeline),
         failure,
     })
 }

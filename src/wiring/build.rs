@@ -68,6 +68,7 @@ pub fn pipeline_config<const N: usize, D>(sc: &Scenario<N, D>, start_ns: i64) ->
         max_missed_state_periods: s.plant_missed_periods,
         safe_stop: s.safe_stop,
         master_lookahead_periods: s.master_lookahead_periods(),
+        following_error: s.following_error,
     }
 }
 

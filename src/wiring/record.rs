@@ -1,6 +1,8 @@
 //! What a run records per tick, and what it produced.
 
-use rt_core::pipeline::PipelineCounters;
+use rt_core::pipeline::{BlindStretch, FollowingErrorStop, SlavePipeline};
+use rt_core::safety::FollowingErrorMonitor;
+use rt_core::{Controller, Dynamics};
 use serde::{Deserialize, Serialize};
 
 use super::SimError;
@@ -180,8 +182,8 @@ pub struct SafetySummary {
     pub states_rejected: u64,
     /// Ticks without a fresh slave state.
     pub states_missed: u64,
-    /// Ticks commanded from an extrapolated state.
-    pub states_extrapolated: u64,
+    /// Blind ticks: commanded from the model's predicted state, with no fresh one.
+    pub states_predicted: u64,
     /// Ticks the safe-stop law ran.
     pub safe_stop_ticks: u64,
     /// Ticks with the brake request (plant state lost).
@@ -190,17 +192,142 @@ pub struct SafetySummary {
     pub torque_clamped: u64,
     /// Published torques replaced (non-finite).
     pub torque_replaced: u64,
+    /// How close the measured arm came to its following-error window, and the stop.
+    pub following_error: FollowingErrorSummary,
+    /// The blind ticks: how many, the longest stretch.
+    pub blind: BlindSummary,
+}
+
+/// How close the run came to the following-error limit (the `following_error` object
+/// of `safety`): per joint the largest measured `|e|`, when, and the window; and the
+/// stop, if it happened.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct FollowingErrorSummary {
+    /// Per joint, the largest `|e| = |q_s - q_ref|` of a measured state, rad.
+    pub max_rad: Vec<f64>,
+    /// Per joint, when it was seen, s after tick 0.
+    pub at_s: Vec<f64>,
+    /// Per joint, the window (`[safety] following_error_rad`), rad.
+    pub window_rad: Vec<f64>,
+    /// How long `|e|` may stay beyond it (`[safety] following_error_s`), s.
+    pub time_s: f64,
+    /// The following-error stop, if it happened.
+    pub stop: Option<FollowingErrorStopSummary>,
+}
+
+/// The following-error stop: which joint, how far, when, and what came before it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FollowingErrorStopSummary {
+    /// The joint, 1-based (as the summaries name joints).
+    pub joint: usize,
+    /// Its `|e|` at the stop, rad.
+    pub error_rad: f64,
+    /// Its window, rad.
+    pub window_rad: f64,
+    /// The stop, s after tick 0.
+    pub t_s: f64,
+    /// The first measured tick beyond the window, s after tick 0.
+    pub since_s: f64,
+    /// The most recent blind stretch before it, if any.
+    pub blind_before: Option<BlindStretchSummary>,
+    /// The master watchdog's mode at the stop (`Live`, `Holding`, ...).
+    pub master_mode: String,
+}
+
+/// A stretch of blind ticks (no fresh plant state).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BlindStretchSummary {
+    /// The last fresh state's tick, s after tick 0.
+    pub from_s: f64,
+    /// The last blind tick, s after tick 0.
+    pub to_s: f64,
+    /// How long the controller did not see the arm, ms.
+    pub length_ms: f64,
+}
+
+/// The blind ticks of a run (the `blind` object of `safety`): ticks commanded from the
+/// model's prediction with no fresh plant state.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct BlindSummary {
+    /// How many.
+    pub ticks: u64,
+    /// The longest stretch without a fresh state, ms (0 without one).
+    pub longest_ms: f64,
+}
+
+impl FollowingErrorSummary {
+    /// The monitor's maxima and window, and the stop, with times after `start_ns`.
+    fn of<const N: usize>(
+        m: &FollowingErrorMonitor<N>,
+        stop: Option<FollowingErrorStop>,
+        start_ns: i64,
+    ) -> Self {
+        let s = |t_ns: i64| (t_ns - start_ns) as f64 * 1e-9;
+        let stretch = |b: BlindStretch| BlindStretchSummary {
+            from_s: s(b.from_ns),
+            to_s: s(b.to_ns),
+            length_ms: b.length_ns() as f64 * 1e-6,
+        };
+        Self {
+            max_rad: m.max_abs_rad().iter().copied().collect(),
+            at_s: m.max_at_ns().iter().map(|&t| s(t).max(0.0)).collect(),
+            window_rad: m.config().window_rad.iter().copied().collect(),
+            time_s: m.config().time_ns as f64 * 1e-9,
+            stop: stop.map(|f| FollowingErrorStopSummary {
+                joint: f.trip.joint + 1,
+                error_rad: f.trip.error_rad,
+                window_rad: f.trip.window_rad,
+                t_s: s(f.trip.t_ns),
+                since_s: s(f.trip.since_ns),
+                blind_before: f.blind_before.map(stretch),
+                master_mode: format!("{:?}", f.master_mode),
+            }),
+        }
+    }
+
+    /// The stop in words, for the first lines of a summary: `following error on joint 2:
+    /// |e| 0.0312 rad beyond its 0.0200 rad window since 6.0410 s, stopped at 6.0910 s
+    /// (before it: plant state blind for 100.0 ms, 5.9400-6.0400 s)`.
+    pub fn describe_stop(&self) -> Option<String> {
+        let f = self.stop.as_ref()?;
+        let before = match &f.blind_before {
+            Some(b) => format!(
+                "plant state blind for {:.1} ms, {:.4}-{:.4} s",
+                b.length_ms, b.from_s, b.to_s
+            ),
+            None => "no blind tick".to_string(),
+        };
+        Some(format!(
+            "following error on joint {}: |e| {:.4} rad beyond its {:.4} rad window since \
+             {:.4} s, safe stop at {:.4} s (master {}; before it: {before})",
+            f.joint, f.error_rad, f.window_rad, f.since_s, f.t_s, f.master_mode
+        ))
+    }
 }
 
 impl SafetySummary {
-    pub(crate) fn of(c: &PipelineCounters) -> Self {
+    /// The pipeline's counters, its following error and its blind ticks.
+    pub(crate) fn of<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>(
+        p: &SlavePipeline<C, D, N, CAP>,
+    ) -> Self {
+        let c = &p.counters();
+        let blind = p.blind();
         Self {
+            following_error: FollowingErrorSummary::of(
+                p.following_error(),
+                p.following_error_stop(),
+                p.start_ns(),
+            ),
+            blind: BlindSummary {
+                ticks: blind.ticks,
+                longest_ms: blind.longest_ns as f64 * 1e-6,
+            },
             master_accepted: c.master_accepted,
             master_rejected: c.master_rejected.total(),
             master_rejected_by_reason: by_reason(&c.master_rejected),
             states_rejected: c.states_rejected.total(),
             states_missed: c.states_missed,
-            states_extrapolated: c.states_extrapolated,
+            states_predicted: c.states_predicted,
             safe_stop_ticks: c.safe_stop_ticks,
             brake_ticks: c.brake_ticks,
             torque_clamped: c.torque_clamped,

@@ -2,7 +2,9 @@
 
 use core::fmt;
 
-use crate::safety::{MasterWatchdogConfig, SafeStopGains, SafetyConfigError, SampleLimits};
+use crate::safety::{
+    FollowingErrorConfig, MasterWatchdogConfig, SafeStopGains, SafetyConfigError, SampleLimits,
+};
 use crate::{CoreError, DelayLine, DelayModel, DelayProfile, MasterSample, Vector};
 
 /// How many events the pipeline's log keeps between two drains.
@@ -33,6 +35,11 @@ pub struct PipelineConfig<const N: usize> {
     pub max_missed_state_periods: u32,
     /// Gains of the safe stop; its torque limit is also applied by the sanitizer.
     pub safe_stop: SafeStopGains<N>,
+    /// Following-error supervision of the measured states: beyond the window for longer
+    /// than the time-out, the safe stop ([`StopCause::FollowingError`](crate::safety::StopCause::FollowingError)).
+    /// [`PipelineConfig::new`] leaves it off (every window `+inf`); the maxima are kept
+    /// either way.
+    pub following_error: FollowingErrorConfig<N>,
     /// How many periods ahead of the tick being stepped master samples may have arrived
     /// with the delay line still answering that tick's query exactly. A controller
     /// cycle that runs `n` periods late finds the master's samples of the `n` ticks
@@ -77,6 +84,7 @@ impl<const N: usize> PipelineConfig<N> {
                 kd_nm_s_per_rad: Vector::repeat(DEFAULT_SAFE_STOP_KD_NM_S_PER_RAD),
                 torque_limit_nm: Vector::repeat(f64::MAX),
             },
+            following_error: FollowingErrorConfig::off(),
         }
     }
 }

@@ -1,6 +1,8 @@
 //! What goes into the pipeline (arrivals) and what comes out of a step.
 
-use crate::safety::{MasterMode, MasterTransition, PlantTransition, RejectCounters, StopCause};
+use crate::safety::{
+    FollowingErrorTrip, MasterMode, MasterTransition, PlantTransition, RejectCounters, StopCause,
+};
 use crate::{
     ControlOutput, Controller, Dynamics, JointState, MasterSample, RobustSmcDob, Smc, SmcDob,
     StepFault, Vector,
@@ -58,7 +60,8 @@ pub enum SlaveMode {
 impl SlaveMode {
     /// The trace's numeric code: 0 waiting, 1 live, 2 holding, 3 resuming, 4 safe stop
     /// (master lost), 5 safe stop (deadline overruns), 6 safe stop (requested), 7 plant
-    /// lost (brake requested), 8 plant braked (reported by the plant).
+    /// lost (brake requested), 8 plant braked (reported by the plant), 9 safe stop
+    /// (following error).
     pub const fn code(self) -> u8 {
         match self {
             Self::Waiting => 0,
@@ -70,6 +73,7 @@ impl SlaveMode {
             Self::SafeStop(StopCause::Requested) => 6,
             Self::PlantLost => 7,
             Self::PlantBraked => 8,
+            Self::SafeStop(StopCause::FollowingError) => 9,
         }
     }
 
@@ -85,6 +89,7 @@ impl SlaveMode {
             Self::SafeStop(StopCause::Requested) => "safe_stop_requested",
             Self::PlantLost => "plant_lost",
             Self::PlantBraked => "plant_braked",
+            Self::SafeStop(StopCause::FollowingError) => "safe_stop_following_error",
         }
     }
 }
@@ -120,8 +125,12 @@ pub struct SlaveOutput<const N: usize> {
     /// (the delay-robust SMC-DOB, [`Controller::shaped_reference`]), the shaped reference
     /// the law tracked this tick.
     pub reference: MasterSample<N>,
-    /// The state the torque was computed from (`None` when Waiting or PlantLost).
+    /// The state the torque was computed from (`None` when Waiting or PlantLost): the
+    /// measured one, or on a blind tick the model's prediction.
     pub state: Option<JointState<N>>,
+    /// Whether this is a blind tick: commanding, with no fresh plant state (`state` is
+    /// predicted, `e` is against the prediction, the observer is frozen).
+    pub blind: bool,
     /// Tracking error `q_s - q_ref`, rad (zero without a state).
     pub e: Vector<N>,
     /// The observer's estimate: this tick's, or the last one while the tracking law is
@@ -154,8 +163,9 @@ pub struct PipelineCounters {
     pub states_rejected: RejectCounters,
     /// Ticks without a fresh slave state (after the first one).
     pub states_missed: u64,
-    /// Ticks commanded from an extrapolated state.
-    pub states_extrapolated: u64,
+    /// Blind ticks: commanded from the model's prediction, with no fresh state
+    /// ([`crate::predictor`]).
+    pub states_predicted: u64,
     /// Ticks the tracking law ran.
     pub tracking_ticks: u64,
     /// Ticks the safe-stop law ran.
@@ -226,4 +236,50 @@ impl<D: Dynamics<N>, const N: usize> Controller<N> for TrackingController<D, N> 
             Self::RobustSmcDob(c) => c.set_elapsed_periods(periods),
         }
     }
+    fn hold_observer(&mut self, hold: bool) {
+        match self {
+            Self::Smc(c) => c.hold_observer(hold),
+            Self::SmcDob(c) => c.hold_observer(hold),
+            Self::RobustSmcDob(c) => c.hold_observer(hold),
+        }
+    }
+}
+
+/// A stretch of blind ticks: from the tick of the last fresh state to the last tick
+/// commanded without one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BlindStretch {
+    /// The tick time of the last fresh state before it, ns.
+    pub from_ns: i64,
+    /// The tick time of its last blind tick, ns.
+    pub to_ns: i64,
+}
+
+impl BlindStretch {
+    /// How long the controller did not see the arm, ns.
+    pub const fn length_ns(&self) -> i64 {
+        self.to_ns.saturating_sub(self.from_ns)
+    }
+}
+
+/// What the pipeline counted of its blind ticks.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct BlindStats {
+    /// Blind ticks over the run.
+    pub ticks: u64,
+    /// The longest stretch, ns (0 without one).
+    pub longest_ns: i64,
+    /// The most recent stretch (the current one while it lasts).
+    pub last: Option<BlindStretch>,
+}
+
+/// The following-error stop: the trip, and what came before it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FollowingErrorStop {
+    /// Which joint, how far, when, since when.
+    pub trip: FollowingErrorTrip,
+    /// The most recent blind stretch before the trip, if any.
+    pub blind_before: Option<BlindStretch>,
+    /// The master watchdog's mode at the trip.
+    pub master_mode: MasterMode,
 }

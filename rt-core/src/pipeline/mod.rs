@@ -57,10 +57,11 @@ mod io;
 pub use config::*;
 pub use io::*;
 
+use crate::predictor::BlindPredictor;
 use crate::safety::{
-    EventLog, MasterGuard, MasterMode, MasterWatchdog, PlantCommand, PlantWatchdog,
-    PlantWatchdogConfig, RejectCounters, Rejection, SafeStop, SafetyEvent, SlaveStateGuard,
-    StopCause, TorqueSanitizer,
+    EventLog, FollowingErrorMonitor, MasterGuard, MasterMode, MasterWatchdog, PlantCommand,
+    PlantWatchdog, PlantWatchdogConfig, RejectCounters, Rejection, SafeStop, SafetyEvent,
+    SlaveStateGuard, StopCause, TorqueSanitizer,
 };
 use crate::{
     Controller, DelayLine, DelayModel, DelayProfile, Dynamics, JointState, MasterSample, Stamped,
@@ -93,6 +94,16 @@ pub struct SlavePipeline<C, D, const N: usize, const CAP: usize> {
     /// The tick time of the last tracking step (to count skipped periods).
     last_tracking_ns: Option<i64>,
     last_d_hat: Option<Vector<N>>,
+    /// The blind-tick predictor, anchored on every fresh state.
+    predictor: BlindPredictor<N>,
+    /// The torque published last tick (zero with the brake request, or before any): what
+    /// the drive applies until the next one, for the predictor.
+    last_tau: Vector<N>,
+    /// The tick time of the last fresh state.
+    last_fresh_ns: Option<i64>,
+    blind: BlindStats,
+    following: FollowingErrorMonitor<N>,
+    following_stop: Option<FollowingErrorStop>,
     events: EventLog<EVENT_LOG_CAPACITY>,
     counters: PipelineCounters,
 }
@@ -134,6 +145,7 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
             .torque_limit_nm
             .zip_map(&config.limits.tau_max_nm, f64::min);
         let safe_stop = SafeStop::new(model, gains)?;
+        let following = FollowingErrorMonitor::new(config.following_error)?;
         Ok(Self {
             period_ns: config.period_ns,
             start_ns: config.start_ns,
@@ -155,6 +167,12 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
             needs_reset: true,
             last_tracking_ns: None,
             last_d_hat: None,
+            predictor: BlindPredictor::new(),
+            last_tau: Vector::zeros(),
+            last_fresh_ns: None,
+            blind: BlindStats::default(),
+            following,
+            following_stop: None,
             events: EventLog::new(),
             counters: PipelineCounters::default(),
         })
@@ -252,11 +270,25 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
         if let Some(tr) = plant.transition {
             self.events.push(SafetyEvent::PlantState(tr));
         }
+        // Commanding from the last fresh state (the watchdog's) or, on a blind tick, from
+        // the model's prediction.
+        let blind = matches!(plant.command, PlantCommand::Control(_)) && plant.missed_periods > 0;
+        let plant_command = match plant.command {
+            PlantCommand::Control(s) if blind => PlantCommand::Control(self.predict(t_ns, &s)),
+            PlantCommand::Control(s) => {
+                if let Some(f) = fresh {
+                    self.predictor.observe(f);
+                }
+                self.last_fresh_ns = Some(t_ns);
+                PlantCommand::Control(s)
+            }
+            other => other,
+        };
 
         let delay_ns = self.reference_delay_ns(t_ns);
         let delayed = self.line.sample_at(t_ns.saturating_sub(delay_ns));
         let newest_ns = self.line.newest().map_or(self.start_ns, |s| s.t_ns);
-        let state = match plant.command {
+        let state = match plant_command {
             PlantCommand::Control(s) => Some(s),
             PlantCommand::Wait | PlantCommand::Stop => None,
         };
@@ -278,6 +310,7 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
             master_mode: master.mode,
             reference,
             state,
+            blind,
             e: Vector::zeros(),
             d_hat: self.last_d_hat,
             fault: None,
@@ -290,11 +323,13 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
             c.plant_braked_ticks = c.plant_braked_ticks.saturating_add(1);
             out.mode = SlaveMode::PlantBraked;
             self.needs_reset = true;
+            self.last_tau = Vector::zeros();
             return out;
         }
-        let state = match plant.command {
+        let state = match plant_command {
             PlantCommand::Wait => return out,
             PlantCommand::Stop => {
+                self.last_tau = Vector::zeros();
                 let c = &mut self.counters;
                 c.brake_ticks = c.brake_ticks.saturating_add(1);
                 out.publish = Publish::Brake;
@@ -307,29 +342,71 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
             }
             PlantCommand::Control(s) => s,
         };
-        if plant.missed_periods > 0 {
-            let c = &mut self.counters;
-            c.states_extrapolated = c.states_extrapolated.saturating_add(1);
+        if blind {
+            self.count_blind(t_ns);
         }
 
         let stop_cause = self.requested_stop.or(match master.mode {
             MasterMode::SafeStop => Some(StopCause::MasterLost),
             _ => None,
         });
-        let (raw, mode) = match stop_cause {
+        let (mut raw, mut mode) = match stop_cause {
             Some(cause) => (
                 self.safe_stop_tau(t_ns, cause, &state, &mut out),
                 SlaveMode::SafeStop(cause),
             ),
             None => (
-                self.tracking_tau(t_ns, &state, &mut out),
+                self.tracking_tau(t_ns, &state, blind, &mut out),
                 tracking_mode(master.mode),
             ),
         };
+        // The measured following error (a blind tick's error is the model's): beyond its
+        // window for too long, the safe stop takes over from this tick on.
+        if stop_cause.is_none() && !blind {
+            if let Some(trip) = self.following.update(t_ns, &out.e) {
+                self.following_stop = Some(FollowingErrorStop {
+                    trip,
+                    blind_before: self.blind.last,
+                    master_mode: master.mode,
+                });
+                self.request_safe_stop(StopCause::FollowingError);
+                let cause = StopCause::FollowingError;
+                raw = self.safe_stop_tau(t_ns, cause, &state, &mut out);
+                mode = SlaveMode::SafeStop(cause);
+            }
+        }
         out.tau = self.sanitize(&raw, &state);
+        self.last_tau = out.tau;
         out.publish = Publish::Torque;
         out.mode = mode;
         out
+    }
+
+    /// The blind tick's state at `t_ns`: the model's prediction from the last fresh state
+    /// under the torque published last tick and the frozen estimate; `last` (the plant
+    /// watchdog's constant-velocity extrapolation) if the model fails.
+    #[inline]
+    fn predict(&mut self, t_ns: i64, last: &JointState<N>) -> JointState<N> {
+        let d_hat = self.last_d_hat.unwrap_or_else(Vector::zeros);
+        self.predictor
+            .predict(self.safe_stop.model(), t_ns, &self.last_tau, &d_hat)
+            .unwrap_or(*last)
+    }
+
+    /// Counts a blind tick at `t_ns` into the current stretch.
+    #[inline]
+    fn count_blind(&mut self, t_ns: i64) {
+        let c = &mut self.counters;
+        c.states_predicted = c.states_predicted.saturating_add(1);
+        let b = &mut self.blind;
+        b.ticks = b.ticks.saturating_add(1);
+        let from_ns = self.last_fresh_ns.unwrap_or(t_ns);
+        let stretch = BlindStretch {
+            from_ns,
+            to_ns: t_ns,
+        };
+        b.longest_ns = b.longest_ns.max(stretch.length_ns());
+        b.last = Some(stretch);
     }
 
     /// How far behind `t_ns` the reference is read (eq. 7's `T(t)`): the profile's delay
@@ -378,18 +455,20 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
 
     /// The tracking law's torque for this tick on `out.reference`: released from a safe
     /// stop and reset when it did not see the last torque, otherwise told how many periods
-    /// passed since its last step. Fills `out`'s error, fault, estimate and, when the law
+    /// passed since its last step; its observer frozen on a blind tick. Fills `out`'s error, fault, estimate and, when the law
     /// shapes it, reference.
     #[inline]
     fn tracking_tau(
         &mut self,
         t_ns: i64,
         state: &JointState<N>,
+        blind: bool,
         out: &mut SlaveOutput<N>,
     ) -> Vector<N> {
         if self.stop_law.take().is_some() {
             self.safe_stop.release();
         }
+        self.controller.hold_observer(blind);
         if self.needs_reset {
             self.controller.reset(state);
             self.needs_reset = false;
@@ -459,6 +538,11 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
         self.period_ns
     }
 
+    /// The time of tick 0, ns.
+    pub fn start_ns(&self) -> i64 {
+        self.start_ns
+    }
+
     /// Rejected master samples per reason (the guard's own counters).
     pub fn master_rejections(&self) -> &RejectCounters {
         self.master_guard.counters()
@@ -482,6 +566,22 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
     /// Whether the plant state was lost (latched).
     pub fn plant_lost(&self) -> bool {
         self.plant_dog.is_lost()
+    }
+
+    /// The blind ticks so far: how many, the longest stretch, the last one.
+    pub fn blind(&self) -> BlindStats {
+        self.blind
+    }
+
+    /// The following-error monitor: per joint the largest measured `|e|` and when, the
+    /// window, and the trip if it happened.
+    pub fn following_error(&self) -> &FollowingErrorMonitor<N> {
+        &self.following
+    }
+
+    /// The following-error stop, if it happened: the trip and what came before it.
+    pub fn following_error_stop(&self) -> Option<FollowingErrorStop> {
+        self.following_stop
     }
 
     /// Forgets the stream orders (a restarted peer numbers from 0 again).

@@ -27,6 +27,9 @@ pub enum StopCause {
     DeadlineOverruns,
     /// Asked for by the operator or the shell.
     Requested,
+    /// A joint's measured following error stayed beyond its window for longer than the
+    /// time-out ([`FollowingErrorMonitor`](crate::safety::FollowingErrorMonitor)).
+    FollowingError,
 }
 
 /// Something the safety layer did, with the tick time.

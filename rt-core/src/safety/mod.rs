@@ -16,6 +16,7 @@
 
 mod error;
 pub mod events;
+pub mod following_error;
 pub mod master_watchdog;
 pub mod plant_watchdog;
 pub mod safe_stop;
@@ -23,6 +24,7 @@ pub mod sample_guard;
 
 pub use error::SafetyConfigError;
 pub use events::{EventLog, SafetyEvent, StopCause};
+pub use following_error::{FollowingErrorConfig, FollowingErrorMonitor, FollowingErrorTrip};
 pub use master_watchdog::{
     MasterMode, MasterOutput, MasterTransition, MasterWatchdog, MasterWatchdogConfig,
 };
