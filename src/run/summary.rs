@@ -174,6 +174,9 @@ fn judge<const N: usize, D>(
         }
     }
     if let Ok(c) = &results.controller {
+        if let Some(text) = c.safety.counters.following_error.describe_stop() {
+            findings.push(text);
+        }
         if let Some(e) = &c.escalation {
             findings.push(format!(
                 "safe stop at {}: deadline overruns ({} deadlines missed; \

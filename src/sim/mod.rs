@@ -424,6 +424,17 @@ fn main_with<const N: usize, D: ArmDynamics<N>>(args: &SimArgs, sc: &Scenario<N,
     {
         code = 1;
     }
+    // The verdict first: a safe stop or a brake fails the run (exit 1), named here.
+    let failures = summary.safety.failures();
+    if failures.is_empty() {
+        println!("teleop sim: ok: tracked throughout, no safe stop, no brake request");
+    } else {
+        println!("teleop sim: FAILED ({} finding(s)):", failures.len());
+        for f in &failures {
+            println!("  - {f}");
+        }
+        code = code.max(1);
+    }
     print!("{}", render_table(&summary));
     if world.contact != ContactKind::None {
         let (f_e, f_meas) = run.record.peak_force_n();

@@ -196,6 +196,20 @@ pub struct SafetySummary {
     pub following_error: FollowingErrorSummary,
     /// The blind ticks: how many, the longest stretch.
     pub blind: BlindSummary,
+    /// The first tick that did not track (a safe stop, the brake request, the plant's
+    /// brake), if any: the run failed there.
+    pub first_stop: Option<StopSummary>,
+}
+
+/// When and how a run stopped tracking.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StopSummary {
+    /// The tick time, s after tick 0.
+    pub t_s: f64,
+    /// The mode (`rt_core::pipeline::SlaveMode::name`: `safe_stop_master_lost`,
+    /// `safe_stop_overruns`, `safe_stop_requested`, `safe_stop_following_error`,
+    /// `plant_lost`, `plant_braked`).
+    pub mode: String,
 }
 
 /// How close the run came to the following-error limit (the `following_error` object
@@ -306,6 +320,26 @@ impl FollowingErrorSummary {
 }
 
 impl SafetySummary {
+    /// What failed the run, in words, first cause first: the following-error stop with
+    /// what came before it, else the first stop; empty when it tracked throughout.
+    pub fn failures(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if let Some(fe) = self.following_error.describe_stop() {
+            out.push(fe);
+        }
+        if let Some(s) = &self.first_stop
+            && self.following_error.stop.is_none()
+        {
+            let what = match s.mode.as_str() {
+                "plant_lost" => "plant state lost: brake requested".to_string(),
+                "plant_braked" => "the plant's brake engaged".to_string(),
+                m => m.replace('_', " "),
+            };
+            out.push(format!("{what} at {:.4} s", s.t_s));
+        }
+        out
+    }
+
     /// The pipeline's counters, its following error and its blind ticks.
     pub(crate) fn of<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>(
         p: &SlavePipeline<C, D, N, CAP>,
@@ -322,6 +356,10 @@ impl SafetySummary {
                 ticks: blind.ticks,
                 longest_ms: blind.longest_ns as f64 * 1e-6,
             },
+            first_stop: p.first_stop().map(|(t_ns, mode)| StopSummary {
+                t_s: (t_ns - p.start_ns()) as f64 * 1e-9,
+                mode: mode.name().to_string(),
+            }),
             master_accepted: c.master_accepted,
             master_rejected: c.master_rejected.total(),
             master_rejected_by_reason: by_reason(&c.master_rejected),

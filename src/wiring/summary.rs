@@ -441,4 +441,29 @@ fn render_safety(out: &mut String, f: &SafetySummary) {
         f.torque_clamped,
         f.torque_replaced
     );
+    let fe = &f.following_error;
+    let list = |v: &[f64], digits: usize| {
+        v.iter()
+            .map(|x| format!("{x:.digits$}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let worst = fe
+        .max_rad
+        .iter()
+        .zip(&fe.window_rad)
+        .map(|(m, w)| m / w)
+        .fold(0.0_f64, f64::max);
+    let _ = writeln!(
+        out,
+        "  following error: max |e| [{}] rad at [{}] s, window [{}] rad for {} ms \
+         (worst {:.0} % of its window); blind ticks {}, longest {:.2} ms",
+        list(&fe.max_rad, 6),
+        list(&fe.at_s, 3),
+        list(&fe.window_rad, 4),
+        fe.time_s * 1e3,
+        worst * 100.0,
+        f.blind.ticks,
+        f.blind.longest_ms
+    );
 }

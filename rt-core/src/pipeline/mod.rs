@@ -104,6 +104,9 @@ pub struct SlavePipeline<C, D, const N: usize, const CAP: usize> {
     blind: BlindStats,
     following: FollowingErrorMonitor<N>,
     following_stop: Option<FollowingErrorStop>,
+    /// The first tick that did not track: a safe stop, the brake request, the plant's
+    /// brake.
+    first_stop: Option<(i64, SlaveMode)>,
     events: EventLog<EVENT_LOG_CAPACITY>,
     counters: PipelineCounters,
 }
@@ -173,6 +176,7 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
             blind: BlindStats::default(),
             following,
             following_stop: None,
+            first_stop: None,
             events: EventLog::new(),
             counters: PipelineCounters::default(),
         })
@@ -260,6 +264,21 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
     ///
     /// Never panics, never allocates; `tau` is always finite and within the limit.
     pub fn step(&mut self, t_ns: i64) -> SlaveOutput<N> {
+        let out = self.step_modes(t_ns);
+        if self.first_stop.is_none()
+            && matches!(
+                out.mode,
+                SlaveMode::SafeStop(_) | SlaveMode::PlantLost | SlaveMode::PlantBraked
+            )
+        {
+            self.first_stop = Some((t_ns, out.mode));
+        }
+        out
+    }
+
+    /// [`step`](Self::step) but for the record of the first stop.
+    #[inline]
+    fn step_modes(&mut self, t_ns: i64) -> SlaveOutput<N> {
         let c = &mut self.counters;
         c.ticks = c.ticks.saturating_add(1);
         let fresh = self.fresh_state.take();
@@ -577,6 +596,12 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
     /// window, and the trip if it happened.
     pub fn following_error(&self) -> &FollowingErrorMonitor<N> {
         &self.following
+    }
+
+    /// The first tick that did not track (safe stop, brake request, plant braked): its
+    /// time and mode.
+    pub fn first_stop(&self) -> Option<(i64, SlaveMode)> {
+        self.first_stop
     }
 
     /// The following-error stop, if it happened: the trip and what came before it.
