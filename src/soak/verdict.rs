@@ -66,6 +66,10 @@ pub struct RunView {
     pub plant_brake: Option<BrakeRecord>,
     pub escalation: Option<EscalationRecord>,
     pub safe_stop_ticks: Option<u64>,
+    /// The controller's following error and blind ticks (the run's `safety` object);
+    /// `None` when the run has none (no results from the controller).
+    pub following_error: Option<crate::wiring::FollowingErrorSummary>,
+    pub blind: Option<crate::wiring::BlindSummary>,
     pub processes: std::collections::BTreeMap<String, ProcessView>,
 }
 
@@ -85,6 +89,9 @@ impl RunView {
         // The safe-stop ticks are in the sim-style `safety` object.
         let ticks = v["safety"]["safe_stop_ticks"].as_u64();
         v["safe_stop_ticks"] = json!(ticks);
+        for key in ["following_error", "blind"] {
+            v[key] = v["safety"][key].clone();
+        }
         serde_json::from_value(v).map_err(|e| e.to_string())
     }
 }
@@ -150,6 +157,7 @@ pub fn verdict(run: &RunView, run_exit: Option<i32>, ticks: u64, c: &Criteria) -
         loss_check(run),
         brake_check(run),
         safe_stop_check(run),
+        following_error_check(run),
     ];
     checks.extend(timing_checks(run, ticks, c));
     checks.push(rejection_check(run, missing.is_empty()));
@@ -232,6 +240,41 @@ fn safe_stop_check(run: &RunView) -> Check {
             }
         ),
         safe_stop == Some(0) && run.escalation.is_none(),
+    )
+}
+
+/// No following-error stop, and how close the arm came to its window (unknown without
+/// the controller's results: fails).
+fn following_error_check(run: &RunView) -> Check {
+    let Some(fe) = &run.following_error else {
+        return check(
+            "no following-error stop",
+            "unknown: no following error in the run's summary",
+            false,
+        );
+    };
+    let worst = fe
+        .max_rad
+        .iter()
+        .zip(&fe.window_rad)
+        .map(|(m, w)| m / w)
+        .fold(0.0_f64, f64::max);
+    let blind = run.blind.as_ref().map_or("unknown".to_string(), |b| {
+        format!("{} blind ticks, longest {:.2} ms", b.ticks, b.longest_ms)
+    });
+    let measured = match fe.describe_stop() {
+        Some(stop) => stop,
+        None => format!(
+            "max |e| {:.0} % of its window (joints {:?} rad, windows {:?} rad); {blind}",
+            worst * 100.0,
+            fe.max_rad,
+            fe.window_rad
+        ),
+    };
+    check(
+        "no following-error stop",
+        measured,
+        fe.stop.is_none() && !fe.max_rad.is_empty(),
     )
 }
 

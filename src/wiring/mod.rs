@@ -26,7 +26,10 @@ pub use error::SimError;
 pub use fault_link::{FAULT_LINK_CAPACITY, FaultLink, LinkSample, Offered};
 pub use feedback::{FEEDBACK_LINK_CAPACITY, FeedbackLink, FeedbackPath, feedback_link};
 pub use master_motion::{MasterMode, MasterMotion};
-pub use record::{ByReason, JoinedTick, Record, Run, SafetySummary, by_reason};
+pub use record::{
+    BlindStretchSummary, BlindSummary, ByReason, FollowingErrorStopSummary, FollowingErrorSummary,
+    JoinedTick, Record, Run, SafetySummary, StopSummary, by_reason,
+};
 pub use replay::{Divergence, TimingReplay};
 pub use sim_master::SimMaster;
 pub use summary::{ArmSummary, Summary, TransitionSummary, render_table, summarize};

@@ -381,24 +381,32 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
         };
         // The measured following error (a blind tick's error is the model's): beyond its
         // window for too long, the safe stop takes over from this tick on.
-        if stop_cause.is_none() && !blind {
-            if let Some(trip) = self.following.update(t_ns, &out.e) {
-                self.following_stop = Some(FollowingErrorStop {
-                    trip,
-                    blind_before: self.blind.last,
-                    master_mode: master.mode,
-                });
-                self.request_safe_stop(StopCause::FollowingError);
-                let cause = StopCause::FollowingError;
-                raw = self.safe_stop_tau(t_ns, cause, &state, &mut out);
-                mode = SlaveMode::SafeStop(cause);
-            }
+        if stop_cause.is_none() && !blind && self.following_error_trips(t_ns, &out) {
+            let cause = StopCause::FollowingError;
+            raw = self.safe_stop_tau(t_ns, cause, &state, &mut out);
+            mode = SlaveMode::SafeStop(cause);
         }
         out.tau = self.sanitize(&raw, &state);
         self.last_tau = out.tau;
         out.publish = Publish::Torque;
         out.mode = mode;
         out
+    }
+
+    /// Whether the measured error `out.e` at `t_ns` trips the following-error monitor;
+    /// the trip is then recorded with what came before it and the safe stop requested.
+    #[inline]
+    fn following_error_trips(&mut self, t_ns: i64, out: &SlaveOutput<N>) -> bool {
+        let Some(trip) = self.following.update(t_ns, &out.e) else {
+            return false;
+        };
+        self.following_stop = Some(FollowingErrorStop {
+            trip,
+            blind_before: self.blind.last,
+            master_mode: out.master_mode,
+        });
+        self.request_safe_stop(StopCause::FollowingError);
+        true
     }
 
     /// The blind tick's state at `t_ns`: the model's prediction from the last fresh state
