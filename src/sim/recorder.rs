@@ -74,9 +74,11 @@ impl<'a, const N: usize> Recorder<'a, N> {
         } else {
             None
         };
+        // The true error: the pipeline's own on a measured tick (bit for bit what it
+        // computed); on a blind tick its `e` is against the prediction, so the plant's.
         let e = match out.state {
-            Some(_) => out.e,
-            None => state.q - out.reference.q,
+            Some(_) if !out.blind => out.e,
+            _ => state.q - out.reference.q,
         };
         let record = &mut self.record;
         for j in 0..N {
