@@ -1,7 +1,8 @@
 //! The controller process's cycle allocates nothing, from its first cycle on: receiving
 //! the master and plant streams from shared memory, the delay emulation, the SMC-DOB
 //! step, publishing the torque and the force feedback, and the switch to the safe stop
-//! that the overrun escalation asks for, and the recording (`teleop run --record`: each
+//! that the overrun escalation asks for, two blind ticks (no plant state: the state
+//! predicted by the nominal model, the observer frozen), and the recording (`teleop run --record`: each
 //! input and step pushed into a telemetry queue), counted by a per-thread counting
 //! allocator over 3000 ticks with real iceoryx2 peers in the same process. The ports are connected
 //! before tick 0 ([`ControllerCycle::connect`]), as the process does. For the paper's
@@ -32,6 +33,9 @@ arm::zero_allocation_tests! {
     puma: the_6_joint_controller_cycle_allocates_nothing_from_its_first_cycle_on,
 }
 
+/// The ticks without a plant state.
+const BLIND: std::ops::Range<u64> = 1500..1502;
+
 fn steady_state<const N: usize, D: ArmDynamics<N>>(sc: &Scenario<N, D>, tag: &str) {
     let name = format!("t-ctl-alloc-{tag}-{}", std::process::id());
     let instance = Instance::new(&name).expect("valid name");
@@ -39,7 +43,13 @@ fn steady_state<const N: usize, D: ArmDynamics<N>>(sc: &Scenario<N, D>, tag: &st
     {
         // The plant's and the master's ends of the streams, in this process.
         let peers = Bridge::open(&instance, "peers").expect("node");
-        let mut cycle = ControllerCycle::new(sc, &instance, 0, 20).expect("controller cycle");
+        // The scripted plant below does not follow the delayed reference (its error goes
+        // beyond the default 0.02 rad window): this test studies allocations, so the
+        // window is opened wide, or the following-error stop would take over before the
+        // escalation (rt-core's pipeline_alloc counts that stop's path).
+        let mut sc = sc.clone();
+        sc.safety.following_error.window_rad = Vector::repeat(100.0);
+        let mut cycle = ControllerCycle::new(&sc, &instance, 0, 20).expect("controller cycle");
         let state_tx = peers.publisher::<SlaveState<N>>().expect("service");
         let master_tx = peers.publisher::<MasterCommand<N>>().expect("service");
         let torque_rx = peers.subscriber::<TorqueCommand<N>>().expect("service");
@@ -71,9 +81,15 @@ fn steady_state<const N: usize, D: ArmDynamics<N>>(sc: &Scenario<N, D>, tag: &st
             let mut m = MasterCommand::from_sample(&MasterSample::at_rest(q));
             m.set_stamp(k, k as i64 * period);
             master_tx.send_as_is(m).expect("send");
-            let mut s = SlaveState::from_state(&JointState::at_rest(q * 0.99), &Vector::zeros());
-            s.set_stamp(k, k as i64 * period);
-            state_tx.send_as_is(s).expect("send");
+            // Two blind ticks (fewer than the `rt` profile's 3 periods before the plant
+            // state counts as lost): the prediction's path.
+            let blind = BLIND.contains(&k);
+            if !blind {
+                let mut s =
+                    SlaveState::from_state(&JointState::at_rest(q * 0.99), &Vector::zeros());
+                s.set_stamp(k, k as i64 * period);
+                state_tx.send_as_is(s).expect("send");
+            }
             let before = allocations_on_this_thread();
             if k == 2000 {
                 // What the controller does on the overrun escalation (in its cycle).
@@ -88,7 +104,9 @@ fn steady_state<const N: usize, D: ArmDynamics<N>>(sc: &Scenario<N, D>, tag: &st
             entries_rx.drain(|e| recorded.push(e));
             while feedback_rx.receive().expect("receive").is_some() {}
             let tau = torque_rx.receive().expect("receive").expect("a torque");
-            assert_eq!(tau.answers_seq, k);
+            // A blind tick answers the newest state it has.
+            let answers = if blind { BLIND.start - 1 } else { k };
+            assert_eq!(tau.answers_seq, answers);
             (row.expect("a state"), allocated)
         };
         // From tick 0, past the 1 s delay (the delay line wraps and evicts as in a long
@@ -115,13 +133,19 @@ fn steady_state<const N: usize, D: ArmDynamics<N>>(sc: &Scenario<N, D>, tag: &st
         assert_eq!(entries_tx.lost(), 0);
         let count = |f: fn(&Entry<N>) -> bool| recorded.iter().filter(|e| f(e)).count();
         assert_eq!(count(|e| matches!(e, Entry::Master { .. })), 3000);
-        assert_eq!(count(|e| matches!(e, Entry::State { .. })), 3000);
+        assert_eq!(count(|e| matches!(e, Entry::State { .. })), 2998);
         assert_eq!(count(|e| matches!(e, Entry::Step { .. })), 3000);
         assert!(recorded.contains(&Entry::SafeStop {
             k: 2000,
             cause: rt_core::safety::StopCause::DeadlineOverruns
         }));
-        assert_eq!(cycle.stale_states(), 0);
+        assert_eq!(cycle.stale_states(), 2);
+        assert_eq!(cycle.pipeline_counters().states_predicted, 2);
+        assert!(
+            modes[BLIND.start as usize..BLIND.end as usize]
+                .iter()
+                .all(|&m| m == 1)
+        );
         assert_eq!(cycle.master_seq().gaps, 0);
     }
     instance.remove().expect("cleanup");

@@ -1,6 +1,7 @@
-//! The slave pipeline's per-tick path allocates nothing: 60k ticks through every mode
+//! The slave pipeline's per-tick path allocates nothing: 63k ticks through every mode
 //! (live, bad samples, master stall to holding, safe stop and back, a requested safe
-//! stop, plant-state loss with the brake request), counted by a per-thread global
+//! stop, blind ticks on the prediction, plant-state loss with the brake request, the
+//! following-error stop), counted by a per-thread global
 //! allocator. (Its own test binary: the allocator is process-wide.)
 
 mod common;
@@ -9,7 +10,7 @@ use std::hint::black_box;
 
 use common::{exp3_smc_dob, master_arrival, state_arrival};
 use rt_core::pipeline::{PipelineConfig, SlaveMode, SlavePipeline, TrackingController};
-use rt_core::safety::StopCause;
+use rt_core::safety::{FollowingErrorConfig, StopCause};
 use rt_core::{DelayProfile, Dynamics, JointState, MasterSample, TwoLinkArm, Vector};
 
 #[global_allocator]
@@ -41,9 +42,41 @@ fn every_mode_of_the_pipeline_allocates_nothing() {
         )
         .expect("valid config"),
     );
+    // A second pipeline for the blind stretch and the following-error stop: 50 periods
+    // before the plant state counts as lost (20 blind ticks ride through on the
+    // prediction), and a 0.01 rad window that a measured arm 0.1 rad off trips.
+    let mut config2 = PipelineConfig::new(P, 0, MasterSample::at_rest(Vector::zeros()));
+    config2.max_missed_state_periods = 50;
+    config2.following_error = FollowingErrorConfig {
+        window_rad: Vector::repeat(0.01),
+        time_ns: 5 * P,
+    };
+    let mut pipe2 = Box::new(
+        SlavePipeline::<_, _, 2, 256>::new(
+            config2,
+            TrackingController::SmcDob(exp3_smc_dob()),
+            TwoLinkArm::PAPER,
+        )
+        .expect("valid config"),
+    );
     let mut s = JointState::at_rest(Vector::<2>::zeros());
-    let mut seen = [false; 8];
+    let mut seen = [false; 10];
     let before = allocations();
+    for k in 0..3_000_i64 {
+        let t = k * P;
+        let a = master_arrival(k as u64, t, MasterSample::at_rest(Vector::zeros()));
+        let _ = black_box(pipe2.offer_master(t, &a));
+        let off = if k >= 2_000 { 0.1 } else { 0.0 };
+        if !(1_000..1_020).contains(&k) {
+            let state = JointState::at_rest(Vector::repeat(off));
+            let _ = black_box(pipe2.offer_state(t, &state_arrival(k as u64, t, state)));
+        }
+        let out = black_box(pipe2.step(t));
+        seen[usize::from(out.mode.code())] = true;
+        while black_box(pipe2.pop_event()).is_some() {}
+    }
+    assert_eq!(pipe2.blind().ticks, 20);
+    assert!(pipe2.following_error_stop().is_some());
     for k in 0..60_000_i64 {
         let t = k * P;
         let ts = t as f64 * 1e-9;
@@ -86,6 +119,7 @@ fn every_mode_of_the_pipeline_allocates_nothing() {
         SlaveMode::SafeStop(StopCause::MasterLost),
         SlaveMode::SafeStop(StopCause::DeadlineOverruns),
         SlaveMode::PlantLost,
+        SlaveMode::SafeStop(StopCause::FollowingError),
     ] {
         assert!(
             seen[usize::from(mode.code())],
@@ -94,5 +128,5 @@ fn every_mode_of_the_pipeline_allocates_nothing() {
         );
     }
     assert!(pipe.counters().master_rejected.total() > 0);
-    assert_eq!(after - before, 0, "allocations in 60 000 pipeline ticks");
+    assert_eq!(after - before, 0, "allocations in 63 000 pipeline ticks");
 }
