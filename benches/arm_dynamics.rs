@@ -1,5 +1,6 @@
 //! Rigid-body dynamics of the PUMA 560 (the built-in `puma560` URDF through
-//! `rt_core::SerialChain<6>`) and the SMC-DOB step on it.
+//! `rt_core::SerialChain<6>`), the SMC-DOB step on it, and a blind tick (the
+//! prediction, then the step with the observer frozen).
 //!
 //! `cargo bench --bench arm_dynamics`. Targets: inverse dynamics (RNEA) median <= 400 ns,
 //! the SmcDob step (which evaluates `law_terms`: M, C q' + G and M q''_r + C q'_r + G)
@@ -88,6 +89,25 @@ fn main() {
     bench("SmcDob step N=6 (PUMA)", |i| {
         let (s, r) = &inputs[i];
         black_box(ctl.step(black_box(s), black_box(r)));
+    });
+    assert_eq!(ctl.fault_count(), 0, "the benchmark ran the fault path");
+
+    // A blind tick (no fresh state): the nominal model's prediction from the anchor over
+    // one period (one RK4 step: four forward dynamics), then the step on it with the
+    // observer frozen. Each call re-anchors on a cycled input, so every prediction starts
+    // from a real state.
+    let mut predictor = rt_core::predictor::BlindPredictor::<6>::new();
+    let tau = arm.gravity(&q0);
+    let d_hat = Vector::<6>::repeat(0.1);
+    ctl.hold_observer(true);
+    let mut t_ns = 0_i64;
+    bench("blind tick N=6 (PUMA): predict + step", |i| {
+        let (s, r) = &inputs[i];
+        predictor.observe(rt_core::Stamped { t_ns, value: *s });
+        t_ns += 250_000;
+        let p = predictor.predict(&arm, t_ns, black_box(&tau), black_box(&d_hat));
+        let p = p.expect("the model predicts");
+        black_box(ctl.step(black_box(&p), black_box(r)));
     });
     assert_eq!(ctl.fault_count(), 0, "the benchmark ran the fault path");
 }

@@ -1,6 +1,7 @@
 //! Per-step time of the control laws: SMC (eq. 10), SMC-DOB (eq. 14) and the delay-robust
 //! SMC-DOB (eq. 14 - K S on a smooth reference) for N = 2 on the paper's arm, SMC-DOB for
-//! N = 6 on a synthetic dense model, and the delay line's push + sample_at.
+//! N = 6 on a synthetic dense model, a blind tick (the prediction, then the SMC-DOB step
+//! with its observer frozen) for N = 2, and the delay line's push + sample_at.
 //!
 //! The robust law runs twice: on a smooth stream (a sine whose period is the 1024 cycled
 //! inputs, so it never jumps: the steady state, where its generator only checks the
@@ -55,6 +56,23 @@ fn main() {
         black_box(smc_dob.step(black_box(s), black_box(r)));
     });
     assert_eq!(smc_dob.fault_count(), 0, "the benchmark ran the fault path");
+
+    // A blind tick: the nominal model's one-period prediction (one RK4 step, four forward
+    // dynamics) from a cycled state, then the step on it with the observer frozen.
+    let mut predictor = rt_core::predictor::BlindPredictor::<2>::new();
+    let (tau, d_hat) = (Vector::<2>::new(120.0, 25.0), Vector::<2>::repeat(0.5));
+    smc_dob.hold_observer(true);
+    let mut t_ns = 0_i64;
+    bench("blind tick N=2: predict+step", |i| {
+        let (s, r) = &in2[i];
+        predictor.observe(rt_core::Stamped { t_ns, value: *s });
+        t_ns += 1_000_000;
+        let p = predictor.predict(&arm, t_ns, black_box(&tau), black_box(&d_hat));
+        let p = p.expect("the model predicts");
+        black_box(smc_dob.step(black_box(&p), black_box(r)));
+    });
+    assert_eq!(smc_dob.fault_count(), 0, "the benchmark ran the fault path");
+    smc_dob.hold_observer(false);
 
     let robust_gains = SmcGains {
         switching: Switching::Saturation { boundary: 0.2 },
