@@ -403,6 +403,12 @@ fn safety(t: &mut Table) {
     );
     let range = r::BRAKE_DAMPING;
     t.range("safety.brake_damping_nm_s_per_rad", JOINT, &brake, range);
+    let window = every_joint(d::FOLLOWING_ERROR_RAD);
+    let range = r::FOLLOWING_ERROR;
+    t.range("safety.following_error_rad", JOINT, &window, range);
+    let time = num(d::FOLLOWING_ERROR_S);
+    let range = r::FOLLOWING_ERROR_TIME;
+    t.range("safety.following_error_s", FLOAT, &time, range);
 }
 
 fn faults(t: &mut Table) {
