@@ -130,7 +130,7 @@ fn corrupted_states_are_rejected(tag: &str, fault: &str, reason: &str) {
             rejected, read,
             "{tag}: rejected {rejected}, read {read}: {s}"
         );
-        // Missing states are bridged by extrapolation (the plant watchdog stops
+        // Missing states are bridged by the model's prediction (the plant watchdog stops
         // commanding only after `[safety] plant_missed_periods`): no brake.
         assert_eq!(s["brake_ticks"], 0, "{s}");
         if read > 0 {

@@ -8,8 +8,9 @@
 //!    line keys it by the tick time it represents (`t0 + seq * period`), so the emulated
 //!    delay is exact;
 //! 2. offer the newest `SlaveState` if it is new (it should be seq `k`; if it is not, the
-//!    tick counts as a stale state and the pipeline's plant watchdog extrapolates, then
-//!    stops commanding after `safety.plant_missed_periods`);
+//!    tick counts as a stale state; with no new state at all it is a blind tick, on which
+//!    the pipeline commands from its nominal model's prediction with the observer frozen,
+//!    and it stops commanding after `safety.plant_missed_periods`);
 //! 3. step the pipeline at the tick time: reference `q_m(t_k - T_m(t_k))` (eq. 7) through
 //!    the master watchdog, the tracking law (eq. 14 with the observer of eqs. 11-13, or
 //!    eq. 10) or the safe stop, the torque sanitizer;
