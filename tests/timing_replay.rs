@@ -80,8 +80,8 @@ fn a_late_torque_changes_the_record_from_its_tick_on_and_not_before() {
 fn a_stale_state_and_a_skipped_cycle_change_the_record_where_they_act() {
     let sc = load(sim::DEFAULT_SCENARIO, 2.0);
     let plain = sim::run(&sc, None).expect("sim runs");
-    // Cycle 1200 saw only state 1199 (a blind tick, predicted): its torque differs, and the plant
-    // applies it over tick 1200.
+    // Cycle 1200 saw only state 1199 (a blind tick, predicted): its torque differs, and the
+    // plant applies it over tick 1200.
     let mut stale = perfect(sc.run.ticks);
     stale.cycles[1200] = Cycle::Ran {
         state_seq: Some(1199),
