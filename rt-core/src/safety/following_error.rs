@@ -114,7 +114,7 @@ impl<const N: usize> FollowingErrorMonitor<N> {
     /// happens (once; [`trip`](Self::trip) keeps it). A non-finite `e_j` counts as beyond
     /// any window and is not a maximum.
     pub fn update(&mut self, t_ns: i64, e: &Vector<N>) -> Option<FollowingErrorTrip> {
-        let mut worst: Option<FollowingErrorTrip> = None;
+        let mut worst: Option<(f64, FollowingErrorTrip)> = None;
         for j in 0..N {
             let abs = e[j].abs();
             if abs > self.max_abs_rad[j] {
@@ -122,26 +122,31 @@ impl<const N: usize> FollowingErrorMonitor<N> {
                 self.max_at_ns[j] = t_ns;
             }
             let window = self.config.window_rad[j];
-            // `!(abs <= window)`: NaN is beyond.
-            if !(abs <= window) {
+            // NaN is beyond any window, and the furthest beyond.
+            if abs.is_nan() || abs > window {
                 let since = *self.above_since_ns[j].get_or_insert(t_ns);
                 let beyond = t_ns.saturating_sub(since) >= self.config.time_ns;
-                let ratio = abs / window;
-                if beyond && worst.is_none_or(|w| !(w.error_rad / w.window_rad >= ratio)) {
-                    worst = Some(FollowingErrorTrip {
+                let ratio = if abs.is_nan() {
+                    f64::INFINITY
+                } else {
+                    abs / window
+                };
+                if beyond && worst.is_none_or(|(r, _)| ratio > r) {
+                    let trip = FollowingErrorTrip {
                         joint: j,
                         error_rad: abs,
                         window_rad: window,
                         t_ns,
                         since_ns: since,
-                    });
+                    };
+                    worst = Some((ratio, trip));
                 }
             } else {
                 self.above_since_ns[j] = None;
             }
         }
         match (self.trip, worst) {
-            (None, Some(t)) => {
+            (None, Some((_, t))) => {
                 self.trip = Some(t);
                 Some(t)
             }
