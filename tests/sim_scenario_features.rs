@@ -40,6 +40,13 @@ q_m_rad = [0.1, 0.0]
 [arm.true]
 m1_kg = 10.5
 
+[safety]
+# The delay steps make the delayed reference jump (0.06 rad on joint 1 at 2 s), which this
+# law recovers slowly: beyond the default 0.02 rad following-error window. This test is
+# about the sections parsing and running, so the window is the paper experiments' 0.5.
+following_error_rad = [0.5, 0.5]
+following_error_s = 0.01
+
 [[disturbance]]
 kind = "sinusoid"
 amplitude_nm = [2.0, 0.5]
@@ -69,6 +76,8 @@ fn a_scenario_using_every_section_parses_and_runs() {
     assert_eq!(s.arm.truth.m1_kg, 10.5);
     assert_eq!(s.arm.nominal.m1_kg, 10.0);
     assert_eq!(s.delay.profile.delay_ns(3_000_000_000), 300_000_000);
+    assert_eq!(s.safety.following_error.window_rad[1], 0.5);
+    assert_eq!(s.safety.following_error.time_ns, 10_000_000);
     let run = sim::run(&s, None).expect("starts");
     assert!(run.failure.is_none(), "{:?}", run.failure);
     let summary = sim::summarize(&s, &run);
