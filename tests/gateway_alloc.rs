@@ -90,6 +90,12 @@ fn through_gateways<const N: usize, D: ArmDynamics<N>>(sc: &Scenario<N, D>, tag:
         // The master's ends on the console instance, the plant's on the patient's.
         let console_peers = Bridge::open(&console, "master").expect("node");
         let patient_peers = Bridge::open(&patient, "plant").expect("node");
+        // The scripted plant below does not follow the delayed reference (its error goes
+        // beyond the default 0.02 rad window): this test studies allocations, so the
+        // window is opened wide, or the following-error stop would end the tracking.
+        let mut sc = sc.clone();
+        sc.safety.following_error.window_rad = Vector::repeat(100.0);
+        let sc = &sc;
         let mut cycle = ControllerCycle::new(sc, &patient, t0, 20).expect("controller cycle");
         let master_tx = console_peers
             .publisher::<MasterCommand<N>>()
