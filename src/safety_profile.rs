@@ -114,6 +114,14 @@ pub const NON_RT_PEER_STALE_MS: f64 = 250.0;
 /// `non-rt`: this much time of deadlines missed in a burst escalates to the safe stop, ms.
 pub const NON_RT_ESCALATION_MS: f64 = 150.0;
 
+/// `rt`: periods a torque command may be old before the plant's drive adds its joint
+/// damping to it (`[safety] drive_damping_after_periods`; docs/safety.md, section 3).
+pub const RT_DRIVE_DAMPING_AFTER_PERIODS: u32 = 2;
+/// `non-rt`: how old a torque command may be before the drive damps, ms: above the
+/// longest ordinary torque silence measured on this host (8 ms at 1 kHz, 5.75 ms at
+/// 4 kHz in twenty default runs), well below the brake's 150 ms.
+pub const NON_RT_DRIVE_DAMPING_AFTER_MS: f64 = 10.0;
+
 /// A profile's thresholds at one rate, in periods (what the safety layer counts).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Thresholds {
@@ -169,6 +177,30 @@ impl SafetyProfile {
     }
 }
 
+impl SafetyProfile {
+    /// The periods a torque command may be old before the plant's drive adds its joint
+    /// damping, at `rate_hz` (`[safety] drive_damping_after_periods` defaults to it). Not
+    /// one of the four thresholds: it ends nothing, it changes the torque the drive
+    /// applies while the brake's threshold runs.
+    ///
+    /// ```
+    /// use teleop::safety_profile::SafetyProfile;
+    /// assert_eq!(SafetyProfile::Rt.drive_damping_after_periods(4000.0), 2);
+    /// assert_eq!(SafetyProfile::NonRt.drive_damping_after_periods(1000.0), 10);
+    /// assert_eq!(SafetyProfile::NonRt.drive_damping_after_periods(4000.0), 40);
+    /// ```
+    pub fn drive_damping_after_periods(self, rate_hz: f64) -> u32 {
+        match self {
+            Self::Rt => RT_DRIVE_DAMPING_AFTER_PERIODS,
+            Self::NonRt => periods(
+                NON_RT_DRIVE_DAMPING_AFTER_MS,
+                rate_hz,
+                RT_DRIVE_DAMPING_AFTER_PERIODS,
+            ),
+        }
+    }
+}
+
 impl fmt::Display for SafetyProfile {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.name())
@@ -218,6 +250,11 @@ mod tests {
                 // controller, before either declares its peer dead.
                 assert!(t.brake_after_periods < t.peer_stale_periods, "{p} {rate}");
                 assert!(t.plant_missed_periods < t.peer_stale_periods, "{p} {rate}");
+                // The drive damps a stale command before the brake takes the arm.
+                assert!(
+                    p.drive_damping_after_periods(rate) < t.brake_after_periods,
+                    "{p} {rate}"
+                );
             }
         }
     }

@@ -10,8 +10,15 @@
 //! - a **stale state**: the row's `state_seq` is older than `k` (the pipeline was offered
 //!   that state, or nothing new, and extrapolated);
 //! - a **late torque** (`on_time` = 0 in `plant.csv`): the plant held an older command
-//!   over `[t_k, t_{k+1}]`, or took a newer one to catch up after a stall; `tau_seq` names
-//!   the controller tick whose command it applied, which is what the replay applies;
+//!   over `[t_k, t_{k+1}]` (after a stall of its own, each tick it caught up on took the
+//!   command due at it, `plant_sim::drive`); `tau_seq` names the controller tick whose
+//!   command it applied, which is what the replay applies, with the drive's damping
+//!   `-B_d q'` added where that command was `[safety] drive_damping_after_periods` or
+//!   more old (`plant_sim::drive::StaleDamping`, the plant's own computation);
+//! - the controller's **overrun escalation** (`escalation` in `controller.json`, the
+//!   slot of the cycle whose overrun escalated): from the next cycle that ran on, the
+//!   replay requests the safe stop (`StopCause::DeadlineOverruns`) as the controller's
+//!   cycle did;
 //! - a **skipped master cycle**: tick `k` has no row in `master.csv` (nothing was sent;
 //!   the pipeline's delay line holds or extrapolates over the gap; with
 //!   `--master-mode surgeon` the master arm integrates over the gap with the feedback
@@ -48,8 +55,10 @@
 use std::path::Path;
 
 use plant_sim::brake::{Brake, BrakeConfig};
+use plant_sim::drive::StaleDamping;
 use plant_sim::{PlantError, lumped_disturbance};
 use rt_core::pipeline::{MasterArrival, Publish, SlavePipeline, StateArrival};
+use rt_core::safety::StopCause;
 use rt_core::{Controller, JointState, MasterSample, Vector};
 
 use crate::csv_table::Table;
@@ -90,6 +99,11 @@ pub struct Schedule {
     /// Ticks whose applied torque did not answer the tick's own state (`plant.csv`'s
     /// `on_time` = 0: what `teleop run` counts as late torques).
     pub late_torques: u64,
+    /// The grid slot of the controller cycle whose overrun escalated
+    /// (`controller.json`'s `escalation.tick`), if the run escalated: every cycle that
+    /// ran after it runs the safe stop. [`Schedule::load`] leaves it `None`; `teleop sim
+    /// --timing-of` sets it from `controller.json`.
+    pub escalation_tick: Option<u64>,
 }
 
 impl Schedule {
@@ -150,6 +164,7 @@ impl Schedule {
             tau_seq,
             master_sent,
             late_torques,
+            escalation_tick: None,
         })
     }
 
@@ -183,7 +198,8 @@ struct CycleOut<const N: usize> {
 
 /// The scenario in `world` under `schedule`: the controller's cycles and the plant's
 /// ticks in the order their inputs allow (a cycle needs the state it used, a plant tick
-/// the command it applied, which a late plant may take from a cycle after it), then the
+/// the command it applied, from a cycle at or before its tick that may have run after
+/// the plant ticks before it), then the
 /// record as `teleop run` joins its CSVs ([`crate::run::gather`]): `e = q_s - q_ref` with
 /// the true state; a tick without a cycle takes `q_ref` through the delay from the
 /// master's samples and carries `d_hat` and the mode forward. The master's cycles that
@@ -223,6 +239,11 @@ pub(crate) fn replay<const CAP: usize, const N: usize, D: ArmDynamics<N>>(
         sc.safety.brake_damping_nm_s_per_rad,
     ))
     .map_err(|e| SimError::Setup(format!("brake: {e}")))?;
+    let stale = StaleDamping::new(
+        sc.safety.drive_damping_after_periods,
+        sc.safety.drive_damping_nm_s_per_rad,
+    )
+    .map_err(|e| SimError::Setup(format!("drive: {e}")))?;
     while plant_rows.len() < ticks {
         if let Err(e) = done.run_cycles(sc, schedule, &mut pipeline, &mut masters) {
             failure = Some(SimError::Master(e));
@@ -234,8 +255,11 @@ pub(crate) fn replay<const CAP: usize, const N: usize, D: ArmDynamics<N>>(
         let tau = match schedule.tau_seq[k] {
             // Before the first command the plant's brake holds the arm (power-on).
             None => power_on.joint_torque(&Vector::zeros(), &before.qd),
+            // The drive damps a stale command, as the plant did.
             Some(j) => match done.outputs.get(j as usize) {
-                Some(Some(o)) if o.publish == Publish::Torque => o.tau,
+                Some(Some(o)) if o.publish == Publish::Torque => {
+                    stale.torque(&o.tau, (k as u64).saturating_sub(j), &before.qd)
+                }
                 Some(_) => Vector::zeros(),
                 None => {
                     return Err(SimError::Setup(format!(
@@ -317,6 +341,11 @@ impl<const N: usize> Replayed<N> {
                 return Ok(());
             }
             let t_ns = j as i64 * sc.run.period_ns;
+            // The controller's cycle requested the safe stop on every cycle after the
+            // overrun that escalated (the first request latches it).
+            if schedule.escalation_tick.is_some_and(|e| j > e) {
+                pipeline.request_safe_stop(StopCause::DeadlineOverruns);
+            }
             masters.offer(sc, schedule, pipeline, j)?;
             if let Some(s) = state_seq
                 && self.offered_seq.is_none_or(|o| s > o)

@@ -90,9 +90,11 @@ fn a_controller_stalled_beyond_the_brake_deadline_makes_the_plant_brake_in_time(
         .as_u64()
         .expect("the brake engaged");
     let last = brake["last_command_tick"].as_u64().expect("a last command");
-    assert!(
-        engaged > last && engaged - last <= 20,
-        "brake at tick {engaged}, last command at {last}: {brake}"
+    // The brake's first tick is the one whose due command is 20 periods old.
+    assert_eq!(
+        engaged.checked_sub(last),
+        Some(20),
+        "brake at tick {engaged}, last command (controller tick) {last}: {brake}"
     );
     assert_eq!(brake["cause"], "stale_command", "{brake}");
     // The plant's trace: from the brake on, the motor torque is off and the joints see
@@ -103,8 +105,8 @@ fn a_controller_stalled_beyond_the_brake_deadline_makes_the_plant_brake_in_time(
     let qd = [p.column("qd_s_1"), p.column("qd_s_2")];
     let mut braked_rows = 0;
     for i in 0..k.len() {
-        // Tick k - 1 is integrated in plant cycle k.
-        if k[i] + 1.0 >= engaged as f64 {
+        // `engaged_at_tick` is the first tick the brake acted on.
+        if k[i] >= engaged as f64 {
             braked_rows += 1;
             assert_eq!(brake_col[i], 1.0, "brake column at tick {}", k[i]);
             for (j, b) in [50.0_f64, 10.0].iter().enumerate() {

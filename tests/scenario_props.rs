@@ -71,6 +71,8 @@ safe_stop_kp_nm_per_rad = [@35@, 400.0]
 safe_stop_kd_nm_s_per_rad = [@36@, 150.0]
 brake_after_periods = @37@
 brake_damping_nm_s_per_rad = [@38@, 10.0]
+drive_damping_after_periods = @50@
+drive_damping_nm_s_per_rad = [@51@, 10.0]
 
 [faults]
 master_stall = { start_s = @39@, duration_s = @40@ }
@@ -87,7 +89,7 @@ plant_state_stall = { start_s = @48@, duration_s = @49@ }
 /// name the other one). A value of the wrong type in a table picked by its `kind`
 /// (`[delay]`, `[master.trajectory]`, `[[disturbance]]`) is reported by the toml crate at
 /// the table's header, with the expected type, not at the key: those name the table.
-const SLOTS: [(&str, bool, &[&str]); 50] = [
+const SLOTS: [(&str, bool, &[&str]); 52] = [
     ("1000.0", false, &["run.rate_hz", "delay"]),
     (
         "2.0",
@@ -162,6 +164,8 @@ const SLOTS: [(&str, bool, &[&str]); 50] = [
     ("7", true, &["faults.seed"]),
     ("1.5", false, &["faults.plant_state_stall.start_s"]),
     ("0.1", false, &["faults.plant_state_stall.duration_s"]),
+    ("2", true, &["safety.drive_damping_after_periods"]),
+    ("50.0", false, &["safety.drive_damping_nm_s_per_rad"]),
 ];
 
 fn fill(slot: usize, value: &str) -> String {
@@ -193,6 +197,7 @@ fn the_template_with_its_defaults_parses() {
     let f = s.faults.expect("faults section");
     assert_eq!(f.nan_master_ticks, vec![100]);
     assert_eq!(s.safety.plant_missed_periods, 3);
+    assert_eq!(s.safety.drive_damping_after_periods, 2);
     assert_eq!(s.limits.tau_max_nm[0], 2000.0);
 }
 

@@ -17,6 +17,7 @@ fn perfect(ticks: u64) -> Schedule {
         tau_seq: (0..ticks).map(Some).collect(),
         master_sent: vec![true; ticks as usize],
         late_torques: 0,
+        escalation_tick: None,
     }
 }
 
@@ -74,6 +75,66 @@ fn a_late_torque_changes_the_record_from_its_tick_on_and_not_before() {
     let replay = sim::run_with_schedule(&sc, WorldChoice::default(), &late, None).expect("replays");
     let d = first_divergence(&plain.record, &replay.record).expect("diverges");
     assert_eq!((d.tick, d.signal.as_str()), (1500, "tau_1"), "{d:?}");
+}
+
+#[test]
+fn a_stale_command_is_held_then_damped_as_the_plant_does() {
+    let sc = load(sim::DEFAULT_SCENARIO, 2.0);
+    let after = u64::from(sc.safety.drive_damping_after_periods);
+    let b = sc.safety.drive_damping_nm_s_per_rad;
+    // The controller's cycles 1501..1530 ran late, after the plant had integrated
+    // their ticks: the plant held tick 1500's command over 30 more ticks.
+    let mut stale = perfect(sc.run.ticks);
+    for k in 1501..1531 {
+        stale.tau_seq[k] = Some(1500);
+    }
+    let replay =
+        sim::run_with_schedule(&sc, WorldChoice::default(), &stale, None).expect("replays");
+    let r = &replay.record;
+    for k in 1500..1531_usize {
+        let age = k as u64 - 1500;
+        for j in 0..2 {
+            let held = r.tau_nm[j][1500];
+            if age < after {
+                assert_eq!(
+                    r.tau_nm[j][k].to_bits(),
+                    held.to_bits(),
+                    "tick {k} joint {j}"
+                );
+            } else {
+                // tau = held - B_d q': the joint speed it implies is the arm's, which
+                // tracks the default trajectory (at most 0.5 rad/s) and cannot have
+                // left it by much in 30 ms of a held torque.
+                let qd = (held - r.tau_nm[j][k]) / b[j];
+                assert!(
+                    qd.is_finite() && qd != 0.0,
+                    "tick {k} joint {j}: not damped"
+                );
+                assert!(qd.abs() < 1.0, "tick {k} joint {j}: q' = {qd} rad/s");
+            }
+        }
+    }
+}
+
+#[test]
+fn an_escalated_run_replays_the_safe_stop_from_the_cycle_after_the_escalation() {
+    let sc = load(sim::DEFAULT_SCENARIO, 2.0);
+    let plain = sim::run(&sc, None).expect("sim runs");
+    let mut escalated = perfect(sc.run.ticks);
+    escalated.escalation_tick = Some(1200);
+    let replay =
+        sim::run_with_schedule(&sc, WorldChoice::default(), &escalated, None).expect("replays");
+    let d = first_divergence(&plain.record, &replay.record).expect("diverges");
+    // The escalating cycle itself tracked; its successor runs the safe stop (mode 5,
+    // `SlaveMode::SafeStop(DeadlineOverruns)`), and so does every cycle after.
+    assert_eq!(d.tick, 1201, "{d:?}");
+    let modes = &replay.record.mode;
+    assert_eq!(modes[1200], 1);
+    assert!(
+        modes[1201..].iter().all(|m| *m == 5),
+        "{:?}",
+        &modes[1195..1210]
+    );
 }
 
 #[test]

@@ -38,6 +38,7 @@ pub use plant::{Plant, lumped_disturbance};
 pub use trajectory::{MasterTrajectory, SineTrajectory, TableTrajectory, Trajectory};
 
 pub mod brake;
+pub mod drive;
 
 // World models around the arms: tissue contact, force sensor, simulated master arm
 // (docs/world-models.md).

@@ -4,13 +4,23 @@
 //! Cycle `k` runs at `t0 + k * period` and mirrors `teleop sim`, one period behind wall
 //! time in simulated time:
 //!
-//! 1. take the newest `TorqueCommand`; if it answers state seq `k - 1` it is
-//!    `tau_{k-1}`, otherwise the newest one held is applied and the tick counts as a
-//!    **late torque**;
-//! 2. integrate the arm from `t_{k-1}` to `t_k` with it (RK4 sub-steps, the scenario's
-//!    disturbance inside the sub-steps), and record tick `k - 1`: the state at `t_{k-1}`,
-//!    the torque applied and the lumped disturbance `d` (as `teleop sim` does);
-//! 3. publish `SlaveState(seq = k)`;
+//! 1. take every `TorqueCommand` that came into the drive's history
+//!    (`plant_sim::drive`): a fixed ring of [`COMMAND_HISTORY`] commands, allocated at
+//!    set-up;
+//! 2. integrate the arm from `t_{k-1}` to `t_k` (RK4 sub-steps, the scenario's
+//!    disturbance inside the sub-steps) with the command **due at tick `k - 1`**: the
+//!    newest one whose `seq` (the controller tick that computed it) is at most `k - 1`,
+//!    as a drive would have applied it at that tick's time. If it does not answer state
+//!    `k - 1` the tick counts as a **late torque**. A command
+//!    `[safety] drive_damping_after_periods` or more periods old is applied with the
+//!    drive's damping `-B_d q'` added, and one `brake_after_periods` old engages the
+//!    brake (below).
+//!    Record tick `k - 1`: the state at `t_{k-1}`, the torque applied and the lumped
+//!    disturbance `d` (as `teleop sim` does). After a stall of the plant itself, the
+//!    ticks it missed are integrated here one by one, each with the command due at it
+//!    and the brake's watchdog on each: `plant.csv` has every tick, and its `tau_seq`
+//!    names the command each one applied;
+//! 3. publish `SlaveState(seq = k)` (not inside an injected sensor dropout, below);
 //! 4. sleep until `0.2 * period` after the tick (the controller answers at `0.25 *
 //!    period`), then wait for the torque answering seq `k` until `t0 + k * period + 0.9 *
 //!    period`: a bounded spin on `receive()` for at most [`SPIN_LIMIT`] or a fifth of the
@@ -33,25 +43,36 @@
 //! and the sensor are [`crate::wiring`]'s (`ContactKind`, `World`, `ForceSensing`), the
 //! ones `teleop sim --contact` and the timing replay build.
 //!
-//! When no fresh torque command has arrived for `[safety] brake_after_periods`, the
-//! controller is dead or stalled: the plant engages its brake (latched: the arm is held
-//! where it is and no torque is applied), reports it in every later `SlaveState`
-//! (`brake`, `brake_tick`) so the controller stops commanding, and the run has failed
-//! (exit 1 with the brake's cause and time). The plant goes on holding the arm until
-//! the controller's stream is stale (`--stale-periods`), the run ends, or SIGTERM.
+//! When the command due at a tick is `[safety] brake_after_periods` or more old, the
+//! controller is dead or stalled: the plant engages its brake at that tick (latched: the
+//! drive's torque is off and the brake's `-B q'` acts), reports it in every later
+//! `SlaveState` (`brake`, `brake_tick`) so the controller stops commanding, and the run
+//! has failed (exit 1 with the brake's cause and time). A brake request engages it at
+//! the tick the request is due. The plant goes on holding the arm until the
+//! controller's stream is stale (`--stale-periods`), the run ends, or SIGTERM.
+//!
+//! The scenario's `[faults] plant_state_stall = { start_s, duration_s }` is a sensor
+//! dropout: the arm is integrated as always, but the states of the ticks in the window
+//! are not published (`state_stall` in plant.json names the ticks). The controller sees
+//! a silent plant and rides it out on its plant watchdog, or stops commanding after
+//! `plant_missed_periods`.
 
 use std::fmt::Write as _;
 use std::process::ExitCode;
 use std::time::Duration;
 
-use plant_sim::brake::{Brake, BrakeCause, BrakeConfig, BrakeEvent, CommandArrival};
+use plant_sim::brake::{BrakeCause, BrakeConfig, BrakeEvent};
+use plant_sim::drive::{Drive, DriveCommand, DriveTick, StaleDamping};
 use plant_sim::{Plant, lumped_disturbance};
 use rt_core::safety::{RejectCounters, TorqueCommandGuard};
 use rt_core::{JointState, Vector};
 use shm_bridge::BrakeStatus;
 use shm_bridge::{Message, SlaveState, Subscriber, TorqueCommand};
 
-use super::report::{BrakeRecord, InjectedRecord, PlantResults, RejectRecord, StreamIn, StreamOut};
+use super::report::{
+    BrakeRecord, DriveRecord, InjectedRecord, PlantResults, RejectRecord, StateStallRecord,
+    StreamIn, StreamOut,
+};
 use super::{
     CsvRow, Failure, FaultPlan, Freshness, LatencyRecord, Ports, Process, ProcessArgs, Role,
     RunEnd, Setup, Telemetry, csv_fields, joint_columns,
@@ -143,40 +164,55 @@ impl<const N: usize> CsvRow for Row<N> {
     }
 }
 
+/// How many received torque commands the drive keeps until their tick: twice the
+/// subscriber's queue (`shm_bridge::SERVICE_SETTINGS`, 2048 samples), more than any
+/// catch-up can bring. A plant that stalled finds at most a queue's worth of commands
+/// (the oldest of a longer stall are lost in transport, and the run fails naming the
+/// loss), plus the one or two of the current tick. So every command a stalled plant
+/// receives is kept until the tick it was computed for: up to 2048 periods (512 ms at
+/// 4 kHz, 2 s at 1 kHz), beyond the largest brake threshold the `non-rt` profile sets
+/// (300 ms at most, 1200 periods at 4 kHz) and beyond the controller's `plant_missed`
+/// threshold, after which its commands are brake requests. A full ring would drop its
+/// oldest pending command (`drive.history_dropped` in plant.json).
+pub const COMMAND_HISTORY: usize = 2 * shm_bridge::SERVICE_SETTINGS.subscriber_max_buffer_size;
+
 /// The torques received so far, and the one being waited for.
-struct Inbox<const N: usize> {
-    guard: TorqueCommandGuard<N>,
-    rejected: RejectCounters,
+struct Inbox {
+    guard_rejected: RejectCounters,
     /// A fresh, accepted command (or brake request) arrived since the last tick.
-    fresh: Option<CommandArrival>,
+    fresh: bool,
     brake_requests: u64,
     torques: Freshness,
-    newest: Option<TorqueCommand<N>>,
     /// The state (seq, send time) whose torque is awaited.
     awaited: Option<(u64, i64)>,
     end_to_end: CycleHistogram,
 }
 
-impl<const N: usize> Inbox<N> {
-    /// Takes every pending torque, keeps the newest and times the awaited one; `true` if
-    /// the awaited one came.
-    fn receive(&mut self, rx: &Subscriber<TorqueCommand<N>>) -> Result<bool, Failure> {
+impl Inbox {
+    /// Takes every pending torque into the drive's history and times the awaited one;
+    /// `true` if the awaited one came.
+    fn receive<const N: usize>(
+        &mut self,
+        rx: &Subscriber<TorqueCommand<N>>,
+        guard: &mut TorqueCommandGuard<N>,
+        drive: &mut Drive<N, COMMAND_HISTORY>,
+    ) -> Result<bool, Failure> {
         let mut answered = false;
         while let Some(t) = rx.receive().map_err(Failure::Bridge)? {
-            self.torques.saw(t.answers_seq);
+            // The controller is alive while it publishes, whatever state it answers (a
+            // plant whose states did not get through is answered with extrapolations).
+            self.torques.saw(t.seq);
             // A corrupted command (NaN, beyond the limit, out of order) is counted and
             // dropped: the previous torque stays held, and the brake's stale-command
             // watchdog keeps counting.
-            if let Err(r) = self.guard.check(t.seq, t.t_send_ns, now_ns(), &t.tau()) {
-                self.rejected.record(r.reason);
+            if let Err(r) = guard.check(t.seq, t.t_send_ns, now_ns(), &t.tau()) {
+                self.guard_rejected.record(r.reason);
                 continue;
             }
             if t.requests_brake() {
                 self.brake_requests += 1;
-                self.fresh = Some(CommandArrival::BrakeRequest);
-            } else if self.fresh.is_none() {
-                self.fresh = Some(CommandArrival::Torque);
             }
+            self.fresh = true;
             if let Some((seq, sent_ns)) = self.awaited
                 && t.answers_seq == seq
             {
@@ -184,9 +220,12 @@ impl<const N: usize> Inbox<N> {
                 self.awaited = None;
                 answered = true;
             }
-            if self.newest.is_none_or(|n| t.answers_seq > n.answers_seq) {
-                self.newest = Some(t);
-            }
+            drive.receive(DriveCommand {
+                seq: t.seq,
+                answers_seq: t.answers_seq,
+                tau: t.tau(),
+                brake_request: t.requests_brake(),
+            });
         }
         Ok(answered)
     }
@@ -211,20 +250,36 @@ struct Timing {
     poll_ns: i64,
 }
 
-/// The brake and the plant's account of it.
-struct BrakeState<const N: usize> {
-    brake: Brake<N>,
+/// The brake as the plant accounts for it (the brake itself is the drive's).
+struct BrakeState {
     info: BrakeRecord,
     /// Its cause and tick, once a fault (or the end of the run) engaged it: on the wire in
     /// every later state.
     status: Option<(BrakeStatus, u64)>,
     /// The plant's failure: the brake a fault engaged.
     braked: Option<Failure>,
-    /// The tick of the last fresh torque command (or brake request).
-    last_command_tick: Option<u64>,
-    /// Periods without a fresh command since the last one, and the longest such run.
+    /// The controller tick (`seq`) of the newest command the drive applied.
+    last_command_seq: Option<u64>,
+    /// Whether a command has arrived yet; cycles without a fresh one since the last, and
+    /// the longest such run (the torque stream's longest silence).
+    heard: bool,
     silent: u64,
     longest_silence: u64,
+}
+
+/// The states the scenario's `[faults] plant_state_stall` kept from being published.
+#[derive(Clone, Copy, Debug, Default)]
+struct Withheld {
+    /// First and last tick not published, and how many.
+    ticks: Option<(u64, u64)>,
+    count: u64,
+}
+
+impl Withheld {
+    fn count(&mut self, k: u64) {
+        self.ticks = Some(self.ticks.map_or((k, k), |(first, _)| (first, k)));
+        self.count += 1;
+    }
 }
 
 /// The plant's work for one tick (see the module docs), with everything it touches
@@ -239,8 +294,14 @@ pub(crate) struct PlantCycle<const N: usize = JOINTS, D = rt_core::TwoLinkArm> {
     timing: Timing,
     faults: FaultPlan,
     state_stall: Option<Window>,
-    brake: BrakeState<N>,
-    inbox: Inbox<N>,
+    withheld: Withheld,
+    /// The commands received, the one due at each tick, the stale-command damping and
+    /// the brake (boxed: the history is a fixed ring of [`COMMAND_HISTORY`] commands).
+    drive: Box<Drive<N, COMMAND_HISTORY>>,
+    drive_info: DriveRecord,
+    guard: TorqueCommandGuard<N>,
+    brake: BrakeState,
+    inbox: Inbox,
     injected: InjectedRecord,
     /// The tick the plant's state belongs to.
     integrated: u64,
@@ -277,12 +338,19 @@ impl<const N: usize, D: ArmDynamics<N>> Process<N, D> for PlantCycle<N, D> {
         let plant = Plant::new(sc.arm.truth, world, sc.initial, sc.run.rk4_substeps)
             .map_err(|e| refuse(format!("plant: {e}")))?;
         let end_to_end = CycleHistogram::new(10_000_000_000).map_err(|e| refuse(e.to_string()))?;
-        let brake = Brake::new(BrakeConfig::viscous(
-            sc.safety.brake_after_periods,
-            sc.safety.brake_damping_nm_s_per_rad,
-        ))
-        .map_err(|e| refuse(format!("brake: {e}")))?;
-        let guard = TorqueCommandGuard::new(sc.limits, sc.safety.future_tolerance_ns)
+        let safety = &sc.safety;
+        let damping = StaleDamping::new(
+            safety.drive_damping_after_periods,
+            safety.drive_damping_nm_s_per_rad,
+        )
+        .map_err(|e| refuse(format!("drive: {e}")))?;
+        let brake_config = BrakeConfig::viscous(
+            safety.brake_after_periods,
+            safety.brake_damping_nm_s_per_rad,
+        );
+        let drive =
+            Box::new(Drive::new(brake_config, damping).map_err(|e| refuse(format!("brake: {e}")))?);
+        let guard = TorqueCommandGuard::new(sc.limits, safety.future_tolerance_ns)
             .map_err(|e| refuse(format!("torque guard: {e}")))?;
         // Every port connected before tick 0, so the first cycles allocate nothing.
         let ports = PlantPorts::connected(setup)?;
@@ -308,25 +376,33 @@ impl<const N: usize, D: ArmDynamics<N>> Process<N, D> for PlantCycle<N, D> {
             timing,
             faults: setup.faults,
             state_stall: sc.faults.as_ref().and_then(|f| f.plant_state_stall),
+            withheld: Withheld::default(),
+            drive,
+            drive_info: DriveRecord {
+                damping_after_periods: safety.drive_damping_after_periods,
+                damping_nm_s_per_rad: safety.drive_damping_nm_s_per_rad.iter().copied().collect(),
+                damped_ticks: 0,
+                history_capacity: COMMAND_HISTORY as u64,
+                history_dropped: 0,
+            },
+            guard,
             brake: BrakeState {
-                brake,
                 info: BrakeRecord {
-                    brake_after_periods: sc.safety.brake_after_periods,
+                    brake_after_periods: safety.brake_after_periods,
                     ..BrakeRecord::default()
                 },
                 status: None,
                 braked: None,
-                last_command_tick: None,
+                last_command_seq: None,
+                heard: false,
                 silent: 0,
                 longest_silence: 0,
             },
             inbox: Inbox {
-                guard,
-                rejected: RejectCounters::new(),
-                fresh: None,
+                guard_rejected: RejectCounters::new(),
+                fresh: false,
                 brake_requests: 0,
                 torques: Freshness::new("torque_cmd", "controller", setup.stale_periods),
-                newest: None,
                 awaited: None,
                 end_to_end,
             },
@@ -345,8 +421,7 @@ impl<const N: usize, D: ArmDynamics<N>> Process<N, D> for PlantCycle<N, D> {
     /// Tick `k`: take the torques, integrate up to `t_k`, publish the state of tick `k`
     /// and wait for the torque answering it (see the module docs).
     fn tick(&mut self, k: u64, out: &mut Telemetry<'_, '_, Row<N>, N>) -> Result<(), Failure> {
-        let arrival = self.take_commands(k)?;
-        self.brake.on_tick(k, arrival, self.timing.period_ns);
+        self.take_commands()?;
         while self.integrated < k.min(self.timing.ticks) {
             let row = self.integrate()?;
             out.row(row);
@@ -356,10 +431,15 @@ impl<const N: usize, D: ArmDynamics<N>> Process<N, D> for PlantCycle<N, D> {
         }
         // The controller is gone: hold the arm, apply nothing, stop.
         self.inbox.torques.check(k)?;
-        let stalled = self
+        if self.faults.stalls(k) {
+            return Ok(());
+        }
+        // A sensor dropout: the arm moves on, its state is not published.
+        if self
             .state_stall
-            .is_some_and(|w| w.contains(k as i64 * self.timing.period_ns));
-        if self.faults.stalls(k) || stalled {
+            .is_some_and(|w| w.contains(k as i64 * self.timing.period_ns))
+        {
+            self.withheld.count(k);
             return Ok(());
         }
         self.publish(k)?;
@@ -375,6 +455,7 @@ impl<const N: usize, D: ArmDynamics<N>> Process<N, D> for PlantCycle<N, D> {
         self.brake.on_stop(self.integrated, self.timing.ticks);
         self.brake.info.requests = self.inbox.brake_requests;
         self.brake.report(setup, end);
+        self.drive_info.history_dropped = self.drive.history().dropped();
         PlantResults {
             role: Role::Plant.name().into(),
             contact: Some(self.contact.as_str().into()),
@@ -383,9 +464,15 @@ impl<const N: usize, D: ArmDynamics<N>> Process<N, D> for PlantCycle<N, D> {
             late_torques: self.late_torques,
             torques_after_window: self.after_window,
             brake: self.brake.info,
+            drive: Some(self.drive_info),
+            state_stall: self.withheld.ticks.map(|(first, last)| StateStallRecord {
+                first_tick: first,
+                last_tick: last,
+                not_sent: self.withheld.count,
+            }),
             torque_rejected: RejectRecord {
-                total: self.inbox.rejected.total(),
-                by_reason: by_reason(&self.inbox.rejected),
+                total: self.inbox.guard_rejected.total(),
+                by_reason: by_reason(&self.inbox.guard_rejected),
             },
             csv_rows: end.csv_rows,
             end_to_end: LatencyRecord::of(&self.inbox.end_to_end),
@@ -415,56 +502,55 @@ impl<const N: usize, D: ArmDynamics<N>> PlantCycle<N, D> {
             .sense(self.plant.disturbance(), self.plant.state())
     }
 
-    /// Takes every torque that came since the last tick (counting the awaited one that
-    /// came after the window): what arrived for the brake's watchdog in tick `k`.
-    fn take_commands(&mut self, k: u64) -> Result<CommandArrival, Failure> {
-        if self.inbox.receive(&self.ports.rx)? {
+    /// Takes every torque that came since the last tick into the drive's history
+    /// (counting the awaited one that came after the window).
+    fn take_commands(&mut self) -> Result<(), Failure> {
+        if self
+            .inbox
+            .receive(&self.ports.rx, &mut self.guard, &mut self.drive)?
+        {
             self.after_window += 1;
         }
         // A state whose torque never came is no longer awaited.
         self.inbox.awaited = None;
-        let arrival = self.inbox.fresh.take().unwrap_or(CommandArrival::Nothing);
-        self.brake.count_silence(k, arrival);
-        Ok(arrival)
+        let fresh = std::mem::take(&mut self.inbox.fresh);
+        self.brake.count_silence(fresh);
+        Ok(())
     }
 
-    /// Integrates the arm over tick `integrated` with the newest torque held (or the
-    /// brake's), and returns that tick's row.
+    /// Integrates the arm over tick `integrated` with the drive's torque (the command
+    /// due at that tick, damped when stale, or the brake's), and returns that tick's row.
     fn integrate(&mut self) -> Result<Row<N>, Failure> {
         let s = self.integrated;
-        let (commanded, on_time, tau_seq) = match self.inbox.newest {
-            Some(t) => (t.tau(), t.answers_seq == s, Some(t.seq)),
-            None => (Vector::zeros(), false, None),
-        };
+        let before = *self.plant.state();
+        // The command due at tick s and the brake's watchdog on its age, evaluated at the
+        // start of the tick (docs/reliability.md).
+        let drive = self.drive.tick(s, &before.qd);
+        self.brake.on_drive_tick(&drive, self.timing.period_ns);
+        let on_time = drive.applied.is_some_and(|c| c.answers_seq == s);
         if !on_time {
             self.late_torques += 1;
         }
-        let before = *self.plant.state();
-        // Engaged, the drive's torque is off and the brake's acts, evaluated at the start
-        // of the tick (docs/reliability.md).
-        let braked = self.brake.brake.is_engaged();
         // After the power-on release: the brake a fault engaged.
-        let fault_braked = braked && self.brake.info.engaged_at_tick.is_some();
+        let fault_braked = drive.braked && self.brake.info.engaged_at_tick.is_some();
         if fault_braked {
             self.brake.info.braked_ticks += 1;
         }
-        let tau = if braked {
-            self.brake.brake.joint_torque(&commanded, &before.qd)
-        } else {
-            commanded
-        };
+        if drive.damped {
+            self.drive_info.damped_ticks += 1;
+        }
         let t = self.timing;
         let qdd = self
             .plant
-            .advance(crate::ticks::tick_s(s, t.period_ns), &tau, t.dt_s)
+            .advance(crate::ticks::tick_s(s, t.period_ns), &drive.tau, t.dt_s)
             .map_err(Failure::Plant)?;
         let row = Row {
             k: s,
             state: before,
-            tau,
-            d: lumped_disturbance(&self.nominal, &before, &qdd, &tau),
+            tau: drive.tau,
+            d: lumped_disturbance(&self.nominal, &before, &qdd, &drive.tau),
             on_time,
-            tau_seq,
+            tau_seq: drive.applied.map(|c| c.seq),
             f_e: self.force.0,
             f_meas: self.force.1,
             brake: fault_braked,
@@ -504,7 +590,10 @@ impl<const N: usize, D: ArmDynamics<N>> PlantCycle<N, D> {
         let spin_end = (now_ns() + t.spin_ns).min(window_end);
         // A bounded spin (no system call), then sleeps for a late answer.
         loop {
-            if self.inbox.receive(&self.ports.rx)? {
+            if self
+                .inbox
+                .receive(&self.ports.rx, &mut self.guard, &mut self.drive)?
+            {
                 return Ok(());
             }
             let now = now_ns();
@@ -524,22 +613,25 @@ impl<const N: usize, D: ArmDynamics<N>> PlantCycle<N, D> {
     }
 }
 
-impl<const N: usize> BrakeState<N> {
-    /// Counts the periods without a fresh command, from the first one on.
-    fn count_silence(&mut self, k: u64, arrival: CommandArrival) {
-        if arrival != CommandArrival::Nothing {
-            self.last_command_tick = Some(k);
+impl BrakeState {
+    /// Counts the cycles without a fresh command, from the first one on.
+    fn count_silence(&mut self, fresh: bool) {
+        if fresh {
+            self.heard = true;
             self.silent = 0;
-        } else if self.last_command_tick.is_some() {
+        } else if self.heard {
             self.silent += 1;
             self.longest_silence = self.longest_silence.max(self.silent);
         }
     }
 
-    /// The brake's watchdog at tick `k`: the first engagement after the power-on release
-    /// is the plant's failure.
-    fn on_tick(&mut self, k: u64, arrival: CommandArrival, period_ns: i64) {
-        let Some(BrakeEvent::Engaged { tick, cause }) = self.brake.on_tick(k, arrival) else {
+    /// The drive's brake at one tick: the first engagement after the power-on release is
+    /// the plant's failure.
+    fn on_drive_tick<const N: usize>(&mut self, drive: &DriveTick<N>, period_ns: i64) {
+        if let Some(c) = drive.applied {
+            self.last_command_seq = Some(c.seq);
+        }
+        let Some(BrakeEvent::Engaged { tick, cause }) = drive.event else {
             return;
         };
         if cause == BrakeCause::PowerOn {
@@ -552,12 +644,12 @@ impl<const N: usize> BrakeState<N> {
                 _ => BrakeStatus::STALE_COMMAND,
             };
             self.info.engaged_at_tick = Some(tick);
-            self.info.last_command_tick = self.last_command_tick;
+            self.info.last_command_tick = self.last_command_seq;
             self.status = Some((status, tick));
             self.braked = Some(Failure::Braked {
                 tick,
                 cause: status.name(),
-                last_command_tick: self.last_command_tick,
+                last_command_tick: self.last_command_seq,
                 period_ns,
             });
         }
@@ -569,7 +661,7 @@ impl<const N: usize> BrakeState<N> {
         if integrated < ticks && self.status.is_none() {
             self.status = Some((BrakeStatus::SHUTDOWN, integrated));
             self.info.engaged_at_tick = Some(integrated);
-            self.info.last_command_tick = self.last_command_tick;
+            self.info.last_command_tick = self.last_command_seq;
             self.info.engagements += 1;
         }
         self.info.cause = self.status.map(|(c, _)| c.name().to_string());
@@ -577,12 +669,12 @@ impl<const N: usize> BrakeState<N> {
 
     /// Says when the brake engaged, and puts its failure first in `end`: whatever ended
     /// the loop came after it.
-    fn report<D>(&self, setup: &Setup<N, D>, end: &mut RunEnd) {
+    fn report<const N: usize, D>(&self, setup: &Setup<N, D>, end: &mut RunEnd) {
         if let Some((cause, k)) = self.status {
             setup.say(format!(
-                "brake engaged at tick {k} ({}; last torque command at tick {}), arm held",
+                "brake engaged at tick {k} ({}; last torque command: controller tick {}), arm held",
                 cause.name(),
-                self.last_command_tick
+                self.last_command_seq
                     .map_or("none".to_string(), |t| t.to_string())
             ));
         }

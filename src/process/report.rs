@@ -279,12 +279,13 @@ pub struct SeqRecord {
 /// The plant's brake: when and why it engaged.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct BrakeRecord {
-    /// The plant tick at which it engaged (after the power-on release).
+    /// The first plant tick it acted on (after the power-on release).
     pub engaged_at_tick: Option<u64>,
     /// `stale_command`, `requested` or `shutdown` (the plant stopped: SIGTERM or a
     /// peer's failure).
     pub cause: Option<String>,
-    /// The tick of the last fresh torque command before it engaged.
+    /// The controller tick (`seq`) of the last torque command the drive applied before
+    /// it engaged: a stale-command brake engages `brake_after_periods` after it.
     pub last_command_tick: Option<u64>,
     /// Engagements after the power-on release.
     pub engagements: u64,
@@ -294,6 +295,37 @@ pub struct BrakeRecord {
     pub braked_ticks: u64,
     /// The configured `[safety] brake_after_periods`.
     pub brake_after_periods: u32,
+}
+
+/// The plant's drive: its reaction to a stale torque command before the brake, and the
+/// history of commands it keeps until their tick.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct DriveRecord {
+    /// `[safety] drive_damping_after_periods`: from how many periods old a command is
+    /// damped.
+    pub damping_after_periods: u32,
+    /// `[safety] drive_damping_nm_s_per_rad`, per joint.
+    pub damping_nm_s_per_rad: Vec<f64>,
+    /// Ticks on which the drive applied a stale command with its damping (brake
+    /// released).
+    pub damped_ticks: u64,
+    /// Commands the history keeps at most until their tick.
+    pub history_capacity: u64,
+    /// Commands dropped from a full history (0 unless more arrived at once than the
+    /// transport's queue holds).
+    pub history_dropped: u64,
+}
+
+/// The sensor dropout the scenario's `[faults] plant_state_stall` injected: the ticks
+/// whose state the plant integrated but did not publish.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct StateStallRecord {
+    /// The first tick not published.
+    pub first_tick: u64,
+    /// The last tick not published.
+    pub last_tick: u64,
+    /// States not published.
+    pub not_sent: u64,
 }
 
 /// Rejections of a guard.
@@ -319,6 +351,13 @@ pub struct PlantResults {
     /// Torques that answered a state but arrived after the poll window.
     pub torques_after_window: u64,
     pub brake: BrakeRecord,
+    /// The drive's stale-command reaction and command history; absent from the files of
+    /// a teleop before it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drive: Option<DriveRecord>,
+    /// The injected sensor dropout (`[faults] plant_state_stall`), if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub state_stall: Option<StateStallRecord>,
     /// Torque commands the guard rejected; the previous torque is held instead.
     pub torque_rejected: RejectRecord,
     pub csv_rows: u64,

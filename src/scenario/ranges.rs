@@ -71,9 +71,12 @@ pub(super) const FUTURE_TOLERANCE: Range = Range::closed(0.0, 1.0, "s");
 pub(super) const SAFE_STOP_KP: Range = Range::closed(0.0, 1e6, "N m/rad");
 pub(super) const SAFE_STOP_KD: Range = Range::left_open(0.0, 1e6, "N m s/rad");
 pub(super) const BRAKE_DAMPING: Range = Range::left_open(0.0, 1e6, "N m s/rad");
+/// `safety.drive_damping_nm_s_per_rad`: 0 is the bare zero-order hold.
+pub(super) const DRIVE_DAMPING: Range = Range::closed(0.0, 1e6, "N m s/rad");
 /// The most periods of `peer_stale_periods` and `escalation_periods`.
 pub(super) const MAX_PEER_PERIODS: u32 = 100_000;
-/// The most periods of `plant_missed_periods` and `brake_after_periods`.
+/// The most periods of `plant_missed_periods`, `brake_after_periods` and
+/// `drive_damping_after_periods`.
 pub(super) const MAX_PLANT_PERIODS: u32 = 10_000;
 
 pub(super) const FAULT_WINDOW_START: Range = Range::closed(0.0, 3600.0, "s");

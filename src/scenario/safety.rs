@@ -33,6 +33,11 @@ pub struct SafetySettings<const N: usize = { super::JOINTS }> {
     pub brake_after_periods: u32,
     /// The plant's brake: viscous damping, N m s/rad.
     pub brake_damping_nm_s_per_rad: Vector<N>,
+    /// The plant's drive: how many periods old a torque command may be before the drive
+    /// adds its joint damping to it (until the brake engages).
+    pub drive_damping_after_periods: u32,
+    /// The plant's drive: the joint damping `B_d` it adds to a stale command, N m s/rad.
+    pub drive_damping_nm_s_per_rad: Vector<N>,
 }
 
 impl<const N: usize> SafetySettings<N> {
@@ -85,6 +90,17 @@ impl SafetyFile {
         )?);
         let safe_stop = self.safe_stop(labels)?;
         let brake_damping_nm_s_per_rad = self.brake_damping(labels)?;
+        let drive_damping_nm_s_per_rad = match &self.drive_damping_nm_s_per_rad {
+            Some(v) => check_vector(
+                labels,
+                "safety.drive_damping_nm_s_per_rad",
+                v,
+                ranges::DRIVE_DAMPING,
+            )?,
+            // The brake's own damping: the drive damps as its brake will, but with the
+            // held torque still carrying the gravity compensation.
+            None => brake_damping_nm_s_per_rad,
+        };
         let count = |field: &str, value, default, max| {
             count_field(labels, &format!("safety.{field}"), value, default, max)
         };
@@ -118,6 +134,13 @@ impl SafetyFile {
                 ranges::MAX_PLANT_PERIODS,
             )?,
             brake_damping_nm_s_per_rad,
+            drive_damping_after_periods: count(
+                "drive_damping_after_periods",
+                self.drive_damping_after_periods,
+                profile.drive_damping_after_periods(rate_hz),
+                ranges::MAX_PLANT_PERIODS,
+            )?,
+            drive_damping_nm_s_per_rad,
         })
     }
 

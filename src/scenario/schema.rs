@@ -90,6 +90,8 @@ pub(super) struct SafetyFile {
     pub(super) safe_stop_kd_nm_s_per_rad: Option<Vec<f64>>,
     pub(super) brake_after_periods: Option<i64>,
     pub(super) brake_damping_nm_s_per_rad: Option<Vec<f64>>,
+    pub(super) drive_damping_after_periods: Option<i64>,
+    pub(super) drive_damping_nm_s_per_rad: Option<Vec<f64>>,
 }
 
 /// `[faults]` (`teleop sim` only).

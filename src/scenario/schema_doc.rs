@@ -403,6 +403,21 @@ fn safety(t: &mut Table) {
     );
     let range = r::BRAKE_DAMPING;
     t.range("safety.brake_damping_nm_s_per_rad", JOINT, &brake, range);
+    t.row(
+        "safety.drive_damping_after_periods",
+        INT,
+        &threshold(
+            profile::RT_DRIVE_DAMPING_AFTER_PERIODS,
+            profile::NON_RT_DRIVE_DAMPING_AFTER_MS,
+        ),
+        &format!("[1, {}] periods", r::MAX_PLANT_PERIODS),
+    );
+    t.range(
+        "safety.drive_damping_nm_s_per_rad",
+        JOINT,
+        "`brake_damping_nm_s_per_rad`",
+        r::DRIVE_DAMPING,
+    );
 }
 
 fn faults(t: &mut Table) {

@@ -232,6 +232,16 @@ fn write_figures<const N: usize, D>(
     }
 }
 
+/// The timing of the run in `dir` ([`Schedule::load`]), with the tick its controller's
+/// overrun escalation engaged at (`controller.json`).
+fn load_schedule(dir: &Path, ticks: u64) -> Result<Schedule, String> {
+    let mut schedule = Schedule::load(dir, ticks)?;
+    let ctl: crate::process::report::ControllerResults =
+        crate::process::report::read(dir, "controller")?;
+    schedule.escalation_tick = ctl.escalation.map(|e| e.tick);
+    Ok(schedule)
+}
+
 /// The run in `dir` against `run`, its timing replayed under `schedule`.
 fn compare_with_run<const N: usize, D: ArmDynamics<N>>(
     dir: &Path,
@@ -375,7 +385,7 @@ fn main_with<const N: usize, D: ArmDynamics<N>>(args: &SimArgs, sc: &Scenario<N,
     };
     let mut figures = args.output.plot.dir.as_ref().map(|_| figure_builder(sc));
     let schedule = match &args.timing_of {
-        Some(dir) => match Schedule::load(dir, sc.run.ticks) {
+        Some(dir) => match load_schedule(dir, sc.run.ticks) {
             Ok(s) => Some(s),
             Err(e) => {
                 eprintln!("teleop sim: --timing-of: {e}");
