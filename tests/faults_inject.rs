@@ -285,3 +285,109 @@ fn ten_percent_master_sample_loss_is_tolerated() {
         "a 10 % loss made the controller hold"
     );
 }
+
+#[test]
+fn a_sensor_dropout_withholds_the_states_of_its_window_while_the_arm_moves_on() {
+    let t = TestRun::new("inj-dropout");
+    // 100 ms without plant states at 2 s (the arm moving, after the start-up at T = 1 s).
+    // The controller's plant-state threshold is set past it (200 ms), as the non-rt
+    // profile's 150 ms is: it rides the dropout out on its plant watchdog. Not asserted:
+    // how well it tracks through it (the controller's business); the run's exit code
+    // either way names no fault of the plant's.
+    let sc = scenario_file(
+        &t,
+        "[safety]\nplant_missed_periods = 200\n\n\
+         [faults]\nplant_state_stall = { start_s = 2.0, duration_s = 0.1 }\n",
+    );
+    let child = command(&t, &sc, &["--duration", "3"])
+        .spawn()
+        .expect("spawn");
+    let kids = wait_for_children(&child);
+    let (out, stdout, stderr) = run_support::finish(child);
+    let code = out.status.code();
+    eprintln!("teleop run exited {code:?}");
+    assert!(matches!(code, Some(0 | 1)), "{stdout}\n{stderr}");
+    run_support::assert_no_panic(&stderr);
+    run_support::assert_gone(&kids, &t.instance);
+    t.assert_no_shm_left();
+    let dir = t.path("out");
+    assert_torques_finite_and_limited(&dir);
+
+    // The plant's record of the dropout: the 100 ticks [2000, 2100), none published.
+    let p = read_json(&dir.join("plant.json"));
+    let stall = &p["state_stall"];
+    assert_eq!(stall["first_tick"], 2000, "{stall}");
+    assert_eq!(stall["last_tick"], 2099, "{stall}");
+    assert_eq!(stall["not_sent"], 100, "{stall}");
+    assert!(p["brake"]["engaged_at_tick"].is_null(), "{}", p["brake"]);
+    let sent = p["streams_out"][0]["sent"].as_u64().expect("sent");
+    assert!(
+        sent + 100 <= 3000,
+        "{sent} states sent besides the 100 withheld"
+    );
+
+    // No state of the window reached the controller: its cycles there used state 1999
+    // or older, and each counted a missed state; after the window it has new ones.
+    let ctl = Csv::read(&dir.join("controller.csv"));
+    let (k, seq) = (ctl.column("k"), ctl.column("state_seq"));
+    let in_window: Vec<usize> = (0..k.len())
+        .filter(|&i| (2000.0..2100.0).contains(&k[i]))
+        .collect();
+    assert!(
+        in_window.len() >= 50,
+        "{} controller rows in the window",
+        in_window.len()
+    );
+    for &i in &in_window {
+        assert!(seq[i] <= 1999.0, "cycle {} used state {}", k[i], seq[i]);
+    }
+    assert!(
+        (0..k.len()).any(|i| k[i] >= 2100.0 && seq[i] >= 2100.0),
+        "no state after the window reached the controller"
+    );
+    let c = read_json(&dir.join("controller.json"));
+    let missed = c["safety"]["states_missed"].as_u64().expect("count");
+    assert!(missed >= in_window.len() as u64, "{}", c["safety"]);
+    assert!(c["stale_states"].as_u64().expect("count") >= in_window.len() as u64);
+
+    // The arm moved on: plant.csv has every tick, each integrated from the one before
+    // (the position's change is the integral of its velocity), each with the command
+    // due at it, none answering a state of the window (the controller never saw one).
+    let plant = Csv::read(&dir.join("plant.csv"));
+    let pk = plant.column("k");
+    assert_eq!(pk.len(), 3000, "plant.csv rows");
+    assert!(pk.iter().enumerate().all(|(i, k)| *k == i as f64));
+    let (tau_seq, on_time) = (plant.column("tau_seq"), plant.column("on_time"));
+    for i in 2000..2100 {
+        assert_eq!(
+            on_time[i], 0.0,
+            "tick {i}: a torque answering its unpublished state"
+        );
+    }
+    assert!(
+        (0..3000).all(|i| tau_seq[i].is_nan() || tau_seq[i] <= i as f64),
+        "a tick applied a command computed after it"
+    );
+    let own = (2000..2100).filter(|&i| tau_seq[i] == i as f64).count();
+    assert!(
+        own >= 50,
+        "only {own} window ticks applied their own tick's command"
+    );
+    for j in ["1", "2"] {
+        let q = plant.column(&format!("q_s_{j}"));
+        let qd = plant.column(&format!("qd_s_{j}"));
+        let travel = q[2100] - q[2000];
+        let integral: f64 = (2000..2100).map(|i| 0.5 * (qd[i] + qd[i + 1]) * 1e-3).sum();
+        // The trapezoid rule's error over 100 ms at the arm's accelerations (a few
+        // rad/s^2) is below 1e-6 rad; a state frozen or skipped over the window is off
+        // by the whole travel.
+        assert!(
+            travel.abs() > 1e-3,
+            "joint {j} moved {travel} rad in the window"
+        );
+        assert!(
+            (travel - integral).abs() < 1e-5,
+            "joint {j}: moved {travel} rad, its velocity integrates to {integral}"
+        );
+    }
+}
