@@ -21,7 +21,8 @@ impl Window {
     }
 }
 
-/// The `[faults]` section: what the simulator injects.
+/// The `[faults]` section: what the simulator injects, and in `teleop run` the master
+/// process (the master-stream items) and the plant process (`plant_state_stall`).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct FaultSettings {
     /// Master samples of this window are never sent.
@@ -37,7 +38,8 @@ pub struct FaultSettings {
     pub master_loss_rate: f64,
     /// Seed of the loss draws.
     pub seed: u64,
-    /// No slave state reaches the controller in this window.
+    /// No slave state reaches the controller in this window (a sensor dropout: the arm
+    /// moves on).
     pub plant_state_stall: Option<Window>,
 }
 

@@ -94,7 +94,8 @@ pub(super) struct SafetyFile {
     pub(super) drive_damping_nm_s_per_rad: Option<Vec<f64>>,
 }
 
-/// `[faults]` (`teleop sim` only).
+/// `[faults]`: `teleop sim` injects them all, the master and plant processes their own
+/// streams' (docs/scenario.md).
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct FaultsFile {
