@@ -358,9 +358,9 @@ fn a_sensor_dropout_withholds_the_states_of_its_window_while_the_arm_moves_on() 
     assert_eq!(pk.len(), 3000, "plant.csv rows");
     assert!(pk.iter().enumerate().all(|(i, k)| *k == i as f64));
     let (tau_seq, on_time) = (plant.column("tau_seq"), plant.column("on_time"));
-    for i in 2000..2100 {
+    for (i, on) in on_time.iter().enumerate().take(2100).skip(2000) {
         assert_eq!(
-            on_time[i], 0.0,
+            *on, 0.0,
             "tick {i}: a torque answering its unpublished state"
         );
     }
