@@ -3,7 +3,8 @@
 //! The world around the controller: the "true" arm integrated between controller ticks
 //! ([`Plant`]), the disturbance profiles that act on it ([`DisturbanceSum`] and its
 //! terms) and the master trajectories the operator's hand would produce
-//! ([`MasterTrajectory`]). Tissue contact, the force sensor, the simulated master arm and the holding brake
+//! ([`MasterTrajectory`]). Tissue contact, the force sensor, the simulated master arm, the holding brake
+//! and the drive that applies the torque commands ([`drive`])
 //! live beside them (docs/world-models.md, docs/safety.md).
 //!
 //! Everything here is allocation-free per step, so a real-time plant process can use it
