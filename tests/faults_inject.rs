@@ -291,9 +291,10 @@ fn a_sensor_dropout_withholds_the_states_of_its_window_while_the_arm_moves_on() 
     let t = TestRun::new("inj-dropout");
     // 100 ms without plant states at 2 s (the arm moving, after the start-up at T = 1 s).
     // The controller's plant-state threshold is set past it (200 ms), as the non-rt
-    // profile's 150 ms is: it rides the dropout out on its plant watchdog. Not asserted:
-    // how well it tracks through it (the controller's business); the run's exit code
-    // either way names no fault of the plant's.
+    // profile's 150 ms is: it rides the dropout out on its blind-tick prediction. Not
+    // asserted here: how well it tracks through it (tests/sim_blind.rs, and
+    // docs/measure/blind.py for the deployed runs); the run's exit code either way names
+    // no fault of the plant's.
     let sc = scenario_file(
         &t,
         "[safety]\nplant_missed_periods = 200\n\n\
@@ -348,6 +349,15 @@ fn a_sensor_dropout_withholds_the_states_of_its_window_while_the_arm_moves_on() 
     let c = read_json(&dir.join("controller.json"));
     let missed = c["safety"]["states_missed"].as_u64().expect("count");
     assert!(missed >= in_window.len() as u64, "{}", c["safety"]);
+    // Every cycle of the window was a blind tick, commanded from the model's prediction,
+    // and the controller knows how long it did not see the arm (>= the 100 ms window,
+    // less the ticks the host may have skipped at its edges).
+    let blind = &c["safety"]["blind"];
+    assert!(
+        blind["ticks"].as_u64().expect("count") >= in_window.len() as u64,
+        "{blind}"
+    );
+    assert!(blind["longest_ms"].as_f64().expect("ms") >= 90.0, "{blind}");
     assert!(c["stale_states"].as_u64().expect("count") >= in_window.len() as u64);
 
     // The arm moved on: plant.csv has every tick, each integrated from the one before

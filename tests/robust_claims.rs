@@ -59,8 +59,15 @@ fn tv_and_const_scenarios_are_the_delay_switch_reproduction() {
         ("paper-exp-smc-dob-const", "paper-exp-smc-dob", &constant),
     ];
     for (new, old, overrides) in pairs {
-        let (_, a) = run(&load(new, &Overrides::default()));
-        let (_, b) = run(&load(old, overrides));
+        let tv = load(new, &Overrides::default());
+        let (_, a) = run(&tv);
+        // The delay-switched file also sets the following-error window its delay steps
+        // need (docs/safety.md, "Following error"): the same window on both sides, else
+        // the override's run trips at the first delay step (as it should: the paper's
+        // law under a delay it was not given the window for).
+        let mut base = load(old, overrides);
+        base.safety.following_error = tv.safety.following_error;
+        let (_, b) = run(&base);
         assert_eq!(
             comparable(&a),
             comparable(&b),
