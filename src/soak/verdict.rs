@@ -111,7 +111,10 @@ impl RunView {
 ///     "telemetry_lost": 0,
 ///     "deadline_misses_by_process": {"controller": 1, "plant": 0, "master": 1},
 ///     "late_torques": 2, "plant_brake": brake, "escalation": null,
-///     "safety": {"safe_stop_ticks": 0},
+///     "safety": {"safe_stop_ticks": 0,
+///                "following_error": {"max_rad": [0.004, 0.003], "at_s": [1.9, 1.0],
+///                                    "window_rad": [0.02, 0.02], "time_s": 0.005, "stop": null},
+///                "blind": {"ticks": 3, "longest_ms": 0.75}},
 ///     "processes": {
 ///         "controller": {"status": "exited with status 0", "exit_code": 0, "results": {"ticks_run": 10000}},
 ///         "plant": {"status": "exited with status 0", "exit_code": 0, "results": {}},
@@ -130,6 +133,19 @@ impl RunView {
 /// braked["cause"] = "stale_command".into();
 /// let checks = verdict(&run(0, false, braked), Some(1), 10_000, &Criteria::DEFAULT);
 /// assert!(checks.iter().any(|c| !c.pass && !c.timing));
+/// // A following-error stop fails integrity, and a summary without the following error
+/// // is not a pass either.
+/// let stopped = |stop: serde_json::Value| {
+///     let mut r = run(0, false, none.clone());
+///     r.following_error.as_mut().expect("present").stop = serde_json::from_value(stop).ok();
+///     verdict(&r, Some(1), 10_000, &Criteria::DEFAULT)
+/// };
+/// let stop = serde_json::json!({"joint": 2, "error_rad": 0.03, "window_rad": 0.02, "t_s": 6.1,
+///     "since_s": 6.095, "blind_before": null, "master_mode": "Live"});
+/// assert!(stopped(stop).iter().any(|c| !c.pass && !c.timing && c.name == "no following-error stop"));
+/// let mut unknown = run(0, true, none.clone());
+/// unknown.following_error = None;
+/// assert!(verdict(&unknown, Some(0), 10_000, &Criteria::DEFAULT).iter().any(|c| !c.pass));
 /// // Killed by a signal: an integrity failure.
 /// let killed = verdict(&run(0, true, none), None, 10_000, &Criteria::DEFAULT);
 /// assert!(killed.iter().any(|c| !c.pass && !c.timing));
