@@ -37,12 +37,16 @@ def plant_pid(instance, deadline):
 
 
 def one(tag, i, extra, stop_plant_at_s=None):
-    out = os.path.join(TMP, f"{tag}-{i}.json")
-    instance = f"blind-{tag}-{i}-{os.getpid()}"
+    name = "".join(c if c.isalnum() else "-" for c in tag)
+    out = os.path.join(TMP, f"{name}-{i}.json")
+    instance = f"blind-{name}-{i}-{os.getpid()}"
     cmd = [BIN, "run", "--instance", instance, "--json", out] + extra
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     if stop_plant_at_s is not None:
         pid = plant_pid(instance, time.time() + 30)
+        if pid is None:
+            p.kill()
+            return p.wait(), None, ["no plant process found"]
         # The run's tick 0 is about its start-up margin (1.5 s) after the processes start.
         time.sleep(1.5 + stop_plant_at_s)
         os.kill(pid, signal.SIGSTOP)

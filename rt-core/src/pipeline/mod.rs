@@ -282,6 +282,10 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
         let c = &mut self.counters;
         c.ticks = c.ticks.saturating_add(1);
         let fresh = self.fresh_state.take();
+        // A state of this tick (stamped at most a period before it): the one the
+        // following error is measured on. An older one (a plant catching up after a
+        // stall of its own) would compare the arm of then with the reference of now.
+        let current = fresh.is_some_and(|f| t_ns.saturating_sub(f.t_ns) <= self.period_ns);
         let plant = self.plant_dog.update(t_ns, fresh.as_ref());
         if fresh.is_none() && plant.missed_periods > 0 {
             c.states_missed = c.states_missed.saturating_add(1);
@@ -379,9 +383,10 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
                 tracking_mode(master.mode),
             ),
         };
-        // The measured following error (a blind tick's error is the model's): beyond its
-        // window for too long, the safe stop takes over from this tick on.
-        if stop_cause.is_none() && !blind && self.following_error_trips(t_ns, &out) {
+        // The measured following error (a blind tick's error is the model's, a stale
+        // state's is against a later reference): beyond its window for too long, the safe
+        // stop takes over from this tick on.
+        if stop_cause.is_none() && !blind && current && self.following_error_trips(t_ns, &out) {
             let cause = StopCause::FollowingError;
             raw = self.safe_stop_tau(t_ns, cause, &state, &mut out);
             mode = SlaveMode::SafeStop(cause);

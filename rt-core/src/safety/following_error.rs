@@ -3,8 +3,10 @@
 //! A servo drive faults when its following error stays beyond a window for longer than a
 //! time-out (CiA 402: the following error window 0x6065 and its time-out 0x6066); so does
 //! this monitor, per joint, on the tracking error `e = q_s - q_ref` of every **measured**
-//! state (a tick with a fresh plant state). A blind tick (no fresh state, the state
-//! predicted by the model) neither starts nor ends an excursion: the arm was not seen.
+//! state (the pipeline gives it a tick whose fresh plant state is stamped at most one
+//! period before the tick). A blind tick (no fresh state, the state predicted by the
+//! model) or a stale state (a plant catching up after its own stall: the arm of then
+//! against the reference of now) neither starts nor ends an excursion.
 //!
 //! [`FollowingErrorMonitor::update`] trips, once and latched, at the first measured tick
 //! at which some joint's `|e|` has been above its window for at least `time_ns` (measured
