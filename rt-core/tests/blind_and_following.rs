@@ -1,5 +1,7 @@
 //! The blind-tick predictor and the following-error monitor on their own.
 
+mod common;
+
 use rt_core::predictor::BlindPredictor;
 use rt_core::safety::{FollowingErrorConfig, FollowingErrorMonitor};
 use rt_core::{Dynamics, JointState, Stamped, TwoLinkArm, Vector};
@@ -146,4 +148,68 @@ fn a_prediction_over_100_periods_follows_the_model_to_rk4_accuracy() {
     let jump = q.predict(&arm, 5 * P, &tau, &d_hat).expect("predicts");
     let fine = reference(&arm, s0, &(tau + d_hat), 5e-3, 500);
     assert!((jump.q - fine.q).norm() < 1e-8);
+}
+
+#[test]
+fn the_pipeline_measures_the_following_error_on_states_of_the_tick_only() {
+    use rt_core::MasterSample;
+    use rt_core::pipeline::{PipelineConfig, SlaveMode, SlavePipeline, TrackingController};
+    use rt_core::safety::StopCause;
+    // The master moves at 1 rad/s; the arm is where the master was. A state of the tick
+    // has error 0; a 50 ms old state, as a plant catching up sends, compared with the
+    // reference of now reads 0.05 rad, beyond the 0.01 rad window for 20 ms: not a trip
+    // (the gate on the state's age; without it this trips at tick 155).
+    let mut config = PipelineConfig::new(P, 0, MasterSample::at_rest(Vector::zeros()));
+    config.max_missed_state_periods = 1000;
+    config.following_error = FollowingErrorConfig {
+        window_rad: Vector::repeat(0.01),
+        time_ns: 5 * P,
+    };
+    let mut pipe = SlavePipeline::<_, _, 2, 256>::new(
+        config,
+        TrackingController::SmcDob(common::exp3_smc_dob()),
+        TwoLinkArm::PAPER,
+    )
+    .expect("valid");
+    let master = |k: i64| {
+        let t = (k * P) as f64 * 1e-9;
+        MasterSample {
+            q: Vector::repeat(t),
+            qd: Vector::repeat(1.0),
+            qdd: Vector::zeros(),
+        }
+    };
+    let arm = |k: i64| JointState {
+        q: master(k).q,
+        qd: master(k).qd,
+    };
+    for k in 0..200_i64 {
+        let t = k * P;
+        let _ = pipe.offer_master(t, &common::master_arrival(k as u64, t, master(k)));
+        // Ticks 100-149: no state (the plant stalled); 150-169: it catches up, each state
+        // newer than the last but 50 ticks old; from 170: states of the tick again.
+        let s = match k {
+            100..150 => None,
+            150..170 => Some(k - 50),
+            _ => Some(k),
+        };
+        if let Some(s) = s {
+            let mut a = common::state_arrival(s as u64, s * P, arm(s));
+            a.t_send_ns = t;
+            let _ = pipe.offer_state(t, &a);
+        }
+        let out = pipe.step(t);
+        assert_ne!(
+            out.mode,
+            SlaveMode::SafeStop(StopCause::FollowingError),
+            "tick {k}"
+        );
+    }
+    assert!(pipe.following_error_stop().is_none());
+    assert!(
+        pipe.following_error()
+            .max_abs_rad()
+            .iter()
+            .all(|e| *e < 0.01)
+    );
 }
