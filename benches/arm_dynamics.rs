@@ -15,7 +15,7 @@ mod support;
 use std::hint::black_box;
 
 use rt_core::{Controller, Dynamics, Matrix, SmcDob, SmcGains, Switching, TorqueLimit, Vector};
-use support::{INPUTS, Rng, control_inputs};
+use support::{BlindTick, INPUTS, Rng, control_inputs};
 
 /// The controller period of the 4 kHz target, s.
 const DT_S: f64 = 2.5e-4;
@@ -96,18 +96,10 @@ fn main() {
     // one period (one RK4 step: four forward dynamics), then the step on it with the
     // observer frozen. Each call re-anchors on a cycled input, so every prediction starts
     // from a real state.
-    let mut predictor = rt_core::predictor::BlindPredictor::<6>::new();
-    let tau = arm.gravity(&q0);
-    let d_hat = Vector::<6>::repeat(0.1);
+    let mut blind = BlindTick::new(250_000, arm.gravity(&q0), Vector::<6>::repeat(0.1));
     ctl.hold_observer(true);
-    let mut t_ns = 0_i64;
     bench("blind tick N=6 (PUMA): predict + step", |i| {
-        let (s, r) = &inputs[i];
-        predictor.observe(rt_core::Stamped { t_ns, value: *s });
-        t_ns += 250_000;
-        let p = predictor.predict(&arm, t_ns, black_box(&tau), black_box(&d_hat));
-        let p = p.expect("the model predicts");
-        black_box(ctl.step(black_box(&p), black_box(r)));
+        blind.run(&arm, &mut ctl, &inputs[i]);
     });
     assert_eq!(ctl.fault_count(), 0, "the benchmark ran the fault path");
 }

@@ -22,7 +22,7 @@ use rt_core::{
     Controller, DelayLine, Dynamics, JointState, MasterSample, Matrix, ReferenceShaping,
     RobustSmcDob, Smc, SmcDob, SmcGains, Switching, TorqueLimit, TwoLinkArm, Vector,
 };
-use support::{INPUTS, Rng, control_inputs};
+use support::{BlindTick, INPUTS, Rng, control_inputs};
 
 /// [`support::bench`], per step, with this binary's column width.
 fn bench(name: &str, step: impl FnMut(usize)) {
@@ -59,17 +59,11 @@ fn main() {
 
     // A blind tick: the nominal model's one-period prediction (one RK4 step, four forward
     // dynamics) from a cycled state, then the step on it with the observer frozen.
-    let mut predictor = rt_core::predictor::BlindPredictor::<2>::new();
     let (tau, d_hat) = (Vector::<2>::new(120.0, 25.0), Vector::<2>::repeat(0.5));
+    let mut blind = BlindTick::new(1_000_000, tau, d_hat);
     smc_dob.hold_observer(true);
-    let mut t_ns = 0_i64;
     bench("blind tick N=2: predict+step", |i| {
-        let (s, r) = &in2[i];
-        predictor.observe(rt_core::Stamped { t_ns, value: *s });
-        t_ns += 1_000_000;
-        let p = predictor.predict(&arm, t_ns, black_box(&tau), black_box(&d_hat));
-        let p = p.expect("the model predicts");
-        black_box(smc_dob.step(black_box(&p), black_box(r)));
+        blind.run(&arm, &mut smc_dob, &in2[i]);
     });
     assert_eq!(smc_dob.fault_count(), 0, "the benchmark ran the fault path");
     smc_dob.hold_observer(false);

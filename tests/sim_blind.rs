@@ -18,7 +18,9 @@ use teleop::sim;
 
 const STALL_AT_S: f64 = 6.0;
 
-fn stalled(rate_hz: f64, stall_s: Option<f64>, extra: &str) -> Scenario {
+/// The built-in Exp. 3's text, with a `stall_s` plant-state stall at 6 s if given, and
+/// `extra` appended.
+fn exp3_text(stall_s: Option<f64>, extra: &str) -> String {
     let mut text = scenario::builtin_text("paper-sim-smc-dob")
         .expect("built in")
         .to_string();
@@ -28,6 +30,11 @@ fn stalled(rate_hz: f64, stall_s: Option<f64>, extra: &str) -> Scenario {
         ));
     }
     text.push_str(extra);
+    text
+}
+
+fn stalled(rate_hz: f64, stall_s: Option<f64>, extra: &str) -> Scenario {
+    let text = exp3_text(stall_s, extra);
     let overrides = Overrides {
         rate_hz: Some(rate_hz),
         safety_profile: Some(teleop::scenario::ProfileChoice::NonRt),
@@ -103,11 +110,7 @@ fn a_100_ms_sensor_stall_is_ridden_through_on_the_prediction_with_the_observer_f
 fn a_300_ms_sensor_stall_ends_in_the_brake_request_and_the_run_fails_naming_it() {
     let dir = scratch("sim-blind-300");
     let toml = dir.join("stall.toml");
-    let text = format!(
-        "{}\n[faults]\nplant_state_stall = {{ start_s = {STALL_AT_S}, duration_s = 0.3 }}\n",
-        scenario::builtin_text("paper-sim-smc-dob").expect("built in")
-    );
-    std::fs::write(&toml, text).expect("writes");
+    std::fs::write(&toml, exp3_text(Some(0.3), "")).expect("writes");
     let out = teleop(&[
         "sim",
         "--scenario",
@@ -164,11 +167,7 @@ fn an_arm_that_cannot_hold_itself_is_stopped_on_its_following_error_at_the_right
     // The command line: exit 1, the joint named in the first lines.
     let dir = scratch("sim-following-error");
     let toml = dir.join("weak.toml");
-    let text = format!(
-        "{}{limits}",
-        scenario::builtin_text("paper-sim-smc-dob").expect("built in")
-    );
-    std::fs::write(&toml, text).expect("writes");
+    std::fs::write(&toml, exp3_text(None, limits)).expect("writes");
     let out = teleop(&["sim", "--scenario", arg(&toml)]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(1), "{stdout}");

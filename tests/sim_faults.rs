@@ -350,7 +350,7 @@ fn plant_state_stall_stops_commanding_within_n_periods_and_requests_the_brake() 
     }
     assert!(tr.brake[..lost].iter().all(|&b| !b));
     assert_eq!(s.safety.brake_ticks as usize, tr.t.len() - lost);
-    assert_eq!(s.safety.states_predicted, 2);
+    assert_eq!(s.safety.blind.ticks, 2);
 }
 
 #[test]

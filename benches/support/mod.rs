@@ -1,11 +1,12 @@
 //! What the micro-benchmarks share (each includes this module with `mod support;`): the
-//! batch timing loop and its report, and reproducible inputs.
+//! batch timing loop and its report, reproducible inputs, and a blind tick.
 //!
 //! Each clock read times a batch of [`BATCH`] calls; the histogram holds batch time /
 //! [`BATCH`], so the percentiles are of batch means, not of single calls (a single call is
 //! shorter than the clock's own cost).
 #![allow(dead_code)] // each bench uses a different subset
 
+use std::hint::black_box;
 use std::time::Instant;
 
 use hdrhistogram::Histogram;
@@ -90,4 +91,47 @@ pub fn bench(name: &str, name_width: usize, per: &str, mut step: impl FnMut(usiz
         per_call(hist.value_at_quantile(0.999)),
         per_call(hist.max()),
     );
+}
+
+/// A blind tick, as the pipeline runs one: the predictor anchored on an input's state,
+/// its one-period prediction (one RK4 step of the model) under a held torque and
+/// disturbance estimate, then the law's step on it (the caller freezes the observer).
+pub struct BlindTick<const N: usize> {
+    predictor: rt_core::predictor::BlindPredictor<N>,
+    t_ns: i64,
+    period_ns: i64,
+    tau: Vector<N>,
+    d_hat: Vector<N>,
+}
+
+impl<const N: usize> BlindTick<N> {
+    pub fn new(period_ns: i64, tau: Vector<N>, d_hat: Vector<N>) -> Self {
+        Self {
+            predictor: rt_core::predictor::BlindPredictor::new(),
+            t_ns: 0,
+            period_ns,
+            tau,
+            d_hat,
+        }
+    }
+
+    /// One tick on `input` (state, reference): re-anchored on the state, so every
+    /// prediction starts from a real one.
+    pub fn run<D: rt_core::Dynamics<N>, C: rt_core::Controller<N>>(
+        &mut self,
+        model: &D,
+        ctl: &mut C,
+        input: &(JointState<N>, MasterSample<N>),
+    ) {
+        let (s, r) = input;
+        self.predictor.observe(rt_core::Stamped {
+            t_ns: self.t_ns,
+            value: *s,
+        });
+        self.t_ns += self.period_ns;
+        let (tau, d_hat) = (black_box(&self.tau), black_box(&self.d_hat));
+        let p = self.predictor.predict(model, self.t_ns, tau, d_hat);
+        let p = p.expect("the model predicts");
+        black_box(ctl.step(black_box(&p), black_box(r)));
+    }
 }

@@ -75,7 +75,7 @@ fn every_mode_of_the_pipeline_allocates_nothing() {
         seen[usize::from(out.mode.code())] = true;
         while black_box(pipe2.pop_event()).is_some() {}
     }
-    assert_eq!(pipe2.blind().ticks, 20);
+    assert_eq!(pipe2.counters().states_predicted, 20);
     assert!(pipe2.following_error_stop().is_some());
     for k in 0..60_000_i64 {
         let t = k * P;

@@ -269,12 +269,6 @@ fn following_error_check(run: &RunView) -> Check {
             false,
         );
     };
-    let worst = fe
-        .max_rad
-        .iter()
-        .zip(&fe.window_rad)
-        .map(|(m, w)| m / w)
-        .fold(0.0_f64, f64::max);
     let blind = run.blind.as_ref().map_or("unknown".to_string(), |b| {
         format!("{} blind ticks, longest {:.2} ms", b.ticks, b.longest_ms)
     });
@@ -282,7 +276,7 @@ fn following_error_check(run: &RunView) -> Check {
         Some(stop) => stop,
         None => format!(
             "max |e| {:.0} % of its window (joints {:?} rad, windows {:?} rad); {blind}",
-            worst * 100.0,
+            fe.worst_share() * 100.0,
             fe.max_rad,
             fe.window_rad
         ),

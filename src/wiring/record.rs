@@ -182,8 +182,6 @@ pub struct SafetySummary {
     pub states_rejected: u64,
     /// Ticks without a fresh slave state.
     pub states_missed: u64,
-    /// Blind ticks: commanded from the model's predicted state, with no fresh one.
-    pub states_predicted: u64,
     /// Ticks the safe-stop law ran.
     pub safe_stop_ticks: u64,
     /// Ticks with the brake request (plant state lost).
@@ -299,9 +297,18 @@ impl FollowingErrorSummary {
         }
     }
 
+    /// The largest `|e| / window` of any joint: how close the run came (1 is the window).
+    pub fn worst_share(&self) -> f64 {
+        self.max_rad
+            .iter()
+            .zip(&self.window_rad)
+            .map(|(m, w)| m / w)
+            .fold(0.0_f64, f64::max)
+    }
+
     /// The stop in words, for the first lines of a summary: `following error on joint 2:
-    /// |e| 0.0312 rad beyond its 0.0200 rad window since 6.0410 s, stopped at 6.0910 s
-    /// (before it: plant state blind for 100.0 ms, 5.9400-6.0400 s)`.
+    /// |e| 0.0312 rad beyond its 0.0200 rad window since 6.0410 s, safe stop at 6.0460 s
+    /// (master Live; before it: plant state blind for 100.0 ms, 5.9400-6.0400 s)`.
     pub fn describe_stop(&self) -> Option<String> {
         let f = self.stop.as_ref()?;
         let before = match &f.blind_before {
@@ -353,7 +360,7 @@ impl SafetySummary {
                 p.start_ns(),
             ),
             blind: BlindSummary {
-                ticks: blind.ticks,
+                ticks: c.states_predicted,
                 longest_ms: blind.longest_ns as f64 * 1e-6,
             },
             first_stop: p.first_stop().map(|(t_ns, mode)| StopSummary {
@@ -365,7 +372,6 @@ impl SafetySummary {
             master_rejected_by_reason: by_reason(&c.master_rejected),
             states_rejected: c.states_rejected.total(),
             states_missed: c.states_missed,
-            states_predicted: c.states_predicted,
             safe_stop_ticks: c.safe_stop_ticks,
             brake_ticks: c.brake_ticks,
             torque_clamped: c.torque_clamped,

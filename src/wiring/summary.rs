@@ -448,12 +448,6 @@ fn render_safety(out: &mut String, f: &SafetySummary) {
             .collect::<Vec<_>>()
             .join(", ")
     };
-    let worst = fe
-        .max_rad
-        .iter()
-        .zip(&fe.window_rad)
-        .map(|(m, w)| m / w)
-        .fold(0.0_f64, f64::max);
     let _ = writeln!(
         out,
         "  following error: max |e| [{}] rad at [{}] s, window [{}] rad for {} ms \
@@ -462,7 +456,7 @@ fn render_safety(out: &mut String, f: &SafetySummary) {
         list(&fe.at_s, 3),
         list(&fe.window_rad, 4),
         fe.time_s * 1e3,
-        worst * 100.0,
+        fe.worst_share() * 100.0,
         f.blind.ticks,
         f.blind.longest_ms
     );

@@ -262,11 +262,9 @@ impl BlindStretch {
     }
 }
 
-/// What the pipeline counted of its blind ticks.
+/// The pipeline's blind stretches (how many blind ticks: [`PipelineCounters::states_predicted`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct BlindStats {
-    /// Blind ticks over the run.
-    pub ticks: u64,
     /// The longest stretch, ns (0 without one).
     pub longest_ns: i64,
     /// The most recent stretch (the current one while it lasts).

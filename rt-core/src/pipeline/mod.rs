@@ -431,7 +431,6 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
         let c = &mut self.counters;
         c.states_predicted = c.states_predicted.saturating_add(1);
         let b = &mut self.blind;
-        b.ticks = b.ticks.saturating_add(1);
         let from_ns = self.last_fresh_ns.unwrap_or(t_ns);
         let stretch = BlindStretch {
             from_ns,
@@ -487,8 +486,8 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
 
     /// The tracking law's torque for this tick on `out.reference`: released from a safe
     /// stop and reset when it did not see the last torque, otherwise told how many periods
-    /// passed since its last step; its observer frozen on a blind tick. Fills `out`'s error, fault, estimate and, when the law
-    /// shapes it, reference.
+    /// passed since its last step; its observer frozen on a blind tick. Fills `out`'s
+    /// error, fault, estimate and, when the law shapes it, reference.
     #[inline]
     fn tracking_tau(
         &mut self,
@@ -600,7 +599,8 @@ impl<C: Controller<N>, D: Dynamics<N>, const N: usize, const CAP: usize>
         self.plant_dog.is_lost()
     }
 
-    /// The blind ticks so far: how many, the longest stretch, the last one.
+    /// The blind stretches so far: the longest, the last one (how many blind ticks:
+    /// [`PipelineCounters::states_predicted`]).
     pub fn blind(&self) -> BlindStats {
         self.blind
     }
